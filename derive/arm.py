@@ -1,0 +1,96 @@
+"""Symbols and parameters of a planar serial arm of uniform rods."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+__all__ = ["Parameter", "PlanarArm", "planar_arm", "DEFAULT_PARAMETERS"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One physical parameter: its symbol name, default value, unit and meaning."""
+
+    name: str
+    default: float
+    unit: str
+    description: str
+
+
+#: Defaults per number of links. n = 2 is the paper's Table 3 (m1 = 1 kg, m2 = 2 kg,
+#: l1 = l2 = 0.5 m, g = 9.81 m/s^2). n = 3 appends a third 0.5 m, 0.5 kg rod (our
+#: choice, documented in docs/derivation.md). ``mp`` is a point payload at the tip
+#: of the last link, 0 kg in the paper's model.
+DEFAULT_PARAMETERS: dict[int, dict[str, float]] = {
+    1: {"m1": 1.0, "l1": 0.5},
+    2: {"m1": 1.0, "m2": 2.0, "l1": 0.5, "l2": 0.5},
+    3: {"m1": 1.0, "m2": 2.0, "m3": 0.5, "l1": 0.5, "l2": 0.5, "l3": 0.5},
+}
+
+
+@dataclass(frozen=True)
+class PlanarArm:
+    """A planar serial arm of ``n`` uniform rods with relative joint angles.
+
+    Link 1 is measured from the horizontal, link ``i > 1`` from link ``i - 1``;
+    gravity acts along -y. Rod ``i`` has mass ``m_i``, length ``l_i``, centre of
+    mass at ``l_i / 2`` and inertia ``m_i l_i^2 / 12`` about it. A point payload
+    ``mp`` sits at the tip of the last rod.
+
+    Attributes
+    ----------
+    q, dq, ddq, tau : sympy.Matrix, shape (n, 1)
+        Joint angles (rad), rates (rad/s), accelerations (rad/s^2), torques (N m).
+    m, l : tuple of sympy.Symbol
+        Link masses (kg) and lengths (m).
+    mp, g : sympy.Symbol
+        Tip payload (kg) and gravitational acceleration (m/s^2).
+    """
+
+    n: int
+    q: sp.Matrix
+    dq: sp.Matrix
+    ddq: sp.Matrix
+    tau: sp.Matrix
+    m: tuple
+    l: tuple
+    mp: sp.Symbol
+    g: sp.Symbol
+
+    @property
+    def p(self) -> sp.Matrix:
+        """Parameter vector ``p = [m1..mn, l1..ln, mp, g]`` (kg, m, kg, m/s^2)."""
+        return sp.Matrix([*self.m, *self.l, self.mp, self.g])
+
+    @property
+    def parameters(self) -> tuple[Parameter, ...]:
+        """The entries of :attr:`p` with defaults, units and meaning, in order."""
+        defaults = DEFAULT_PARAMETERS[self.n]
+        out = [Parameter(f"m{i}", defaults[f"m{i}"], "kg", f"mass of link {i}")
+               for i in range(1, self.n + 1)]
+        out += [Parameter(f"l{i}", defaults[f"l{i}"], "m", f"length of link {i}")
+                for i in range(1, self.n + 1)]
+        out.append(Parameter("mp", 0.0, "kg", "point payload at the tip of the last link"))
+        out.append(Parameter("g", 9.81, "m/s^2", "gravitational acceleration along -y"))
+        return tuple(out)
+
+
+def planar_arm(n: int) -> PlanarArm:
+    """Create the symbols of an ``n``-link planar arm (``n`` in 1..3)."""
+    if n not in DEFAULT_PARAMETERS:
+        raise ValueError(f"links must be one of {sorted(DEFAULT_PARAMETERS)}, got {n!r}")
+    idx = range(1, n + 1)
+    real = {"real": True}
+    positive = {"positive": True}
+    return PlanarArm(
+        n=n,
+        q=sp.Matrix([sp.Symbol(f"q{i}", **real) for i in idx]),
+        dq=sp.Matrix([sp.Symbol(f"dq{i}", **real) for i in idx]),
+        ddq=sp.Matrix([sp.Symbol(f"ddq{i}", **real) for i in idx]),
+        tau=sp.Matrix([sp.Symbol(f"tau{i}", **real) for i in idx]),
+        m=tuple(sp.Symbol(f"m{i}", **positive) for i in idx),
+        l=tuple(sp.Symbol(f"l{i}", **positive) for i in idx),
+        mp=sp.Symbol("mp", nonnegative=True),
+        g=sp.Symbol("g", positive=True),
+    )

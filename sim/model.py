@@ -1,0 +1,183 @@
+"""Load a generated arm model (``generated/<name>/``) as NumPy-friendly functions.
+
+State ``x = [q1..qn, dq1..dqn]`` in rad and rad/s, input ``u = [tau1..taun]`` in
+N m, parameters ``p`` as listed in the model's manifest (for ``arm2``:
+``[m1, m2, l1, l2, mp, g]`` in kg, m, kg, m/s^2).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["Model", "load_model", "ModelNotGeneratedError", "StaleModelError", "GENERATED_DIR"]
+
+GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
+
+
+class ModelNotGeneratedError(FileNotFoundError):
+    """The model folder or its manifest is missing."""
+
+
+class StaleModelError(RuntimeError):
+    """A generated file does not match the hash its manifest records."""
+
+
+def _check_files(folder: Path, manifest: dict) -> None:
+    for name, expected in sorted(manifest["files"].items()):
+        path = folder / name
+        if not path.is_file():
+            raise ModelNotGeneratedError(f"{path} is missing; run `make derive`")
+        actual = hashlib.sha256(path.read_bytes()).hexdigest()
+        if actual != expected:
+            raise StaleModelError(
+                f"{path} does not match {folder / 'manifest.json'} (sha256 {actual[:12]} != "
+                f"{expected[:12]}); run `make derive`")
+
+
+def _parameter_vector(manifest: dict, params) -> np.ndarray:
+    specs = manifest["parameters"]
+    names = [s["name"] for s in specs]
+    values = {s["name"]: float(s["default"]) for s in specs}
+    if params is None:
+        pass
+    elif isinstance(params, Mapping):
+        unknown = sorted(set(params) - set(names))
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; choose from {names}")
+        values.update({k: float(v) for k, v in params.items()})
+    else:
+        arr = np.asarray(params, dtype=float).ravel()
+        if arr.shape != (len(names),):
+            raise ValueError(f"parameter vector must have {len(names)} entries {names}, "
+                             f"got shape {np.shape(params)}")
+        values = dict(zip(names, arr.tolist()))
+    for spec in specs:
+        value = values[spec["name"]]
+        allow_zero = spec["name"] == "mp"
+        if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+            bound = ">= 0" if allow_zero else "> 0"
+            raise ValueError(f"parameter {spec['name']} = {value!r} {spec['unit']} must be "
+                             f"finite and {bound}")
+    return np.array([values[n] for n in names])
+
+
+@dataclass(frozen=True)
+class Model:
+    """A loaded arm: CasADi Functions plus the parameter vector they are evaluated at.
+
+    All methods take and return NumPy arrays; vectors are 1-D.
+
+    Attributes
+    ----------
+    name : str
+        Model folder name, e.g. ``"arm2"``.
+    n : int
+        Number of links (joints).
+    p : numpy.ndarray (len(parameter_names),)
+        Parameter values used by the methods.
+    functions : dict of casadi.Function
+        ``M, C, V, G, f, A, B, energy`` with inputs named as in the manifest.
+    manifest : dict
+        The parsed ``manifest.json``.
+    """
+
+    name: str
+    n: int
+    p: np.ndarray
+    functions: dict
+    manifest: dict = field(repr=False)
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return [s["name"] for s in self.manifest["parameters"]]
+
+    def with_parameters(self, params) -> "Model":
+        """A copy evaluated at other parameters (mapping of overrides or full vector)."""
+        if isinstance(params, Mapping):
+            params = {**dict(zip(self.parameter_names, self.p.tolist())), **params}
+        return Model(self.name, self.n, _parameter_vector(self.manifest, params),
+                     self.functions, self.manifest)
+
+    def _vec(self, value, size: int, what: str) -> np.ndarray:
+        arr = np.asarray(value, dtype=float).ravel()
+        if arr.shape != (size,):
+            raise ValueError(f"{what} must have {size} entries, got shape {np.shape(value)}")
+        return arr
+
+    def _call(self, key: str, *args) -> np.ndarray:
+        return np.asarray(self.functions[key](*args, self.p))
+
+    def M(self, q) -> np.ndarray:
+        """Inertia matrix M(q), shape (n, n), kg m^2."""
+        return self._call("M", self._vec(q, self.n, "q"))
+
+    def C(self, q, dq) -> np.ndarray:
+        """Coriolis matrix C(q, dq) with V = C dq, shape (n, n)."""
+        return self._call("C", self._vec(q, self.n, "q"), self._vec(dq, self.n, "dq"))
+
+    def V(self, q, dq) -> np.ndarray:
+        """Coriolis/centripetal torque V(q, dq), shape (n,), N m."""
+        return self._call("V", self._vec(q, self.n, "q"), self._vec(dq, self.n, "dq")).ravel()
+
+    def G(self, q) -> np.ndarray:
+        """Gravity torque G(q), shape (n,), N m."""
+        return self._call("G", self._vec(q, self.n, "q")).ravel()
+
+    def f(self, x, u) -> np.ndarray:
+        """State derivative [dq; M^-1 (u - V - G)], shape (2n,)."""
+        return self._call("f", self._vec(x, 2 * self.n, "x"), self._vec(u, self.n, "u")).ravel()
+
+    def A(self, x, u) -> np.ndarray:
+        """Exact Jacobian df/dx at (x, u), shape (2n, 2n)."""
+        return self._call("A", self._vec(x, 2 * self.n, "x"), self._vec(u, self.n, "u"))
+
+    def B(self, x, u) -> np.ndarray:
+        """Exact Jacobian df/du at (x, u), shape (2n, n)."""
+        return self._call("B", self._vec(x, 2 * self.n, "x"), self._vec(u, self.n, "u"))
+
+    def energy(self, x) -> tuple[float, float]:
+        """Kinetic and potential energy (J) at state x."""
+        T, P = self.functions["energy"](self._vec(x, 2 * self.n, "x"), self.p)
+        return float(T), float(P)
+
+
+def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Model:
+    """Load ``generated/<name>/`` after checking every file against its manifest.
+
+    Parameters
+    ----------
+    name : str
+        Model folder, ``"arm2"`` (the paper's arm) or ``"arm3"``.
+    params : mapping or array_like, optional
+        Parameter overrides by name, or a full vector in manifest order. Every
+        parameter must be finite and positive (the payload ``mp`` may be 0).
+    root : path, optional
+        Folder holding the models (default: the repository's ``generated/``).
+
+    Raises
+    ------
+    ModelNotGeneratedError
+        The folder, its manifest or a listed file is missing.
+    StaleModelError
+        A file's SHA-256 differs from the manifest's (names the file).
+    ValueError
+        A parameter is unknown, non-finite or out of range.
+    """
+    folder = Path(root if root is not None else GENERATED_DIR) / name
+    manifest_path = folder / "manifest.json"
+    if not manifest_path.is_file():
+        raise ModelNotGeneratedError(
+            f"no generated model at {folder} (missing manifest.json); run `make derive`")
+    manifest = json.loads(manifest_path.read_text())
+    _check_files(folder, manifest)
+    functions = {key: ca.Function.load(str(folder / spec["file"]))
+                 for key, spec in manifest["functions"].items()}
+    return Model(name=name, n=int(manifest["links"]), p=_parameter_vector(manifest, params),
+                 functions=functions, manifest=manifest)
