@@ -14,6 +14,8 @@ f          x, u, p             xdot (2n, 1) = [dq; M^-1 (u - V - G)]
 A          x, u, p             A (2n, 2n) = df/dx
 B          x, u, p             B (2n, n) = df/du
 energy     x, p                T, P: kinetic and potential energy, J
+hand_AB    p                   A, B of Appendix II as printed (2 links only,
+                               with l = l1: the paper's model has l1 = l2)
 =========  ==================  ==========================================
 
 with ``x = [q; dq]`` (rad, rad/s) and ``u = tau`` (N m).
@@ -30,6 +32,7 @@ import casadi as ca
 import sympy as sp
 
 from derive.arm import PlanarArm, planar_arm
+from derive.hand_linearisation import hand_state_space, hand_symbols, printed_terms
 from derive.jacobians import jacobian_terms
 from derive.lagrange import derive_equations
 from derive.to_casadi import SympyToCasadi
@@ -79,7 +82,7 @@ def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
     xq.update({arm.p[i]: p[i] for i in range(len(arm.p))})
     energy_sx = SympyToCasadi(xq)
 
-    return {
+    functions = {
         "M": ca.Function("M", [q, p], [_cse(M)], ["q", "p"], ["M"]),
         "C": ca.Function("C", [q, dq, p], [_cse(C)], ["q", "dq", "p"], ["C"]),
         "V": ca.Function("V", [q, dq, p], [_cse(V)], ["q", "dq", "p"], ["V"]),
@@ -93,6 +96,17 @@ def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
         "energy": ca.Function("energy", [x, p], [energy_sx(eom.T), energy_sx(eom.P)],
                               ["x", "p"], ["T", "P"]),
     }
+    if n == 2:
+        functions["hand_AB"] = _hand_linearisation(arm, p)
+    return functions
+
+
+def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
+    """Appendix II's printed A and B as a function of ``p`` (l := l1)."""
+    s = hand_symbols()
+    A, B = hand_state_space(s, printed_terms(s))
+    to_sx = SympyToCasadi({s.m1: p[0], s.m2: p[1], s.l: p[2], s.g: p[5]})
+    return ca.Function("hand_AB", [p], [to_sx(A), to_sx(B)], ["p"], ["A", "B"])
 
 
 def _signature(fun: ca.Function) -> dict:

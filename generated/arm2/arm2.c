@@ -37,6 +37,7 @@ extern "C" {
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -44,6 +45,7 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -82,6 +84,7 @@ static const casadi_int casadi_s4[21] =
   2, 3, 1, 2, 3};
 static const casadi_int casadi_s5[3] = {4, 2, 1};
 static const casadi_int casadi_s6[3] = {1, 1, 1};
+static const casadi_int casadi_s7[3] = {4, 4, 1};
 
 /* M:(q[2],p[6])->(M[2x2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1363,6 +1366,142 @@ CASADI_SYMBOL_EXPORT int energy_work(casadi_int *sz_arg, casadi_int* sz_res, cas
 
 CASADI_SYMBOL_EXPORT int energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hand_AB:(p[6])->(A[4x4],B[4x2]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a0;
+  if (res[0]!=0) res[0][4]=a0;
+  if (res[0]!=0) res[0][5]=a0;
+  a1=-21.;
+  a2=arg[0]? arg[0][1] : 0;
+  a1=(a1*a2);
+  a3=4.;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a5=3.;
+  a6=(a5*a2);
+  a3=(a3+a6);
+  a1=(a1/a3);
+  if (res[0]!=0) res[0][6]=a1;
+  a1=(2.*a4);
+  a6=19.;
+  a6=(a6*a2);
+  a1=(a1+a6);
+  a5=(a5*a1);
+  a5=(a5/a3);
+  if (res[0]!=0) res[0][7]=a5;
+  a5=1.;
+  if (res[0]!=0) res[0][8]=a5;
+  if (res[0]!=0) res[0][9]=a0;
+  if (res[0]!=0) res[0][10]=a0;
+  if (res[0]!=0) res[0][11]=a0;
+  if (res[0]!=0) res[0][12]=a0;
+  if (res[0]!=0) res[0][13]=a5;
+  if (res[0]!=0) res[0][14]=a0;
+  if (res[0]!=0) res[0][15]=a0;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[1]!=0) res[1][1]=a0;
+  a5=12.;
+  a1=arg[0]? arg[0][2] : 0;
+  a1=casadi_sq(a1);
+  a6=(a5/a1);
+  a6=(a6/a3);
+  if (res[1]!=0) res[1][2]=a6;
+  a6=-30.;
+  a6=(a6/a1);
+  a6=(a6/a3);
+  if (res[1]!=0) res[1][3]=a6;
+  if (res[1]!=0) res[1][4]=a0;
+  if (res[1]!=0) res[1][5]=a0;
+  if (res[1]!=0) res[1][6]=a6;
+  a5=(a5/a1);
+  a5=(a5/a2);
+  a1=7.;
+  a1=(a1*a2);
+  a4=(a4+a1);
+  a5=(a5*a4);
+  a5=(a5/a3);
+  if (res[1]!=0) res[1][7]=a5;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hand_AB(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int hand_AB_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void hand_AB_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void hand_AB_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void hand_AB_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int hand_AB_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int hand_AB_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real hand_AB_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hand_AB_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "p";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* hand_AB_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "A";
+    case 1: return "B";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hand_AB_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* hand_AB_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    case 1: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int hand_AB_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int hand_AB_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

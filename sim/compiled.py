@@ -1,0 +1,114 @@
+"""Compile CasADi Functions to shared libraries once, cache them on disk, load them back.
+
+A function is generated to C, compiled with the machine's C compiler and
+loaded with ``casadi.external``. The cache key is the SHA-256 of the
+function's CasADi serialisation (which holds the whole graph: the generated
+model, the controller's law and gains, the step, the horizon), the CasADi
+version and the compiler command, so any change to any of them compiles anew.
+Each entry is ``<name>-<key>.so`` beside ``<name>-<key>.json`` holding the
+library's own SHA-256; an entry whose library does not match, or does not load,
+is rebuilt. Without a compiler the function runs in the CasADi virtual machine
+after a one-line notice on stderr.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_FLAGS"]
+
+COMPILE_FLAGS = ("-O3", "-shared", "-fPIC")
+_REPO = Path(__file__).resolve().parent.parent
+
+
+def cache_dir() -> Path:
+    """``$ARMCTL_CACHE`` if set, else ``<repo>/.cache/engine``."""
+    return Path(os.environ.get("ARMCTL_CACHE", _REPO / ".cache" / "engine"))
+
+
+def find_compiler() -> str | None:
+    """``$CC`` if set (empty means none), else ``gcc``, else ``cc``, else None."""
+    if "CC" in os.environ:
+        return shutil.which(os.environ["CC"]) if os.environ["CC"] else None
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def cache_key(parts, compiler: str) -> str:
+    """SHA-256 over the caller's key parts, the CasADi version and the compiler command."""
+    digest = hashlib.sha256()
+    for part in (*parts, ca.__version__, compiler, " ".join(COMPILE_FLAGS)):
+        digest.update(str(part).encode() + b"\0")
+    return digest.hexdigest()
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _load_entry(name: str, lib: Path, meta: Path) -> ca.Function | None:
+    try:
+        recorded = json.loads(meta.read_text())["sha256"]
+        if recorded != _sha256(lib):
+            return None
+        return ca.external(name, str(lib))
+    except (OSError, ValueError, KeyError, RuntimeError):
+        return None
+
+
+def _build(fun: ca.Function, compiler: str, lib: Path, meta: Path, key: str) -> None:
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        source = Path(tmp) / f"{fun.name()}.c"
+        gen = ca.CodeGenerator(source.name, {"with_header": False})
+        gen.add(fun)
+        gen.generate(tmp + "/")
+        built = Path(tmp) / lib.name
+        subprocess.run([compiler, *COMPILE_FLAGS, str(source), "-o", str(built), "-lm"],
+                       check=True, capture_output=True, text=True)
+        info = {"function": fun.name(), "key": key, "casadi": ca.__version__,
+                "compiler": compiler, "flags": list(COMPILE_FLAGS), "sha256": _sha256(built)}
+        os.replace(built, lib)  # library first, then the record that vouches for it
+        meta_tmp = Path(tmp) / meta.name
+        meta_tmp.write_text(json.dumps(info, indent=2) + "\n")
+        os.replace(meta_tmp, meta)
+
+
+def load_or_build(name: str, key_parts, build, cache: Path | None = None, *,
+                  quiet: bool = False):
+    """Return ``(function, backend)`` for the CasADi Function that ``build()`` makes.
+
+    ``key_parts`` must determine that function completely (callers pass the
+    serialisation of its building blocks), so that a cache hit never needs to
+    build the graph. ``backend`` is ``"compiled"`` (built now), ``"cached"``
+    (loaded from disk) or ``"vm"`` (no compiler: ``build()`` run in the CasADi
+    virtual machine, announced on stderr unless ``quiet``).
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        if not quiet:
+            print(f"armctl: no C compiler found; running {name} in the CasADi "
+                  "virtual machine (slower)", file=sys.stderr)
+        return build(), "vm"
+    cache = Path(cache) if cache is not None else cache_dir()
+    key = cache_key(key_parts, compiler)
+    stem = f"{name}-{key[:24]}"
+    lib, meta = cache / f"{stem}.so", cache / f"{stem}.json"
+    loaded = _load_entry(name, lib, meta) if lib.exists() and meta.exists() else None
+    if loaded is not None:
+        return loaded, "cached"
+    fun = build()
+    if fun.name() != name:
+        raise ValueError(f"build() made function {fun.name()!r}, expected {name!r}")
+    _build(fun, compiler, lib, meta, key)
+    loaded = _load_entry(name, lib, meta)
+    if loaded is None:
+        raise RuntimeError(f"compiled {lib} but could not load it back")
+    return loaded, "compiled"

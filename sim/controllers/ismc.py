@@ -1,0 +1,112 @@
+"""Integral sliding mode control (paper eqs. 10, 14, 15; Table 1).
+
+With the tracking error ``e = q_r - q`` (eq. 9) and diagonal gains,
+
+    s     = de/dt + alpha1 e + alpha2 int_0^t e dt - s_0                (eq. 10)
+    u_eq  = M(q) [ddq_r + alpha1 de/dt + alpha2 e] + V(q, dq) + G(q)      (eq. 14)
+    u     = u_eq + S delta sign(s)                                       (eq. 15)
+
+where the model terms are evaluated at the nominal parameters. As printed,
+``s_0 = 0`` (so ``s(0) = alpha1 e(0) != 0`` after a step) and ``S = I``; the
+Lyapunov proof (eqs. 17-18) cancels ``M^-1`` against the switching term, which
+holds only for ``S = M(q)``. Both readings are settings here
+(``surface="zero-start"`` sets ``s_0 = s(0)``, ``switching_scale="inertia"``
+sets ``S = M(q)``); docs/interpretation.md discusses them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from sim.controllers.base import (ControllerSpec, LinearModel, ReferenceSample, check_choice,
+                                  check_nonnegative, check_positive, switching)
+
+__all__ = ["ISMCSettings", "ISMC", "design_ismc", "SPEC"]
+
+SURFACES = ("paper", "zero-start")
+SWITCHING_SCALES = ("identity", "inertia")
+
+
+@dataclass(frozen=True)
+class ISMCSettings:
+    """ISMC gains (Table 1, same for every link) and readings of the paper.
+
+    Attributes
+    ----------
+    alpha1, alpha2 : float
+        Sliding-surface gains (1/s and 1/s^2), > 0.
+    delta : float
+        Switching gain (N m, or rad/s^2 when scaled by M), > 0.
+    boundary_layer : float
+        0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)``.
+    surface : {"paper", "zero-start"}
+        ``"zero-start"`` subtracts ``s(0)`` so the motion starts on the surface.
+    switching_scale : {"identity", "inertia"}
+        Whether the switching torque is ``delta sign(s)`` or ``M(q) delta sign(s)``.
+    """
+
+    alpha1: float = 13.0
+    alpha2: float = 13.0
+    delta: float = 5.0
+    boundary_layer: float = 0.0
+    surface: str = "paper"
+    switching_scale: str = "identity"
+
+    def __post_init__(self):
+        check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2, delta=self.delta)
+        check_nonnegative("ISMCSettings", boundary_layer=self.boundary_layer)
+        check_choice("ISMCSettings", "surface", self.surface, SURFACES)
+        check_choice("ISMCSettings", "switching_scale", self.switching_scale, SWITCHING_SCALES)
+
+
+class ISMC:
+    """ISMC law; states ``xi = [int e dt (n), s_0 (n)]``."""
+
+    name = "ismc"
+
+    def __init__(self, settings: ISMCSettings, model):
+        self.settings = settings
+        self.n = model.n
+        self.n_states = 2 * model.n
+        self._p = model.p
+        self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
+
+    def _errors(self, x, ref: ReferenceSample):
+        q, dq = x[: self.n], x[self.n:]
+        return ref.q - q, ref.dq - dq
+
+    def surface(self, x, xi, ref: ReferenceSample):
+        """``s`` of eq. (10), shape (n, 1)."""
+        e, de = self._errors(x, ref)
+        st = self.settings
+        return de + st.alpha1 * e + st.alpha2 * xi[: self.n] - xi[self.n:]
+
+    def initial_state(self, x0, ref0: ReferenceSample):
+        e, de = self._errors(x0, ref0)
+        s0 = de + self.settings.alpha1 * e if self.settings.surface == "zero-start" else 0 * e
+        return ca.vertcat(0 * e, s0)
+
+    def output(self, x, xi, ref: ReferenceSample):
+        st = self.settings
+        q, dq = x[: self.n], x[self.n:]
+        e, de = self._errors(x, ref)
+        M = self._M(q, self._p)
+        u_eq = ca.mtimes(M, ref.ddq + st.alpha1 * de + st.alpha2 * e) \
+            + self._V(q, dq, self._p) + self._G(q, self._p)
+        sw = st.delta * switching(self.surface(x, xi, ref), st.boundary_layer)
+        if st.switching_scale == "inertia":
+            sw = ca.mtimes(M, sw)
+        return u_eq + sw
+
+    def integrand(self, x, xi, ref: ReferenceSample, u):
+        e, _ = self._errors(x, ref)
+        return ca.vertcat(e, ca.DM.zeros(self.n))
+
+
+def design_ismc(settings: ISMCSettings, model, linear: LinearModel) -> ISMC:
+    """ISMC needs no linear design; ``linear`` is accepted for the common signature."""
+    return ISMC(settings, model)
+
+
+SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc)

@@ -1,0 +1,119 @@
+"""Optimal integral sliding mode control, OISMC (paper eqs. 23-28, 32).
+
+With the state error ``e = x - x_r`` (4 entries for 2 links: angles and rates;
+see below for the sign) and the linear model (A, B),
+
+    u_o = K e,   K = -R_o^-1 B^T P_o,  P_o from the Riccati equation (28)    (eq. 27)
+    s   = F e(t) - F e(0) - int_0^t F (A e + B u_o) dt,   F = (B^T B)^-1 B^T  (eq. 25)
+    u   = u_o - delta_o sign(s)                                             (eq. 24)
+
+with ``Q_o = I4``, ``R_o = 0.05 I2``, ``delta_o = 5 I2``. Eq. (9) defines
+``e = q_r - q``; with that sign, (24) and (27) are positive feedback. The proof
+(30) uses ``de/dt = A e + B u``, i.e. ``e = x - x_r``, which is the default here
+(``error_sign="state-minus-reference"``); ``"reference-minus-state"`` is the
+literal eq. (9) and diverges. As printed there is no gravity or Coriolis term;
+``compensation="gravity-coriolis"`` adds ``V(q, dq) + G(q)`` of the nominal model.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from sim.controllers.base import (ControllerSpec, LinearModel, ReferenceSample, check_choice,
+                                  check_nonnegative, check_positive, lqr_gain, switching)
+
+__all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC"]
+
+ERROR_SIGNS = ("state-minus-reference", "reference-minus-state")
+COMPENSATIONS = ("none", "gravity-coriolis")
+
+
+@dataclass(frozen=True)
+class OISMCSettings:
+    """OISMC weights (eq. 32) and readings of the paper.
+
+    Attributes
+    ----------
+    q_weight, r_weight : float
+        ``Q_o = q_weight I_{2n}``, ``R_o = r_weight I_n``.
+    delta : float
+        Switching gain ``delta_o`` (N m), > 0.
+    boundary_layer : float
+        0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)``.
+    error_sign : {"state-minus-reference", "reference-minus-state"}
+    compensation : {"none", "gravity-coriolis"}
+    """
+
+    q_weight: float = 1.0
+    r_weight: float = 0.05
+    delta: float = 5.0
+    boundary_layer: float = 0.0
+    error_sign: str = "state-minus-reference"
+    compensation: str = "none"
+
+    def __post_init__(self):
+        check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
+                       delta=self.delta)
+        check_nonnegative("OISMCSettings", boundary_layer=self.boundary_layer)
+        check_choice("OISMCSettings", "error_sign", self.error_sign, ERROR_SIGNS)
+        check_choice("OISMCSettings", "compensation", self.compensation, COMPENSATIONS)
+
+
+class OISMC:
+    """OISMC law; states ``xi = [int F (A e + B u_o) dt (n), F e(0) (n)]``."""
+
+    name = "oismc"
+
+    def __init__(self, settings: OISMCSettings, model, linear: LinearModel, gain: np.ndarray):
+        self.settings = settings
+        self.n = model.n
+        self.n_states = 2 * model.n
+        self.gain = gain  # K of eq. (27) for e = x - x_r, i.e. u_o = -gain e
+        self.F = np.linalg.solve(linear.B.T @ linear.B, linear.B.T)
+        self._A, self._B = linear.A, linear.B
+        self._p = model.p
+        self._V, self._G = model.functions["V"], model.functions["G"]
+
+    def error(self, x, ref: ReferenceSample):
+        """``e`` of eqs. (24)-(25), shape (2n, 1)."""
+        if self.settings.error_sign == "state-minus-reference":
+            return x - ref.x
+        return ref.x - x
+
+    def nominal(self, e):
+        """``u_o = K e`` (N m); ``K = -R_o^-1 B^T P_o``."""
+        return -ca.mtimes(ca.DM(self.gain), e)
+
+    def surface(self, x, xi, ref: ReferenceSample):
+        """``s`` of eq. (25), shape (n, 1)."""
+        return ca.mtimes(ca.DM(self.F), self.error(x, ref)) - xi[self.n:] - xi[: self.n]
+
+    def initial_state(self, x0, ref0: ReferenceSample):
+        Fe0 = ca.mtimes(ca.DM(self.F), self.error(x0, ref0))
+        return ca.vertcat(ca.DM.zeros(self.n), Fe0)
+
+    def output(self, x, xi, ref: ReferenceSample):
+        st = self.settings
+        u = self.nominal(self.error(x, ref)) \
+            - st.delta * switching(self.surface(x, xi, ref), st.boundary_layer)
+        if st.compensation == "gravity-coriolis":
+            q, dq = x[: self.n], x[self.n:]
+            u = u + self._V(q, dq, self._p) + self._G(q, self._p)
+        return u
+
+    def integrand(self, x, xi, ref: ReferenceSample, u):
+        e = self.error(x, ref)
+        rate = ca.mtimes(ca.DM(self._A), e) + ca.mtimes(ca.DM(self._B), self.nominal(e))
+        return ca.vertcat(ca.mtimes(ca.DM(self.F), rate), ca.DM.zeros(self.n))
+
+
+def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
+    """LQR gain on (A, B) with ``Q_o``, ``R_o`` from ``control.lqr`` (eqs. 26-28)."""
+    Q = settings.q_weight * np.eye(linear.A.shape[0])
+    R = settings.r_weight * np.eye(linear.n)
+    return OISMC(settings, model, linear, lqr_gain(linear.A, linear.B, Q, R))
+
+
+SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc)

@@ -1,0 +1,162 @@
+"""The closed loop as one CasADi graph: plant, controller, RK4, integrator states.
+
+For a control step ``dt`` and ``N`` steps, with ``t_k = k dt``:
+
+    u_k      = controller.output(x_k, xi_k, ref(t_k))          (zero-order hold)
+    [x; xi]  <- RK4 over [t_k, t_k + dt] of
+               dx/dt  = f(x, u_k + d(t), p)                      (plant, eq. 3)
+               dxi/dt = controller.integrand(x, xi, ref(t), u_k)
+
+``p`` are the plant's parameters (the controller keeps the nominal ones it was
+designed with), ``ref`` the per-link references of :mod:`sim.scenarios` and
+``d(t)`` a joint torque disturbance, per joint
+``d_i(t) = a_i [t >= t_i] + b_i sin(w_i t)`` from ``[a_i, t_i, b_i, w_i]``.
+
+The horizon function ``run(x0, p, r, d) -> (z0, z, u)`` returns the samples
+``z_k = [k, x_k, xi_k]`` and the torques ``u_k`` (held on ``[t_k, t_{k+1})``).
+It is built from ``mapaccum`` in blocks, so that per-run inputs are repeated per
+block of :data:`BLOCK_STEPS` steps, not per step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+
+from sim.controllers.base import ReferenceSample
+from sim.integrators import rk4_step
+
+__all__ = ["SimulationSettings", "reference_sample", "disturbance_torque", "build_step",
+           "build_init", "build_run", "BLOCK_STEPS"]
+
+BLOCK_STEPS = 1000  # steps per inner mapaccum block
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Control step and horizon.
+
+    Attributes
+    ----------
+    dt : float
+        Control sampling period and RK4 step (s), paper: 0.1 ms.
+    duration : float
+        Simulated time (s), a whole multiple of ``dt``.
+    divergence_bound : float
+        A run counts as diverged once any |q_i| (rad) or |dq_i| (rad/s)
+        exceeds this bound or becomes non-finite.
+    """
+
+    dt: float = 1e-4
+    duration: float = 10.0
+    divergence_bound: float = 100.0
+
+    def __post_init__(self):
+        for name in ("dt", "duration", "divergence_bound"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be finite and > 0")
+        if self.dt > self.duration:
+            raise ValueError(f"dt = {self.dt!r} s must not exceed duration = {self.duration!r} s")
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > 1e-6 * steps:
+            raise ValueError(f"duration = {self.duration!r} s must be a whole multiple of "
+                             f"dt = {self.dt!r} s")
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps ``N``."""
+        return int(round(self.duration / self.dt))
+
+
+def reference_sample(r, t, n: int) -> ReferenceSample:
+    """``q_r = c + a sin(w t + phi)`` and its derivatives from ``r = [c, a, w, phi] * n``."""
+    c, a, w, phi = (ca.vertcat(*[r[4 * i + j] for i in range(n)]) for j in range(4))
+    arg = w * t + phi
+    return ReferenceSample(q=c + a * ca.sin(arg), dq=a * w * ca.cos(arg),
+                           ddq=-a * w * w * ca.sin(arg))
+
+
+def disturbance_torque(d, t, n: int):
+    """``d_i(t) = a_i [t >= t_i] + b_i sin(w_i t)`` (N m) from ``d = [a, t_i, b, w] * n``."""
+    a, t_on, b, w = (ca.vertcat(*[d[4 * i + j] for i in range(n)]) for j in range(4))
+    return a * ca.if_else(t >= t_on, 1, 0) + b * ca.sin(w * t)
+
+
+def build_step(model, controller, dt: float) -> ca.Function:
+    """``step(z, p, r, d) -> (z_next, u)`` with ``z = [k, x, xi]``, ``t = k dt``."""
+    n, n_xi = model.n, controller.n_states
+    n_p = model.p.size
+    z = ca.SX.sym("z", 1 + 2 * n + n_xi)
+    p, r, d = ca.SX.sym("p", n_p), ca.SX.sym("r", 4 * n), ca.SX.sym("d", 4 * n)
+    k, w = z[0], z[1:]
+    t = k * dt
+    x, xi = w[: 2 * n], w[2 * n:]
+    u = controller.output(x, xi, reference_sample(r, t, n))
+    f = model.functions["f"]
+
+    def rhs(tau, wz, held):
+        xs, xis = wz[: 2 * n], wz[2 * n:]
+        ref = reference_sample(r, t + tau, n)
+        dx = f(xs, held + disturbance_torque(d, t + tau, n), p)
+        return ca.vertcat(dx, controller.integrand(xs, xis, ref, held))
+
+    z_next = ca.vertcat(k + 1, rk4_step(rhs, w, u, dt))
+    # one node per distinct subexpression: the controller's M, V, G at x_k and the
+    # first RK4 stage share their trigonometry
+    z_next, u = ca.cse([z_next, u])
+    return ca.Function("step", [z, p, r, d], [z_next, u], ["z", "p", "r", "d"], ["z_next", "u"])
+
+
+def _horizon(step: ca.Function, steps: int, z0, p, r, d):
+    """Stacked ``z_1..z_steps`` and ``u_0..u_{steps-1}`` from ``z0``, in blocks."""
+    blocks, tail = divmod(steps, BLOCK_STEPS)
+    zs, us = [], []
+    z = z0
+    if blocks:
+        inner = step.mapaccum("block", BLOCK_STEPS)
+        zb, pb, rb, db = (ca.MX.sym(name, *step.sparsity_in(i).shape)
+                          for i, name in enumerate(["z", "p", "r", "d"]))
+        Zb, Ub = inner(zb, pb, rb, db)
+        block = ca.Function("block", [zb, pb, rb, db], [Zb[:, -1], Zb, Ub])
+        _, Z, U = block.mapaccum("blocks", blocks)(z, p, r, d)
+        zs.append(Z)
+        us.append(U)
+        z = Z[:, -1]
+    if tail:
+        Z, U = step.mapaccum("tail", tail)(z, p, r, d)
+        zs.append(Z)
+        us.append(U)
+    return ca.horzcat(*zs), ca.horzcat(*us)
+
+
+def build_init(model, controller) -> ca.Function:
+    """``init(x0, r) -> xi0``: the controller's initial states for ``x0`` and ``ref(0)``."""
+    n = model.n
+    x0, r = ca.SX.sym("x0", 2 * n), ca.SX.sym("r", 4 * n)
+    xi0 = controller.initial_state(x0, reference_sample(r, 0.0, n))
+    return ca.Function("init", [x0, r], [ca.DM(xi0) if isinstance(xi0, ca.DM) else xi0],
+                       ["x0", "r"], ["xi0"])
+
+
+def build_run(model, controller, settings: SimulationSettings, step: ca.Function | None = None,
+              init: ca.Function | None = None, name: str = "run") -> ca.Function:
+    """``run(x0, p, r, d) -> (z0, z, u)`` over ``settings.steps`` steps.
+
+    ``z = [k, x, xi]`` per sample: ``z0`` (nz, 1) at ``t = 0`` and ``z`` (nz, N)
+    at ``t_1..t_N``; ``u`` (n, N). Returning ``z`` as the integrator carries it
+    lets the caller map the outputs straight into one (N+1, nz) array. ``step``
+    may be passed when already built (from :func:`build_step` with the same
+    model, controller and ``settings.dt``).
+    """
+    n = model.n
+    if step is None:
+        step = build_step(model, controller, settings.dt)
+    x0 = ca.MX.sym("x0", 2 * n)
+    p = ca.MX.sym("p", model.p.size)
+    r, d = ca.MX.sym("r", 4 * n), ca.MX.sym("d", 4 * n)
+    init = ca.Function("init", [x0, r], [controller.initial_state(x0, reference_sample(r, 0.0, n))])
+    z0 = ca.vertcat(0, x0, init(x0, r))
+    Z, U = _horizon(step, settings.steps, z0, p, r, d)
+    return ca.Function(name, [x0, p, r, d], [z0, Z, U], ["x0", "p", "r", "d"], ["z0", "z", "u"])

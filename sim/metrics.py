@@ -1,0 +1,98 @@
+"""Performance measures of Section 4: step characteristics, MSE (eq. 33), ECI (eq. 34).
+
+Step characteristics of a link whose reference steps from its initial angle
+``y0`` to ``target`` at ``t = 0`` (definitions of ``control.step_info`` with
+``final_output = target``, applied to ``y - y0``; :func:`step_characteristics`
+equals ``control.step_info`` wherever both are defined, which the tests check):
+
+- rise time: first time ``y`` reaches 90 % of the step minus first time it
+  reaches 10 % (s); NaN if 90 % is never reached;
+- settling time: first sample after which ``|y - target| < 2 % |step|`` for
+  good (s); NaN if still outside at the end;
+- overshoot: ``max(0, max(y) - target) / |step|`` in %;
+- undershoot: ``max(0, -min(y - y0)) / |step|`` in % (motion against the step);
+- steady-state error: ``|mean(target - y)|`` over the last ``tail`` s (rad),
+  a mean because sliding-mode chattering makes a single final sample noisy.
+
+MSE (eq. 33) is ``sum_j e_j^2 / N`` over all samples ``t_0..t_N`` of the error
+``e = q_r - q``. ECI (eq. 34) is read as ``int_0^T u^2 dt``, exact for the
+held torque: ``sum_k u_k^2 dt`` (N^2 m^2 s).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S"]
+
+STEP_TAIL_S = 0.5  # s over which the steady-state error is averaged
+
+
+@dataclass(frozen=True)
+class StepCharacteristics:
+    """Step-response measures (s, s, %, %, rad); NaN where undefined."""
+
+    rise_time: float
+    settling_time: float
+    overshoot: float
+    undershoot: float
+    steady_state_error: float
+
+    def as_dict(self) -> dict:
+        """Plain floats, NaN as None (for JSON)."""
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                for k, v in asdict(self).items()}
+
+
+def _first_time(t: np.ndarray, mask: np.ndarray) -> float:
+    hits = np.flatnonzero(mask)
+    return float(t[hits[0]]) if hits.size else math.nan
+
+
+def step_characteristics(t, y, target: float, y0: float = 0.0, *, threshold: float = 0.02,
+                         rise_limits: tuple[float, float] = (0.1, 0.9),
+                         tail: float = STEP_TAIL_S) -> StepCharacteristics:
+    """Measures of the step response ``y(t)`` from ``y0`` to ``target`` (see module docstring).
+
+    Parameters
+    ----------
+    t : array_like (N+1,)
+        Sample times (s), increasing.
+    y : array_like (N+1,)
+        Response (rad).
+    target, y0 : float
+        Reference after and initial value before the step (rad); ``target != y0``.
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    height = target - y0
+    if height == 0:
+        raise ValueError("step height target - y0 must be non-zero")
+    rel = (y - y0) / height  # 0 at the start, 1 at the target
+    t_lo = _first_time(t, rel >= rise_limits[0])
+    t_hi = _first_time(t, rel >= rise_limits[1])
+    rise = t_hi - t_lo if not math.isnan(t_hi) else math.nan
+    outside = np.flatnonzero(np.abs(rel - 1.0) >= threshold)
+    if outside.size == 0:
+        settling = float(t[0])
+    elif outside[-1] + 1 < t.size:
+        settling = float(t[outside[-1] + 1])
+    else:
+        settling = math.nan
+    overshoot = max(0.0, float(rel.max()) - 1.0) * 100.0
+    undershoot = max(0.0, -float(rel.min())) * 100.0
+    in_tail = t >= t[-1] - tail
+    sse = abs(float(np.mean(target - y[in_tail])))
+    return StepCharacteristics(rise, settling, overshoot, undershoot, sse)
+
+
+def mse(e) -> np.ndarray:
+    """Eq. (33) per column of ``e`` (N+1, n): ``sum_j e_j^2 / N_samples`` (rad^2)."""
+    e = np.asarray(e, dtype=float)
+    return np.mean(e**2, axis=0)
+
+
+def eci(u, dt: float) -> np.ndarray:
+    """Eq. (34) as ``int u^2 dt = sum_k u_k^2 dt`` per column of held ``u`` (N, n)."""
+    return np.sum(np.asarray(u, dtype=float) ** 2, axis=0) * dt

@@ -1,0 +1,108 @@
+"""The paper's three cases: joint references and initial states (Section 4).
+
+A link reference is ``q_r(t) = offset + amplitude sin(omega t + phase)`` (rad),
+so that a step of height ``h`` applied at ``t = 0`` is ``offset = h``,
+``amplitude = 0``; its derivatives are analytic. For the arm of ``n`` links:
+
+- Case I: every link steps to 0.7854 rad.
+- Case II: link 1 steps, links 2..n follow 0.7854 sin(t).
+- Case III: link n steps, links 1..n-1 follow 0.7854 sin(t).
+
+Links with the dynamic (sine) input start at ``sine_start`` rad (pi/2, the
+paper's "starting position for the dynamic input"), the others at 0; all at rest.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["LinkReference", "Scenario", "paper_cases", "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE"]
+
+STEP_HEIGHT = 0.7854  # rad, paper Section 4
+SINE_AMPLITUDE = 0.7854  # rad
+CASE_NAMES = ("I", "II", "III")
+
+
+@dataclass(frozen=True)
+class LinkReference:
+    """``q_r(t) = offset + amplitude sin(omega t + phase)`` in rad, t in s."""
+
+    offset: float = 0.0
+    amplitude: float = 0.0
+    omega: float = 1.0
+    phase: float = 0.0
+
+    def __post_init__(self):
+        for name in ("offset", "amplitude", "omega", "phase"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"reference {name} = {value!r} must be finite")
+
+    @property
+    def is_step(self) -> bool:
+        """A constant reference, i.e. a step applied at t = 0."""
+        return self.amplitude == 0.0
+
+    def vector(self) -> list[float]:
+        """``[offset, amplitude, omega, phase]``: the engine's per-link reference input."""
+        return [self.offset, self.amplitude, self.omega, self.phase]
+
+    def evaluate(self, t: np.ndarray) -> np.ndarray:
+        """``q_r`` at the times ``t`` (rad)."""
+        return self.offset + self.amplitude * np.sin(self.omega * np.asarray(t) + self.phase)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One case: a reference per link and the initial state ``x0 = [q0, dq0]``."""
+
+    name: str
+    description: str
+    references: tuple[LinkReference, ...]
+    q0: tuple[float, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.references)
+
+    @property
+    def x0(self) -> np.ndarray:
+        """Initial state ``[q0, 0]`` (rad, rad/s), shape (2n,)."""
+        return np.concatenate([np.asarray(self.q0, dtype=float), np.zeros(self.n)])
+
+    @property
+    def step_links(self) -> list[int]:
+        """0-based indices of the links whose reference is a step."""
+        return [i for i, r in enumerate(self.references) if r.is_step]
+
+    def reference_vector(self) -> np.ndarray:
+        """Engine reference input, shape (4n,): per link ``[offset, amplitude, omega, phase]``."""
+        return np.array([v for r in self.references for v in r.vector()])
+
+
+def paper_cases(n: int = 2, sine_start: float = math.pi / 2, sine_phase: float = 0.0,
+                sine_offset: float = 0.0) -> dict[str, Scenario]:
+    """Cases I-III for an ``n``-link arm (see module docstring).
+
+    Parameters
+    ----------
+    sine_start : float
+        Initial angle (rad) of the links that follow the sine.
+    sine_phase, sine_offset : float
+        Phase (rad) and offset (rad) of the sine reference; 0 as printed.
+    """
+    step = LinkReference(offset=STEP_HEIGHT)
+    sine = LinkReference(offset=sine_offset, amplitude=SINE_AMPLITUDE, phase=sine_phase)
+    layouts = {
+        "I": ([True] * n, "all links step to 0.7854 rad"),
+        "II": ([True] + [False] * (n - 1), "link 1 steps, the others follow 0.7854 sin(t)"),
+        "III": ([False] * (n - 1) + [True], f"link {n} steps, the others follow 0.7854 sin(t)"),
+    }
+    cases = {}
+    for name, (steps, text) in layouts.items():
+        refs = tuple(step if is_step else sine for is_step in steps)
+        q0 = tuple(0.0 if is_step else sine_start for is_step in steps)
+        cases[name] = Scenario(name=name, description=text, references=refs, q0=q0)
+    return cases

@@ -1,0 +1,172 @@
+"""Run the compiled closed loop: one run, or a batch of runs in one call.
+
+A :class:`Simulator` holds one designed controller on one model for one step
+and horizon. Its horizon function comes from :mod:`sim.compiled` (C, cached on
+disk) or, without a compiler, from the CasADi virtual machine.
+"""
+from __future__ import annotations
+
+import hashlib
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from sim.compiled import load_or_build
+from sim.engine import BLOCK_STEPS, SimulationSettings, build_init, build_run, build_step
+
+__all__ = ["Trajectory", "Simulator", "SimulationDiverged", "first_divergence", "BACKENDS"]
+
+BACKENDS = ("auto", "vm")
+_ENGINE_SOURCES = [Path(__file__).with_name(name) for name in ("engine.py", "integrators.py")]
+
+
+class SimulationDiverged(RuntimeError):
+    """A run left the divergence bound; the message names controller, case and time."""
+
+    def __init__(self, controller: str, case: str, time: float, bound: float):
+        self.controller, self.case, self.time, self.bound = controller, case, time, bound
+        super().__init__(f"{controller} diverged in case {case} at t = {time:.4f} s "
+                         f"(|q| or |dq| above {bound:g}, or not finite)")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One simulated run.
+
+    Attributes
+    ----------
+    t : ndarray (N+1,)
+        Sample times ``k dt`` (s).
+    x : ndarray (N+1, 2n)
+        States ``[q, dq]`` (rad, rad/s) at the sample times.
+    u : ndarray (N, n)
+        Torques (N m); ``u[k]`` is held on ``[t[k], t[k+1])``.
+    xi : ndarray (N+1, n_xi)
+        The controller's integrator states.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    xi: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.u.shape[1]
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.x[:, : self.n]
+
+    @property
+    def dq(self) -> np.ndarray:
+        return self.x[:, self.n:]
+
+
+def first_divergence(traj: Trajectory, bound: float) -> float | None:
+    """Time of the first sample with a non-finite state or ``|x_i| > bound``, else None."""
+    bad = ~np.isfinite(traj.x).all(axis=1) | (np.abs(np.nan_to_num(traj.x, nan=np.inf)) > bound).any(axis=1)
+    hits = np.flatnonzero(bad)
+    return float(traj.t[hits[0]]) if hits.size else None
+
+
+def _engine_hash() -> str:
+    digest = hashlib.sha256()
+    for path in _ENGINE_SOURCES:
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+class Simulator:
+    """The closed loop of ``controller`` on ``model`` for ``settings``, ready to run.
+
+    Parameters
+    ----------
+    model : sim.model.Model
+        Plant; its parameters ``model.p`` are the default plant parameters.
+    controller : sim.controllers.base.Controller
+        Designed control law.
+    settings : SimulationSettings
+    backend : {"auto", "vm"}
+        ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM.
+    cache : path, optional
+        Cache folder (default :func:`sim.compiled.cache_dir`).
+    """
+
+    def __init__(self, model, controller, settings: SimulationSettings, *,
+                 backend: str = "auto", cache: Path | None = None):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend {backend!r}; choose from {list(BACKENDS)}")
+        self.model, self.controller, self.settings = model, controller, settings
+        step = build_step(model, controller, settings.dt)
+        init = build_init(model, controller)
+        name = f"run_{controller.name}"
+
+        def build():
+            return build_run(model, controller, settings, step=step, init=init, name=name)
+
+        if backend == "vm":
+            self.function, self.backend = build(), "vm"
+        else:
+            # step and init hold the model, the law, its gains and dt; the horizon's
+            # shape is fixed by the step count and the engine's source
+            key = [step.serialize(), init.serialize(), settings.steps, BLOCK_STEPS,
+                   _engine_hash()]
+            self.function, self.backend = load_or_build(name, key, build, cache)
+        self.t = np.arange(settings.steps + 1) * settings.dt
+
+    def _inputs(self, x0, r, p, d):
+        n = self.model.n
+        p = self.model.p if p is None else np.asarray(p, dtype=float)
+        d = np.zeros(4 * n) if d is None else np.asarray(d, dtype=float)
+        return np.asarray(x0, dtype=float), p, np.asarray(r, dtype=float), d
+
+    def _evaluate(self, inputs) -> Trajectory:
+        """Evaluate through a CasADi FunctionBuffer into preallocated arrays (no copies).
+
+        CasADi is column-major: its (nz, N) output is a C-ordered (N, nz) array,
+        written here into rows 1..N of ``z`` while ``z0`` fills row 0.
+        """
+        N, n = self.settings.steps, self.model.n
+        z = np.empty((N + 1, 1 + 2 * n + self.controller.n_states))
+        u = np.empty((N, n))
+        buffer, evaluate = self.function.buffer()
+        args = [np.ascontiguousarray(a, dtype=float) for a in inputs]
+        for i, a in enumerate(args):
+            buffer.set_arg(i, memoryview(a))
+        for j, out in enumerate((z[0], z[1:], u)):
+            buffer.set_res(j, memoryview(out))
+        evaluate()
+        return Trajectory(t=self.t, x=z[:, 1:1 + 2 * n], u=u, xi=z[:, 1 + 2 * n:])
+
+    def simulate(self, x0, r, p=None, d=None) -> Trajectory:
+        """One run from ``x0`` (2n,) with references ``r`` (4n,), plant parameters
+        ``p`` (default: the model's) and disturbance ``d`` (4n,, default none)."""
+        return self._evaluate(self._inputs(x0, r, p, d))
+
+    def simulate_batch(self, x0, r, p=None, d=None, *, reduce=None, threads: int = 2) -> list:
+        """K runs, spread over ``threads`` threads; returns one result per run, in order.
+
+        Each argument is either one vector (shared by all runs) or an array with
+        one row per run; K is the largest number of rows. ``reduce(k, trajectory)``,
+        if given, turns each trajectory into its result inside the worker, so a
+        sweep keeps summaries, not K trajectories. The compiled code releases the
+        GIL, so threads run on separate cores.
+        """
+        args = [np.atleast_2d(np.asarray(a, dtype=float)) for a in self._inputs(x0, r, p, d)]
+        K = max(a.shape[0] for a in args)
+        for a in args:
+            if a.shape[0] not in (1, K):
+                raise ValueError(f"batch inputs must have 1 or {K} rows, got {a.shape[0]}")
+
+        def one(k: int):
+            traj = self._evaluate([a[0] if a.shape[0] == 1 else a[k] for a in args])
+            return traj if reduce is None else reduce(k, traj)
+
+        if threads <= 1 or K == 1:
+            return [one(k) for k in range(K)]
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            return list(pool.map(one, range(K)))
