@@ -82,16 +82,17 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
     results = []
     for name in controllers:
         sim = Simulator(model, design_controller(name, model, variant), settings, backend=backend)
+        engine = "vm" if sim.backend == "vm" else "compiled"  # a cache hit is still compiled
         trajectories = sim.simulate_batch([s.x0 for s in chosen],
                                           [s.reference_vector() for s in chosen])
         for scenario, traj in zip(chosen, trajectories):
             when = first_divergence(traj, settings.divergence_bound)
             if when is not None:
                 error = str(SimulationDiverged(name, scenario.name, when, settings.divergence_bound))
-                results.append(RunResult(scenario.name, name, variant.name, sim.backend,
+                results.append(RunResult(scenario.name, name, variant.name, engine,
                                          None, None, None, None, None, error))
                 continue
             q_ref, m, e, step = _measure(scenario, traj, settings.dt)
-            results.append(RunResult(scenario.name, name, variant.name, sim.backend,
+            results.append(RunResult(scenario.name, name, variant.name, engine,
                                      traj, q_ref, m, e, step))
     return results

@@ -1,0 +1,190 @@
+"""The compiled closed loop against a plain NumPy RK4 loop, the VM, and its cache."""
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from sim.controllers.base import ReferenceSample
+from sim.controllers.ismc import ISMCSettings, design_ismc
+from sim.controllers.lqrt import LQRTSettings, design_lqrt
+from sim.controllers.oismc import OISMCSettings, design_oismc
+from sim.engine import SimulationSettings
+from sim.linearisation import operating_point_model
+from sim.scenarios import paper_cases
+from sim.simulator import SimulationDiverged, Simulator, Trajectory, first_divergence
+
+
+def _numpy_reference(model, controller, case, dt, steps, d=None):
+    """Plain NumPy RK4 with zero-order hold; the law evaluated by CasADi at each point."""
+    n = model.n
+    xs, xis, ts = ca.SX.sym("x", 2 * n), ca.SX.sym("xi", controller.n_states), ca.SX.sym("t")
+    refs = case.references
+    def sample(t):
+        return ReferenceSample(
+            q=ca.vertcat(*[r.offset + r.amplitude * ca.sin(r.omega * t + r.phase) for r in refs]),
+            dq=ca.vertcat(*[r.amplitude * r.omega * ca.cos(r.omega * t + r.phase) for r in refs]),
+            ddq=ca.vertcat(*[-r.amplitude * r.omega**2 * ca.sin(r.omega * t + r.phase) for r in refs]))
+    us = ca.SX.sym("u", n)
+    law = ca.Function("law", [xs, xis, ts], [controller.output(xs, xis, sample(ts))])
+    rate = ca.Function("rate", [xs, xis, ts, us], [controller.integrand(xs, xis, sample(ts), us)])
+    init = ca.Function("init", [xs], [controller.initial_state(xs, sample(0.0))])
+    x = case.x0.copy()
+    xi = np.asarray(init(x)).ravel()
+    out = [x.copy()]
+    for k in range(steps):
+        t = k * dt
+        u = np.asarray(law(x, xi, t)).ravel()
+
+        def rhs(tau, w):
+            xx, ww = w[: 2 * n], w[2 * n:]
+            return np.concatenate([model.f(xx, u), np.asarray(rate(xx, ww, t + tau, u)).ravel()])
+
+        w = np.concatenate([x, xi])
+        k1 = rhs(0, w)
+        k2 = rhs(dt / 2, w + dt / 2 * k1)
+        k3 = rhs(dt / 2, w + dt / 2 * k2)
+        k4 = rhs(dt, w + dt * k3)
+        w = w + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x, xi = w[: 2 * n], w[2 * n:]
+        out.append(x.copy())
+    return np.array(out)
+
+
+CONTROLLERS = {
+    "lqrt": lambda m: design_lqrt(LQRTSettings(), m, operating_point_model(m)),
+    "ismc-boundary-layer": lambda m: design_ismc(ISMCSettings(boundary_layer=0.5), m, operating_point_model(m)),
+    "oismc-compensated": lambda m: design_oismc(OISMCSettings(compensation="gravity-coriolis", boundary_layer=0.5),
+                                                m, operating_point_model(m)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@pytest.mark.parametrize("case", ["I", "II"])
+def test_engine_equals_numpy_rk4_loop(arm2, name, case, tmp_path):
+    """Smooth laws (no sign flips to amplify roundoff): agreement to 1e-9 rad over 0.3 s."""
+    ctl = CONTROLLERS[name](arm2)
+    settings = SimulationSettings(dt=1e-3, duration=0.3)
+    scenario = paper_cases()[case]
+    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(scenario.x0, scenario.reference_vector())
+    ref = _numpy_reference(arm2, ctl, scenario, settings.dt, settings.steps)
+    np.testing.assert_allclose(traj.x[:, :2], ref[:, :2], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.x, ref, rtol=0, atol=1e-8)
+
+
+def test_sign_law_equals_numpy_loop_before_sliding(arm2, tmp_path):
+    """ISMC with sign(s): identical while s keeps its sign (first 0.05 s of Case I)."""
+    ctl = design_ismc(ISMCSettings(), arm2, operating_point_model(arm2))
+    settings = SimulationSettings(dt=1e-4, duration=0.05)
+    case = paper_cases()["I"]
+    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
+    ref = _numpy_reference(arm2, ctl, case, settings.dt, settings.steps)
+    np.testing.assert_allclose(traj.x[:, :2], ref[:, :2], rtol=0, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def ismc(arm2):
+    return design_ismc(ISMCSettings(), arm2, operating_point_model(arm2))
+
+
+def test_compiled_equals_virtual_machine(arm2, ismc, tmp_path):
+    settings = SimulationSettings(duration=1.0)
+    case = paper_cases()["III"]
+    compiled = Simulator(arm2, ismc, settings, cache=tmp_path)
+    assert compiled.backend == "compiled"
+    vm = Simulator(arm2, ismc, settings, backend="vm")
+    a = compiled.simulate(case.x0, case.reference_vector())
+    b = vm.simulate(case.x0, case.reference_vector())
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-12)
+
+
+def test_cache_hit_and_invalidation(arm2, ismc, tmp_path):
+    settings = SimulationSettings(duration=0.2)
+    assert Simulator(arm2, ismc, settings, cache=tmp_path).backend == "compiled"
+    assert Simulator(arm2, ismc, settings, cache=tmp_path).backend == "cached"
+    other_gain = design_ismc(ISMCSettings(delta=6.0), arm2, operating_point_model(arm2))
+    assert Simulator(arm2, other_gain, settings, cache=tmp_path).backend == "compiled"
+    assert Simulator(arm2, ismc, SimulationSettings(dt=2e-4, duration=0.2), cache=tmp_path).backend == "compiled"
+    # another generated model: the plant function f changes (here: its gravity halved)
+    x, u, p = ca.SX.sym("x", 4), ca.SX.sym("u", 2), ca.SX.sym("p", 6)
+    f = arm2.functions["f"]
+    f_other = ca.Function("f", [x, u, p], [f(x, u, ca.vertcat(p[:5], p[5] / 2))], ["x", "u", "p"], ["xdot"])
+    other_model = dataclasses.replace(arm2, functions={**arm2.functions, "f": f_other})
+    assert Simulator(other_model, ismc, settings, cache=tmp_path).backend == "compiled"
+    assert len(list(tmp_path.glob("*.so"))) == 4
+
+
+def test_corrupt_cache_entry_is_rebuilt(arm2, ismc, tmp_path):
+    settings = SimulationSettings(duration=0.2)
+    case = paper_cases()["I"]
+    good = Simulator(arm2, ismc, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
+    (lib,) = tmp_path.glob("*.so")
+    lib.write_bytes(b"not a shared library")
+    sim = Simulator(arm2, ismc, settings, cache=tmp_path)
+    assert sim.backend == "compiled"
+    np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)
+    (meta,) = tmp_path.glob("*.json")
+    meta.write_text("{ truncated")
+    assert Simulator(arm2, ismc, settings, cache=tmp_path).backend == "compiled"
+
+
+def test_fallback_without_compiler(arm2, ismc, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("CC", "")
+    sim = Simulator(arm2, ismc, SimulationSettings(duration=0.2), cache=tmp_path)
+    assert sim.backend == "vm"
+    err = capsys.readouterr().err
+    assert "no C compiler" in err and len(err.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
+    case = paper_cases()["I"]
+    assert np.isfinite(sim.simulate(case.x0, case.reference_vector()).x).all()
+
+
+def test_batch_equals_single_runs_with_parameters_and_disturbance(arm2, ismc, tmp_path):
+    settings = SimulationSettings(duration=0.5)
+    sim = Simulator(arm2, ismc, settings, cache=tmp_path)
+    cases = list(paper_cases().values())
+    rng = np.random.default_rng(3)
+    P = np.tile(arm2.p, (3, 1)) * np.r_[rng.uniform(0.8, 1.2, (3, 4)).T, np.ones((2, 3))].T
+    D = np.zeros((3, 8))
+    D[1, [0, 1]] = [2.0, 0.1]  # joint 1: 2 N m step at t = 0.1 s
+    batch = sim.simulate_batch([c.x0 for c in cases], [c.reference_vector() for c in cases], P, D)
+    for k, c in enumerate(cases):
+        one = sim.simulate(c.x0, c.reference_vector(), P[k], D[k])
+        np.testing.assert_array_equal(batch[k].x, one.x)
+    sums = sim.simulate_batch(cases[0].x0, cases[0].reference_vector(), P, reduce=lambda k, tr: tr.u.sum())
+    assert len(sums) == 3 and len(set(sums)) == 3
+
+
+def test_step_disturbance_enters_the_plant(arm2, tmp_path):
+    """LQRT at rest at the origin: a 1 N m step on joint 2 at 0.1 s changes nothing before it."""
+    ctl = design_lqrt(LQRTSettings(), arm2, operating_point_model(arm2))
+    sim = Simulator(arm2, ctl, SimulationSettings(dt=1e-3, duration=0.3), cache=tmp_path)
+    x0, r = np.zeros(4), np.zeros(8)
+    a = sim.simulate(x0, r)
+    b = sim.simulate(x0, r, d=[0, 0, 0, 0, 1.0, 0.1, 0, 0])
+    before = a.t < 0.1 - 1e-3 / 2  # the last RK4 stage of the step ending at 0.1 s sees it
+    np.testing.assert_array_equal(a.x[before], b.x[before])
+    assert np.abs(a.x[~before] - b.x[~before]).max() > 1e-6
+
+
+def test_first_divergence():
+    t = np.arange(5) * 0.1
+    x = np.zeros((5, 4))
+    traj = Trajectory(t=t, x=x, u=np.zeros((4, 2)), xi=np.zeros((5, 0)))
+    assert first_divergence(traj, 10.0) is None
+    x[3, 1] = np.nan
+    assert first_divergence(traj, 10.0) == pytest.approx(0.3)
+    x[2, 0] = 11.0
+    assert first_divergence(traj, 10.0) == pytest.approx(0.2)
+    msg = str(SimulationDiverged("oismc", "II", 0.2, 10.0))
+    assert "oismc" in msg and "case II" in msg and "t = 0.2000 s" in msg
+
+
+@pytest.mark.parametrize("kwargs, match", [({"dt": 0.0}, "dt = 0.0"), ({"duration": -1.0}, "duration = -1.0"),
+                                          ({"dt": 2.0, "duration": 1.0}, "must not exceed"),
+                                          ({"dt": 3e-4, "duration": 1e-3}, "whole multiple"),
+                                          ({"dt": float("nan")}, "dt = nan")])
+def test_settings_validation(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SimulationSettings(**kwargs)
