@@ -154,7 +154,7 @@ def write_model(n: int, out_dir: Path) -> dict:
         "description": f"planar {n}-link arm of uniform rods, relative angles, "
                        "link 1 from the horizontal, gravity along -y",
         "source_sha256": source_sha256(),
-        "tools": {"python": platform.python_version(), "sympy": sp.__version__,
+        "tools": {"python": ".".join(platform.python_version_tuple()[:2]), "sympy": sp.__version__,
                   "casadi": ca.__version__},
         "state": [f"q{i}" for i in range(1, n + 1)] + [f"dq{i}" for i in range(1, n + 1)],
         "state_units": ["rad"] * n + ["rad/s"] * n,

@@ -21,10 +21,11 @@ from sim.engine import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
 from sim.paper import distance_to_paper, paper_tables
 from sim.report import (format_appendix_iii, format_appendix_iv, format_claims, format_closest,
-                        format_errors, format_table2)
+                        format_errors, format_gravity_floor, format_table2)
 from sim.results import run_record, write_json, write_trajectory
 from sim.scenarios import CASE_NAMES
-from sim.study import run_study
+from sim.scenarios import paper_cases
+from sim.study import gravity_reference_eci, run_study
 from sim.variants import VARIANTS, resolve_variant
 
 __all__ = ["main"]
@@ -125,6 +126,9 @@ def main(argv=None) -> int:
         "paper": paper_tables(),
         "claims": claims,
         "closest_reading": closest,
+        "gravity_reference_eci": {
+            v.name: {c: gravity_reference_eci(model, paper_cases(model.n, sine_start=v.sine_start)[c],
+                                              settings) for c in cases} for v in variants[:1]},
     }
     write_json(args.out / "results.json", data)
 
@@ -133,7 +137,7 @@ def main(argv=None) -> int:
                 f"{settings.duration:g} s, {sorted({r.backend for r in results})}, "
                 f"simulated in {elapsed:.2f} s",
                 format_table2(data, primary), format_appendix_iii(data, primary),
-                format_appendix_iv(data, primary)]
+                format_appendix_iv(data, primary), format_gravity_floor(data, primary)]
     for v in variants:
         sections.append(format_claims([c for c in claims if c["variant"] == v.name]))
     if len(variants) > 1:

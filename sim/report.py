@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 __all__ = ["format_table2", "format_appendix_iii", "format_appendix_iv", "format_claims",
-           "format_closest", "format_errors"]
+           "format_closest", "format_errors", "format_gravity_floor"]
 
 TITLES = {"ismc": "ISMC", "oismc": "OISMC", "lqrt": "LQRT"}
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
@@ -113,13 +113,37 @@ def format_claims(claims: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def format_gravity_floor(results: dict, variant: str) -> str:
+    """The energy gravity alone demands along each reference, beside the paper's ECI."""
+    floor = results.get("gravity_reference_eci", {}).get(variant)
+    if not floor:
+        return ""
+    rows = []
+    for case, values in floor.items():
+        paper = results["paper"]["eci"][case]
+        cells = [f"{_num(v)}" for v in values]
+        low = [TITLES[c] for c in ("ismc", "oismc", "lqrt")
+               if any(p < v for p, v in zip(paper[c], values))]
+        rows.append([case, *cells, ", ".join(low) or "none"])
+    header = ["Case", *[f"Link {i + 1}" for i in range(len(next(iter(floor.values()))))],
+              "paper ECI below it on some link"]
+    return ("int G(q_r(t))^2 dt: energy of the torque that holds the reference against gravity "
+            "(N^2 m^2 s)\n" + _grid(header, rows))
+
+
 def format_closest(closest: dict) -> str:
-    """Median |log10(ours/paper)| per reading and controller; the closest reading marked."""
+    """Median |log10(ours/paper)| per reading and controller; the closest reading marked.
+
+    A reading whose numbers for a controller equal those of ``paper`` (it does not
+    touch that controller) is left out of that controller's rows.
+    """
     rows = []
     for ctl, per_variant in closest.items():
-        best = min((v for v in per_variant.values() if v["median_log10"]["all"] is not None),
+        base = per_variant.get("paper")
+        shown = {k: v for k, v in per_variant.items() if k == "paper" or v != base}
+        best = min((v for v in shown.values() if v["median_log10"]["all"] is not None),
                    key=lambda v: v["median_log10"]["all"], default=None)
-        for variant, d in per_variant.items():
+        for variant, d in shown.items():
             med = d["median_log10"]
             mark = "<- closest" if d is best else ""
             rows.append([TITLES.get(ctl, ctl), variant, str(d["compared"]),
@@ -127,7 +151,8 @@ def format_closest(closest: dict) -> str:
                          "-" if d["factor"] is None else f"x{d['factor']:.3g}", mark])
     header = ["Controller", "Variant", "values", "step", "MSE", "ECI", "all", "typical factor", ""]
     return ("Distance to the paper's tables: median |log10(ours/paper)| (0 = equal, 1 = a "
-            "factor of 10)\n" + _grid(header, rows))
+            "factor of 10); readings without effect on a controller are omitted\n"
+            + _grid(header, rows))
 
 
 def format_errors(results: dict) -> str:

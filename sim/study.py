@@ -18,7 +18,7 @@ from sim.scenarios import Scenario, paper_cases
 from sim.simulator import SimulationDiverged, Simulator, Trajectory, first_divergence
 from sim.variants import Variant
 
-__all__ = ["RunResult", "run_study", "design_controller"]
+__all__ = ["RunResult", "run_study", "design_controller", "gravity_reference_eci"]
 
 
 @dataclass(frozen=True)
@@ -96,3 +96,17 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
             results.append(RunResult(scenario.name, name, variant.name, engine,
                                      traj, q_ref, m, e, step))
     return results
+
+
+def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSettings) -> list[float]:
+    """``int_0^T G(q_r(t))^2 dt`` per joint (N^2 m^2 s): the energy of the torque that
+    holds the arm on its reference against gravity alone.
+
+    Not a strict lower bound for every trajectory (dynamic torques can cancel part
+    of G while moving), but every controller that tracks the reference closely
+    must deliver about this much.
+    """
+    t = np.arange(settings.steps) * settings.dt
+    q_ref = np.column_stack([r.evaluate(t) for r in scenario.references])
+    G = np.asarray(model.functions["G"].map(t.size)(q_ref.T, model.p))
+    return eci(G.T, settings.dt).tolist()

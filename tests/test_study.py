@@ -1,0 +1,43 @@
+"""The study's runs against closed forms, and its bookkeeping."""
+import math
+
+import numpy as np
+import pytest
+
+from sim.engine import SimulationSettings
+from sim.scenarios import paper_cases
+from sim.study import gravity_reference_eci, run_study
+from sim.variants import resolve_variant
+
+
+def test_ismc_on_its_surface_follows_the_surface_ode(arm2):
+    """With s(0) = 0 and M-scaled switching on the exact model, e obeys
+    e'' + 13 e' + 13 e = 0 (eq. 12) up to the chattering band; closed form from e(0), e'(0) = 0."""
+    variant = resolve_variant("ismc-inertia+ismc-zero-start")
+    settings = SimulationSettings(duration=3.0)
+    (run,) = run_study(arm2, ["I"], ["ismc"], variant, settings)
+    l1, l2 = np.roots([1, 13, 13])
+    e0 = 0.7854
+    t = run.trajectory.t
+    e_closed = e0 * (l2 * np.exp(l1 * t) - l1 * np.exp(l2 * t)) / (l2 - l1)
+    e = run.q_ref - run.trajectory.q
+    np.testing.assert_allclose(e, np.column_stack([e_closed, e_closed]), atol=2e-4)
+    # its MSE over the horizon is fixed by alpha1, alpha2 and e(0) alone
+    np.testing.assert_allclose(run.mse, np.mean(e_closed**2), rtol=2e-3)
+
+
+def test_runs_are_reproducible(arm2):
+    settings = SimulationSettings(dt=1e-3, duration=0.5)
+    a = run_study(arm2, ["I"], ["lqrt"], resolve_variant("paper"), settings)[0]
+    b = run_study(arm2, ["I"], ["lqrt"], resolve_variant("paper"), settings)[0]
+    np.testing.assert_array_equal(a.trajectory.x, b.trajectory.x)
+    assert a.step.keys() == {"link1", "link2"}
+
+
+def test_gravity_reference_eci_closed_form(arm2):
+    """Case I holds q = (pi/4, pi/4): G1 = (m1/2 + m2) g l1 cos(pi/4), G2 = 0 (link 2 vertical)."""
+    settings = SimulationSettings(dt=1e-3, duration=2.0)
+    eci = gravity_reference_eci(arm2, paper_cases()["I"], settings)
+    g1 = 2.5 * 9.81 * 0.5 * math.cos(0.7854) + 9.81 * 0.5 * math.cos(2 * 0.7854)
+    assert eci[0] == pytest.approx(g1**2 * 2.0, rel=1e-9)
+    assert eci[1] == pytest.approx((9.81 * 0.5 * math.cos(2 * 0.7854)) ** 2 * 2.0, abs=1e-12)
