@@ -12,7 +12,11 @@ designed with), ``ref`` the per-link references of :mod:`sim.scenarios` and
 ``d(t)`` a joint torque disturbance, per joint
 ``d_i(t) = a_i [t >= t_i] + b_i sin(w_i t)`` from ``[a_i, t_i, b_i, w_i]``.
 
-The horizon function ``run(x0, p, r, d) -> (z0, z, u)`` returns the samples
+The controller's gains are either baked into the graph (the default: the
+compiled code is specific to them) or, with ``runtime_gains``, an input
+``theta`` (one compiled code for any gains, for sweeps and tuning).
+
+The horizon function ``run(x0, p, r, d, theta) -> (z0, z, u)`` returns the samples
 ``z_k = [k, x_k, xi_k]`` and the torques ``u_k`` (held on ``[t_k, t_{k+1})``).
 It is built from ``mapaccum`` in blocks, so that per-run inputs are repeated per
 block of :data:`BLOCK_STEPS` steps, not per step.
@@ -27,8 +31,8 @@ import casadi as ca
 from sim.controllers.base import ReferenceSample
 from sim.integrators import rk4_step
 
-__all__ = ["SimulationSettings", "reference_sample", "disturbance_torque", "build_step",
-           "build_init", "build_run", "BLOCK_STEPS"]
+__all__ = ["SimulationSettings", "reference_sample", "disturbance_torque", "symbolic_gains",
+           "build_step", "build_init", "build_run", "BLOCK_STEPS"]
 
 BLOCK_STEPS = 1000  # steps per inner mapaccum block
 
@@ -84,8 +88,23 @@ def disturbance_torque(d, t, n: int):
     return a * ca.if_else(t >= t_on, 1, 0) + b * ca.sin(w * t)
 
 
-def build_step(model, controller, dt: float) -> ca.Function:
-    """``step(z, p, r, d) -> (z_next, u)`` with ``z = [k, x, xi]``, ``t = k dt``."""
+def symbolic_gains(controller, runtime_gains: bool):
+    """``(controller, theta)``: with ``runtime_gains`` a copy that reads its gains from
+    the symbol ``theta`` (see :class:`sim.controllers.base.Gains`), else the controller
+    itself (gains baked in) and an empty ``theta``."""
+    if not runtime_gains:
+        return controller, ca.SX.sym("theta", 0)
+    if not hasattr(controller, "with_symbolic_gains"):
+        raise ValueError(f"controller {controller.name!r} has no gains that can be runtime inputs")
+    return controller.with_symbolic_gains()
+
+
+def build_step(model, controller, dt: float, runtime_gains: bool = False) -> ca.Function:
+    """``step(z, p, r, d, theta) -> (z_next, u)`` with ``z = [k, x, xi]``, ``t = k dt``.
+
+    ``theta`` holds the controller's gains when ``runtime_gains`` is set, else it is empty.
+    """
+    controller, theta = symbolic_gains(controller, runtime_gains)
     n, n_xi = model.n, controller.n_states
     n_p = model.p.size
     z = ca.SX.sym("z", 1 + 2 * n + n_xi)
@@ -106,57 +125,61 @@ def build_step(model, controller, dt: float) -> ca.Function:
     # one node per distinct subexpression: the controller's M, V, G at x_k and the
     # first RK4 stage share their trigonometry
     z_next, u = ca.cse([z_next, u])
-    return ca.Function("step", [z, p, r, d], [z_next, u], ["z", "p", "r", "d"], ["z_next", "u"])
+    return ca.Function("step", [z, p, r, d, theta], [z_next, u], ["z", "p", "r", "d", "theta"],
+                       ["z_next", "u"])
 
 
-def _horizon(step: ca.Function, steps: int, z0, p, r, d):
+def _horizon(step: ca.Function, steps: int, z0, p, r, d, theta):
     """Stacked ``z_1..z_steps`` and ``u_0..u_{steps-1}`` from ``z0``, in blocks."""
     blocks, tail = divmod(steps, BLOCK_STEPS)
     zs, us = [], []
     z = z0
     if blocks:
         inner = step.mapaccum("block", BLOCK_STEPS)
-        zb, pb, rb, db = (ca.MX.sym(name, *step.sparsity_in(i).shape)
-                          for i, name in enumerate(["z", "p", "r", "d"]))
-        Zb, Ub = inner(zb, pb, rb, db)
-        block = ca.Function("block", [zb, pb, rb, db], [Zb[:, -1], Zb, Ub])
-        _, Z, U = block.mapaccum("blocks", blocks)(z, p, r, d)
+        zb, pb, rb, db, tb = (ca.MX.sym(name, *step.sparsity_in(i).shape)
+                              for i, name in enumerate(["z", "p", "r", "d", "theta"]))
+        Zb, Ub = inner(zb, pb, rb, db, tb)
+        block = ca.Function("block", [zb, pb, rb, db, tb], [Zb[:, -1], Zb, Ub])
+        _, Z, U = block.mapaccum("blocks", blocks)(z, p, r, d, theta)
         zs.append(Z)
         us.append(U)
         z = Z[:, -1]
     if tail:
-        Z, U = step.mapaccum("tail", tail)(z, p, r, d)
+        Z, U = step.mapaccum("tail", tail)(z, p, r, d, theta)
         zs.append(Z)
         us.append(U)
     return ca.horzcat(*zs), ca.horzcat(*us)
 
 
-def build_init(model, controller) -> ca.Function:
-    """``init(x0, r) -> xi0``: the controller's initial states for ``x0`` and ``ref(0)``."""
+def build_init(model, controller, runtime_gains: bool = False) -> ca.Function:
+    """``init(x0, r, theta) -> xi0``: the controller's initial states for ``x0`` and ``ref(0)``."""
+    controller, theta = symbolic_gains(controller, runtime_gains)
     n = model.n
     x0, r = ca.SX.sym("x0", 2 * n), ca.SX.sym("r", 4 * n)
     xi0 = controller.initial_state(x0, reference_sample(r, 0.0, n))
-    return ca.Function("init", [x0, r], [ca.DM(xi0) if isinstance(xi0, ca.DM) else xi0],
-                       ["x0", "r"], ["xi0"])
+    return ca.Function("init", [x0, r, theta], [ca.SX(xi0)], ["x0", "r", "theta"], ["xi0"])
 
 
 def build_run(model, controller, settings: SimulationSettings, step: ca.Function | None = None,
-              init: ca.Function | None = None, name: str = "run") -> ca.Function:
-    """``run(x0, p, r, d) -> (z0, z, u)`` over ``settings.steps`` steps.
+              init: ca.Function | None = None, name: str = "run",
+              runtime_gains: bool = False) -> ca.Function:
+    """``run(x0, p, r, d, theta) -> (z0, z, u)`` over ``settings.steps`` steps.
 
     ``z = [k, x, xi]`` per sample: ``z0`` (nz, 1) at ``t = 0`` and ``z`` (nz, N)
     at ``t_1..t_N``; ``u`` (n, N). Returning ``z`` as the integrator carries it
     lets the caller map the outputs straight into one (N+1, nz) array. ``step``
-    may be passed when already built (from :func:`build_step` with the same
-    model, controller and ``settings.dt``).
+    and ``init`` may be passed when already built (by :func:`build_step` and
+    :func:`build_init` with the same model, controller, ``settings.dt`` and
+    ``runtime_gains``).
     """
     n = model.n
-    if step is None:
-        step = build_step(model, controller, settings.dt)
+    step = build_step(model, controller, settings.dt, runtime_gains) if step is None else step
+    init = build_init(model, controller, runtime_gains) if init is None else init
     x0 = ca.MX.sym("x0", 2 * n)
     p = ca.MX.sym("p", model.p.size)
     r, d = ca.MX.sym("r", 4 * n), ca.MX.sym("d", 4 * n)
-    init = ca.Function("init", [x0, r], [controller.initial_state(x0, reference_sample(r, 0.0, n))])
-    z0 = ca.vertcat(0, x0, init(x0, r))
-    Z, U = _horizon(step, settings.steps, z0, p, r, d)
-    return ca.Function(name, [x0, p, r, d], [z0, Z, U], ["x0", "p", "r", "d"], ["z0", "z", "u"])
+    theta = ca.MX.sym("theta", *step.sparsity_in(4).shape)
+    z0 = ca.vertcat(0, x0, init(x0, r, theta))
+    Z, U = _horizon(step, settings.steps, z0, p, r, d, theta)
+    return ca.Function(name, [x0, p, r, d, theta], [z0, Z, U], ["x0", "p", "r", "d", "theta"],
+                       ["z0", "z", "u"])

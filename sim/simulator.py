@@ -94,15 +94,19 @@ class Simulator:
         ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM.
     cache : path, optional
         Cache folder (default :func:`sim.compiled.cache_dir`).
+    runtime_gains : bool
+        Make the controller's gains an input (``theta`` of :meth:`simulate`), so that
+        one compiled code serves any gains; default: bake them in.
     """
 
     def __init__(self, model, controller, settings: SimulationSettings, *,
-                 backend: str = "auto", cache: Path | None = None):
+                 backend: str = "auto", cache: Path | None = None, runtime_gains: bool = False):
         if backend not in BACKENDS:
             raise ValueError(f"backend {backend!r}; choose from {list(BACKENDS)}")
         self.model, self.controller, self.settings = model, controller, settings
-        step = build_step(model, controller, settings.dt)
-        init = build_init(model, controller)
+        self.runtime_gains = runtime_gains
+        step = build_step(model, controller, settings.dt, runtime_gains)
+        init = build_init(model, controller, runtime_gains)
         name = f"run_{controller.name}"
 
         def build():
@@ -118,11 +122,18 @@ class Simulator:
             self.function, self.backend = load_or_build(name, key, build, cache)
         self.t = np.arange(settings.steps + 1) * settings.dt
 
-    def _inputs(self, x0, r, p, d):
+    def _inputs(self, x0, r, p, d, theta):
         n = self.model.n
         p = self.model.p if p is None else np.asarray(p, dtype=float)
         d = np.zeros(4 * n) if d is None else np.asarray(d, dtype=float)
-        return np.asarray(x0, dtype=float), p, np.asarray(r, dtype=float), d
+        if not self.runtime_gains:
+            if theta is not None:
+                raise ValueError("theta needs a Simulator built with runtime_gains=True")
+            theta = np.zeros(0)
+        elif theta is None:
+            theta = self.controller.gain_vector()
+        return np.asarray(x0, dtype=float), p, np.asarray(r, dtype=float), d, \
+            np.asarray(theta, dtype=float)
 
     def _evaluate(self, inputs) -> Trajectory:
         """Evaluate through a CasADi FunctionBuffer into preallocated arrays (no copies).
@@ -142,12 +153,14 @@ class Simulator:
         evaluate()
         return Trajectory(t=self.t, x=z[:, 1:1 + 2 * n], u=u, xi=z[:, 1 + 2 * n:])
 
-    def simulate(self, x0, r, p=None, d=None) -> Trajectory:
+    def simulate(self, x0, r, p=None, d=None, theta=None) -> Trajectory:
         """One run from ``x0`` (2n,) with references ``r`` (4n,), plant parameters
-        ``p`` (default: the model's) and disturbance ``d`` (4n,, default none)."""
-        return self._evaluate(self._inputs(x0, r, p, d))
+        ``p`` (default: the model's), disturbance ``d`` (4n,, default none) and, with
+        runtime gains, the gain vector ``theta`` (default: the controller's)."""
+        return self._evaluate(self._inputs(x0, r, p, d, theta))
 
-    def simulate_batch(self, x0, r, p=None, d=None, *, reduce=None, threads: int = 2) -> list:
+    def simulate_batch(self, x0, r, p=None, d=None, theta=None, *, reduce=None,
+                       threads: int = 2) -> list:
         """K runs, spread over ``threads`` threads; returns one result per run, in order.
 
         Each argument is either one vector (shared by all runs) or an array with
@@ -156,7 +169,7 @@ class Simulator:
         sweep keeps summaries, not K trajectories. The compiled code releases the
         GIL, so threads run on separate cores.
         """
-        args = [np.atleast_2d(np.asarray(a, dtype=float)) for a in self._inputs(x0, r, p, d)]
+        args = [np.atleast_2d(np.asarray(a, dtype=float)) for a in self._inputs(x0, r, p, d, theta)]
         K = max(a.shape[0] for a in args)
         for a in args:
             if a.shape[0] not in (1, K):

@@ -188,3 +188,33 @@ def test_first_divergence():
 def test_settings_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SimulationSettings(**kwargs)
+
+
+def test_runtime_gains_equal_baked_gains(arm2, tmp_path):
+    lin = operating_point_model(arm2)
+    settings = SimulationSettings(duration=0.5)
+    case = paper_cases()["II"]
+    base = design_oismc(OISMCSettings(compensation="gravity-coriolis"), arm2, lin)
+    other = design_oismc(OISMCSettings(compensation="gravity-coriolis", q_weight=4.0, delta=3.0), arm2, lin)
+    runtime = Simulator(arm2, base, settings, cache=tmp_path, runtime_gains=True)
+    assert runtime.backend == "compiled"
+    # one compiled code for any gains: a controller with other gains hits the cache
+    assert Simulator(arm2, other, settings, cache=tmp_path, runtime_gains=True).backend == "cached"
+    for ctl in (base, other):
+        baked = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
+        free = runtime.simulate(case.x0, case.reference_vector(), theta=ctl.gain_vector())
+        np.testing.assert_allclose(free.x, baked.x, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="runtime_gains=True"):
+        Simulator(arm2, base, settings, cache=tmp_path).simulate(case.x0, case.reference_vector(),
+                                                                 theta=base.gain_vector())
+
+
+def test_gain_vector_round_trip(arm2):
+    ctl = design_oismc(OISMCSettings(), arm2, operating_point_model(arm2))
+    theta = ctl.gain_vector()
+    assert theta.size == 2 * 4 + 2
+    twin = ctl.with_gain_vector(theta * 2)
+    np.testing.assert_array_equal(twin.gains["K"], 2 * ctl.gains["K"])
+    np.testing.assert_array_equal(ctl.gains["delta"], [[5.0], [5.0]])  # the original is unchanged
+    with pytest.raises(ValueError, match="must have 10 entries"):
+        ctl.with_gain_vector(theta[:3])

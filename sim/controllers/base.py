@@ -15,6 +15,7 @@ with the same RK4 step as the plant. ``x = [q; dq]`` (rad, rad/s), ``u``
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -23,7 +24,7 @@ import casadi as ca
 import control
 import numpy as np
 
-__all__ = ["ReferenceSample", "Controller", "ControllerSpec", "LinearModel",
+__all__ = ["ReferenceSample", "Controller", "ControllerSpec", "LinearModel", "Gains",
            "augment_with_integrator", "lqr_gain", "switching", "check_positive",
            "check_nonnegative", "check_choice"]
 
@@ -71,6 +72,58 @@ class Controller(Protocol):
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         """``d xi / dt`` (shape (n_states, 1)); ``u`` is the torque held over the step."""
+
+
+class Gains:
+    """Mixin for controllers whose numeric gains may become runtime inputs.
+
+    A controller stores its gains in ``self.gains`` (name -> 2-D array) and reads
+    them in its law through :meth:`gain`. Normally that returns the numbers, which
+    the engine then bakes into the compiled code. :meth:`with_symbolic_gains`
+    returns a copy whose :meth:`gain` returns slices of one symbol ``theta``
+    instead, so that sweeps and tuning change gains without recompiling. The
+    order of ``theta`` is that of :meth:`gain_vector`: gains in dictionary order,
+    each flattened column-major.
+    """
+
+    gains: dict
+    _symbolic_gains: dict | None = None
+
+    def gain(self, name: str):
+        """Gain ``name`` as a CasADi matrix (numeric, or symbolic in a symbolic copy)."""
+        if self._symbolic_gains is not None:
+            return self._symbolic_gains[name]
+        return ca.DM(self.gains[name])
+
+    def gain_vector(self) -> np.ndarray:
+        """All gains flattened (column-major), in dictionary order."""
+        parts = [np.asarray(v, dtype=float).ravel(order="F") for v in self.gains.values()]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def with_symbolic_gains(self):
+        """``(copy, theta)``: a copy reading its gains from the SX symbol ``theta``."""
+        theta = ca.SX.sym("theta", self.gain_vector().size)
+        symbolic, offset = {}, 0
+        for name, value in self.gains.items():
+            rows, cols = np.shape(value)
+            symbolic[name] = ca.reshape(theta[offset: offset + rows * cols], rows, cols)
+            offset += rows * cols
+        twin = copy.copy(self)
+        twin._symbolic_gains = symbolic
+        return twin, theta
+
+    def with_gain_vector(self, theta) -> "Gains":
+        """A numeric copy with its gains replaced by those in ``theta`` (same order)."""
+        theta = np.asarray(theta, dtype=float).ravel()
+        if theta.size != self.gain_vector().size:
+            raise ValueError(f"gain vector must have {self.gain_vector().size} entries, got {theta.size}")
+        twin, gains, offset = copy.copy(self), {}, 0
+        for name, value in self.gains.items():
+            rows, cols = np.shape(value)
+            gains[name] = theta[offset: offset + rows * cols].reshape((rows, cols), order="F")
+            offset += rows * cols
+        twin.gains = gains
+        return twin
 
 
 @dataclass(frozen=True)

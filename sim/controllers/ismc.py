@@ -19,8 +19,10 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from sim.controllers.base import (ControllerSpec, LinearModel, ReferenceSample, check_choice,
-                                  check_nonnegative, check_positive, switching)
+import numpy as np
+
+from sim.controllers.base import (ControllerSpec, Gains, LinearModel, ReferenceSample,
+                                  check_choice, check_nonnegative, check_positive, switching)
 
 __all__ = ["ISMCSettings", "ISMC", "design_ismc", "SPEC"]
 
@@ -60,14 +62,17 @@ class ISMCSettings:
         check_choice("ISMCSettings", "switching_scale", self.switching_scale, SWITCHING_SCALES)
 
 
-class ISMC:
-    """ISMC law; states ``xi = [int e dt (n), s_0 (n)]``."""
+class ISMC(Gains):
+    """ISMC law; states ``xi = [int e dt (n), s_0 (n)]``; gains ``alpha1, alpha2, delta`` (n, 1)."""
 
     name = "ismc"
 
     def __init__(self, settings: ISMCSettings, model):
         self.settings = settings
         self.n = model.n
+        column = np.ones((model.n, 1))
+        self.gains = {"alpha1": settings.alpha1 * column, "alpha2": settings.alpha2 * column,
+                      "delta": settings.delta * column}
         self.n_states = 2 * model.n
         self._p = model.p
         self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
@@ -79,12 +84,11 @@ class ISMC:
     def surface(self, x, xi, ref: ReferenceSample):
         """``s`` of eq. (10), shape (n, 1)."""
         e, de = self._errors(x, ref)
-        st = self.settings
-        return de + st.alpha1 * e + st.alpha2 * xi[: self.n] - xi[self.n:]
+        return de + self.gain("alpha1") * e + self.gain("alpha2") * xi[: self.n] - xi[self.n:]
 
     def initial_state(self, x0, ref0: ReferenceSample):
         e, de = self._errors(x0, ref0)
-        s0 = de + self.settings.alpha1 * e if self.settings.surface == "zero-start" else 0 * e
+        s0 = de + self.gain("alpha1") * e if self.settings.surface == "zero-start" else 0 * e
         return ca.vertcat(0 * e, s0)
 
     def output(self, x, xi, ref: ReferenceSample):
@@ -92,9 +96,9 @@ class ISMC:
         q, dq = x[: self.n], x[self.n:]
         e, de = self._errors(x, ref)
         M = self._M(q, self._p)
-        u_eq = ca.mtimes(M, ref.ddq + st.alpha1 * de + st.alpha2 * e) \
-            + self._V(q, dq, self._p) + self._G(q, self._p)
-        sw = st.delta * switching(self.surface(x, xi, ref), st.boundary_layer)
+        a1, a2 = self.gain("alpha1"), self.gain("alpha2")
+        u_eq = ca.mtimes(M, ref.ddq + a1 * de + a2 * e) + self._V(q, dq, self._p) + self._G(q, self._p)
+        sw = self.gain("delta") * switching(self.surface(x, xi, ref), st.boundary_layer)
         if st.switching_scale == "inertia":
             sw = ca.mtimes(M, sw)
         return u_eq + sw

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sim.controllers.base import (ControllerSpec, LinearModel, ReferenceSample,
+from sim.controllers.base import (ControllerSpec, Gains, LinearModel, ReferenceSample,
                                   augment_with_integrator, check_positive, lqr_gain)
 
 __all__ = ["LQRTSettings", "LQRT", "design_lqrt", "SPEC"]
@@ -33,13 +33,13 @@ class LQRTSettings:
         check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight)
 
 
-class LQRT:
-    """LQRT law ``u = -K_x x - K_e x_e``; state ``xi = x_e`` (rad s)."""
+class LQRT(Gains):
+    """LQRT law ``u = -K_x x - K_e x_e``; state ``xi = x_e`` (rad s); gain ``K = [K_x | K_e]`` (n, 3n)."""
 
     name = "lqrt"
 
     def __init__(self, gain: np.ndarray, n: int):
-        self.gain = gain  # (n, 3n): [K_x | K_e]
+        self.gains = {"K": np.asarray(gain, dtype=float)}
         self.n = n
         self.n_states = n
 
@@ -47,7 +47,7 @@ class LQRT:
         return ca.DM.zeros(self.n)
 
     def output(self, x, xi, ref: ReferenceSample):
-        return -ca.mtimes(ca.DM(self.gain), ca.vertcat(x, xi))
+        return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return ref.q - x[: self.n]

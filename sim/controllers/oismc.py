@@ -21,8 +21,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sim.controllers.base import (ControllerSpec, LinearModel, ReferenceSample, check_choice,
-                                  check_nonnegative, check_positive, lqr_gain, switching)
+from sim.controllers.base import (ControllerSpec, Gains, LinearModel, ReferenceSample,
+                                  check_choice, check_nonnegative, check_positive, lqr_gain,
+                                  switching)
 
 __all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC"]
 
@@ -61,8 +62,9 @@ class OISMCSettings:
         check_choice("OISMCSettings", "compensation", self.compensation, COMPENSATIONS)
 
 
-class OISMC:
-    """OISMC law; states ``xi = [int F (A e + B u_o) dt (n), F e(0) (n)]``."""
+class OISMC(Gains):
+    """OISMC law; states ``xi = [int F (A e + B u_o) dt (n), F e(0) (n)]``; gains ``K`` (n, 2n)
+    (``u_o = -K e``) and ``delta`` (n, 1)."""
 
     name = "oismc"
 
@@ -70,7 +72,8 @@ class OISMC:
         self.settings = settings
         self.n = model.n
         self.n_states = 2 * model.n
-        self.gain = gain  # K of eq. (27) for e = x - x_r, i.e. u_o = -gain e
+        self.gains = {"K": np.asarray(gain, dtype=float),
+                      "delta": settings.delta * np.ones((model.n, 1))}
         self.F = np.linalg.solve(linear.B.T @ linear.B, linear.B.T)
         self._A, self._B = linear.A, linear.B
         self._p = model.p
@@ -84,7 +87,7 @@ class OISMC:
 
     def nominal(self, e):
         """``u_o = K e`` (N m); ``K = -R_o^-1 B^T P_o``."""
-        return -ca.mtimes(ca.DM(self.gain), e)
+        return -ca.mtimes(self.gain("K"), e)
 
     def surface(self, x, xi, ref: ReferenceSample):
         """``s`` of eq. (25), shape (n, 1)."""
@@ -97,7 +100,7 @@ class OISMC:
     def output(self, x, xi, ref: ReferenceSample):
         st = self.settings
         u = self.nominal(self.error(x, ref)) \
-            - st.delta * switching(self.surface(x, xi, ref), st.boundary_layer)
+            - self.gain("delta") * switching(self.surface(x, xi, ref), st.boundary_layer)
         if st.compensation == "gravity-coriolis":
             q, dq = x[: self.n], x[self.n:]
             u = u + self._V(q, dq, self._p) + self._G(q, self._p)
