@@ -12,7 +12,7 @@ from sim.paper import paper_tables
 __all__ = ["evaluate_claims"]
 
 CASES = ("I", "II", "III")
-LINKS = ("link1", "link2")
+PAPER_LINKS = ("link1", "link2")
 
 
 class _Missing(Exception):
@@ -20,10 +20,13 @@ class _Missing(Exception):
 
 
 def _index(runs: list[dict], variant: str) -> dict:
+    """Runs by (case, controller); ``"links"`` holds the link names of the model."""
     out = {}
     for r in runs:
         if r["variant"] == variant:
             out[(r["case"], r["controller"])] = r
+    sizes = [len(r["mse"]) for r in out.values() if r.get("mse")]
+    out["links"] = tuple(f"link{i + 1}" for i in range(max(sizes, default=2)))
     return out
 
 
@@ -40,7 +43,7 @@ def _paper_runs() -> list[dict]:
     runs = []
     for case in CASES:
         for ctl in ("ismc", "oismc", "lqrt"):
-            step = {link: t["step"][case][link][ctl] for link in LINKS} if case in t["step"] else {}
+            step = {link: t["step"][case][link][ctl] for link in PAPER_LINKS} if case in t["step"] else {}
             runs.append({"case": case, "controller": ctl, "variant": "paper-tables",
                          "mse": t["mse"][case][ctl], "eci": t["eci"][case][ctl],
                          "eci_total": t["eci_total"][case][ctl], "step": step})
@@ -53,13 +56,13 @@ def _pct_lower(ours: float, ref: float) -> float:
 
 def _mse_reduction(idx, ctl):
     values = {f"{c}/{link}": _pct_lower(_get(idx, c, ctl)["mse"][i], _get(idx, c, "lqrt")["mse"][i])
-              for c in CASES for i, link in enumerate(LINKS)}
+              for c in CASES for i, link in enumerate(idx["links"])}
     return min(values.values()) >= 90.0, values
 
 
 def _speed(idx, ctl):
     values = {}
-    for link in LINKS:
+    for link in idx["links"]:
         mine, lqrt = _get(idx, "I", ctl)["step"][link], _get(idx, "I", "lqrt")["step"][link]
         for key in ("rise_time", "settling_time"):
             a, b = mine.get(key), lqrt.get(key)
@@ -72,7 +75,7 @@ def _speed(idx, ctl):
 
 def _overshoot(idx, ctl):
     values, ok = {}, True
-    for link in LINKS:
+    for link in idx["links"]:
         mine, lqrt = _get(idx, "I", ctl)["step"][link], _get(idx, "I", "lqrt")["step"][link]
         for key in ("overshoot", "undershoot"):
             values[f"{link} {key} {ctl}/lqrt"] = f"{mine[key]:.3g}/{lqrt[key]:.3g}"
@@ -99,7 +102,7 @@ def _lqrt_lowest_energy(idx):
 
 def _lqrt_accuracy(idx):
     values, ok = {}, True
-    for link in LINKS:
+    for link in idx["links"]:
         ess = {ctl: _get(idx, "I", ctl)["step"][link]["steady_state_error"]
                for ctl in ("ismc", "oismc", "lqrt")}
         values[link] = ess
@@ -109,7 +112,7 @@ def _lqrt_accuracy(idx):
 
 def _oismc_like_ismc(idx):
     values = {f"{c}/{link}": 100.0 * abs(_get(idx, c, "oismc")["mse"][i] / _get(idx, c, "ismc")["mse"][i] - 1)
-              for c in CASES for i, link in enumerate(LINKS)}
+              for c in CASES for i, link in enumerate(idx["links"])}
     return max(values.values()) <= 10.0, values
 
 

@@ -97,6 +97,10 @@ def main(argv=None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     cases, controllers = _uniq(args.case), _uniq(args.controller)
+    for v in variants:
+        if v.linearisation == "appendix-ii" and model.n != 2:
+            parser.error(f"argument --variant: {v.name} uses Appendix II, which exists only for "
+                         f"the 2-link arm, not {model.name}")
 
     start = time.perf_counter()
     records, results = [], []
@@ -110,7 +114,7 @@ def main(argv=None) -> int:
 
     claims = [c for v in variants for c in evaluate_claims(records, v.name)]
     closest = {ctl: {v.name: distance_to_paper(records, ctl, v.name) for v in variants}
-               for ctl in controllers}
+               for ctl in controllers} if model.n == 2 else {}
     data = {
         "config": {"model": model.name, "parameters": dict(zip(model.parameter_names, model.p.tolist())),
                    "cases": cases, "controllers": controllers,
@@ -123,7 +127,7 @@ def main(argv=None) -> int:
                    "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
                              "overshoot": "%", "undershoot": "%"}},
         "runs": records,
-        "paper": paper_tables(),
+        "paper": paper_tables() if model.n == 2 else None,
         "claims": claims,
         "closest_reading": closest,
         "gravity_reference_eci": {
@@ -140,7 +144,7 @@ def main(argv=None) -> int:
                 format_appendix_iv(data, primary), format_gravity_floor(data, primary)]
     for v in variants:
         sections.append(format_claims([c for c in claims if c["variant"] == v.name]))
-    if len(variants) > 1:
+    if len(variants) > 1 and closest:
         sections.append(format_closest(closest))
     errors = format_errors(data)
     if errors:

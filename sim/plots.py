@@ -124,3 +124,24 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
     fig.tight_layout()
     written.append(_save(fig, out / "fig9_eci.png"))
     return written
+
+
+def write_tune_figure(out: Path, tune: dict) -> str:
+    """Convergence of ``python -m sim.tune``: best feasible energy per generation."""
+    out = Path(out)
+    history = tune["history"]
+    gens = [h["generation"] for h in history]
+    best = [h["best_feasible_objective"] if h["best_feasible_objective"] is not None else np.nan
+            for h in history]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(gens, best, "o-", color=COLORS["oismc"], label="best feasible OISMC")
+    nominal = tune.get("nominal")
+    if nominal:
+        ax.axhline(nominal["ismc"]["eci_total"], color=COLORS["ismc"], ls="--", label="ISMC")
+        ax.axhline(nominal["oismc_paper"]["eci_total"], color="gray", ls=":", label="OISMC, paper's weights")
+    ax.set(xlabel="generation", ylabel="sum of total ECI over cases (N^2 m^2 s)",
+           title=f"Tuning OISMC ({tune['config']['variant']}): energy at ISMC's MSE")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, out / "fig_tune_convergence.png")

@@ -17,8 +17,17 @@ def _num(value, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
-def _pair(ours, paper) -> str:
-    return f"{_num(ours)} ({_num(paper)})"
+def _pair(ours, paper, show_paper: bool = True) -> str:
+    return f"{_num(ours)} ({_num(paper)})" if show_paper else _num(ours)
+
+
+def _paper(results: dict) -> dict:
+    """The paper's tables, or empty ones when the model is not the paper's 2-link arm."""
+    return results["paper"] or {"step": {"I": {}}, "mse": {}, "eci": {}, "eci_total": {}}
+
+
+def _suffix(results: dict) -> str:
+    return "ours (paper)" if results["paper"] else "ours (the paper's arm has 2 links: no paper values)"
 
 
 def _grid(header: list[str], rows: list[list[str]]) -> str:
@@ -35,11 +44,17 @@ def _ctl_order(results: dict) -> list[str]:
     return list(results["config"]["controllers"])
 
 
+def _n_links(results: dict) -> int:
+    return len(next((r["mse"] for r in results["runs"] if r["mse"]), [0, 0]))
+
+
 def format_table2(results: dict, variant: str) -> str:
-    """Table 2 (a) link 1 and (b) link 2 of Case I: ours (paper)."""
-    runs, paper = _runs(results, variant), results["paper"]["step"]["I"]
+    """Table 2 (a) link 1, (b) link 2, ... of Case I: ours (paper); "-" where the paper has none."""
+    runs, paper = _runs(results, variant), _paper(results)["step"]["I"]
+    show = bool(results["paper"])
     blocks = []
-    for label, link in (("a", "link1"), ("b", "link2")):
+    for i in range(_n_links(results)):
+        label, link = "abcdefgh"[i], f"link{i + 1}"
         rows = []
         for ctl in _ctl_order(results):
             r = runs.get(("I", ctl))
@@ -48,16 +63,17 @@ def format_table2(results: dict, variant: str) -> str:
             ours = (r["step"] or {}).get(link) or {}
             ref = paper.get(link, {}).get(ctl, {})
             cells = ["diverged"] * len(STEP_COLUMNS) if r["error"] else \
-                [_pair(ours.get(k), ref.get(k)) for k, _ in STEP_COLUMNS]
+                [_pair(ours.get(k), ref.get(k), show) for k, _ in STEP_COLUMNS]
             rows.append([TITLES.get(ctl, ctl), *cells])
         if rows:
             blocks.append(f"Table 2({label}): Case I, {link.replace('link', 'Link ')} "
-                          f"- ours (paper)\n" + _grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
+                          f"- {_suffix(results)}\n" + _grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
     return "\n\n".join(blocks) if blocks else "Table 2: Case I not run"
 
 
 def _per_case(results: dict, variant: str, key: str, title: str, total: bool) -> str:
-    runs, paper = _runs(results, variant), results["paper"][key]
+    runs, paper = _runs(results, variant), _paper(results)[key]
+    show = bool(results["paper"])
     blocks = []
     for case in results["config"]["cases"]:
         rows = []
@@ -65,18 +81,21 @@ def _per_case(results: dict, variant: str, key: str, title: str, total: bool) ->
             r = runs.get((case, ctl))
             if r is None:
                 continue
-            ref = paper[case].get(ctl, [None, None])
+            n = _n_links(results)
+            ref = list(paper.get(case, {}).get(ctl, [])) + [None] * n
             if r["error"]:
-                rows.append([TITLES.get(ctl, ctl)] + ["diverged"] * (3 if total else 2))
+                rows.append([TITLES.get(ctl, ctl)] + ["diverged"] * (n + 1 if total else n))
                 continue
-            cells = [_pair(r[key][i], ref[i]) for i in range(len(ref))]
+            cells = [_pair(r[key][i], ref[i], show) for i in range(n)]
             if total:
-                cells.append(_pair(r["eci_total"], results["paper"]["eci_total"][case].get(ctl)))
+                cells.append(_pair(r["eci_total"],
+                                   _paper(results)["eci_total"].get(case, {}).get(ctl), show))
             rows.append([TITLES.get(ctl, ctl), *cells])
-        header = ["Controller", "Link 1", "Link 2", "Total"] if total else \
-            ["Controller", "MSE1 (rad^2)", "MSE2 (rad^2)"]
+        n = _n_links(results)
+        header = ["Controller", *[f"Link {i + 1}" for i in range(n)], "Total"] if total else \
+            ["Controller", *[f"MSE{i + 1} (rad^2)" for i in range(n)]]
         blocks.append(f"Case {case}:\n" + _grid(header, rows))
-    return f"{title} - ours (paper)\n" + "\n\n".join(blocks)
+    return f"{title} - {_suffix(results)}\n" + "\n\n".join(blocks)
 
 
 def format_appendix_iii(results: dict, variant: str) -> str:
@@ -120,7 +139,7 @@ def format_gravity_floor(results: dict, variant: str) -> str:
         return ""
     rows = []
     for case, values in floor.items():
-        paper = results["paper"]["eci"][case]
+        paper = _paper(results)["eci"].get(case, {"ismc": [], "oismc": [], "lqrt": []})
         cells = [f"{_num(v)}" for v in values]
         low = [TITLES[c] for c in ("ismc", "oismc", "lqrt")
                if any(p < v for p, v in zip(paper[c], values))]
