@@ -97,20 +97,24 @@ class Simulator:
     runtime_gains : bool
         Make the controller's gains an input (``theta`` of :meth:`simulate`), so that
         one compiled code serves any gains; default: bake them in.
+    exogenous : bool
+        Accept per-step measurement noise and torque samples (``w`` of :meth:`simulate`).
     """
 
     def __init__(self, model, controller, settings: SimulationSettings, *,
-                 backend: str = "auto", cache: Path | None = None, runtime_gains: bool = False):
+                 backend: str = "auto", cache: Path | None = None, runtime_gains: bool = False,
+                 exogenous: bool = False):
         if backend not in BACKENDS:
             raise ValueError(f"backend {backend!r}; choose from {list(BACKENDS)}")
         self.model, self.controller, self.settings = model, controller, settings
-        self.runtime_gains = runtime_gains
-        step = build_step(model, controller, settings.dt, runtime_gains)
+        self.runtime_gains, self.exogenous = runtime_gains, exogenous
+        step = build_step(model, controller, settings.dt, runtime_gains, exogenous)
         init = build_init(model, controller, runtime_gains)
         name = f"run_{controller.name}"
 
         def build():
-            return build_run(model, controller, settings, step=step, init=init, name=name)
+            return build_run(model, controller, settings, step=step, init=init, name=name,
+                             exogenous=exogenous)
 
         if backend == "vm":
             self.function, self.backend = build(), "vm"
@@ -122,7 +126,8 @@ class Simulator:
             self.function, self.backend = load_or_build(name, key, build, cache)
         self.t = np.arange(settings.steps + 1) * settings.dt
 
-    def _inputs(self, x0, r, p, d, theta):
+    def _inputs(self, x0, r, p, d, theta) -> list:
+        """The run function's inputs but ``w``, defaults filled in."""
         n = self.model.n
         p = self.model.p if p is None else np.asarray(p, dtype=float)
         d = np.zeros(4 * n) if d is None else np.asarray(d, dtype=float)
@@ -132,8 +137,20 @@ class Simulator:
             theta = np.zeros(0)
         elif theta is None:
             theta = self.controller.gain_vector()
-        return np.asarray(x0, dtype=float), p, np.asarray(r, dtype=float), d, \
-            np.asarray(theta, dtype=float)
+        return [np.asarray(x0, dtype=float), p, np.asarray(r, dtype=float), d,
+                np.asarray(theta, dtype=float)]
+
+    def _exogenous(self, w) -> list:
+        """``[w]`` as (N, 3n), C-ordered = CasADi's column-major (3n, N); [] without exogenous."""
+        if not self.exogenous:
+            if w is not None:
+                raise ValueError("w needs a Simulator built with exogenous=True")
+            return []
+        shape = (self.settings.steps, 3 * self.model.n)
+        w = np.zeros(shape) if w is None else np.asarray(w, dtype=float)
+        if w.shape != shape:
+            raise ValueError(f"w must have shape {shape} (steps, [n_q, n_dq, tau]), got {w.shape}")
+        return [w]
 
     def _evaluate(self, inputs) -> Trajectory:
         """Evaluate through a CasADi FunctionBuffer into preallocated arrays (no copies).
@@ -153,18 +170,21 @@ class Simulator:
         evaluate()
         return Trajectory(t=self.t, x=z[:, 1:1 + 2 * n], u=u, xi=z[:, 1 + 2 * n:])
 
-    def simulate(self, x0, r, p=None, d=None, theta=None) -> Trajectory:
+    def simulate(self, x0, r, p=None, d=None, theta=None, w=None) -> Trajectory:
         """One run from ``x0`` (2n,) with references ``r`` (4n,), plant parameters
-        ``p`` (default: the model's), disturbance ``d`` (4n,, default none) and, with
-        runtime gains, the gain vector ``theta`` (default: the controller's)."""
-        return self._evaluate(self._inputs(x0, r, p, d, theta))
+        ``p`` (default: the model's), disturbance ``d`` (4n,, default none), with
+        runtime gains the gain vector ``theta`` (default: the controller's), and with
+        exogenous inputs ``w`` (N, 3n): per step noise on q, on dq and a torque."""
+        return self._evaluate(self._inputs(x0, r, p, d, theta) + self._exogenous(w))
 
-    def simulate_batch(self, x0, r, p=None, d=None, theta=None, *, reduce=None,
+    def simulate_batch(self, x0, r, p=None, d=None, theta=None, *, w=None, reduce=None,
                        threads: int = 2) -> list:
         """K runs, spread over ``threads`` threads; returns one result per run, in order.
 
         Each argument is either one vector (shared by all runs) or an array with
-        one row per run; K is the largest number of rows. ``reduce(k, trajectory)``,
+        one row per run; K is the largest number of rows. ``w(k)``, if given (needs
+        ``exogenous``), makes run k's (N, 3n) noise inside the worker, so that K
+        noise records never coexist. ``reduce(k, trajectory)``,
         if given, turns each trajectory into its result inside the worker, so a
         sweep keeps summaries, not K trajectories. The compiled code releases the
         GIL, so threads run on separate cores.
@@ -176,7 +196,8 @@ class Simulator:
                 raise ValueError(f"batch inputs must have 1 or {K} rows, got {a.shape[0]}")
 
         def one(k: int):
-            traj = self._evaluate([a[0] if a.shape[0] == 1 else a[k] for a in args])
+            inputs = [a[0] if a.shape[0] == 1 else a[k] for a in args]
+            traj = self._evaluate(inputs + self._exogenous(None if w is None else w(k)))
             return traj if reduce is None else reduce(k, traj)
 
         if threads <= 1 or K == 1:

@@ -163,7 +163,7 @@ def test_step_disturbance_enters_the_plant(arm2, tmp_path):
     x0, r = np.zeros(4), np.zeros(8)
     a = sim.simulate(x0, r)
     b = sim.simulate(x0, r, d=[0, 0, 0, 0, 1.0, 0.1, 0, 0])
-    before = a.t < 0.1 - 1e-3 / 2  # the last RK4 stage of the step ending at 0.1 s sees it
+    before = a.t <= 0.1  # the step acts from the control instant 0.1 s on
     np.testing.assert_array_equal(a.x[before], b.x[before])
     assert np.abs(a.x[~before] - b.x[~before]).max() > 1e-6
 
@@ -218,3 +218,59 @@ def test_gain_vector_round_trip(arm2):
     np.testing.assert_array_equal(ctl.gains["delta"], [[5.0], [5.0]])  # the original is unchanged
     with pytest.raises(ValueError, match="must have 10 entries"):
         ctl.with_gain_vector(theta[:3])
+
+
+class _Zero:
+    """A controller that applies no torque (to expose the disturbance path)."""
+
+    name, n_states = "zero", 0
+
+    def initial_state(self, x0, ref0):
+        return ca.DM.zeros(0)
+
+    def output(self, x, xi, ref):
+        return ca.DM.zeros(1)
+
+    def integrand(self, x, xi, ref, u):
+        return ca.DM.zeros(0)
+
+
+def _double_integrator(mass: float):
+    """A linear test plant, m q'' = u, posing as a 1-link model."""
+    from sim.model import Model
+
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    f = ca.Function("f", [x, u, p], [ca.vertcat(x[1], u / p[0])], ["x", "u", "p"], ["xdot"])
+    return Model(name="double-integrator", n=1, p=np.array([mass]), functions={"f": f}, manifest={})
+
+
+def test_known_disturbances_on_a_linear_plant_give_closed_forms(tmp_path):
+    """m q'' = a [t >= t0] + b sin(w t) + c, from rest: RK4 reproduces the closed form."""
+    m, a, t0, b, w, c = 2.0, 3.0, 0.25, 1.5, 4.0, 0.5
+    settings = SimulationSettings(dt=1e-3, duration=1.0)
+    sim = Simulator(_double_integrator(m), _Zero(), settings, cache=tmp_path, exogenous=True)
+    torque = np.zeros((settings.steps, 3))
+    torque[:, 2] = c  # a constant "noise" torque
+    traj = sim.simulate([0.0, 0.0], [0, 0, 1, 0], d=[a, t0, b, w], w=torque)
+    t = traj.t
+    q = (a * np.clip(t - t0, 0, None) ** 2 / 2 + b * (t / w - np.sin(w * t) / w**2) + c * t**2 / 2) / m
+    np.testing.assert_allclose(traj.q[:, 0], q, rtol=0, atol=1e-10)
+
+
+def test_measurement_noise_reaches_only_the_controller(arm2, tmp_path):
+    ctl = design_lqrt(LQRTSettings(), arm2, operating_point_model(arm2))
+    settings = SimulationSettings(dt=1e-3, duration=0.2)
+    case = paper_cases()["I"]
+    plain = Simulator(arm2, ctl, settings, cache=tmp_path)
+    noisy = Simulator(arm2, ctl, settings, cache=tmp_path, exogenous=True)
+    base = plain.simulate(case.x0, case.reference_vector())
+    np.testing.assert_allclose(noisy.simulate(case.x0, case.reference_vector()).x, base.x, atol=1e-12)
+    w = np.zeros((settings.steps, 6))
+    w[:, 0] = 0.01  # the controller believes q1 is 0.01 rad higher than it is
+    shifted = noisy.simulate(case.x0, case.reference_vector(), w=w)
+    K = ctl.gains["K"]
+    np.testing.assert_allclose(shifted.u[0], base.u[0] - K[:, 0] * 0.01, rtol=1e-12)
+    runs = noisy.simulate_batch(case.x0, case.reference_vector(), p=np.tile(arm2.p, (2, 1)),
+                                w=lambda k: w * k)
+    np.testing.assert_allclose(runs[0].x, base.x, atol=1e-12)
+    np.testing.assert_array_equal(runs[1].x, shifted.x)

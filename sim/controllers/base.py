@@ -95,6 +95,10 @@ class Gains:
             return self._symbolic_gains[name]
         return ca.DM(self.gains[name])
 
+    def optional_gain(self, name: str):
+        """:meth:`gain` if the controller has it, else None (e.g. no boundary layer)."""
+        return self.gain(name) if name in self.gains else None
+
     def gain_vector(self) -> np.ndarray:
         """All gains flattened (column-major), in dictionary order."""
         parts = [np.asarray(v, dtype=float).ravel(order="F") for v in self.gains.values()]
@@ -177,11 +181,12 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.n
     return np.asarray(K)
 
 
-def switching(s, boundary_layer: float):
-    """``sign(s)``, or ``sat(s / phi)`` for a boundary layer ``phi > 0`` (elementwise)."""
-    if boundary_layer == 0.0:
+def switching(s, phi=None):
+    """``sign(s)``, or ``sat(s / phi)`` for a boundary layer ``phi`` (elementwise; ``phi``
+    a number or a CasADi column, None for no boundary layer)."""
+    if phi is None:
         return ca.sign(s)
-    return ca.fmin(ca.fmax(s / boundary_layer, -1.0), 1.0)
+    return ca.fmin(ca.fmax(s / phi, -1.0), 1.0)
 
 
 def check_positive(owner: str, **values: float) -> None:

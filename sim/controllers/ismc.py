@@ -73,6 +73,8 @@ class ISMC(Gains):
         column = np.ones((model.n, 1))
         self.gains = {"alpha1": settings.alpha1 * column, "alpha2": settings.alpha2 * column,
                       "delta": settings.delta * column}
+        if settings.boundary_layer > 0:
+            self.gains["phi"] = settings.boundary_layer * column
         self.n_states = 2 * model.n
         self._p = model.p
         self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
@@ -98,7 +100,7 @@ class ISMC(Gains):
         M = self._M(q, self._p)
         a1, a2 = self.gain("alpha1"), self.gain("alpha2")
         u_eq = ca.mtimes(M, ref.ddq + a1 * de + a2 * e) + self._V(q, dq, self._p) + self._G(q, self._p)
-        sw = self.gain("delta") * switching(self.surface(x, xi, ref), st.boundary_layer)
+        sw = self.gain("delta") * switching(self.surface(x, xi, ref), self.optional_gain("phi"))
         if st.switching_scale == "inertia":
             sw = ca.mtimes(M, sw)
         return u_eq + sw

@@ -74,6 +74,8 @@ class OISMC(Gains):
         self.n_states = 2 * model.n
         self.gains = {"K": np.asarray(gain, dtype=float),
                       "delta": settings.delta * np.ones((model.n, 1))}
+        if settings.boundary_layer > 0:
+            self.gains["phi"] = settings.boundary_layer * np.ones((model.n, 1))
         self.F = np.linalg.solve(linear.B.T @ linear.B, linear.B.T)
         self._A, self._B = linear.A, linear.B
         self._p = model.p
@@ -100,7 +102,7 @@ class OISMC(Gains):
     def output(self, x, xi, ref: ReferenceSample):
         st = self.settings
         u = self.nominal(self.error(x, ref)) \
-            - self.gain("delta") * switching(self.surface(x, xi, ref), st.boundary_layer)
+            - self.gain("delta") * switching(self.surface(x, xi, ref), self.optional_gain("phi"))
         if st.compensation == "gravity-coriolis":
             q, dq = x[: self.n], x[self.n:]
             u = u + self._V(q, dq, self._p) + self._G(q, self._p)
