@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup derive test compare bench clean
+.PHONY: setup derive test compare robustness tune bench clean
 
 setup: $(STAMP)
 
@@ -23,6 +23,12 @@ test: $(STAMP)
 
 compare: $(STAMP)
 	$(PY) -m sim.compare
+
+robustness: $(STAMP)
+	$(PY) -m sim.robustness
+
+tune: $(STAMP)
+	$(PY) -m sim.tune
 
 bench: $(STAMP)
 	$(PY) -m bench

@@ -17,6 +17,13 @@ equals ``control.step_info`` wherever both are defined, which the tests check):
 MSE (eq. 33) is ``sum_j e_j^2 / N`` over all samples ``t_0..t_N`` of the error
 ``e = q_r - q``. ECI (eq. 34) is read as ``int_0^T u^2 dt``, exact for the
 held torque: ``sum_k u_k^2 dt`` (N^2 m^2 s).
+
+Chattering of a held torque sequence ``u_0..u_{N-1}`` over ``T = N dt``:
+
+- total variation rate ``sum_k |u_{k+1} - u_k| / T`` (N m/s);
+- sign-change rate: changes of sign of ``u`` per second (zeros skipped);
+- reversal rate: changes of sign of ``u_{k+1} - u_k`` per second, i.e. how often
+  the torque turns back (chattering shows as one reversal per sample).
 """
 from __future__ import annotations
 
@@ -25,7 +32,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S"]
+__all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S",
+           "chattering", "total_variation_rate", "sign_change_rate", "reversal_rate",
+           "max_error_after"]
 
 STEP_TAIL_S = 0.5  # s over which the steady-state error is averaged
 
@@ -96,3 +105,49 @@ def mse(e) -> np.ndarray:
 def eci(u, dt: float) -> np.ndarray:
     """Eq. (34) as ``int u^2 dt = sum_k u_k^2 dt`` per column of held ``u`` (N, n)."""
     return np.sum(np.asarray(u, dtype=float) ** 2, axis=0) * dt
+
+
+def _sign_changes(v: np.ndarray) -> np.ndarray:
+    out = np.empty(v.shape[1])
+    for j in range(v.shape[1]):
+        signs = np.sign(v[:, j])
+        if not signs.all():
+            signs = signs[signs != 0]
+        out[j] = np.count_nonzero(signs[1:] != signs[:-1])
+    return out
+
+
+def chattering(u, dt: float) -> dict[str, np.ndarray]:
+    """Total variation, sign-change and reversal rates of held ``u`` (N, n), per column.
+
+    Returns ``{"tv_rate": N m/s, "sign_change_rate": 1/s, "reversal_rate": 1/s}``
+    (definitions in the module docstring); ``du`` is computed once for all three.
+    """
+    u = np.asarray(u, dtype=float)
+    span = u.shape[0] * dt
+    du = np.diff(u, axis=0)
+    return {"tv_rate": np.abs(du).sum(axis=0) / span,
+            "sign_change_rate": _sign_changes(u) / span,
+            "reversal_rate": _sign_changes(du) / span}
+
+
+def total_variation_rate(u, dt: float) -> np.ndarray:
+    """``sum_k |u_{k+1} - u_k| / (N dt)`` per column of ``u`` (N, n), N m/s."""
+    return chattering(u, dt)["tv_rate"]
+
+
+def sign_change_rate(u, dt: float) -> np.ndarray:
+    """Sign changes of ``u`` per second, per column (zeros skipped), 1/s."""
+    return chattering(u, dt)["sign_change_rate"]
+
+
+def reversal_rate(u, dt: float) -> np.ndarray:
+    """Sign changes of ``u_{k+1} - u_k`` per second, per column, 1/s."""
+    return chattering(u, dt)["reversal_rate"]
+
+
+def max_error_after(t, e, t_from: float) -> np.ndarray:
+    """``max |e|`` over the samples with ``t >= t_from``, per column (rad)."""
+    t, e = np.asarray(t), np.asarray(e, dtype=float)
+    start = int(np.searchsorted(t, t_from))
+    return np.abs(e[start:]).max(axis=0)

@@ -51,7 +51,10 @@ class LinkReference:
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """``q_r`` at the times ``t`` (rad)."""
-        return self.offset + self.amplitude * np.sin(self.omega * np.asarray(t) + self.phase)
+        t = np.asarray(t, dtype=float)
+        if self.amplitude == 0.0:
+            return np.full(t.shape, self.offset)
+        return self.offset + self.amplitude * np.sin(self.omega * t + self.phase)
 
 
 @dataclass(frozen=True)

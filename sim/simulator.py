@@ -68,8 +68,10 @@ class Trajectory:
 
 def first_divergence(traj: Trajectory, bound: float) -> float | None:
     """Time of the first sample with a non-finite state or ``|x_i| > bound``, else None."""
-    bad = ~np.isfinite(traj.x).all(axis=1) | (np.abs(np.nan_to_num(traj.x, nan=np.inf)) > bound).any(axis=1)
-    hits = np.flatnonzero(bad)
+    if max(traj.x.max(), -traj.x.min()) <= bound:  # also False for NaN: fast path for a good run
+        return None
+    peak = np.abs(traj.x).max(axis=1)  # NaN propagates through max
+    hits = np.flatnonzero(~(peak <= bound))
     return float(traj.t[hits[0]]) if hits.size else None
 
 

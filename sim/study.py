@@ -55,10 +55,11 @@ class RunResult:
         return None if self.eci is None else float(sum(self.eci))
 
 
-def design_controller(name: str, model, variant: Variant):
-    """Design ``name`` on ``model`` under ``variant`` (settings and linear model)."""
+def design_controller(name: str, model, variant: Variant, **overrides):
+    """Design ``name`` on ``model`` under ``variant`` (settings and linear model);
+    ``overrides`` replace settings fields on top of the variant's."""
     spec = registry()[name]
-    settings = spec.settings(**variant.settings_for(name))
+    settings = spec.settings(**{**variant.settings_for(name), **overrides})
     linear = operating_point_model(model, variant.linearisation)
     return spec.design(settings, model, linear)
 

@@ -1,0 +1,104 @@
+"""Seeded perturbations of a nominal run: plant parameters, torque disturbances, noise.
+
+Sample ``k`` of a study with seed ``S`` draws everything from
+``numpy.random.default_rng(SeedSequence(S).spawn(K)[k])``, so a sample does not depend
+on how the samples are split among threads or machines, and every controller and
+case sees the same plant and the same disturbance for the same k (paired samples):
+
+- masses and lengths scaled by ``U(1 - P/100, 1 + P/100)`` each, tip payload ``U(0, M)`` kg;
+- per joint a step torque ``U(-a, a)`` N m switched on at ``U(1, 9)`` s, and a
+  sinusoid of amplitude ``U(0, b)`` N m at ``U(0.5, 5)`` rad/s;
+- per joint band-limited torque noise: white Gaussian noise through a first-order
+  low-pass of cutoff ``f_c`` Hz (exact discretisation), scaled to an RMS of ``c`` N m;
+- measurement noise on q and dq, Gaussian with ``sigma_q`` (rad) and ``sigma_dq``
+  (rad/s), a fresh sample every control step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["PerturbationSettings", "Sample", "draw_samples", "noise_record"]
+
+
+@dataclass(frozen=True)
+class PerturbationSettings:
+    """Ranges of the perturbations (see module docstring); all zero is the nominal run."""
+
+    percent: float = 20.0
+    payload: float = 1.0
+    step_torque: float = 2.0
+    sine_torque: float = 1.0
+    noise_torque: float = 0.5
+    noise_cutoff_hz: float = 5.0
+    sigma_q: float = 1e-3
+    sigma_dq: float = 1e-2
+
+    def __post_init__(self):
+        for name, value in asdict(self).items():
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} = {value!r} must be finite and >= 0")
+        if self.percent >= 100:
+            raise ValueError(f"percent = {self.percent!r} must be < 100 (masses and lengths stay > 0)")
+        if self.noise_cutoff_hz <= 0:
+            raise ValueError(f"noise_cutoff_hz = {self.noise_cutoff_hz!r} must be > 0")
+
+    @classmethod
+    def none(cls) -> "PerturbationSettings":
+        """No perturbation at all: every sample is the nominal run."""
+        return cls(percent=0, payload=0, step_torque=0, sine_torque=0, noise_torque=0,
+                   sigma_q=0, sigma_dq=0)
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One draw: plant parameters ``p``, disturbance ``d`` (4n: per joint
+    ``[step, t_on, sine, omega]``) and the seed of its noise record."""
+
+    index: int
+    p: list
+    d: list
+    noise_seed: int
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def draw_samples(model, settings: PerturbationSettings, count: int, seed: int) -> list[Sample]:
+    """``count`` samples for ``model`` (see module docstring)."""
+    children = np.random.SeedSequence(seed).spawn(count)
+    names = model.parameter_names
+    out = []
+    for k, child in enumerate(children):
+        rng = np.random.default_rng(child)
+        p = model.p.copy()
+        for j, name in enumerate(names):
+            if name[0] in "ml" and name[1:].isdigit():
+                p[j] *= rng.uniform(1 - settings.percent / 100, 1 + settings.percent / 100)
+        p[names.index("mp")] = rng.uniform(0.0, settings.payload)
+        d = []
+        for _ in range(model.n):
+            d += [rng.uniform(-settings.step_torque, settings.step_torque), rng.uniform(1.0, 9.0),
+                  rng.uniform(0.0, settings.sine_torque), rng.uniform(0.5, 5.0)]
+        out.append(Sample(index=k, p=p.tolist(), d=d, noise_seed=int(rng.integers(2**63))))
+    return out
+
+
+def noise_record(settings: PerturbationSettings, noise_seed: int, steps: int, n: int,
+                 dt: float) -> np.ndarray:
+    """The (steps, 3n) exogenous input ``[n_q, n_dq, tau_noise]`` of one sample."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(noise_seed)
+    # one draw: [q noise, dq noise, white torque noise]; float32 halves the cost of drawing
+    w = rng.standard_normal((steps, 3 * n), dtype=np.float32).astype(float)
+    w[:, :n] *= settings.sigma_q
+    w[:, n:2 * n] *= settings.sigma_dq
+    a = math.exp(-2 * math.pi * settings.noise_cutoff_hz * dt)
+    # y_k = a y_{k-1} + sqrt(1 - a^2) x_k has unit variance; start it stationary
+    y0 = rng.standard_normal(n)
+    y, _ = lfilter([math.sqrt(1 - a * a)], [1.0, -a], w[:, 2 * n:], axis=0, zi=(a * y0)[None, :])
+    w[:, 2 * n:] = settings.noise_torque * y
+    return w
