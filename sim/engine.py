@@ -209,4 +209,7 @@ def build_run(model, controller, settings: SimulationSettings, step: ca.Function
         inputs, names = inputs + per_step, names + ["w"]
     z0 = ca.vertcat(0, x0, init(x0, r, theta))
     Z, U = _horizon(step, N, z0, [p, r, d, theta], per_step)
-    return ca.Function(name, inputs, [z0, Z, U], names, ["z0", "z", "u"])
+    # dense outputs: callers map them onto dense arrays, and CasADi writes only
+    # the nonzeros of a sparse output (an initial state of structural zeros, say)
+    outputs = [ca.densify(v) for v in (z0, Z, U)]
+    return ca.Function(name, inputs, outputs, names, ["z0", "z", "u"])

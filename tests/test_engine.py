@@ -274,3 +274,17 @@ def test_measurement_noise_reaches_only_the_controller(arm2, tmp_path):
                                 w=lambda k: w * k)
     np.testing.assert_allclose(runs[0].x, base.x, atol=1e-12)
     np.testing.assert_array_equal(runs[1].x, shifted.x)
+
+
+def test_every_output_entry_is_written(arm2, tmp_path, monkeypatch):
+    """Structural zeros (ISMC's s_0 = 0 as printed) are written too, not left as garbage."""
+    import sim.simulator as simulator
+
+    real_empty = np.empty
+    monkeypatch.setattr(simulator.np, "empty", lambda *a, **k: np.full(*a, np.nan, **k))
+    ctl = design_ismc(ISMCSettings(), arm2, operating_point_model(arm2))
+    traj = Simulator(arm2, ctl, SimulationSettings(duration=0.1), cache=tmp_path).simulate(
+        paper_cases()["II"].x0, paper_cases()["II"].reference_vector())
+    monkeypatch.setattr(simulator.np, "empty", real_empty)
+    assert np.isfinite(traj.x).all() and np.isfinite(traj.xi).all() and np.isfinite(traj.u).all()
+    np.testing.assert_array_equal(traj.xi[0], np.zeros(4))
