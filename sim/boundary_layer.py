@@ -25,7 +25,7 @@ def _measure(sim: Simulator, scenarios, theta=None) -> dict:
 
     def summary(k, traj):
         case = scenarios[k]
-        q_ref = np.column_stack([r.evaluate(traj.t) for r in case.references])
+        q_ref = case.reference_angles(traj.t)
         if not np.isfinite(traj.x).all():
             return None
         rates = chattering(traj.u, dt)

@@ -81,7 +81,7 @@ def _summary(scenario, traj, settings: SimulationSettings) -> dict:
     when = first_divergence(traj, settings.divergence_bound)
     if when is not None:
         return {"diverged": True, "diverged_at": when}
-    q_ref = np.column_stack([r.evaluate(traj.t) for r in scenario.references])
+    q_ref = scenario.reference_angles(traj.t)
     e = q_ref - traj.q
     dt = settings.dt
     rates = chattering(traj.u, dt)

@@ -80,6 +80,10 @@ class Scenario:
         """0-based indices of the links whose reference is a step."""
         return [i for i, r in enumerate(self.references) if r.is_step]
 
+    def reference_angles(self, t) -> np.ndarray:
+        """``q_r`` at the times ``t`` (N,), shape (N, n), rad."""
+        return np.column_stack([r.evaluate(t) for r in self.references])
+
     def reference_vector(self) -> np.ndarray:
         """Engine reference input, shape (4n,): per link ``[offset, amplitude, omega, phase]``."""
         return np.array([v for r in self.references for v in r.vector()])

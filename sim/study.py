@@ -18,7 +18,8 @@ from sim.scenarios import Scenario, paper_cases
 from sim.simulator import SimulationDiverged, Simulator, Trajectory, first_divergence
 from sim.variants import Variant
 
-__all__ = ["RunResult", "run_study", "design_controller", "gravity_reference_eci"]
+__all__ = ["RunResult", "run_study", "design_controller", "gravity_reference_eci",
+           "tracking_cost"]
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ def design_controller(name: str, model, variant: Variant, **overrides):
 
 
 def _measure(scenario: Scenario, traj: Trajectory, dt: float):
-    q_ref = np.column_stack([r.evaluate(traj.t) for r in scenario.references])
+    q_ref = scenario.reference_angles(traj.t)
     e = q_ref - traj.q
     step = {}
     for i in scenario.step_links:
@@ -108,6 +109,13 @@ def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSetting
     must deliver about this much.
     """
     t = np.arange(settings.steps) * settings.dt
-    q_ref = np.column_stack([r.evaluate(t) for r in scenario.references])
+    q_ref = scenario.reference_angles(t)
     G = np.asarray(model.functions["G"].map(t.size)(q_ref.T, model.p))
     return eci(G.T, settings.dt).tolist()
+
+
+def tracking_cost(scenario: Scenario, traj: Trajectory, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per link MSE (rad^2) and ECI (N^2 m^2 s) of one run; inf for a non-finite run."""
+    if not np.isfinite(traj.x).all():
+        return np.full(traj.n, np.inf), np.full(traj.n, np.inf)
+    return mse(scenario.reference_angles(traj.t) - traj.q), eci(traj.u, dt)

@@ -30,12 +30,11 @@ from scipy.optimize import NonlinearConstraint, differential_evolution
 from sim.controllers.base import lqr_gain
 from sim.engine import SimulationSettings
 from sim.linearisation import operating_point_model
-from sim.metrics import eci, mse
 from sim.model import load_model
 from sim.results import write_json
 from sim.scenarios import CASE_NAMES, paper_cases
 from sim.simulator import Simulator
-from sim.study import design_controller
+from sim.study import design_controller, tracking_cost
 from sim.variants import VARIANTS, resolve_variant
 
 __all__ = ["Optimum", "optimise", "OISMCTuningProblem", "perturbed_parameters", "main"]
@@ -142,11 +141,7 @@ class OISMCTuningProblem:
         dt = self.settings.dt
 
         def summary(k, traj):
-            case = self.cases[k % len(self.cases)]
-            q_ref = np.column_stack([r.evaluate(traj.t) for r in case.references])
-            ok = np.isfinite(traj.x).all()
-            return (mse(q_ref - traj.q) if ok else np.full(self.n, np.inf),
-                    eci(traj.u, dt) if ok else np.full(self.n, np.inf))
+            return tracking_cost(self.cases[k % len(self.cases)], traj, dt)
 
         kwargs = {} if theta is None else {"theta": theta}
         out = simulator.simulate_batch([c.x0 for c in self.cases], [c.reference_vector() for c in self.cases],
@@ -194,11 +189,7 @@ def robustness_check(problem: OISMCTuningProblem, x, samples: int, seed: int) ->
     dt = problem.settings.dt
 
     def summary(k, traj):
-        case = problem.cases[k % n_cases]
-        q_ref = np.column_stack([r.evaluate(traj.t) for r in case.references])
-        if not np.isfinite(traj.x).all():
-            return np.full(problem.n, np.inf), np.full(problem.n, np.inf)
-        return mse(q_ref - traj.q), eci(traj.u, dt)
+        return tracking_cost(problem.cases[k % n_cases], traj, dt)
 
     def measure(sim, theta=None):
         kwargs = {} if theta is None else {"theta": theta}

@@ -37,7 +37,7 @@ def test_generic_ismc_at_n2_is_the_papers_two_link_law_along_a_run(arm2, tmp_pat
     case = paper_cases()["II"]
     traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
     t = traj.t[:-1]
-    q_r = np.column_stack([r.evaluate(t) for r in case.references])
+    q_r = case.reference_angles(t)
     a = np.array([r.amplitude for r in case.references])
     dq_r, ddq_r = a * np.cos(t)[:, None], -a * np.sin(t)[:, None]
     for k in range(0, t.size, 97):

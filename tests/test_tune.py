@@ -5,7 +5,6 @@ import pytest
 from sim.engine import SimulationSettings
 from sim.model import load_model
 from sim.simulator import Simulator
-from sim.study import design_controller
 from sim.tune import OISMCTuningProblem, main, optimise, perturbed_parameters
 from sim.variants import resolve_variant
 
@@ -44,7 +43,7 @@ def test_tuned_weights_keep_the_mse_constraint(tmp_path):
     sim = Simulator(model, tuned, settings, cache=tmp_path)
     for k, case in enumerate(problem.cases):
         traj = sim.simulate(case.x0, case.reference_vector())
-        q_ref = np.column_stack([r.evaluate(traj.t) for r in case.references])
+        q_ref = case.reference_angles(traj.t)
         mse = np.mean((q_ref - traj.q) ** 2, axis=0)
         assert np.all(mse <= problem.ismc_mse[k] * (1 + 1e-9)), (case.name, mse, problem.ismc_mse[k])
 
