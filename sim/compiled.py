@@ -17,13 +17,13 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_FLAGS"]
+__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "generated_source",
+           "COMPILE_FLAGS"]
 
 COMPILE_FLAGS = ("-O3", "-shared", "-fPIC")
 _REPO = Path(__file__).resolve().parent.parent
@@ -63,17 +63,17 @@ def _load_entry(name: str, lib: Path, meta: Path) -> ca.Function | None:
         return None
 
 
-def _build(fun: ca.Function, compiler: str, lib: Path, meta: Path, key: str) -> None:
+def _build(name: str, write_source, compiler: str, lib: Path, meta: Path, key: str) -> None:
     lib.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-        source = Path(tmp) / f"{fun.name()}.c"
-        gen = ca.CodeGenerator(source.name, {"with_header": False})
-        gen.add(fun)
-        gen.generate(tmp + "/")
+        source = Path(tmp) / f"{name}.c"
+        write_source(source)
         built = Path(tmp) / lib.name
-        subprocess.run([compiler, *COMPILE_FLAGS, str(source), "-o", str(built), "-lm"],
-                       check=True, capture_output=True, text=True)
-        info = {"function": fun.name(), "key": key, "casadi": ca.__version__,
+        done = subprocess.run([compiler, *COMPILE_FLAGS, str(source), "-o", str(built), "-lm"],
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            raise RuntimeError(f"{compiler} failed on the generated {name}.c:\n{done.stderr[-2000:]}")
+        info = {"function": name, "key": key, "casadi": ca.__version__,
                 "compiler": compiler, "flags": list(COMPILE_FLAGS), "sha256": _sha256(built)}
         os.replace(built, lib)  # library first, then the record that vouches for it
         meta_tmp = Path(tmp) / meta.name
@@ -81,22 +81,28 @@ def _build(fun: ca.Function, compiler: str, lib: Path, meta: Path, key: str) -> 
         os.replace(meta_tmp, meta)
 
 
-def load_or_build(name: str, key_parts, build, cache: Path | None = None, *,
-                  quiet: bool = False):
-    """Return ``(function, backend)`` for the CasADi Function that ``build()`` makes.
+def generated_source(fun: ca.Function):
+    """A ``write_source`` for :func:`load_or_build`: CasADi's own C code of ``fun``."""
+    def write(path: Path) -> None:
+        gen = ca.CodeGenerator(path.name, {"with_header": False})
+        gen.add(fun)
+        gen.generate(str(path.parent) + "/")
+    return write
 
-    ``key_parts`` must determine that function completely (callers pass the
-    serialisation of its building blocks), so that a cache hit never needs to
-    build the graph. ``backend`` is ``"compiled"`` (built now), ``"cached"``
-    (loaded from disk) or ``"vm"`` (no compiler: ``build()`` run in the CasADi
-    virtual machine, announced on stderr unless ``quiet``).
+
+def load_or_build(name: str, key_parts, write_source, cache: Path | None = None):
+    """Return ``(function, backend)``: the external function ``name`` from the cache,
+    compiled first if missing, stale or corrupt.
+
+    ``write_source(path)`` writes the C source that defines ``name``; ``key_parts``
+    must determine that source completely (callers pass the serialisation of its
+    building blocks), so that a cache hit needs no code generation. ``backend`` is
+    ``"compiled"`` (built now) or ``"cached"`` (loaded from disk). Raises
+    RuntimeError without a C compiler (see :func:`find_compiler`).
     """
     compiler = find_compiler()
     if compiler is None:
-        if not quiet:
-            print(f"armctl: no C compiler found; running {name} in the CasADi "
-                  "virtual machine (slower)", file=sys.stderr)
-        return build(), "vm"
+        raise RuntimeError("no C compiler found (set CC or install gcc)")
     cache = Path(cache) if cache is not None else cache_dir()
     key = cache_key(key_parts, compiler)
     stem = f"{name}-{key[:24]}"
@@ -104,10 +110,7 @@ def load_or_build(name: str, key_parts, build, cache: Path | None = None, *,
     loaded = _load_entry(name, lib, meta) if lib.exists() and meta.exists() else None
     if loaded is not None:
         return loaded, "cached"
-    fun = build()
-    if fun.name() != name:
-        raise ValueError(f"build() made function {fun.name()!r}, expected {name!r}")
-    _build(fun, compiler, lib, meta, key)
+    _build(name, write_source, compiler, lib, meta, key)
     loaded = _load_entry(name, lib, meta)
     if loaded is None:
         raise RuntimeError(f"compiled {lib} but could not load it back")

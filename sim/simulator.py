@@ -1,25 +1,29 @@
 """Run the compiled closed loop: one run, or a batch of runs in one call.
 
 A :class:`Simulator` holds one designed controller on one model for one step
-and horizon. Its horizon function comes from :mod:`sim.compiled` (C, cached on
-disk) or, without a compiler, from the CasADi virtual machine.
+and horizon. Its horizon function is the C of :mod:`sim.driver` (compiled and
+cached by :mod:`sim.compiled`) or, without a compiler, ``sim.engine.build_run``
+in the CasADi virtual machine; both have the same inputs and outputs.
 """
 from __future__ import annotations
 
 import hashlib
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from sim.compiled import load_or_build
-from sim.engine import BLOCK_STEPS, SimulationSettings, build_init, build_run, build_step
+from sim.compiled import find_compiler, load_or_build
+from sim.driver import write_horizon_source
+from sim.engine import SimulationSettings, build_init, build_run, build_step
 
 __all__ = ["Trajectory", "Simulator", "SimulationDiverged", "first_divergence", "BACKENDS"]
 
 BACKENDS = ("auto", "vm")
-_ENGINE_SOURCES = [Path(__file__).with_name(name) for name in ("engine.py", "integrators.py")]
+_ENGINE_SOURCES = [Path(__file__).with_name(name) for name in ("engine.py", "integrators.py",
+                                                                "driver.py")]
 
 
 class SimulationDiverged(RuntimeError):
@@ -117,14 +121,21 @@ class Simulator:
             return build_run(model, controller, settings, step=step, init=init, name=name,
                              exogenous=exogenous)
 
+        if backend == "auto" and find_compiler() is None:
+            print(f"armctl: no C compiler found; running {name} in the CasADi virtual machine "
+                  "(slower)", file=sys.stderr)
+            backend = "vm"
         if backend == "vm":
             self.function, self.backend = build(), "vm"
         else:
             # step and init hold the model, the law, its gains and dt; the horizon's
             # shape is fixed by the step count and the engine's source
-            key = [step.serialize(), init.serialize(), settings.steps, BLOCK_STEPS,
-                   _engine_hash()]
-            self.function, self.backend = load_or_build(name, key, build, cache)
+            key = [step.serialize(), init.serialize(), settings.steps, _engine_hash()]
+
+            def write_source(path):
+                write_horizon_source(path, name, step, init, settings.steps, model.n)
+
+            self.function, self.backend = load_or_build(name, key, write_source, cache)
         self.t = np.arange(settings.steps + 1) * settings.dt
 
     def _inputs(self, x0, r, p, d, theta) -> list:
