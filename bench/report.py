@@ -217,7 +217,7 @@ def format_report(results: dict) -> str:
     if eng and c and kern:
         lines.append(f"  decomposition: engine/C = (kernel/C {kern['ns_per_step'] / c['ns_per_step']:.2f})"
                      f" x (engine/kernel {eng['ns_per_step'] / kern['ns_per_step']:.2f}); the second "
-                     "factor is the horizon function around the same step (nested mapaccum blocks)")
+                     "factor is the horizon function around the same step (sim/driver.py loop)")
     return "\n".join(lines)
 
 

@@ -248,7 +248,7 @@ def run_benchmark(opts: Options) -> dict:
                                "empty cache: graph, C generation, gcc, load"))
         if all(name in kernels for name in study.controllers):
             rows.append(_study_row("engine step kernel in C loop", _best_total(times["kernel"]),
-                                   N, N, n_runs, "diagnostic: CasADi step, no mapaccum"))
+                                   N, N, n_runs, "diagnostic: CasADi step in a ctypes-driven C loop"))
         rows.append(_study_row("hand-written C", c_s, N, N, n_runs,
                                f"gcc -O3 via ctypes; compile {c_loop.compile_seconds:.2f} s"))
 
