@@ -138,7 +138,9 @@ def write_tune_figure(out: Path, tune: dict) -> str:
     nominal = tune.get("nominal")
     if nominal:
         ax.axhline(nominal["ismc"]["eci_total"], color=COLORS["ismc"], ls="--", label="ISMC")
-        ax.axhline(nominal["oismc_paper"]["eci_total"], color="gray", ls=":", label="OISMC, paper's weights")
+        ax.axhline(nominal["oismc_paper"]["eci_total"], color="gray", ls=":",
+                   label="OISMC, paper's weights (MSE above ISMC's)")
+    ax.set_yscale("log")
     ax.set(xlabel="generation", ylabel="sum of total ECI over cases (N^2 m^2 s)",
            title=f"Tuning OISMC ({tune['config']['variant']}): energy at ISMC's MSE")
     ax.grid(alpha=0.3)

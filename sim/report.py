@@ -137,15 +137,19 @@ def format_gravity_floor(results: dict, variant: str) -> str:
     floor = results.get("gravity_reference_eci", {}).get(variant)
     if not floor:
         return ""
+    with_paper = bool(results["paper"])
     rows = []
     for case, values in floor.items():
-        paper = _paper(results)["eci"].get(case, {"ismc": [], "oismc": [], "lqrt": []})
-        cells = [f"{_num(v)}" for v in values]
-        low = [TITLES[c] for c in ("ismc", "oismc", "lqrt")
-               if any(p < v for p, v in zip(paper[c], values))]
-        rows.append([case, *cells, ", ".join(low) or "none"])
-    header = ["Case", *[f"Link {i + 1}" for i in range(len(next(iter(floor.values()))))],
-              "paper ECI below it on some link"]
+        row = [case, *[_num(v) for v in values]]
+        if with_paper:
+            paper = results["paper"]["eci"][case]
+            low = [TITLES[c] for c in ("ismc", "oismc", "lqrt")
+                   if any(p < v for p, v in zip(paper[c], values))]
+            row.append(", ".join(low) or "none")
+        rows.append(row)
+    header = ["Case", *[f"Link {i + 1}" for i in range(len(next(iter(floor.values()))))]]
+    if with_paper:
+        header.append("paper ECI below it on some link")
     return ("int G(q_r(t))^2 dt: energy of the torque that holds the reference against gravity "
             "(N^2 m^2 s)\n" + _grid(header, rows))
 

@@ -20,6 +20,7 @@ import argparse
 import math
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -90,22 +91,36 @@ def _summary(scenario, traj, settings: SimulationSettings) -> dict:
             **{k: v.tolist() for k, v in rates.items()}}
 
 
-def evaluate_chunk(spec: RobustnessSpec, controller: str, case: str, indices: list[int],
-                   threads: int = 1) -> list[dict]:
-    """Summaries of the runs of ``controller`` in ``case`` for the given sample indices."""
-    sim = _simulator(spec, controller)
-    samples = [_samples(spec)[i] for i in indices]
-    scenario = paper_cases(sim.model.n, sine_start=resolve_variant(spec.variant).sine_start)[case]
+def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
+                   threads: int = 1) -> dict:
+    """``{controller: {case: [summary per index]}}`` for the given sample indices.
+
+    Each sample's noise record is drawn once and shared by its runs of every
+    controller and case, which is both the paired design and most of the
+    sampling cost saved.
+    """
+    model = load_model(spec.model)
+    scenarios = paper_cases(model.n, sine_start=resolve_variant(spec.variant).sine_start)
+    sims = {ctl: _simulator(spec, ctl) for ctl in controllers}
     settings = spec.settings
 
-    def noise(j: int):
-        return noise_record(spec.perturbation, samples[j].noise_seed, settings.steps, sim.model.n,
-                            settings.dt)
+    def one(i: int) -> dict:
+        sample = _samples(spec)[i]
+        w = noise_record(spec.perturbation, sample.noise_seed, settings.steps, model.n, settings.dt)
+        out = {}
+        for ctl, sim in sims.items():
+            for case in cases:
+                sc = scenarios[case]
+                traj = sim.simulate(sc.x0, sc.reference_vector(), p=sample.p, d=sample.d, w=w)
+                out[(ctl, case)] = _summary(sc, traj, settings)
+        return out
 
-    return sim.simulate_batch(scenario.x0, scenario.reference_vector(), p=[s.p for s in samples],
-                              d=[s.d for s in samples], w=noise,
-                              reduce=lambda j, traj: _summary(scenario, traj, settings),
-                              threads=threads)
+    if threads > 1 and len(indices) > 1:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            per_sample = list(pool.map(one, indices))
+    else:
+        per_sample = [one(i) for i in indices]
+    return {ctl: {case: [r[(ctl, case)] for r in per_sample] for case in cases} for ctl in controllers}
 
 
 def _chunks(samples: int, size: int) -> list[list[int]]:
@@ -121,32 +136,34 @@ def _progress(done: int, total: int, start: float) -> None:
 
 
 def run_robustness(spec: RobustnessSpec, cases, controllers, *, scheduler: str | None = None,
-                   chunk: int = 50, threads: int = 2, progress: bool = True) -> dict:
+                   chunk: int = 20, threads: int = 2, progress: bool = True) -> dict:
     """``{controller: {case: [summary per sample]}}``, locally or on a Dask cluster."""
-    jobs = [(ctl, case, idx) for ctl in controllers for case in cases
-            for idx in _chunks(spec.samples, chunk)]
-    total, done, start = spec.samples * len(cases) * len(controllers), 0, time.perf_counter()
+    jobs = _chunks(spec.samples, chunk)
+    per_sample_runs = len(cases) * len(controllers)
+    total, done, start = spec.samples * per_sample_runs, 0, time.perf_counter()
     out = {ctl: {case: [None] * spec.samples for case in cases} for ctl in controllers}
 
-    def store(ctl, case, idx, summaries):
+    def store(idx, result):
         nonlocal done
-        for i, s in zip(idx, summaries):
-            out[ctl][case][i] = s
-        done += len(idx)
+        for ctl in controllers:
+            for case in cases:
+                for i, summary in zip(idx, result[ctl][case]):
+                    out[ctl][case][i] = summary
+        done += len(idx) * per_sample_runs
         if progress:
             _progress(done, total, start)
 
     if scheduler is None:
-        for ctl, case, idx in jobs:
-            store(ctl, case, idx, evaluate_chunk(spec, ctl, case, idx, threads))
+        for idx in jobs:
+            store(idx, evaluate_chunk(spec, cases, controllers, idx, threads))
     else:
         from dask.distributed import Client, as_completed
 
         with Client(scheduler) as client:
-            futures = {client.submit(evaluate_chunk, spec, ctl, case, idx, 1, pure=False): (ctl, case, idx)
-                       for ctl, case, idx in jobs}
+            futures = {client.submit(evaluate_chunk, spec, list(cases), list(controllers), idx, 1,
+                                     pure=False): idx for idx in jobs}
             for future in as_completed(futures):
-                store(*futures[future], future.result())
+                store(futures[future], future.result())
     if progress:
         print(file=sys.stderr)
     return out

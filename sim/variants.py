@@ -55,6 +55,10 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in [
             linearisation="appendix-ii"),
     Variant("sine-start-zero", "links that follow the sine start at 0 rad, on their reference",
             sine_start=0.0),
+    Variant("ismc-boundary-layer", "ISMC with sat(s/0.01) instead of sign(s) (chattering mitigation)",
+            settings={"ismc": {"boundary_layer": 0.01}}),
+    Variant("oismc-boundary-layer", "OISMC with sat(s/0.01) instead of sign(s) (chattering mitigation)",
+            settings={"oismc": {"boundary_layer": 0.01}}),
 ]}
 
 
