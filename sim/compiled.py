@@ -22,10 +22,11 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "generated_source",
-           "COMPILE_FLAGS"]
+__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_FLAGS"]
 
-COMPILE_FLAGS = ("-O3", "-shared", "-fPIC")
+# -Bsymbolic binds a library's calls to its own functions, so two cached libraries that
+# export the same names (run_ismc for two gain sets, say) can never call into each other
+COMPILE_FLAGS = ("-O3", "-shared", "-fPIC", "-Wl,-Bsymbolic")
 _REPO = Path(__file__).resolve().parent.parent
 
 
@@ -79,15 +80,6 @@ def _build(name: str, write_source, compiler: str, lib: Path, meta: Path, key: s
         meta_tmp = Path(tmp) / meta.name
         meta_tmp.write_text(json.dumps(info, indent=2) + "\n")
         os.replace(meta_tmp, meta)
-
-
-def generated_source(fun: ca.Function):
-    """A ``write_source`` for :func:`load_or_build`: CasADi's own C code of ``fun``."""
-    def write(path: Path) -> None:
-        gen = ca.CodeGenerator(path.name, {"with_header": False})
-        gen.add(fun)
-        gen.generate(str(path.parent) + "/")
-    return write
 
 
 def load_or_build(name: str, key_parts, write_source, cache: Path | None = None):

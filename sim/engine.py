@@ -16,10 +16,12 @@ The controller's gains are either baked into the graph (the default: the
 compiled code is specific to them) or, with ``runtime_gains``, an input
 ``theta`` (one compiled code for any gains, for sweeps and tuning).
 
-The horizon function ``run(x0, p, r, d, theta) -> (z0, z, u)`` returns the samples
-``z_k = [k, x_k, xi_k]`` and the torques ``u_k`` (held on ``[t_k, t_{k+1})``).
-It is built from ``mapaccum`` in blocks, so that per-run inputs are repeated per
-block of :data:`BLOCK_STEPS` steps, not per step.
+The horizon function ``run(x0, p, r, d, theta[, w]) -> (z0, z, u)`` returns the
+samples ``z_k = [k, x_k, xi_k]`` and the torques ``u_k`` (held on ``[t_k, t_{k+1})``).
+:func:`build_run` states it with ``mapaccum`` in blocks (so that per-run inputs are
+repeated per block of :data:`BLOCK_STEPS` steps, not per step); that form runs in
+the CasADi virtual machine. The compiled form is :mod:`sim.driver`: the same
+:func:`build_step` and :func:`build_init` in one C loop.
 """
 from __future__ import annotations
 

@@ -117,16 +117,14 @@ class Simulator:
         init = build_init(model, controller, runtime_gains)
         name = f"run_{controller.name}"
 
-        def build():
-            return build_run(model, controller, settings, step=step, init=init, name=name,
-                             exogenous=exogenous)
-
         if backend == "auto" and find_compiler() is None:
             print(f"armctl: no C compiler found; running {name} in the CasADi virtual machine "
                   "(slower)", file=sys.stderr)
             backend = "vm"
         if backend == "vm":
-            self.function, self.backend = build(), "vm"
+            self.function = build_run(model, controller, settings, step=step, init=init,
+                                      name=name, exogenous=exogenous)
+            self.backend = "vm"
         else:
             # step and init hold the model, the law, its gains and dt; the horizon's
             # shape is fixed by the step count and the engine's source

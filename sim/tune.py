@@ -21,7 +21,7 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -31,13 +31,14 @@ from sim.controllers.base import lqr_gain
 from sim.engine import SimulationSettings
 from sim.linearisation import operating_point_model
 from sim.model import load_model
+from sim.perturbations import PerturbationSettings, draw_samples
 from sim.results import write_json
 from sim.scenarios import CASE_NAMES, paper_cases
 from sim.simulator import Simulator
 from sim.study import design_controller, tracking_cost
 from sim.variants import VARIANTS, resolve_variant
 
-__all__ = ["Optimum", "optimise", "OISMCTuningProblem", "perturbed_parameters", "main"]
+__all__ = ["Optimum", "optimise", "OISMCTuningProblem", "robustness_check", "main"]
 
 
 @dataclass
@@ -164,24 +165,15 @@ class OISMCTuningProblem:
         return out
 
 
-def perturbed_parameters(model, samples: int, rng: np.random.Generator, percent: float = 20.0,
-                         payload: float = 1.0) -> np.ndarray:
-    """``samples`` parameter vectors: masses and lengths scaled by U(1 - P/100, 1 + P/100),
-    tip payload ``mp`` ~ U(0, payload) kg, g unchanged. Shape (samples, len(p))."""
-    names = model.parameter_names
-    P = np.tile(model.p, (samples, 1))
-    for j, name in enumerate(names):
-        if name[0] in "ml" and name[1:].isdigit():
-            P[:, j] *= rng.uniform(1 - percent / 100, 1 + percent / 100, samples)
-    P[:, names.index("mp")] = rng.uniform(0.0, payload, samples)
-    return P
-
-
-def robustness_check(problem: OISMCTuningProblem, x, samples: int, seed: int) -> dict:
-    """Paper OISMC, tuned OISMC and ISMC on the same perturbed plants: medians, and how
-    often each OISMC keeps MSE <= ISMC's on that plant (every case and link)."""
-    rng = np.random.default_rng(seed)
-    P = perturbed_parameters(problem.model, samples, rng)
+def robustness_check(problem: OISMCTuningProblem, x, samples: int, seed: int,
+                     percent: float = 20.0, payload: float = 1.0) -> dict:
+    """Paper OISMC, tuned OISMC and ISMC on the same perturbed plants (masses and lengths
+    within +-percent, tip payload 0..payload kg, drawn by :mod:`sim.perturbations`, no
+    disturbance or noise): medians, and how often each OISMC keeps MSE <= ISMC's on that
+    plant (every case and link)."""
+    plants = PerturbationSettings(**{**asdict(PerturbationSettings.none()), "percent": percent,
+                                     "payload": payload})
+    P = np.array([s.p for s in draw_samples(problem.model, plants, samples, seed)])
     n_cases = len(problem.cases)
     rows = np.repeat(P, n_cases, axis=0)  # run k uses plant k // n_cases, case k % n_cases
     X0 = np.tile([c.x0 for c in problem.cases], (samples, 1))
@@ -200,7 +192,7 @@ def robustness_check(problem: OISMCTuningProblem, x, samples: int, seed: int) ->
 
     ismc_sim = Simulator(problem.model, design_controller("ismc", problem.model, problem.variant),
                          problem.settings)
-    results = {"samples": samples, "seed": seed, "percent": 20.0, "payload_kg": 1.0}
+    results = {"samples": samples, "seed": seed, "percent": percent, "payload_kg": payload}
     m_ismc, e_ismc = measure(ismc_sim)
     results["ismc"] = {"median_eci_total": float(np.median(e_ismc.sum(axis=(1, 2))))}
     for label, theta in (("oismc_paper", problem.gains(problem.paper_x)), ("oismc_tuned", problem.gains(x))):

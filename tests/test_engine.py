@@ -288,3 +288,15 @@ def test_every_output_entry_is_written(arm2, tmp_path, monkeypatch):
     monkeypatch.setattr(simulator.np, "empty", real_empty)
     assert np.isfinite(traj.x).all() and np.isfinite(traj.xi).all() and np.isfinite(traj.u).all()
     np.testing.assert_array_equal(traj.xi[0], np.zeros(4))
+
+
+def test_libraries_with_the_same_names_stay_apart(arm2, tmp_path):
+    """Two compiled run_ismc (other gains) in one process each compute their own loop."""
+    settings = SimulationSettings(duration=0.3)
+    case = paper_cases()["I"]
+    for delta in (5.0, 6.5):
+        ctl = design_ismc(ISMCSettings(delta=delta), arm2, operating_point_model(arm2))
+        compiled = Simulator(arm2, ctl, settings, cache=tmp_path)
+        vm = Simulator(arm2, ctl, settings, backend="vm")
+        np.testing.assert_array_equal(compiled.simulate(case.x0, case.reference_vector()).u,
+                                      vm.simulate(case.x0, case.reference_vector()).u)

@@ -5,7 +5,7 @@ import pytest
 from sim.engine import SimulationSettings
 from sim.model import load_model
 from sim.simulator import Simulator
-from sim.tune import OISMCTuningProblem, main, optimise, perturbed_parameters
+from sim.tune import OISMCTuningProblem, main, optimise
 from sim.variants import resolve_variant
 
 
@@ -48,15 +48,18 @@ def test_tuned_weights_keep_the_mse_constraint(tmp_path):
         assert np.all(mse <= problem.ismc_mse[k] * (1 + 1e-9)), (case.name, mse, problem.ismc_mse[k])
 
 
-def test_perturbed_parameters_ranges():
+def test_perturbed_plants_ranges():
+    """The plants of the robustness check: masses and lengths within 20 %, payload 0-1 kg."""
+    from sim.perturbations import PerturbationSettings, draw_samples
+
     model = load_model("arm2")
-    P = perturbed_parameters(model, 500, np.random.default_rng(0), percent=20, payload=1.0)
+    settings = PerturbationSettings(percent=20, payload=1.0, step_torque=0, sine_torque=0,
+                                    noise_torque=0, sigma_q=0, sigma_dq=0)
+    P = np.array([s.p for s in draw_samples(model, settings, 500, seed=0)])
     ratio = P[:, :4] / model.p[:4]
-    assert ratio.min() >= 0.8 and ratio.max() <= 1.2
+    assert ratio.min() >= 0.8 and ratio.max() <= 1.2 and ratio.min() < 0.81 and ratio.max() > 1.19
     assert P[:, 4].min() >= 0 and P[:, 4].max() <= 1.0
     np.testing.assert_array_equal(P[:, 5], 9.81)
-    again = perturbed_parameters(model, 500, np.random.default_rng(0))
-    np.testing.assert_array_equal(P, again)
 
 
 def test_cli_rejects_bad_input(tmp_path, capsys):
