@@ -12,20 +12,13 @@ import sys
 import time
 from pathlib import Path
 
-import casadi as ca
-import numpy as np
-
-from sim.claims import evaluate_claims
 from sim.controllers import registry
 from sim.engine import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
-from sim.paper import distance_to_paper, paper_tables
-from sim.report import (format_appendix_iii, format_appendix_iv, format_claims, format_closest,
-                        format_errors, format_gravity_floor, format_table2)
-from sim.results import run_record, write_json, write_trajectory
+from sim.report import format_study
+from sim.results import run_record, study_results, write_json, write_trajectory
 from sim.scenarios import CASE_NAMES
-from sim.scenarios import paper_cases
-from sim.study import gravity_reference_eci, run_study
+from sim.study import run_study
 from sim.variants import VARIANTS, resolve_variant
 
 __all__ = ["main"]
@@ -103,60 +96,24 @@ def main(argv=None) -> int:
                          f"the 2-link arm, not {model.name}")
 
     start = time.perf_counter()
-    records, results = [], []
+    records, backends = [], set()
     for variant in variants:
         for result in run_study(model, cases, controllers, variant, settings,
                                 backend="vm" if args.vm else "auto"):
             name = write_trajectory(args.out, result) if result.trajectory is not None else None
             records.append(run_record(result, name))
-            results.append(result)
+            backends.add(result.backend)
     elapsed = time.perf_counter() - start
 
-    claims = [c for v in variants for c in evaluate_claims(records, v.name)]
-    closest = {ctl: {v.name: distance_to_paper(records, ctl, v.name) for v in variants}
-               for ctl in controllers} if model.n == 2 else {}
-    data = {
-        "config": {"model": model.name, "parameters": dict(zip(model.parameter_names, model.p.tolist())),
-                   "cases": cases, "controllers": controllers,
-                   "variants": {v.name: v.description for v in variants},
-                   "dt": settings.dt, "duration": settings.duration, "steps": settings.steps,
-                   "divergence_bound": settings.divergence_bound,
-                   "integrator": "RK4 at the control step, zero-order hold on u",
-                   "backend": sorted({r.backend for r in results}),
-                   "versions": {"casadi": ca.__version__, "numpy": np.__version__},
-                   "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
-                             "overshoot": "%", "undershoot": "%"}},
-        "runs": records,
-        "paper": paper_tables() if model.n == 2 else None,
-        "claims": claims,
-        "closest_reading": closest,
-        "gravity_reference_eci": {
-            v.name: {c: gravity_reference_eci(model, paper_cases(model.n, sine_start=v.sine_start)[c],
-                                              settings) for c in cases} for v in variants[:1]},
-    }
+    data = study_results(model, settings, variants, cases, controllers, records, sorted(backends))
     write_json(args.out / "results.json", data)
-
-    primary = variants[0].name
-    sections = [f"armctl: {len(records)} runs on {model.name}, dt = {settings.dt:g} s, "
-                f"{settings.duration:g} s, {sorted({r.backend for r in results})}, "
-                f"simulated in {elapsed:.2f} s",
-                format_table2(data, primary), format_appendix_iii(data, primary),
-                format_appendix_iv(data, primary), format_gravity_floor(data, primary)]
-    for v in variants:
-        sections.append(format_claims([c for c in claims if c["variant"] == v.name]))
-    if len(variants) > 1 and closest:
-        sections.append(format_closest(closest))
-    errors = format_errors(data)
-    if errors:
-        sections.append(errors)
+    print(format_study(data, [v.name for v in variants], elapsed))
     if not args.no_plots:
         from sim.plots import write_figures  # matplotlib only when figures are wanted
 
         for v in variants:
-            figures = write_figures(args.out, data, v.name)
-            sections.append(f"figures ({v.name}): " + ", ".join(figures))
-    sections.append(f"results: {args.out / 'results.json'}")
-    print("\n\n".join(sections))
+            print(f"\nfigures ({v.name}): " + ", ".join(write_figures(args.out, data, v.name)))
+    print(f"\nresults: {args.out / 'results.json'}")
     return 0
 
 

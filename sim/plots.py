@@ -68,7 +68,8 @@ def _bars(ax, values: dict, groups: list[str], controllers: list[str], ylabel: s
 
 
 def write_figures(out: Path, results: dict, variant: str) -> list[str]:
-    """Write fig5..fig9 PNGs into ``out`` for one variant; returns their file names."""
+    """Write fig5..fig9 PNGs into ``out`` for one variant (``fig5_..._<variant>.png`` for a
+    variant other than ``paper``); returns their file names."""
     out = Path(out)
     controllers = list(results["config"]["controllers"])
     cases = list(results["config"]["cases"])
@@ -76,13 +77,14 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
     n = next(iter(runs.values()))["q"].shape[1] if runs else 2
     written = []
     tag = "" if variant == "paper" else f" [{variant}]"
+    suffix = "" if variant == "paper" else f"_{variant}"  # one set of files per reading
 
     if "I" in cases:
         fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4), squeeze=False)
         for link in range(n):
             _response(axes[0, link], runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
         fig.tight_layout()
-        written.append(_save(fig, out / "fig5_case1_step_response.png"))
+        written.append(_save(fig, out / f"fig5_case1_step_response{suffix}.png"))
 
     tracking = [c for c in cases if c != "I"]
     if tracking:
@@ -91,7 +93,7 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             for link in range(n):
                 _response(axes[row, link], runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
         fig.tight_layout()
-        written.append(_save(fig, out / "fig6_tracking.png"))
+        written.append(_save(fig, out / f"fig6_tracking{suffix}.png"))
 
     ok = [r for r in results["runs"] if r["variant"] == variant and not r["error"]]
     groups = [f"{c} / L{i + 1}" for c in cases for i in range(n)]
@@ -99,7 +101,7 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
     fig, ax = plt.subplots(figsize=(9, 4))
     _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
     fig.tight_layout()
-    written.append(_save(fig, out / "fig7_mse.png"))
+    written.append(_save(fig, out / f"fig7_mse{suffix}.png"))
 
     fig, axes = plt.subplots(len(cases), n, figsize=(5.5 * n, 3.2 * len(cases)), squeeze=False)
     for row, case in enumerate(cases):
@@ -115,14 +117,14 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.tight_layout()
-    written.append(_save(fig, out / "fig8_control_inputs.png"))
+    written.append(_save(fig, out / f"fig8_control_inputs{suffix}.png"))
 
     eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
     fig, ax = plt.subplots(figsize=(7, 4))
     _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
     ax.set_xlabel("case")
     fig.tight_layout()
-    written.append(_save(fig, out / "fig9_eci.png"))
+    written.append(_save(fig, out / f"fig9_eci{suffix}.png"))
     return written
 
 

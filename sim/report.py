@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 __all__ = ["format_table2", "format_appendix_iii", "format_appendix_iv", "format_claims",
-           "format_closest", "format_errors", "format_gravity_floor"]
+           "format_closest", "format_errors", "format_gravity_floor", "format_study"]
 
 TITLES = {"ismc": "ISMC", "oismc": "OISMC", "lqrt": "LQRT"}
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
@@ -181,3 +181,20 @@ def format_closest(closest: dict) -> str:
 def format_errors(results: dict) -> str:
     errors = [r["error"] for r in results["runs"] if r["error"]]
     return "Diverged runs:\n" + "\n".join(f"  {e}" for e in errors) if errors else ""
+
+
+def format_study(results: dict, variants: list[str], seconds: float) -> str:
+    """Everything ``sim.compare`` prints for ``results``: the paper's tables for the first
+    reading, the claims per reading, distances for several readings, divergences."""
+    primary = variants[0]
+    config = results["config"]
+    sections = [f"armctl: {len(results['runs'])} runs on {config['model']}, dt = {config['dt']:g} s, "
+                f"{config['duration']:g} s, {config['backend']}, simulated in {seconds:.2f} s",
+                format_table2(results, primary), format_appendix_iii(results, primary),
+                format_appendix_iv(results, primary), format_gravity_floor(results, primary)]
+    for v in variants:
+        sections.append(format_claims([c for c in results["claims"] if c["variant"] == v]))
+    if len(variants) > 1 and results["closest_reading"]:
+        sections.append(format_closest(results["closest_reading"]))
+    sections.append(format_errors(results))
+    return "\n\n".join(s for s in sections if s)

@@ -20,7 +20,8 @@ import numpy as np
 
 from sim.study import RunResult
 
-__all__ = ["trajectory_name", "write_trajectory", "run_record", "write_json", "read_results"]
+__all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results", "write_json",
+           "read_results"]
 
 
 def trajectory_name(result: RunResult) -> str:
@@ -55,6 +56,44 @@ def run_record(result: RunResult, trajectory: str | None) -> dict:
             "backend": result.backend, "mse": result.mse, "eci": result.eci,
             "eci_total": result.eci_total, "step": result.step, "trajectory": trajectory,
             "error": result.error}
+
+
+def study_results(model, settings, variants, cases, controllers, records, backends) -> dict:
+    """The whole ``results.json`` of a ``sim.compare`` run: config, runs, the paper's
+    tables, claims, distances to the paper and the gravity energy along the references.
+
+    The paper's tables, and distances to them, are given for the 2-link arm only.
+    """
+    import casadi as ca
+
+    from sim.claims import evaluate_claims
+    from sim.paper import distance_to_paper, paper_tables
+    from sim.scenarios import paper_cases
+    from sim.study import gravity_reference_eci
+
+    two_links = model.n == 2
+    primary = variants[0]
+    scenarios = paper_cases(model.n, sine_start=primary.sine_start)
+    return {
+        "config": {"model": model.name,
+                   "parameters": dict(zip(model.parameter_names, model.p.tolist())),
+                   "cases": cases, "controllers": controllers,
+                   "variants": {v.name: v.description for v in variants},
+                   "dt": settings.dt, "duration": settings.duration, "steps": settings.steps,
+                   "divergence_bound": settings.divergence_bound,
+                   "integrator": "RK4 at the control step, zero-order hold on u",
+                   "backend": backends,
+                   "versions": {"casadi": ca.__version__, "numpy": np.__version__},
+                   "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
+                             "overshoot": "%", "undershoot": "%"}},
+        "runs": records,
+        "paper": paper_tables() if two_links else None,
+        "claims": [c for v in variants for c in evaluate_claims(records, v.name)],
+        "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name) for v in variants}
+                            for ctl in controllers} if two_links else {},
+        "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
+                                                 for c in cases}},
+    }
 
 
 def _clean(value):
