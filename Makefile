@@ -34,4 +34,4 @@ bench: $(STAMP)
 	$(PY) -m bench
 
 clean:
-	rm -rf results .pytest_cache
+	rm -rf results .pytest_cache .cache
