@@ -57,9 +57,6 @@ class Study:
     scenarios: dict
     runs: list
 
-    def runs_of(self, controller: str) -> list:
-        return [run for run in self.runs if run.controller == controller]
-
     def law(self, run: Run) -> Law:
         return self.laws[run.controller]
 

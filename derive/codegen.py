@@ -51,10 +51,6 @@ def source_sha256(root: Path = DERIVE_DIR) -> str:
     return digest.hexdigest()
 
 
-def _cse(expr: ca.SX) -> ca.SX:
-    return ca.cse(expr)
-
-
 def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
     """Derive ``arm`` and build the named CasADi Functions listed in the module docstring."""
     eom = derive_equations(arm)
@@ -83,15 +79,15 @@ def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
     energy_sx = SympyToCasadi(xq)
 
     functions = {
-        "M": ca.Function("M", [q, p], [_cse(M)], ["q", "p"], ["M"]),
-        "C": ca.Function("C", [q, dq, p], [_cse(C)], ["q", "dq", "p"], ["C"]),
-        "V": ca.Function("V", [q, dq, p], [_cse(V)], ["q", "dq", "p"], ["V"]),
-        "G": ca.Function("G", [q, p], [_cse(G)], ["q", "p"], ["G"]),
-        "f": ca.Function("f", [x, u, p], [_cse(ca.substitute(ca.vertcat(dq, ddq), ca.vertcat(q, dq), x))],
+        "M": ca.Function("M", [q, p], [ca.cse(M)], ["q", "p"], ["M"]),
+        "C": ca.Function("C", [q, dq, p], [ca.cse(C)], ["q", "dq", "p"], ["C"]),
+        "V": ca.Function("V", [q, dq, p], [ca.cse(V)], ["q", "dq", "p"], ["V"]),
+        "G": ca.Function("G", [q, p], [ca.cse(G)], ["q", "p"], ["G"]),
+        "f": ca.Function("f", [x, u, p], [ca.cse(ca.substitute(ca.vertcat(dq, ddq), ca.vertcat(q, dq), x))],
                          ["x", "u", "p"], ["xdot"]),
-        "A": ca.Function("A", [x, u, p], [_cse(ca.substitute(A, ca.vertcat(q, dq), x))],
+        "A": ca.Function("A", [x, u, p], [ca.cse(ca.substitute(A, ca.vertcat(q, dq), x))],
                          ["x", "u", "p"], ["A"]),
-        "B": ca.Function("B", [x, u, p], [_cse(ca.substitute(B, ca.vertcat(q, dq), x))],
+        "B": ca.Function("B", [x, u, p], [ca.cse(ca.substitute(B, ca.vertcat(q, dq), x))],
                          ["x", "u", "p"], ["B"]),
         "energy": ca.Function("energy", [x, p], [energy_sx(eom.T), energy_sx(eom.P)],
                               ["x", "p"], ["T", "P"]),

@@ -54,25 +54,24 @@ def phi_sweep(spec, cases, controllers, phis) -> dict:
         layered = design_controller(name, model, variant, boundary_layer=1.0)
         sim = Simulator(model, layered, spec.settings, runtime_gains=True)
         for phi in phis:
-            gains = {**layered.gains, "phi": phi * np.ones_like(layered.gains["phi"])}
-            theta = np.concatenate([np.asarray(v, float).ravel(order="F") for v in gains.values()])
+            theta = layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
             rows.append({"phi": float(phi), **_measure(sim, scenarios, theta)})
         out[name] = rows
     return out
 
 
 def format_sweep(sweep: dict) -> str:
-    from sim.report import _grid, _num
+    from sim.report import grid, num
 
     body = []
     for name, rows in sweep.items():
         for r in rows:
-            label = "0 (sign)" if r["phi"] == 0 else _num(r["phi"], 3)
+            label = "0 (sign)" if r["phi"] == 0 else num(r["phi"], 3)
             if r["diverged"]:
                 body.append([name, label, "diverged", "", "", ""])
                 continue
-            body.append([name, label, _num(r["mse_sum"], 4), _num(r["eci_sum"], 5),
-                         _num(r["tv_rate"], 4), _num(r["reversal_rate"], 4)])
+            body.append([name, label, num(r["mse_sum"], 4), num(r["eci_sum"], 5),
+                         num(r["tv_rate"], 4), num(r["reversal_rate"], 4)])
     header = ["Controller", "phi", "MSE, sum (rad^2)", "ECI, sum (N^2m^2s)", "TV(u)/s (N m/s)",
               "reversals/s"]
-    return ("Boundary layer sat(s/phi) on the nominal plant, cases summed\n" + _grid(header, body))
+    return ("Boundary layer sat(s/phi) on the nominal plant, cases summed\n" + grid(header, body))

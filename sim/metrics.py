@@ -33,8 +33,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 __all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S",
-           "chattering", "total_variation_rate", "sign_change_rate", "reversal_rate",
-           "max_error_after"]
+           "chattering", "max_error_after"]
 
 STEP_TAIL_S = 0.5  # s over which the steady-state error is averaged
 
@@ -129,21 +128,6 @@ def chattering(u, dt: float) -> dict[str, np.ndarray]:
     return {"tv_rate": np.abs(du).sum(axis=0) / span,
             "sign_change_rate": _sign_changes(u) / span,
             "reversal_rate": _sign_changes(du) / span}
-
-
-def total_variation_rate(u, dt: float) -> np.ndarray:
-    """``sum_k |u_{k+1} - u_k| / (N dt)`` per column of ``u`` (N, n), N m/s."""
-    return chattering(u, dt)["tv_rate"]
-
-
-def sign_change_rate(u, dt: float) -> np.ndarray:
-    """Sign changes of ``u`` per second, per column (zeros skipped), 1/s."""
-    return chattering(u, dt)["sign_change_rate"]
-
-
-def reversal_rate(u, dt: float) -> np.ndarray:
-    """Sign changes of ``u_{k+1} - u_k`` per second, per column, 1/s."""
-    return chattering(u, dt)["reversal_rate"]
 
 
 def max_error_after(t, e, t_from: float) -> np.ndarray:

@@ -11,7 +11,6 @@ import numpy as np
 __all__ = ["paper_tables", "paper_values", "reproduced_values", "distance_to_paper"]
 
 _DATA = Path(__file__).resolve().parent / "data" / "paper_tables.json"
-STEP_KEYS = ("rise_time", "settling_time", "overshoot", "undershoot", "steady_state_error")
 
 
 @lru_cache(maxsize=1)

@@ -1,7 +1,7 @@
 """Text tables in the paper's layout, computed from a results dict (never from runs)."""
 from __future__ import annotations
 
-__all__ = ["format_table2", "format_appendix_iii", "format_appendix_iv", "format_claims",
+__all__ = ["grid", "num", "format_table2", "format_appendix_iii", "format_appendix_iv", "format_claims",
            "format_closest", "format_errors", "format_gravity_floor", "format_study"]
 
 TITLES = {"ismc": "ISMC", "oismc": "OISMC", "lqrt": "LQRT"}
@@ -9,7 +9,7 @@ STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("oversh
                 ("undershoot", "us (%)"), ("steady_state_error", "e_ss (rad)")]
 
 
-def _num(value, digits: int = 4) -> str:
+def num(value, digits: int = 4) -> str:
     if value is None:
         return "-"
     if value != 0 and (abs(value) < 1e-3 or abs(value) >= 1e5):
@@ -18,7 +18,7 @@ def _num(value, digits: int = 4) -> str:
 
 
 def _pair(ours, paper, show_paper: bool = True) -> str:
-    return f"{_num(ours)} ({_num(paper)})" if show_paper else _num(ours)
+    return f"{num(ours)} ({num(paper)})" if show_paper else num(ours)
 
 
 def _paper(results: dict) -> dict:
@@ -30,7 +30,7 @@ def _suffix(results: dict) -> str:
     return "ours (paper)" if results["paper"] else "ours (the paper's arm has 2 links: no paper values)"
 
 
-def _grid(header: list[str], rows: list[list[str]]) -> str:
+def grid(header: list[str], rows: list[list[str]]) -> str:
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
     line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
     return "\n".join([line(header), line(["-" * w for w in widths]), *map(line, rows)])
@@ -67,7 +67,7 @@ def format_table2(results: dict, variant: str) -> str:
             rows.append([TITLES.get(ctl, ctl), *cells])
         if rows:
             blocks.append(f"Table 2({label}): Case I, {link.replace('link', 'Link ')} "
-                          f"- {_suffix(results)}\n" + _grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
+                          f"- {_suffix(results)}\n" + grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
     return "\n\n".join(blocks) if blocks else "Table 2: Case I not run"
 
 
@@ -94,7 +94,7 @@ def _per_case(results: dict, variant: str, key: str, title: str, total: bool) ->
         n = _n_links(results)
         header = ["Controller", *[f"Link {i + 1}" for i in range(n)], "Total"] if total else \
             ["Controller", *[f"MSE{i + 1} (rad^2)" for i in range(n)]]
-        blocks.append(f"Case {case}:\n" + _grid(header, rows))
+        blocks.append(f"Case {case}:\n" + grid(header, rows))
     return f"{title} - {_suffix(results)}\n" + "\n\n".join(blocks)
 
 
@@ -111,9 +111,9 @@ def _short(numbers: dict) -> str:
     parts = []
     for k, v in numbers.items():
         if isinstance(v, float):
-            parts.append(f"{k}: {_num(v, 3)}")
+            parts.append(f"{k}: {num(v, 3)}")
         elif isinstance(v, dict):
-            parts.append(f"{k}: " + ", ".join(f"{kk} {_num(vv, 3) if isinstance(vv, float) else vv}"
+            parts.append(f"{k}: " + ", ".join(f"{kk} {num(vv, 3) if isinstance(vv, float) else vv}"
                                               for kk, vv in v.items()))
         else:
             parts.append(f"{k}: {v}")
@@ -140,7 +140,7 @@ def format_gravity_floor(results: dict, variant: str) -> str:
     with_paper = bool(results["paper"])
     rows = []
     for case, values in floor.items():
-        row = [case, *[_num(v) for v in values]]
+        row = [case, *[num(v) for v in values]]
         if with_paper:
             paper = results["paper"]["eci"][case]
             low = [TITLES[c] for c in ("ismc", "oismc", "lqrt")
@@ -151,7 +151,7 @@ def format_gravity_floor(results: dict, variant: str) -> str:
     if with_paper:
         header.append("paper ECI below it on some link")
     return ("int G(q_r(t))^2 dt: energy of the torque that holds the reference against gravity "
-            "(N^2 m^2 s)\n" + _grid(header, rows))
+            "(N^2 m^2 s)\n" + grid(header, rows))
 
 
 def format_closest(closest: dict) -> str:
@@ -170,12 +170,12 @@ def format_closest(closest: dict) -> str:
             med = d["median_log10"]
             mark = "<- closest" if d is best else ""
             rows.append([TITLES.get(ctl, ctl), variant, str(d["compared"]),
-                         *[_num(med[k], 3) for k in ("step", "mse", "eci", "all")],
+                         *[num(med[k], 3) for k in ("step", "mse", "eci", "all")],
                          "-" if d["factor"] is None else f"x{d['factor']:.3g}", mark])
     header = ["Controller", "Variant", "values", "step", "MSE", "ECI", "all", "typical factor", ""]
     return ("Distance to the paper's tables: median |log10(ours/paper)| (0 = equal, 1 = a "
             "factor of 10); readings without effect on a controller are omitted\n"
-            + _grid(header, rows))
+            + grid(header, rows))
 
 
 def format_errors(results: dict) -> str:

@@ -20,8 +20,7 @@ import numpy as np
 
 from sim.study import RunResult
 
-__all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results", "write_json",
-           "read_results"]
+__all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results", "write_json"]
 
 
 def trajectory_name(result: RunResult) -> str:
@@ -113,7 +112,3 @@ def write_json(path: Path, data: dict) -> None:
     """Strict JSON (no NaN), sorted keys, written atomically."""
     text = json.dumps(_clean(data), indent=1, sort_keys=True, allow_nan=False) + "\n"
     _atomic(Path(path), lambda h: h.write(text.encode()))
-
-
-def read_results(path: Path) -> dict:
-    return json.loads(Path(path).read_text())

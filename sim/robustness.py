@@ -40,8 +40,6 @@ from sim.variants import VARIANTS, resolve_variant
 
 __all__ = ["RobustnessSpec", "evaluate_chunk", "run_robustness", "summarise_runs", "main"]
 
-METRICS = ("mse", "eci", "max_error", "tv_rate", "sign_change_rate", "reversal_rate")
-
 
 @dataclass(frozen=True)
 class RobustnessSpec:
@@ -196,12 +194,12 @@ def summarise_runs(runs: dict) -> list[dict]:
 
 def format_table(rows: list[dict]) -> str:
     """Median [5 %, 95 %] per controller and case."""
-    from sim.report import _grid, _num
+    from sim.report import grid, num
 
     keys = [k for k in rows[0] if isinstance(rows[0][k], dict)] if rows else []
     body = []
     for r in rows:
-        cells = [f"{_num(r[k]['median'], 3)} [{_num(r[k]['p5'], 3)}, {_num(r[k]['p95'], 3)}]"
+        cells = [f"{num(r[k]['median'], 3)} [{num(r[k]['p5'], 3)}, {num(r[k]['p95'], 3)}]"
                  if k in r else "-" for k in keys]
         body.append([r["case"], r["controller"], f"{r['diverged']}/{r['samples']}", *cells])
     units = {"eci_total": "ECI (N^2m^2s)", "max_error": "max |e| after T/2 (rad)",
@@ -209,7 +207,7 @@ def format_table(rows: list[dict]) -> str:
              "reversal_rate": "reversals/s"}
     header = ["Case", "Controller", "diverged", *[units.get(k, k.replace("mse_", "MSE ") + " (rad^2)")
                                                   for k in keys]]
-    return "Robustness: median [5 %, 95 %] over the samples\n" + _grid(header, body)
+    return "Robustness: median [5 %, 95 %] over the samples\n" + grid(header, body)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -136,7 +136,7 @@ class OISMCTuningProblem:
         w = 10.0 ** np.asarray(x, dtype=float)
         n = self.n
         K = lqr_gain(self.linear.A, self.linear.B, np.diag(w[: 2 * n]), np.diag(w[2 * n: 3 * n]))
-        return np.concatenate([K.ravel(order="F"), w[3 * n:]])
+        return self.paper_oismc.with_gains(K=K, delta=w[3 * n:, None]).gain_vector()
 
     def _measure(self, simulator, theta, p=None):
         dt = self.settings.dt

@@ -300,3 +300,12 @@ def test_libraries_with_the_same_names_stay_apart(arm2, tmp_path):
         vm = Simulator(arm2, ctl, settings, backend="vm")
         np.testing.assert_array_equal(compiled.simulate(case.x0, case.reference_vector()).u,
                                       vm.simulate(case.x0, case.reference_vector()).u)
+
+
+def test_with_gains_replaces_named_gains_only(arm2):
+    ctl = design_oismc(OISMCSettings(), arm2, operating_point_model(arm2))
+    twin = ctl.with_gains(delta=[[1.0], [2.0]])
+    np.testing.assert_array_equal(twin.gains["delta"], [[1.0], [2.0]])
+    np.testing.assert_array_equal(twin.gains["K"], ctl.gains["K"])
+    with pytest.raises(ValueError, match="gain delta must have shape"):
+        ctl.with_gains(delta=[1.0, 2.0, 3.0])

@@ -104,29 +104,40 @@ class Gains:
         parts = [np.asarray(v, dtype=float).ravel(order="F") for v in self.gains.values()]
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    def _slices(self):
+        """``(name, start, rows, cols)`` of each gain inside :meth:`gain_vector`."""
+        offset = 0
+        for name, value in self.gains.items():
+            rows, cols = np.shape(value)
+            yield name, offset, rows, cols
+            offset += rows * cols
+
     def with_symbolic_gains(self):
         """``(copy, theta)``: a copy reading its gains from the SX symbol ``theta``."""
         theta = ca.SX.sym("theta", self.gain_vector().size)
-        symbolic, offset = {}, 0
-        for name, value in self.gains.items():
-            rows, cols = np.shape(value)
-            symbolic[name] = ca.reshape(theta[offset: offset + rows * cols], rows, cols)
-            offset += rows * cols
         twin = copy.copy(self)
-        twin._symbolic_gains = symbolic
+        twin._symbolic_gains = {name: ca.reshape(theta[i: i + r * c], r, c)
+                                for name, i, r, c in self._slices()}
         return twin, theta
+
+    def with_gains(self, **updates) -> "Gains":
+        """A numeric copy with the named gains replaced (same shapes)."""
+        for name, value in updates.items():
+            if np.shape(value) != np.shape(self.gains[name]):
+                raise ValueError(f"gain {name} must have shape {np.shape(self.gains[name])}, "
+                                 f"got {np.shape(value)}")
+        twin = copy.copy(self)
+        twin.gains = {**self.gains, **{k: np.asarray(v, dtype=float) for k, v in updates.items()}}
+        return twin
 
     def with_gain_vector(self, theta) -> "Gains":
         """A numeric copy with its gains replaced by those in ``theta`` (same order)."""
         theta = np.asarray(theta, dtype=float).ravel()
         if theta.size != self.gain_vector().size:
             raise ValueError(f"gain vector must have {self.gain_vector().size} entries, got {theta.size}")
-        twin, gains, offset = copy.copy(self), {}, 0
-        for name, value in self.gains.items():
-            rows, cols = np.shape(value)
-            gains[name] = theta[offset: offset + rows * cols].reshape((rows, cols), order="F")
-            offset += rows * cols
-        twin.gains = gains
+        twin = copy.copy(self)
+        twin.gains = {name: theta[i: i + r * c].reshape((r, c), order="F")
+                      for name, i, r, c in self._slices()}
         return twin
 
 
