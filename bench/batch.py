@@ -25,7 +25,7 @@ def engine_batch(study: Study, sim, n_runs: int, *, seed: int = BATCH_SEED, spre
     Parameters
     ----------
     study : Study
-    sim : sim.simulator.Simulator
+    sim : sim.engine.simulator.Simulator
         The (warm) simulator of one controller.
     n_runs : int
     seed : int

@@ -13,12 +13,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.batch_map", description=__doc__)
     parser.add_argument("--runs", type=int, default=20, help="runs per batch (default 20)")
     args = parser.parse_args(argv)
-    from sim.engine import SimulationSettings
+    from sim.engine.settings import SimulationSettings
     from sim.model import load_model
     from sim.scenarios import paper_cases
-    from sim.simulator import Simulator
-    from sim.study import design_controller
-    from sim.variants import resolve_variant
+    from sim.engine.simulator import Simulator
+    from sim.study.runner import design_controller
+    from sim.study.variants import resolve_variant
 
     model = load_model()
     sim = Simulator(model, design_controller("ismc", model, resolve_variant("paper")), SimulationSettings())

@@ -1,7 +1,7 @@
 """Set up the engine for the study: design, build or load, and report what it cost.
 
 A cold setup uses an empty cache folder, so constructing each
-:class:`sim.simulator.Simulator` includes building the CasADi graph,
+:class:`sim.engine.simulator.Simulator` includes building the CasADi graph,
 generating C, compiling it with gcc and loading it. A warm setup reuses that
 folder, so the library is loaded from the cache. The VM setup builds the
 graph and runs it in CasADi's virtual machine.
@@ -23,7 +23,7 @@ def setup_engine(study: Study, settings, *, cache: Path | None = None,
     Parameters
     ----------
     study : Study
-    settings : sim.engine.SimulationSettings
+    settings : sim.engine.settings.SimulationSettings
     cache : path, optional
         Cache folder for compiled libraries (ignored by the VM).
     backend : {"auto", "vm"}
@@ -35,16 +35,16 @@ def setup_engine(study: Study, settings, *, cache: Path | None = None,
     timings : dict
         Controller name -> ``{"design_s", "construct_s", "backend"}``.
     """
-    from sim.simulator import Simulator
-    from sim.study import design_controller
+    from sim.engine.simulator import Simulator
+    from sim.study.runner import design_controller
 
     simulators, timings = {}, {}
     for name in study.controllers:
         with Stopwatch() as design:
             controller = design_controller(name, study.model, study.variant)
         with Stopwatch() as construct:
-            sim = Simulator(study.model, controller, settings, backend=backend, cache=cache)
+            sim = Simulator(study.model, controller, settings, mode=backend, cache=cache)
         simulators[name] = sim
         timings[name] = {"design_s": design.seconds, "construct_s": construct.seconds,
-                         "backend": sim.backend}
+                         "backend": sim.backend, "cache_hit": sim.cache_hit}
     return simulators, timings

@@ -62,12 +62,12 @@ def main(argv=None) -> int:
     parser.add_argument("--cache", default=None)
     args = parser.parse_args(argv)
 
-    from sim.engine import SimulationSettings
+    from sim.engine.settings import SimulationSettings
     from sim.model import load_model
     from sim.scenarios import paper_cases
-    from sim.simulator import Simulator
-    from sim.study import design_controller
-    from sim.variants import resolve_variant
+    from sim.engine.simulator import Simulator
+    from sim.study.runner import design_controller
+    from sim.study.variants import resolve_variant
 
     model = load_model("arm2")
     variant = resolve_variant("paper")

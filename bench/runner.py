@@ -179,7 +179,7 @@ def _baseline(study: Study, simulate, duration: float, dt: float, label: str) ->
 
 def run_benchmark(opts: Options) -> dict:
     """Run everything ``opts`` asks for; returns the results (JSON-ready)."""
-    from sim.engine import SimulationSettings
+    from sim.engine.settings import SimulationSettings
 
     from bench.baselines.engine_step import EngineStepLoop
     from bench.baselines.numpy_loop import simulate_numpy

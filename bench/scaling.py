@@ -28,8 +28,8 @@ def engine_scaling(study: Study, durations, dt: float, cache: Path, *, controlle
         function's work memory, allocated per call) and ``minor_page_faults``
         per repeat (fresh memory touched by the run).
     """
-    from sim.engine import SimulationSettings
-    from sim.simulator import Simulator
+    from sim.engine.settings import SimulationSettings
+    from sim.engine.simulator import Simulator
 
     run = next(r for r in study.runs if r.controller == controller and r.case == case)
     ctl = study.controllers[controller]

@@ -39,7 +39,7 @@ class Study:
     Attributes
     ----------
     model : sim.model.Model
-    variant : sim.variants.Variant
+    variant : sim.study.variants.Variant
     controllers : dict
         Name -> designed controller.
     laws : dict
@@ -65,8 +65,8 @@ def load_study(model_name: str = "arm2", variant_name: str = "paper") -> Study:
     """Design the three controllers on the nominal model and lay out the nine runs."""
     from sim.model import load_model
     from sim.scenarios import paper_cases
-    from sim.study import design_controller
-    from sim.variants import resolve_variant
+    from sim.study.runner import design_controller
+    from sim.study.variants import resolve_variant
 
     model = load_model(model_name)
     variant = resolve_variant(variant_name)

@@ -10,12 +10,19 @@ __all__ = ["Parameter", "PlanarArm", "planar_arm", "DEFAULT_PARAMETERS"]
 
 @dataclass(frozen=True)
 class Parameter:
-    """One physical parameter: its symbol name, default value, unit and meaning."""
+    """One physical parameter: its symbol name, default value, unit and meaning.
+
+    ``kind`` tells what the parameter is (``"mass"``, ``"length"``, ``"payload"``,
+    ``"gravity"``), so that tools can perturb or scale it without knowing the model;
+    ``allow_zero`` whether 0 is a valid value (every value must be finite and >= 0).
+    """
 
     name: str
     default: float
     unit: str
     description: str
+    kind: str
+    allow_zero: bool = False
 
 
 #: Defaults per number of links. n = 2 is the paper's Table 3 (m1 = 1 kg, m2 = 2 kg,
@@ -67,12 +74,14 @@ class PlanarArm:
     def parameters(self) -> tuple[Parameter, ...]:
         """The entries of :attr:`p` with defaults, units and meaning, in order."""
         defaults = DEFAULT_PARAMETERS[self.n]
-        out = [Parameter(f"m{i}", defaults[f"m{i}"], "kg", f"mass of link {i}")
+        out = [Parameter(f"m{i}", defaults[f"m{i}"], "kg", f"mass of link {i}", "mass")
                for i in range(1, self.n + 1)]
-        out += [Parameter(f"l{i}", defaults[f"l{i}"], "m", f"length of link {i}")
+        out += [Parameter(f"l{i}", defaults[f"l{i}"], "m", f"length of link {i}", "length")
                 for i in range(1, self.n + 1)]
-        out.append(Parameter("mp", 0.0, "kg", "point payload at the tip of the last link"))
-        out.append(Parameter("g", 9.81, "m/s^2", "gravitational acceleration along -y"))
+        out.append(Parameter("mp", 0.0, "kg", "point payload at the tip of the last link",
+                             "payload", allow_zero=True))
+        out.append(Parameter("g", 9.81, "m/s^2", "gravitational acceleration along -y",
+                             "gravity"))
         return tuple(out)
 
 

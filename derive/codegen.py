@@ -101,7 +101,9 @@ def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
     """Appendix II's printed A and B as a function of ``p`` (l := l1)."""
     s = hand_symbols()
     A, B = hand_state_space(s, printed_terms(s))
-    to_sx = SympyToCasadi({s.m1: p[0], s.m2: p[1], s.l: p[2], s.g: p[5]})
+    index = {name: i for i, name in enumerate(str(v) for v in arm.p)}
+    to_sx = SympyToCasadi({s.m1: p[index["m1"]], s.m2: p[index["m2"]], s.l: p[index["l1"]],
+                           s.g: p[index["g"]]})
     return ca.Function("hand_AB", [p], [to_sx(A), to_sx(B)], ["p"], ["A", "B"])
 
 
@@ -157,7 +159,8 @@ def write_model(n: int, out_dir: Path) -> dict:
         "input": [f"tau{i}" for i in range(1, n + 1)],
         "input_units": ["N m"] * n,
         "parameters": [{"name": p.name, "default": p.default, "unit": p.unit,
-                        "description": p.description} for p in arm.parameters],
+                        "description": p.description, "kind": p.kind,
+                        "allow_zero": p.allow_zero} for p in arm.parameters],
         "functions": {key: {"file": f"{key}.casadi", **_signature(fun)}
                       for key, fun in functions.items()},
         "c_source": f"{name}.c",

@@ -7,18 +7,48 @@ angles and ``D = 0``.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Literal
+
 import numpy as np
 
-from sim.controllers.base import LinearModel
+from sim.checks import choices_of
 
-__all__ = ["operating_point_model", "LINEARISATIONS"]
+__all__ = ["LinearModel", "operating_point_model", "Linearisation", "LINEARISATIONS"]
 
 #: ``"exact"``: Jacobians of the generated model; ``"appendix-ii"``: the paper's
 #: printed hand linearisation (2 links only).
-LINEARISATIONS = ("exact", "appendix-ii")
+Linearisation = Literal["exact", "appendix-ii"]
+LINEARISATIONS: tuple[str, ...] = choices_of(Linearisation)
 
 
-def operating_point_model(model, source: str = "exact") -> LinearModel:
+@dataclass(frozen=True)
+class LinearModel:
+    """``dx/dt = A x + B u``, ``y = C x + D u`` at an operating point (paper eqs. 7-8).
+
+    Attributes
+    ----------
+    A : ndarray (2n, 2n)
+    B : ndarray (2n, n)
+    C : ndarray (n, 2n)
+        Output matrix selecting the joint angles.
+    D : ndarray (n, n)
+    source : str
+        Where A and B come from, e.g. ``"exact Jacobian at x = 0"``.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    source: str
+
+    @property
+    def n(self) -> int:
+        return self.B.shape[1]
+
+
+def operating_point_model(model, source: Linearisation = "exact") -> LinearModel:
     """(A, B, C, D) of ``model`` at ``x = 0, u = 0`` from the chosen ``source``."""
     n = model.n
     if source == "exact":

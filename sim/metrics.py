@@ -24,16 +24,20 @@ Chattering of a held torque sequence ``u_0..u_{N-1}`` over ``T = N dt``:
 - sign-change rate: changes of sign of ``u`` per second (zeros skipped);
 - reversal rate: changes of sign of ``u_{k+1} - u_k`` per second, i.e. how often
   the torque turns back (chattering shows as one reversal per sample).
+
+:func:`measure` is the one path from a trajectory to these measures: every study,
+sweep and tuner calls it, and a run that diverged (its
+:class:`~sim.engine.trajectory.RunStatus`) gets no measures at all.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 __all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S",
-           "chattering", "max_error_after"]
+           "chattering", "max_error_after", "RunMetrics", "measure"]
 
 STEP_TAIL_S = 0.5  # s over which the steady-state error is averaged
 
@@ -135,3 +139,66 @@ def max_error_after(t, e, t_from: float) -> np.ndarray:
     t, e = np.asarray(t), np.asarray(e, dtype=float)
     start = int(np.searchsorted(t, t_from))
     return np.abs(e[start:]).max(axis=0)
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The measures of one run; all None (and ``step`` empty) when it diverged.
+
+    Attributes
+    ----------
+    status : sim.engine.trajectory.RunStatus
+    mse, eci : ndarray (n,) or None
+        Per link: rad^2 (eq. 33), N^2 m^2 s (eq. 34).
+    step : dict of str to StepCharacteristics
+        ``"link<i>"`` for every link whose reference is a step.
+    chattering : dict of str to ndarray (n,), or None
+        :func:`chattering` of the held torque, when asked for.
+    max_error : ndarray (n,) or None
+        ``max |e|`` from ``max_error_from`` s on, when asked for.
+    """
+
+    status: object
+    mse: np.ndarray | None = None
+    eci: np.ndarray | None = None
+    step: dict = field(default_factory=dict)
+    chattering: dict | None = None
+    max_error: np.ndarray | None = None
+
+    @property
+    def completed(self) -> bool:
+        return self.status.completed
+
+
+def measure(traj, scenario, *, q_ref=None, step: bool = True, with_chattering: bool = False,
+            max_error_from: float | None = None) -> RunMetrics:
+    """The measures of ``traj``, a run of ``scenario`` (see the module docstring).
+
+    Parameters
+    ----------
+    traj : sim.engine.trajectory.Trajectory
+    scenario : sim.scenarios.Scenario
+        Gives the references and which links step from where.
+    q_ref : ndarray (N+1, n), optional
+        ``scenario.reference_angles(traj.t)``, if the caller has it already.
+    step : bool
+        Step characteristics of the links with a step reference.
+    with_chattering : bool
+        Total variation, sign-change and reversal rates of ``u``.
+    max_error_from : float, optional
+        Time (s) from which :func:`max_error_after` is taken.
+    """
+    if not traj.status.completed:
+        return RunMetrics(traj.status)
+    if q_ref is None:
+        q_ref = scenario.reference_angles(traj.t)
+    e = q_ref - traj.q
+    steps = {}
+    if step:
+        for i in scenario.step_links:
+            steps[f"link{i + 1}"] = step_characteristics(
+                traj.t, traj.q[:, i], target=scenario.references[i].offset, y0=scenario.q0[i])
+    return RunMetrics(
+        traj.status, mse=mse(e), eci=eci(traj.u, traj.dt), step=steps,
+        chattering=chattering(traj.u, traj.dt) if with_chattering else None,
+        max_error=None if max_error_from is None else max_error_after(traj.t, e, max_error_from))

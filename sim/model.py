@@ -60,7 +60,7 @@ def _parameter_vector(manifest: dict, params) -> np.ndarray:
         values = dict(zip(names, arr.tolist()))
     for spec in specs:
         value = values[spec["name"]]
-        allow_zero = spec["name"] == "mp"
+        allow_zero = bool(spec["allow_zero"])
         if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
             bound = ">= 0" if allow_zero else "> 0"
             raise ValueError(f"parameter {spec['name']} = {value!r} {spec['unit']} must be "
@@ -96,7 +96,13 @@ class Model:
 
     @property
     def parameter_names(self) -> list[str]:
+        """Names of the entries of :attr:`p`, in order."""
         return [s["name"] for s in self.manifest["parameters"]]
+
+    @property
+    def parameter_kinds(self) -> list[str]:
+        """What each entry of :attr:`p` is: ``"mass"``, ``"length"``, ``"payload"``, ``"gravity"``."""
+        return [s["kind"] for s in self.manifest["parameters"]]
 
     def with_parameters(self, params) -> "Model":
         """A copy evaluated at other parameters (mapping of overrides or full vector)."""
@@ -169,6 +175,16 @@ def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Mod
         A file's SHA-256 differs from the manifest's (names the file).
     ValueError
         A parameter is unknown, non-finite or out of range.
+
+    Examples
+    --------
+    >>> model = load_model("arm2")
+    >>> model.n, model.parameter_names
+    (2, ['m1', 'm2', 'l1', 'l2', 'mp', 'g'])
+    >>> model.G([0.0, 0.0]).round(4)     # both links horizontal: N m per joint
+    array([17.1675,  4.905 ])
+    >>> load_model("arm2", params={"mp": 0.5}).p.tolist()   # [m1, m2, l1, l2, mp, g]
+    [1.0, 2.0, 0.5, 0.5, 0.5, 9.81]
     """
     folder = Path(root if root is not None else GENERATED_DIR) / name
     manifest_path = folder / "manifest.json"

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.engine.layout import REFERENCE
+
 __all__ = ["LinkReference", "Scenario", "paper_cases", "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE"]
 
 STEP_HEIGHT = 0.7854  # rad, paper Section 4
@@ -46,8 +48,8 @@ class LinkReference:
         return self.amplitude == 0.0
 
     def vector(self) -> list[float]:
-        """``[offset, amplitude, omega, phase]``: the engine's per-link reference input."""
-        return [self.offset, self.amplitude, self.omega, self.phase]
+        """This link's entries of the engine's reference input (:data:`REFERENCE` order)."""
+        return [getattr(self, name) for name in REFERENCE.fields]
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """``q_r`` at the times ``t`` (rad)."""
@@ -85,7 +87,7 @@ class Scenario:
         return np.column_stack([r.evaluate(t) for r in self.references])
 
     def reference_vector(self) -> np.ndarray:
-        """Engine reference input, shape (4n,): per link ``[offset, amplitude, omega, phase]``."""
+        """Engine reference input ``r``, shape (4n,): :data:`REFERENCE` per link."""
         return np.array([v for r in self.references for v in r.vector()])
 
 

@@ -9,10 +9,11 @@ from sim.controllers.base import ReferenceSample
 from sim.controllers.ismc import ISMCSettings, design_ismc
 from sim.controllers.lqrt import LQRTSettings, design_lqrt
 from sim.controllers.oismc import OISMCSettings, design_oismc
-from sim.engine import SimulationSettings
+from sim.engine.settings import SimulationSettings
 from sim.linearisation import operating_point_model
 from sim.scenarios import paper_cases
-from sim.simulator import SimulationDiverged, Simulator, Trajectory, first_divergence
+from sim.engine.simulator import Simulator
+from sim.engine.trajectory import RunStatus, SimulationDiverged, Trajectory, first_divergence, run_status
 
 
 def _numpy_reference(model, controller, case, dt, steps, d=None):
@@ -91,8 +92,8 @@ def test_compiled_equals_virtual_machine(arm2, ismc, tmp_path):
     settings = SimulationSettings(duration=1.0)
     case = paper_cases()["III"]
     compiled = Simulator(arm2, ismc, settings, cache=tmp_path)
-    assert compiled.backend == "compiled"
-    vm = Simulator(arm2, ismc, settings, backend="vm")
+    assert compiled.backend == "compiled" and not compiled.cache_hit
+    vm = Simulator(arm2, ismc, settings, mode="vm")
     a = compiled.simulate(case.x0, case.reference_vector())
     b = vm.simulate(case.x0, case.reference_vector())
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
@@ -101,17 +102,17 @@ def test_compiled_equals_virtual_machine(arm2, ismc, tmp_path):
 
 def test_cache_hit_and_invalidation(arm2, ismc, tmp_path):
     settings = SimulationSettings(duration=0.2)
-    assert Simulator(arm2, ismc, settings, cache=tmp_path).backend == "compiled"
-    assert Simulator(arm2, ismc, settings, cache=tmp_path).backend == "cached"
+    assert not Simulator(arm2, ismc, settings, cache=tmp_path).cache_hit
+    assert Simulator(arm2, ismc, settings, cache=tmp_path).cache_hit
     other_gain = design_ismc(ISMCSettings(delta=6.0), arm2, operating_point_model(arm2))
-    assert Simulator(arm2, other_gain, settings, cache=tmp_path).backend == "compiled"
-    assert Simulator(arm2, ismc, SimulationSettings(dt=2e-4, duration=0.2), cache=tmp_path).backend == "compiled"
+    assert not Simulator(arm2, other_gain, settings, cache=tmp_path).cache_hit
+    assert not Simulator(arm2, ismc, SimulationSettings(dt=2e-4, duration=0.2), cache=tmp_path).cache_hit
     # another generated model: the plant function f changes (here: its gravity halved)
     x, u, p = ca.SX.sym("x", 4), ca.SX.sym("u", 2), ca.SX.sym("p", 6)
     f = arm2.functions["f"]
     f_other = ca.Function("f", [x, u, p], [f(x, u, ca.vertcat(p[:5], p[5] / 2))], ["x", "u", "p"], ["xdot"])
     other_model = dataclasses.replace(arm2, functions={**arm2.functions, "f": f_other})
-    assert Simulator(other_model, ismc, settings, cache=tmp_path).backend == "compiled"
+    assert not Simulator(other_model, ismc, settings, cache=tmp_path).cache_hit
     assert len(list(tmp_path.glob("*.so"))) == 4
 
 
@@ -122,19 +123,19 @@ def test_corrupt_cache_entry_is_rebuilt(arm2, ismc, tmp_path):
     (lib,) = tmp_path.glob("*.so")
     lib.write_bytes(b"not a shared library")
     sim = Simulator(arm2, ismc, settings, cache=tmp_path)
-    assert sim.backend == "compiled"
+    assert sim.backend == "compiled" and not sim.cache_hit
     np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)
     (meta,) = tmp_path.glob("*.json")
     meta.write_text("{ truncated")
-    assert Simulator(arm2, ismc, settings, cache=tmp_path).backend == "compiled"
+    assert not Simulator(arm2, ismc, settings, cache=tmp_path).cache_hit
 
 
-def test_fallback_without_compiler(arm2, ismc, tmp_path, monkeypatch, capsys):
+def test_fallback_without_compiler(arm2, ismc, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", "")
-    sim = Simulator(arm2, ismc, SimulationSettings(duration=0.2), cache=tmp_path)
+    with pytest.warns(RuntimeWarning, match="no C compiler") as notices:
+        sim = Simulator(arm2, ismc, SimulationSettings(duration=0.2), cache=tmp_path)
     assert sim.backend == "vm"
-    err = capsys.readouterr().err
-    assert "no C compiler" in err and len(err.strip().splitlines()) == 1
+    assert len(notices) == 1 and len(str(notices[0].message).splitlines()) == 1
     assert not list(tmp_path.iterdir())
     case = paper_cases()["I"]
     assert np.isfinite(sim.simulate(case.x0, case.reference_vector()).x).all()
@@ -171,14 +172,20 @@ def test_step_disturbance_enters_the_plant(arm2, tmp_path):
 def test_first_divergence():
     t = np.arange(5) * 0.1
     x = np.zeros((5, 4))
-    traj = Trajectory(t=t, x=x, u=np.zeros((4, 2)), xi=np.zeros((5, 0)))
-    assert first_divergence(traj, 10.0) is None
+    assert first_divergence(t, x, 10.0) is None and run_status(t, x, 10.0).completed
     x[3, 1] = np.nan
-    assert first_divergence(traj, 10.0) == pytest.approx(0.3)
+    assert first_divergence(t, x, 10.0) == pytest.approx(0.3)
     x[2, 0] = 11.0
-    assert first_divergence(traj, 10.0) == pytest.approx(0.2)
-    msg = str(SimulationDiverged("oismc", "II", 0.2, 10.0))
-    assert "oismc" in msg and "case II" in msg and "t = 0.2000 s" in msg
+    assert first_divergence(t, x, 10.0) == pytest.approx(0.2)
+    status = run_status(t, x, 10.0)
+    assert not status.completed and status.diverged_at == pytest.approx(0.2)
+    traj = Trajectory(t=t, x=x, u=np.zeros((4, 2)), xi=np.zeros((5, 0)), dt=0.1, status=status)
+    with pytest.raises(SimulationDiverged) as err:
+        traj.require_completed("oismc", "II")
+    msg = str(err.value)
+    assert "oismc" in msg and "case II" in msg and "t = 0.2000 s" in msg and "above 10" in msg
+    ok = Trajectory(t=t, x=np.zeros((5, 4)), u=np.zeros((4, 2)), xi=np.zeros((5, 0)), dt=0.1)
+    assert ok.require_completed("oismc", "II") is ok and ok.status == RunStatus()
 
 
 @pytest.mark.parametrize("kwargs, match", [({"dt": 0.0}, "dt = 0.0"), ({"duration": -1.0}, "duration = -1.0"),
@@ -197,9 +204,9 @@ def test_runtime_gains_equal_baked_gains(arm2, tmp_path):
     base = design_oismc(OISMCSettings(compensation="gravity-coriolis"), arm2, lin)
     other = design_oismc(OISMCSettings(compensation="gravity-coriolis", q_weight=4.0, delta=3.0), arm2, lin)
     runtime = Simulator(arm2, base, settings, cache=tmp_path, runtime_gains=True)
-    assert runtime.backend == "compiled"
+    assert runtime.backend == "compiled" and not runtime.cache_hit
     # one compiled code for any gains: a controller with other gains hits the cache
-    assert Simulator(arm2, other, settings, cache=tmp_path, runtime_gains=True).backend == "cached"
+    assert Simulator(arm2, other, settings, cache=tmp_path, runtime_gains=True).cache_hit
     for ctl in (base, other):
         baked = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
         free = runtime.simulate(case.x0, case.reference_vector(), theta=ctl.gain_vector())
@@ -214,7 +221,7 @@ def test_gain_vector_round_trip(arm2):
     theta = ctl.gain_vector()
     assert theta.size == 2 * 4 + 2
     twin = ctl.with_gain_vector(theta * 2)
-    np.testing.assert_array_equal(twin.gains["K"], 2 * ctl.gains["K"])
+    np.testing.assert_array_equal(twin.gains["K_o"], 2 * ctl.gains["K_o"])
     np.testing.assert_array_equal(ctl.gains["delta"], [[5.0], [5.0]])  # the original is unchanged
     with pytest.raises(ValueError, match="must have 10 entries"):
         ctl.with_gain_vector(theta[:3])
@@ -278,7 +285,7 @@ def test_measurement_noise_reaches_only_the_controller(arm2, tmp_path):
 
 def test_every_output_entry_is_written(arm2, tmp_path, monkeypatch):
     """Structural zeros (ISMC's s_0 = 0 as printed) are written too, not left as garbage."""
-    import sim.simulator as simulator
+    import sim.engine.simulator as simulator
 
     real_empty = np.empty
     monkeypatch.setattr(simulator.np, "empty", lambda *a, **k: np.full(*a, np.nan, **k))
@@ -297,7 +304,7 @@ def test_libraries_with_the_same_names_stay_apart(arm2, tmp_path):
     for delta in (5.0, 6.5):
         ctl = design_ismc(ISMCSettings(delta=delta), arm2, operating_point_model(arm2))
         compiled = Simulator(arm2, ctl, settings, cache=tmp_path)
-        vm = Simulator(arm2, ctl, settings, backend="vm")
+        vm = Simulator(arm2, ctl, settings, mode="vm")
         np.testing.assert_array_equal(compiled.simulate(case.x0, case.reference_vector()).u,
                                       vm.simulate(case.x0, case.reference_vector()).u)
 
@@ -306,6 +313,6 @@ def test_with_gains_replaces_named_gains_only(arm2):
     ctl = design_oismc(OISMCSettings(), arm2, operating_point_model(arm2))
     twin = ctl.with_gains(delta=[[1.0], [2.0]])
     np.testing.assert_array_equal(twin.gains["delta"], [[1.0], [2.0]])
-    np.testing.assert_array_equal(twin.gains["K"], ctl.gains["K"])
+    np.testing.assert_array_equal(twin.gains["K_o"], ctl.gains["K_o"])
     with pytest.raises(ValueError, match="gain delta must have shape"):
         ctl.with_gains(delta=[1.0, 2.0, 3.0])

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from sim.compare import main
-from sim.engine import SimulationSettings
+from sim.engine.settings import SimulationSettings
 from sim.model import load_model
 from sim.scenarios import paper_cases
-from sim.simulator import Simulator
-from sim.study import design_controller
-from sim.variants import resolve_variant
+from sim.engine.simulator import Simulator
+from sim.study.runner import design_controller
+from sim.study.variants import resolve_variant
 from tests.conftest import SEEDS, appendix_i_numpy, random_state
 
 

@@ -4,19 +4,20 @@ import json
 import numpy as np
 import pytest
 
-from sim.engine import SimulationSettings
+from sim.engine.settings import SimulationSettings
 from sim.model import load_model
-from sim.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.robustness import RobustnessSpec, main, run_robustness, summarise_runs
-from sim.study import run_study
-from sim.variants import resolve_variant
+from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
+from sim.extensions.robustness import RobustnessSpec, run_robustness, summarise_runs
+from sim.robustness import main
+from sim.study.runner import run_study
+from sim.study.variants import resolve_variant
 
 SHORT = {"dt": 1e-3, "duration": 1.0}
 
 
 def test_zero_perturbation_reproduces_the_nominal_study_exactly():
     spec = RobustnessSpec(samples=2, perturbation=PerturbationSettings.none(), **SHORT)
-    runs = run_robustness(spec, ["I", "II"], ["ismc", "lqrt"], progress=False)
+    runs = run_robustness(spec, ["I", "II"], ["ismc", "lqrt"])
     nominal = run_study(load_model("arm2"), ["I", "II"], ["ismc", "lqrt"], resolve_variant("paper"),
                         SimulationSettings(**SHORT))
     for r in nominal:
@@ -34,8 +35,8 @@ def test_draws_are_reproducible_and_independent_of_chunking():
     w1 = noise_record(PerturbationSettings(), a[0].noise_seed, 1000, 2, 1e-3)
     np.testing.assert_array_equal(w1, noise_record(PerturbationSettings(), a[0].noise_seed, 1000, 2, 1e-3))
     spec = RobustnessSpec(samples=5, seed=3, **SHORT)
-    whole = run_robustness(spec, ["III"], ["oismc"], chunk=5, progress=False)
-    split = run_robustness(spec, ["III"], ["oismc"], chunk=2, threads=1, progress=False)
+    whole = run_robustness(spec, ["III"], ["oismc"], chunk=5)
+    split = run_robustness(spec, ["III"], ["oismc"], chunk=2, threads=1)
     assert whole == split
 
 
@@ -53,10 +54,10 @@ def test_noise_statistics():
 def test_dask_cluster_gives_the_local_results():
     distributed = pytest.importorskip("distributed")
     spec = RobustnessSpec(samples=4, seed=5, **SHORT)
-    local = run_robustness(spec, ["I"], ["ismc", "lqrt"], chunk=2, progress=False)
+    local = run_robustness(spec, ["I"], ["ismc", "lqrt"], chunk=2)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:
-        remote = run_robustness(spec, ["I"], ["ismc", "lqrt"], chunk=2, progress=False,
+        remote = run_robustness(spec, ["I"], ["ismc", "lqrt"], chunk=2,
                                 scheduler=cluster.scheduler_address)
     assert remote == local
 
@@ -64,7 +65,7 @@ def test_dask_cluster_gives_the_local_results():
 def test_diverged_samples_are_kept_and_counted():
     # an OISMC reading that diverges: every sample must be recorded as diverged
     spec = RobustnessSpec(samples=3, variant="oismc-eq9-sign", **SHORT)
-    runs = run_robustness(spec, ["I"], ["oismc"], progress=False)
+    runs = run_robustness(spec, ["I"], ["oismc"])
     assert len(runs["oismc"]["I"]) == 3
     assert all(s["diverged"] and s["diverged_at"] > 0 for s in runs["oismc"]["I"])
     (row,) = summarise_runs(runs)

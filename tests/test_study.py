@@ -4,10 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from sim.engine import SimulationSettings
+from sim.engine.settings import SimulationSettings
 from sim.scenarios import paper_cases
-from sim.study import gravity_reference_eci, run_study
-from sim.variants import resolve_variant
+from sim.study.gravity_floor import gravity_reference_eci
+from sim.study.runner import run_study
+from sim.study.variants import resolve_variant
 
 
 def test_ismc_on_its_surface_follows_the_surface_ode(arm2):

@@ -2,11 +2,13 @@
 import numpy as np
 import pytest
 
-from sim.engine import SimulationSettings
+from sim.engine.settings import SimulationSettings
 from sim.model import load_model
-from sim.simulator import Simulator
-from sim.tune import OISMCTuningProblem, main, optimise
-from sim.variants import resolve_variant
+from sim.engine.simulator import Simulator
+from sim.extensions.optimiser import optimise
+from sim.extensions.tuning import OISMCTuningProblem
+from sim.tune import main
+from sim.study.variants import resolve_variant
 
 
 def test_optimiser_finds_constrained_quadratic_optimum():
@@ -50,7 +52,7 @@ def test_tuned_weights_keep_the_mse_constraint(tmp_path):
 
 def test_perturbed_plants_ranges():
     """The plants of the robustness check: masses and lengths within 20 %, payload 0-1 kg."""
-    from sim.perturbations import PerturbationSettings, draw_samples
+    from sim.extensions.perturbations import PerturbationSettings, draw_samples
 
     model = load_model("arm2")
     settings = PerturbationSettings(percent=20, payload=1.0, step_torque=0, sine_torque=0,

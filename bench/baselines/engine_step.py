@@ -5,7 +5,7 @@ library. Timing the very same generated step called from ``bench/c/step_driver.c
 separates the cost of the step's arithmetic from the cost of the horizon around it
 (this diagnostic is how the nested-``mapaccum`` horizon was found to cost 1.35x on
 top of the step, which led to the driver loop). The step is generated with
-:func:`sim.engine.build_step` (the engine's public builder), renamed
+:func:`sim.engine.graph.build_step` (the engine's public builder), renamed
 ``bench_engine_step`` so that it cannot bind to another library's ``step``
 symbol (glibc exports one).
 """
@@ -39,7 +39,7 @@ class EngineStepLoop:
     Parameters
     ----------
     model, controller, dt
-        As for :func:`sim.engine.build_step`.
+        As for :func:`sim.engine.graph.build_step`.
     compiler : str
 
     Raises
@@ -50,7 +50,7 @@ class EngineStepLoop:
     """
 
     def __init__(self, model, controller, dt: float, compiler: str = "gcc"):
-        from sim.engine import build_step
+        from sim.engine.graph import build_step
 
         step = build_step(model, controller, dt)
         names = [step.name_in(i) for i in range(step.n_in())]

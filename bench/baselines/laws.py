@@ -151,7 +151,7 @@ def _per_link(value) -> np.ndarray:
 
 
 def law_from_controller(ctl, model) -> Law:
-    """Read the gains of a controller designed by :func:`sim.study.design_controller`.
+    """Read the gains of a controller designed by :func:`sim.study.runner.design_controller`.
 
     Gains come from the controller's ``gains`` dict (name -> array), or, for
     controllers without one, from its settings and ``gain`` attribute. Only
@@ -184,7 +184,7 @@ def law_from_controller(ctl, model) -> Law:
         if (st.error_sign, st.compensation) != ("state-minus-reference", "none"):
             raise NotImplementedError(f"OISMC reading {st} is not in the baselines")
         return Law("oismc", 4, pn, delta=_per_link(_gain(ctl, "delta", st.delta)),
-                   K=_gain(ctl, "K", getattr(ctl, "gain", None)),
+                   K=_gain(ctl, "K_o", getattr(ctl, "gain", None)),
                    F=np.asarray(ctl.F, dtype=float), A=np.asarray(ctl._A, dtype=float),
                    B=np.asarray(ctl._B, dtype=float))
     raise NotImplementedError(f"controller {ctl.name!r} has no baseline")

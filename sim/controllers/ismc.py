@@ -16,18 +16,21 @@ sets ``S = M(q)``); docs/interpretation.md discusses them.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
-
 import numpy as np
 
-from sim.controllers.base import (ControllerSpec, Gains, LinearModel, ReferenceSample,
-                                  check_choice, check_nonnegative, check_positive, switching)
+from sim.checks import check_choice, check_nonnegative, check_positive
+from sim.controllers.base import ControllerSpec, ReferenceSample
+from sim.controllers.design import switching
+from sim.controllers.gains import GainsMixin
+from sim.linearisation import LinearModel
 
-__all__ = ["ISMCSettings", "ISMC", "design_ismc", "SPEC"]
+__all__ = ["ISMCSettings", "ISMC", "design_ismc", "SPEC", "Surface", "SwitchingScale"]
 
-SURFACES = ("paper", "zero-start")
-SWITCHING_SCALES = ("identity", "inertia")
+Surface = Literal["paper", "zero-start"]
+SwitchingScale = Literal["identity", "inertia"]
 
 
 @dataclass(frozen=True)
@@ -52,17 +55,17 @@ class ISMCSettings:
     alpha2: float = 13.0
     delta: float = 5.0
     boundary_layer: float = 0.0
-    surface: str = "paper"
-    switching_scale: str = "identity"
+    surface: Surface = "paper"
+    switching_scale: SwitchingScale = "identity"
 
     def __post_init__(self):
         check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2, delta=self.delta)
         check_nonnegative("ISMCSettings", boundary_layer=self.boundary_layer)
-        check_choice("ISMCSettings", "surface", self.surface, SURFACES)
-        check_choice("ISMCSettings", "switching_scale", self.switching_scale, SWITCHING_SCALES)
+        check_choice("ISMCSettings", "surface", self.surface, Surface)
+        check_choice("ISMCSettings", "switching_scale", self.switching_scale, SwitchingScale)
 
 
-class ISMC(Gains):
+class ISMC(GainsMixin):
     """ISMC law; states ``xi = [int e dt (n), s_0 (n)]``; gains ``alpha1, alpha2, delta`` (n, 1)."""
 
     name = "ismc"
@@ -115,4 +118,5 @@ def design_ismc(settings: ISMCSettings, model, linear: LinearModel) -> ISMC:
     return ISMC(settings, model)
 
 
-SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc)
+SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc,
+                      color="tab:blue", order=0)

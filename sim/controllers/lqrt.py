@@ -16,8 +16,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sim.controllers.base import (ControllerSpec, Gains, LinearModel, ReferenceSample,
-                                  augment_with_integrator, check_positive, lqr_gain)
+from sim.checks import check_positive
+from sim.controllers.base import ControllerSpec, ReferenceSample
+from sim.controllers.design import augment_with_integrator, lqr_gain
+from sim.controllers.gains import GainsMixin
+from sim.linearisation import LinearModel
 
 __all__ = ["LQRTSettings", "LQRT", "design_lqrt", "SPEC"]
 
@@ -33,7 +36,7 @@ class LQRTSettings:
         check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight)
 
 
-class LQRT(Gains):
+class LQRT(GainsMixin):
     """LQRT law ``u = -K_x x - K_e x_e``; state ``xi = x_e`` (rad s); gain ``K = [K_x | K_e]`` (n, 3n)."""
 
     name = "lqrt"
@@ -61,4 +64,5 @@ def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
     return LQRT(lqr_gain(A_aug, B_aug, Q, R), linear.n)
 
 
-SPEC = ControllerSpec(name="lqrt", title="LQRT", settings=LQRTSettings, design=design_lqrt)
+SPEC = ControllerSpec(name="lqrt", title="LQRT", settings=LQRTSettings, design=design_lqrt,
+                      color="tab:green", order=2)

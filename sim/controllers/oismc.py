@@ -3,11 +3,13 @@
 With the state error ``e = x - x_r`` (4 entries for 2 links: angles and rates;
 see below for the sign) and the linear model (A, B),
 
-    u_o = K e,   K = -R_o^-1 B^T P_o,  P_o from the Riccati equation (28)    (eq. 27)
-    s   = F e(t) - F e(0) - int_0^t F (A e + B u_o) dt,   F = (B^T B)^-1 B^T  (eq. 25)
-    u   = u_o - delta_o sign(s)                                             (eq. 24)
+    u_o = K e = -K_o e,  K_o = R_o^-1 B^T P_o, P_o from the Riccati equation (28)  (eq. 27)
+    s   = F e(t) - F e(0) - int_0^t F (A e + B u_o) dt,   F = (B^T B)^-1 B^T     (eq. 25)
+    u   = u_o - delta_o sign(s)                                                (eq. 24)
 
-with ``Q_o = I4``, ``R_o = 0.05 I2``, ``delta_o = 5 I2``. Eq. (9) defines
+with ``Q_o = I4``, ``R_o = 0.05 I2``, ``delta_o = 5 I2``. The paper's ``K`` (eq. 27)
+carries the minus sign; the stored gain is the LQR gain ``K_o = -K``, positive
+definite in the usual sense, so that ``u_o = -K_o e``. Eq. (9) defines
 ``e = q_r - q``; with that sign, (24) and (27) are positive feedback. The proof
 (30) uses ``de/dt = A e + B u``, i.e. ``e = x - x_r``, which is the default here
 (``error_sign="state-minus-reference"``); ``"reference-minus-state"`` is the
@@ -17,18 +19,21 @@ literal eq. (9) and diverges. As printed there is no gravity or Coriolis term;
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
 import numpy as np
 
-from sim.controllers.base import (ControllerSpec, Gains, LinearModel, ReferenceSample,
-                                  check_choice, check_nonnegative, check_positive, lqr_gain,
-                                  switching)
+from sim.checks import check_choice, check_nonnegative, check_positive
+from sim.controllers.base import ControllerSpec, ReferenceSample
+from sim.controllers.design import lqr_gain, switching
+from sim.controllers.gains import GainsMixin
+from sim.linearisation import LinearModel
 
-__all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC"]
+__all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC", "ErrorSign", "Compensation"]
 
-ERROR_SIGNS = ("state-minus-reference", "reference-minus-state")
-COMPENSATIONS = ("none", "gravity-coriolis")
+ErrorSign = Literal["state-minus-reference", "reference-minus-state"]
+Compensation = Literal["none", "gravity-coriolis"]
 
 
 @dataclass(frozen=True)
@@ -51,20 +56,20 @@ class OISMCSettings:
     r_weight: float = 0.05
     delta: float = 5.0
     boundary_layer: float = 0.0
-    error_sign: str = "state-minus-reference"
-    compensation: str = "none"
+    error_sign: ErrorSign = "state-minus-reference"
+    compensation: Compensation = "none"
 
     def __post_init__(self):
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        delta=self.delta)
         check_nonnegative("OISMCSettings", boundary_layer=self.boundary_layer)
-        check_choice("OISMCSettings", "error_sign", self.error_sign, ERROR_SIGNS)
-        check_choice("OISMCSettings", "compensation", self.compensation, COMPENSATIONS)
+        check_choice("OISMCSettings", "error_sign", self.error_sign, ErrorSign)
+        check_choice("OISMCSettings", "compensation", self.compensation, Compensation)
 
 
-class OISMC(Gains):
-    """OISMC law; states ``xi = [int F (A e + B u_o) dt (n), F e(0) (n)]``; gains ``K`` (n, 2n)
-    (``u_o = -K e``) and ``delta`` (n, 1)."""
+class OISMC(GainsMixin):
+    """OISMC law; states ``xi = [int F (A e + B u_o) dt (n), F e(0) (n)]``; gains ``K_o``
+    (n, 2n), with ``u_o = -K_o e``, and ``delta`` (n, 1)."""
 
     name = "oismc"
 
@@ -72,7 +77,7 @@ class OISMC(Gains):
         self.settings = settings
         self.n = model.n
         self.n_states = 2 * model.n
-        self.gains = {"K": np.asarray(gain, dtype=float),
+        self.gains = {"K_o": np.asarray(gain, dtype=float),
                       "delta": settings.delta * np.ones((model.n, 1))}
         if settings.boundary_layer > 0:
             self.gains["phi"] = settings.boundary_layer * np.ones((model.n, 1))
@@ -88,8 +93,8 @@ class OISMC(Gains):
         return ref.x - x
 
     def nominal(self, e):
-        """``u_o = K e`` (N m); ``K = -R_o^-1 B^T P_o``."""
-        return -ca.mtimes(self.gain("K"), e)
+        """``u_o = K e = -K_o e`` (N m), eq. (27)."""
+        return -ca.mtimes(self.gain("K_o"), e)
 
     def surface(self, x, xi, ref: ReferenceSample):
         """``s`` of eq. (25), shape (n, 1)."""
@@ -115,10 +120,11 @@ class OISMC(Gains):
 
 
 def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
-    """LQR gain on (A, B) with ``Q_o``, ``R_o`` from ``control.lqr`` (eqs. 26-28)."""
+    """LQR gain ``K_o`` on (A, B) with ``Q_o``, ``R_o`` from ``control.lqr`` (eqs. 26-28)."""
     Q = settings.q_weight * np.eye(linear.A.shape[0])
     R = settings.r_weight * np.eye(linear.n)
     return OISMC(settings, model, linear, lqr_gain(linear.A, linear.B, Q, R))
 
 
-SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc)
+SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc,
+                      color="tab:orange", order=1)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
 
-from sim.controllers.base import augment_with_integrator, lqr_gain
+from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.lqrt import LQRTSettings, design_lqrt
 from sim.controllers.oismc import OISMCSettings, design_oismc
 from sim.linearisation import operating_point_model

@@ -4,9 +4,9 @@ import textwrap
 import numpy as np
 
 import sim.controllers as controllers
-from sim.engine import SimulationSettings
+from sim.engine.settings import SimulationSettings
 from sim.scenarios import paper_cases
-from sim.simulator import Simulator
+from sim.engine.simulator import Simulator
 
 PD = '''
 """A PD law with gravity compensation, as a user would add it."""
@@ -55,6 +55,6 @@ def test_new_file_is_a_new_controller(tmp_path, monkeypatch, arm2):
     spec = controllers.registry()["pd"]
     ctl = spec.design(spec.settings(), arm2, None)
     case = paper_cases()["I"]
-    sim = Simulator(arm2, ctl, SimulationSettings(duration=3.0), backend="vm")
+    sim = Simulator(arm2, ctl, SimulationSettings(duration=3.0), mode="vm")
     traj = sim.simulate(case.x0, case.reference_vector())
     np.testing.assert_allclose(traj.q[-1], [0.7854, 0.7854], atol=1e-3)

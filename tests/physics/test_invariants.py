@@ -3,7 +3,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from sim.integrators import rk4_step
+from sim.engine.integrators import rk4_step
 from tests.conftest import SEEDS, random_state
 
 

@@ -1,36 +1,44 @@
-"""Chattering mitigation: ISMC and OISMC with ``sign(s)`` replaced by ``sat(s / phi)``.
+"""Chattering mitigation: switching laws with ``sign(s)`` replaced by ``sat(s / phi)``.
 
 For each boundary-layer width ``phi`` the nominal Cases run once; the study reports
 MSE (summed over cases and links), total ECI (summed over cases) and the chattering
 rates (total variation and reversals of u per second, summed over joints, averaged
 over cases), beside ``phi = 0``, the paper's ``sign(s)``. ``phi`` is a runtime gain,
-so the whole sweep compiles one closed loop per controller.
+so the whole sweep compiles one closed loop per controller. Every registered
+controller whose settings have a ``boundary_layer`` field takes part.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from sim.metrics import chattering, eci, mse
-from sim.model import load_model
+from sim.controllers import registry
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.metrics import measure
 from sim.scenarios import paper_cases
-from sim.simulator import Simulator
-from sim.study import design_controller
-from sim.variants import resolve_variant
+from sim.study.report import grid, num
+from sim.study.runner import design_controller
+from sim.study.variants import Variant
 
-__all__ = ["phi_sweep", "format_sweep"]
+__all__ = ["phi_sweep", "format_sweep", "has_boundary_layer"]
+
+
+def has_boundary_layer(controller: str) -> bool:
+    """Whether the registered controller's settings have a ``boundary_layer`` field."""
+    spec = registry().get(controller)
+    return spec is not None and any(f.name == "boundary_layer"
+                                    for f in dataclasses.fields(spec.settings))
 
 
 def _measure(sim: Simulator, scenarios, theta=None) -> dict:
-    dt = sim.settings.dt
-
     def summary(k, traj):
-        case = scenarios[k]
-        q_ref = case.reference_angles(traj.t)
-        if not np.isfinite(traj.x).all():
+        m = measure(traj, scenarios[k], step=False, with_chattering=True)
+        if not m.completed:
             return None
-        rates = chattering(traj.u, dt)
-        return (mse(q_ref - traj.q).sum(), eci(traj.u, dt).sum(), rates["tv_rate"].sum(),
-                rates["reversal_rate"].sum())
+        return (m.mse.sum(), m.eci.sum(), m.chattering["tv_rate"].sum(),
+                m.chattering["reversal_rate"].sum())
 
     kwargs = {} if theta is None else {"theta": theta}
     out = sim.simulate_batch([c.x0 for c in scenarios], [c.reference_vector() for c in scenarios],
@@ -42,17 +50,16 @@ def _measure(sim: Simulator, scenarios, theta=None) -> dict:
             "tv_rate": float(tv.mean()), "reversal_rate": float(rev.mean())}
 
 
-def phi_sweep(spec, cases, controllers, phis) -> dict:
+def phi_sweep(model, variant: Variant, settings: SimulationSettings, cases, controllers,
+              phis) -> dict:
     """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant."""
-    model = load_model(spec.model)
-    variant = resolve_variant(spec.variant)
     scenarios = [paper_cases(model.n, sine_start=variant.sine_start)[c] for c in cases]
     out = {}
     for name in controllers:
-        plain = Simulator(model, design_controller(name, model, variant), spec.settings)
+        plain = Simulator(model, design_controller(name, model, variant), settings)
         rows = [{"phi": 0.0, **_measure(plain, scenarios)}]
         layered = design_controller(name, model, variant, boundary_layer=1.0)
-        sim = Simulator(model, layered, spec.settings, runtime_gains=True)
+        sim = Simulator(model, layered, settings, runtime_gains=True)
         for phi in phis:
             theta = layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
             rows.append({"phi": float(phi), **_measure(sim, scenarios, theta)})
@@ -61,8 +68,6 @@ def phi_sweep(spec, cases, controllers, phis) -> dict:
 
 
 def format_sweep(sweep: dict) -> str:
-    from sim.report import grid, num
-
     body = []
     for name, rows in sweep.items():
         for r in rows:

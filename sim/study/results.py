@@ -1,4 +1,4 @@
-"""Write and read a study's results: ``results.json`` and one ``.npz`` per run, atomically.
+"""A study's results: ``results.json`` and one ``.npz`` per run, written atomically.
 
 Layout of ``DIR``::
 
@@ -6,21 +6,21 @@ Layout of ``DIR``::
     trajectories/<case>_<ctl>.npz    t (N+1), q (N+1, n), dq (N+1, n), q_ref (N+1, n), u (N, n)
 
 Runs of a variant other than ``paper`` are stored as ``<case>_<ctl>_<variant>.npz``.
-Every file is written to a temporary name and renamed, so readers never see half a file.
 """
 from __future__ import annotations
 
-import json
-import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from sim.study import RunResult
+from sim.outputs import atomic_write
+from sim.scenarios import paper_cases
+from sim.study.claims import evaluate_claims
+from sim.study.gravity_floor import gravity_reference_eci
+from sim.study.paper import distance_to_paper, paper_tables
+from sim.study.runner import RunResult
 
-__all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results", "write_json"]
+__all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results"]
 
 
 def trajectory_name(result: RunResult) -> str:
@@ -28,24 +28,12 @@ def trajectory_name(result: RunResult) -> str:
     return f"trajectories/{result.case}_{result.controller}{suffix}.npz"
 
 
-def _atomic(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_trajectory(out: Path, result: RunResult) -> str:
     """Save the run's arrays (see module docstring); returns the relative file name."""
     name = trajectory_name(result)
     traj = result.trajectory
-    _atomic(Path(out) / name, lambda h: np.savez(h, t=traj.t, q=traj.q, dq=traj.dq,
-                                                 q_ref=result.q_ref, u=traj.u))
+    atomic_write(Path(out) / name, lambda h: np.savez(h, t=traj.t, q=traj.q, dq=traj.dq,
+                                                      q_ref=result.q_ref, u=traj.u))
     return name
 
 
@@ -64,11 +52,6 @@ def study_results(model, settings, variants, cases, controllers, records, backen
     The paper's tables, and distances to them, are given for the 2-link arm only.
     """
     import casadi as ca
-
-    from sim.claims import evaluate_claims
-    from sim.paper import distance_to_paper, paper_tables
-    from sim.scenarios import paper_cases
-    from sim.study import gravity_reference_eci
 
     two_links = model.n == 2
     primary = variants[0]
@@ -93,22 +76,3 @@ def study_results(model, settings, variants, cases, controllers, records, backen
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},
     }
-
-
-def _clean(value):
-    """NaN/inf to None, NumPy scalars to Python, recursively (strict JSON)."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def write_json(path: Path, data: dict) -> None:
-    """Strict JSON (no NaN), sorted keys, written atomically."""
-    text = json.dumps(_clean(data), indent=1, sort_keys=True, allow_nan=False) + "\n"
-    _atomic(Path(path), lambda h: h.write(text.encode()))

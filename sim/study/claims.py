@@ -7,12 +7,10 @@ claim its own tables do not support is visible as such.
 """
 from __future__ import annotations
 
-from sim.paper import paper_tables
+from sim.scenarios import CASE_NAMES as CASES
+from sim.study.paper import paper_tables
 
 __all__ = ["evaluate_claims"]
-
-CASES = ("I", "II", "III")
-PAPER_LINKS = ("link1", "link2")
 
 
 class _Missing(Exception):
@@ -42,8 +40,9 @@ def _paper_runs() -> list[dict]:
     t = paper_tables()
     runs = []
     for case in CASES:
-        for ctl in ("ismc", "oismc", "lqrt"):
-            step = {link: t["step"][case][link][ctl] for link in PAPER_LINKS} if case in t["step"] else {}
+        for ctl in t["mse"][case]:
+            links = t["step"].get(case, {})
+            step = {link: per_ctl[ctl] for link, per_ctl in links.items()}
             runs.append({"case": case, "controller": ctl, "variant": "paper-tables",
                          "mse": t["mse"][case][ctl], "eci": t["eci"][case][ctl],
                          "eci_total": t["eci_total"][case][ctl], "step": step})

@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sim.checks import check_choice
+from sim.linearisation import Linearisation
+
 __all__ = ["Variant", "VARIANTS", "resolve_variant"]
 
 
@@ -32,8 +35,13 @@ class Variant:
     name: str
     description: str
     settings: dict = field(default_factory=dict)
-    linearisation: str = "exact"
+    linearisation: Linearisation = "exact"
     sine_start: float = math.pi / 2
+
+    def __post_init__(self):
+        check_choice("Variant", "linearisation", self.linearisation, Linearisation)
+        if not math.isfinite(self.sine_start):
+            raise ValueError(f"Variant.sine_start = {self.sine_start!r} must be finite")
 
     def settings_for(self, controller: str) -> dict:
         return dict(self.settings.get(controller, {}))

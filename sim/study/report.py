@@ -1,12 +1,19 @@
 """Text tables in the paper's layout, computed from a results dict (never from runs)."""
 from __future__ import annotations
 
-__all__ = ["grid", "num", "format_table2", "format_appendix_iii", "format_appendix_iv", "format_claims",
-           "format_closest", "format_errors", "format_gravity_floor", "format_study"]
+from sim.controllers import registry
 
-TITLES = {"ismc": "ISMC", "oismc": "OISMC", "lqrt": "LQRT"}
+__all__ = ["grid", "num", "controller_title", "format_table2", "format_appendix_iii", "format_appendix_iv",
+           "format_claims", "format_closest", "format_errors", "format_gravity_floor",
+           "format_study"]
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
                 ("undershoot", "us (%)"), ("steady_state_error", "e_ss (rad)")]
+
+
+def controller_title(controller: str) -> str:
+    """The registered title of ``controller`` ("ISMC"), or its name if it is not registered."""
+    spec = registry().get(controller)
+    return spec.title if spec else controller
 
 
 def num(value, digits: int = 4) -> str:
@@ -64,7 +71,7 @@ def format_table2(results: dict, variant: str) -> str:
             ref = paper.get(link, {}).get(ctl, {})
             cells = ["diverged"] * len(STEP_COLUMNS) if r["error"] else \
                 [_pair(ours.get(k), ref.get(k), show) for k, _ in STEP_COLUMNS]
-            rows.append([TITLES.get(ctl, ctl), *cells])
+            rows.append([controller_title(ctl), *cells])
         if rows:
             blocks.append(f"Table 2({label}): Case I, {link.replace('link', 'Link ')} "
                           f"- {_suffix(results)}\n" + grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
@@ -84,13 +91,13 @@ def _per_case(results: dict, variant: str, key: str, title: str, total: bool) ->
             n = _n_links(results)
             ref = list(paper.get(case, {}).get(ctl, [])) + [None] * n
             if r["error"]:
-                rows.append([TITLES.get(ctl, ctl)] + ["diverged"] * (n + 1 if total else n))
+                rows.append([controller_title(ctl)] + ["diverged"] * (n + 1 if total else n))
                 continue
             cells = [_pair(r[key][i], ref[i], show) for i in range(n)]
             if total:
                 cells.append(_pair(r["eci_total"],
                                    _paper(results)["eci_total"].get(case, {}).get(ctl), show))
-            rows.append([TITLES.get(ctl, ctl), *cells])
+            rows.append([controller_title(ctl), *cells])
         n = _n_links(results)
         header = ["Controller", *[f"Link {i + 1}" for i in range(n)], "Total"] if total else \
             ["Controller", *[f"MSE{i + 1} (rad^2)" for i in range(n)]]
@@ -143,8 +150,7 @@ def format_gravity_floor(results: dict, variant: str) -> str:
         row = [case, *[num(v) for v in values]]
         if with_paper:
             paper = results["paper"]["eci"][case]
-            low = [TITLES[c] for c in ("ismc", "oismc", "lqrt")
-                   if any(p < v for p, v in zip(paper[c], values))]
+            low = [controller_title(c) for c, eci in paper.items() if any(p < v for p, v in zip(eci, values))]
             row.append(", ".join(low) or "none")
         rows.append(row)
     header = ["Case", *[f"Link {i + 1}" for i in range(len(next(iter(floor.values()))))]]
@@ -169,7 +175,7 @@ def format_closest(closest: dict) -> str:
         for variant, d in shown.items():
             med = d["median_log10"]
             mark = "<- closest" if d is best else ""
-            rows.append([TITLES.get(ctl, ctl), variant, str(d["compared"]),
+            rows.append([controller_title(ctl), variant, str(d["compared"]),
                          *[num(med[k], 3) for k in ("step", "mse", "eci", "all")],
                          "-" if d["factor"] is None else f"x{d['factor']:.3g}", mark])
     header = ["Controller", "Variant", "values", "step", "MSE", "ECI", "all", "typical factor", ""]

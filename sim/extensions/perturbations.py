@@ -20,7 +20,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["PerturbationSettings", "Sample", "draw_samples", "noise_record"]
+from sim.checks import check_nonnegative
+from sim.engine.layout import DISTURBANCE, exogenous_layout
+
+__all__ = ["PerturbationSettings", "Sample", "draw_samples", "noise_record", "SCALED_KINDS"]
+
+#: Parameter kinds scaled by ``U(1 - P/100, 1 + P/100)``.
+SCALED_KINDS = ("mass", "length")
 
 
 @dataclass(frozen=True)
@@ -37,9 +43,7 @@ class PerturbationSettings:
     sigma_dq: float = 1e-2
 
     def __post_init__(self):
-        for name, value in asdict(self).items():
-            if not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} = {value!r} must be finite and >= 0")
+        check_nonnegative("PerturbationSettings", **asdict(self))
         if self.percent >= 100:
             raise ValueError(f"percent = {self.percent!r} must be < 100 (masses and lengths stay > 0)")
         if self.noise_cutoff_hz <= 0:
@@ -54,8 +58,8 @@ class PerturbationSettings:
 
 @dataclass(frozen=True)
 class Sample:
-    """One draw: plant parameters ``p``, disturbance ``d`` (4n: per joint
-    ``[step, t_on, sine, omega]``) and the seed of its noise record."""
+    """One draw: plant parameters ``p``, disturbance ``d`` (:data:`DISTURBANCE` per joint,
+    4n) and the seed of its noise record."""
 
     index: int
     p: list
@@ -67,38 +71,47 @@ class Sample:
 
 
 def draw_samples(model, settings: PerturbationSettings, count: int, seed: int) -> list[Sample]:
-    """``count`` samples for ``model`` (see module docstring)."""
+    """``count`` samples for ``model`` (see module docstring).
+
+    Which entries of ``p`` are scaled, and which one is the payload, comes from the
+    model's parameter kinds (``"mass"``, ``"length"``; ``"payload"``), not their names.
+    """
     children = np.random.SeedSequence(seed).spawn(count)
-    names = model.parameter_names
+    kinds = model.parameter_kinds
+    scaled = [j for j, kind in enumerate(kinds) if kind in SCALED_KINDS]
+    payload = [j for j, kind in enumerate(kinds) if kind == "payload"]
     out = []
     for k, child in enumerate(children):
         rng = np.random.default_rng(child)
         p = model.p.copy()
-        for j, name in enumerate(names):
-            if name[0] in "ml" and name[1:].isdigit():
-                p[j] *= rng.uniform(1 - settings.percent / 100, 1 + settings.percent / 100)
-        p[names.index("mp")] = rng.uniform(0.0, settings.payload)
-        d = []
-        for _ in range(model.n):
-            d += [rng.uniform(-settings.step_torque, settings.step_torque), rng.uniform(1.0, 9.0),
-                  rng.uniform(0.0, settings.sine_torque), rng.uniform(0.5, 5.0)]
-        out.append(Sample(index=k, p=p.tolist(), d=d, noise_seed=int(rng.integers(2**63))))
+        for j in scaled:
+            p[j] *= rng.uniform(1 - settings.percent / 100, 1 + settings.percent / 100)
+        for j in payload:
+            p[j] = rng.uniform(0.0, settings.payload)
+        joints = [{"step": rng.uniform(-settings.step_torque, settings.step_torque),
+                   "t_on": rng.uniform(1.0, 9.0), "sine": rng.uniform(0.0, settings.sine_torque),
+                   "omega": rng.uniform(0.5, 5.0)} for _ in range(model.n)]
+        out.append(Sample(index=k, p=p.tolist(), d=DISTURBANCE.pack(joints).tolist(),
+                          noise_seed=int(rng.integers(2**63))))
     return out
 
 
 def noise_record(settings: PerturbationSettings, noise_seed: int, steps: int, n: int,
                  dt: float) -> np.ndarray:
-    """The (steps, 3n) exogenous input ``[n_q, n_dq, tau_noise]`` of one sample."""
+    """The (steps, 3n) exogenous input ``w`` (:func:`~sim.engine.layout.exogenous_layout`)
+    of one sample."""
     from scipy.signal import lfilter
 
     rng = np.random.default_rng(noise_seed)
-    # one draw: [q noise, dq noise, white torque noise]; float32 halves the cost of drawing
-    w = rng.standard_normal((steps, 3 * n), dtype=np.float32).astype(float)
-    w[:, :n] *= settings.sigma_q
-    w[:, n:2 * n] *= settings.sigma_dq
+    blocks = exogenous_layout(n)
+    # one draw for every block; float32 halves the cost of drawing
+    w = rng.standard_normal((steps, blocks.size), dtype=np.float32).astype(float)
+    w[:, blocks.slice("noise_q")] *= settings.sigma_q
+    w[:, blocks.slice("noise_dq")] *= settings.sigma_dq
     a = math.exp(-2 * math.pi * settings.noise_cutoff_hz * dt)
     # y_k = a y_{k-1} + sqrt(1 - a^2) x_k has unit variance; start it stationary
     y0 = rng.standard_normal(n)
-    y, _ = lfilter([math.sqrt(1 - a * a)], [1.0, -a], w[:, 2 * n:], axis=0, zi=(a * y0)[None, :])
-    w[:, 2 * n:] = settings.noise_torque * y
+    torque = blocks.slice("torque")
+    y, _ = lfilter([math.sqrt(1 - a * a)], [1.0, -a], w[:, torque], axis=0, zi=(a * y0)[None, :])
+    w[:, torque] = settings.noise_torque * y
     return w

@@ -7,8 +7,8 @@ model, the controller's law and gains, the step, the horizon), the CasADi
 version and the compiler command, so any change to any of them compiles anew.
 Each entry is ``<name>-<key>.so`` beside ``<name>-<key>.json`` holding the
 library's own SHA-256; an entry whose library does not match, or does not load,
-is rebuilt. Without a compiler the function runs in the CasADi virtual machine
-after a one-line notice on stderr.
+is rebuilt. Without a compiler :func:`load_or_build` raises; the simulator then
+runs the CasADi virtual machine instead, after a one-line warning.
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ __all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_
 # -Bsymbolic binds a library's calls to its own functions, so two cached libraries that
 # export the same names (run_ismc for two gain sets, say) can never call into each other
 COMPILE_FLAGS = ("-O3", "-shared", "-fPIC", "-Wl,-Bsymbolic")
-_REPO = Path(__file__).resolve().parent.parent
+_REPO = Path(__file__).resolve().parents[2]
 
 
 def cache_dir() -> Path:
@@ -83,12 +83,12 @@ def _build(name: str, write_source, compiler: str, lib: Path, meta: Path, key: s
 
 
 def load_or_build(name: str, key_parts, write_source, cache: Path | None = None):
-    """Return ``(function, backend)``: the external function ``name`` from the cache,
+    """Return ``(function, origin)``: the external function ``name`` from the cache,
     compiled first if missing, stale or corrupt.
 
     ``write_source(path)`` writes the C source that defines ``name``; ``key_parts``
     must determine that source completely (callers pass the serialisation of its
-    building blocks), so that a cache hit needs no code generation. ``backend`` is
+    building blocks), so that a cache hit needs no code generation. ``origin`` is
     ``"compiled"`` (built now) or ``"cached"`` (loaded from disk). Raises
     RuntimeError without a C compiler (see :func:`find_compiler`).
     """

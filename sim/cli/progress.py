@@ -1,0 +1,15 @@
+"""The one progress bar of the command-line tools (tqdm, on stderr, only on a terminal)."""
+from __future__ import annotations
+
+import sys
+
+__all__ = ["progress_bar"]
+
+
+def progress_bar(total: int, unit: str, *, quiet: bool = False, description: str | None = None):
+    """A ``tqdm`` bar over ``total`` ``unit``s, silent when stderr is not a terminal or
+    ``quiet`` is set; use ``bar.update(k)``, ``bar.set_postfix_str(text)``, ``bar.close()``."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, desc=description, file=sys.stderr, dynamic_ncols=True,
+                disable=quiet or not sys.stderr.isatty(), leave=False)

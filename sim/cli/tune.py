@@ -1,0 +1,126 @@
+"""``python -m sim.tune``: tune OISMC's weights for least energy at ISMC's accuracy.
+
+The problem and the robustness check are :mod:`sim.extensions.tuning`, the optimiser
+:mod:`sim.extensions.optimiser`; this module parses, validates and reports.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sim.cli.args import one_line_warnings
+from sim.cli.progress import progress_bar
+from sim.engine.settings import SimulationSettings
+from sim.scenarios import CASE_NAMES
+from sim.study.variants import VARIANTS, resolve_variant
+
+__all__ = ["main"]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sim.tune",
+                                     description="Tune OISMC's Q_o, R_o, delta_o for least energy "
+                                                 "at ISMC's MSE.")
+    parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
+    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--seed", type=int, default=0, help="optimiser and sampling seed (default 0)")
+    parser.add_argument("--maxiter", type=int, default=40, help="generations (default 40)")
+    parser.add_argument("--popsize", type=int, default=8, help="population per dimension (default 8)")
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated time in s (default 10)")
+    parser.add_argument("--dt", type=float, default=1e-4, help="control step in s (default 1e-4)")
+    parser.add_argument("--samples", type=int, default=100,
+                        help="perturbed plants for the robustness check (default 100, 0 to skip)")
+    parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args(argv)
+    for name in ("maxiter", "popsize"):
+        if getattr(args, name) < 1:
+            parser.error(f"argument --{name}: must be >= 1, got {getattr(args, name)}")
+    if args.samples < 0:
+        parser.error(f"argument --samples: must be >= 0, got {args.samples}")
+    try:
+        variant = resolve_variant(args.variant)
+        settings = SimulationSettings(dt=args.dt, duration=args.duration)
+    except ValueError as err:
+        parser.error(str(err))
+
+    with one_line_warnings():
+        return _run(args, variant, settings)
+
+
+def _progress(maxiter: int):
+    """A bar over generations that shows the best feasible energy so far."""
+    bar = progress_bar(maxiter, "generation")
+
+    def update(generation: int, total: int, best: float) -> None:
+        bar.update(generation - bar.n)
+        bar.set_postfix_str("none feasible yet" if math.isinf(best) else f"best ECI {best:.6g}")
+    return bar, update
+
+
+def _run(args, variant, settings) -> int:
+    from sim.extensions.optimiser import optimise
+    from sim.extensions.tuning import OISMCTuningProblem, robustness_check
+    from sim.model import load_model
+    from sim.outputs import write_json
+
+    start = time.perf_counter()
+    model = load_model(args.model)
+    problem = OISMCTuningProblem(model, variant, settings)
+    bar, update = _progress(args.maxiter)
+    try:
+        result = optimise(problem.evaluate, problem.bounds, seed=args.seed, maxiter=args.maxiter,
+                          popsize=args.popsize, progress=update, x0=problem.paper_x)
+    finally:
+        bar.close()
+    n = model.n
+    data = {"config": {"variant": variant.name, "seed": args.seed, "maxiter": args.maxiter,
+                       "popsize": args.popsize, "dt": settings.dt, "duration": settings.duration,
+                       "objective": "sum over cases I-III of total ECI (N^2 m^2 s)",
+                       "constraint": "MSE of OISMC <= MSE of ISMC for every case and link",
+                       "search": f"log10 of diag Q_o ({2 * n}), diag R_o ({n}), delta_o ({n})"},
+            "evaluations": result.evaluations, "history": result.history, "feasible": result.x is not None}
+    if result.x is None:
+        print("no feasible weights found: OISMC never reached ISMC's MSE in every case")
+    else:
+        weights = problem.weights(result.x)
+        data["weights"] = {k: v.tolist() for k, v in weights.items()}
+        data["gains"] = problem.gains(result.x).tolist()
+        data["nominal"] = problem.report(result.x)
+        nominal = data["nominal"]
+        saving_paper = 100 * (1 - nominal["oismc_tuned"]["eci_total"] / nominal["oismc_paper"]["eci_total"])
+        saving_ismc = 100 * (1 - nominal["oismc_tuned"]["eci_total"] / nominal["ismc"]["eci_total"])
+        data["saving_percent"] = {"vs_paper_oismc": saving_paper, "vs_ismc": saving_ismc,
+                                  "paper_reported_oismc_vs_ismc": 3.6}
+        if args.samples:
+            data["robustness"] = robustness_check(problem, result.x, args.samples, args.seed)
+        print(f"weights: Q_o = {np.round(weights['Q_o'], 4).tolist()}, "
+              f"R_o = {np.round(weights['R_o'], 5).tolist()}, "
+              f"delta_o = {np.round(weights['delta_o'], 4).tolist()}")
+        links = ", ".join(f"link {i + 1}" for i in range(n))
+        for label in ("ismc", "oismc_paper", "oismc_tuned"):
+            r = nominal[label]
+            print(f"{label:12s} total ECI {r['eci_total']:10.2f}   MSE per case ({links}): "
+                  + "  ".join(f"{c}: " + ", ".join(f"{v:.3g}" for v in m)
+                              for c, m in zip(CASE_NAMES, r["mse"])))
+        print(f"energy saved: {saving_paper:.1f} % against the paper's OISMC, {saving_ismc:.1f} % "
+              f"against ISMC (the paper reports 3.6 % for its OISMC against ISMC)")
+        if args.samples:
+            rob = data["robustness"]
+            for label in ("oismc_paper", "oismc_tuned"):
+                print(f"{args.samples} perturbed plants, {label}: MSE within ISMC's on "
+                      f"{100 * rob[label]['fraction_mse_within_ismc']:.0f} % of them, median energy saving "
+                      f"against ISMC {rob[label]['median_eci_saving_vs_ismc_percent']:.1f} %")
+    data["seconds"] = time.perf_counter() - start
+    write_json(args.out / "tune.json", data)
+    if not args.no_plots:
+        from sim.extensions.plots import write_tune_figure
+
+        print(f"figure: {args.out / write_tune_figure(args.out, data)}")
+    print(f"results: {args.out / 'tune.json'} ({result.evaluations} evaluations, {data['seconds']:.0f} s)")
+    return 0
+

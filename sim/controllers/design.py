@@ -1,0 +1,38 @@
+"""Design helpers shared by the laws: integral augmentation, LQR gains, switching."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from sim.linearisation import LinearModel
+
+__all__ = ["augment_with_integrator", "lqr_gain", "switching"]
+
+
+def augment_with_integrator(linear: LinearModel) -> tuple[np.ndarray, np.ndarray]:
+    """``A~ = [[A, 0], [-C, 0]]``, ``B~ = [[B], [-D]]`` for ``dx_e/dt = r - C x`` (eq. 20)."""
+    n_x, n_y = linear.A.shape[0], linear.C.shape[0]
+    A_aug = np.block([[linear.A, np.zeros((n_x, n_y))], [-linear.C, np.zeros((n_y, n_y))]])
+    B_aug = np.vstack([linear.B, -linear.D])
+    return A_aug, B_aug
+
+
+def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """State-feedback gain ``K = R^-1 B^T P`` of ``u = -K x`` with ``P`` from the CARE
+    ``A^T P + P A - P B R^-1 B^T P + Q = 0`` (eqs. 21, 28), via ``control.lqr``.
+
+    python-control (and the SciPy it pulls in) is imported here, on first design, so
+    that command-line help and cached runs do not pay for it.
+    """
+    import control
+
+    K, _, _ = control.lqr(A, B, Q, R)
+    return np.asarray(K)
+
+
+def switching(s, phi=None):
+    """``sign(s)``, or ``sat(s / phi)`` for a boundary layer ``phi`` (elementwise; ``phi``
+    a number or a CasADi column, None for no boundary layer)."""
+    if phi is None:
+        return ca.sign(s)
+    return ca.fmin(ca.fmax(s / phi, -1.0), 1.0)

@@ -1,0 +1,44 @@
+"""Settings of one simulation: control step, horizon and divergence bound."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["SimulationSettings"]
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Control step and horizon.
+
+    Attributes
+    ----------
+    dt : float
+        Control sampling period and RK4 step (s), paper: 0.1 ms.
+    duration : float
+        Simulated time (s), a whole multiple of ``dt``.
+    divergence_bound : float
+        A run counts as diverged once any |q_i| (rad) or |dq_i| (rad/s)
+        exceeds this bound or becomes non-finite.
+    """
+
+    dt: float = 1e-4
+    duration: float = 10.0
+    divergence_bound: float = 100.0
+
+    def __post_init__(self):
+        for name in ("dt", "duration", "divergence_bound"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be finite and > 0")
+        if self.dt > self.duration:
+            raise ValueError(f"dt = {self.dt!r} s must not exceed duration = {self.duration!r} s")
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > 1e-6 * steps:
+            raise ValueError(f"duration = {self.duration!r} s must be a whole multiple of "
+                             f"dt = {self.dt!r} s")
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps ``N``."""
+        return int(round(self.duration / self.dt))

@@ -1,0 +1,109 @@
+"""A simulated run and its status: completed, or diverged at a time for a reason."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["RunStatus", "Trajectory", "SimulationDiverged", "first_divergence", "run_status"]
+
+
+@dataclass(frozen=True)
+class RunStatus:
+    """Whether a run completed its horizon.
+
+    Attributes
+    ----------
+    diverged_at : float or None
+        Time (s) of the first sample that left the divergence bound; None if the
+        run completed.
+    reason : str
+        Why the run counts as diverged (empty if it completed).
+    """
+
+    diverged_at: float | None = None
+    reason: str = ""
+
+    @property
+    def completed(self) -> bool:
+        return self.diverged_at is None
+
+    def message(self, controller: str, case: str) -> str:
+        """``"<controller> diverged in case <case> at t = ... s (<reason>)"``."""
+        if self.completed:
+            return f"{controller} completed case {case}"
+        return f"{controller} diverged in case {case} at t = {self.diverged_at:.4f} s ({self.reason})"
+
+
+class SimulationDiverged(RuntimeError):
+    """Raised by :meth:`Trajectory.require_completed` for a run that diverged."""
+
+    def __init__(self, status: RunStatus, controller: str, case: str):
+        self.status, self.controller, self.case = status, controller, case
+        super().__init__(status.message(controller, case))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One simulated run.
+
+    Attributes
+    ----------
+    t : ndarray (N+1,)
+        Sample times ``k dt`` (s).
+    x : ndarray (N+1, 2n)
+        States ``[q, dq]`` (rad, rad/s) at the sample times.
+    u : ndarray (N, n)
+        Torques (N m); ``u[k]`` is held on ``[t[k], t[k+1])``.
+    xi : ndarray (N+1, n_xi)
+        The controller's integrator states.
+    dt : float
+        The control step (s).
+    status : RunStatus
+        Completed, or where and why the run diverged.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    xi: np.ndarray
+    dt: float
+    status: RunStatus = RunStatus()
+
+    @property
+    def n(self) -> int:
+        return self.u.shape[1]
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles (N+1, n), rad."""
+        return self.x[:, : self.n]
+
+    @property
+    def dq(self) -> np.ndarray:
+        """Joint rates (N+1, n), rad/s."""
+        return self.x[:, self.n:]
+
+    def require_completed(self, controller: str, case: str) -> "Trajectory":
+        """``self``, or raise :class:`SimulationDiverged` naming controller, case and time."""
+        if not self.status.completed:
+            raise SimulationDiverged(self.status, controller, case)
+        return self
+
+
+def first_divergence(t: np.ndarray, x: np.ndarray, bound: float) -> float | None:
+    """Time of the first sample with a non-finite state or ``|x_i| > bound``, else None."""
+    if max(x.max(), -x.min()) <= bound:  # also False for NaN: fast path for a good run
+        return None
+    peak = np.abs(x).max(axis=1)  # NaN propagates through max
+    hits = np.flatnonzero(~(peak <= bound))
+    return float(t[hits[0]]) if hits.size else None
+
+
+def run_status(t: np.ndarray, x: np.ndarray, bound: float) -> RunStatus:
+    """The one divergence rule: a sample with a non-finite state or ``|q_i|``, ``|dq_i|``
+    above ``bound`` (rad, rad/s) ends the run's validity."""
+    when = first_divergence(t, x, bound)
+    if when is None:
+        return RunStatus()
+    return RunStatus(when, f"|q| or |dq| above {bound:g}, or not finite")

@@ -1,0 +1,135 @@
+"""Tune OISMC's weights for least energy at ISMC's accuracy (``python -m sim.tune``).
+
+The paper ends by saying that OISMC's energy "can be further reduced by applying
+optimization algorithms in tuning the weighting matrices". This does it. The problem is
+
+    minimise   sum over cases of ECI_total(OISMC(Q_o, R_o, delta_o))
+    subject to MSE_i(OISMC, case) <= MSE_i(ISMC, case) for every case and link i,
+
+over diagonal ``Q_o`` (2n entries), ``R_o`` (n) and ``delta_o`` (n), searched in log10
+space. The optimiser is SciPy's ``differential_evolution`` (seeded) with the MSE
+conditions as a ``NonlinearConstraint``. Each candidate's gain
+``K = lqr(A, B, Q_o, R_o)`` is computed in NumPy and passed to one compiled closed
+loop as runtime gains, so no candidate compiles anything. Only feasible candidates
+can become "best". The result is then checked on perturbed plants (masses and
+lengths within +-P %, a tip payload 0-M kg), where each controller keeps its
+nominal design.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+
+from sim.controllers.design import lqr_gain
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.extensions.perturbations import PerturbationSettings, draw_samples
+from sim.linearisation import operating_point_model
+from sim.metrics import measure
+from sim.scenarios import CASE_NAMES, paper_cases
+from sim.study.runner import design_controller
+
+__all__ = ["OISMCTuningProblem", "robustness_check", "tracking_cost"]
+
+
+def tracking_cost(simulator: Simulator, scenarios, theta=None, plants=None):
+    """MSE (rad^2) and ECI (N^2 m^2 s) of every scenario, per link, on every plant.
+
+    Returns two arrays of shape (plants, cases, n) (plants = 1 without ``plants``);
+    a run that diverged counts as inf. ``plants`` (P, n_p) are plant parameters;
+    run ``k`` of the batch is plant ``k // cases`` on case ``k % cases``.
+    """
+    n_cases = len(scenarios)
+    count = 1 if plants is None else len(plants)
+    x0 = np.tile([c.x0 for c in scenarios], (count, 1))
+    r = np.tile([c.reference_vector() for c in scenarios], (count, 1))
+    p = None if plants is None else np.repeat(np.asarray(plants, dtype=float), n_cases, axis=0)
+
+    def summary(k, traj):
+        m = measure(traj, scenarios[k % n_cases], step=False)
+        if not m.completed:
+            return np.full(traj.n, np.inf), np.full(traj.n, np.inf)
+        return m.mse, m.eci
+
+    kwargs = {} if theta is None else {"theta": theta}
+    out = simulator.simulate_batch(x0, r, p=p, reduce=summary, **kwargs)
+    shape = (count, n_cases, simulator.model.n)
+    return (np.array([a for a, _ in out]).reshape(shape),
+            np.array([b for _, b in out]).reshape(shape))
+
+
+class OISMCTuningProblem:
+    """Energy of OISMC over the cases, and its MSE against ISMC's, for log10 weights.
+
+    ``x = log10([diag Q_o (2n), diag R_o (n), delta_o (n)])``.
+    """
+
+    def __init__(self, model, variant, settings: SimulationSettings, cases=CASE_NAMES):
+        self.model, self.settings, self.variant = model, settings, variant
+        self.n = model.n
+        scenarios = paper_cases(model.n, sine_start=variant.sine_start)
+        self.cases = [scenarios[c] for c in cases]
+        self.linear = operating_point_model(model, variant.linearisation)
+        self.paper_oismc = design_controller("oismc", model, variant)
+        self.simulator = Simulator(model, self.paper_oismc, settings, runtime_gains=True)
+        self.ismc_simulator = Simulator(model, design_controller("ismc", model, variant), settings)
+        mse, eci = tracking_cost(self.ismc_simulator, self.cases)
+        self.ismc_mse, self.ismc_eci = mse[0], eci[0]
+        st = self.paper_oismc.settings
+        self.paper_x = np.log10(np.r_[np.full(2 * self.n, st.q_weight), np.full(self.n, st.r_weight),
+                                      np.full(self.n, st.delta)])
+
+    @property
+    def bounds(self) -> list[tuple[float, float]]:
+        """log10 ranges: Q_o in [1e-2, 1e6], R_o in [1e-4, 10], delta_o in [1e-2, 1e2]."""
+        return [(-2.0, 6.0)] * (2 * self.n) + [(-4.0, 1.0)] * self.n + [(-2.0, 2.0)] * self.n
+
+    def weights(self, x) -> dict:
+        """``{"Q_o": diag (2n), "R_o": diag (n), "delta_o": (n)}`` for the log10 weights ``x``."""
+        w = 10.0 ** np.asarray(x, dtype=float)
+        n = self.n
+        return {"Q_o": w[: 2 * n], "R_o": w[2 * n: 3 * n], "delta_o": w[3 * n:]}
+
+    def gains(self, x) -> np.ndarray:
+        """OISMC gain vector ``theta = [vec K_o, delta]`` for the log10 weights ``x``."""
+        w = self.weights(x)
+        K = lqr_gain(self.linear.A, self.linear.B, np.diag(w["Q_o"]), np.diag(w["R_o"]))
+        return self.paper_oismc.with_gains(K_o=K, delta=w["delta_o"][:, None]).gain_vector()
+
+    def evaluate(self, x):
+        """``(sum of total ECI, MSE / MSE_ISMC - 1 per case and link)``."""
+        m, e = tracking_cost(self.simulator, self.cases, self.gains(x))
+        return float(e.sum()), (m[0] / self.ismc_mse - 1.0).ravel()
+
+    def report(self, x) -> dict:
+        """MSE and ECI per case of ISMC, the paper's OISMC and OISMC at ``x``."""
+        out = {}
+        for label, theta in (("oismc_paper", self.gains(self.paper_x)), ("oismc_tuned", self.gains(x))):
+            m, e = tracking_cost(self.simulator, self.cases, theta)
+            out[label] = {"mse": m[0].tolist(), "eci": e[0].tolist(), "eci_total": float(e.sum())}
+        out["ismc"] = {"mse": self.ismc_mse.tolist(), "eci": self.ismc_eci.tolist(),
+                       "eci_total": float(self.ismc_eci.sum())}
+        return out
+
+
+def robustness_check(problem: OISMCTuningProblem, x, samples: int, seed: int,
+                     percent: float = 20.0, payload: float = 1.0) -> dict:
+    """Paper OISMC, tuned OISMC and ISMC on the same perturbed plants (masses and lengths
+    within +-percent, tip payload 0..payload kg, drawn by
+    :mod:`sim.extensions.perturbations`, no disturbance or noise): medians, and how often
+    each OISMC keeps MSE <= ISMC's on that plant (every case and link)."""
+    plants = PerturbationSettings(**{**asdict(PerturbationSettings.none()), "percent": percent,
+                                     "payload": payload})
+    P = np.array([s.p for s in draw_samples(problem.model, plants, samples, seed)])
+    results = {"samples": samples, "seed": seed, "percent": percent, "payload_kg": payload}
+    m_ismc, e_ismc = tracking_cost(problem.ismc_simulator, problem.cases, plants=P)
+    results["ismc"] = {"median_eci_total": float(np.median(e_ismc.sum(axis=(1, 2))))}
+    for label, theta in (("oismc_paper", problem.gains(problem.paper_x)), ("oismc_tuned", problem.gains(x))):
+        m, e = tracking_cost(problem.simulator, problem.cases, theta, plants=P)
+        keeps = np.all(m <= m_ismc, axis=(1, 2))
+        results[label] = {"median_eci_total": float(np.median(e.sum(axis=(1, 2)))),
+                          "fraction_mse_within_ismc": float(keeps.mean()),
+                          "median_eci_saving_vs_ismc_percent":
+                              float(np.median(100 * (1 - e.sum(axis=(1, 2)) / e_ismc.sum(axis=(1, 2)))))}
+    return results

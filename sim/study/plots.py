@@ -1,0 +1,136 @@
+"""Figures matching the paper's Figs. 5-9, drawn from a results directory (never simulating)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sim.controllers import registry  # noqa: E402
+from sim.outputs import atomic_write  # noqa: E402
+from sim.study.report import controller_title  # noqa: E402
+
+__all__ = ["write_figures", "save_figure", "color"]
+
+
+def color(controller: str) -> str:
+    """The controller's registered colour, else one of matplotlib's cycle, fixed by its
+    place in the registry (or its name, if it is not registered)."""
+    specs = registry()
+    spec = specs.get(controller)
+    if spec is not None and spec.color:
+        return spec.color
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    slot = list(specs).index(controller) if spec is not None else sum(map(ord, controller))
+    return cycle[slot % len(cycle)]
+
+
+def save_figure(fig, path: Path) -> str:
+    """Write ``fig`` as PNG to ``path`` atomically and close it; returns the file name."""
+    try:
+        atomic_write(path, lambda h: fig.savefig(h, format="png", dpi=110))
+    finally:
+        plt.close(fig)
+    return path.name
+
+
+def _load(out: Path, results: dict, variant: str) -> dict:
+    runs = {}
+    for r in results["runs"]:
+        if r["variant"] == variant and r["trajectory"]:
+            with np.load(out / r["trajectory"]) as data:
+                runs[(r["case"], r["controller"])] = {k: data[k] for k in data.files}
+    return runs
+
+
+def _response(ax, runs, case, link, controllers, title):
+    ref_drawn = False
+    for ctl in controllers:
+        d = runs.get((case, ctl))
+        if d is None:
+            continue
+        if not ref_drawn:
+            ax.plot(d["t"], d["q_ref"][:, link], "k--", lw=1.0, label="reference")
+            ref_drawn = True
+        ax.plot(d["t"], d["q"][:, link], color=color(ctl), lw=1.2, label=controller_title(ctl))
+    ax.set(title=title, xlabel="time t (s)", ylabel=f"q{link + 1} (rad)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def _bars(ax, values: dict, groups: list[str], controllers: list[str], ylabel: str, title: str):
+    width = 0.8 / max(1, len(controllers))
+    x = np.arange(len(groups))
+    for i, ctl in enumerate(controllers):
+        heights = [values.get((g, ctl), np.nan) for g in groups]
+        ax.bar(x + (i - (len(controllers) - 1) / 2) * width, heights, width,
+               color=color(ctl), label=controller_title(ctl))
+    ax.set_xticks(x, groups)
+    ax.set_yscale("log")
+    ax.set(ylabel=ylabel, title=title)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+
+
+def write_figures(out: Path, results: dict, variant: str) -> list[str]:
+    """Write fig5..fig9 PNGs into ``out`` for one variant (``fig5_..._<variant>.png`` for a
+    variant other than ``paper``); returns their file names."""
+    out = Path(out)
+    controllers = list(results["config"]["controllers"])
+    cases = list(results["config"]["cases"])
+    runs = _load(out, results, variant)
+    n = next(iter(runs.values()))["q"].shape[1] if runs else 2
+    written = []
+    tag = "" if variant == "paper" else f" [{variant}]"
+    suffix = "" if variant == "paper" else f"_{variant}"  # one set of files per reading
+
+    if "I" in cases:
+        fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4), squeeze=False)
+        for link in range(n):
+            _response(axes[0, link], runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
+        fig.tight_layout()
+        written.append(save_figure(fig, out / f"fig5_case1_step_response{suffix}.png"))
+
+    tracking = [c for c in cases if c != "I"]
+    if tracking:
+        fig, axes = plt.subplots(len(tracking), n, figsize=(5.5 * n, 3.6 * len(tracking)), squeeze=False)
+        for row, case in enumerate(tracking):
+            for link in range(n):
+                _response(axes[row, link], runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
+        fig.tight_layout()
+        written.append(save_figure(fig, out / f"fig6_tracking{suffix}.png"))
+
+    ok = [r for r in results["runs"] if r["variant"] == variant and not r["error"]]
+    groups = [f"{c} / L{i + 1}" for c in cases for i in range(n)]
+    mse = {(f"{r['case']} / L{i + 1}", r["controller"]): v for r in ok for i, v in enumerate(r["mse"])}
+    fig, ax = plt.subplots(figsize=(9, 4))
+    _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
+    fig.tight_layout()
+    written.append(save_figure(fig, out / f"fig7_mse{suffix}.png"))
+
+    fig, axes = plt.subplots(len(cases), n, figsize=(5.5 * n, 3.2 * len(cases)), squeeze=False)
+    for row, case in enumerate(cases):
+        for link in range(n):
+            ax = axes[row, link]
+            for ctl in controllers:
+                d = runs.get((case, ctl))
+                if d is not None:
+                    ax.plot(d["t"][:-1], d["u"][:, link], color=color(ctl), lw=0.6,
+                            label=controller_title(ctl))
+            ax.set(title=f"Case {case}: torque of joint {link + 1}{tag}", xlabel="time t (s)",
+                   ylabel=f"tau{link + 1} (N m)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.tight_layout()
+    written.append(save_figure(fig, out / f"fig8_control_inputs{suffix}.png"))
+
+    eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
+    fig, ax = plt.subplots(figsize=(7, 4))
+    _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
+    ax.set_xlabel("case")
+    fig.tight_layout()
+    written.append(save_figure(fig, out / f"fig9_eci{suffix}.png"))
+    return written

@@ -1,0 +1,118 @@
+"""Run the paper's study: every (case, controller) under one reading, with metrics.
+
+Each controller is designed once on the nominal model, compiled once, and run
+for all requested cases in one batch. A diverging run keeps its status (controller,
+case and time are in :attr:`RunResult.error`); the others are unaffected.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.controllers import registry
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import EngineMode, Simulator
+from sim.engine.trajectory import Trajectory
+from sim.linearisation import operating_point_model
+from sim.metrics import RunMetrics, measure
+from sim.scenarios import paper_cases
+from sim.study.variants import Variant
+
+__all__ = ["RunResult", "run_study", "design_controller"]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One (case, controller, variant) run and its measures.
+
+    Attributes
+    ----------
+    backend : {"compiled", "vm"}
+        What ran the horizon.
+    trajectory : Trajectory
+        The run, with its status.
+    q_ref : ndarray (N+1, n)
+        Reference angles at the sample times (rad).
+    metrics : RunMetrics
+        Its measures (None when the run diverged).
+    """
+
+    case: str
+    controller: str
+    variant: str
+    backend: str
+    trajectory: Trajectory
+    q_ref: np.ndarray
+    metrics: RunMetrics
+
+    @property
+    def completed(self) -> bool:
+        return self.metrics.completed
+
+    @property
+    def error(self) -> str | None:
+        """The divergence message, e.g. ``"oismc diverged in case II at t = ... s (...)"``."""
+        return None if self.completed else self.metrics.status.message(self.controller, self.case)
+
+    @property
+    def mse(self) -> list | None:
+        """Per link MSE (rad^2, eq. 33)."""
+        return None if self.metrics.mse is None else self.metrics.mse.tolist()
+
+    @property
+    def eci(self) -> list | None:
+        """Per link ECI (N^2 m^2 s, eq. 34)."""
+        return None if self.metrics.eci is None else self.metrics.eci.tolist()
+
+    @property
+    def eci_total(self) -> float | None:
+        return None if self.eci is None else float(sum(self.eci))
+
+    @property
+    def step(self) -> dict | None:
+        """``{"link1": StepCharacteristics.as_dict(), ...}`` for the links with a step."""
+        if not self.completed:
+            return None
+        return {link: values.as_dict() for link, values in self.metrics.step.items()}
+
+
+def design_controller(name: str, model, variant: Variant, **overrides):
+    """Design controller ``name`` on ``model`` under a reading of the paper.
+
+    The settings are the registered dataclass's defaults (the paper's values), then the
+    variant's overrides, then ``overrides``; the linear model is the variant's
+    linearisation at ``x = 0``.
+
+    Examples
+    --------
+    >>> from sim.model import load_model
+    >>> from sim.study.variants import resolve_variant
+    >>> model = load_model("arm2")
+    >>> lqrt = design_controller("lqrt", model, resolve_variant("paper"))
+    >>> lqrt.gains["K"].shape          # u = -K [x; x_e], eq. (22)
+    (2, 6)
+    >>> design_controller("ismc", model, resolve_variant("paper"), delta=8.0).settings.delta
+    8.0
+    """
+    spec = registry()[name]
+    settings = spec.settings(**{**variant.settings_for(name), **overrides})
+    linear = operating_point_model(model, variant.linearisation)
+    return spec.design(settings, model, linear)
+
+
+def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
+              settings: SimulationSettings, *, mode: EngineMode = "auto") -> list[RunResult]:
+    """All requested runs, in the order controllers x cases."""
+    scenarios = paper_cases(model.n, sine_start=variant.sine_start)
+    chosen = [scenarios[c] for c in cases]
+    results = []
+    for name in controllers:
+        sim = Simulator(model, design_controller(name, model, variant), settings, mode=mode)
+        trajectories = sim.simulate_batch([s.x0 for s in chosen],
+                                          [s.reference_vector() for s in chosen])
+        for scenario, traj in zip(chosen, trajectories):
+            q_ref = scenario.reference_angles(traj.t)
+            results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj, q_ref,
+                                     measure(traj, scenario, q_ref=q_ref)))
+    return results
