@@ -37,9 +37,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 __all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S",
-           "chattering", "max_error_after", "RunMetrics", "measure"]
+           "RISE_LIMITS", "SETTLING_BAND", "chattering", "max_error_after", "RunMetrics",
+           "measure"]
 
 STEP_TAIL_S = 0.5  # s over which the steady-state error is averaged
+RISE_LIMITS = (0.1, 0.9)  # fractions of the step between which the rise time is taken
+SETTLING_BAND = 0.02  # fraction of the step inside which the response has settled
 
 
 @dataclass(frozen=True)
@@ -63,8 +66,9 @@ def _first_time(t: np.ndarray, mask: np.ndarray) -> float:
     return float(t[hits[0]]) if hits.size else math.nan
 
 
-def step_characteristics(t, y, target: float, y0: float = 0.0, *, threshold: float = 0.02,
-                         rise_limits: tuple[float, float] = (0.1, 0.9),
+def step_characteristics(t, y, target: float, y0: float = 0.0, *,
+                         threshold: float = SETTLING_BAND,
+                         rise_limits: tuple[float, float] = RISE_LIMITS,
                          tail: float = STEP_TAIL_S) -> StepCharacteristics:
     """Measures of the step response ``y(t)`` from ``y0`` to ``target`` (see module docstring).
 

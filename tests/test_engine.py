@@ -121,7 +121,10 @@ def test_corrupt_cache_entry_is_rebuilt(arm2, ismc, tmp_path):
     case = paper_cases()["I"]
     good = Simulator(arm2, ismc, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
     (lib,) = tmp_path.glob("*.so")
-    lib.write_bytes(b"not a shared library")
+    # replaced, not written in place: this process still has the good library mapped
+    broken = tmp_path / "broken"
+    broken.write_bytes(b"not a shared library")
+    broken.replace(lib)
     sim = Simulator(arm2, ismc, settings, cache=tmp_path)
     assert sim.backend == "compiled" and not sim.cache_hit
     np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)

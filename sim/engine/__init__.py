@@ -2,11 +2,13 @@
 
 - :mod:`~sim.engine.settings`: step, horizon and divergence bound;
 - :mod:`~sim.engine.layout`: every packed vector and port, described once;
+- :mod:`~sim.engine.hardware`: actuator, friction, sampling and sensor profiles;
 - :mod:`~sim.engine.integrators`: the one fixed-step integrator (RK4, held input);
-- :mod:`~sim.engine.graph`: the closed-loop step, init and the VM horizon;
-- :mod:`~sim.engine.driver`: the C loop that drives the generated step;
-- :mod:`~sim.engine.cache`: compile once, cache on disk, load back;
-- :mod:`~sim.engine.simulator`: runs and batches of runs;
+- :mod:`~sim.engine.online_metrics`: the study's measures, accumulated in the loop;
+- :mod:`~sim.engine.graph`: the closed-loop step and init, and the VM chunk;
+- :mod:`~sim.engine.backends`: C from the step's instructions (scalar and SIMD lanes),
+  its drivers, the on-disk cache, and the virtual-machine fallback;
+- :mod:`~sim.engine.simulator`: runs and batches of runs, in chunks;
 - :mod:`~sim.engine.trajectory`: a run and its status.
 
 ``from sim.engine import Simulator, SimulationSettings`` works; the heavy modules are

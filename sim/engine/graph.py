@@ -1,26 +1,29 @@
-"""The closed loop as one CasADi graph: plant, controller, RK4, integrator states.
+"""The closed loop as one CasADi graph: plant, controller, hardware, RK4, metrics.
 
-For a control step ``dt`` and ``N`` steps, with ``t_k = k dt``:
+For a step ``dt`` and ``t_k = k dt``, the continuous law of the study (no sampled hardware):
 
-    u_k      = controller.output(x_k, xi_k, ref(t_k))          (zero-order hold)
+    u_cmd,k  = controller.output(x_k + n_x, xi_k, ref(t_k))
+    u_k      = sat(u_cmd,k)                                     (held over the step)
     [x; xi]  <- RK4 over [t_k, t_k + dt] of
-               dx/dt  = f(x, u_k + d(t), p)                      (plant, eq. 3)
-               dxi/dt = controller.integrand(x, xi, ref(t), u_k)
+               dx/dt  = f(x, u_k + d(t) + tau_w - tau_f(dq), p)   (plant, eq. 3)
+               dxi/dt = controller.integrand(x + n_x, xi, ref(t), u_cmd,k)
 
-``p`` are the plant's parameters (the controller keeps the nominal ones it was
-designed with), ``ref`` the per-link references and ``d(t)`` a joint torque
-disturbance, both laid out as :mod:`sim.engine.layout` describes.
+``p`` are the plant's parameters (the controller keeps the nominal ones it was designed
+with), ``ref`` the per-link references and ``d(t)`` a joint torque disturbance, both laid
+out as :mod:`sim.engine.layout` describes; ``n_x`` and ``tau_w`` the optional per-step
+noise and torque (``w``); ``sat`` and the joint friction ``tau_f`` come from the hardware
+inputs ``hw`` (:mod:`sim.engine.hardware`), and are the identity and zero without a profile,
+bit for bit. A sampled-data law (``LoopOptions.sampled``) instead evaluates the law and its
+Euler-integrated states only at control instants, through the encoder, rate filter and delay
+line of :mod:`sim.engine.hardware`, and holds the applied torque in between.
 
-The controller's gains are either baked into the graph (the default: the
-compiled code is specific to them) or, with ``runtime_gains``, an input
-``theta`` (one compiled code for any gains, for sweeps and tuning).
+After the plant step, :mod:`sim.engine.online_metrics` accumulates the measures of the new
+sample, so that ``z`` carries everything a run needs and runs proceed in chunks of any size.
 
-The horizon function ``run(x0, p, r, d, theta[, w]) -> (z0, z, u)`` returns the
-samples ``z_k = [k, x_k, xi_k]`` and the torques ``u_k`` (held on ``[t_k, t_{k+1})``).
-:func:`build_run` states it with ``mapaccum`` in blocks (so that per-run inputs are
-repeated per block of :data:`BLOCK_STEPS` steps, not per step); that form runs in
-the CasADi virtual machine. The compiled form is :mod:`sim.engine.driver`: the same
-:func:`build_step` and :func:`build_init` in one C loop.
+The controller's gains are either baked into the graph (the default: the compiled code is
+specific to them) or, with ``runtime_gains``, an input ``theta`` (one compiled code for any
+gains, for sweeps and tuning). ``step`` and ``init`` are the building blocks; the compiled
+horizon is :mod:`sim.engine.backends.driver`, the virtual-machine one :func:`build_chunk`.
 """
 from __future__ import annotations
 
@@ -28,13 +31,13 @@ import casadi as ca
 
 from sim.controllers.base import ReferenceSample
 from sim.engine.integrators import rk4_step
-from sim.engine.layout import DISTURBANCE, REFERENCE, RUN_OUTPUTS, RunLayout, exogenous_layout
-from sim.engine.settings import SimulationSettings
+from sim.engine.layout import (DISTURBANCE, METRIC_SETTINGS, REFERENCE, STEP_OUTPUTS,
+                               LoopOptions, RunLayout, accumulator_layout, exogenous_layout,
+                               hardware_layout, sampled_state_layout)
+from sim.engine.online_metrics import initial_accumulators, update_sample, update_torque
 
-__all__ = ["reference_sample", "disturbance_torque", "symbolic_gains", "run_layout",
-           "build_step", "build_init", "build_run", "BLOCK_STEPS"]
-
-BLOCK_STEPS = 1000  # steps per inner mapaccum block
+__all__ = ["reference_sample", "disturbance_torque", "joint_friction", "saturate",
+           "symbolic_gains", "run_layout", "build_step", "build_init", "build_chunk"]
 
 
 def reference_sample(r, t, n: int) -> ReferenceSample:
@@ -56,6 +59,16 @@ def disturbance_torque(d, t, t_k, dt: float, n: int):
     return a * ca.if_else(t_k + 1e-9 * dt >= t_on, 1, 0) + b * ca.sin(w * t)
 
 
+def joint_friction(dq, hw: dict):
+    """``tau_f = b dq + c sign(dq)`` per joint (N m), ``sign(0) = 0``."""
+    return hw["viscous"] * dq + hw["coulomb"] * ca.sign(dq)
+
+
+def saturate(u, limit):
+    """``min(max(u, -limit), limit)`` per joint; the identity for ``limit = inf``."""
+    return ca.fmin(ca.fmax(u, -limit), limit)
+
+
 def symbolic_gains(controller, runtime_gains: bool):
     """``(controller, theta)``: with ``runtime_gains`` a copy that reads its gains from
     the symbol ``theta`` (see :class:`sim.controllers.gains.GainsMixin`), else the
@@ -67,10 +80,10 @@ def symbolic_gains(controller, runtime_gains: bool):
     return controller.with_symbolic_gains()
 
 
-def run_layout(model, controller, runtime_gains: bool = False, exogenous: bool = False) -> RunLayout:
+def run_layout(model, controller, options: LoopOptions = LoopOptions()) -> RunLayout:
     """The :class:`RunLayout` of ``controller`` on ``model`` with these options."""
-    n_theta = controller.gain_vector().size if runtime_gains else 0
-    return RunLayout.build(model.n, model.p.size, controller.n_states, n_theta, exogenous)
+    n_theta = controller.gain_vector().size if options.runtime_gains else 0
+    return RunLayout.build(model.n, model.p.size, controller.n_states, n_theta, options)
 
 
 def _symbols(layout: RunLayout, names, theta) -> dict:
@@ -80,115 +93,163 @@ def _symbols(layout: RunLayout, names, theta) -> dict:
     return {name: theta if name == "theta" else ca.SX.sym(name, rows[name]) for name in names}
 
 
-def build_step(model, controller, dt: float, runtime_gains: bool = False,
-               exogenous: bool = False) -> ca.Function:
-    """``step(z, p, r, d, theta[, w]) -> (z_next, u)`` with ``z = [k, x, xi]``, ``t = k dt``.
+def _measure_angles(q, hw: dict):
+    """Encoder reading ``h round(q / h)`` (``h = resolution``), or ``q`` for ``h = 0``."""
+    h = hw["resolution"]
+    return ca.if_else(h > 0, h * ca.floor(q / h + 0.5), q)
 
-    ``theta`` holds the controller's gains when ``runtime_gains`` is set, else it is
-    empty. With ``exogenous``, ``w = [noise_q, noise_dq, torque]`` (3n) is this step's
-    sample of measurement noise on q (rad) and dq (rad/s), which the controller sees
-    added to the state, and of a torque disturbance (N m) added to u; all held over
-    the step.
+
+def _delayed(command, line, delay, slots: int, n: int):
+    """The command issued ``delay`` periods ago: ``command`` for 0, else ``line[delay - 1]``."""
+    out = command
+    for i in range(1, slots + 1):
+        out = ca.if_else(delay == i, line[(i - 1) * n: i * n], out)
+    return out
+
+
+def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions()) -> ca.Function:
+    """``step(z, p, r, d, theta, hw, m[, w]) -> (z_next, u, u_cmd)`` (see the module docstring).
+
+    ``u`` is the torque applied over the step (N m, after saturation, held), ``u_cmd`` the
+    law's latest command. With ``exogenous``, ``w = [noise_q, noise_dq, torque]`` (3n) is this
+    step's measurement noise on q (rad) and dq (rad/s), which the controller sees added to the
+    state, and a torque disturbance (N m) added to u; all held over the step.
     """
-    layout = run_layout(model, controller, runtime_gains, exogenous)
-    controller, theta = symbolic_gains(controller, runtime_gains)
+    layout = run_layout(model, controller, options)
+    law, theta = symbolic_gains(controller, options.runtime_gains)
     n = model.n
     sym = _symbols(layout, layout.step_inputs, theta)
-    z, p, r, d = sym["z"], sym["p"], sym["r"], sym["d"]
-    if exogenous:
+    p, r, d = sym["p"], sym["r"], sym["d"]
+    hw = hardware_layout(n).split(sym["hw"])
+    m = METRIC_SETTINGS.split(sym["m"])
+    if options.exogenous:
         w = exogenous_layout(n).split(sym["w"])
         noise, torque_noise = ca.vertcat(w["noise_q"], w["noise_dq"]), w["torque"]
     else:
         noise, torque_noise = 0, 0
-    parts = layout.sample.split(z)
-    k, x, xi = parts["k"], parts["x"], parts["xi"]
+    z = layout.sample.split(sym["z"])
+    k, x, xi, u_last = z["k"], z["x"], z["xi"], z["u_last"]
     t = k * dt
-    u = controller.output(x + noise, xi, reference_sample(r, t, n))
+    ref_k = reference_sample(r, t, n)
     f = model.functions["f"]
     n_x = 2 * n
 
-    def rhs(tau, wz, held):
-        xs, xis = wz[:n_x], wz[n_x:]
-        ref = reference_sample(r, t + tau, n)
-        dx = f(xs, held + disturbance_torque(d, t + tau, t, dt, n) + torque_noise, p)
-        return ca.vertcat(dx, controller.integrand(xs + noise, xis, ref, held))
+    if options.sampled:
+        hold_layout = sampled_state_layout(n, options.delay_slots)
+        u, u_cmd, xi_next, hold_next = _sampled_law(law, x, xi, u_last, noise,
+                                                    hold_layout.split(z["hold"]), hw, ref_k,
+                                                    k, dt, n, options)
+        state = x
+    else:
+        u_cmd = law.output(x + noise, xi, ref_k)
+        u = saturate(u_cmd, hw["torque_limit"])
+        state = ca.vertcat(x, xi)
 
-    z_next = ca.vertcat(k + 1, rk4_step(rhs, ca.vertcat(x, xi), u, dt))
+    def rhs(tau, wz, held):
+        xs = wz[:n_x]
+        torque = held + disturbance_torque(d, t + tau, t, dt, n) + torque_noise \
+            - joint_friction(xs[n:], hw)
+        dx = f(xs, torque, p)
+        if options.sampled:
+            return dx
+        ref = reference_sample(r, t + tau, n)
+        return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], ref, u_cmd))
+
+    stepped = rk4_step(rhs, state, u, dt)
+    x_next = stepped[:n_x]
+    if not options.sampled:
+        xi_next = stepped[n_x:]
+    acc = accumulator_layout(n).split(z["acc"])
+    acc = update_torque(acc, k, u, u_last)
+    acc = update_sample(acc, k + 1, x_next, reference_sample(r, (k + 1) * dt, n).q, r, m, dt, n)
+    parts = {"k": k + 1, "x": x_next, "xi": xi_next, "u_last": u,
+             "acc": accumulator_layout(n).pack(**acc)}
+    if options.sampled:
+        parts["hold"] = hold_layout.pack(**hold_next)
+    z_next = layout.sample.pack(**parts)
     # one node per distinct subexpression: the controller's M, V, G at x_k and the
     # first RK4 stage share their trigonometry
-    z_next, u = ca.cse([z_next, u])
+    z_next, u, u_cmd = ca.cse([z_next, u, u_cmd])
     names = list(layout.step_inputs)
-    return ca.Function("step", [sym[name] for name in names], [z_next, u], names, ["z_next", "u"])
+    return ca.Function("step", [sym[name] for name in names], [z_next, u, u_cmd], names,
+                       list(STEP_OUTPUTS))
 
 
-def build_init(model, controller, runtime_gains: bool = False) -> ca.Function:
-    """``init(x0, r, theta) -> xi0``: the controller's initial states for ``x0`` and ``ref(0)``."""
-    layout = run_layout(model, controller, runtime_gains)
-    controller, theta = symbolic_gains(controller, runtime_gains)
+def _sampled_law(law, x, xi, u_last, noise, hold: dict, hw: dict, ref_k, k, dt: float, n: int,
+                 options: LoopOptions):
+    """One step of the sampled-data controller (:mod:`sim.engine.hardware`).
+
+    At a control instant (``phase == 0``) the law reads the measurement, commands, advances
+    its states by one Euler step of the period and the drive takes the command of ``delay``
+    periods ago; in between everything is held. Returns ``(u, u_cmd, xi_next, hold_next)``:
+    the applied and commanded torques and the states after this step.
+    """
+    period = hw["period_steps"] * dt
+    sample_now = hold["phase"] == 0
+    noise_q, noise_dq = (noise[:n], noise[n:]) if options.exogenous else (0, 0)
+    q_meas = _measure_angles(x[:n] + noise_q, hw)
+    a = hw["rate_alpha"]
+    differenced = (q_meas - hold["q_prev"]) / period
+    filtered = ca.if_else(k == 0, hold["v_filt"], a * hold["v_filt"] + (1 - a) * differenced)
+    rate = ca.if_else(a < 0, x[n:] + noise_dq, filtered)
+    y = ca.vertcat(q_meas, rate)
+    command = law.output(y, xi, ref_k)
+    slots, line = options.delay_slots, hold["delay_line"]
+    applied = saturate(_delayed(command, line, hw["delay"], slots, n), hw["torque_limit"])
+
+    def choose(new, old):
+        return ca.if_else(sample_now, new, old)
+
+    phase_next = hold["phase"] + 1
+    hold_next = {"u_cmd": choose(command, hold["u_cmd"]),
+                 "phase": ca.if_else(phase_next >= hw["period_steps"], 0, phase_next),
+                 "q_prev": choose(q_meas, hold["q_prev"]),
+                 "v_filt": choose(filtered, hold["v_filt"]),
+                 "delay_line": choose(ca.vertcat(command, line[: (slots - 1) * n]), line)}
+    xi_next = choose(xi + period * law.integrand(y, xi, ref_k, command), xi)
+    return choose(applied, u_last), hold_next["u_cmd"], xi_next, hold_next
+
+
+def build_init(model, controller, dt: float, options: LoopOptions = LoopOptions()) -> ca.Function:
+    """``init(x0, r, theta, hw, m) -> z0``: the carried state at ``t = 0`` for ``x0``.
+
+    The controller's states start at ``initial_state(x0, ref(0))`` (a sampled law: at the
+    measured ``x0``), the torques at zero, the accumulators with sample 0.
+    """
+    layout = run_layout(model, controller, options)
+    law, theta = symbolic_gains(controller, options.runtime_gains)
+    n = model.n
     sym = _symbols(layout, layout.init_inputs, theta)
-    xi0 = controller.initial_state(sym["x0"], reference_sample(sym["r"], 0.0, model.n))
+    x0, r = sym["x0"], sym["r"]
+    hw = hardware_layout(n).split(sym["hw"])
+    m = METRIC_SETTINGS.split(sym["m"])
+    ref0 = reference_sample(r, 0.0, n)
+    parts = {"k": ca.DM(0), "x": x0, "u_last": ca.DM.zeros(n)}
+    if options.sampled:
+        q_meas = _measure_angles(x0[:n], hw)
+        parts["xi"] = ca.SX(law.initial_state(ca.vertcat(q_meas, x0[n:]), ref0))
+        hold = sampled_state_layout(n, options.delay_slots)
+        parts["hold"] = hold.pack(u_cmd=ca.DM.zeros(n), phase=ca.DM(0), q_prev=q_meas,
+                                  v_filt=x0[n:], delay_line=ca.DM.zeros(options.delay_slots * n))
+    else:
+        parts["xi"] = ca.SX(law.initial_state(x0, ref0))
+    acc = initial_accumulators(x0, ref0.q, r, m, dt, n)
+    parts["acc"] = accumulator_layout(n).pack(**acc)
     names = list(layout.init_inputs)
-    return ca.Function("init", [sym[name] for name in names], [ca.SX(xi0)], names, ["xi0"])
+    z0 = ca.densify(layout.sample.pack(**parts))
+    return ca.Function("init", [sym[name] for name in names], [z0], names, ["z0"])
 
 
-def _horizon(step: ca.Function, steps: int, z0, inputs: dict, per_step: set):
-    """Stacked ``z_1..z_steps`` and ``u_0..u_{steps-1}`` from ``z0``, in blocks.
-
-    ``inputs`` maps every input name of ``step`` but ``z`` to its value: one column,
-    or one column per step (shape (rows, steps)) for the names in ``per_step``.
-    """
-    names = step.name_in()[1:]
-    blocks, tail = divmod(steps, BLOCK_STEPS)
-    zs, us = [], []
-    z = z0
-    if blocks:
-        inner = step.mapaccum("block", BLOCK_STEPS)
-        symbols = [ca.MX.sym("z", *step.sparsity_in("z").shape)]
-        for name in names:  # one block of columns per call for the per-step inputs
-            rows = step.sparsity_in(name).shape[0]
-            symbols.append(ca.MX.sym(name, rows, BLOCK_STEPS if name in per_step else 1))
-        Zb, Ub = inner(*symbols)
-        block = ca.Function("block", symbols, [Zb[:, -1], Zb, Ub])
-        head = [inputs[k][:, : blocks * BLOCK_STEPS] if k in per_step else inputs[k] for k in names]
-        _, Z, U = block.mapaccum("blocks", blocks)(z, *head)
-        zs.append(Z)
-        us.append(U)
-        z = Z[:, -1]
-    if tail:
-        rest = [inputs[k][:, blocks * BLOCK_STEPS:] if k in per_step else inputs[k] for k in names]
-        Z, U = step.mapaccum("tail", tail)(z, *rest)
-        zs.append(Z)
-        us.append(U)
-    return ca.horzcat(*zs), ca.horzcat(*us)
-
-
-def build_run(model, controller, settings: SimulationSettings, step: ca.Function | None = None,
-              init: ca.Function | None = None, name: str = "run",
-              runtime_gains: bool = False, exogenous: bool = False) -> ca.Function:
-    """``run(x0, p, r, d, theta[, w]) -> (z0, z, u)`` over ``settings.steps`` steps.
-
-    ``z = [k, x, xi]`` per sample: ``z0`` (nz, 1) at ``t = 0`` and ``z`` (nz, N)
-    at ``t_1..t_N``; ``u`` (n, N). Returning ``z`` as the integrator carries it
-    lets the caller map the outputs straight into one (N+1, nz) array. With
-    ``exogenous``, ``w`` (3n, N) holds each step's noise and torque sample (see
-    :func:`build_step`). ``step`` and ``init`` may be passed when already built
-    (by :func:`build_step` and :func:`build_init` with the same model,
-    controller, ``settings.dt``, ``runtime_gains`` and ``exogenous``).
-    """
-    layout = run_layout(model, controller, runtime_gains, exogenous)
-    N = settings.steps
-    if step is None:
-        step = build_step(model, controller, settings.dt, runtime_gains, exogenous)
-    init = build_init(model, controller, runtime_gains) if init is None else init
-    sym = {}
-    for port in layout.inputs:
-        sym[port.name] = ca.MX.sym(port.name, port.rows, N if port.per_step else 1)
-    xi0 = init.call({name: sym[name] for name in layout.init_inputs})["xi0"]
-    z0 = ca.vertcat(0, sym["x0"], xi0)
-    per_step = {p.name for p in layout.inputs if p.per_step}
-    Z, U = _horizon(step, N, z0, sym, per_step)
-    # dense outputs: callers map them onto dense arrays, and CasADi writes only
-    # the nonzeros of a sparse output (an initial state of structural zeros, say)
-    outputs = [ca.densify(v) for v in (z0, Z, U)]
-    return ca.Function(name, [sym[n] for n in layout.names], outputs, list(layout.names),
-                       list(RUN_OUTPUTS))
+def build_chunk(step: ca.Function, steps: int, per_step: tuple[str, ...]) -> ca.Function:
+    """``chunk(z, <step inputs>) -> (z_all (nz, steps), u (n, steps), u_cmd (n, steps))``:
+    ``steps`` steps in the CasADi virtual machine (``mapaccum``); the per-step inputs take
+    one column per step. The form of the horizon without a compiler."""
+    names = step.name_in()
+    mapped = step.mapaccum("chunk", steps)
+    symbols = []
+    for name in names:
+        rows = step.sparsity_in(name).shape[0]
+        symbols.append(ca.MX.sym(name, rows, steps if name in per_step else 1))
+    outs = mapped(*symbols)
+    return ca.Function("chunk", symbols, [ca.densify(o) for o in outs], names,
+                       ["z_all", "u", "u_cmd"])

@@ -9,14 +9,18 @@ Per-link records (link-major: entry ``len(fields) * i + j`` is field ``j`` of li
 
 Blocks (field-major: each name owns one contiguous slice):
 
-- ``z``, one sample of the closed loop, ``[k, x, xi]``: the step counter (``t = k dt``), the
-  plant state ``x = [q, dq]`` (2n; rad, rad/s) and the controller's states ``xi`` (n_xi);
+- ``z``, the state the closed loop carries from step to step (:func:`sample_layout`):
+  ``[k, x, xi, u_last, <sampled-controller state>, <metric accumulators>]``, with the step
+  counter ``k`` (``t = k dt``), the plant state ``x = [q, dq]`` (2n; rad, rad/s), the
+  controller's states ``xi`` (n_xi) and the applied torque of the last step ``u_last``
+  (n, N m); the accumulators are those of :mod:`sim.engine.online_metrics`;
 - ``w``, one control step's exogenous sample, ``[noise_q, noise_dq, torque]`` (n each; rad,
-  rad/s, N m).
+  rad/s, N m);
+- ``hw``, the hardware inputs (:func:`hardware_layout`), ``m``, the metric settings
+  (:data:`METRIC_SETTINGS`).
 
-:class:`RunLayout` names the inputs and outputs of the horizon function
-``run(x0, p, r, d, theta[, w]) -> (z0, z, u)`` and of its ``step``; the graph, the C driver
-and the simulator all wire them through it, never by position.
+:class:`RunLayout` names the inputs and outputs of the closed-loop ``step`` and ``init``;
+the graph, the C driver and the simulator all wire them through it, never by position.
 """
 from __future__ import annotations
 
@@ -25,8 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PerLink", "Blocks", "Port", "RunLayout", "REFERENCE", "DISTURBANCE",
-           "sample_layout", "exogenous_layout", "RUN_OUTPUTS"]
+__all__ = ["PerLink", "Blocks", "Port", "LoopOptions", "RunLayout", "REFERENCE", "DISTURBANCE",
+           "METRIC_SETTINGS", "sample_layout", "exogenous_layout", "hardware_layout",
+           "accumulator_layout", "STEP_OUTPUTS", "RECORDED"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +78,9 @@ class Blocks:
     def size(self) -> int:
         return sum(self.sizes)
 
+    def __contains__(self, name: str) -> bool:
+        return name in self.names
+
     def slice(self, name: str) -> slice:
         """Where block ``name`` sits: index CasADi vectors ``v[s]``, NumPy rows ``a[..., s]``."""
         i = self.names.index(name)
@@ -80,13 +88,51 @@ class Blocks:
         return slice(start, start + self.sizes[i])
 
     def split(self, v) -> dict:
-        """``{name: v[slice]}`` of a CasADi column vector."""
+        """``{name: v[slice]}`` of a CasADi column vector (or a NumPy vector)."""
         return {name: v[self.slice(name)] for name in self.names}
 
+    def pack(self, **parts):
+        """The CasADi column ``[parts[name] for name in names]``; every block must be given."""
+        import casadi as ca
 
-def sample_layout(n: int, n_xi: int) -> Blocks:
-    """``z = [k, x (2n), xi (n_xi)]``."""
-    return Blocks.of(k=1, x=2 * n, xi=n_xi)
+        missing = [name for name in self.names if name not in parts]
+        if missing:
+            raise ValueError(f"blocks {missing} not given")
+        return ca.vertcat(*[parts[name] for name in self.names])
+
+
+#: Metric settings ``m``: the tail of the steady-state error starts at ``tail_start`` s, the
+#: maximum error is taken from ``max_error_from`` s, and a state above ``bound`` (rad, rad/s)
+#: or not finite ends the run's validity.
+METRIC_SETTINGS = Blocks.of(tail_start=1, max_error_from=1, bound=1)
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """Structural choices of the closed loop (each one is its own compiled code).
+
+    Attributes
+    ----------
+    runtime_gains : bool
+        The controller's gains are an input ``theta`` instead of constants.
+    exogenous : bool
+        A per-step input ``w`` of measurement noise and torque (see :func:`exogenous_layout`).
+    sampled : bool
+        The law is a sampled-data controller (control period, delay, encoder, rate filter of
+        :mod:`sim.engine.hardware`) instead of the continuous-time law evaluated at every step.
+    delay_slots : int
+        Capacity of the delay line of a sampled controller, in control periods.
+    """
+
+    runtime_gains: bool = False
+    exogenous: bool = False
+    sampled: bool = False
+    delay_slots: int = 0
+
+    def __post_init__(self):
+        if self.delay_slots < 0 or (self.delay_slots and not self.sampled):
+            raise ValueError(f"delay_slots = {self.delay_slots!r} needs a sampled controller "
+                             "and must be >= 0")
 
 
 def exogenous_layout(n: int) -> Blocks:
@@ -94,9 +140,49 @@ def exogenous_layout(n: int) -> Blocks:
     return Blocks.of(noise_q=n, noise_dq=n, torque=n)
 
 
+def hardware_layout(n: int) -> Blocks:
+    """``hw``: ``torque_limit`` (n, N m; inf for none), ``viscous`` (n, N m s/rad), ``coulomb``
+    (n, N m), and for a sampled controller ``period_steps`` (control period in steps),
+    ``delay`` (periods), ``resolution`` (encoder step, rad; 0 for exact angles) and
+    ``rate_alpha`` (pole of the rate filter per period; -1 for exact rates)."""
+    return Blocks.of(torque_limit=n, viscous=n, coulomb=n, period_steps=1, delay=1,
+                     resolution=1, rate_alpha=1)
+
+
+def sampled_state_layout(n: int, delay_slots: int) -> Blocks:
+    """State of a sampled controller: the held command, the phase in the control period,
+    the last measured angles and filtered rates, and the delay line (newest first)."""
+    return Blocks.of(u_cmd=n, phase=1, q_prev=n, v_filt=n, delay_line=delay_slots * n)
+
+
+def accumulator_layout(n: int) -> Blocks:
+    """The metric accumulators of :mod:`sim.engine.online_metrics` (per joint, then shared)."""
+    per_joint = ("e2", "u2", "tv", "sign_changes", "sign_last", "reversals", "dsign_last",
+                 "max_error", "before_lo", "before_hi", "after_out", "rel_max", "rel_min",
+                 "tail_sum", "y0")
+    return Blocks.of(**{name: n for name in per_joint}, tail_count=1, bad=1, valid=1)
+
+
+def sample_layout(n: int, n_xi: int, options: LoopOptions = LoopOptions()) -> Blocks:
+    """``z``, the carried state (see the module docstring)."""
+    sizes = {"k": 1, "x": 2 * n, "xi": n_xi, "u_last": n}
+    if options.sampled:
+        hold = sampled_state_layout(n, options.delay_slots)
+        sizes["hold"] = hold.size
+    sizes["acc"] = accumulator_layout(n).size
+    return Blocks.of(**sizes)
+
+
+#: Outputs of ``step``: the next carried state, the torque applied over the step (after
+#: saturation, held) and the torque the law last commanded (before saturation and delay).
+STEP_OUTPUTS = ("z_next", "u", "u_cmd")
+#: The blocks of ``z`` a recorded trajectory keeps, in order.
+RECORDED = ("x", "xi")
+
+
 @dataclass(frozen=True)
 class Port:
-    """One input of the horizon function: ``rows`` entries, or ``rows`` per control step."""
+    """One input of ``step``: ``rows`` entries, or ``rows`` per control step."""
 
     name: str
     rows: int
@@ -104,33 +190,33 @@ class Port:
     meaning: str
 
 
-RUN_OUTPUTS = ("z0", "z", "u")
-
-
 @dataclass(frozen=True)
 class RunLayout:
-    """Inputs and outputs of ``run`` and ``step`` for one model, controller and options.
+    """Inputs and outputs of the closed loop for one model, controller and options.
 
-    ``run(x0, p, r, d, theta[, w]) -> (z0 (nz, 1), z (nz, N), u (n, N))``;
-    ``step(z, p, r, d, theta[, w]) -> (z_next, u)``: the step takes the sample ``z`` in
-    place of ``x0`` and one column of each per-step input.
+    ``step(z, p, r, d, theta, hw, m[, w]) -> (z_next, u, u_cmd)`` advances ``z`` by one
+    control step; ``init(x0, r, theta, hw, m) -> z0`` builds the first ``z``.
     """
 
     n: int
+    options: LoopOptions
     sample: Blocks
     inputs: tuple[Port, ...]
 
     @classmethod
-    def build(cls, n: int, n_p: int, n_xi: int, n_theta: int, exogenous: bool) -> "RunLayout":
+    def build(cls, n: int, n_p: int, n_xi: int, n_theta: int,
+              options: LoopOptions = LoopOptions()) -> "RunLayout":
         ports = [Port("x0", 2 * n, False, "initial state [q, dq] (rad, rad/s)"),
                  Port("p", n_p, False, "plant parameters, manifest order"),
                  Port("r", REFERENCE.size(n), False, "references, REFERENCE per link"),
                  Port("d", DISTURBANCE.size(n), False, "torque disturbance, DISTURBANCE per joint"),
-                 Port("theta", n_theta, False, "runtime gains (empty when baked in)")]
-        if exogenous:
+                 Port("theta", n_theta, False, "runtime gains (empty when baked in)"),
+                 Port("hw", hardware_layout(n).size, False, "hardware inputs, hardware_layout"),
+                 Port("m", METRIC_SETTINGS.size, False, "metric settings, METRIC_SETTINGS")]
+        if options.exogenous:
             ports.append(Port("w", exogenous_layout(n).size, True,
                               "per-step [noise_q, noise_dq, torque] (rad, rad/s, N m)"))
-        return cls(n, sample_layout(n, n_xi), tuple(ports))
+        return cls(n, options, sample_layout(n, n_xi, options), tuple(ports))
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -146,24 +232,33 @@ class RunLayout:
 
     @property
     def init_inputs(self) -> tuple[str, ...]:
-        """Input names of ``init``: ``(x0, r, theta) -> xi0``."""
-        return ("x0", "r", "theta")
+        """Input names of ``init``."""
+        return ("x0", "r", "theta", "hw", "m")
 
-    def ordered(self, values: Mapping[str, np.ndarray], steps: int) -> list[np.ndarray]:
-        """The run's arguments in port order, each checked against its port's shape.
+    @property
+    def constants(self) -> tuple[str, ...]:
+        """The step's inputs that stay the same over a run (all but ``z`` and per-step ones)."""
+        return tuple(name for name in self.step_inputs[1:] if not self.port(name).per_step)
 
-        Per-step inputs are (steps, rows) C-ordered arrays, which is CasADi's
-        column-major (rows, steps).
-        """
+    @property
+    def per_step(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.inputs if p.per_step)
+
+    def checked(self, values: Mapping[str, np.ndarray]) -> dict:
+        """The constant inputs in ``values`` as contiguous float arrays, each checked against
+        its port's shape (per-step inputs are checked chunk by chunk where they are read)."""
         unknown = sorted(set(values) - set(self.names))
         if unknown:
             raise ValueError(f"unknown run input(s) {unknown}; the run takes {list(self.names)}")
-        out = []
+        out = {}
         for port in self.inputs:
+            if port.per_step:
+                continue
+            if port.name not in values:
+                raise ValueError(f"run input {port.name} ({port.meaning}) is missing")
             value = np.ascontiguousarray(values[port.name], dtype=float)
-            shape = (steps, port.rows) if port.per_step else (port.rows,)
-            if value.shape != shape:
-                raise ValueError(f"{port.name} ({port.meaning}) must have shape {shape}, "
+            if value.shape != (port.rows,):
+                raise ValueError(f"{port.name} ({port.meaning}) must have shape ({port.rows},), "
                                  f"got {value.shape}")
-            out.append(value)
+            out[port.name] = value
         return out

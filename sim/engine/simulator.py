@@ -1,10 +1,12 @@
 """Run the compiled closed loop: one run, or a batch of runs in one call.
 
-A :class:`Simulator` holds one designed controller on one model for one step
-and horizon. Its horizon function is the C of :mod:`sim.engine.driver` (compiled
-and cached by :mod:`sim.engine.cache`) or, without a compiler, the ``mapaccum``
-form of :func:`sim.engine.graph.build_run` in the CasADi virtual machine; both
-have the inputs and outputs of one :class:`~sim.engine.layout.RunLayout`.
+A :class:`Simulator` holds one designed controller on one model for one step and
+horizon (and, optionally, one hardware profile). A run starts from ``init``'s carried
+state and advances in chunks of :data:`CHUNK_STEPS` steps through a backend of
+:mod:`sim.engine.backends` (the compiled C driver, or the CasADi virtual machine without a
+compiler), so memory does not grow with the horizon: the measures accumulate inside the
+loop (:mod:`sim.engine.online_metrics`), and a trajectory is kept only if asked for, every
+``save_every``-th sample, in memory or streamed to a sink.
 """
 from __future__ import annotations
 
@@ -16,28 +18,38 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from sim.engine.cache import find_compiler, load_or_build
-from sim.engine.driver import write_horizon_source
-from sim.engine.graph import build_init, build_run, build_step, run_layout
-from sim.engine.layout import RUN_OUTPUTS
+from sim.engine.backends import saved_counts
+from sim.engine.backends.cache import find_compiler, load_or_build
+from sim.engine.backends.compiled import CompiledBackend
+from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver_source
+from sim.engine.backends.vm import VMBackend
+from sim.engine.graph import build_init, build_step, run_layout
+from sim.engine.hardware import HardwareProfile
+from sim.engine.layout import RECORDED, RunLayout
+from sim.engine.online_metrics import finalize, metric_settings
 from sim.engine.settings import SimulationSettings
-from sim.engine.trajectory import Trajectory, run_status
+from sim.engine.trajectory import Trajectory
+from sim.metrics import STEP_TAIL_S, RunMetrics
 
-__all__ = ["Simulator", "EngineMode", "ENGINE_MODES"]
+__all__ = ["Simulator", "EngineMode", "ENGINE_MODES", "CHUNK_STEPS", "MAX_STEPS"]
 
 #: Requested engine: ``"auto"`` compiles (cached) when a C compiler exists, else
 #: falls back to the VM; ``"vm"`` always runs the CasADi virtual machine.
 EngineMode = Literal["auto", "vm"]
 ENGINE_MODES: tuple[str, ...] = get_args(EngineMode)
+#: Steps per call of the backend: bounds the memory of per-step inputs and recorded chunks.
+CHUNK_STEPS = 1 << 16
+#: The step counter travels as a double in ``z``: exact up to 2**53.
+MAX_STEPS = 2 ** 53
 
 _ENGINE_DIR = Path(__file__).resolve().parent
 
 
 def _engine_hash() -> str:
-    """SHA-256 over the engine package's sources: they shape the generated horizon."""
+    """SHA-256 over the engine package's sources: they shape the generated C."""
     digest = hashlib.sha256()
-    for path in sorted(_ENGINE_DIR.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for path in sorted(_ENGINE_DIR.rglob("*.py")):
+        digest.update(str(path.relative_to(_ENGINE_DIR)).encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
 
 
@@ -54,12 +66,15 @@ class Simulator:
     mode : {"auto", "vm"}
         ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM.
     cache : path, optional
-        Cache folder (default :func:`sim.engine.cache.cache_dir`).
+        Cache folder (default :func:`sim.engine.backends.cache.cache_dir`).
     runtime_gains : bool
         Make the controller's gains an input (``theta`` of :meth:`simulate`), so that
         one compiled code serves any gains; default: bake them in.
     exogenous : bool
         Accept per-step measurement noise and torque samples (``w`` of :meth:`simulate`).
+    hardware : sim.engine.hardware.HardwareProfile, optional
+        Actuator, friction, sampling and sensor effects (default: the ideal loop). Its
+        numbers are runtime inputs (``hw`` of :meth:`simulate` overrides them per run).
 
     Attributes
     ----------
@@ -68,7 +83,7 @@ class Simulator:
     cache_hit : bool
         Whether the compiled library came from the cache (False when built now or VM).
     layout : sim.engine.layout.RunLayout
-        Names and shapes of the run's inputs and outputs.
+        Names and shapes of the loop's inputs and carried state.
 
     Examples
     --------
@@ -83,18 +98,26 @@ class Simulator:
     >>> traj = sim.simulate(case.x0, case.reference_vector())
     >>> traj.q.shape, traj.u.shape, traj.status.completed
     ((1001, 2), (1000, 2), True)
+    >>> traj.metrics.mse.round(4)          # rad^2 per link, eq. (33)
+    array([0.3701, 0.0475])
     """
 
     def __init__(self, model, controller, settings: SimulationSettings, *,
                  mode: EngineMode = "auto", cache: Path | None = None, runtime_gains: bool = False,
-                 exogenous: bool = False):
+                 exogenous: bool = False, hardware: HardwareProfile | None = None):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {list(ENGINE_MODES)}")
+        if settings.steps > MAX_STEPS:
+            raise ValueError(f"{settings.steps} steps exceed the engine's {MAX_STEPS} "
+                             "(its step counter is a double)")
         self.model, self.controller, self.settings = model, controller, settings
+        self.hardware = HardwareProfile() if hardware is None else hardware
+        self.hardware.check(model.n, settings.dt)
+        self.options = self.hardware.options(runtime_gains, exogenous)
         self.runtime_gains, self.exogenous = runtime_gains, exogenous
-        self.layout = run_layout(model, controller, runtime_gains, exogenous)
-        step = build_step(model, controller, settings.dt, runtime_gains, exogenous)
-        init = build_init(model, controller, runtime_gains)
+        self.layout: RunLayout = run_layout(model, controller, self.options)
+        self.step = build_step(model, controller, settings.dt, self.options)
+        self.init = build_init(model, controller, settings.dt, self.options)
         name = f"run_{controller.name}"
 
         if mode == "auto" and find_compiler() is None:
@@ -103,65 +126,66 @@ class Simulator:
             mode = "vm"
         self.cache_hit = False
         if mode == "vm":
-            self.function = build_run(model, controller, settings, step=step, init=init,
-                                      name=name, exogenous=exogenous)
-            self.backend = "vm"
+            self._backend = VMBackend(self.step, self.layout)
         else:
-            # step and init hold the model, the law, its gains and dt; the horizon's
-            # shape is fixed by the step count and the engine's source
-            key = [step.serialize(), init.serialize(), settings.steps, _engine_hash()]
+            # the step holds the model, the law, its gains, dt and the loop's structure
+            key = [self.step.serialize(), _engine_hash()]
 
             def write_source(path):
-                write_horizon_source(path, name, step, init, settings.steps, self.layout)
+                write_driver_source(path, name, self.step, self.layout)
 
-            self.function, origin = load_or_build(name, key, write_source, cache)
-            self.backend, self.cache_hit = "compiled", origin == "cached"
-        self.t = np.arange(settings.steps + 1) * settings.dt
+            library, origin = load_or_build(name, key, write_source, cache,
+                                            symbol=name + DRIVE_SUFFIX)
+            self._backend = CompiledBackend(library, name, self.layout)
+            self.cache_hit = origin == "cached"
+        self.backend = self._backend.kind
 
-    def _inputs(self, x0, r, p, d, theta) -> dict:
-        """Every run input but ``w``, by name, defaults filled in."""
+    # --- inputs -----------------------------------------------------------------------------
+
+    def _inputs(self, x0, r, p, d, theta, hw, max_error_from) -> dict:
+        """Every run input but ``w``, by name, defaults filled in and shapes checked."""
+        st = self.settings
         if not self.runtime_gains:
             if theta is not None:
                 raise ValueError("theta needs a Simulator built with runtime_gains=True")
             theta = np.zeros(0)
         elif theta is None:
             theta = self.controller.gain_vector()
-        return {"x0": x0, "p": self.model.p if p is None else p, "r": r,
-                "d": np.zeros(self.layout.port("d").rows) if d is None else d, "theta": theta}
+        if hw is None:
+            hw = self.hardware.inputs(self.model.n, st.dt, _effort_limit(self.model))
+        m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
+                            max_error_from)
+        values = {"x0": x0, "p": self.model.p if p is None else p, "r": r,
+                  "d": np.zeros(self.layout.port("d").rows) if d is None else d,
+                  "theta": theta, "hw": hw, "m": m}
+        return self.layout.checked(values)
 
-    def _with_exogenous(self, inputs: dict, w) -> dict:
-        """``inputs`` plus ``w`` as (N, 3n), C-ordered = CasADi's column-major (3n, N);
-        zeros if None. Without ``exogenous`` a ``w`` is refused."""
+    def _z0(self, inputs: dict) -> np.ndarray:
+        out = self.init.call({name: inputs[name] for name in self.layout.init_inputs})
+        return np.asarray(out["z0"], dtype=float).ravel()
+
+    def _w_chunk(self, w, start: int, count: int):
+        """Rows ``start .. start + count`` of ``w`` (an array or ``w(start, count)``), or None."""
+        rows = self.layout.port("w").rows if self.exogenous else 0
         if not self.exogenous:
             if w is not None:
                 raise ValueError("w needs a Simulator built with exogenous=True")
-            return inputs
-        rows = self.layout.port("w").rows
-        return {**inputs, "w": np.zeros((self.settings.steps, rows)) if w is None else w}
+            return None
+        if w is None:
+            return np.zeros((count, rows))
+        chunk = w(start, count) if callable(w) else w[start: start + count]
+        chunk = np.ascontiguousarray(chunk, dtype=float)
+        if chunk.shape != (count, rows):
+            raise ValueError(f"w must give shape ({count}, {rows}) for steps {start}.."
+                             f"{start + count - 1} (steps, [noise_q, noise_dq, torque]), "
+                             f"got {chunk.shape}")
+        return chunk
 
-    def _evaluate(self, inputs: dict) -> Trajectory:
-        """Evaluate through a CasADi FunctionBuffer into preallocated arrays (no copies).
+    # --- runs -------------------------------------------------------------------------------
 
-        CasADi is column-major: its (nz, N) output is a C-ordered (N, nz) array,
-        written here into rows 1..N of ``z`` while ``z0`` fills row 0.
-        """
-        N, sample = self.settings.steps, self.layout.sample
-        z = np.empty((N + 1, sample.size))
-        u = np.empty((N, self.model.n))
-        buffer, evaluate = self.function.buffer()
-        args = self.layout.ordered(inputs, N)
-        for i, a in enumerate(args):
-            buffer.set_arg(i, memoryview(a))
-        outputs = {"z0": z[0], "z": z[1:], "u": u}
-        for j, key in enumerate(RUN_OUTPUTS):
-            buffer.set_res(j, memoryview(outputs[key]))
-        evaluate()
-        x = z[:, sample.slice("x")]
-        status = run_status(self.t, x, self.settings.divergence_bound)
-        return Trajectory(t=self.t, x=x, u=u, xi=z[:, sample.slice("xi")], dt=self.settings.dt,
-                          status=status)
-
-    def simulate(self, x0, r, p=None, d=None, theta=None, w=None) -> Trajectory:
+    def simulate(self, x0, r, p=None, d=None, theta=None, w=None, *, hw=None,
+                 save_every: int = 1, record: bool = True, sink=None,
+                 max_error_from: float | None = None) -> Trajectory:
         """One run.
 
         Parameters
@@ -169,45 +193,134 @@ class Simulator:
         x0 : array_like (2n,)
             Initial state ``[q, dq]`` (rad, rad/s).
         r : array_like (4n,)
-            References, ``[offset, amplitude, omega, phase]`` per link (:data:`sim.engine.layout.REFERENCE`).
+            References, ``[offset, amplitude, omega, phase]`` per link
+            (:data:`sim.engine.layout.REFERENCE`).
         p : array_like, optional
             Plant parameters in manifest order (default: the model's).
         d : array_like (4n,), optional
-            Torque disturbance, ``[step, t_on, sine, omega]`` per joint (:data:`sim.engine.layout.DISTURBANCE`, default none).
+            Torque disturbance, ``[step, t_on, sine, omega]`` per joint
+            (:data:`sim.engine.layout.DISTURBANCE`, default none).
         theta : array_like, optional
             With ``runtime_gains``: the gain vector (default: the controller's).
-        w : array_like (N, 3n), optional
-            With ``exogenous``: per step noise on q (rad), on dq (rad/s) and a torque (N m).
-        """
-        return self._evaluate(self._with_exogenous(self._inputs(x0, r, p, d, theta), w))
+        w : array_like (N, 3n) or callable, optional
+            With ``exogenous``: per step noise on q (rad), on dq (rad/s) and a torque (N m);
+            or ``w(start, count)`` returning those rows, so that long runs never hold the
+            whole record.
+        hw : array_like, optional
+            Hardware inputs (:func:`sim.engine.layout.hardware_layout`; default: the
+            profile's).
+        save_every : int
+            Keep every ``save_every``-th sample (and torque) of the trajectory.
+        record : bool
+            Keep the trajectory at all (False: only the measures and the status).
+        sink : callable, optional
+            ``sink(t, x, xi, u, u_cmd)`` receives the recorded rows chunk by chunk instead
+            of keeping them; the returned trajectory then holds no samples.
+        max_error_from : float, optional
+            Time (s) from which the maximum error is measured (default: half the horizon).
 
-    def simulate_batch(self, x0, r, p=None, d=None, theta=None, *, w=None, reduce=None,
-                       threads: int = 2) -> list:
+        Returns
+        -------
+        Trajectory
+            The kept samples (``t`` every ``save_every`` steps up to the end, or to the
+            divergence), with ``status`` and ``metrics`` of the whole run.
+        """
+        if not (isinstance(save_every, int) and save_every >= 1):
+            raise ValueError(f"save_every = {save_every!r} must be a whole number >= 1")
+        inputs = self._inputs(x0, r, p, d, theta, hw, max_error_from)
+        return self._run(inputs, w, save_every, record, sink)
+
+    def _run(self, inputs: dict, w, save_every: int, record: bool, sink) -> Trajectory:
+        st, n, layout = self.settings, self.model.n, self.layout
+        z = self._z0(inputs)
+        width = recorded_size(layout)
+        keep = record and sink is None
+        total_z, total_u = saved_counts(0, st.steps, save_every)
+        if keep:
+            rec_z = np.empty((total_z + 1, width))
+            rec_u, rec_uc = np.empty((total_u, n)), np.empty((total_u, n))
+        recorded = np.concatenate([z[layout.sample.slice(b)] for b in RECORDED])
+        if sink is not None and record:
+            sink(np.zeros(1), *self._split(recorded[None, :]), np.empty((0, n)), np.empty((0, n)))
+        if keep:
+            rec_z[0] = recorded
+        done = saved_z = saved_u = 0
+        while done < st.steps:
+            count = min(CHUNK_STEPS, st.steps - done)
+            if keep:
+                views = rec_z[1 + saved_z:], rec_u[saved_u:], rec_uc[saved_u:]
+            elif sink is not None and record:
+                cz, cu = saved_counts(done, count, save_every)
+                views = np.empty((cz, width)), np.empty((cu, n)), np.empty((cu, n))
+            else:
+                views = None, None, None
+            z, taken = self._backend.run(z, inputs, self._w_chunk(w, done, count), count,
+                                         save_every, *views)
+            cz, cu = saved_counts(done, taken, save_every)
+            if sink is not None and record:
+                first = (saved_z + 1) * save_every
+                sink(st.dt * (first + save_every * np.arange(cz)),
+                     *self._split(views[0][:cz]), views[1][:cu], views[2][:cu])
+            saved_z, saved_u, done = saved_z + cz, saved_u + cu, done + taken
+            if taken < count:
+                break
+        metrics = finalize(z[layout.sample.slice("acc")], n, done, st.dt, inputs["r"],
+                           st.divergence_bound)
+        if keep:
+            x, xi = self._split(rec_z[: saved_z + 1])
+            t = st.dt * (save_every * np.arange(saved_z + 1))
+            u, u_cmd = rec_u[:saved_u], rec_uc[:saved_u]
+        else:
+            x, xi = np.empty((0, 2 * n)), np.empty((0, self.controller.n_states))
+            t, u, u_cmd = np.empty(0), np.empty((0, n)), np.empty((0, n))
+        return Trajectory(t=t, x=x, u=u, xi=xi, dt=st.dt, status=metrics.status,
+                          metrics=metrics, u_cmd=u_cmd, save_every=save_every)
+
+    def _split(self, rows: np.ndarray):
+        """``(x, xi)`` columns of recorded rows."""
+        n_x = 2 * self.model.n
+        return rows[:, :n_x], rows[:, n_x:]
+
+    def simulate_batch(self, x0, r, p=None, d=None, theta=None, *, w=None, hw=None,
+                       reduce=None, threads: int = 2, record: bool = True,
+                       max_error_from: float | None = None) -> list:
         """K runs, spread over ``threads`` threads; returns one result per run, in order.
 
-        Each argument is either one vector (shared by all runs) or an array with
-        one row per run; K is the largest number of rows. ``w(k)``, if given (needs
-        ``exogenous``), makes run k's (N, 3n) noise inside the worker, so that K
-        noise records never coexist. ``reduce(k, trajectory)``,
-        if given, turns each trajectory into its result inside the worker, so a
-        sweep keeps summaries, not K trajectories. The compiled code releases the
-        GIL, so threads run on separate cores.
+        Each argument is either one vector (shared by all runs) or an array with one row per
+        run; K is the largest number of rows. ``w(k)``, if given (needs ``exogenous``), makes
+        run k's per-step input inside the worker (an (N, 3n) array, or a callable
+        ``(start, count) -> rows``), so that K noise records never coexist.
+        ``reduce(k, trajectory)``, if given, turns each trajectory into its result inside
+        the worker, so a sweep keeps summaries; ``record=False`` keeps only measures. The
+        compiled code releases the GIL, so threads run on separate cores.
         """
-        rows = {k: np.atleast_2d(np.asarray(v, dtype=float))
-                for k, v in self._inputs(x0, r, p, d, theta).items()}
-        K = max(a.shape[0] for a in rows.values())
+        shared = {"x0": x0, "r": r, "p": self.model.p if p is None else p,
+                  "d": np.zeros(self.layout.port("d").rows) if d is None else d,
+                  "theta": theta, "hw": hw}
+        rows = {k: (None if v is None else np.atleast_2d(np.asarray(v, dtype=float)))
+                for k, v in shared.items()}
+        K = max(a.shape[0] for a in rows.values() if a is not None)
         for name, a in rows.items():
-            if a.shape[0] not in (1, K):
+            if a is not None and a.shape[0] not in (1, K):
                 raise ValueError(f"batch input {name} must have 1 or {K} rows, got {a.shape[0]}")
         if w is not None and not self.exogenous:
             raise ValueError("w needs a Simulator built with exogenous=True")
 
         def one(k: int):
-            inputs = {name: a[0] if a.shape[0] == 1 else a[k] for name, a in rows.items()}
-            traj = self._evaluate(self._with_exogenous(inputs, None if w is None else w(k)))
+            pick = {name: None if a is None else (a[0] if a.shape[0] == 1 else a[k])
+                    for name, a in rows.items()}
+            inputs = self._inputs(pick["x0"], pick["r"], pick["p"], pick["d"], pick["theta"],
+                                  pick["hw"], max_error_from)
+            traj = self._run(inputs, None if w is None else w(k), 1, record, None)
             return traj if reduce is None else reduce(k, traj)
 
         if threads <= 1 or K == 1:
             return [one(k) for k in range(K)]
         with ThreadPoolExecutor(max_workers=threads) as pool:
             return list(pool.map(one, range(K)))
+
+
+def _effort_limit(model):
+    """The model's own joint torque limits (N m, per joint), if its manifest has them."""
+    limits = getattr(model, "effort_limits", None)
+    return None if limits is None else np.asarray(limits, dtype=float)

@@ -61,6 +61,13 @@ class Trajectory:
         The control step (s).
     status : RunStatus
         Completed, or where and why the run diverged.
+    metrics : sim.metrics.RunMetrics, optional
+        The run's measures, accumulated over every step (not only the kept samples).
+    u_cmd : ndarray (N, n), optional
+        The torques the law commanded (before saturation and delay); ``u`` is applied.
+    save_every : int
+        The samples kept are every ``save_every``-th step's (``t[j] = j save_every dt``);
+        ``u[j]`` is then the torque held on ``[t[j], t[j] + dt)``.
     """
 
     t: np.ndarray
@@ -69,6 +76,9 @@ class Trajectory:
     xi: np.ndarray
     dt: float
     status: RunStatus = RunStatus()
+    metrics: object = None
+    u_cmd: np.ndarray | None = None
+    save_every: int = 1
 
     @property
     def n(self) -> int:

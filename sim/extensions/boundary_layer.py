@@ -16,7 +16,6 @@ import numpy as np
 from sim.controllers import registry
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.metrics import measure
 from sim.scenarios import paper_cases
 from sim.study.report import grid, num
 from sim.study.runner import design_controller
@@ -34,7 +33,7 @@ def has_boundary_layer(controller: str) -> bool:
 
 def _measure(sim: Simulator, scenarios, theta=None) -> dict:
     def summary(k, traj):
-        m = measure(traj, scenarios[k], step=False, with_chattering=True)
+        m = traj.metrics
         if not m.completed:
             return None
         return (m.mse.sum(), m.eci.sum(), m.chattering["tv_rate"].sum(),
@@ -42,7 +41,7 @@ def _measure(sim: Simulator, scenarios, theta=None) -> dict:
 
     kwargs = {} if theta is None else {"theta": theta}
     out = sim.simulate_batch([c.x0 for c in scenarios], [c.reference_vector() for c in scenarios],
-                             reduce=summary, **kwargs)
+                             reduce=summary, record=False, **kwargs)
     if any(o is None for o in out):
         return {"diverged": True}
     m, e, tv, rev = np.array(out).T

@@ -12,6 +12,9 @@ case sees the same plant and the same disturbance for the same k (paired samples
   low-pass of cutoff ``f_c`` Hz (exact discretisation), scaled to an RMS of ``c`` N m;
 - measurement noise on q and dq, Gaussian with ``sigma_q`` (rad) and ``sigma_dq``
   (rad/s), a fresh sample every control step.
+
+The noise of a sample is a :class:`NoiseStream`, drawn chunk by chunk so that no run holds
+its whole record.
 """
 from __future__ import annotations
 
@@ -23,7 +26,8 @@ import numpy as np
 from sim.checks import check_nonnegative
 from sim.engine.layout import DISTURBANCE, exogenous_layout
 
-__all__ = ["PerturbationSettings", "Sample", "draw_samples", "noise_record", "SCALED_KINDS"]
+__all__ = ["PerturbationSettings", "Sample", "draw_samples", "NoiseStream", "noise_record",
+           "SCALED_KINDS"]
 
 #: Parameter kinds scaled by ``U(1 - P/100, 1 + P/100)``.
 SCALED_KINDS = ("mass", "length")
@@ -96,22 +100,46 @@ def draw_samples(model, settings: PerturbationSettings, count: int, seed: int) -
     return out
 
 
+class NoiseStream:
+    """The exogenous input ``w`` of one sample (:func:`~sim.engine.layout.exogenous_layout`),
+    drawn chunk by chunk: ``stream(start, count)`` returns the next ``count`` rows, and the
+    rows do not depend on how the horizon is cut into chunks (calls must come in order).
+
+    Measurement noise is white Gaussian, ``sigma_q`` and ``sigma_dq`` per step; the torque
+    noise is white Gaussian through ``y_k = a y_{k-1} + sqrt(1 - a^2) x_k``,
+    ``a = exp(-2 pi f_c dt)``, scaled to ``noise_torque`` RMS and started stationary.
+    """
+
+    def __init__(self, settings: PerturbationSettings, noise_seed: int, n: int, dt: float):
+        white, start = np.random.SeedSequence(noise_seed).spawn(2)
+        self._rng = np.random.default_rng(white)
+        self._settings, self._n, self._next = settings, n, 0
+        self._blocks = exogenous_layout(n)
+        self._a = math.exp(-2 * math.pi * settings.noise_cutoff_hz * dt)
+        self._state = self._a * np.random.default_rng(start).standard_normal(n)  # lfilter's zi
+
+    def __call__(self, start: int, count: int) -> np.ndarray:
+        from scipy.signal import lfilter
+
+        if start != self._next:
+            raise ValueError(f"noise rows are drawn in order: expected start {self._next}, "
+                             f"got {start}")
+        st, blocks = self._settings, self._blocks
+        # one draw for every block; float32 halves the cost of drawing
+        w = self._rng.standard_normal((count, blocks.size), dtype=np.float32).astype(float)
+        w[:, blocks.slice("noise_q")] *= st.sigma_q
+        w[:, blocks.slice("noise_dq")] *= st.sigma_dq
+        torque = blocks.slice("torque")
+        a = self._a
+        y, zf = lfilter([math.sqrt(1 - a * a)], [1.0, -a], w[:, torque], axis=0,
+                        zi=self._state[None, :])
+        self._state = zf[0]
+        w[:, torque] = st.noise_torque * y
+        self._next = start + count
+        return w
+
+
 def noise_record(settings: PerturbationSettings, noise_seed: int, steps: int, n: int,
                  dt: float) -> np.ndarray:
-    """The (steps, 3n) exogenous input ``w`` (:func:`~sim.engine.layout.exogenous_layout`)
-    of one sample."""
-    from scipy.signal import lfilter
-
-    rng = np.random.default_rng(noise_seed)
-    blocks = exogenous_layout(n)
-    # one draw for every block; float32 halves the cost of drawing
-    w = rng.standard_normal((steps, blocks.size), dtype=np.float32).astype(float)
-    w[:, blocks.slice("noise_q")] *= settings.sigma_q
-    w[:, blocks.slice("noise_dq")] *= settings.sigma_dq
-    a = math.exp(-2 * math.pi * settings.noise_cutoff_hz * dt)
-    # y_k = a y_{k-1} + sqrt(1 - a^2) x_k has unit variance; start it stationary
-    y0 = rng.standard_normal(n)
-    torque = blocks.slice("torque")
-    y, _ = lfilter([math.sqrt(1 - a * a)], [1.0, -a], w[:, torque], axis=0, zi=(a * y0)[None, :])
-    w[:, torque] = settings.noise_torque * y
-    return w
+    """The whole (steps, 3n) record of :class:`NoiseStream` at once (for short runs and tests)."""
+    return NoiseStream(settings, noise_seed, n, dt)(0, steps)

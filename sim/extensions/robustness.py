@@ -24,8 +24,7 @@ import numpy as np
 
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.metrics import measure
+from sim.extensions.perturbations import NoiseStream, PerturbationSettings, draw_samples
 from sim.model import load_model
 from sim.scenarios import paper_cases
 from sim.study.report import grid, num
@@ -72,9 +71,8 @@ def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     return Simulator(model, ctl, spec.settings, exogenous=True)
 
 
-def _summary(scenario, traj, settings: SimulationSettings) -> dict:
-    m = measure(traj, scenario, step=False, with_chattering=True,
-                max_error_from=settings.duration / 2)
+def _summary(m) -> dict:
+    """One sample's record in robustness.json from its run's measures."""
     if not m.completed:
         return {"diverged": True, "diverged_at": m.status.diverged_at}
     return {"diverged": False, "mse": m.mse.tolist(), "eci": m.eci.tolist(),
@@ -96,13 +94,14 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
 
     def one(i: int) -> dict:
         sample = samples_of(spec)[i]
-        w = noise_record(spec.perturbation, sample.noise_seed, settings.steps, model.n, settings.dt)
         out = {}
         for ctl, sim in sims.items():
             for case in cases:
                 sc = scenarios[case]
-                traj = sim.simulate(sc.x0, sc.reference_vector(), p=sample.p, d=sample.d, w=w)
-                out[(ctl, case)] = _summary(sc, traj, settings)
+                w = NoiseStream(spec.perturbation, sample.noise_seed, model.n, settings.dt)
+                traj = sim.simulate(sc.x0, sc.reference_vector(), p=sample.p, d=sample.d, w=w,
+                                    record=False)
+                out[(ctl, case)] = _summary(traj.metrics)
         return out
 
     if threads > 1 and len(indices) > 1:

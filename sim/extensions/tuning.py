@@ -26,7 +26,6 @@ from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import PerturbationSettings, draw_samples
 from sim.linearisation import operating_point_model
-from sim.metrics import measure
 from sim.scenarios import CASE_NAMES, paper_cases
 from sim.study.runner import design_controller
 
@@ -47,13 +46,13 @@ def tracking_cost(simulator: Simulator, scenarios, theta=None, plants=None):
     p = None if plants is None else np.repeat(np.asarray(plants, dtype=float), n_cases, axis=0)
 
     def summary(k, traj):
-        m = measure(traj, scenarios[k % n_cases], step=False)
+        m = traj.metrics
         if not m.completed:
             return np.full(traj.n, np.inf), np.full(traj.n, np.inf)
         return m.mse, m.eci
 
     kwargs = {} if theta is None else {"theta": theta}
-    out = simulator.simulate_batch(x0, r, p=p, reduce=summary, **kwargs)
+    out = simulator.simulate_batch(x0, r, p=p, reduce=summary, record=False, **kwargs)
     shape = (count, n_cases, simulator.model.n)
     return (np.array([a for a, _ in out]).reshape(shape),
             np.array([b for _, b in out]).reshape(shape))

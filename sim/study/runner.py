@@ -15,7 +15,7 @@ from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
 from sim.engine.trajectory import Trajectory
 from sim.linearisation import operating_point_model
-from sim.metrics import RunMetrics, measure
+from sim.metrics import RunMetrics
 from sim.scenarios import paper_cases
 from sim.study.variants import Variant
 
@@ -112,7 +112,6 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
         trajectories = sim.simulate_batch([s.x0 for s in chosen],
                                           [s.reference_vector() for s in chosen])
         for scenario, traj in zip(chosen, trajectories):
-            q_ref = scenario.reference_angles(traj.t)
-            results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj, q_ref,
-                                     measure(traj, scenario, q_ref=q_ref)))
+            results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj,
+                                     scenario.reference_angles(traj.t), traj.metrics))
     return results

@@ -1,0 +1,115 @@
+"""Compile generated C to shared libraries once, cache them on disk, load them back.
+
+The caller writes the C source (CasADi's code for its functions plus a driver) and
+names what determines it: the cache key is the SHA-256 of those key parts (callers
+pass the functions' CasADi serialisations, which hold the whole graph: the generated
+model, the law and its gains, the step), the CasADi version, the compiler and its
+flags, so any change to any of them compiles anew. Each entry is
+``<name>-<key>.so`` beside ``<name>-<key>.json`` holding the library's own SHA-256;
+an entry whose library does not match, or does not load, is rebuilt. Libraries are
+loaded with ``ctypes`` (each in its own namespace). Without a compiler
+:func:`load_or_build` raises; the simulator then runs the CasADi virtual machine
+instead, after a one-line warning.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_FLAGS"]
+
+# -Bsymbolic binds a library's calls to its own functions, so two cached libraries that
+# export the same names (run_ismc for two gain sets, say) can never call into each other
+COMPILE_FLAGS = ("-O3", "-ffp-contract=off", "-shared", "-fPIC", "-Wl,-Bsymbolic")
+_REPO = Path(__file__).resolve().parents[3]
+
+
+def cache_dir() -> Path:
+    """``$ARMCTL_CACHE`` if set, else ``<repo>/.cache/engine``."""
+    return Path(os.environ.get("ARMCTL_CACHE", _REPO / ".cache" / "engine"))
+
+
+def find_compiler() -> str | None:
+    """``$CC`` if set (empty means none), else ``gcc``, else ``cc``, else None."""
+    if "CC" in os.environ:
+        return shutil.which(os.environ["CC"]) if os.environ["CC"] else None
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def cache_key(parts, compiler: str, flags=COMPILE_FLAGS) -> str:
+    """SHA-256 over the caller's key parts, the CasADi version and the compiler command."""
+    digest = hashlib.sha256()
+    for part in (*parts, ca.__version__, compiler, " ".join(flags)):
+        digest.update(str(part).encode() + b"\0")
+    return digest.hexdigest()
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _load_entry(lib: Path, meta: Path, symbol: str):
+    """The loaded library, or None if its record is missing, wrong or it does not load."""
+    try:
+        recorded = json.loads(meta.read_text())["sha256"]
+        if recorded != _sha256(lib):
+            return None
+        handle = ctypes.CDLL(str(lib))
+        getattr(handle, symbol)
+        return handle
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+
+
+def _build(name: str, write_source, compiler: str, flags, libs, lib: Path, meta: Path,
+           key: str) -> None:
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        source = Path(tmp) / f"{name}.c"
+        write_source(source)
+        built = Path(tmp) / lib.name
+        done = subprocess.run([compiler, *flags, str(source), "-o", str(built), *libs],
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            raise RuntimeError(f"{compiler} failed on the generated {name}.c:\n{done.stderr[-2000:]}")
+        info = {"function": name, "key": key, "casadi": ca.__version__,
+                "compiler": compiler, "flags": list(flags), "sha256": _sha256(built)}
+        os.replace(built, lib)  # library first, then the record that vouches for it
+        meta_tmp = Path(tmp) / meta.name
+        meta_tmp.write_text(json.dumps(info, indent=2) + "\n")
+        os.replace(meta_tmp, meta)
+
+
+def load_or_build(name: str, key_parts, write_source, cache: Path | None = None, *,
+                  symbol: str, flags=COMPILE_FLAGS, libs=("-lm",)):
+    """Return ``(library, origin)``: the shared library ``name`` from the cache (a
+    ``ctypes.CDLL`` that exports ``symbol``), compiled first if missing, stale or corrupt.
+
+    ``write_source(path)`` writes the C source; ``key_parts`` must determine that source
+    completely, so that a cache hit needs no code generation. ``origin`` is ``"compiled"``
+    (built now) or ``"cached"`` (loaded from disk). Raises RuntimeError without a C
+    compiler (see :func:`find_compiler`).
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        raise RuntimeError("no C compiler found (set CC or install gcc)")
+    cache = Path(cache) if cache is not None else cache_dir()
+    key = cache_key(key_parts, compiler, flags)
+    stem = f"{name}-{key[:24]}"
+    lib, meta = cache / f"{stem}.so", cache / f"{stem}.json"
+    loaded = _load_entry(lib, meta, symbol) if lib.exists() and meta.exists() else None
+    if loaded is not None:
+        return loaded, "cached"
+    _build(name, write_source, compiler, flags, libs, lib, meta, key)
+    loaded = _load_entry(lib, meta, symbol)
+    if loaded is None:
+        raise RuntimeError(f"compiled {lib} but could not load it back")
+    return loaded, "compiled"

@@ -1,0 +1,169 @@
+"""C for a CasADi SX function, evaluated on one run or on W runs in SIMD lanes.
+
+CasADi exposes a function's algorithm instruction by instruction
+(``Function.instruction_id``, ``instruction_input``, ``instruction_output``,
+``instruction_constant``). :func:`function_source` writes each instruction as one C
+statement on a local work variable, with CasADi's own semantics for every operation
+(``sign(0) = 0``, ``if_else_zero(c, x) = c ? x : 0`` with NaN counting as true, booleans as
+0.0/1.0, ``fmin``/``fmax`` returning the non-NaN operand), so the scalar code computes the
+same bits as CasADi's code generator and virtual machine (tested). It is used instead of
+CasADi's generated C because it reads and writes the caller's arrays directly (no null
+checks per entry) and compiles into the driver loop.
+
+With ``width = W > 1`` each work variable is a GCC vector of W doubles: run ``l`` is lane
+``l`` of every variable and array entry ``j`` of lane ``l`` sits at ``a[j * W + l]``.
+Arithmetic, comparisons, selects, ``fabs``, ``floor``, ``sqrt`` and the min/max are
+evaluated lane-wise with the same IEEE results as the scalar code. Transcendental functions
+are either called per lane from the same libm (``math="exact"``: lanes equal the scalar
+engine bit for bit) or taken from glibc's vector math library libmvec (``math="fast"``,
+documented to 4 ulp: lanes agree with the scalar engine to rounding).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+__all__ = ["function_source", "vector_preamble", "LIBMVEC", "UNARY_LIBM"]
+
+_OP = {getattr(ca, name): name[3:] for name in dir(ca) if name.startswith("OP_")}
+
+#: libm functions of one argument, by CasADi operation.
+UNARY_LIBM = {"SIN": "sin", "COS": "cos", "TAN": "tan", "EXP": "exp", "LOG": "log",
+              "ASIN": "asin", "ACOS": "acos", "ATAN": "atan", "SINH": "sinh", "COSH": "cosh",
+              "TANH": "tanh", "ERF": "erf", "EXPM1": "expm1", "LOG1P": "log1p",
+              "ASINH": "asinh", "ACOSH": "acosh", "ATANH": "atanh"}
+_BINARY_LIBM = {"POW": "pow", "CONSTPOW": "pow", "ATAN2": "atan2", "FMOD": "fmod",
+                "HYPOT": "hypot", "COPYSIGN": "copysign", "REMAINDER": "remainder"}
+#: libmvec variants (glibc) of the transcendental functions, by lane count: the x86-64
+#: vector ABI's names for SSE4 (2), AVX2 (4) and AVX-512 (8 lanes).
+LIBMVEC = {2: "_ZGVbN2v_", 4: "_ZGVdN4v_", 8: "_ZGVeN8v_"}
+_LIBMVEC_FUNCTIONS = ("sin", "cos", "exp", "log")
+
+_SCALAR = {
+    "ADD": "{a}+{b}", "SUB": "{a}-{b}", "MUL": "{a}*{b}", "DIV": "{a}/{b}", "NEG": "-{a}",
+    "TWICE": "2.*{a}", "SQ": "{a}*{a}", "SQRT": "sqrt({a})", "INV": "1./{a}",
+    "FABS": "fabs({a})", "FLOOR": "floor({a})", "CEIL": "ceil({a})",
+    "SIGN": "({a}<0 ? -1. : {a}>0 ? 1. : {a})",
+    "FMIN": "fmin({a},{b})", "FMAX": "fmax({a},{b})",
+    "LT": "({a}<{b})", "LE": "({a}<={b})", "EQ": "({a}=={b})", "NE": "({a}!={b})",
+    "NOT": "(!{a})", "AND": "({a}&&{b})", "OR": "({a}||{b})",
+    "IF_ELSE_ZERO": "({a}?{b}:0)", "ASSIGN": "{a}",
+}
+_VECTOR = {
+    "ADD": "{a}+{b}", "SUB": "{a}-{b}", "MUL": "{a}*{b}", "DIV": "{a}/{b}", "NEG": "-{a}",
+    "TWICE": "V_TWO*{a}", "SQ": "{a}*{a}", "SQRT": "v_sqrt({a})", "INV": "V_ONE/{a}",
+    "FABS": "v_fabs({a})", "FLOOR": "v_floor({a})", "CEIL": "v_ceil({a})",
+    "SIGN": "v_sign({a})", "FMIN": "v_fmin({a},{b})", "FMAX": "v_fmax({a},{b})",
+    "LT": "V_BOOL({a}<{b})", "LE": "V_BOOL({a}<={b})", "EQ": "V_BOOL({a}=={b})",
+    "NE": "V_BOOL({a}!={b})", "NOT": "V_BOOL({a}==V_ZERO)",
+    "AND": "V_BOOL(({a}!=V_ZERO)&({b}!=V_ZERO))", "OR": "V_BOOL(({a}!=V_ZERO)|({b}!=V_ZERO))",
+    "IF_ELSE_ZERO": "V_SELECT({a}!=V_ZERO,{b})", "ASSIGN": "{a}",
+}
+
+
+def vector_preamble(width: int, math: str) -> str:
+    """Types and helpers of :func:`function_source` for ``width`` lanes (C, GCC vectors)."""
+    fast = math == "fast"
+    lines = [
+        f"#define V_W {width}",
+        f"typedef double vd __attribute__((vector_size({8 * width})));",
+        f"typedef long long vl __attribute__((vector_size({8 * width})));",
+        f"typedef double vd_u __attribute__((vector_size({8 * width}), aligned(8)));",
+        "#define V_LOAD(p) (*(const vd_u*)(p))",
+        "#define V_STORE(p, v) (*(vd_u*)(p) = (v))",
+        "#define V_SPLAT(c) ((vd){" + ", ".join(["(c)"] * width) + "})",
+        "#define V_ZERO V_SPLAT(0.)",
+        "#define V_ONE V_SPLAT(1.)",
+        "#define V_TWO V_SPLAT(2.)",
+        "#define V_BOOL(m) ((vd)((vl)(m) & (vl)V_ONE))",
+        "#define V_SELECT(m, x) ((vd)((vl)(m) & (vl)(x)))",
+        "static inline vd v_blend(vl m, vd x, vd y) { return (vd)((m & (vl)x) | (~m & (vl)y)); }",
+        "static inline vd v_fabs(vd x) { return (vd)((vl)x & ~(vl)V_SPLAT(-0.)); }",
+        "static inline vd v_sign(vd x) {",
+        "  return v_blend(x < V_ZERO, V_SPLAT(-1.), v_blend(x > V_ZERO, V_ONE, x)); }",
+        # fmin/fmax as glibc's x86-64 fmin: x < y ? x : y, and the other operand for a NaN
+        "static inline vd v_fmin(vd x, vd y) {",
+        "  return v_blend(y != y, x, v_blend(x != x, y, v_blend(x < y, x, y))); }",
+        "static inline vd v_fmax(vd x, vd y) {",
+        "  return v_blend(y != y, x, v_blend(x != x, y, v_blend(x > y, x, y))); }",
+    ]
+    for name, call in (("sqrt", "__builtin_sqrt"), ("floor", "__builtin_floor"),
+                       ("ceil", "__builtin_ceil")):
+        # GCC turns these loops into one vector instruction (exact in IEEE arithmetic)
+        lines.append(f"static inline vd v_{name}(vd x) {{ vd r; for (int l = 0; l < V_W; ++l) "
+                     f"r[l] = {call}(x[l]); return r; }}")
+    for op, fn in UNARY_LIBM.items():
+        if fast and fn in _LIBMVEC_FUNCTIONS and width in LIBMVEC:
+            lines.append(f"vd {LIBMVEC[width]}{fn}(vd);")
+            lines.append(f"static inline vd v_{fn}(vd x) {{ return {LIBMVEC[width]}{fn}(x); }}")
+        else:
+            lines.append(f"static inline vd v_{fn}(vd x) {{ vd r; for (int l = 0; l < V_W; ++l) "
+                         f"r[l] = {fn}(x[l]); return r; }}")
+    for op, fn in _BINARY_LIBM.items():
+        if op == "CONSTPOW":
+            continue
+        lines.append(f"static inline vd v_{fn}(vd x, vd y) {{ vd r; for (int l = 0; l < V_W; "
+                     f"++l) r[l] = {fn}(x[l], y[l]); return r; }}")
+    return "\n".join(lines) + "\n"
+
+
+def _expression(op: str, a: str, b: str, vector: bool) -> str:
+    table = _VECTOR if vector else _SCALAR
+    if op in table:
+        return table[op].format(a=a, b=b)
+    if op in UNARY_LIBM:
+        return f"{'v_' if vector else ''}{UNARY_LIBM[op]}({a})"
+    if op in _BINARY_LIBM:
+        return f"{'v_' if vector else ''}{_BINARY_LIBM[op]}({a},{b})"
+    raise NotImplementedError(f"operation OP_{op} has no C translation in sim.engine.backends.codegen")
+
+
+def _literal(value: float) -> str:
+    if value != value:
+        return "NAN"
+    if value in (float("inf"), float("-inf")):
+        return "INFINITY" if value > 0 else "-INFINITY"
+    return repr(float(value))
+
+
+def function_source(fun: ca.Function, name: str, width: int = 1) -> str:
+    """``static inline void name(const double* const* arg, double* const* res)``: the
+    algorithm of the SX function ``fun`` (dense inputs and outputs), on ``width`` lanes.
+
+    ``arg[i]`` points at input ``i`` and ``res[j]`` at output ``j`` (entry ``k`` of lane ``l``
+    at index ``k * width + l``). With ``width > 1`` the C needs :func:`vector_preamble`.
+    """
+    if not fun.is_a("SXFunction"):
+        raise TypeError(f"{fun.name()} is not an SX function")
+    for i in range(fun.n_in()):
+        if not fun.sparsity_in(i).is_dense():
+            raise ValueError(f"input {fun.name_in(i)} of {fun.name()} is not dense")
+    vector = width > 1
+    kind = "vd" if vector else "double"
+    lines = [f"static inline void {name}(const double* const* restrict arg, "
+             "double* const* restrict res) {"]
+    work = fun.sz_w()
+    if work:
+        lines.append(f"  {kind} " + ", ".join(f"w{i}" for i in range(work)) + ";")
+    for k in range(fun.n_instructions()):
+        op = _OP[fun.instruction_id(k)]
+        ins, outs = fun.instruction_input(k), fun.instruction_output(k)
+        if op == "INPUT":
+            index = f"{ins[1]} * V_W" if vector else f"{ins[1]}"
+            value = f"V_LOAD(arg[{ins[0]}] + {index})" if vector else f"arg[{ins[0]}][{index}]"
+            lines.append(f"  w{outs[0]} = {value};")
+        elif op == "OUTPUT":
+            if vector:
+                lines.append(f"  V_STORE(res[{outs[0]}] + {outs[1]} * V_W, w{ins[0]});")
+            else:
+                lines.append(f"  res[{outs[0]}][{outs[1]}] = w{ins[0]};")
+        elif op == "CONST":
+            c = _literal(fun.instruction_constant(k))
+            lines.append(f"  w{outs[0]} = {'V_SPLAT(' + c + ')' if vector else c};")
+        elif op == "PARAMETER" or op == "CALL":
+            raise NotImplementedError(f"OP_{op} in {fun.name()}: expand the function first")
+        else:
+            a = f"w{ins[0]}"
+            b = f"w{ins[1]}" if len(ins) > 1 else ""
+            lines.append(f"  w{outs[0]} = {_expression(op, a, b, vector)};")
+    lines.append("}")
+    return "\n".join(lines) + "\n"

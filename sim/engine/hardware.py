@@ -1,0 +1,250 @@
+"""Actuators, sensors and sampling in the loop: a hardware profile and what it does.
+
+A profile is a TOML file (every key optional; an absent key is the ideal of the
+paper's study)::
+
+    [actuator]
+    torque_limit = [20.0, 10.0]    # N m per joint: the applied |u| is clipped to it
+    [plant]
+    viscous = [0.05, 0.02]         # N m s/rad per joint, added to the model's own friction
+    coulomb = [0.2, 0.1]           # N m per joint
+    [controller]
+    period = 0.001                 # s, sample-and-hold period of the law, a multiple of dt
+    delay = 1                      # control periods between the measurement and the torque
+    [sensor]
+    encoder_counts = 16384         # per revolution: measured angles quantised to 2 pi/counts
+    rate_filter_hz = 200           # rates from the measured angles: difference + low-pass
+
+Per-joint values are lists with one number per joint (a single number means every joint).
+
+What the engine does with it (``sim.engine.graph``). The plant is integrated by RK4 at the
+step ``dt`` with the applied torque held over each step and the joint friction
+``tau_f = b dq + c sign(dq)`` (``sign(0) = 0``) subtracted inside every RK4 stage. With a
+``[controller]`` or ``[sensor]`` key the law becomes a sampled-data controller: at the
+control instants ``t_j = j P`` (``P = period``) it reads the measurement
+
+    q_m = h round((q + n_q) / h)                 (h = 2 pi / encoder_counts; exact without it)
+    v_j = a v_{j-1} + (1 - a) (q_m,j - q_m,j-1) / P,   a = exp(-2 pi f_c P)
+                                                 (exact dq + n_dq without a rate filter)
+
+computes ``u_cmd,j = output(y_j, xi_j, ref(t_j))``, advances its integrator states once per
+period, ``xi_{j+1} = xi_j + P integrand(y_j, xi_j, ref(t_j), u_cmd,j)``, and the drive applies
+``sat(u_cmd,j-delay)`` (zero before the first command arrives) over ``[t_j, t_j+1)``. Without
+a profile (or with only ``[actuator]``/``[plant]`` keys) the law is the continuous one of the
+study, evaluated at every step with its states integrated by the plant's RK4.
+
+Every number is a runtime input of the compiled loop (``hw`` of
+:func:`~sim.engine.layout.hardware_layout`), so sweeps over limits, delays, periods or
+resolutions never recompile; only the choice continuous/sampled and the capacity of the
+delay line are structural.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from sim.engine.layout import LoopOptions, hardware_layout
+
+__all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "KEYS"]
+
+#: The profile's sections and keys.
+KEYS = {"actuator": ("torque_limit",), "plant": ("viscous", "coulomb"),
+        "controller": ("period", "delay"), "sensor": ("encoder_counts", "rate_filter_hz")}
+_PER_JOINT = ("torque_limit", "viscous", "coulomb")
+#: Smallest delay line a sampled controller is compiled with (periods); a longer delay compiles
+#: a longer line once.
+MIN_DELAY_SLOTS = 3
+
+
+class HardwareProfileError(ValueError):
+    """A profile that cannot be used: the message names the file, the key and what is allowed."""
+
+
+@dataclass(frozen=True)
+class HardwareProfile:
+    """The hardware effects of one profile; None (or 0 for ``delay``) where ideal.
+
+    Attributes
+    ----------
+    torque_limit : float or tuple of float, optional
+        Per joint (one number: every joint), N m, > 0.
+    viscous, coulomb : float or tuple of float, optional
+        Per joint (one number: every joint), N m s/rad and N m, >= 0.
+    period : float, optional
+        Control period, s, > 0.
+    delay : int
+        Control periods between a measurement and the torque it leads to, >= 0.
+    encoder_counts : int, optional
+        Encoder counts per revolution, >= 1.
+    rate_filter_hz : float, optional
+        Cut-off of the first-order rate filter, Hz, > 0.
+    source : str
+        Where the profile came from (a path, or ``"ideal"``).
+    """
+
+    torque_limit: tuple | None = None
+    viscous: tuple | None = None
+    coulomb: tuple | None = None
+    period: float | None = None
+    delay: int = 0
+    encoder_counts: int | None = None
+    rate_filter_hz: float | None = None
+    source: str = "ideal"
+
+    def __post_init__(self):
+        where = self.source
+        for name, lower, strict in (("torque_limit", 0.0, True), ("viscous", 0.0, False),
+                                    ("coulomb", 0.0, False)):
+            values = getattr(self, name)
+            if values is None:
+                continue
+            for v in (values if isinstance(values, tuple) else (values,)):
+                if not _number(v) or (v <= lower if strict else v < lower):
+                    raise HardwareProfileError(
+                        f"{where}: {_key(name)} = {values!r} must hold finite numbers "
+                        f"{'>' if strict else '>='} 0")
+        if self.period is not None and not (_number(self.period) and self.period > 0):
+            raise HardwareProfileError(f"{where}: controller.period = {self.period!r} must be a "
+                                       "finite number of seconds > 0")
+        if not (_integer(self.delay) and self.delay >= 0):
+            raise HardwareProfileError(f"{where}: controller.delay = {self.delay!r} must be a "
+                                       "whole number of control periods >= 0")
+        if self.encoder_counts is not None and not (_integer(self.encoder_counts)
+                                                    and self.encoder_counts >= 1):
+            raise HardwareProfileError(f"{where}: sensor.encoder_counts = {self.encoder_counts!r} "
+                                       "must be a whole number >= 1")
+        if self.rate_filter_hz is not None and not (_number(self.rate_filter_hz)
+                                                    and self.rate_filter_hz > 0):
+            raise HardwareProfileError(f"{where}: sensor.rate_filter_hz = {self.rate_filter_hz!r} "
+                                       "must be a finite number > 0")
+
+    @property
+    def sampled(self) -> bool:
+        """Whether the law runs as a sampled-data controller (any controller or sensor key)."""
+        return (self.period is not None or self.delay > 0 or self.encoder_counts is not None
+                or self.rate_filter_hz is not None)
+
+    @property
+    def is_ideal(self) -> bool:
+        return all(getattr(self, f.name) in (None, 0) for f in fields(self) if f.name != "source")
+
+    def options(self, runtime_gains: bool = False, exogenous: bool = False) -> LoopOptions:
+        """The structural choices this profile needs."""
+        slots = max(MIN_DELAY_SLOTS, self.delay) if self.sampled else 0
+        return LoopOptions(runtime_gains=runtime_gains, exogenous=exogenous,
+                           sampled=self.sampled, delay_slots=slots)
+
+    def check(self, n: int, dt: float) -> None:
+        """Raise :class:`HardwareProfileError` unless the profile fits ``n`` joints and step ``dt``."""
+        for name in _PER_JOINT:
+            values = getattr(self, name)
+            if isinstance(values, tuple) and len(values) != n:
+                raise HardwareProfileError(f"{self.source}: {_key(name)} has {len(values)} "
+                                           f"entries; the model has {n} joints (give {n} numbers, "
+                                           "or one for every joint)")
+        if self.period is not None:
+            ratio = self.period / dt
+            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+                raise HardwareProfileError(f"{self.source}: controller.period = {self.period!r} s "
+                                           f"must be a whole multiple of the step dt = {dt!r} s")
+
+    def period_steps(self, dt: float) -> int:
+        """The control period in steps (1 without a ``period``)."""
+        return 1 if self.period is None else int(round(self.period / dt))
+
+    def inputs(self, n: int, dt: float, effort_limit=None) -> np.ndarray:
+        """The runtime vector ``hw`` (:func:`~sim.engine.layout.hardware_layout`).
+
+        ``effort_limit`` (per joint, N m) is the model's own limit, used where the profile
+        sets no ``torque_limit``.
+        """
+        self.check(n, dt)
+        layout = hardware_layout(n)
+        hw = np.zeros(layout.size)
+        limit = self.torque_limit if self.torque_limit is not None else effort_limit
+        hw[layout.slice("torque_limit")] = math.inf if limit is None else limit
+        hw[layout.slice("viscous")] = 0.0 if self.viscous is None else self.viscous
+        hw[layout.slice("coulomb")] = 0.0 if self.coulomb is None else self.coulomb
+        steps = self.period_steps(dt)
+        hw[layout.slice("period_steps")] = steps
+        hw[layout.slice("delay")] = self.delay
+        hw[layout.slice("resolution")] = (0.0 if self.encoder_counts is None
+                                          else 2 * math.pi / self.encoder_counts)
+        hw[layout.slice("rate_alpha")] = (-1.0 if self.rate_filter_hz is None
+                                          else math.exp(-2 * math.pi * self.rate_filter_hz
+                                                        * steps * dt))
+        return hw
+
+    def as_dict(self) -> dict:
+        """The profile as TOML-shaped sections (only the keys it sets)."""
+        out: dict = {}
+        for section, keys in KEYS.items():
+            for key in keys:
+                value = getattr(self, key)
+                if value is not None and not (key == "delay" and value == 0):
+                    out.setdefault(section, {})[key] = list(value) if isinstance(value, tuple) else value
+        return out
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _integer(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _key(name: str) -> str:
+    return next(f"{section}.{name}" for section, keys in KEYS.items() if name in keys)
+
+
+def load_profile(path: Path) -> HardwareProfile:
+    """Read and validate a profile (see the module docstring).
+
+    Every section and key is checked against :data:`KEYS`; per-joint lists become tuples, a
+    single number stays a number (every joint). :meth:`HardwareProfile.check` then fits the
+    profile to a model and step.
+
+    Raises
+    ------
+    HardwareProfileError
+        The file is missing or not TOML, or a section, key or value is not allowed; the
+        message names the file and the key as written.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as err:
+        raise HardwareProfileError(f"{path}: cannot read the hardware profile "
+                                   f"({err.strerror or err})") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise HardwareProfileError(f"{path}: not a valid TOML file ({err})") from None
+    values: dict = {}
+    for section, table in data.items():
+        if section not in KEYS:
+            raise HardwareProfileError(f"{path}: unknown section [{section}]; choose from "
+                                       f"{['[' + s + ']' for s in KEYS]}")
+        if not isinstance(table, dict):
+            raise HardwareProfileError(f"{path}: {section} must be a [{section}] table")
+        for key, value in table.items():
+            if key not in KEYS[section]:
+                raise HardwareProfileError(f"{path}: unknown key {section}.{key}; [{section}] "
+                                           f"takes {list(KEYS[section])}")
+            values[key] = _per_joint(path, section, key, value) if key in _PER_JOINT else value
+    return HardwareProfile(**values, source=str(path))
+
+
+def _per_joint(path, section, key, value):
+    if isinstance(value, list):
+        if not value or not all(_number(v) for v in value):
+            raise HardwareProfileError(f"{path}: {section}.{key} = {value!r} must be a list of "
+                                       "finite numbers, one per joint")
+        return tuple(float(v) for v in value)
+    if _number(value):
+        return float(value)
+    raise HardwareProfileError(f"{path}: {section}.{key} = {value!r} must be a number or a list "
+                               "of numbers, one per joint")
