@@ -15,14 +15,20 @@ from sim.study.variants import resolve_variant
 SHORT = {"dt": 1e-3, "duration": 1.0}
 
 
-def test_zero_perturbation_reproduces_the_nominal_study_exactly():
-    spec = RobustnessSpec(samples=2, perturbation=PerturbationSettings.none(), **SHORT)
+@pytest.mark.parametrize("lanes", ["exact", "off", "fast"])
+def test_zero_perturbation_reproduces_the_nominal_study_exactly(lanes):
+    """Bit for bit with exact lanes or no lanes; to rounding with vector math (4 ulp sin/cos)."""
+    spec = RobustnessSpec(samples=2, perturbation=PerturbationSettings.none(), lanes=lanes, **SHORT)
     runs = run_robustness(spec, ["I", "II"], ["ismc", "lqrt"])
     nominal = run_study(load_model("arm2"), ["I", "II"], ["ismc", "lqrt"], resolve_variant("paper"),
                         SimulationSettings(**SHORT))
     for r in nominal:
         for sample in runs[r.controller][r.case]:
-            assert sample["mse"] == r.mse and sample["eci"] == r.eci, (r.controller, r.case)
+            if lanes == "fast":
+                np.testing.assert_allclose(sample["mse"], r.mse, rtol=1e-12)
+                np.testing.assert_allclose(sample["eci"], r.eci, rtol=1e-12)
+            else:
+                assert sample["mse"] == r.mse and sample["eci"] == r.eci, (r.controller, r.case)
 
 
 def test_draws_are_reproducible_and_independent_of_chunking():

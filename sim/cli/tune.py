@@ -74,7 +74,8 @@ def _run(args, variant, settings) -> int:
     bar, update = _progress(args.maxiter)
     try:
         result = optimise(problem.evaluate, problem.bounds, seed=args.seed, maxiter=args.maxiter,
-                          popsize=args.popsize, progress=update, x0=problem.paper_x)
+                          popsize=args.popsize, progress=update, x0=problem.paper_x,
+                          evaluate_many=problem.evaluate_many)
     finally:
         bar.close()
     n = model.n

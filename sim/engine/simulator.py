@@ -125,6 +125,7 @@ class Simulator:
                           "(slower)", RuntimeWarning, stacklevel=2)
             mode = "vm"
         self.cache_hit = False
+        self._cache, self._lanes = cache, {}
         if mode == "vm":
             self._backend = VMBackend(self.step, self.layout)
         else:
@@ -160,9 +161,40 @@ class Simulator:
                   "theta": theta, "hw": hw, "m": m}
         return self.layout.checked(values)
 
-    def _z0(self, inputs: dict) -> np.ndarray:
+    def prepare(self, x0, r, p=None, d=None, theta=None, hw=None,
+                max_error_from: float | None = None) -> dict:
+        """A run's constant inputs by name, defaults filled in and shapes checked (the
+        arguments are those of :meth:`simulate`)."""
+        return self._inputs(x0, r, p, d, theta, hw, max_error_from)
+
+    def initial_state(self, inputs: dict) -> np.ndarray:
+        """The carried state ``z`` at ``t = 0`` of a run with these inputs."""
         out = self.init.call({name: inputs[name] for name in self.layout.init_inputs})
         return np.asarray(out["z0"], dtype=float).ravel()
+
+    _z0 = initial_state
+
+    def metrics_of(self, z: np.ndarray, inputs: dict, steps: int) -> RunMetrics:
+        """The measures of a run that reached the carried state ``z`` after ``steps`` steps."""
+        st = self.settings
+        return finalize(z[self.layout.sample.slice("acc")], self.model.n, steps, st.dt,
+                        inputs["r"], st.divergence_bound)
+
+    def lanes(self, math: str = "fast", width: int | None = None, cache: Path | None = None):
+        """The SIMD lane backend of this loop (:mod:`sim.engine.backends.lanes`), compiled once
+        per math mode and width; None without a C compiler or in VM mode."""
+        key = (math, width)
+        if key not in self._lanes:
+            backend = None
+            if self.backend == "compiled":
+                from sim.engine.backends.lanes import LanesBackend
+
+                backend = LanesBackend(f"run_{self.controller.name}", self.step, self.layout,
+                                       [self.step.serialize(), _engine_hash()],
+                                       self._cache if cache is None else cache, width=width,
+                                       math=math)
+            self._lanes[key] = backend
+        return self._lanes[key]
 
     def _w_chunk(self, w, start: int, count: int):
         """Rows ``start .. start + count`` of ``w`` (an array or ``w(start, count)``), or None."""
@@ -264,8 +296,7 @@ class Simulator:
             saved_z, saved_u, done = saved_z + cz, saved_u + cu, done + taken
             if taken < count:
                 break
-        metrics = finalize(z[layout.sample.slice("acc")], n, done, st.dt, inputs["r"],
-                           st.divergence_bound)
+        metrics = self.metrics_of(z, inputs, done)
         if keep:
             x, xi = self._split(rec_z[: saved_z + 1])
             t = st.dt * (save_every * np.arange(saved_z + 1))

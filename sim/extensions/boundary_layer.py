@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 
 from sim.controllers import registry
+from sim.engine.batch import run_batch
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.scenarios import paper_cases
@@ -31,38 +32,36 @@ def has_boundary_layer(controller: str) -> bool:
                                     for f in dataclasses.fields(spec.settings))
 
 
-def _measure(sim: Simulator, scenarios, theta=None) -> dict:
-    def summary(k, traj):
-        m = traj.metrics
-        if not m.completed:
-            return None
-        return (m.mse.sum(), m.eci.sum(), m.chattering["tv_rate"].sum(),
-                m.chattering["reversal_rate"].sum())
-
-    kwargs = {} if theta is None else {"theta": theta}
-    out = sim.simulate_batch([c.x0 for c in scenarios], [c.reference_vector() for c in scenarios],
-                             reduce=summary, record=False, **kwargs)
-    if any(o is None for o in out):
+def _row(metrics) -> dict:
+    """One row of the sweep from the runs of every case at one ``phi``."""
+    if not all(m.completed for m in metrics):
         return {"diverged": True}
-    m, e, tv, rev = np.array(out).T
-    return {"diverged": False, "mse_sum": float(m.sum()), "eci_sum": float(e.sum()),
-            "tv_rate": float(tv.mean()), "reversal_rate": float(rev.mean())}
+    return {"diverged": False, "mse_sum": float(sum(m.mse.sum() for m in metrics)),
+            "eci_sum": float(sum(m.eci.sum() for m in metrics)),
+            "tv_rate": float(np.mean([m.chattering["tv_rate"].sum() for m in metrics])),
+            "reversal_rate": float(np.mean([m.chattering["reversal_rate"].sum()
+                                            for m in metrics]))}
 
 
 def phi_sweep(model, variant: Variant, settings: SimulationSettings, cases, controllers,
               phis) -> dict:
-    """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant."""
+    """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant; every
+    ``phi`` of a controller runs in one batch (:func:`sim.engine.batch.run_batch`)."""
     scenarios = [paper_cases(model.n, sine_start=variant.sine_start)[c] for c in cases]
     out = {}
     for name in controllers:
         plain = Simulator(model, design_controller(name, model, variant), settings)
-        rows = [{"phi": 0.0, **_measure(plain, scenarios)}]
+        sign = run_batch(plain, [plain.prepare(c.x0, c.reference_vector()) for c in scenarios])
         layered = design_controller(name, model, variant, boundary_layer=1.0)
         sim = Simulator(model, layered, settings, runtime_gains=True)
-        for phi in phis:
-            theta = layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
-            rows.append({"phi": float(phi), **_measure(sim, scenarios, theta)})
-        out[name] = rows
+        thetas = [layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
+                  for phi in phis]
+        runs = [sim.prepare(c.x0, c.reference_vector(), theta=theta)
+                for theta in thetas for c in scenarios]
+        metrics = run_batch(sim, runs)
+        per_phi = [metrics[i: i + len(scenarios)] for i in range(0, len(metrics), len(scenarios))]
+        out[name] = [{"phi": 0.0, **_row(sign)}] + [{"phi": float(phi), **_row(ms)}
+                                                    for phi, ms in zip(phis, per_phi)]
     return out
 
 

@@ -19,9 +19,12 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 
+from sim.checks import check_choice
+from sim.engine.batch import lockstep
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import NoiseStream, PerturbationSettings, draw_samples
@@ -32,12 +35,20 @@ from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant
 
 __all__ = ["RobustnessSpec", "evaluate_chunk", "run_robustness", "summarise_runs", "format_table",
-           "samples_of"]
+           "samples_of", "Lanes"]
+
+#: How the batch runs: SIMD lanes with vector math, lanes equal to the scalar engine bit for
+#: bit, or the scalar engine one run at a time.
+Lanes = Literal["fast", "exact", "off"]
 
 
 @dataclass(frozen=True)
 class RobustnessSpec:
-    """Everything a worker needs to rebuild a chunk of the study (plain, picklable data)."""
+    """Everything a worker needs to rebuild a chunk of the study (plain, picklable data).
+
+    ``lanes`` chooses the engine: ``"fast"`` SIMD lanes with vector math (the default),
+    ``"exact"`` lanes that equal the scalar engine bit for bit, ``"off"`` one run at a time.
+    """
 
     model: str = "arm2"
     variant: str = "paper"
@@ -46,10 +57,12 @@ class RobustnessSpec:
     samples: int = 1000
     seed: int = 0
     perturbation: PerturbationSettings = PerturbationSettings()
+    lanes: Lanes = "fast"
 
     def __post_init__(self):
         if self.samples < 1:
             raise ValueError(f"samples = {self.samples!r} must be >= 1")
+        check_choice("RobustnessSpec", "lanes", self.lanes, Lanes)
         SimulationSettings(dt=self.dt, duration=self.duration)
         resolve_variant(self.variant)
 
@@ -83,33 +96,49 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
                    threads: int = 1) -> dict:
     """``{controller: {case: [summary per index]}}`` for the given sample indices.
 
-    Each sample's noise record is drawn once and shared by its runs of every
-    controller and case, which is both the paired design and most of the
-    sampling cost saved.
+    The samples run W at a time in the SIMD lanes of :mod:`sim.engine.batch` (lane ``l`` of
+    every controller's and case's group is the same sample), in lockstep chunk by chunk, so
+    that each sample's noise is drawn once per chunk and shared by its runs of every
+    controller and case: the paired design, and most of the sampling cost saved. Blocks of
+    samples spread over ``threads``; every number depends only on its sample.
     """
     model = load_model(spec.model)
     scenarios = paper_cases(model.n, sine_start=resolve_variant(spec.variant).sine_start)
     sims = {ctl: _simulator(spec, ctl) for ctl in controllers}
-    settings = spec.settings
+    backends = {ctl: None if spec.lanes == "off" else sim.lanes(spec.lanes)
+                for ctl, sim in sims.items()}
+    dt, n = spec.settings.dt, model.n
+    samples = samples_of(spec)
 
-    def one(i: int) -> dict:
-        sample = samples_of(spec)[i]
-        out = {}
-        for ctl, sim in sims.items():
-            for case in cases:
-                sc = scenarios[case]
-                w = NoiseStream(spec.perturbation, sample.noise_seed, model.n, settings.dt)
-                traj = sim.simulate(sc.x0, sc.reference_vector(), p=sample.p, d=sample.d, w=w,
-                                    record=False)
-                out[(ctl, case)] = _summary(traj.metrics)
-        return out
+    def inputs(sim, case, sample):
+        sc = scenarios[case]
+        return sim.prepare(sc.x0, sc.reference_vector(), p=sample.p, d=sample.d)
 
-    if threads > 1 and len(indices) > 1:
+    def stream(sample):
+        return NoiseStream(spec.perturbation, sample.noise_seed, n, dt)
+
+    def block(members: list[int]) -> dict:
+        chosen = [samples[i] for i in members]
+        if any(b is None for b in backends.values()):  # no compiler: one run at a time
+            return {(ctl, case): [_summary(sim._run(inputs(sim, case, s), stream(s), 1, False,
+                                                    None).metrics) for s in chosen]
+                    for ctl, sim in sims.items() for case in cases}
+        streams = [stream(s) for s in chosen]
+        groups = [(sims[ctl], backends[ctl], [inputs(sims[ctl], case, s) for s in chosen])
+                  for ctl in controllers for case in cases]
+        metrics = lockstep(groups, lambda start, count: [st(start, count) for st in streams])
+        keys = [(ctl, case) for ctl in controllers for case in cases]
+        return {key: [_summary(m) for m in ms] for key, ms in zip(keys, metrics)}
+
+    width = next(iter(backends.values())).width if all(backends.values()) else 1
+    blocks = [indices[i: i + width] for i in range(0, len(indices), width)]
+    if threads > 1 and len(blocks) > 1:
         with ThreadPoolExecutor(max_workers=threads) as pool:
-            per_sample = list(pool.map(one, indices))
+            parts = list(pool.map(block, blocks))
     else:
-        per_sample = [one(i) for i in indices]
-    return {ctl: {case: [r[(ctl, case)] for r in per_sample] for case in cases} for ctl in controllers}
+        parts = [block(b) for b in blocks]
+    return {ctl: {case: [s for part in parts for s in part[(ctl, case)]] for case in cases}
+            for ctl in controllers}
 
 
 def _chunks(samples: int, size: int) -> list[list[int]]:
@@ -117,7 +146,7 @@ def _chunks(samples: int, size: int) -> list[list[int]]:
 
 
 def run_robustness(spec: RobustnessSpec, cases, controllers, *, scheduler: str | None = None,
-                   chunk: int = 20, threads: int = 2, progress=None) -> dict:
+                   chunk: int = 32, threads: int = 2, progress=None) -> dict:
     """``{controller: {case: [summary per sample]}}``, locally or on a Dask cluster.
 
     ``progress(runs)``, if given, is called with the number of runs each finished chunk held.

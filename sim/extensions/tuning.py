@@ -22,6 +22,7 @@ from dataclasses import asdict
 import numpy as np
 
 from sim.controllers.design import lqr_gain
+from sim.engine.batch import run_batch
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import PerturbationSettings, draw_samples
@@ -29,33 +30,36 @@ from sim.linearisation import operating_point_model
 from sim.scenarios import CASE_NAMES, paper_cases
 from sim.study.runner import design_controller
 
-__all__ = ["OISMCTuningProblem", "robustness_check", "tracking_cost"]
+__all__ = ["OISMCTuningProblem", "robustness_check", "tracking_cost", "tracking_costs"]
+
+
+def tracking_costs(simulator: Simulator, scenarios, thetas=(None,), plants=None):
+    """MSE (rad^2) and ECI (N^2 m^2 s) of every scenario, per link, for every gain vector
+    and plant.
+
+    Returns two arrays of shape (gains, plants, cases, n) (plants = 1 without ``plants``);
+    a run that diverged counts as inf. ``thetas`` are runtime gain vectors (None: the
+    simulator's own gains), ``plants`` (P, n_p) plant parameters. The runs go through
+    :func:`sim.engine.batch.run_batch` (SIMD lanes where available).
+    """
+    plant_rows = [None] if plants is None else [np.asarray(p, dtype=float) for p in plants]
+    runs = [simulator.prepare(sc.x0, sc.reference_vector(), p=p, theta=theta)
+            for theta in thetas for p in plant_rows for sc in scenarios]
+    metrics = run_batch(simulator, runs)
+    n = simulator.model.n
+
+    def values(m, key):
+        return getattr(m, key) if m.completed else np.full(n, np.inf)
+
+    shape = (len(thetas), len(plant_rows), len(scenarios), n)
+    return (np.array([values(m, "mse") for m in metrics]).reshape(shape),
+            np.array([values(m, "eci") for m in metrics]).reshape(shape))
 
 
 def tracking_cost(simulator: Simulator, scenarios, theta=None, plants=None):
-    """MSE (rad^2) and ECI (N^2 m^2 s) of every scenario, per link, on every plant.
-
-    Returns two arrays of shape (plants, cases, n) (plants = 1 without ``plants``);
-    a run that diverged counts as inf. ``plants`` (P, n_p) are plant parameters;
-    run ``k`` of the batch is plant ``k // cases`` on case ``k % cases``.
-    """
-    n_cases = len(scenarios)
-    count = 1 if plants is None else len(plants)
-    x0 = np.tile([c.x0 for c in scenarios], (count, 1))
-    r = np.tile([c.reference_vector() for c in scenarios], (count, 1))
-    p = None if plants is None else np.repeat(np.asarray(plants, dtype=float), n_cases, axis=0)
-
-    def summary(k, traj):
-        m = traj.metrics
-        if not m.completed:
-            return np.full(traj.n, np.inf), np.full(traj.n, np.inf)
-        return m.mse, m.eci
-
-    kwargs = {} if theta is None else {"theta": theta}
-    out = simulator.simulate_batch(x0, r, p=p, reduce=summary, record=False, **kwargs)
-    shape = (count, n_cases, simulator.model.n)
-    return (np.array([a for a, _ in out]).reshape(shape),
-            np.array([b for _, b in out]).reshape(shape))
+    """:func:`tracking_costs` for one gain vector: arrays of shape (plants, cases, n)."""
+    mse, eci = tracking_costs(simulator, scenarios, [theta], plants)
+    return mse[0], eci[0]
 
 
 class OISMCTuningProblem:
@@ -98,8 +102,13 @@ class OISMCTuningProblem:
 
     def evaluate(self, x):
         """``(sum of total ECI, MSE / MSE_ISMC - 1 per case and link)``."""
-        m, e = tracking_cost(self.simulator, self.cases, self.gains(x))
-        return float(e.sum()), (m[0] / self.ismc_mse - 1.0).ravel()
+        return self.evaluate_many(np.atleast_2d(x))[0]
+
+    def evaluate_many(self, X) -> list[tuple[float, np.ndarray]]:
+        """:meth:`evaluate` for every row of ``X``, simulated as one batch."""
+        m, e = tracking_costs(self.simulator, self.cases, [self.gains(x) for x in X])
+        return [(float(e[j].sum()), (m[j, 0] / self.ismc_mse - 1.0).ravel())
+                for j in range(len(X))]
 
     def report(self, x) -> dict:
         """MSE and ECI per case of ISMC, the paper's OISMC and OISMC at ``x``."""
