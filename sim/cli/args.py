@@ -6,8 +6,53 @@ import contextlib
 import math
 import sys
 import warnings
+from pathlib import Path
 
-__all__ = ["positive_float", "one_line_warnings"]
+__all__ = ["Parser", "positive_float", "positive_int", "one_line_warnings", "add_hardware",
+           "hardware_profile"]
+
+
+class Parser(argparse.ArgumentParser):
+    """``argparse.ArgumentParser`` whose errors are one line (``prog: error: ...``, exit 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def positive_int(flag: str):
+    """An argparse type: a whole number >= 1; errors name ``flag`` as the user typed it."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a whole number >= 1, got {text!r}") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{flag} must be a whole number >= 1, got {text!r}")
+        return value
+    return parse
+
+
+def add_hardware(parser: argparse.ArgumentParser) -> None:
+    """``--hardware FILE``: a TOML hardware profile (:mod:`sim.engine.hardware`)."""
+    parser.add_argument("--hardware", type=Path, default=None, metavar="FILE",
+                        help="hardware profile (TOML: [actuator] torque_limit, [plant] viscous, "
+                             "coulomb, [controller] period, delay, [sensor] encoder_counts, "
+                             "rate_filter_hz; default: the ideal loop)")
+
+
+def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float):
+    """The validated profile at ``path`` for ``n`` joints and step ``dt`` (the ideal profile
+    for None); a bad profile exits 2 with one line naming the file and the key."""
+    from sim.engine.hardware import HardwareProfile, HardwareProfileError, load_profile
+
+    if path is None:
+        return HardwareProfile()
+    try:
+        profile = load_profile(path)
+        profile.check(n, dt)
+    except HardwareProfileError as err:
+        parser.error(f"argument --hardware: {err}")
+    return profile
 
 
 def positive_float(flag: str):

@@ -11,7 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-from sim.cli.args import one_line_warnings, positive_float
+from sim.cli.args import (Parser, add_hardware, hardware_profile, one_line_warnings,
+                          positive_float, positive_int)
 from sim.controllers import registry
 from sim.engine.settings import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
@@ -24,7 +25,7 @@ __all__ = ["main"]
 
 def _parser() -> argparse.ArgumentParser:
     controllers = list(registry())
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m sim.compare",
         description="Reproduce the paper's ISMC / OISMC / LQRT comparison on the generated model.")
     parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
@@ -44,6 +45,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
     parser.add_argument("--vm", action="store_true",
                         help="use the CasADi virtual machine instead of compiled C")
+    parser.add_argument("--save-every", type=positive_int("--save-every"), default=1,
+                        metavar="N", help="keep every N-th sample in the trajectory files "
+                                          "(default 1; the measures always use every step)")
+    add_hardware(parser)
     return parser
 
 
@@ -80,26 +85,43 @@ def main(argv=None) -> int:
         if v.linearisation == "appendix-ii" and model.n != 2:
             parser.error(f"argument --variant: {v.name} uses Appendix II, which exists only for "
                          f"the 2-link arm, not {model.name}")
+    profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
     with one_line_warnings():
-        return _run(args, model, settings, variants, cases, controllers)
+        return _run(args, model, settings, variants, cases, controllers, profile)
 
 
-def _run(args, model, settings, variants, cases, controllers) -> int:
-    from sim.study.results import run_record, study_results, write_trajectory
-    from sim.study.runner import run_study
+def _run(args, model, settings, variants, cases, controllers, profile) -> int:
     from sim.outputs import write_json
+    from sim.study.results import run_record, study_results, trajectory_name
+    from sim.study.runner import run_study
+    from sim.study.trajectory_file import TrajectoryFile
 
     start = time.perf_counter()
     records, backends = [], set()
     for variant in variants:
+        files = {}
+
+        def sinks(scenario, controller):
+            name = trajectory_name(scenario.name, controller, variant.name)
+            files[(scenario.name, controller)] = (name, TrajectoryFile(
+                args.out / name, scenario, model.n, with_command=not profile.is_ideal))
+            return files[(scenario.name, controller)][1]
+
         for result in run_study(model, cases, controllers, variant, settings,
-                                mode="vm" if args.vm else "auto"):
-            name = write_trajectory(args.out, result) if result.completed else None
+                                mode="vm" if args.vm else "auto", hardware=profile,
+                                save_every=args.save_every, sinks=sinks):
+            name, file = files.pop((result.case, result.controller))
+            if result.completed:
+                file.close()
+            else:
+                file.discard()
+                name = None
             records.append(run_record(result, name))
             backends.add(result.backend)
     elapsed = time.perf_counter() - start
 
-    data = study_results(model, settings, variants, cases, controllers, records, sorted(backends))
+    data = study_results(model, settings, variants, cases, controllers, records, sorted(backends),
+                         hardware=profile, save_every=args.save_every)
     write_json(args.out / "results.json", data)
     print(format_study(data, [v.name for v in variants], elapsed))
     if not args.no_plots:

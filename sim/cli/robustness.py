@@ -11,7 +11,7 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from sim.cli.args import one_line_warnings
+from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
 from sim.cli.progress import progress_bar
 from sim.controllers import registry
 from sim.extensions.perturbations import PerturbationSettings
@@ -28,7 +28,7 @@ DESCRIPTION = ("Monte Carlo robustness and chattering of the controllers: pertur
 def _parser() -> argparse.ArgumentParser:
     controllers = list(registry())
     d = PerturbationSettings()
-    parser = argparse.ArgumentParser(prog="python -m sim.robustness", description=DESCRIPTION)
+    parser = Parser(prog="python -m sim.robustness", description=DESCRIPTION)
     parser.add_argument("--samples", type=int, default=1000, help="samples per controller and case (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every draw (default 0)")
     parser.add_argument("--out", type=Path, default=Path("results/robustness"), help="output directory")
@@ -51,6 +51,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--phi", type=float, nargs="*", default=None,
                         help="boundary layers for the sweep (default 1e-3 ... 1); none to skip")
     parser.add_argument("--threads", type=int, default=2, help="local threads (default 2)")
+    parser.add_argument("--lanes", default="fast", choices=["fast", "exact", "off"],
+                        help="SIMD lanes with vector math (default), lanes equal to the scalar "
+                             "engine bit for bit, or one run at a time")
+    add_hardware(parser)
     parser.add_argument("--no-plots", action="store_true")
     return parser
 
@@ -78,7 +82,12 @@ def main(argv=None) -> int:
             percent=args.percent, payload=args.payload, step_torque=args.step_torque,
             sine_torque=args.sine_torque, noise_torque=args.noise_torque,
             noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
-        spec = RobustnessSpec(model=args.model, variant=args.variant, dt=args.dt, duration=args.duration,
+        from sim.model import load_model
+
+        model = load_model(args.model)
+        hardware = hardware_profile(parser, args.hardware, model.n, args.dt)
+        spec = RobustnessSpec(model=args.model, lanes=args.lanes, hardware=hardware,
+                              variant=args.variant, dt=args.dt, duration=args.duration,
                               samples=args.samples, seed=args.seed, perturbation=perturbation)
     except ValueError as err:
         parser.error(str(err))
@@ -116,7 +125,8 @@ def _run(args, spec: RobustnessSpec) -> int:
     sweep_controllers = [c for c in args.controller if has_boundary_layer(c)]
     if phis and sweep_controllers:
         data["phi_sweep"] = phi_sweep(load_model(spec.model), resolve_variant(spec.variant),
-                                      spec.settings, args.case, sweep_controllers, phis)
+                                      spec.settings, args.case, sweep_controllers, phis,
+                                      spec.hardware)
         print("\n" + format_sweep(data["phi_sweep"]))
     write_json(args.out / "robustness.json", data)
     if not args.no_plots:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.cli.args import one_line_warnings
+from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
 from sim.cli.progress import progress_bar
 from sim.engine.settings import SimulationSettings
 from sim.scenarios import CASE_NAMES
@@ -22,7 +22,7 @@ __all__ = ["main"]
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.tune",
+    parser = Parser(prog="python -m sim.tune",
                                      description="Tune OISMC's Q_o, R_o, delta_o for least energy "
                                                  "at ISMC's MSE.")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
@@ -36,6 +36,7 @@ def main(argv=None) -> int:
                         help="perturbed plants for the robustness check (default 100, 0 to skip)")
     parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
     parser.add_argument("--no-plots", action="store_true")
+    add_hardware(parser)
     args = parser.parse_args(argv)
     for name in ("maxiter", "popsize"):
         if getattr(args, name) < 1:
@@ -48,8 +49,12 @@ def main(argv=None) -> int:
     except ValueError as err:
         parser.error(str(err))
 
+    from sim.model import load_model
+
+    model = load_model(args.model)
+    hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     with one_line_warnings():
-        return _run(args, variant, settings)
+        return _run(args, model, variant, settings, hardware)
 
 
 def _progress(maxiter: int):
@@ -62,15 +67,13 @@ def _progress(maxiter: int):
     return bar, update
 
 
-def _run(args, variant, settings) -> int:
+def _run(args, model, variant, settings, hardware) -> int:
     from sim.extensions.optimiser import optimise
     from sim.extensions.tuning import OISMCTuningProblem, robustness_check
-    from sim.model import load_model
     from sim.outputs import write_json
 
     start = time.perf_counter()
-    model = load_model(args.model)
-    problem = OISMCTuningProblem(model, variant, settings)
+    problem = OISMCTuningProblem(model, variant, settings, hardware=hardware)
     bar, update = _progress(args.maxiter)
     try:
         result = optimise(problem.evaluate, problem.bounds, seed=args.seed, maxiter=args.maxiter,

@@ -50,8 +50,7 @@ def run_batch(simulator: Simulator, runs: list[dict], streams=None, *, threads: 
     backend = simulator.lanes(math) if lanes else None
     if backend is None:
         def scalar(k):
-            traj = simulator._run(runs[k], None if streams is None else streams[k], 1, False,
-                                  None)
+            traj = simulator.run(runs[k], None if streams is None else streams[k], record=False)
             return traj.metrics
         indices = range(len(runs))
         if threads > 1 and len(runs) > 1:

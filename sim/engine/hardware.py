@@ -4,7 +4,7 @@ A profile is a TOML file (every key optional; an absent key is the ideal of the
 paper's study)::
 
     [actuator]
-    torque_limit = [20.0, 10.0]    # N m per joint: the applied |u| is clipped to it
+    torque_limit = [20.0, 10.0]    # N m per joint: the applied |u| is clipped to it (inf: none)
     [plant]
     viscous = [0.05, 0.02]         # N m s/rad per joint, added to the model's own friction
     coulomb = [0.2, 0.1]           # N m per joint
@@ -97,16 +97,18 @@ class HardwareProfile:
 
     def __post_init__(self):
         where = self.source
-        for name, lower, strict in (("torque_limit", 0.0, True), ("viscous", 0.0, False),
-                                    ("coulomb", 0.0, False)):
+        for name, allowed in (("torque_limit", "numbers > 0 (inf: no limit)"),
+                              ("viscous", "finite numbers >= 0"), ("coulomb", "finite numbers >= 0")):
             values = getattr(self, name)
             if values is None:
                 continue
             for v in (values if isinstance(values, tuple) else (values,)):
-                if not _number(v) or (v <= lower if strict else v < lower):
-                    raise HardwareProfileError(
-                        f"{where}: {_key(name)} = {values!r} must hold finite numbers "
-                        f"{'>' if strict else '>='} 0")
+                limit = name == "torque_limit"
+                ok = (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+                      and v == v) if limit else (_number(v) and v >= 0)
+                if not ok:
+                    raise HardwareProfileError(f"{where}: {_key(name)} = {values!r} must hold "
+                                               f"{allowed}, one per joint")
         if self.period is not None and not (_number(self.period) and self.period > 0):
             raise HardwareProfileError(f"{where}: controller.period = {self.period!r} must be a "
                                        "finite number of seconds > 0")
@@ -240,11 +242,12 @@ def load_profile(path: Path) -> HardwareProfile:
 
 def _per_joint(path, section, key, value):
     if isinstance(value, list):
-        if not value or not all(_number(v) for v in value):
+        if not value or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                for v in value):
             raise HardwareProfileError(f"{path}: {section}.{key} = {value!r} must be a list of "
                                        "finite numbers, one per joint")
         return tuple(float(v) for v in value)
-    if _number(value):
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
     raise HardwareProfileError(f"{path}: {section}.{key} = {value!r} must be a number or a list "
                                "of numbers, one per joint")

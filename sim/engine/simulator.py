@@ -260,9 +260,11 @@ class Simulator:
         if not (isinstance(save_every, int) and save_every >= 1):
             raise ValueError(f"save_every = {save_every!r} must be a whole number >= 1")
         inputs = self._inputs(x0, r, p, d, theta, hw, max_error_from)
-        return self._run(inputs, w, save_every, record, sink)
+        return self.run(inputs, w, save_every=save_every, record=record, sink=sink)
 
-    def _run(self, inputs: dict, w, save_every: int, record: bool, sink) -> Trajectory:
+    def run(self, inputs: dict, w=None, *, save_every: int = 1, record: bool = True,
+            sink=None) -> Trajectory:
+        """:meth:`simulate` for inputs from :meth:`prepare` (``w`` as there)."""
         st, n, layout = self.settings, self.model.n, self.layout
         z = self._z0(inputs)
         width = recorded_size(layout)
@@ -342,7 +344,7 @@ class Simulator:
                     for name, a in rows.items()}
             inputs = self._inputs(pick["x0"], pick["r"], pick["p"], pick["d"], pick["theta"],
                                   pick["hw"], max_error_from)
-            traj = self._run(inputs, None if w is None else w(k), 1, record, None)
+            traj = self.run(inputs, None if w is None else w(k), record=record)
             return traj if reduce is None else reduce(k, traj)
 
         if threads <= 1 or K == 1:

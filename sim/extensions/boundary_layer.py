@@ -15,6 +15,7 @@ import numpy as np
 
 from sim.controllers import registry
 from sim.engine.batch import run_batch
+from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.scenarios import paper_cases
@@ -44,16 +45,18 @@ def _row(metrics) -> dict:
 
 
 def phi_sweep(model, variant: Variant, settings: SimulationSettings, cases, controllers,
-              phis) -> dict:
-    """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant; every
-    ``phi`` of a controller runs in one batch (:func:`sim.engine.batch.run_batch`)."""
+              phis, hardware: HardwareProfile | None = None) -> dict:
+    """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant (with the
+    hardware profile, if any); every ``phi`` of a controller runs in one batch
+    (:func:`sim.engine.batch.run_batch`)."""
     scenarios = [paper_cases(model.n, sine_start=variant.sine_start)[c] for c in cases]
     out = {}
     for name in controllers:
-        plain = Simulator(model, design_controller(name, model, variant), settings)
+        plain = Simulator(model, design_controller(name, model, variant), settings,
+                          hardware=hardware)
         sign = run_batch(plain, [plain.prepare(c.x0, c.reference_vector()) for c in scenarios])
         layered = design_controller(name, model, variant, boundary_layer=1.0)
-        sim = Simulator(model, layered, settings, runtime_gains=True)
+        sim = Simulator(model, layered, settings, runtime_gains=True, hardware=hardware)
         thetas = [layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
                   for phi in phis]
         runs = [sim.prepare(c.x0, c.reference_vector(), theta=theta)

@@ -25,6 +25,7 @@ import numpy as np
 
 from sim.checks import check_choice
 from sim.engine.batch import lockstep
+from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import NoiseStream, PerturbationSettings, draw_samples
@@ -58,6 +59,7 @@ class RobustnessSpec:
     seed: int = 0
     perturbation: PerturbationSettings = PerturbationSettings()
     lanes: Lanes = "fast"
+    hardware: HardwareProfile = HardwareProfile()
 
     def __post_init__(self):
         if self.samples < 1:
@@ -81,7 +83,7 @@ def samples_of(spec: RobustnessSpec):
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     model = load_model(spec.model)
     ctl = design_controller(controller, model, resolve_variant(spec.variant))
-    return Simulator(model, ctl, spec.settings, exogenous=True)
+    return Simulator(model, ctl, spec.settings, exogenous=True, hardware=spec.hardware)
 
 
 def _summary(m) -> dict:
@@ -120,8 +122,8 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
     def block(members: list[int]) -> dict:
         chosen = [samples[i] for i in members]
         if any(b is None for b in backends.values()):  # no compiler: one run at a time
-            return {(ctl, case): [_summary(sim._run(inputs(sim, case, s), stream(s), 1, False,
-                                                    None).metrics) for s in chosen]
+            return {(ctl, case): [_summary(sim.run(inputs(sim, case, s), stream(s),
+                                                   record=False).metrics) for s in chosen]
                     for ctl, sim in sims.items() for case in cases}
         streams = [stream(s) for s in chosen]
         groups = [(sims[ctl], backends[ctl], [inputs(sims[ctl], case, s) for s in chosen])

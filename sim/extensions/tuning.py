@@ -23,6 +23,7 @@ import numpy as np
 
 from sim.controllers.design import lqr_gain
 from sim.engine.batch import run_batch
+from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import PerturbationSettings, draw_samples
@@ -68,15 +69,18 @@ class OISMCTuningProblem:
     ``x = log10([diag Q_o (2n), diag R_o (n), delta_o (n)])``.
     """
 
-    def __init__(self, model, variant, settings: SimulationSettings, cases=CASE_NAMES):
+    def __init__(self, model, variant, settings: SimulationSettings, cases=CASE_NAMES,
+                 hardware: HardwareProfile | None = None):
         self.model, self.settings, self.variant = model, settings, variant
         self.n = model.n
         scenarios = paper_cases(model.n, sine_start=variant.sine_start)
         self.cases = [scenarios[c] for c in cases]
         self.linear = operating_point_model(model, variant.linearisation)
         self.paper_oismc = design_controller("oismc", model, variant)
-        self.simulator = Simulator(model, self.paper_oismc, settings, runtime_gains=True)
-        self.ismc_simulator = Simulator(model, design_controller("ismc", model, variant), settings)
+        self.simulator = Simulator(model, self.paper_oismc, settings, runtime_gains=True,
+                                   hardware=hardware)
+        self.ismc_simulator = Simulator(model, design_controller("ismc", model, variant), settings,
+                                        hardware=hardware)
         mse, eci = tracking_cost(self.ismc_simulator, self.cases)
         self.ismc_mse, self.ismc_eci = mse[0], eci[0]
         st = self.paper_oismc.settings

@@ -1,13 +1,33 @@
-"""The energy that gravity alone demands along a reference: a floor under every ECI."""
+"""The energy that gravity alone demands along a reference: a floor under every ECI.
+
+``int_0^T G(q_r(t))^2 dt`` per joint, summed over the control instants like the ECI of a
+held torque (``sum_k G(q_r(t_k))^2 dt``, k = 0..N-1), in a compiled loop
+(:class:`~sim.engine.backends.reduction.Reduction`).
+"""
 from __future__ import annotations
 
+from functools import lru_cache
+
+import casadi as ca
 import numpy as np
 
+from sim.engine.backends.reduction import Reduction
+from sim.engine.graph import reference_sample
+from sim.engine.layout import REFERENCE
 from sim.engine.settings import SimulationSettings
-from sim.metrics import eci
 from sim.scenarios import Scenario
 
 __all__ = ["gravity_reference_eci"]
+
+
+@lru_cache(maxsize=8)
+def _floor_loop(model_functions_G: ca.Function, n: int, n_p: int, dt: float) -> Reduction:
+    z, r, p = ca.SX.sym("z", 1 + n), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
+    k, acc = z[0], z[1:]
+    G = model_functions_G(reference_sample(r, k * dt, n).q, p)
+    step = ca.Function("floor", [z, r, p], [ca.vertcat(k + 1, acc + G * G)], ["z", "r", "p"],
+                       ["z_next"])
+    return Reduction(step, "gravity_floor")
 
 
 def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSettings) -> list[float]:
@@ -18,7 +38,7 @@ def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSetting
     of G while moving), but every controller that tracks the reference closely
     must deliver about this much.
     """
-    t = np.arange(settings.steps) * settings.dt
-    q_ref = scenario.reference_angles(t)
-    G = np.asarray(model.functions["G"].map(t.size)(q_ref.T, model.p))
-    return eci(G.T, settings.dt).tolist()
+    loop = _floor_loop(model.functions["G"], model.n, model.p.size, settings.dt)
+    z = loop.run(np.zeros(1 + model.n), {"r": scenario.reference_vector(), "p": model.p},
+                 settings.steps)
+    return (z[1:] * settings.dt).tolist()

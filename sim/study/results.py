@@ -23,14 +23,15 @@ from sim.study.runner import RunResult
 __all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results"]
 
 
-def trajectory_name(result: RunResult) -> str:
-    suffix = "" if result.variant == "paper" else f"_{result.variant}"
-    return f"trajectories/{result.case}_{result.controller}{suffix}.npz"
+def trajectory_name(case: str, controller: str, variant: str) -> str:
+    """``trajectories/<case>_<ctl>[_<variant>].npz``, relative to the results folder."""
+    suffix = "" if variant == "paper" else f"_{variant}"
+    return f"trajectories/{case}_{controller}{suffix}.npz"
 
 
 def write_trajectory(out: Path, result: RunResult) -> str:
-    """Save the run's arrays (see module docstring); returns the relative file name."""
-    name = trajectory_name(result)
+    """Save a run kept in memory (see module docstring); returns the relative file name."""
+    name = trajectory_name(result.case, result.controller, result.variant)
     traj = result.trajectory
     atomic_write(Path(out) / name, lambda h: np.savez(h, t=traj.t, q=traj.q, dq=traj.dq,
                                                       q_ref=result.q_ref, u=traj.u))
@@ -45,7 +46,8 @@ def run_record(result: RunResult, trajectory: str | None) -> dict:
             "error": result.error}
 
 
-def study_results(model, settings, variants, cases, controllers, records, backends) -> dict:
+def study_results(model, settings, variants, cases, controllers, records, backends, *,
+                  hardware=None, save_every: int = 1) -> dict:
     """The whole ``results.json`` of a ``sim.compare`` run: config, runs, the paper's
     tables, claims, distances to the paper and the gravity energy along the references.
 
@@ -64,6 +66,9 @@ def study_results(model, settings, variants, cases, controllers, records, backen
                    "dt": settings.dt, "duration": settings.duration, "steps": settings.steps,
                    "divergence_bound": settings.divergence_bound,
                    "integrator": "RK4 at the control step, zero-order hold on u",
+                   "hardware": {"source": "ideal" if hardware is None else hardware.source,
+                                **({} if hardware is None else hardware.as_dict())},
+                   "save_every": save_every,
                    "backend": backends,
                    "versions": {"casadi": ca.__version__, "numpy": np.__version__},
                    "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",

@@ -6,11 +6,13 @@ case and time are in :attr:`RunResult.error`); the others are unaffected.
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from sim.controllers import registry
+from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
 from sim.engine.trajectory import Trajectory
@@ -102,16 +104,43 @@ def design_controller(name: str, model, variant: Variant, **overrides):
 
 
 def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
-              settings: SimulationSettings, *, mode: EngineMode = "auto") -> list[RunResult]:
-    """All requested runs, in the order controllers x cases."""
+              settings: SimulationSettings, *, mode: EngineMode = "auto",
+              hardware: HardwareProfile | None = None, save_every: int = 1, sinks=None,
+              threads: int = 2) -> list[RunResult]:
+    """All requested runs, in the order controllers x cases.
+
+    Parameters
+    ----------
+    hardware : HardwareProfile, optional
+        Actuator, friction, sampling and sensor effects (default: the ideal loop).
+    save_every : int
+        Keep every ``save_every``-th sample of each trajectory.
+    sinks : callable, optional
+        ``sinks(scenario, controller)`` returns a sink (see
+        :meth:`~sim.engine.simulator.Simulator.simulate`) that receives the run's samples
+        chunk by chunk, or None to keep them in memory; a run with a sink keeps none.
+    threads : int
+        The cases of one controller run on this many threads.
+    """
     scenarios = paper_cases(model.n, sine_start=variant.sine_start)
     chosen = [scenarios[c] for c in cases]
     results = []
     for name in controllers:
-        sim = Simulator(model, design_controller(name, model, variant), settings, mode=mode)
-        trajectories = sim.simulate_batch([s.x0 for s in chosen],
-                                          [s.reference_vector() for s in chosen])
+        sim = Simulator(model, design_controller(name, model, variant), settings, mode=mode,
+                        hardware=hardware)
+
+        def one(scenario):
+            sink = None if sinks is None else sinks(scenario, name)
+            return sim.simulate(scenario.x0, scenario.reference_vector(), save_every=save_every,
+                                sink=sink)
+
+        if threads > 1 and len(chosen) > 1:
+            with ThreadPoolExecutor(max_workers=threads) as pool:
+                trajectories = list(pool.map(one, chosen))
+        else:
+            trajectories = [one(s) for s in chosen]
         for scenario, traj in zip(chosen, trajectories):
-            results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj,
-                                     scenario.reference_angles(traj.t), traj.metrics))
+            q_ref = scenario.reference_angles(traj.t) if len(traj.t) else np.empty((0, model.n))
+            results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj, q_ref,
+                                     traj.metrics))
     return results

@@ -1,0 +1,210 @@
+"""Actuators, sensors and sampling in the loop (sim.engine.hardware): each effect, exactly."""
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from sim.engine.hardware import HardwareProfile, HardwareProfileError, load_profile
+from sim.engine.integrators import rk4_step
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.scenarios import paper_cases
+from sim.study.runner import design_controller
+from sim.study.variants import resolve_variant
+
+PAPER = resolve_variant("paper")
+
+
+def _run(model, name, profile, duration=0.5, case="I", dt=1e-3, **kw):
+    ctl = design_controller(name, model, PAPER)
+    sim = Simulator(model, ctl, SimulationSettings(dt=dt, duration=duration), hardware=profile, **kw)
+    sc = paper_cases(model.n)[case]
+    return sim.simulate(sc.x0, sc.reference_vector())
+
+
+class Echo:
+    """A law whose command is the angle it measures: exposes the sensor path."""
+
+    name, n_states = "echo", 0
+
+    def initial_state(self, x0, ref0):
+        return ca.DM.zeros(0)
+
+    def output(self, x, xi, ref):
+        return x[: x.numel() // 2]
+
+    def integrand(self, x, xi, ref, u):
+        return ca.DM.zeros(0)
+
+
+def _double_integrator():
+    from sim.model import Model
+
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    f = ca.Function("f", [x, u, p], [ca.vertcat(x[1], u / p[0])], ["x", "u", "p"], ["xdot"])
+    return Model(name="double-integrator", n=1, p=np.array([2.0]), functions={"f": f}, manifest={})
+
+
+def test_ideal_keys_given_explicitly_are_bitwise_the_ideal_run(arm2, tmp_path):
+    """Zero friction and an infinite limit go through the runtime inputs: same bits."""
+    ideal = _run(arm2, "ismc", None, cache=tmp_path)
+    explicit = _run(arm2, "ismc", HardwareProfile(torque_limit=math.inf, viscous=0.0, coulomb=0.0),
+                    cache=tmp_path)
+    np.testing.assert_array_equal(explicit.x, ideal.x)
+    np.testing.assert_array_equal(explicit.u, ideal.u)
+    np.testing.assert_array_equal(ideal.u_cmd, ideal.u)  # nothing between command and torque
+
+
+@pytest.mark.parametrize("name", ["ismc", "lqrt", "oismc"])
+def test_torque_limit_bounds_every_applied_torque(arm2, name, tmp_path):
+    limit = (6.0, 3.0)
+    traj = _run(arm2, name, HardwareProfile(torque_limit=limit), cache=tmp_path)
+    assert np.all(np.abs(traj.u) <= np.array(limit))
+    assert np.any(np.abs(traj.u_cmd) > np.array(limit)), "the limit was never active"
+    np.testing.assert_array_equal(traj.u, np.clip(traj.u_cmd, -np.array(limit), np.array(limit)))
+
+
+@pytest.mark.parametrize("period_steps", [2, 7, 10])
+def test_torque_is_held_over_each_control_period(arm2, period_steps, tmp_path):
+    traj = _run(arm2, "ismc", HardwareProfile(period=period_steps * 1e-3), cache=tmp_path)
+    blocks = traj.u[: len(traj.u) // period_steps * period_steps].reshape(-1, period_steps, 2)
+    np.testing.assert_array_equal(blocks, np.repeat(blocks[:, :1], period_steps, axis=1))
+    assert np.any(blocks[1:, 0] != blocks[:-1, 0]), "the torque never changed"
+
+
+@pytest.mark.parametrize("delay", [1, 2, 3, 5])
+def test_a_command_reaches_the_drive_delay_periods_later(arm2, delay, tmp_path):
+    m = 4
+    traj = _run(arm2, "lqrt", HardwareProfile(period=m * 1e-3, delay=delay), cache=tmp_path)
+    lag = delay * m
+    np.testing.assert_array_equal(traj.u[:lag], 0.0)  # nothing commanded has arrived yet
+    np.testing.assert_array_equal(traj.u[lag:], traj.u_cmd[:-lag])
+    assert np.abs(traj.u_cmd[: lag + m]).max() > 0, "nothing was commanded early on"
+
+
+def test_measured_angles_are_exact_multiples_of_the_encoder_step(tmp_path):
+    counts = 4096
+    h = 2 * math.pi / counts
+    sim = Simulator(_double_integrator(), Echo(), SimulationSettings(dt=1e-3, duration=1.0),
+                    hardware=HardwareProfile(encoder_counts=counts), cache=tmp_path)
+    traj = sim.simulate([0.3, 0.5], [0, 0, 1, 0])
+    measured = traj.u_cmd[:, 0]
+    np.testing.assert_array_equal(h * np.round(measured / h), measured)
+    assert np.all(np.abs(measured - traj.q[:-1, 0]) <= h / 2 + 1e-15)
+    assert len(np.unique(measured)) > 10
+
+
+def test_rates_come_from_the_filtered_difference_of_measured_angles(tmp_path):
+    """With a rate filter the law sees v_j = a v_(j-1) + (1 - a) (q_m,j - q_m,j-1) / P."""
+    class RateEcho(Echo):
+        def output(self, x, xi, ref):
+            return 1e-6 * x[1:]  # the measured rate, scaled to leave the plant almost free
+
+    dt, hz = 1e-3, 50.0
+    sim = Simulator(_double_integrator(), RateEcho(), SimulationSettings(dt=dt, duration=0.5),
+                    hardware=HardwareProfile(rate_filter_hz=hz), cache=tmp_path)
+    traj = sim.simulate([0.0, 1.0], [0, 0, 1, 0])
+    v = traj.u_cmd[:, 0] / 1e-6
+    a = math.exp(-2 * math.pi * hz * dt)
+    q = traj.q[:-1, 0]
+    expected = np.empty_like(v)
+    expected[0] = 1.0  # the filter starts at the initial rate
+    for j in range(1, len(v)):
+        expected[j] = a * expected[j - 1] + (1 - a) * (q[j] - q[j - 1]) / dt
+    np.testing.assert_allclose(v, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_friction_never_adds_energy(model, tmp_path):
+    """Zero torque, viscous and Coulomb friction: the energy falls at every sample."""
+    from tests.test_engine import _Zero
+
+    zero = _Zero()
+    zero.output = lambda x, xi, ref: ca.DM.zeros(model.n)
+    profile = HardwareProfile(viscous=0.05, coulomb=0.2)
+    sim = Simulator(model, zero, SimulationSettings(dt=1e-4, duration=1.0), hardware=profile,
+                    cache=tmp_path)
+    rng = np.random.default_rng(4)
+    x0 = np.concatenate([rng.uniform(-1, 1, model.n), rng.uniform(-3, 3, model.n)])
+    traj = sim.simulate(x0, np.zeros(4 * model.n))
+    energy = np.array([sum(model.energy(x)) for x in traj.x[::10]])
+    assert np.all(np.diff(energy) <= 1e-9 * abs(energy[0]))
+    assert energy[-1] < energy[0] - 1e-2, "friction dissipated nothing"
+
+
+def test_replaying_the_applied_torques_reproduces_the_run(arm2, tmp_path):
+    """The logged u is what drove the plant: RK4 of f(x, u_k - tau_f) gives the same states."""
+    profile = HardwareProfile(torque_limit=(8.0, 4.0), viscous=(0.05, 0.02), coulomb=(0.2, 0.1),
+                              period=2e-3, delay=1, encoder_counts=16384, rate_filter_hz=200.0)
+    traj = _run(arm2, "ismc", profile, duration=1.0, cache=tmp_path)
+    xs, us = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+    f = arm2.functions["f"]
+
+    def rhs(_t, x, u):
+        dq = x[2:]
+        return f(x, u - (ca.DM([0.05, 0.02]) * dq + ca.DM([0.2, 0.1]) * ca.sign(dq)), arm2.p)
+
+    step = ca.Function("step", [xs, us], [rk4_step(rhs, xs, us, 1e-3)])
+    x = traj.x[0]
+    replay = [x]
+    for u in traj.u:
+        x = np.asarray(step(x, u)).ravel()
+        replay.append(x)
+    np.testing.assert_allclose(np.array(replay)[:, :2], traj.q, rtol=0, atol=1e-9)
+
+
+def test_sweeps_over_hardware_never_recompile(arm2, tmp_path):
+    ctl = design_controller("lqrt", arm2, PAPER)
+    settings = SimulationSettings(dt=1e-3, duration=0.2)
+    sampled = HardwareProfile(period=2e-3)
+    Simulator(arm2, ctl, settings, hardware=sampled, cache=tmp_path)
+    for other in (HardwareProfile(period=5e-3, delay=2), HardwareProfile(encoder_counts=1024),
+                  HardwareProfile(torque_limit=3.0, rate_filter_hz=100.0, period=1e-3)):
+        assert Simulator(arm2, ctl, settings, hardware=other, cache=tmp_path).cache_hit
+
+
+def test_profile_file_round_trip(tmp_path):
+    path = tmp_path / "lab.toml"
+    path.write_text("[actuator]\ntorque_limit = [20.0, 10.0]\n[plant]\nviscous = 0.05\n"
+                    "[controller]\nperiod = 0.001\ndelay = 1\n[sensor]\nencoder_counts = 16384\n")
+    profile = load_profile(path)
+    profile.check(2, 1e-4)
+    assert profile.torque_limit == (20.0, 10.0) and profile.viscous == 0.05
+    assert profile.sampled and profile.period_steps(1e-4) == 10
+    hw = profile.inputs(2, 1e-4)
+    np.testing.assert_allclose(hw[:6], [20, 10, 0.05, 0.05, 0, 0])
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("[motor]\nx = 1\n", "unknown section [motor]"),
+    ("[actuator]\nlimit = 3\n", "unknown key actuator.limit"),
+    ("[actuator]\ntorque_limit = [1.0, 2.0, 3.0]\n", "actuator.torque_limit has 3 entries; the model has 2"),
+    ("[actuator]\ntorque_limit = [0.0, 2.0]\n", "actuator.torque_limit"),
+    ("[plant]\nviscous = -0.1\n", "plant.viscous"),
+    ("[controller]\nperiod = 0.00015\n", "controller.period = 0.00015 s must be a whole multiple"),
+    ("[controller]\ndelay = -1\n", "controller.delay = -1"),
+    ("[controller]\ndelay = 1.5\n", "controller.delay = 1.5"),
+    ("[sensor]\nencoder_counts = 1000.5\n", "sensor.encoder_counts = 1000.5"),
+    ("[sensor]\nrate_filter_hz = 0\n", "sensor.rate_filter_hz = 0"),
+    ("[sensor\n", "not a valid TOML file"),
+])
+def test_bad_profiles_name_the_key(tmp_path, text, needle):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(HardwareProfileError, match=None) as err:
+        load_profile(path).check(2, 1e-4)
+    assert needle in str(err.value) and str(path) in str(err.value)
+    assert len(str(err.value).splitlines()) == 1
+
+
+def test_cli_refuses_a_bad_profile_before_running(tmp_path, capsys):
+    from sim.compare import main
+
+    path = tmp_path / "bad.toml"
+    path.write_text("[controller]\nperiod = 0.00015\n")
+    with pytest.raises(SystemExit) as exc:
+        main(["--hardware", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "--hardware" in err and "controller.period" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
