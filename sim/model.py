@@ -13,7 +13,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 __all__ = ["Model", "load_model", "ModelNotGeneratedError", "StaleModelError", "GENERATED_DIR"]
@@ -191,6 +190,8 @@ def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Mod
     if not manifest_path.is_file():
         raise ModelNotGeneratedError(
             f"no generated model at {folder} (missing manifest.json); run `make derive`")
+    import casadi as ca  # on first load, so that tools that only parse arguments stay fast
+
     manifest = json.loads(manifest_path.read_text())
     _check_files(folder, manifest)
     functions = {key: ca.Function.load(str(folder / spec["file"]))

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from sim.cli.args import (Parser, add_hardware, hardware_profile, one_line_warnings,
                           positive_float, positive_int)
-from sim.controllers import registry
+from sim.controllers import names
 from sim.engine.settings import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
 from sim.scenarios import CASE_NAMES
@@ -24,7 +24,7 @@ __all__ = ["main"]
 
 
 def _parser() -> argparse.ArgumentParser:
-    controllers = list(registry())
+    controllers = names()
     parser = Parser(
         prog="python -m sim.compare",
         description="Reproduce the paper's ISMC / OISMC / LQRT comparison on the generated model.")

@@ -13,9 +13,8 @@ from pathlib import Path
 
 from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
 from sim.cli.progress import progress_bar
-from sim.controllers import registry
+from sim.controllers import names
 from sim.extensions.perturbations import PerturbationSettings
-from sim.extensions.robustness import RobustnessSpec
 from sim.scenarios import CASE_NAMES
 from sim.study.variants import VARIANTS
 
@@ -26,7 +25,7 @@ DESCRIPTION = ("Monte Carlo robustness and chattering of the controllers: pertur
 
 
 def _parser() -> argparse.ArgumentParser:
-    controllers = list(registry())
+    controllers = names()
     d = PerturbationSettings()
     parser = Parser(prog="python -m sim.robustness", description=DESCRIPTION)
     parser.add_argument("--samples", type=int, default=1000, help="samples per controller and case (default 1000)")
@@ -82,6 +81,7 @@ def main(argv=None) -> int:
             percent=args.percent, payload=args.payload, step_torque=args.step_torque,
             sine_torque=args.sine_torque, noise_torque=args.noise_torque,
             noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
+        from sim.extensions.robustness import RobustnessSpec
         from sim.model import load_model
 
         model = load_model(args.model)
@@ -96,7 +96,7 @@ def main(argv=None) -> int:
         return _run(args, spec)
 
 
-def _run(args, spec: RobustnessSpec) -> int:
+def _run(args, spec) -> int:
     from sim.extensions.boundary_layer import format_sweep, has_boundary_layer, phi_sweep
     from sim.extensions.robustness import format_table, run_robustness, samples_of, summarise_runs
     from sim.model import load_model

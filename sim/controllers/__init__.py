@@ -1,18 +1,71 @@
 """Controllers: one module per law, each exporting ``SPEC``; found by scanning this package.
 
 A new controller is one new file ``sim/controllers/<name>.py`` defining
-``SPEC = ControllerSpec(...)``; nothing else in the tree needs to change. The
-registry is the only list of controllers: names, titles, colours and order come
-from the specs.
+``SPEC = ControllerSpec(name="<name>", ...)``; nothing else in the tree needs to change. The
+registry is the only list of controllers: names, titles, colours and order come from the
+specs. :func:`names` reads them without importing the modules (command-line help stays
+fast); :func:`registry` imports them.
 """
 from __future__ import annotations
 
+import ast
 import importlib
 import pkgutil
+from pathlib import Path
 
-from sim.controllers.base import ControllerSpec
+from sim.controllers.spec import ControllerSpec
 
-__all__ = ["registry", "ControllerSpec"]
+__all__ = ["registry", "names", "ControllerSpec"]
+
+_DEFAULT_ORDER = 100
+
+
+def _declared(path: Path) -> tuple[str, int] | None:
+    """``(name, order)`` of a module's ``SPEC = ControllerSpec(...)``, read from its source;
+    None for a module without one, or whose name or order are not plain literals."""
+    try:
+        tree = ast.parse(path.read_text())
+    except (OSError, SyntaxError, ValueError):
+        return None
+    for node in tree.body:
+        if not (isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "SPEC"
+                                                     for t in node.targets)):
+            continue
+        call = node.value
+        if not isinstance(call, ast.Call):
+            return None
+        fields = {kw.arg: kw.value for kw in call.keywords}
+        if "name" not in fields and call.args:
+            fields["name"] = call.args[0]
+        try:
+            name = ast.literal_eval(fields["name"])
+            order = ast.literal_eval(fields["order"]) if "order" in fields else _DEFAULT_ORDER
+        except (KeyError, ValueError):
+            return None
+        return (name, order) if isinstance(name, str) and isinstance(order, int) else None
+    return None
+
+
+def names() -> list[str]:
+    """The registered controllers' names in registry order, from the modules' source text
+    (a module whose SPEC is not written with literals is imported to read it)."""
+    found = {}
+    for info in pkgutil.iter_modules(__path__):
+        path = Path(info.module_finder.path) / f"{info.name}.py"
+        declared = _declared(path)
+        if declared is None and "SPEC" in _text(path):
+            spec = getattr(importlib.import_module(f"{__name__}.{info.name}"), "SPEC", None)
+            declared = (spec.name, spec.order) if isinstance(spec, ControllerSpec) else None
+        if declared is not None:
+            found[declared[0]] = declared[1]
+    return sorted(found, key=lambda name: (found[name], name))
+
+
+def _text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except OSError:
+        return ""
 
 
 def registry() -> dict[str, ControllerSpec]:

@@ -16,9 +16,11 @@ with the same RK4 step as the plant. ``x = [q; dq]`` (rad, rad/s), ``u``
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import casadi as ca
+
+from sim.controllers.spec import ControllerSpec
 
 __all__ = ["ReferenceSample", "Controller", "ControllerSpec"]
 
@@ -66,33 +68,3 @@ class Controller(Protocol):
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         """``d xi / dt`` (shape (n_states, 1)); ``u`` is the torque held over the step."""
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """Registry entry of one controller module: everything the tree knows of it.
-
-    Attributes
-    ----------
-    name : str
-        Command-line name (``--controller NAME``) and key in results.
-    title : str
-        Name in tables and figure legends.
-    settings : type
-        Frozen dataclass of the law's settings; its defaults are the paper's values.
-    design : callable
-        ``design(settings, model, linear) -> Controller``; ``linear`` is the
-        :class:`sim.linearisation.LinearModel` at the design operating point.
-    color : str, optional
-        Matplotlib colour of the controller in figures (default: from the colour cycle).
-    order : int
-        Position in listings; the paper's controllers come first (0, 1, 2), others after,
-        alphabetically.
-    """
-
-    name: str
-    title: str
-    settings: type
-    design: Callable[..., Any]
-    color: str | None = None
-    order: int = 100

@@ -1,0 +1,37 @@
+"""The registry entry of a controller module (no CasADi needed to read it)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+__all__ = ["ControllerSpec"]
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Registry entry of one controller module: everything the tree knows of it.
+
+    Attributes
+    ----------
+    name : str
+        Command-line name (``--controller NAME``) and key in results.
+    title : str
+        Name in tables and figure legends.
+    settings : type
+        Frozen dataclass of the law's settings; its defaults are the paper's values.
+    design : callable
+        ``design(settings, model, linear) -> Controller``; ``linear`` is the
+        :class:`sim.linearisation.LinearModel` at the design operating point.
+    color : str, optional
+        Matplotlib colour of the controller in figures (default: from the colour cycle).
+    order : int
+        Position in listings; the paper's controllers come first (0, 1, 2), others after,
+        alphabetically.
+    """
+
+    name: str
+    title: str
+    settings: type
+    design: Callable[..., Any]
+    color: str | None = None
+    order: int = 100
