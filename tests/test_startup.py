@@ -13,7 +13,7 @@ try:
     main(["--help"])
 except SystemExit:
     pass
-print(",".join(sorted(m for m in {heavy!r} if m in sys.modules)))
+print("HEAVY:" + ",".join(sorted(m for m in {heavy!r} if m in sys.modules)))
 """
 
 
@@ -21,4 +21,5 @@ print(",".join(sorted(m for m in {heavy!r} if m in sys.modules)))
 def test_help_imports_no_heavy_library(module):
     done = subprocess.run([sys.executable, "-c", PROBE.format(module=module, heavy=HEAVY)],
                           capture_output=True, text=True, check=True)
-    assert done.stdout.strip().splitlines()[-1] == "", f"{module} --help imported {done.stdout}"
+    loaded = done.stdout.rsplit("HEAVY:", 1)[1].strip()
+    assert loaded == "", f"{module} --help imported {loaded}"
