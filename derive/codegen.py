@@ -14,6 +14,9 @@ f          x, u, p             xdot (2n, 1) = [dq; M^-1 (u - V - G)]
 A          x, u, p             A (2n, 2n) = df/dx
 B          x, u, p             B (2n, n) = df/du
 energy     x, p                T, P: kinetic and potential energy, J
+points     q, p                P (3, n+1), world coordinates (m) of the
+                               base joint, each elbow and the tip: the
+                               polyline an animation draws
 hand_AB    p                   A, B of Appendix II as printed (2 links only,
                                with l = l1: the paper's model has l1 = l2)
 =========  ==================  ==========================================
@@ -34,12 +37,15 @@ import sympy as sp
 from derive.arm import PlanarArm, planar_arm
 from derive.hand_linearisation import hand_state_space, hand_symbols, printed_terms
 from derive.jacobians import jacobian_terms
+from derive.kinematics import joint_points
 from derive.lagrange import derive_equations
 from derive.to_casadi import SympyToCasadi
 
-__all__ = ["build_functions", "write_model", "source_sha256", "MANIFEST_NAME"]
+__all__ = ["build_functions", "write_model", "source_sha256", "MANIFEST_NAME", "STAGES"]
 
 MANIFEST_NAME = "manifest.json"
+#: What ``write_model``'s ``progress(stage)`` is called with, in order, as each stage starts.
+STAGES = ("equations of motion", "Jacobians", "CasADi functions", "files")
 DERIVE_DIR = Path(__file__).resolve().parent
 
 
@@ -51,10 +57,18 @@ def source_sha256(root: Path = DERIVE_DIR) -> str:
     return digest.hexdigest()
 
 
-def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
-    """Derive ``arm`` and build the named CasADi Functions listed in the module docstring."""
+def _silent(stage: str) -> None:
+    pass
+
+
+def build_functions(arm: PlanarArm, progress=_silent) -> dict[str, ca.Function]:
+    """Derive ``arm`` and build the named CasADi Functions listed in the module docstring;
+    ``progress(stage)`` is told each of the first three :data:`STAGES` as it starts."""
+    progress(STAGES[0])
     eom = derive_equations(arm)
+    progress(STAGES[1])
     terms = jacobian_terms(eom)
+    progress(STAGES[2])
     n = arm.n
     q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
     u = ca.SX.sym("u", n)
@@ -91,6 +105,7 @@ def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
                          ["x", "u", "p"], ["B"]),
         "energy": ca.Function("energy", [x, p], [energy_sx(eom.T), energy_sx(eom.P)],
                               ["x", "p"], ["T", "P"]),
+        "points": ca.Function("points", [q, p], [ca.cse(to_sx(joint_points(arm)))], ["q", "p"], ["P"]),
     }
     if n == 2:
         functions["hand_AB"] = _hand_linearisation(arm, p)
@@ -121,15 +136,17 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def write_model(n: int, out_dir: Path) -> dict:
+def write_model(n: int, out_dir: Path, progress=_silent) -> dict:
     """Derive the ``n``-link arm and write it into ``out_dir`` atomically.
 
     Files are produced in a sibling temporary folder that replaces ``out_dir``
     only when complete, so a failed run never leaves a half-written model.
-    Returns the manifest.
+    ``progress(stage)`` is told each of :data:`STAGES` as it starts. Returns the
+    manifest.
     """
     arm = planar_arm(n)
-    functions = build_functions(arm)
+    functions = build_functions(arm, progress)
+    progress(STAGES[3])
     out_dir = Path(out_dir)
     name = out_dir.name
     tmp = out_dir.with_name(out_dir.name + ".tmp")

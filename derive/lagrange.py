@@ -18,13 +18,9 @@ from dataclasses import dataclass
 import sympy as sp
 
 from derive.arm import PlanarArm
+from derive.kinematics import absolute_angles
 
 __all__ = ["EquationsOfMotion", "kinetic_energy", "potential_energy", "derive_equations"]
-
-
-def _absolute_angles(arm: PlanarArm) -> list[sp.Expr]:
-    """theta_a = q_1 + ... + q_a: angle of link a from the horizontal (rad)."""
-    return [sum(arm.q[: a + 1], sp.S.Zero) for a in range(arm.n)]
 
 
 def _point_speed_squared(arm: PlanarArm, radii: list[sp.Expr]) -> sp.Expr:
@@ -64,7 +60,7 @@ def kinetic_energy(arm: PlanarArm) -> sp.Expr:
 
 def potential_energy(arm: PlanarArm) -> sp.Expr:
     """P = g (sum_i m_i y_ci + mp y_tip), heights y measured along +y (J)."""
-    theta = _absolute_angles(arm)
+    theta = absolute_angles(arm)
     P = sp.S.Zero
     for i in range(arm.n):
         y_ci = sum((r * sp.sin(theta[a]) for a, r in enumerate(_link_radii(arm, i))), sp.S.Zero)

@@ -18,7 +18,18 @@ import numpy as np
 
 __all__ = ["Model", "load_model", "ModelNotGeneratedError", "StaleModelError", "GENERATED_DIR"]
 
-GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
+
+
+def _committed_models() -> Path:
+    """The committed models: installed with the package as ``sim/generated/``, or, in a
+    source checkout, the top-level ``generated/`` (pyproject.toml maps one onto the other)."""
+    here = Path(__file__).resolve().parent
+    installed = here / "generated"
+    return installed if installed.is_dir() else here.parent / "generated"
+
+
+#: Folder holding the committed models (read-only once installed: derive writes elsewhere).
+GENERATED_DIR = _committed_models()
 
 
 class ModelNotGeneratedError(FileNotFoundError):
@@ -83,7 +94,7 @@ class Model:
     p : numpy.ndarray (len(parameter_names),)
         Parameter values used by the methods.
     functions : dict of casadi.Function
-        ``M, C, V, G, f, A, B, energy`` with inputs named as in the manifest.
+        ``M, C, V, G, f, A, B, energy, points`` with inputs named as in the manifest.
     manifest : dict
         The parsed ``manifest.json``.
     """
@@ -148,6 +159,12 @@ class Model:
         """Exact Jacobian df/du at (x, u), shape (2n, n)."""
         return self._call("B", self._vec(x, 2 * self.n, "x"), self._vec(u, self.n, "u"))
 
+    def points(self, q) -> np.ndarray:
+        """World coordinates (m) of the drawn chain, shape (3, n+1): the base joint's
+        origin (0, 0, 0), each following joint, the tip (planar arms: the x-y plane,
+        gravity along -y)."""
+        return self._call("points", self._vec(q, self.n, "q"))
+
     def energy(self, x) -> tuple[float, float]:
         """Kinetic and potential energy (J) at state x."""
         T, P = self.functions["energy"](self._vec(x, 2 * self.n, "x"), self.p)
@@ -165,7 +182,7 @@ def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Mod
         Parameter overrides by name, or a full vector in manifest order. Every
         parameter must be finite and positive (the payload ``mp`` may be 0).
     root : path, optional
-        Folder holding the models (default: the repository's ``generated/``).
+        Folder holding the models (default :data:`GENERATED_DIR`: the committed models).
 
     Raises
     ------

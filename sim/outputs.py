@@ -1,33 +1,77 @@
-"""Writing output files atomically: JSON results, arrays and figures.
+"""Writing output files atomically: JSON results, arrays, figures and animations.
 
 Every file is written to a temporary name in its folder and renamed into place,
 so readers never see half a file and an interrupted write leaves the old one.
+Files get the mode a plain ``open()`` would give them, ``0o666`` less the umask
+(0644 under the usual 022), not the 0600 of :func:`tempfile.mkstemp`.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write", "write_json", "to_json"]
+__all__ = ["atomic_write", "atomic_path", "file_mode", "write_json", "to_json"]
+
+_UMASK_LOCK = threading.Lock()
 
 
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(handle)`` on a binary temporary file beside ``path``, then rename it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux tells it (/proc)."""
     try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:  # elsewhere the only way to read it is to set it and put it back
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def file_mode() -> int:
+    """Permission bits of a new regular file: ``0o666 & ~umask``."""
+    return 0o666 & ~_umask()
+
+
+def _temporary(path: Path) -> str:
+    """A new, empty temporary file beside ``path`` (same suffix, for writers that go by
+    it), already given :func:`file_mode`."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}")
+    try:
+        os.fchmod(fd, file_mode())
+    finally:
+        os.close(fd)
+    return tmp
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path):
+    """Yield a temporary file name beside ``path`` for a writer that wants a name, not a
+    handle; rename it to ``path`` when the block succeeds, remove it when it fails."""
+    path = Path(path)
+    tmp = _temporary(path)
+    try:
+        yield Path(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(handle)`` on a binary temporary file beside ``path``, then rename it."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        write(handle)
 
 
 def to_json(value):

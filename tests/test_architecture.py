@@ -1,7 +1,8 @@
 """The layers of ``sim/`` import one way, without cycles, and never SymPy or ``derive``.
 
 extensions -> study -> engine -> model; the controllers sit beside the engine; the
-command-line layer sits on top of everything.
+animation sits on the study, beside the extensions; the command-line layer sits on top of
+everything.
 """
 import ast
 from pathlib import Path
@@ -17,7 +18,8 @@ ALLOWED = {
     "engine": {"foundation", "controllers"},
     "study": {"foundation", "controllers", "engine"},
     "extensions": {"foundation", "controllers", "engine", "study"},
-    "cli": {"foundation", "controllers", "engine", "study", "extensions"},
+    "animation": {"foundation", "controllers", "engine", "study"},
+    "cli": {"foundation", "controllers", "engine", "study", "extensions", "animation"},
     "entry": {"cli"},
 }
 FOUNDATION_OK = {"sim.engine.layout"}  # the packed-vector descriptions are shared vocabulary
@@ -32,7 +34,7 @@ def _layer(module: str) -> str:
     parts = module.split(".")
     if len(parts) > 1 and parts[1] in ALLOWED:
         return parts[1]
-    if module in ("sim.compare", "sim.robustness", "sim.tune"):
+    if module in ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report"):
         return "entry"
     return "foundation"
 

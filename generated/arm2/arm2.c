@@ -38,6 +38,7 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -46,6 +47,7 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -84,7 +86,8 @@ static const casadi_int casadi_s4[21] =
   2, 3, 1, 2, 3};
 static const casadi_int casadi_s5[3] = {4, 2, 1};
 static const casadi_int casadi_s6[3] = {1, 1, 1};
-static const casadi_int casadi_s7[3] = {4, 4, 1};
+static const casadi_int casadi_s7[3] = {3, 3, 1};
+static const casadi_int casadi_s8[3] = {4, 4, 1};
 
 /* M:(q[2],p[6])->(M[2x2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1372,8 +1375,112 @@ CASADI_SYMBOL_EXPORT int energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
   return 0;
 }
 
-/* hand_AB:(p[6])->(A[4x4],B[4x2]) */
+/* points:(q[2],p[6])->(P[3x3]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[0]!=0) res[0][2]=a0;
+  a1=arg[1]? arg[1][2] : 0;
+  a2=arg[0]? arg[0][0] : 0;
+  a3=cos(a2);
+  a3=(a1*a3);
+  if (res[0]!=0) res[0][3]=a3;
+  a4=sin(a2);
+  a1=(a1*a4);
+  if (res[0]!=0) res[0][4]=a1;
+  if (res[0]!=0) res[0][5]=a0;
+  a4=arg[1]? arg[1][3] : 0;
+  a5=arg[0]? arg[0][1] : 0;
+  a2=(a2+a5);
+  a5=cos(a2);
+  a5=(a4*a5);
+  a3=(a3+a5);
+  if (res[0]!=0) res[0][6]=a3;
+  a2=sin(a2);
+  a4=(a4*a2);
+  a1=(a1+a4);
+  if (res[0]!=0) res[0][7]=a1;
+  if (res[0]!=0) res[0][8]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int points_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void points_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void points_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void points_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int points_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int points_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real points_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* points_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "p";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* points_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "P";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* points_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* points_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int points_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hand_AB:(p[6])->(A[4x4],B[4x2]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -1436,7 +1543,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int hand_AB(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int hand_AB_checkout(void) {
@@ -1486,7 +1593,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* hand_AB_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* hand_AB_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s7;
+    case 0: return casadi_s8;
     case 1: return casadi_s5;
     default: return 0;
   }

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from sim.cli.args import one_line_warnings, positive_float
+from sim.cli.progress import progress_bar
 from sim.controllers import registry
 from sim.engine.settings import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
@@ -22,10 +23,10 @@ from sim.study.variants import VARIANTS, resolve_variant
 __all__ = ["main"]
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(prog: str) -> argparse.ArgumentParser:
     controllers = list(registry())
     parser = argparse.ArgumentParser(
-        prog="python -m sim.compare",
+        prog=prog,
         description="Reproduce the paper's ISMC / OISMC / LQRT comparison on the generated model.")
     parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
                         metavar="CASE", help=f"cases to run, from {list(CASE_NAMES)} (default all)")
@@ -44,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
     parser.add_argument("--vm", action="store_true",
                         help="use the CasADi virtual machine instead of compiled C")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -60,8 +62,8 @@ def _uniq(values: list[str]) -> list[str]:
     return list(dict.fromkeys(values))
 
 
-def main(argv=None) -> int:
-    parser = _parser()
+def main(argv=None, prog: str = "python -m sim.compare") -> int:
+    parser = _parser(prog)
     args = parser.parse_args(argv)
     variants = _variants(parser, args.variant)
     if args.dt > args.duration:
@@ -85,27 +87,28 @@ def main(argv=None) -> int:
 
 
 def _run(args, model, settings, variants, cases, controllers) -> int:
+    from sim.cli.report import write_report
+    from sim.outputs import write_json
     from sim.study.results import run_record, study_results, write_trajectory
     from sim.study.runner import run_study
-    from sim.outputs import write_json
 
     start = time.perf_counter()
     records, backends = [], set()
-    for variant in variants:
-        for result in run_study(model, cases, controllers, variant, settings,
-                                mode="vm" if args.vm else "auto"):
-            name = write_trajectory(args.out, result) if result.completed else None
-            records.append(run_record(result, name))
-            backends.add(result.backend)
+    bar = progress_bar(len(variants) * len(cases) * len(controllers), "run", quiet=args.quiet)
+    try:
+        for variant in variants:
+            for result in run_study(model, cases, controllers, variant, settings,
+                                    mode="vm" if args.vm else "auto", progress=bar.update):
+                name = write_trajectory(args.out, result, model) if result.completed else None
+                records.append(run_record(result, name))
+                backends.add(result.backend)
+    finally:
+        bar.close()
     elapsed = time.perf_counter() - start
 
     data = study_results(model, settings, variants, cases, controllers, records, sorted(backends))
     write_json(args.out / "results.json", data)
     print(format_study(data, [v.name for v in variants], elapsed))
-    if not args.no_plots:
-        from sim.study.plots import write_figures  # matplotlib only when figures are wanted
-
-        for v in variants:
-            print(f"\nfigures ({v.name}): " + ", ".join(write_figures(args.out, data, v.name)))
-    print(f"\nresults: {args.out / 'results.json'}")
+    print("\n" + "\n".join(write_report(args.out, data, plots=not args.no_plots, quiet=args.quiet)))
+    print(f"results: {args.out / 'results.json'}")
     return 0

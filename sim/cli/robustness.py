@@ -25,10 +25,10 @@ DESCRIPTION = ("Monte Carlo robustness and chattering of the controllers: pertur
                "torque disturbances and measurement noise, with a boundary-layer sweep.")
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(prog: str) -> argparse.ArgumentParser:
     controllers = list(registry())
     d = PerturbationSettings()
-    parser = argparse.ArgumentParser(prog="python -m sim.robustness", description=DESCRIPTION)
+    parser = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     parser.add_argument("--samples", type=int, default=1000, help="samples per controller and case (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every draw (default 0)")
     parser.add_argument("--out", type=Path, default=Path("results/robustness"), help="output directory")
@@ -52,11 +52,12 @@ def _parser() -> argparse.ArgumentParser:
                         help="boundary layers for the sweep (default 1e-3 ... 1); none to skip")
     parser.add_argument("--threads", type=int, default=2, help="local threads (default 2)")
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
-def main(argv=None) -> int:
-    parser = _parser()
+def main(argv=None, prog: str = "python -m sim.robustness") -> int:
+    parser = _parser(prog)
     args = parser.parse_args(argv)
     checks = {"--samples": (args.samples, args.samples >= 1, ">= 1"),
               "--percent": (args.percent, 0 <= args.percent < 100, "in [0, 100)"),
@@ -96,7 +97,7 @@ def _run(args, spec: RobustnessSpec) -> int:
 
     start = time.perf_counter()
     total = spec.samples * len(args.case) * len(args.controller)
-    bar = progress_bar(total, "runs")
+    bar = progress_bar(total, "runs", quiet=args.quiet)
     try:
         runs = run_robustness(spec, args.case, args.controller, scheduler=args.scheduler,
                               threads=args.threads, progress=bar.update)

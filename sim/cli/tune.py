@@ -21,8 +21,8 @@ from sim.study.variants import VARIANTS, resolve_variant
 __all__ = ["main"]
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sim.tune",
+def main(argv=None, prog: str = "python -m sim.tune") -> int:
+    parser = argparse.ArgumentParser(prog=prog,
                                      description="Tune OISMC's Q_o, R_o, delta_o for least energy "
                                                  "at ISMC's MSE.")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
@@ -36,6 +36,7 @@ def main(argv=None) -> int:
                         help="perturbed plants for the robustness check (default 100, 0 to skip)")
     parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     for name in ("maxiter", "popsize"):
         if getattr(args, name) < 1:
@@ -52,9 +53,9 @@ def main(argv=None) -> int:
         return _run(args, variant, settings)
 
 
-def _progress(maxiter: int):
+def _progress(maxiter: int, quiet: bool):
     """A bar over generations that shows the best feasible energy so far."""
-    bar = progress_bar(maxiter, "generation")
+    bar = progress_bar(maxiter, "generation", quiet=quiet)
 
     def update(generation: int, total: int, best: float) -> None:
         bar.update(generation - bar.n)
@@ -71,7 +72,7 @@ def _run(args, variant, settings) -> int:
     start = time.perf_counter()
     model = load_model(args.model)
     problem = OISMCTuningProblem(model, variant, settings)
-    bar, update = _progress(args.maxiter)
+    bar, update = _progress(args.maxiter, args.quiet)
     try:
         result = optimise(problem.evaluate, problem.bounds, seed=args.seed, maxiter=args.maxiter,
                           popsize=args.popsize, progress=update, x0=problem.paper_x)

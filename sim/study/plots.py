@@ -13,7 +13,31 @@ from sim.controllers import registry  # noqa: E402
 from sim.outputs import atomic_write  # noqa: E402
 from sim.study.report import controller_title  # noqa: E402
 
-__all__ = ["write_figures", "save_figure", "color"]
+__all__ = ["write_figures", "save_figure", "color", "FIGURES", "figure_caption"]
+
+#: File stem -> caption of each figure :func:`write_figures` draws (the paper's Figs. 5-9)
+FIGURES = {
+    "fig5_case1_step_response": "Fig. 5: Case I, every link steps to 0.7854 rad",
+    "fig6_tracking": "Fig. 6: tracking in Cases II and III",
+    "fig7_mse": "Fig. 7: MSE of the tracking error, eq. (33)",
+    "fig8_control_inputs": "Fig. 8: joint torques",
+    "fig9_eci": "Fig. 9: energy of the control input (ECI), eq. (34)",
+}
+
+
+def _file(stem: str, variant: str) -> str:
+    return f"{stem}.png" if variant == "paper" else f"{stem}_{variant}.png"
+
+
+def figure_caption(name: str) -> str:
+    """The caption of a file :func:`write_figures` wrote, with its reading if not ``paper``."""
+    stem = Path(name).stem
+    for key, caption in FIGURES.items():
+        if stem == key:
+            return caption
+        if stem.startswith(key + "_"):
+            return f"{caption} [{stem[len(key) + 1:]}]"
+    return stem
 
 
 def color(controller: str) -> str:
@@ -84,15 +108,14 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
     runs = _load(out, results, variant)
     n = next(iter(runs.values()))["q"].shape[1] if runs else 2
     written = []
-    tag = "" if variant == "paper" else f" [{variant}]"
-    suffix = "" if variant == "paper" else f"_{variant}"  # one set of files per reading
+    tag = "" if variant == "paper" else f" [{variant}]"  # one set of files per reading
 
     if "I" in cases:
         fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4), squeeze=False)
         for link in range(n):
             _response(axes[0, link], runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
         fig.tight_layout()
-        written.append(save_figure(fig, out / f"fig5_case1_step_response{suffix}.png"))
+        written.append(save_figure(fig, out / _file("fig5_case1_step_response", variant)))
 
     tracking = [c for c in cases if c != "I"]
     if tracking:
@@ -101,7 +124,7 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             for link in range(n):
                 _response(axes[row, link], runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
         fig.tight_layout()
-        written.append(save_figure(fig, out / f"fig6_tracking{suffix}.png"))
+        written.append(save_figure(fig, out / _file("fig6_tracking", variant)))
 
     ok = [r for r in results["runs"] if r["variant"] == variant and not r["error"]]
     groups = [f"{c} / L{i + 1}" for c in cases for i in range(n)]
@@ -109,7 +132,7 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
     fig, ax = plt.subplots(figsize=(9, 4))
     _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
     fig.tight_layout()
-    written.append(save_figure(fig, out / f"fig7_mse{suffix}.png"))
+    written.append(save_figure(fig, out / _file("fig7_mse", variant)))
 
     fig, axes = plt.subplots(len(cases), n, figsize=(5.5 * n, 3.2 * len(cases)), squeeze=False)
     for row, case in enumerate(cases):
@@ -125,12 +148,12 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.tight_layout()
-    written.append(save_figure(fig, out / f"fig8_control_inputs{suffix}.png"))
+    written.append(save_figure(fig, out / _file("fig8_control_inputs", variant)))
 
     eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
     fig, ax = plt.subplots(figsize=(7, 4))
     _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
     ax.set_xlabel("case")
     fig.tight_layout()
-    written.append(save_figure(fig, out / f"fig9_eci{suffix}.png"))
+    written.append(save_figure(fig, out / _file("fig9_eci", variant)))
     return written

@@ -1,11 +1,19 @@
-"""Text tables in the paper's layout, computed from a results dict (never from runs)."""
+"""Tables in the paper's layout, computed from a results dict (never from runs).
+
+:func:`table2`, :func:`appendix_iii`, :func:`appendix_iv` and :func:`gravity_floor` give
+:class:`Section` s of :class:`Table` s whose cells hold our value beside the paper's; the
+``format_*`` functions print them as text, :mod:`sim.study.report_page` as HTML.
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 from sim.controllers import registry
 
-__all__ = ["grid", "num", "controller_title", "format_table2", "format_appendix_iii", "format_appendix_iv",
-           "format_claims", "format_closest", "format_errors", "format_gravity_floor",
-           "format_study"]
+__all__ = ["grid", "num", "controller_title", "Cell", "Table", "Section", "table2", "appendix_iii",
+           "appendix_iv", "gravity_floor", "format_table2", "format_appendix_iii",
+           "format_appendix_iv", "format_claims", "format_closest", "format_errors",
+           "format_gravity_floor", "format_study"]
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
                 ("undershoot", "us (%)"), ("steady_state_error", "e_ss (rad)")]
 
@@ -24,8 +32,19 @@ def num(value, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
-def _pair(ours, paper, show_paper: bool = True) -> str:
-    return f"{num(ours)} ({num(paper)})" if show_paper else num(ours)
+@dataclass(frozen=True)
+class Cell:
+    """A table entry: our value and, where the paper is shown, the paper's (text)."""
+
+    ours: str
+    paper: str | None = None
+
+    def __str__(self) -> str:
+        return self.ours if self.paper is None else f"{self.ours} ({self.paper})"
+
+
+def _pair(ours, paper, show_paper: bool = True) -> Cell:
+    return Cell(num(ours), num(paper) if show_paper else None)
 
 
 def _paper(results: dict) -> dict:
@@ -43,6 +62,30 @@ def grid(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join([line(header), line(["-" * w for w in widths]), *map(line, rows)])
 
 
+@dataclass(frozen=True)
+class Table:
+    """A titled table; each row's cells are text or :class:`Cell` s."""
+
+    title: str
+    header: list[str]
+    rows: list[list]
+
+    def text(self) -> str:
+        return f"{self.title}\n" + grid(self.header, [[str(c) for c in row] for row in self.rows])
+
+
+@dataclass(frozen=True)
+class Section:
+    """Tables under one heading (None: the tables' own titles suffice)."""
+
+    heading: str | None
+    tables: list[Table]
+
+    def text(self) -> str:
+        body = "\n\n".join(t.text() for t in self.tables)
+        return body if self.heading is None else f"{self.heading}\n{body}"
+
+
 def _runs(results: dict, variant: str) -> dict:
     return {(r["case"], r["controller"]): r for r in results["runs"] if r["variant"] == variant}
 
@@ -55,11 +98,11 @@ def _n_links(results: dict) -> int:
     return len(next((r["mse"] for r in results["runs"] if r["mse"]), [0, 0]))
 
 
-def format_table2(results: dict, variant: str) -> str:
+def table2(results: dict, variant: str) -> Section:
     """Table 2 (a) link 1, (b) link 2, ... of Case I: ours (paper); "-" where the paper has none."""
     runs, paper = _runs(results, variant), _paper(results)["step"]["I"]
     show = bool(results["paper"])
-    blocks = []
+    tables = []
     for i in range(_n_links(results)):
         label, link = "abcdefgh"[i], f"link{i + 1}"
         rows = []
@@ -73,15 +116,21 @@ def format_table2(results: dict, variant: str) -> str:
                 [_pair(ours.get(k), ref.get(k), show) for k, _ in STEP_COLUMNS]
             rows.append([controller_title(ctl), *cells])
         if rows:
-            blocks.append(f"Table 2({label}): Case I, {link.replace('link', 'Link ')} "
-                          f"- {_suffix(results)}\n" + grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
-    return "\n\n".join(blocks) if blocks else "Table 2: Case I not run"
+            tables.append(Table(f"Table 2({label}): Case I, {link.replace('link', 'Link ')} "
+                                f"- {_suffix(results)}", ["Controller", *[h for _, h in STEP_COLUMNS]],
+                                rows))
+    return Section(None, tables)
 
 
-def _per_case(results: dict, variant: str, key: str, title: str, total: bool) -> str:
+def format_table2(results: dict, variant: str) -> str:
+    section = table2(results, variant)
+    return section.text() if section.tables else "Table 2: Case I not run"
+
+
+def _per_case(results: dict, variant: str, key: str, title: str, total: bool) -> Section:
     runs, paper = _runs(results, variant), _paper(results)[key]
     show = bool(results["paper"])
-    blocks = []
+    tables = []
     for case in results["config"]["cases"]:
         rows = []
         for ctl in _ctl_order(results):
@@ -101,17 +150,25 @@ def _per_case(results: dict, variant: str, key: str, title: str, total: bool) ->
         n = _n_links(results)
         header = ["Controller", *[f"Link {i + 1}" for i in range(n)], "Total"] if total else \
             ["Controller", *[f"MSE{i + 1} (rad^2)" for i in range(n)]]
-        blocks.append(f"Case {case}:\n" + grid(header, rows))
-    return f"{title} - {_suffix(results)}\n" + "\n\n".join(blocks)
+        tables.append(Table(f"Case {case}:", header, rows))
+    return Section(f"{title} - {_suffix(results)}", tables)
 
 
-def format_appendix_iii(results: dict, variant: str) -> str:
+def appendix_iii(results: dict, variant: str) -> Section:
     return _per_case(results, variant, "mse", "Appendix III: MSE, eq. (33)", total=False)
 
 
-def format_appendix_iv(results: dict, variant: str) -> str:
+def appendix_iv(results: dict, variant: str) -> Section:
     return _per_case(results, variant, "eci", "Appendix IV: ECI = int u^2 dt (N^2 m^2 s)",
                      total=True)
+
+
+def format_appendix_iii(results: dict, variant: str) -> str:
+    return appendix_iii(results, variant).text()
+
+
+def format_appendix_iv(results: dict, variant: str) -> str:
+    return appendix_iv(results, variant).text()
 
 
 def _short(numbers: dict) -> str:
@@ -139,11 +196,11 @@ def format_claims(claims: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def format_gravity_floor(results: dict, variant: str) -> str:
+def gravity_floor(results: dict, variant: str) -> Section | None:
     """The energy gravity alone demands along each reference, beside the paper's ECI."""
     floor = results.get("gravity_reference_eci", {}).get(variant)
     if not floor:
-        return ""
+        return None
     with_paper = bool(results["paper"])
     rows = []
     for case, values in floor.items():
@@ -156,8 +213,13 @@ def format_gravity_floor(results: dict, variant: str) -> str:
     header = ["Case", *[f"Link {i + 1}" for i in range(len(next(iter(floor.values()))))]]
     if with_paper:
         header.append("paper ECI below it on some link")
-    return ("int G(q_r(t))^2 dt: energy of the torque that holds the reference against gravity "
-            "(N^2 m^2 s)\n" + grid(header, rows))
+    return Section(None, [Table("int G(q_r(t))^2 dt: energy of the torque that holds the reference "
+                                "against gravity (N^2 m^2 s)", header, rows)])
+
+
+def format_gravity_floor(results: dict, variant: str) -> str:
+    section = gravity_floor(results, variant)
+    return "" if section is None else section.text()
 
 
 def format_closest(closest: dict) -> str:

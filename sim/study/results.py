@@ -4,13 +4,17 @@ Layout of ``DIR``::
 
     results.json                     config, runs, paper, claims, closest readings
     trajectories/<case>_<ctl>.npz    t (N+1), q (N+1, n), dq (N+1, n), q_ref (N+1, n), u (N, n)
+                                     and what the run was (see :func:`write_trajectory`)
 
 Runs of a variant other than ``paper`` are stored as ``<case>_<ctl>_<variant>.npz``.
 """
 from __future__ import annotations
 
+import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from sim.outputs import atomic_write
@@ -20,7 +24,8 @@ from sim.study.gravity_floor import gravity_reference_eci
 from sim.study.paper import distance_to_paper, paper_tables
 from sim.study.runner import RunResult
 
-__all__ = ["trajectory_name", "write_trajectory", "run_record", "study_results"]
+__all__ = ["trajectory_name", "write_trajectory", "read_trajectory", "StoredRun", "run_record",
+           "study_results"]
 
 
 def trajectory_name(result: RunResult) -> str:
@@ -28,13 +33,85 @@ def trajectory_name(result: RunResult) -> str:
     return f"trajectories/{result.case}_{result.controller}{suffix}.npz"
 
 
-def write_trajectory(out: Path, result: RunResult) -> str:
-    """Save the run's arrays (see module docstring); returns the relative file name."""
+def write_trajectory(out: Path, result: RunResult, model) -> str:
+    """Save the run into ``out`` (see module docstring); returns the relative file name.
+
+    Beside the arrays (s, rad, rad/s, N m; ``u[k]`` held on ``[t[k], t[k+1])``) the file
+    says what ran: ``case``, ``controller``, ``variant``, ``model`` (its name),
+    ``parameter_names`` and ``p`` (their values), and ``points``, the model's generated
+    forward kinematics ``points(q, p) -> (3, n+1)`` serialised by CasADi (ASCII bytes),
+    so that the run can be drawn without the model's folder (:func:`read_trajectory`).
+    """
     name = trajectory_name(result)
     traj = result.trajectory
-    atomic_write(Path(out) / name, lambda h: np.savez(h, t=traj.t, q=traj.q, dq=traj.dq,
-                                                      q_ref=result.q_ref, u=traj.u))
+    about = {"case": result.case, "controller": result.controller, "variant": result.variant,
+             "model": model.name}
+    points = np.frombuffer(model.functions["points"].serialize().encode("ascii"), dtype=np.uint8)
+    atomic_write(Path(out) / name, lambda h: np.savez(
+        h, t=traj.t, q=traj.q, dq=traj.dq, q_ref=result.q_ref, u=traj.u, p=model.p,
+        parameter_names=np.array(model.parameter_names), points=points,
+        **{k: np.str_(v) for k, v in about.items()}))
     return name
+
+
+@dataclass(frozen=True)
+class StoredRun:
+    """A trajectory file read back: the run's angles and how to draw its arm.
+
+    Attributes
+    ----------
+    t : ndarray (N+1,)
+        Sample times (s).
+    q, q_ref : ndarray (N+1, n)
+        Joint angles and their references (rad).
+    p : ndarray
+        The model's parameters, named by ``parameter_names``.
+    points : casadi.Function
+        ``points(q, p) -> P (3, n+1)``: the drawn chain in world coordinates (m).
+    case, controller, variant, model : str
+        What ran.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    q_ref: np.ndarray
+    p: np.ndarray
+    parameter_names: tuple
+    points: ca.Function
+    case: str
+    controller: str
+    variant: str
+    model: str
+
+
+def read_trajectory(path: Path) -> StoredRun:
+    """Read a file of :func:`write_trajectory`; ValueError names the file and what it lacks."""
+    path = Path(path)
+    try:
+        with np.load(path) as data:
+            stored = {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{path}: not a trajectory file ({err})") from None
+    needed = ["t", "q", "q_ref", "p", "parameter_names", "points", "case", "controller",
+              "variant", "model"]
+    missing = [k for k in needed if k not in stored]
+    if missing:
+        raise ValueError(f"{path}: not an armctl trajectory with its model, missing {missing} "
+                         "(an older armctl wrote it: run the study again)")
+    t, q, q_ref = stored["t"], stored["q"], stored["q_ref"]
+    if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size or q_ref.shape != q.shape:
+        raise ValueError(f"{path}: t {t.shape}, q {q.shape} and q_ref {q_ref.shape} must be "
+                         "(N+1,), (N+1, n), (N+1, n)")
+    try:
+        points = ca.Function.deserialize(stored["points"].tobytes().decode("ascii"))
+    except (RuntimeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: its 'points' is not a CasADi function ({err})") from None
+    if points.size1_in(0) != q.shape[1] or points.size1_out(0) != 3:
+        raise ValueError(f"{path}: 'points' takes {points.size1_in(0)} angles and gives "
+                         f"{points.size1_out(0)} coordinates; the run has {q.shape[1]} joints")
+    text = {k: str(stored[k]) for k in ("case", "controller", "variant", "model")}
+    return StoredRun(t=t, q=q, q_ref=q_ref, p=stored["p"], points=points,
+                     parameter_names=tuple(str(s) for s in stored["parameter_names"]), **text)
 
 
 def run_record(result: RunResult, trajectory: str | None) -> dict:

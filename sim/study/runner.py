@@ -102,8 +102,10 @@ def design_controller(name: str, model, variant: Variant, **overrides):
 
 
 def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
-              settings: SimulationSettings, *, mode: EngineMode = "auto") -> list[RunResult]:
-    """All requested runs, in the order controllers x cases."""
+              settings: SimulationSettings, *, mode: EngineMode = "auto",
+              progress=None) -> list[RunResult]:
+    """All requested runs, in the order controllers x cases; ``progress(k)`` after each
+    controller's ``k = len(cases)`` runs."""
     scenarios = paper_cases(model.n, sine_start=variant.sine_start)
     chosen = [scenarios[c] for c in cases]
     results = []
@@ -115,4 +117,6 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
             q_ref = scenario.reference_angles(traj.t)
             results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj, q_ref,
                                      measure(traj, scenario, q_ref=q_ref)))
+        if progress is not None:
+            progress(len(chosen))
     return results

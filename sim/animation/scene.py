@@ -1,0 +1,153 @@
+"""The arm at each frame: interpolated angles, forward kinematics, one panel per run.
+
+Frame ``k`` of an animation played at ``fps`` frames per second and ``speed`` times real
+time shows the simulated time
+
+    t_k = speed * k / fps  (s),   k = 0 .. K-1,   t_(K-1) <= T (the longest run's horizon).
+
+Each run's joint angles are interpolated linearly between its samples, ``q(t_k)``, and
+held at the last sample once it has ended; so is its reference ``q_ref(t_k)``, drawn as a
+ghost. The chain drawn is ``points(q(t_k), p)`` (3, n+1) in m, the model's generated forward
+kinematics stored with the run. Planar chains (every point at z = 0) are drawn in their
+x-y plane; spatial chains in a fixed orthographic 3-D view with z up.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sim.checks import check_positive  # noqa: E402
+from sim.study.plots import color  # noqa: E402
+from sim.study.report import controller_title  # noqa: E402
+from sim.study.results import StoredRun  # noqa: E402
+
+__all__ = ["frame_times", "chain_at", "ArmScene", "PANEL_PX", "TITLE_PX", "DPI"]
+
+PANEL_PX = 320  # square panel, pixels: a multiple of 16, as video encoders prefer
+TITLE_PX = 32  # band above the panels for the time readout (352 = 22 x 16 in all)
+DPI = 80
+_PLANAR_TOL = 1e-12  # m: a chain whose every z is below this is drawn in the x-y plane
+
+
+def frame_times(horizon: float, fps: float, speed: float) -> np.ndarray:
+    """``t_k = speed k / fps`` for every frame up to ``horizon`` (s), shape (K,)."""
+    check_positive("frame_times", horizon=horizon, fps=fps, speed=speed)
+    count = int(np.floor(horizon * fps / speed + 1e-9)) + 1
+    return np.arange(count) * (speed / fps)
+
+
+def chain_at(run: StoredRun, times: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """The drawn chain at ``times`` (K,) for joint angles ``angles`` (N+1, n) sampled at
+    ``run.t``: shape (K, 3, n+1), m."""
+    times = np.asarray(times, dtype=float)
+    q = np.column_stack([np.interp(times, run.t, angles[:, j]) for j in range(angles.shape[1])])
+    flat = np.asarray(run.points.map(times.size)(q.T, run.p))  # (3, (n+1) K), frame-major
+    return flat.reshape(3, times.size, -1).transpose(1, 0, 2)
+
+
+@dataclass(frozen=True)
+class _Panel:
+    arm: object
+    ghost: object
+    trail: object
+    ended: object
+
+
+class ArmScene:
+    """A figure with one panel per run; :meth:`draw` poses every arm at frame ``k``.
+
+    Parameters
+    ----------
+    runs : list of StoredRun
+        Drawn side by side, left to right, with shared axis limits.
+    times : ndarray (K,)
+        Simulated time of each frame (s), see :func:`frame_times`.
+    speed : float
+        Simulated seconds per second of playback (shown in the readout).
+    """
+
+    def __init__(self, runs: list[StoredRun], times: np.ndarray, speed: float = 1.0):
+        self.times, self.speed, self.runs = np.asarray(times, dtype=float), speed, runs
+        self.arms = [chain_at(r, self.times, r.q) for r in runs]
+        self.ghosts = [chain_at(r, self.times, r.q_ref) for r in runs]
+        every = np.concatenate([np.concatenate([a, g], axis=2) for a, g in zip(self.arms, self.ghosts)], axis=2)
+        self.planar = bool(np.all(np.abs(every[:, 2, :]) < _PLANAR_TOL))
+        self.fig = plt.figure(figsize=(PANEL_PX * len(runs) / DPI, (PANEL_PX + TITLE_PX) / DPI),
+                              dpi=DPI)
+        self.readout = self.fig.text(0.01, 1 - 0.5 * TITLE_PX / (PANEL_PX + TITLE_PX), "",
+                                     va="center", family="monospace", fontsize=11)
+        limits = self._limits(every)
+        self.panels = [self._panel(i, run, limits) for i, run in enumerate(runs)]
+
+    def _limits(self, every: np.ndarray) -> np.ndarray:
+        """(3, 2): a cube centred on everything drawn, 10 % wider than its largest span."""
+        lo, hi = every.min(axis=(0, 2)), every.max(axis=(0, 2))
+        half = 0.55 * max(float((hi - lo).max()), 1e-3)
+        centre = (lo + hi) / 2
+        return np.column_stack([centre - half, centre + half])
+
+    def _panel(self, i: int, run: StoredRun, limits: np.ndarray) -> _Panel:
+        width, height = 1 / len(self.runs), PANEL_PX / (PANEL_PX + TITLE_PX)
+        rect = [(i + 0.17) * width, 0.13 * height, 0.78 * width, 0.74 * height]
+        if self.planar:
+            ax = self.fig.add_axes(rect)
+            ax.set(xlim=limits[0], ylim=limits[1], xlabel="x (m)", ylabel="y (m)")
+            ax.set_aspect("equal", adjustable="box")
+            ax.grid(alpha=0.3)
+            ax.plot([0], [0], "ks", ms=7, zorder=5)
+            line = lambda **kw: ax.plot([], [], **kw)[0]  # noqa: E731
+            note = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", fontsize=8)
+        else:
+            ax = self.fig.add_axes(rect, projection="3d", proj_type="ortho")
+            ax.set(xlim=limits[0], ylim=limits[1], zlim=limits[2], xlabel="x (m)",
+                   ylabel="y (m)", zlabel="z (m)")
+            ax.set_box_aspect((1, 1, 1))
+            ax.view_init(elev=25, azim=-55)
+            ax.plot([0], [0], [0], "ks", ms=7)
+            line = lambda **kw: ax.plot([], [], [], **kw)[0]  # noqa: E731
+            note = ax.text2D(0.98, 0.02, "", transform=ax.transAxes, ha="right", fontsize=8)
+        title = f"{controller_title(run.controller)}, case {run.case}"
+        ax.set_title(title if run.variant == "paper" else f"{title}\n[{run.variant}]", fontsize=10)
+        hue = color(run.controller)
+        ghost = line(color="0.5", lw=6, alpha=0.3, solid_capstyle="round", label="reference")
+        trail = line(color=hue, lw=0.8, alpha=0.5)
+        arm = line(color=hue, lw=3, marker="o", ms=5, mfc="white",
+                   label=controller_title(run.controller))
+        ax.legend(loc="upper left", fontsize=7, framealpha=0.6)
+        return _Panel(arm, ghost, trail, note)
+
+    @property
+    def frames(self) -> int:
+        return self.times.size
+
+    @property
+    def pixels(self) -> tuple[int, int]:
+        """Width and height of a frame in pixels."""
+        width, height = self.fig.get_size_inches() * self.fig.dpi
+        return int(round(width)), int(round(height))
+
+    def _set(self, artist, xyz: np.ndarray) -> None:
+        if self.planar:
+            artist.set_data(xyz[0], xyz[1])
+        else:
+            artist.set_data_3d(xyz[0], xyz[1], xyz[2])
+
+    def draw(self, k: int) -> None:
+        """Pose every arm, ghost and tip trail at frame ``k`` and update the readout."""
+        t = self.times[k]
+        rate = "real time" if self.speed == 1 else f"{self.speed:g} x real time"
+        self.readout.set_text(f"t = {t:6.2f} s   ({rate})")
+        for panel, run, arm, ghost in zip(self.panels, self.runs, self.arms, self.ghosts):
+            self._set(panel.arm, arm[k])
+            self._set(panel.ghost, ghost[k])
+            self._set(panel.trail, arm[: k + 1, :, -1].T)
+            done = t > run.t[-1] + 1e-9
+            panel.ended.set_text(f"run ended at {run.t[-1]:.2f} s" if done else "")
+
+    def close(self) -> None:
+        plt.close(self.fig)
