@@ -32,6 +32,7 @@ tune: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+	$(PY) -m bench.cli_startup
 
 clean:
-	rm -rf results .pytest_cache .cache
+	rm -rf results .pytest_cache .cache build dist

@@ -9,6 +9,7 @@ import sympy as sp
 
 from derive.arm import planar_arm
 from derive.jacobians import explicit_jacobians
+from derive.kinematics import joint_points
 from derive.lagrange import derive_equations
 from sim.model import GENERATED_DIR
 from tests.conftest import SEEDS, random_state
@@ -50,6 +51,19 @@ def test_casadi_matches_sympy(model, sympy_functions, seed):
     if "A" in ref:
         np.testing.assert_allclose(m.A(x, u), ref["A"](*args), rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(m.B(x, u), ref["B"](*args), rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_points_match_sympy(n):
+    from sim.model import load_model
+
+    arm, model = planar_arm(n), load_model(f"arm{n}")
+    reference = sp.lambdify([list(arm.q), list(arm.p)], joint_points(arm), "numpy")
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        q, p = rng.uniform(-np.pi, np.pi, n), model.p * rng.uniform(0.5, 1.5, model.p.size)
+        np.testing.assert_allclose(model.with_parameters(p).points(q), reference(q, p),
+                                   rtol=1e-14, atol=1e-14)
 
 
 def test_casadi_file_round_trip(model, tmp_path):

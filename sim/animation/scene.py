@@ -56,6 +56,7 @@ class _Panel:
     ghost: object
     trail: object
     ended: object
+    legend: object
 
 
 class ArmScene:
@@ -83,6 +84,7 @@ class ArmScene:
                                      va="center", family="monospace", fontsize=11)
         limits = self._limits(every)
         self.panels = [self._panel(i, run, limits) for i, run in enumerate(runs)]
+        self._still = None
 
     def _limits(self, every: np.ndarray) -> np.ndarray:
         """(3, 2): a cube centred on everything drawn, 10 % wider than its largest span."""
@@ -118,18 +120,12 @@ class ArmScene:
         trail = line(color=hue, lw=0.8, alpha=0.5)
         arm = line(color=hue, lw=3, marker="o", ms=5, mfc="white",
                    label=controller_title(run.controller))
-        ax.legend(loc="upper left", fontsize=7, framealpha=0.6)
-        return _Panel(arm, ghost, trail, note)
+        legend = ax.legend(loc="upper left", fontsize=7, framealpha=0.6)
+        return _Panel(arm, ghost, trail, note, legend)
 
     @property
     def frames(self) -> int:
         return self.times.size
-
-    @property
-    def pixels(self) -> tuple[int, int]:
-        """Width and height of a frame in pixels."""
-        width, height = self.fig.get_size_inches() * self.fig.dpi
-        return int(round(width)), int(round(height))
 
     def _set(self, artist, xyz: np.ndarray) -> None:
         if self.planar:
@@ -137,8 +133,19 @@ class ArmScene:
         else:
             artist.set_data_3d(xyz[0], xyz[1], xyz[2])
 
-    def draw(self, k: int) -> None:
-        """Pose every arm, ghost and tip trail at frame ``k`` and update the readout."""
+    def _moving(self) -> list:
+        return [self.readout] + [a for p in self.panels
+                                 for a in (p.ghost, p.trail, p.arm, p.ended, p.legend)]
+
+    def frame(self, k: int) -> np.ndarray:
+        """Frame ``k`` as RGB pixels (height, width, 3): every arm, ghost and tip trail posed
+        at ``t_k``, the readout updated. Only what moves is redrawn over the still parts."""
+        canvas = self.fig.canvas
+        if self._still is None:  # the axes, grids, labels and legends, drawn once
+            for artist in self._moving():
+                artist.set_animated(True)
+            canvas.draw()
+            self._still = canvas.copy_from_bbox(self.fig.bbox)
         t = self.times[k]
         rate = "real time" if self.speed == 1 else f"{self.speed:g} x real time"
         self.readout.set_text(f"t = {t:6.2f} s   ({rate})")
@@ -148,6 +155,10 @@ class ArmScene:
             self._set(panel.trail, arm[: k + 1, :, -1].T)
             done = t > run.t[-1] + 1e-9
             panel.ended.set_text(f"run ended at {run.t[-1]:.2f} s" if done else "")
+        canvas.restore_region(self._still)
+        for artist in self._moving():
+            self.fig.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     def close(self) -> None:
         plt.close(self.fig)

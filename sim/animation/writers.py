@@ -1,4 +1,4 @@
-"""Writing the arm's animation to a file: GIF (Pillow), MP4 (ffmpeg) or an HTML player.
+"""Writing the arm's animation to a file: GIF (Pillow), MP4 (imageio-ffmpeg) or an HTML player.
 
 ``plan_animation`` checks everything that can be wrong before a frame is drawn (the
 format, an ffmpeg for MP4, the memory a GIF or HTML file holds); ``write_animation``
@@ -14,17 +14,14 @@ import base64
 import html
 import io
 import json
-import shutil
 import string
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib as mpl
 import numpy as np
-from matplotlib import animation
 from PIL import Image
 
-from sim.animation.scene import DPI, PANEL_PX, TITLE_PX, ArmScene, frame_times
+from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_times
 from sim.checks import check_positive
 from sim.outputs import atomic_path
 from sim.study.results import StoredRun
@@ -40,19 +37,19 @@ _PLAYER = Path(__file__).with_name("player.html")
 
 
 def find_ffmpeg() -> str | None:
-    """The ffmpeg of the ``imageio-ffmpeg`` wheel (``pip install 'armctl[mp4]'``), else one
-    on the PATH, else None."""
+    """The ffmpeg that ``imageio-ffmpeg`` finds (its own binary, ``pip install 'armctl[mp4]'``,
+    else ``$IMAGEIO_FFMPEG_EXE`` or one on the PATH), or None."""
     try:
         import imageio_ffmpeg
-    except ImportError:
-        return shutil.which("ffmpeg")
-    return imageio_ffmpeg.get_ffmpeg_exe()
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return None
 
 
 @dataclass(frozen=True)
 class AnimationPlan:
     """What will be written: the file, the frame times (s), the playback rate (frames/s),
-    the speed (simulated s per s) and the frame size in pixels."""
+    the speed (simulated s per s) and the frame size (width, height) in pixels."""
 
     path: Path
     times: np.ndarray
@@ -78,14 +75,13 @@ def plan_animation(runs: list[StoredRun], path: Path, fps: float = 20.0, speed: 
         raise ValueError(f"--out {path}: the file must end in one of {list(FORMATS)}")
     if suffix == ".mp4" and find_ffmpeg() is None:
         raise ValueError(f"--out {path}: an MP4 needs ffmpeg: pip install 'armctl[mp4]' "
-                         "(imageio-ffmpeg ships one) or put ffmpeg on the PATH")
+                         "(imageio-ffmpeg ships one)")
     if not runs:
         raise ValueError("no runs to animate")
     played = _gif_fps(fps) if suffix == ".gif" else fps
     times = frame_times(max(float(r.t[-1]) for r in runs), played, speed)
     size = (PANEL_PX * len(runs), PANEL_PX + TITLE_PX)
-    held = times.size * size[0] * size[1]
-    if suffix != ".mp4" and held > HELD_BYTES:
+    if suffix != ".mp4" and times.size * size[0] * size[1] > HELD_BYTES:
         limit = HELD_BYTES // (size[0] * size[1])
         raise ValueError(f"--fps/--speed: {times.size} frames of {size[0]}x{size[1]} px exceed the "
                          f"{limit} a {suffix[1:].upper()} file holds in memory; raise --speed, lower "
@@ -93,56 +89,73 @@ def plan_animation(runs: list[StoredRun], path: Path, fps: float = 20.0, speed: 
     return AnimationPlan(path, times, played, speed, size)
 
 
-def _rgb(fig) -> np.ndarray:
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+def _paletted(rgb: np.ndarray, first: Image.Image | None) -> Image.Image:
+    """``rgb`` as a palette image: 255 colours by median cut for the first frame, that
+    frame's palette for every later one (stable colours, small files)."""
+    image = Image.fromarray(rgb)
+    if first is None:
+        return image.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    return image.quantize(palette=first, dither=Image.Dither.NONE)
 
 
-class _GifWriter(animation.AbstractMovieWriter):
-    """An animated GIF through Pillow, every frame mapped to the first frame's palette
-    (stable colours; Pillow then stores each frame as its difference to the last)."""
+class _Gif:
+    """An animated GIF through Pillow, in one palette (Pillow then stores each frame as
+    its difference to the last)."""
 
-    def setup(self, fig, outfile, dpi=None):
-        super().setup(fig, outfile, dpi)
-        self._frames = []
+    def __init__(self, path: Path, plan: AnimationPlan, title: str, caption: str):
+        self.path, self.delay, self.frames = path, round(1000 / plan.fps), []
 
-    def grab_frame(self, **savefig_kwargs):
-        image = Image.fromarray(_rgb(self.fig))
-        if not self._frames:
-            self._frames.append(image.quantize(colors=255, method=Image.Quantize.MEDIANCUT))
-        else:
-            self._frames.append(image.quantize(palette=self._frames[0], dither=Image.Dither.NONE))
+    def add(self, rgb: np.ndarray) -> None:
+        self.frames.append(_paletted(rgb, self.frames[0] if self.frames else None))
 
-    def finish(self):
-        first, *rest = self._frames
-        first.save(self.outfile, format="GIF", save_all=True, append_images=rest, loop=0,
-                   duration=round(1000 / self.fps))
+    def close(self) -> None:
+        first, *rest = self.frames
+        first.save(self.path, format="GIF", save_all=True, append_images=rest, loop=0,
+                   duration=self.delay)
 
 
-class _HtmlWriter(animation.AbstractMovieWriter):
+class _Mp4:
+    """H.264 in MP4 through imageio-ffmpeg's pipe to ffmpeg; frames stream, nothing is held."""
+
+    def __init__(self, path: Path, plan: AnimationPlan, title: str, caption: str):
+        import imageio_ffmpeg
+
+        self.pipe = imageio_ffmpeg.write_frames(str(path), plan.size, fps=plan.fps, codec="libx264",
+                                                macro_block_size=16, output_params=["-f", "mp4"])
+        self.pipe.send(None)
+
+    def add(self, rgb: np.ndarray) -> None:
+        self.pipe.send(np.ascontiguousarray(rgb))
+
+    def close(self) -> None:
+        self.pipe.close()
+
+
+class _Html:
     """One self-contained HTML file: the frames as PNG data URIs and a small player
     (play/pause, a slider; real time by the wall clock); no request to any server."""
 
-    def __init__(self, fps, title: str, caption: str):
-        super().__init__(fps=fps)
-        self.title, self.caption = title, caption
+    def __init__(self, path: Path, plan: AnimationPlan, title: str, caption: str):
+        self.path, self.plan, self.title, self.caption, self.frames = path, plan, title, caption, []
+        self.first = None
 
-    def setup(self, fig, outfile, dpi=None):
-        super().setup(fig, outfile, dpi)
-        self._frames = []
-
-    def grab_frame(self, **savefig_kwargs):
+    def add(self, rgb: np.ndarray) -> None:
+        image = _paletted(rgb, self.first)
+        self.first = self.first or image
         buffer = io.BytesIO()
-        self.fig.savefig(buffer, format="png", dpi=self.dpi)
-        self._frames.append("data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode())
+        image.save(buffer, format="PNG")
+        self.frames.append("data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode())
 
-    def finish(self):
-        width, height = self.frame_size
+    def close(self) -> None:
+        width, height = self.plan.size
         page = string.Template(_PLAYER.read_text()).substitute(
             title=html.escape(self.title), caption=html.escape(self.caption), width=width,
-            height=height, last=len(self._frames) - 1, fps=repr(float(self.fps)),
-            frames=json.dumps(self._frames))
-        Path(self.outfile).write_text(page, encoding="utf-8")
+            height=height, last=len(self.frames) - 1, fps=repr(float(self.plan.fps)),
+            frames=json.dumps(self.frames))
+        self.path.write_text(page, encoding="utf-8")
+
+
+_WRITERS = {".gif": _Gif, ".mp4": _Mp4, ".html": _Html}
 
 
 def _title(runs: list[StoredRun]) -> str:
@@ -153,22 +166,17 @@ def _title(runs: list[StoredRun]) -> str:
 def write_animation(runs: list[StoredRun], plan: AnimationPlan, progress=None) -> AnimationPlan:
     """Draw ``plan.frames`` frames of ``runs`` side by side into ``plan.path`` (atomically);
     ``progress(1)`` after each frame. Returns the plan."""
-    scene = ArmScene(runs, plan.times, plan.speed)
-    suffix = plan.path.suffix.lower()
     caption = (f"{plan.frames} frames at {plan.fps:g} frames/s, {plan.speed:g} x real time; the "
                "grey ghost is the reference pose, the thin line the tip's path.")
-    writers = {".gif": lambda: _GifWriter(fps=plan.fps),
-               ".mp4": lambda: animation.FFMpegWriter(fps=plan.fps, codec="h264"),
-               ".html": lambda: _HtmlWriter(plan.fps, _title(runs), caption)}
-    writer = writers[suffix]()
+    scene = ArmScene(runs, plan.times, plan.speed)
     try:
-        with mpl.rc_context({"animation.ffmpeg_path": find_ffmpeg() or "ffmpeg"}), \
-                atomic_path(plan.path) as tmp, writer.saving(scene.fig, str(tmp), DPI):
+        with atomic_path(plan.path) as tmp:
+            writer = _WRITERS[plan.path.suffix.lower()](tmp, plan, _title(runs), caption)
             for k in range(plan.frames):
-                scene.draw(k)
-                writer.grab_frame()
+                writer.add(scene.frame(k))
                 if progress is not None:
                     progress(1)
+            writer.close()
     finally:
         scene.close()
     return plan

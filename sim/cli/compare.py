@@ -7,6 +7,7 @@ distance to the paper; writes ``results.json``, trajectories and figures.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -109,6 +110,7 @@ def _run(args, model, settings, variants, cases, controllers) -> int:
     data = study_results(model, settings, variants, cases, controllers, records, sorted(backends))
     write_json(args.out / "results.json", data)
     print(format_study(data, [v.name for v in variants], elapsed))
-    print("\n" + "\n".join(write_report(args.out, data, plots=not args.no_plots, quiet=args.quiet)))
+    written = json.loads((args.out / "results.json").read_text())  # the page shows the file
+    print("\n" + "\n".join(write_report(args.out, written, plots=not args.no_plots, quiet=args.quiet)))
     print(f"results: {args.out / 'results.json'}")
     return 0

@@ -40,10 +40,10 @@ def _animate_case(out: Path, results: dict, variant: str, quiet: bool) -> str | 
 def write_report(out: Path, results: dict, plots: bool = True, quiet: bool = False) -> list[str]:
     """Draw the figures of every reading and the Case I animation of the first (when
     ``plots``), then write ``out/report.html``; returns lines that tell what was written."""
-    from sim.study.report_page import write_report_page
+    from sim.study.report_page import variant_order, write_report_page
 
     out = Path(out)
-    variants = list(results["config"]["variants"])
+    variants = variant_order(results)
     lines, figures, animation = [], [], None
     if plots:
         from sim.study.plots import write_figures  # matplotlib only when figures are wanted

@@ -20,7 +20,7 @@ from sim.study.plots import figure_caption
 from sim.study.report import (Cell, Section, Table, appendix_iii, appendix_iv, controller_title,
                               gravity_floor, num, table2)
 
-__all__ = ["report_page", "write_report_page", "PAGE_NAME"]
+__all__ = ["report_page", "write_report_page", "variant_order", "PAGE_NAME"]
 
 PAGE_NAME = "report.html"
 _MIME = {".png": "image/png", ".gif": "image/gif"}
@@ -87,7 +87,10 @@ def _value(value, inline: bool = False) -> str:
     if isinstance(value, dict):
         if not value:
             return "-"
-        if inline or not any(isinstance(v, (dict, list)) for v in value.values()) and len(value) <= 3:
+        plain = not any(isinstance(v, dict) or isinstance(v, list) and any(isinstance(i, (dict, list))
+                                                                            for i in v)
+                        for v in value.values())
+        if inline or plain and len(value) <= 3:
             return "; ".join(f"{_e(k)} {_value(v, True)}" for k, v in value.items())
         return '<ul class="numbers">' + "".join(f"<li><b>{_e(k)}</b>: {_value(v)}</li>"
                                                  for k, v in value.items()) + "</ul>"
@@ -171,13 +174,20 @@ def _config(config: dict) -> str:
                                            for k, v in shown.items() if v is not None) + "</dl>"
 
 
+def variant_order(results: dict) -> list[str]:
+    """The readings in the order they were run (results.json stores ``config.variants`` with
+    sorted keys; its runs keep the order): the first is the primary reading."""
+    ran = list(dict.fromkeys(r["variant"] for r in results["runs"]))
+    return ran + sorted(set(results["config"].get("variants", {})) - set(ran))
+
+
 def report_page(out: Path, results: dict, figures: list[str], animation: str | None) -> str:
     """The HTML text of the page for ``results`` (the parsed ``out/results.json``), embedding
     the files ``figures`` and ``animation`` of ``out`` (names relative to it; None: no
     animation)."""
     out = Path(out)
     config = results["config"]
-    variants = list(config.get("variants", {"paper": ""}))
+    variants = variant_order(results)
     primary = variants[0]
     parts = [f"<h1>armctl: the paper's study on {_e(config.get('model'))}</h1>",
              '<nav><a href="#animation">Animation</a><a href="#tables">Tables</a>'
@@ -210,8 +220,8 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
     parts.append('<h2 id="readings">Readings of the paper and their effect</h2>')
     parts.append("<table><caption>Readings run</caption><thead><tr><th>Reading</th><th>What it "
                  "changes</th></tr></thead><tbody>" + "".join(
-                     f"<tr><td><code>{_e(v)}</code></td><td>{_e(d)}</td></tr>"
-                     for v, d in config.get("variants", {}).items()) + "</tbody></table>")
+                     f"<tr><td><code>{_e(v)}</code></td><td>{_e(config['variants'].get(v, ''))}</td></tr>"
+                     for v in variants) + "</tbody></table>")
     if len(variants) > 1:
         parts.append(_verdict_matrix(results, variants))
         parts.append(_distances(results.get("closest_reading") or {}))

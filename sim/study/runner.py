@@ -17,7 +17,7 @@ from sim.engine.trajectory import Trajectory
 from sim.linearisation import operating_point_model
 from sim.metrics import RunMetrics, measure
 from sim.scenarios import paper_cases
-from sim.study.variants import Variant
+from sim.study.variants import Variant, resolve_variant
 
 __all__ = ["RunResult", "run_study", "design_controller"]
 
@@ -77,8 +77,9 @@ class RunResult:
         return {link: values.as_dict() for link, values in self.metrics.step.items()}
 
 
-def design_controller(name: str, model, variant: Variant, **overrides):
-    """Design controller ``name`` on ``model`` under a reading of the paper.
+def design_controller(name: str, model, variant: Variant | None = None, **overrides):
+    """Design controller ``name`` on ``model`` under a reading of the paper (default: the
+    paper as written, ``resolve_variant("paper")``).
 
     The settings are the registered dataclass's defaults (the paper's values), then the
     variant's overrides, then ``overrides``; the linear model is the variant's
@@ -94,7 +95,11 @@ def design_controller(name: str, model, variant: Variant, **overrides):
     (2, 6)
     >>> design_controller("ismc", model, resolve_variant("paper"), delta=8.0).settings.delta
     8.0
+    >>> design_controller("ismc", model).settings == design_controller(
+    ...     "ismc", model, resolve_variant("paper")).settings
+    True
     """
+    variant = resolve_variant("paper") if variant is None else variant
     spec = registry()[name]
     settings = spec.settings(**{**variant.settings_for(name), **overrides})
     linear = operating_point_model(model, variant.linearisation)

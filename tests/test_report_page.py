@@ -1,0 +1,85 @@
+"""``DIR/report.html``: one self-contained page from results.json and the files beside it."""
+import copy
+import json
+import re
+
+import pytest
+
+from sim.compare import main as compare
+from sim.report import main as report
+from sim.study.report_page import report_page
+
+SHORT = ["--duration", "0.5", "--dt", "1e-3"]
+
+
+@pytest.fixture(scope="module")
+def tables_only(tmp_path_factory):
+    """A run without figures, of two readings."""
+    out = tmp_path_factory.mktemp("tables")
+    assert compare([*SHORT, "--no-plots", "--quiet", "--out", str(out), "--variant", "paper",
+                    "ismc-inertia"]) == 0
+    return out
+
+
+def _results(out):
+    return json.loads((out / "results.json").read_text())
+
+
+def test_compare_writes_the_page_with_every_table(tables_only):
+    page = (tables_only / "report.html").read_text()
+    for title in ["Table 2(a): Case I, Link 1", "Table 2(b): Case I, Link 2",
+                  "Appendix III: MSE, eq. (33)", "Appendix IV: ECI", "int G(q_r(t))^2 dt",
+                  "Claims, reading <code>paper</code>", "Claims, reading <code>ismc-inertia</code>",
+                  "Verdict of each claim under each reading", "Distance to the paper"]:
+        assert title in page, title
+    assert '<span class="paper">(paper 0.11)</span>' in page  # ISMC's t_r of link 1, Table 2
+    assert "<img" not in page and "Not drawn" in page  # --no-plots: no figures, said so
+    links = re.findall(r'href="([^"#]+)"', page)
+    assert "results.json" in links and "trajectories/I_ismc.npz" in links
+    assert all((tables_only / link).is_file() for link in links)
+    assert not re.search(r"https?://", page)
+
+
+def test_page_is_deterministic(tables_only):
+    results = _results(tables_only)
+    assert report_page(tables_only, results, [], None) == (tables_only / "report.html").read_text()
+
+
+def test_claims_render_from_their_fields_and_tolerate_new_ones(tables_only):
+    results = copy.deepcopy(_results(tables_only))
+    claim = results["claims"][0]
+    claim.update(verdict="partly reproduced", scope="cases I-III, both links",
+                 numbers={"I": {"link1": 0.25, "link2": [1, 2]}, "margin %": -3.0})
+    del results["claims"][1]["paper_numbers"]
+    page = report_page(tables_only, results, [], None)
+    assert '<span class="verdict partly-reproduced">partly reproduced</span>' in page
+    assert "<b>scope</b>: cases I-III, both links" in page
+    assert "link1 0.25; link2 1, 2" in page and "<b>margin %</b>: -3" in page
+
+
+def test_report_rebuilds_page_figures_and_animation(tables_only, tmp_path, capsys):
+    for path in tables_only.rglob("*"):
+        if path.is_file():
+            (tmp_path / path.relative_to(tables_only)).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / path.relative_to(tables_only)).write_bytes(path.read_bytes())
+    assert report([str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "animation: arm_case1.gif" in out and f"report: {tmp_path / 'report.html'}" in out
+    page = (tmp_path / "report.html").read_text()
+    images = re.findall(r'<img src="data:image/(png|gif);base64,', page)
+    assert images.count("gif") == 1 and images.count("png") == 10  # 5 figures x 2 readings
+    assert (tmp_path / "fig5_case1_step_response_ismc-inertia.png").is_file()
+
+
+@pytest.mark.parametrize("setup, needle", [
+    (lambda d: None, "argument DIR: cannot read"),
+    (lambda d: (d / "results.json").write_text("[1, 2]"), "is not the results.json of compare"),
+    (lambda d: (d / "results.json").write_text("{not json"), "argument DIR: cannot read"),
+])
+def test_bad_folder_exits_2_with_one_line(tmp_path, capsys, setup, needle):
+    setup(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        report([str(tmp_path)])
+    assert exc.value.code == 2
+    assert needle in capsys.readouterr().err.strip().splitlines()[-1]
+    assert not (tmp_path / "report.html").exists()
