@@ -60,7 +60,7 @@ class _Panel:
 
 
 class ArmScene:
-    """A figure with one panel per run; :meth:`draw` poses every arm at frame ``k``.
+    """A figure with one panel per run; :meth:`frame` poses every arm at frame ``k``.
 
     Parameters
     ----------
@@ -141,7 +141,7 @@ class ArmScene:
         """Frame ``k`` as RGB pixels (height, width, 3): every arm, ghost and tip trail posed
         at ``t_k``, the readout updated. Only what moves is redrawn over the still parts."""
         canvas = self.fig.canvas
-        if self._still is None:  # the axes, grids, labels and legends, drawn once
+        if self._still is None:  # the axes, grids, labels and base, drawn once
             for artist in self._moving():
                 artist.set_animated(True)
             canvas.draw()

@@ -16,7 +16,6 @@ import re
 from pathlib import Path
 
 from sim.outputs import atomic_write
-from sim.study.plots import figure_caption
 from sim.study.report import (Cell, Section, Table, appendix_iii, appendix_iv, controller_title,
                               gravity_floor, num, table2)
 
@@ -195,7 +194,9 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
              '<a href="#figures">Figures</a><a href="#files">Files</a></nav>', _config(config)]
 
     parts.append('<h2 id="animation">Case I: the arms moving</h2>')
-    if animation:
+    if "I" not in config.get("cases", []):
+        parts.append("<p>Case I was not run.</p>")
+    elif animation:
         parts.append(f'<figure><img src="{_data_uri(out / animation)}" alt="animation of Case I">'
                      f"<figcaption>Case I, reading <code>{_e(primary)}</code>: each controller's arm "
                      "(coloured), the reference pose (grey ghost) and the tip's path, in real time "
@@ -230,6 +231,8 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
 
     parts.append('<h2 id="figures">Figures</h2>')
     if figures:
+        from sim.study.plots import figure_caption  # matplotlib only when there are figures
+
         parts.extend(f'<figure><img src="{_data_uri(out / name)}" alt="{_e(figure_caption(name))}">'
                      f'<figcaption>{_e(figure_caption(name))} (<a href="{_e(name)}">{_e(name)}</a>)'
                      "</figcaption></figure>" for name in figures)
