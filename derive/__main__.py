@@ -25,8 +25,9 @@ def _stage_bar(quiet: bool):
     bar = tqdm(total=len(STAGES), unit="stage", file=sys.stderr, leave=False,
                disable=quiet or not sys.stderr.isatty())
 
-    def report(stage: str) -> None:
-        bar.update(STAGES.index(stage) - bar.n)
+    def report(stage: str) -> None:  # a stage has begun: the ones before it are done
+        if stage in STAGES:
+            bar.update(STAGES.index(stage) - bar.n)
         bar.set_description_str(stage)
     return report, bar.close
 

@@ -83,3 +83,10 @@ def test_bad_folder_exits_2_with_one_line(tmp_path, capsys, setup, needle):
     assert exc.value.code == 2
     assert needle in capsys.readouterr().err.strip().splitlines()[-1]
     assert not (tmp_path / "report.html").exists()
+
+
+def test_missing_trajectory_exits_2_with_one_line(tables_only, tmp_path, capsys):
+    (tmp_path / "results.json").write_text((tables_only / "results.json").read_text())
+    assert report([str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "I_ismc.npz" in err[0]

@@ -79,7 +79,7 @@ def main(argv=None, prog: str = "python -m sim.report") -> int:
                      "(no runs or config.variants)")
     try:
         lines = write_report(args.dir, results, plots=not args.no_plots, quiet=args.quiet)
-    except ValueError as err:  # a trajectory file that results.json names is unreadable
+    except (OSError, ValueError) as err:  # a trajectory file results.json names is unreadable
         print(f"error: {err}", file=sys.stderr)
         return 2
     print("\n".join(lines))
