@@ -163,6 +163,9 @@ class Model:
         """World coordinates (m) of the drawn chain, shape (3, n+1): the base joint's
         origin (0, 0, 0), each following joint, the tip (planar arms: the x-y plane,
         gravity along -y)."""
+        if "points" not in self.functions:
+            raise ModelNotGeneratedError(f"model {self.name} has no points function (an older "
+                                         "derive wrote it): derive it again")
         return self._call("points", self._vec(q, self.n, "q"))
 
     def energy(self, x) -> tuple[float, float]:

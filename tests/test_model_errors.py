@@ -35,3 +35,12 @@ def test_stale_file_is_named(tmp_path):
 def test_wrong_shape_names_the_argument(arm2):
     with pytest.raises(ValueError, match="q must have 2 entries"):
         arm2.M([0.0, 0.0, 0.0])
+
+
+def test_a_model_without_kinematics_says_derive_again(arm2):
+    from sim.model import Model
+
+    older = Model(arm2.name, arm2.n, arm2.p,
+                  {k: f for k, f in arm2.functions.items() if k != "points"}, arm2.manifest)
+    with pytest.raises(ModelNotGeneratedError, match="no points function .* derive it again"):
+        older.points([0.0, 0.0])

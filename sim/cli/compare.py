@@ -75,6 +75,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
         parser.error(f"argument --duration/--dt: {err}")
     try:
         model = load_model(args.model)
+        model.points([0.0] * model.n)  # the trajectory files carry the kinematics
     except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
