@@ -103,8 +103,10 @@ def installed(tmp_path_factory):
     done = subprocess.run([sys.executable, "-m", "pip", "--python", str(venv / "bin" / "python"),
                            "install", "--no-index", "--no-cache-dir", str(wheel)],
                           capture_output=True, text=True)
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert "Requirement already satisfied: casadi==3.8.2" in done.stdout
+    assert done.returncode == 0, done.stdout + done.stderr  # --no-index: every pin was there
+    where = subprocess.run([str(venv / "bin" / "python"), "-c", "import sim; print(sim.__file__)"],
+                           cwd=root, capture_output=True, text=True, check=True).stdout
+    assert where.startswith(str(site)), where  # the wheel's sim, not the checkout's
     return venv, wheel, site
 
 
