@@ -7,12 +7,14 @@ distance to the paper; writes ``results.json``, trajectories and figures.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
 
 from sim.cli.args import (Parser, add_hardware, hardware_profile, one_line_warnings,
                           positive_float, positive_int)
+from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.engine.settings import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
@@ -23,10 +25,10 @@ from sim.study.variants import VARIANTS, resolve_variant
 __all__ = ["main"]
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(prog: str) -> argparse.ArgumentParser:
     controllers = names()
     parser = Parser(
-        prog="python -m sim.compare",
+        prog=prog,
         description="Reproduce the paper's ISMC / OISMC / LQRT comparison on the generated model.")
     parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
                         metavar="CASE", help=f"cases to run, from {list(CASE_NAMES)} (default all)")
@@ -49,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
                         metavar="N", help="keep every N-th sample in the trajectory files "
                                           "(default 1; the measures always use every step)")
     add_hardware(parser)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -65,8 +68,8 @@ def _uniq(values: list[str]) -> list[str]:
     return list(dict.fromkeys(values))
 
 
-def main(argv=None) -> int:
-    parser = _parser()
+def main(argv=None, prog: str = "python -m sim.compare") -> int:
+    parser = _parser(prog)
     args = parser.parse_args(argv)
     variants = _variants(parser, args.variant)
     if args.dt > args.duration:
@@ -77,6 +80,7 @@ def main(argv=None) -> int:
         parser.error(f"argument --duration/--dt: {err}")
     try:
         model = load_model(args.model)
+        model.points([0.0] * model.n)  # the trajectory files carry the kinematics
     except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -91,43 +95,47 @@ def main(argv=None) -> int:
 
 
 def _run(args, model, settings, variants, cases, controllers, profile) -> int:
+    from sim.cli.report import write_report
     from sim.outputs import write_json
-    from sim.study.results import run_record, study_results, trajectory_name
+    from sim.study.results import run_record, study_results, trajectory_about, trajectory_name
     from sim.study.runner import run_study
     from sim.study.trajectory_file import TrajectoryFile
 
     start = time.perf_counter()
     records, backends = [], set()
-    for variant in variants:
-        files = {}
+    bar = progress_bar(len(variants) * len(cases) * len(controllers), "run", quiet=args.quiet)
+    try:
+        for variant in variants:
+            files = {}
 
-        def sinks(scenario, controller):
-            name = trajectory_name(scenario.name, controller, variant.name)
-            files[(scenario.name, controller)] = (name, TrajectoryFile(
-                args.out / name, scenario, model.n, with_command=not profile.is_ideal))
-            return files[(scenario.name, controller)][1]
+            def sinks(scenario, controller):
+                name = trajectory_name(scenario.name, controller, variant.name)
+                about = trajectory_about(scenario.name, controller, variant.name, model)
+                files[(scenario.name, controller)] = (name, TrajectoryFile(
+                    args.out / name, scenario, model.n, with_command=not profile.is_ideal,
+                    about=about))
+                return files[(scenario.name, controller)][1]
 
-        for result in run_study(model, cases, controllers, variant, settings,
-                                mode="vm" if args.vm else "auto", hardware=profile,
-                                save_every=args.save_every, sinks=sinks):
-            name, file = files.pop((result.case, result.controller))
-            if result.completed:
-                file.close()
-            else:
-                file.discard()
-                name = None
-            records.append(run_record(result, name))
-            backends.add(result.backend)
+            for result in run_study(model, cases, controllers, variant, settings,
+                                    mode="vm" if args.vm else "auto", hardware=profile,
+                                    save_every=args.save_every, sinks=sinks, progress=bar.update):
+                name, file = files.pop((result.case, result.controller))
+                if result.completed:
+                    file.close()
+                else:
+                    file.discard()
+                    name = None
+                records.append(run_record(result, name))
+                backends.add(result.backend)
+    finally:
+        bar.close()
     elapsed = time.perf_counter() - start
 
     data = study_results(model, settings, variants, cases, controllers, records, sorted(backends),
                          hardware=profile, save_every=args.save_every)
     write_json(args.out / "results.json", data)
     print(format_study(data, [v.name for v in variants], elapsed))
-    if not args.no_plots:
-        from sim.study.plots import write_figures  # matplotlib only when figures are wanted
-
-        for v in variants:
-            print(f"\nfigures ({v.name}): " + ", ".join(write_figures(args.out, data, v.name)))
-    print(f"\nresults: {args.out / 'results.json'}")
+    written = json.loads((args.out / "results.json").read_text())  # the page shows the file
+    print("\n" + "\n".join(write_report(args.out, written, plots=not args.no_plots, quiet=args.quiet)))
+    print(f"results: {args.out / 'results.json'}")
     return 0

@@ -21,8 +21,8 @@ from sim.study.variants import VARIANTS, resolve_variant
 __all__ = ["main"]
 
 
-def main(argv=None) -> int:
-    parser = Parser(prog="python -m sim.tune",
+def main(argv=None, prog: str = "python -m sim.tune") -> int:
+    parser = Parser(prog=prog,
                                      description="Tune OISMC's Q_o, R_o, delta_o for least energy "
                                                  "at ISMC's MSE.")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
@@ -37,6 +37,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
     parser.add_argument("--no-plots", action="store_true")
     add_hardware(parser)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     for name in ("maxiter", "popsize"):
         if getattr(args, name) < 1:
@@ -57,9 +58,9 @@ def main(argv=None) -> int:
         return _run(args, model, variant, settings, hardware)
 
 
-def _progress(maxiter: int):
+def _progress(maxiter: int, quiet: bool):
     """A bar over generations that shows the best feasible energy so far."""
-    bar = progress_bar(maxiter, "generation")
+    bar = progress_bar(maxiter, "generation", quiet=quiet)
 
     def update(generation: int, total: int, best: float) -> None:
         bar.update(generation - bar.n)
@@ -74,7 +75,7 @@ def _run(args, model, variant, settings, hardware) -> int:
 
     start = time.perf_counter()
     problem = OISMCTuningProblem(model, variant, settings, hardware=hardware)
-    bar, update = _progress(args.maxiter)
+    bar, update = _progress(args.maxiter, args.quiet)
     try:
         result = optimise(problem.evaluate, problem.bounds, seed=args.seed, maxiter=args.maxiter,
                           popsize=args.popsize, progress=update, x0=problem.paper_x,

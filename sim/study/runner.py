@@ -19,7 +19,7 @@ from sim.engine.trajectory import Trajectory
 from sim.linearisation import operating_point_model
 from sim.metrics import RunMetrics
 from sim.scenarios import paper_cases
-from sim.study.variants import Variant
+from sim.study.variants import Variant, resolve_variant
 
 __all__ = ["RunResult", "run_study", "design_controller"]
 
@@ -79,8 +79,9 @@ class RunResult:
         return {link: values.as_dict() for link, values in self.metrics.step.items()}
 
 
-def design_controller(name: str, model, variant: Variant, **overrides):
-    """Design controller ``name`` on ``model`` under a reading of the paper.
+def design_controller(name: str, model, variant: Variant | None = None, **overrides):
+    """Design controller ``name`` on ``model`` under a reading of the paper (default: the
+    paper as written, ``resolve_variant("paper")``).
 
     The settings are the registered dataclass's defaults (the paper's values), then the
     variant's overrides, then ``overrides``; the linear model is the variant's
@@ -96,7 +97,11 @@ def design_controller(name: str, model, variant: Variant, **overrides):
     (2, 6)
     >>> design_controller("ismc", model, resolve_variant("paper"), delta=8.0).settings.delta
     8.0
+    >>> design_controller("ismc", model).settings == design_controller(
+    ...     "ismc", model, resolve_variant("paper")).settings
+    True
     """
+    variant = resolve_variant("paper") if variant is None else variant
     spec = registry()[name]
     settings = spec.settings(**{**variant.settings_for(name), **overrides})
     linear = operating_point_model(model, variant.linearisation)
@@ -106,7 +111,7 @@ def design_controller(name: str, model, variant: Variant, **overrides):
 def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
               settings: SimulationSettings, *, mode: EngineMode = "auto",
               hardware: HardwareProfile | None = None, save_every: int = 1, sinks=None,
-              threads: int = 2) -> list[RunResult]:
+              threads: int = 2, progress=None) -> list[RunResult]:
     """All requested runs, in the order controllers x cases.
 
     Parameters
@@ -121,6 +126,8 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
         chunk by chunk, or None to keep them in memory; a run with a sink keeps none.
     threads : int
         The cases of one controller run on this many threads.
+    progress : callable, optional
+        ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     """
     scenarios = paper_cases(model.n, sine_start=variant.sine_start)
     chosen = [scenarios[c] for c in cases]
@@ -143,4 +150,6 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
             q_ref = scenario.reference_angles(traj.t) if len(traj.t) else np.empty((0, model.n))
             results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj, q_ref,
                                      traj.metrics))
+        if progress is not None:
+            progress(len(chosen))
     return results

@@ -9,11 +9,11 @@ removes the temporary folder; :meth:`TrajectoryFile.discard` removes it without 
 
 Arrays: ``t`` (M,), ``q``, ``dq``, ``q_ref`` (M, n), ``u`` (M', n) with ``u[j]`` held on
 ``[t[j], t[j] + dt)``, and with ``with_command`` also ``u_cmd`` (M', n), the torques the law
-commanded before saturation and delay.
+commanded before saturation and delay; ``about`` adds small arrays that say what ran
+(:func:`sim.study.results.trajectory_about`).
 """
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 import zipfile
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.outputs import publish
+from sim.outputs import atomic_path
 
 __all__ = ["TrajectoryFile", "trajectory_bytes"]
 
@@ -38,8 +38,10 @@ def trajectory_bytes(samples: int, torques: int, n: int, with_command: bool) -> 
 class TrajectoryFile:
     """Sink writing one run's kept samples to ``path`` (see the module docstring)."""
 
-    def __init__(self, path: Path, scenario, n: int, with_command: bool = False):
+    def __init__(self, path: Path, scenario, n: int, with_command: bool = False,
+                 about: dict | None = None):
         self.path, self.scenario, self.n = Path(path), scenario, n
+        self.about = {} if about is None else about
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._dir = Path(tempfile.mkdtemp(prefix=f".{self.path.stem}.", dir=self.path.parent))
         names = ["t", "q", "dq", "q_ref", "u"] + (["u_cmd"] if with_command else [])
@@ -66,8 +68,8 @@ class TrajectoryFile:
         """Write the ``.npz`` into place (atomically) and remove the temporary folder."""
         for handle in self._files.values():
             handle.close()
-        target = self._dir / "trajectory.npz"
-        with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as z:
+        with atomic_path(self.path) as target, \
+                zipfile.ZipFile(target, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as z:
             for name in self._files:
                 shape = (self._rows[name],) if name == "t" else (self._rows[name], self.n)
                 header = {"descr": "<f8", "fortran_order": False, "shape": shape}
@@ -75,8 +77,9 @@ class TrajectoryFile:
                         open(self._dir / name, "rb") as raw:
                     np.lib.format.write_array_header_2_0(member, header)
                     shutil.copyfileobj(raw, member, 1 << 20)
-        publish(target)
-        os.replace(target, self.path)
+            for name, value in self.about.items():
+                with z.open(f"{name}.npy", "w") as member:
+                    np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
         shutil.rmtree(self._dir, ignore_errors=True)
         return self.path
 
