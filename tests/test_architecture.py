@@ -23,6 +23,8 @@ ALLOWED = {
     "entry": {"cli"},
 }
 FOUNDATION_OK = {"sim.engine.layout"}  # the packed-vector descriptions are shared vocabulary
+# ``python -m sim.<name>`` shims onto sim/cli/<name>.py: no logic, not counted as modules
+ENTRY_SHIMS = ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report")
 
 
 def _module_name(path: Path) -> str:
@@ -34,7 +36,7 @@ def _layer(module: str) -> str:
     parts = module.split(".")
     if len(parts) > 1 and parts[1] in ALLOWED:
         return parts[1]
-    if module in ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report"):
+    if module in ENTRY_SHIMS:
         return "entry"
     return "foundation"
 
@@ -89,6 +91,7 @@ def test_no_import_cycles():
 
 
 def test_no_folder_holds_more_than_about_ten_modules():
-    for folder in [SIM, *[p for p in SIM.iterdir() if p.is_dir() and (p / "__init__.py").exists()]]:
-        modules = [p for p in folder.glob("*.py") if p.name != "__init__.py"]
+    for folder in sorted(init.parent for init in SIM.rglob("__init__.py")):
+        modules = [p for p in folder.glob("*.py") if p.name != "__init__.py"
+                   and _module_name(p) not in ENTRY_SHIMS]
         assert len(modules) <= 11, f"{folder.name}/ holds {len(modules)} modules"

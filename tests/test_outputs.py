@@ -103,3 +103,41 @@ def test_derive_writes_into_the_checkout_or_needs_out(monkeypatch, tmp_path, cap
     assert exc.value.code == 2
     assert "argument --out: required outside a source checkout" in capsys.readouterr().err
     assert not (tmp_path / "site-packages").exists()
+
+
+def test_remembered_results_are_computed_once_and_survive_corruption(monkeypatch, tmp_path):
+    from sim.user_cache import remembered
+
+    monkeypatch.setenv("ARMCTL_CACHE", str(tmp_path))
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return np.arange(6.0).reshape(2, 3)
+
+    key = [np.eye(2), "v1"]
+    first = remembered("demo", key, compute)
+    np.testing.assert_array_equal(remembered("demo", key, compute), first)
+    assert len(calls) == 1
+    (entry,) = (tmp_path / "demo").glob("*.npy")
+    entry.write_bytes(b"garbage")
+    np.testing.assert_array_equal(remembered("demo", key, compute), first)
+    assert len(calls) == 2
+    remembered("demo", [np.eye(2) * 2, "v1"], compute)  # another key: computed
+    assert len(calls) == 3
+
+
+def test_a_remembered_gain_needs_no_python_control(tmp_path):
+    import subprocess
+    import sys
+
+    probe = ("import sys, numpy as np\nfrom sim.controllers.design import lqr_gain\n"
+             "K = lqr_gain(np.array([[0., 1.], [0., 0.]]), np.array([[0.], [1.]]), np.eye(2), np.eye(1))\n"
+             "print('control' in sys.modules, K.round(6).tolist())\n")
+    env = {**__import__("os").environ, "ARMCTL_CACHE": str(tmp_path)}
+    first = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
+                           check=True).stdout.split(" ", 1)
+    second = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
+                            check=True).stdout.split(" ", 1)
+    assert first[0] == "True" and second[0] == "False"
+    assert first[1] == second[1] == "[[1.0, 1.732051]]\n"

@@ -1,10 +1,13 @@
 """Design helpers shared by the laws: integral augmentation, LQR gains, switching."""
 from __future__ import annotations
 
+from importlib.metadata import version
+
 import casadi as ca
 import numpy as np
 
 from sim.linearisation import LinearModel
+from sim.user_cache import remembered
 
 __all__ = ["augment_with_integrator", "lqr_gain", "switching"]
 
@@ -21,13 +24,20 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.n
     """State-feedback gain ``K = R^-1 B^T P`` of ``u = -K x`` with ``P`` from the CARE
     ``A^T P + P A - P B R^-1 B^T P + Q = 0`` (eqs. 21, 28), via ``control.lqr``.
 
-    python-control (and the SciPy it pulls in) is imported here, on first design, so
-    that command-line help and cached runs do not pay for it.
+    python-control (with the SciPy and matplotlib it imports, seconds on this machine) is
+    loaded only when a gain is designed for the first time: the gain is remembered in the
+    user's cache under ``(A, B, Q, R)`` and python-control's version
+    (:func:`sim.user_cache.remembered`), like a compiled loop.
     """
-    import control
+    arrays = [np.ascontiguousarray(m, dtype=float) for m in (A, B, Q, R)]
 
-    K, _, _ = control.lqr(A, B, Q, R)
-    return np.asarray(K)
+    def design():
+        import control
+
+        K, _, _ = control.lqr(*arrays)
+        return np.asarray(K, dtype=float)
+
+    return remembered("lqr", [*arrays, version("control")], design)
 
 
 def switching(s, phi=None):

@@ -24,24 +24,13 @@ from pathlib import Path
 
 import casadi as ca
 
+from sim.user_cache import cache_dir
+
 __all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_FLAGS"]
 
 # -Bsymbolic binds a library's calls to its own functions, so two cached libraries that
 # export the same names (run_ismc for two gain sets, say) can never call into each other
 COMPILE_FLAGS = ("-O3", "-ffp-contract=off", "-shared", "-fPIC", "-Wl,-Bsymbolic")
-
-
-def cache_dir() -> Path:
-    """``$ARMCTL_CACHE`` if set, else ``$XDG_CACHE_HOME/armctl``, else ``~/.cache/armctl``.
-
-    The user's cache directory, never the installed package; as the XDG Base Directory
-    specification asks, an empty or relative ``$XDG_CACHE_HOME`` is ignored.
-    """
-    if os.environ.get("ARMCTL_CACHE"):
-        return Path(os.environ["ARMCTL_CACHE"])
-    xdg = os.environ.get("XDG_CACHE_HOME", "")
-    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
-    return base / "armctl"
 
 
 def find_compiler() -> str | None:
