@@ -61,9 +61,25 @@ def test_diverging_variant_is_reported_and_others_complete(tmp_path, capsys):
     bad = [r for r in data["runs"] if r["error"]]
     assert {r["controller"] for r in bad} == {"oismc"} and len(bad) == 3
     assert all("oismc diverged in case" in r["error"] and "at t = " in r["error"] for r in bad)
-    assert all(r["trajectory"] is None and r["mse"] is None for r in bad)
+    assert all(r["mse"] is None for r in bad)
+    for r in bad:  # the samples up to the divergence are kept, for the figures
+        when = float(r["error"].split("at t = ")[1].split(" s")[0])
+        with np.load(tmp_path / r["trajectory"]) as d:
+            assert d["t"][-1] == pytest.approx(when, abs=2e-3) and d["t"][-1] < 0.5
+            assert not (np.abs(d["q"][:-1]) > 100).any()
     assert all(r["mse"] is not None for r in data["runs"] if r["controller"] == "ismc")
     assert "oismc diverged in case I at t = " in out
+
+
+def test_figures_survive_a_study_where_every_run_diverges(tmp_path):
+    assert main([*SHORT, "--out", str(tmp_path), "--controller", "oismc",
+                 "--variant", "oismc-eq9-sign"]) == 0
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert all(r["error"] for r in data["runs"])
+    for name in ["fig5_case1_step_response_oismc-eq9-sign.png", "fig7_mse_oismc-eq9-sign.png",
+                 "fig9_eci_oismc-eq9-sign.png"]:
+        assert (tmp_path / name).stat().st_size > 5_000, name
+    assert not list(tmp_path.glob(".*tmp*")), "temporary files left behind"
 
 
 def test_several_variants_are_ranked(tmp_path, capsys):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from sim.cli.args import (Parser, add_hardware, hardware_profile, one_line_warnings,
                           positive_float, positive_int)
+from sim.cli.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.engine.settings import SimulationSettings
@@ -90,11 +91,32 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
             parser.error(f"argument --variant: {v.name} uses Appendix II, which exists only for "
                          f"the 2-link arm, not {model.name}")
     profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
-    with one_line_warnings():
-        return _run(args, model, settings, variants, cases, controllers, profile)
+    projected = _projected_bytes(settings, args.save_every, model.n, not profile.is_ideal,
+                                 len(variants) * len(cases) * len(controllers), len(variants))
+    folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected)
+    print(f"armctl: writing about {human_bytes(projected)} into {args.out}")
+    with one_line_warnings(), folder as out:
+        status = _run(args, out, model, settings, variants, cases, controllers, profile)
+    print(f"results: {args.out / 'results.json'}")
+    return status
 
 
-def _run(args, model, settings, variants, cases, controllers, profile) -> int:
+#: Figures, animation and report page per reading, beside the trajectories (an allowance).
+_FIGURE_BYTES = 16_000_000
+
+
+def _projected_bytes(settings, save_every: int, n: int, with_command: bool, runs: int,
+                     readings: int) -> int:
+    """What the study will write: every run's trajectory file, and the figures."""
+    from sim.engine.backends import saved_counts
+    from sim.study.trajectory_file import trajectory_bytes
+
+    samples, torques = saved_counts(0, settings.steps, save_every)
+    return runs * trajectory_bytes(samples + 1, torques, n, with_command) + \
+        readings * _FIGURE_BYTES
+
+
+def _run(args, out, model, settings, variants, cases, controllers, profile) -> int:
     from sim.cli.report import write_report
     from sim.outputs import write_json
     from sim.study.results import run_record, study_results, trajectory_about, trajectory_name
@@ -112,7 +134,7 @@ def _run(args, model, settings, variants, cases, controllers, profile) -> int:
                 name = trajectory_name(scenario.name, controller, variant.name)
                 about = trajectory_about(scenario.name, controller, variant.name, model)
                 files[(scenario.name, controller)] = (name, TrajectoryFile(
-                    args.out / name, scenario, model.n, with_command=not profile.is_ideal,
+                    out / name, scenario, model.n, with_command=not profile.is_ideal,
                     about=about))
                 return files[(scenario.name, controller)][1]
 
@@ -120,11 +142,7 @@ def _run(args, model, settings, variants, cases, controllers, profile) -> int:
                                     mode="vm" if args.vm else "auto", hardware=profile,
                                     save_every=args.save_every, sinks=sinks, progress=bar.update):
                 name, file = files.pop((result.case, result.controller))
-                if result.completed:
-                    file.close()
-                else:
-                    file.discard()
-                    name = None
+                file.close()  # a run that diverged keeps its samples up to the divergence
                 records.append(run_record(result, name))
                 backends.add(result.backend)
     finally:
@@ -133,9 +151,9 @@ def _run(args, model, settings, variants, cases, controllers, profile) -> int:
 
     data = study_results(model, settings, variants, cases, controllers, records, sorted(backends),
                          hardware=profile, save_every=args.save_every)
-    write_json(args.out / "results.json", data)
+    write_json(out / "results.json", data)
     print(format_study(data, [v.name for v in variants], elapsed))
-    written = json.loads((args.out / "results.json").read_text())  # the page shows the file
-    print("\n" + "\n".join(write_report(args.out, written, plots=not args.no_plots, quiet=args.quiet)))
-    print(f"results: {args.out / 'results.json'}")
+    written = json.loads((out / "results.json").read_text())  # the page shows the file
+    lines = write_report(out, written, plots=not args.no_plots, quiet=args.quiet)
+    print("\n" + "\n".join(line.replace(str(out), str(args.out)) for line in lines))
     return 0

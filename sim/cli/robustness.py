@@ -12,6 +12,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
+from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.extensions.perturbations import PerturbationSettings
@@ -93,11 +94,12 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     except ValueError as err:
         parser.error(str(err))
 
-    with one_line_warnings():
-        return _run(args, spec)
+    folder = OutputFolder(parser, "--out", args.out, "sim.robustness")
+    with one_line_warnings(), folder as out:
+        return _run(args, spec, out)
 
 
-def _run(args, spec) -> int:
+def _run(args, spec, out) -> int:
     from sim.extensions.boundary_layer import format_sweep, has_boundary_layer, phi_sweep
     from sim.extensions.robustness import format_table, run_robustness, samples_of, summarise_runs
     from sim.model import load_model
@@ -129,13 +131,13 @@ def _run(args, spec) -> int:
                                       spec.settings, args.case, sweep_controllers, phis,
                                       spec.hardware)
         print("\n" + format_sweep(data["phi_sweep"]))
-    write_json(args.out / "robustness.json", data)
+    write_json(out / "robustness.json", data)
     if not args.no_plots:
         from sim.extensions.plots import write_phi_figure, write_robustness_figure
 
-        names = [write_robustness_figure(args.out, data)]
+        names = [write_robustness_figure(out, data)]
         if "phi_sweep" in data:
-            names.append(write_phi_figure(args.out, data["phi_sweep"]))
+            names.append(write_phi_figure(out, data["phi_sweep"]))
         print("figures: " + ", ".join(names))
     print(f"\n{total} runs in {elapsed:.1f} s; results: {args.out / 'robustness.json'}")
     return 0

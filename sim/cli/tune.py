@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
+from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.engine.settings import SimulationSettings
 from sim.scenarios import CASE_NAMES
@@ -54,8 +55,9 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
 
     model = load_model(args.model)
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
-    with one_line_warnings():
-        return _run(args, model, variant, settings, hardware)
+    folder = OutputFolder(parser, "--out", args.out, "sim.tune")
+    with one_line_warnings(), folder as out:
+        return _run(args, out, model, variant, settings, hardware)
 
 
 def _progress(maxiter: int, quiet: bool):
@@ -68,7 +70,7 @@ def _progress(maxiter: int, quiet: bool):
     return bar, update
 
 
-def _run(args, model, variant, settings, hardware) -> int:
+def _run(args, out, model, variant, settings, hardware) -> int:
     from sim.extensions.optimiser import optimise
     from sim.extensions.tuning import OISMCTuningProblem, robustness_check
     from sim.outputs import write_json
@@ -121,11 +123,11 @@ def _run(args, model, variant, settings, hardware) -> int:
                       f"{100 * rob[label]['fraction_mse_within_ismc']:.0f} % of them, median energy saving "
                       f"against ISMC {rob[label]['median_eci_saving_vs_ismc_percent']:.1f} %")
     data["seconds"] = time.perf_counter() - start
-    write_json(args.out / "tune.json", data)
+    write_json(out / "tune.json", data)
     if not args.no_plots:
         from sim.extensions.plots import write_tune_figure
 
-        print(f"figure: {args.out / write_tune_figure(args.out, data)}")
+        print(f"figure: {args.out / write_tune_figure(out, data)}")
     print(f"results: {args.out / 'tune.json'} ({result.evaluations} evaluations, {data['seconds']:.0f} s)")
     return 0
 

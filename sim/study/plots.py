@@ -62,12 +62,26 @@ def save_figure(fig, path: Path) -> str:
 
 
 def _load(out: Path, results: dict, variant: str) -> dict:
+    """The stored arrays of every run with a trajectory file (a run that diverged has one up
+    to its divergence), with ``"error"`` holding its divergence message or None."""
     runs = {}
     for r in results["runs"]:
         if r["variant"] == variant and r["trajectory"]:
             with np.load(out / r["trajectory"]) as data:
-                runs[(r["case"], r["controller"])] = {k: data[k] for k in data.files}
+                runs[(r["case"], r["controller"])] = {k: data[k] for k in ("t", "q", "q_ref", "u")}
+            runs[(r["case"], r["controller"])]["error"] = r.get("error")
     return runs
+
+
+def _label(ctl: str, d: dict) -> str:
+    title = controller_title(ctl)
+    return f"{title} (diverged at t = {d['t'][-1]:.4g} s)" if d.get("error") else title
+
+
+def _mark_divergence(ax, d: dict, values, colour) -> None:
+    """A cross where a diverged run's last kept sample is."""
+    if d.get("error") and len(values):
+        ax.plot(d["t"][len(values) - 1], values[-1], "x", color=colour, ms=9, mew=2)
 
 
 def _response(ax, runs, case, link, controllers, title):
@@ -79,21 +93,28 @@ def _response(ax, runs, case, link, controllers, title):
         if not ref_drawn:
             ax.plot(d["t"], d["q_ref"][:, link], "k--", lw=1.0, label="reference")
             ref_drawn = True
-        ax.plot(d["t"], d["q"][:, link], color=color(ctl), lw=1.2, label=controller_title(ctl))
+        ax.plot(d["t"], d["q"][:, link], color=color(ctl), lw=1.2, label=_label(ctl, d))
+        _mark_divergence(ax, d, d["q"][:, link], color(ctl))
     ax.set(title=title, xlabel="time t (s)", ylabel=f"q{link + 1} (rad)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
 
 
 def _bars(ax, values: dict, groups: list[str], controllers: list[str], ylabel: str, title: str):
+    """Bars per group and controller; log scale when there is something positive to show."""
     width = 0.8 / max(1, len(controllers))
     x = np.arange(len(groups))
+    shown = []
     for i, ctl in enumerate(controllers):
         heights = [values.get((g, ctl), np.nan) for g in groups]
+        shown += [h for h in heights if h is not None and np.isfinite(h) and h > 0]
         ax.bar(x + (i - (len(controllers) - 1) / 2) * width, heights, width,
                color=color(ctl), label=controller_title(ctl))
     ax.set_xticks(x, groups)
-    ax.set_yscale("log")
+    if shown:
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "no completed run", transform=ax.transAxes, ha="center", va="center")
     ax.set(ylabel=ylabel, title=title)
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8)
@@ -106,7 +127,7 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
     controllers = list(results["config"]["controllers"])
     cases = list(results["config"]["cases"])
     runs = _load(out, results, variant)
-    n = next(iter(runs.values()))["q"].shape[1] if runs else 2
+    n = results["config"].get("joints") or (next(iter(runs.values()))["q"].shape[1] if runs else 1)
     written = []
     tag = "" if variant == "paper" else f" [{variant}]"  # one set of files per reading
 
@@ -141,8 +162,9 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             for ctl in controllers:
                 d = runs.get((case, ctl))
                 if d is not None:
-                    ax.plot(d["t"][:-1], d["u"][:, link], color=color(ctl), lw=0.6,
-                            label=controller_title(ctl))
+                    ax.plot(d["t"][: len(d["u"])], d["u"][:, link], color=color(ctl), lw=0.6,
+                            label=_label(ctl, d))
+                    _mark_divergence(ax, d, d["u"][:, link], color(ctl))
             ax.set(title=f"Case {case}: torque of joint {link + 1}{tag}", xlabel="time t (s)",
                    ylabel=f"tau{link + 1} (N m)")
             ax.grid(alpha=0.3)

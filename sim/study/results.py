@@ -140,7 +140,7 @@ def study_results(model, settings, variants, cases, controllers, records, backen
     primary = variants[0]
     scenarios = paper_cases(model.n, sine_start=primary.sine_start)
     return {
-        "config": {"model": model.name,
+        "config": {"model": model.name, "joints": model.n,
                    "parameters": dict(zip(model.parameter_names, model.p.tolist())),
                    "cases": cases, "controllers": controllers,
                    "variants": {v.name: v.description for v in variants},
