@@ -319,3 +319,19 @@ def test_with_gains_replaces_named_gains_only(arm2):
     np.testing.assert_array_equal(twin.gains["K_o"], ctl.gains["K_o"])
     with pytest.raises(ValueError, match="gain delta must have shape"):
         ctl.with_gains(delta=[1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("where", ["/proc/armctl-cache", "file"])
+def test_an_unusable_cache_falls_back_with_one_notice(arm2, ismc, tmp_path, where):
+    """A cache that cannot be written (virtual file system, a file's name) gives one
+    warning and a temporary cache; the run is the same."""
+    settings = SimulationSettings(duration=0.1)
+    case = paper_cases()["I"]
+    good = Simulator(arm2, ismc, settings, cache=tmp_path / "good").simulate(case.x0, case.reference_vector())
+    bad = tmp_path / "file" if where == "file" else where
+    if where == "file":
+        bad.write_text("not a folder")
+    with pytest.warns(RuntimeWarning, match="cannot be written") as notices:
+        sim = Simulator(arm2, ismc, settings, cache=bad)
+    assert len(notices) == 1 and len(str(notices[0].message).splitlines()) == 1
+    np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)

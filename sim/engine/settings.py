@@ -4,7 +4,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["SimulationSettings"]
+__all__ = ["SimulationSettings", "MAX_STEPS"]
+
+#: The step counter travels as a double in the carried state: exact up to 2**53.
+MAX_STEPS = 2 ** 53
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,9 @@ class SimulationSettings:
         if self.dt > self.duration:
             raise ValueError(f"dt = {self.dt!r} s must not exceed duration = {self.duration!r} s")
         steps = self.duration / self.dt
+        if not steps <= MAX_STEPS:
+            raise ValueError(f"duration / dt = {steps:.4g} steps; the engine counts at most "
+                             f"{MAX_STEPS} (2**53) steps")
         if abs(steps - round(steps)) > 1e-6 * steps:
             raise ValueError(f"duration = {self.duration!r} s must be a whole multiple of "
                              f"dt = {self.dt!r} s")

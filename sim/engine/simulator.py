@@ -27,7 +27,7 @@ from sim.engine.graph import build_init, build_step, run_layout
 from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import RECORDED, RunLayout
 from sim.engine.online_metrics import finalize, metric_settings
-from sim.engine.settings import SimulationSettings
+from sim.engine.settings import MAX_STEPS, SimulationSettings
 from sim.engine.trajectory import Trajectory
 from sim.metrics import STEP_TAIL_S, RunMetrics
 
@@ -39,8 +39,6 @@ EngineMode = Literal["auto", "vm"]
 ENGINE_MODES: tuple[str, ...] = get_args(EngineMode)
 #: Steps per call of the backend: bounds the memory of per-step inputs and recorded chunks.
 CHUNK_STEPS = 1 << 16
-#: The step counter travels as a double in ``z``: exact up to 2**53.
-MAX_STEPS = 2 ** 53
 
 _ENGINE_DIR = Path(__file__).resolve().parent
 
@@ -107,9 +105,6 @@ class Simulator:
                  exogenous: bool = False, hardware: HardwareProfile | None = None):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {list(ENGINE_MODES)}")
-        if settings.steps > MAX_STEPS:
-            raise ValueError(f"{settings.steps} steps exceed the engine's {MAX_STEPS} "
-                             "(its step counter is a double)")
         self.model, self.controller, self.settings = model, controller, settings
         self.hardware = HardwareProfile() if hardware is None else hardware
         self.hardware.check(model.n, settings.dt)

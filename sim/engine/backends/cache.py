@@ -13,6 +13,7 @@ instead, after a one-line warning.
 """
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import json
@@ -20,6 +21,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import warnings
 from pathlib import Path
 
 import casadi as ca
@@ -53,16 +55,42 @@ def _sha256(path: Path) -> str:
 
 
 def _load_entry(lib: Path, meta: Path, symbol: str):
-    """The loaded library, or None if its record is missing, wrong or it does not load."""
+    """``(library, None)``, or ``(None, why)`` if its record is missing or wrong or it does
+    not load (``why`` is the loader's own message)."""
     try:
         recorded = json.loads(meta.read_text())["sha256"]
         if recorded != _sha256(lib):
-            return None
+            return None, f"{lib.name} does not match its record"
         handle = ctypes.CDLL(str(lib))
         getattr(handle, symbol)
-        return handle
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return None
+        return handle, None
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+        return None, str(err)
+
+
+_FALLBACK: dict[str, Path] = {}
+
+
+def _usable(cache: Path) -> str | None:
+    """None if libraries can be written into ``cache``, else why not."""
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        os.rmdir(tempfile.mkdtemp(prefix=".probe-", dir=cache))
+    except OSError as err:
+        return err.strerror or str(err)
+    return None
+
+
+def _fallback(cache: Path, why: str) -> Path:
+    """A temporary cache for this process, announced once per unusable cache location."""
+    key = str(cache)
+    if key not in _FALLBACK:
+        _FALLBACK[key] = Path(tempfile.mkdtemp(prefix="armctl-cache-"))
+        atexit.register(shutil.rmtree, _FALLBACK[key], True)
+        warnings.warn(f"the engine cache {cache} cannot be written ({why}); compiling into "
+                      f"{_FALLBACK[key]} for this run (set ARMCTL_CACHE to a writable folder)",
+                      RuntimeWarning, stacklevel=3)
+    return _FALLBACK[key]
 
 
 def _build(name: str, write_source, compiler: str, flags, libs, lib: Path, meta: Path,
@@ -100,12 +128,22 @@ def load_or_build(name: str, key_parts, write_source, cache: Path | None = None,
     cache = Path(cache) if cache is not None else cache_dir()
     key = cache_key(key_parts, compiler, flags)
     stem = f"{name}-{key[:24]}"
-    lib, meta = cache / f"{stem}.so", cache / f"{stem}.json"
-    loaded = _load_entry(lib, meta, symbol) if lib.exists() and meta.exists() else None
-    if loaded is not None:
-        return loaded, "cached"
+
+    def entry(folder: Path) -> tuple[Path, Path]:
+        return folder / f"{stem}.so", folder / f"{stem}.json"
+
+    lib, meta = entry(cache)
+    if lib.is_file() and meta.is_file():
+        loaded, _ = _load_entry(lib, meta, symbol)
+        if loaded is not None:
+            return loaded, "cached"
+    why = _usable(cache)
+    if why is not None:
+        lib, meta = entry(_fallback(cache, why))
     _build(name, write_source, compiler, flags, libs, lib, meta, key)
-    loaded = _load_entry(lib, meta, symbol)
+    loaded, why = _load_entry(lib, meta, symbol)
     if loaded is None:
-        raise RuntimeError(f"compiled {lib} but could not load it back")
+        for path in (lib, meta):  # nothing unusable stays in the cache
+            path.unlink(missing_ok=True)
+        raise RuntimeError(f"compiled {lib.name} but could not load it: {why}")
     return loaded, "compiled"
