@@ -48,12 +48,15 @@ def divergence_reason(bound: float) -> str:
 
 
 def _out_of_bounds(x, bound):
-    """1 if some entry of ``x`` is not finite or ``|x_i| > bound``, else 0 (fmax drops NaN,
-    so NaN and inf are caught by a sum times zero, which is NaN exactly then)."""
+    """1 if some entry of ``x`` is not finite or ``|x_i| > bound``, else 0.
+
+    ``fmax`` drops NaN, so the peak misses a NaN entry; the sum of the entries is NaN
+    exactly then (or inf), which ``|sum| < inf`` catches. (CasADi folds ``sum * 0`` to 0,
+    so that cannot be the test.)"""
     peak, total = ca.fabs(x[0]), x[0]
     for i in range(1, x.numel()):
         peak, total = ca.fmax(peak, ca.fabs(x[i])), total + x[i]
-    return ca.logic_or(ca.logic_not(peak <= bound), total * 0 != 0)
+    return ca.logic_or(ca.logic_not(peak <= bound), ca.logic_not(ca.fabs(total) < math.inf))
 
 
 def update_sample(acc: dict, k, x, q_ref, r, m: dict, dt: float, n: int) -> dict:
