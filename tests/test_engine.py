@@ -335,3 +335,31 @@ def test_an_unusable_cache_falls_back_with_one_notice(arm2, ismc, tmp_path, wher
         sim = Simulator(arm2, ismc, settings, cache=bad)
     assert len(notices) == 1 and len(str(notices[0].message).splitlines()) == 1
     np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)
+
+
+class _NaNAfter:
+    """A law whose torque turns NaN once its reference (sin t, about t) passes 0.05."""
+
+    name, n_states = "nan_after", 0
+
+    def initial_state(self, x0, ref0):
+        return ca.DM.zeros(0)
+
+    def output(self, x, xi, ref):
+        return ca.sqrt(0.05 - ref.q)
+
+    def integrand(self, x, xi, ref, u):
+        return ca.DM.zeros(0)
+
+
+def test_a_state_that_turns_nan_ends_the_run_at_once(tmp_path):
+    """NaN is caught at the first sample it reaches (fmax alone would drop it)."""
+    sim = Simulator(_double_integrator(1.0), _NaNAfter(), SimulationSettings(dt=1e-3, duration=0.2),
+                    cache=tmp_path)
+    traj = sim.simulate([0.0, 0.0], [0.0, 1.0, 1.0, 0.0])
+    first_nan = np.flatnonzero(~np.isfinite(traj.x).all(axis=1))
+    assert not traj.status.completed and first_nan.size == 1  # the run stops at that sample
+    assert traj.status.diverged_at == pytest.approx(traj.t[first_nan[0]]) and traj.t[-1] < 0.06
+    start_bad = Simulator(_double_integrator(1.0), _Zero(), SimulationSettings(dt=1e-3, duration=0.1),
+                          cache=tmp_path).simulate([0.0, np.nan], [0, 0, 1, 0])
+    assert start_bad.status.diverged_at == 0.0 and len(start_bad.t) == 2
