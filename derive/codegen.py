@@ -22,33 +22,18 @@ with ``x = [q; dq]`` (rad, rad/s) and ``u = tau`` (N m).
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import platform
-import shutil
 from pathlib import Path
 
 import casadi as ca
-import sympy as sp
 
 from derive.arm import PlanarArm, planar_arm
+from derive.artifacts import MANIFEST_NAME, source_sha256, write_folder
 from derive.hand_linearisation import hand_state_space, hand_symbols, printed_terms
 from derive.jacobians import jacobian_terms
 from derive.lagrange import derive_equations
 from derive.to_casadi import SympyToCasadi
 
 __all__ = ["build_functions", "write_model", "source_sha256", "MANIFEST_NAME"]
-
-MANIFEST_NAME = "manifest.json"
-DERIVE_DIR = Path(__file__).resolve().parent
-
-
-def source_sha256(root: Path = DERIVE_DIR) -> str:
-    """SHA-256 over the derivation sources (``derive/*.py``, names and bytes, sorted)."""
-    digest = hashlib.sha256()
-    for path in sorted(root.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
 
 
 def build_functions(arm: PlanarArm) -> dict[str, ca.Function]:
@@ -107,53 +92,19 @@ def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
     return ca.Function("hand_AB", [p], [to_sx(A), to_sx(B)], ["p"], ["A", "B"])
 
 
-def _signature(fun: ca.Function) -> dict:
-    def ports(count, name, sparsity):
-        return [{"name": name(i), "shape": list(sparsity(i).shape)} for i in range(count)]
-    return {
-        "inputs": ports(fun.n_in(), fun.name_in, fun.sparsity_in),
-        "outputs": ports(fun.n_out(), fun.name_out, fun.sparsity_out),
-        "instructions": int(fun.n_instructions()),
-    }
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def write_model(n: int, out_dir: Path) -> dict:
     """Derive the ``n``-link arm and write it into ``out_dir`` atomically.
 
     Files are produced in a sibling temporary folder that replaces ``out_dir``
-    only when complete, so a failed run never leaves a half-written model.
-    Returns the manifest.
+    only when complete (:func:`derive.artifacts.write_folder`), so a failed run never
+    leaves a half-written model. Returns the manifest.
     """
     arm = planar_arm(n)
     functions = build_functions(arm)
-    out_dir = Path(out_dir)
-    name = out_dir.name
-    tmp = out_dir.with_name(out_dir.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-
-    files = {}
-    for key, fun in functions.items():
-        fun.save(str(tmp / f"{key}.casadi"))
-        files[f"{key}.casadi"] = _sha256(tmp / f"{key}.casadi")
-    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-    for fun in functions.values():
-        gen.add(fun)
-    gen.generate(str(tmp) + "/")
-    files[f"{name}.c"] = _sha256(tmp / f"{name}.c")
-
-    manifest = {
-        "model": name,
+    return write_folder(Path(out_dir), functions, {
         "links": n,
         "description": f"planar {n}-link arm of uniform rods, relative angles, "
                        "link 1 from the horizontal, gravity along -y",
-        "source_sha256": source_sha256(),
-        "tools": {"python": ".".join(platform.python_version_tuple()[:2]), "sympy": sp.__version__,
-                  "casadi": ca.__version__},
         "state": [f"q{i}" for i in range(1, n + 1)] + [f"dq{i}" for i in range(1, n + 1)],
         "state_units": ["rad"] * n + ["rad/s"] * n,
         "input": [f"tau{i}" for i in range(1, n + 1)],
@@ -161,13 +112,4 @@ def write_model(n: int, out_dir: Path) -> dict:
         "parameters": [{"name": p.name, "default": p.default, "unit": p.unit,
                         "description": p.description, "kind": p.kind,
                         "allow_zero": p.allow_zero} for p in arm.parameters],
-        "functions": {key: {"file": f"{key}.casadi", **_signature(fun)}
-                      for key, fun in functions.items()},
-        "c_source": f"{name}.c",
-        "files": files,
-    }
-    (tmp / MANIFEST_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-    if out_dir.exists():
-        shutil.rmtree(out_dir)
-    tmp.rename(out_dir)
-    return manifest
+    })

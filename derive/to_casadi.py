@@ -7,7 +7,7 @@ import sympy as sp
 __all__ = ["SympyToCasadi"]
 
 _FUNCTIONS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp,
-              sp.log: ca.log, sp.sqrt: ca.sqrt}
+              sp.log: ca.log, sp.sqrt: ca.sqrt, sp.sign: ca.sign}
 
 
 class SympyToCasadi:
@@ -27,6 +27,10 @@ class SympyToCasadi:
 
     def __init__(self, symbols: dict[sp.Symbol, ca.SX]):
         self._cache: dict[sp.Basic, ca.SX] = dict(symbols)
+
+    def bind(self, symbol: sp.Symbol, value: ca.SX) -> None:
+        """Let ``symbol`` stand for ``value`` from now on (a named intermediate)."""
+        self._cache[symbol] = value
 
     def __call__(self, expr) -> ca.SX:
         if isinstance(expr, sp.MatrixBase):

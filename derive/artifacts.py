@@ -1,0 +1,134 @@
+"""Write a generated model folder: ``.casadi`` files, one C source, ``manifest.json``.
+
+The folder is built in a sibling temporary folder and swapped in by renames when
+complete, so a failed or interrupted run leaves either the old model or the new one,
+never a partial or mixed folder. An existing ``out_dir`` is replaced only if it holds
+a generated model and nothing else (:func:`check_output_folder`).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import shutil
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import sympy as sp
+
+__all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
+           "write_folder"]
+
+MANIFEST_NAME = "manifest.json"
+DERIVE_DIR = Path(__file__).resolve().parent
+
+
+class OutputFolderError(ValueError):
+    """The output folder exists and holds something other than a generated model."""
+
+
+def source_sha256(root: Path = DERIVE_DIR) -> str:
+    """SHA-256 over the derivation sources (``derive/*.py``, names and bytes, sorted)."""
+    digest = hashlib.sha256()
+    for path in sorted(root.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def check_output_folder(out_dir: Path) -> None:
+    """Refuse an ``out_dir`` that is a file, or a folder with files its manifest does not list."""
+    out_dir = Path(out_dir)
+    if not out_dir.exists():
+        return
+    if not out_dir.is_dir():
+        raise OutputFolderError(f"--out {out_dir}: exists and is not a folder")
+    present = sorted(p.name for p in out_dir.iterdir())
+    if not present:
+        return
+    manifest = out_dir / MANIFEST_NAME
+    try:
+        listed = set(json.loads(manifest.read_text())["files"]) | {MANIFEST_NAME}
+    except (OSError, ValueError, KeyError, TypeError):
+        raise OutputFolderError(f"--out {out_dir}: holds files and no readable {MANIFEST_NAME} "
+                                "of a generated model; choose an empty or new folder") from None
+    foreign = [name for name in present if name not in listed]
+    if foreign:
+        raise OutputFolderError(f"--out {out_dir}: holds {out_dir / foreign[0]}, which is not "
+                                "part of its generated model; choose another folder")
+
+
+def _signature(fun: ca.Function) -> dict:
+    def ports(count, name, sparsity):
+        return [{"name": name(i), "shape": list(sparsity(i).shape)} for i in range(count)]
+    return {
+        "inputs": ports(fun.n_in(), fun.name_in, fun.sparsity_in),
+        "outputs": ports(fun.n_out(), fun.name_out, fun.sparsity_out),
+        "instructions": int(fun.n_instructions()),
+    }
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def write_folder(out_dir: Path, functions: dict, fields: dict) -> dict:
+    """Write ``functions`` into ``out_dir`` with a manifest holding ``fields`` plus the
+    source hash, tool versions, signatures and per-file SHA-256; returns the manifest."""
+    out_dir = Path(out_dir)
+    check_output_folder(out_dir)
+    name = out_dir.name
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=out_dir.parent))
+    try:
+        files = {}
+        for key, fun in functions.items():
+            fun.save(str(tmp / f"{key}.casadi"))
+            files[f"{key}.casadi"] = _sha256(tmp / f"{key}.casadi")
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        for fun in functions.values():
+            gen.add(fun)
+        gen.generate(str(tmp) + "/")
+        files[f"{name}.c"] = _sha256(tmp / f"{name}.c")
+        manifest = {
+            "model": name,
+            **fields,
+            "source_sha256": source_sha256(),
+            "tools": {"python": ".".join(platform.python_version_tuple()[:2]),
+                      "sympy": sp.__version__, "casadi": ca.__version__},
+            "functions": {key: {"file": f"{key}.casadi", **_signature(fun)}
+                          for key, fun in functions.items()},
+            "c_source": f"{name}.c",
+            "files": files,
+        }
+        (tmp / MANIFEST_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        tmp.chmod(0o777 & ~_umask())
+        _swap_in(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return manifest
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _swap_in(tmp: Path, out_dir: Path) -> None:
+    """Replace ``out_dir`` by ``tmp`` with renames only (the old folder is kept until the
+    new one is in place)."""
+    if not out_dir.exists():
+        tmp.rename(out_dir)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old", dir=out_dir.parent))
+    old.rmdir()
+    out_dir.rename(old)
+    try:
+        tmp.rename(out_dir)
+    except BaseException:
+        old.rename(out_dir)
+        raise
+    shutil.rmtree(old)
