@@ -80,7 +80,7 @@ def write_folder(out_dir: Path, functions: dict, fields: dict) -> dict:
     check_output_folder(out_dir)
     name = out_dir.name
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=out_dir.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", suffix="-tmp", dir=out_dir.parent))
     try:
         files = {}
         for key, fun in functions.items():
@@ -123,7 +123,7 @@ def _swap_in(tmp: Path, out_dir: Path) -> None:
     if not out_dir.exists():
         tmp.rename(out_dir)
         return
-    old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old", dir=out_dir.parent))
+    old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", suffix="-old", dir=out_dir.parent))
     old.rmdir()
     out_dir.rename(old)
     try:

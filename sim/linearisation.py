@@ -1,9 +1,15 @@
-"""The linear design model (paper eqs. 7-8) at the operating point of Assumption 2.1.
+"""The linear design model (paper eqs. 7-8) at an equilibrium operating point.
 
-The operating point is ``x = 0`` (links horizontal, at rest). There the exact
-Jacobians of the generated model do not depend on the torque (dM/dq, dG/dq,
-dV/dx all vanish at ``x = 0``), so ``u = 0`` is used. ``C`` selects the joint
-angles and ``D = 0``.
+The operating point is the equilibrium at rest at ``q*``,
+
+    x* = [q*, 0],   u* = G(q*) + friction(0) = G(q*),
+
+so that ``f(x*, u*) = 0`` and ``A = df/dx``, ``B = df/du`` there are a true
+linearisation for any arm. The default ``q* = 0`` is Assumption 2.1's point for the
+planar arms (links horizontal), where A does not depend on the torque at all
+(dM/dq, dG/dq and dV/dx vanish), and the URDF's zero configuration for a URDF arm,
+where gravity does enter A (docs/extensions.md). ``C`` selects the joint angles and
+``D = 0``.
 """
 from __future__ import annotations
 
@@ -48,13 +54,18 @@ class LinearModel:
         return self.B.shape[1]
 
 
-def operating_point_model(model, source: Linearisation = "exact") -> LinearModel:
-    """(A, B, C, D) of ``model`` at ``x = 0, u = 0`` from the chosen ``source``."""
+def operating_point_model(model, source: Linearisation = "exact", q=None) -> LinearModel:
+    """(A, B, C, D) of ``model`` at the equilibrium ``x* = [q, 0]``, ``u* = G(q)``
+    (``q`` default 0, rad or m) from the chosen ``source``."""
     n = model.n
     if source == "exact":
-        A = model.A(np.zeros(2 * n), np.zeros(n))
-        B = model.B(np.zeros(2 * n), np.zeros(n))
-        text = "exact Jacobians of the generated model at x = 0"
+        q_op = np.zeros(n) if q is None else np.asarray(q, dtype=float).ravel()
+        if q_op.shape != (n,) or not np.all(np.isfinite(q_op)):
+            raise ValueError(f"operating point q must be {n} finite numbers, got {q!r}")
+        x_op, u_op = np.concatenate([q_op, np.zeros(n)]), model.G(q_op)
+        A, B = model.A(x_op, u_op), model.B(x_op, u_op)
+        where = "x = 0" if not q_op.any() else f"q = {q_op.tolist()}"
+        text = f"exact Jacobians of the generated model at {where}, u = G(q)"
     elif source == "appendix-ii":
         if "hand_AB" not in model.functions:
             raise ValueError(f"linearisation 'appendix-ii' exists only for the 2-link arm, "

@@ -1,8 +1,10 @@
-"""Load a generated arm model (``generated/<name>/``) as NumPy-friendly functions.
+"""Load a generated arm model (``generated/<name>/`` or any generated folder) as
+NumPy-friendly functions.
 
-State ``x = [q1..qn, dq1..dqn]`` in rad and rad/s, input ``u = [tau1..taun]`` in
-N m, parameters ``p`` as listed in the model's manifest (for ``arm2``:
-``[m1, m2, l1, l2, mp, g]`` in kg, m, kg, m/s^2).
+State ``x = [q1..qn, dq1..dqn]`` in rad and rad/s (m and m/s for prismatic joints),
+input ``u = [tau1..taun]`` in N m (N), parameters ``p`` as listed in the model's
+manifest (for ``arm2``: ``[m1, m2, l1, l2, mp, g]`` in kg, m, kg, m/s^2; for a URDF
+model ``[s1..sn, mp, g, b1..bn, fc1..fcn]``, see docs/derivation.md).
 """
 from __future__ import annotations
 
@@ -16,7 +18,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["Model", "load_model", "ModelNotGeneratedError", "StaleModelError", "GENERATED_DIR"]
+__all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
+           "GENERATED_DIR"]
 
 GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
 
@@ -69,6 +72,45 @@ def _parameter_vector(manifest: dict, params) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class JointLimits:
+    """Per joint limits from the URDF, base to tip, shape (n,) each; ``inf`` (or ``-inf``
+    for ``lower``) where the model states none (the planar arms state none).
+
+    Attributes
+    ----------
+    effort : ndarray
+        Largest |u_i| (N m, or N for a prismatic joint).
+    velocity : ndarray
+        Largest |dq_i| (rad/s, or m/s).
+    lower, upper : ndarray
+        Position range of q_i (rad, or m).
+    units : dict
+        ``{"effort": [...], "velocity": [...], "position": [...]}``, a unit per joint.
+    """
+
+    effort: np.ndarray
+    velocity: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    units: dict
+
+
+def _limits(manifest: dict, n: int) -> JointLimits:
+    joints = manifest.get("joints", [{} for _ in range(n)])
+
+    def column(key: str, absent: float) -> np.ndarray:
+        values = [j.get("limit", {}).get(key) for j in joints]
+        return np.array([absent if v is None else float(v) for v in values])
+
+    position = manifest["state_units"][:n]
+    return JointLimits(effort=column("effort", math.inf), velocity=column("velocity", math.inf),
+                       lower=column("lower", -math.inf), upper=column("upper", math.inf),
+                       units={"effort": list(manifest["input_units"]),
+                              "velocity": [f"{u}/s" for u in position],
+                              "position": list(position)})
+
+
+@dataclass(frozen=True)
 class Model:
     """A loaded arm: CasADi Functions plus the parameter vector they are evaluated at.
 
@@ -101,8 +143,19 @@ class Model:
 
     @property
     def parameter_kinds(self) -> list[str]:
-        """What each entry of :attr:`p` is: ``"mass"``, ``"length"``, ``"payload"``, ``"gravity"``."""
+        """What each entry of :attr:`p` is: ``"mass"``, ``"length"``, ``"payload"``,
+        ``"gravity"``; for URDF models also ``"mass_scale"``, ``"viscous"``, ``"coulomb"``."""
         return [s["kind"] for s in self.manifest["parameters"]]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, base to tip (the URDF's; ``joint1..n`` for the planar arms)."""
+        return list(self.manifest.get("joint_names", [f"joint{i}" for i in range(1, self.n + 1)]))
+
+    @property
+    def limits(self) -> JointLimits:
+        """Effort, velocity and position limits per joint (:class:`JointLimits`)."""
+        return _limits(self.manifest, self.n)
 
     def with_parameters(self, params) -> "Model":
         """A copy evaluated at other parameters (mapping of overrides or full vector)."""
@@ -136,8 +189,16 @@ class Model:
         """Gravity torque G(q), shape (n,), N m."""
         return self._call("G", self._vec(q, self.n, "q")).ravel()
 
+    def friction(self, dq) -> np.ndarray:
+        """Joint friction ``b . dq + fc . sign(dq)``, shape (n,), N m; zero for a model
+        without friction parameters (the planar arms)."""
+        dq = self._vec(dq, self.n, "dq")
+        if "friction" not in self.functions:
+            return np.zeros(self.n)
+        return self._call("friction", dq).ravel()
+
     def f(self, x, u) -> np.ndarray:
-        """State derivative [dq; M^-1 (u - V - G)], shape (2n,)."""
+        """State derivative [dq; M^-1 (u - V - G - friction)], shape (2n,)."""
         return self._call("f", self._vec(x, 2 * self.n, "x"), self._vec(u, self.n, "u")).ravel()
 
     def A(self, x, u) -> np.ndarray:
@@ -154,13 +215,24 @@ class Model:
         return float(T), float(P)
 
 
-def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Model:
-    """Load ``generated/<name>/`` after checking every file against its manifest.
+def _folder(name, root) -> Path:
+    """A name under ``root`` (default ``generated/``), or a path to a generated folder."""
+    text = str(name)
+    if root is None and (isinstance(name, Path) or "/" in text or "\\" in text
+                         or text.startswith(".")):
+        return Path(name)
+    return Path(root if root is not None else GENERATED_DIR) / text
+
+
+def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
+    """Load a generated model after checking every file against its manifest.
 
     Parameters
     ----------
-    name : str
-        Model folder, ``"arm2"`` (the paper's arm) or ``"arm3"``.
+    name : str or path
+        A model under ``root``: ``"arm2"`` (the paper's arm), ``"arm3"``, or a name given
+        to ``python -m derive --urdf FILE --name NAME``; or the path of a generated
+        folder (anything holding a ``/``, or a :class:`~pathlib.Path`).
     params : mapping or array_like, optional
         Parameter overrides by name, or a full vector in manifest order. Every
         parameter must be finite and positive (the payload ``mp`` may be 0).
@@ -186,7 +258,7 @@ def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Mod
     >>> load_model("arm2", params={"mp": 0.5}).p.tolist()   # [m1, m2, l1, l2, mp, g]
     [1.0, 2.0, 0.5, 0.5, 0.5, 9.81]
     """
-    folder = Path(root if root is not None else GENERATED_DIR) / name
+    folder = _folder(name, root)
     manifest_path = folder / "manifest.json"
     if not manifest_path.is_file():
         raise ModelNotGeneratedError(
@@ -195,5 +267,5 @@ def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Mod
     _check_files(folder, manifest)
     functions = {key: ca.Function.load(str(folder / spec["file"]))
                  for key, spec in manifest["functions"].items()}
-    return Model(name=name, n=int(manifest["links"]), p=_parameter_vector(manifest, params),
+    return Model(name=str(manifest.get("model", folder.name)), n=int(manifest["links"]), p=_parameter_vector(manifest, params),
                  functions=functions, manifest=manifest)

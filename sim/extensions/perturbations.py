@@ -25,8 +25,8 @@ from sim.engine.layout import DISTURBANCE, exogenous_layout
 
 __all__ = ["PerturbationSettings", "Sample", "draw_samples", "noise_record", "SCALED_KINDS"]
 
-#: Parameter kinds scaled by ``U(1 - P/100, 1 + P/100)``.
-SCALED_KINDS = ("mass", "length")
+#: Parameter kinds scaled by ``U(1 - P/100, 1 + P/100)`` (a URDF arm's per-body mass scales too).
+SCALED_KINDS = ("mass", "length", "mass_scale")
 
 
 @dataclass(frozen=True)
