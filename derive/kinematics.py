@@ -72,12 +72,11 @@ class Body:
 
 @dataclass(frozen=True)
 class Kinematics:
-    """All bodies, the joint origins ``o`` (world, m) and the tip position ``tip``."""
+    """All bodies and the tip position ``tip`` (world, m)."""
 
     arm: SerialArm
     tape: Tape
     bodies: tuple
-    origins: tuple
     tip: tuple
 
 
@@ -85,7 +84,7 @@ def forward_kinematics(arm: SerialArm, tape: Tape) -> Kinematics:
     """Positions, orientations, axes and world inertias of every body of ``arm``."""
     R_prev = ((sp.S.One, 0, 0), (0, sp.S.One, 0), (0, 0, sp.S.One))
     p_prev = ZERO3
-    bodies, origins = [], []
+    bodies = []
     for i, joint in enumerate(arm.chain.joints):
         R0 = tuple(tuple(const(_snap(v)) for v in row) for row in joint.origin.R)
         a = tuple(const(_snap(v)) for v in joint.axis)
@@ -108,11 +107,10 @@ def forward_kinematics(arm: SerialArm, tape: Tape) -> Kinematics:
         I_sym = tape.mat(I_sym)
         bodies.append(Body(R=R, p=p, z=z, r=r, I=I_sym, mass=const(body.mass),
                            prismatic=joint.prismatic))
-        origins.append(o)
         R_prev, p_prev = R, p
     tip_offset = tuple(const(v) for v in arm.chain.tip_frame.p)
     tip = tape.vec(add(p_prev, matvec(R_prev, tip_offset)))
-    return Kinematics(arm=arm, tape=tape, bodies=tuple(bodies), origins=tuple(origins), tip=tip)
+    return Kinematics(arm=arm, tape=tape, bodies=tuple(bodies), tip=tip)
 
 
 @dataclass(frozen=True)

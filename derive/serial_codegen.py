@@ -15,7 +15,7 @@ f          x, u, p     xdot (2n, 1) = [dq; M^-1 (u - V - G - F)]
 A          x, u, p     A (2n, 2n) = df/dx
 B          x, u, p     B (2n, n) = df/du
 energy     x, p        T, P: kinetic and potential energy, J
-points     q, p        P (3, n + 1): world coordinates (m) of each joint origin, then the tip
+points     q, p        P (3, n + 1): world coordinates (m) of each joint frame, then the tip
 =========  ==========  =========================================================
 
 ``A`` and ``B`` are exact: with the Newton-Euler inverse dynamics
@@ -131,8 +131,9 @@ def manifest_fields(chain: SerialChain, arm: SerialArm, urdf_name: str, urdf_sha
         "parameters": [{"name": p.name, "default": p.default, "unit": p.unit,
                         "description": p.description, "kind": p.kind,
                         "allow_zero": p.allow_zero} for p in arm.parameters],
-        "points": "world coordinates (m) of each joint origin, base to tip, then the tip "
-                  "link's origin; shape (3, n + 1)",
+        "points": "world coordinates (m) of each joint frame's origin, base to tip (a "
+                  "prismatic joint's after its travel), then the tip link's origin; shape "
+                  "(3, n + 1)",
     }
 
 

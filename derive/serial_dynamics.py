@@ -52,7 +52,8 @@ class SerialEquations:
     T, P : sympy.Expr
         Kinetic and potential energy (J).
     points : sympy.Matrix (3, n + 1)
-        World coordinates (m) of every joint origin, base to tip, then the tip.
+        World coordinates (m) of every joint frame's origin, base to tip (a prismatic
+        joint's after its travel), then the tip frame's origin.
     """
 
     arm: SerialArm
@@ -131,6 +132,6 @@ def derive_serial(arm: SerialArm) -> SerialEquations:
     v_tip = add(vel.v[last], cross(vel.w[last], sub(kin.tip, kin.bodies[last].p)))
     T = tape.let((T + arm.mp * dot(v_tip, v_tip)) / 2)
     P = tape.let(arm.g * (P + arm.mp * kin.tip[2]))
-    points = sp.Matrix([[o[r] for o in kin.origins] + [kin.tip[r]] for r in range(3)])
+    points = sp.Matrix([[b.p[r] for b in kin.bodies] + [kin.tip[r]] for r in range(3)])
     return SerialEquations(arm=arm, tape=tape, M=M, C=C, V=V, G=G, F=F, h=h, ID=ID, T=T, P=P,
                            points=points)
