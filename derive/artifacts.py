@@ -51,8 +51,9 @@ def check_output_folder(out_dir: Path) -> None:
     try:
         listed = set(json.loads(manifest.read_text())["files"]) | {MANIFEST_NAME}
     except (OSError, ValueError, KeyError, TypeError):
-        raise OutputFolderError(f"--out {out_dir}: holds files and no readable {MANIFEST_NAME} "
-                                "of a generated model; choose an empty or new folder") from None
+        raise OutputFolderError(f"--out {out_dir}: holds {out_dir / present[0]} and no readable "
+                                f"{MANIFEST_NAME} of a generated model; choose an empty or new "
+                                "folder") from None
     foreign = [name for name in present if name not in listed]
     if foreign:
         raise OutputFolderError(f"--out {out_dir}: holds {out_dir / foreign[0]}, which is not "

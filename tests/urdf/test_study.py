@@ -1,0 +1,75 @@
+"""The study, robustness and tuning run on a URDF arm given by its generated folder."""
+import json
+
+import numpy as np
+
+from sim.cli import robustness, tune
+from sim.compare import main as compare
+from sim.extensions.perturbations import PerturbationSettings, draw_samples
+from sim.linearisation import operating_point_model
+from sim.model import load_model
+
+SHORT = ["--duration", "0.2", "--dt", "1e-3"]
+
+
+def test_load_by_path_names_joints_limits_and_friction(urdf_models):
+    ur5 = load_model(str(urdf_models / "ur5"))
+    assert ur5.name == "ur5" and ur5.n == 6
+    assert ur5.joint_names == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    np.testing.assert_array_equal(ur5.limits.effort, [150, 150, 150, 28, 28, 28])
+    np.testing.assert_array_equal(ur5.limits.lower[2:3], [-3.14159265359])
+    assert ur5.limits.units["effort"] == ["N m"] * 6
+    np.testing.assert_array_equal(ur5.friction(np.ones(6)), np.zeros(6))  # URDF: 0
+    panda = load_model(urdf_models / "panda")
+    np.testing.assert_allclose(panda.friction(np.full(7, 2.0)), np.full(7, 0.006))  # damping 0.003
+    finger = load_model(urdf_models / "panda_finger")
+    assert finger.limits.units["position"][-1] == "m" and finger.limits.upper[-1] == 0.04
+    arm2 = load_model("arm2")
+    assert arm2.joint_names == ["joint1", "joint2"] and np.all(np.isinf(arm2.limits.effort))
+    np.testing.assert_array_equal(arm2.friction([1.0, -1.0]), [0.0, 0.0])
+
+
+def test_design_model_is_taken_at_an_equilibrium(urdf_models):
+    """x* = [0, 0], u* = G(0): f(x*, u*) = 0 and A is the Jacobian there (gravity stiffness)."""
+    ur5 = load_model(urdf_models / "ur5")
+    linear = operating_point_model(ur5)
+    x, u = np.zeros(12), ur5.G(np.zeros(6))
+    np.testing.assert_allclose(ur5.f(x, u), np.zeros(12), atol=1e-12)
+    np.testing.assert_array_equal(linear.A, ur5.A(x, u))
+    assert np.abs(linear.A[6:, :6]).max() > 0.1  # gravity enters A for a real arm
+    arm2 = load_model("arm2")  # the planar arms' point: A does not depend on u there
+    np.testing.assert_array_equal(operating_point_model(arm2).A, arm2.A(np.zeros(4), np.zeros(2)))
+
+
+def test_perturbations_scale_mass_scales_and_draw_the_payload(urdf_models):
+    ur5 = load_model(urdf_models / "ur5")
+    samples = draw_samples(ur5, PerturbationSettings(), 20, seed=0)
+    p = np.array([s.p for s in samples])
+    kinds = np.array(ur5.parameter_kinds)
+    scales = p[:, kinds == "mass_scale"]
+    assert np.all((scales >= 0.8) & (scales <= 1.2)) and scales.std() > 0.05
+    assert np.all((p[:, kinds == "payload"] >= 0) & (p[:, kinds == "payload"] <= 1))
+    np.testing.assert_array_equal(p[:, kinds == "gravity"], 9.81)
+    np.testing.assert_array_equal(p[:, np.isin(kinds, ["viscous", "coulomb"])], 0.0)
+
+
+def test_compare_runs_ismc_lqrt_oismc_on_ur5(urdf_models, tmp_path):
+    assert compare(["--model", str(urdf_models / "ur5"), *SHORT, "--no-plots",
+                    "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["config"]["model"] == "ur5" and len(data["runs"]) == 9
+    for run in data["runs"]:
+        assert (run["mse"] is not None and len(run["mse"]) == 6) or run["error"]
+
+
+def test_robustness_and_tune_run_on_ur5(urdf_models, tmp_path, capsys):
+    folder = str(urdf_models / "ur5")
+    assert robustness.main(["--model", folder, "--samples", "2", "--case", "I", "--controller",
+                            "lqrt", "--phi", "--no-plots", *SHORT,
+                            "--out", str(tmp_path / "rob")]) == 0
+    data = json.loads((tmp_path / "rob" / "robustness.json").read_text())
+    assert len(data["runs"]["lqrt"]["I"]) == 2 and len(data["samples"][0]["p"]) == 6 + 2 + 12
+    assert tune.main(["--model", folder, "--maxiter", "1", "--popsize", "1", "--samples", "1",
+                      *SHORT, "--no-plots", "--out", str(tmp_path / "tune")]) == 0
+    assert json.loads((tmp_path / "tune" / "tune.json").read_text())["evaluations"] > 0
