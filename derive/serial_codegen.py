@@ -25,7 +25,8 @@ points     q, p        P (3, n + 1): world coordinates (m) of each joint frame, 
 
 and CasADi's algorithmic differentiation forms ``dID/dx`` on the SymPy-derived
 graph (the same route as Pinocchio's ``computeABADerivatives``); ``M^-1`` stays a
-linear solve.
+linear solve, one LDL^T factorisation of M shared by f, A and B
+(:mod:`derive.linear_solve`).
 """
 from __future__ import annotations
 
@@ -37,6 +38,7 @@ import numpy as np
 
 from derive.artifacts import check_output_folder, write_folder
 from derive.chain import SerialChain, extract_chain
+from derive.linear_solve import LDLT
 from derive.serial_arm import SerialArm, serial_arm
 from derive.serial_dynamics import SerialEquations, derive_serial
 from derive.to_casadi import SympyToCasadi
@@ -66,10 +68,11 @@ def build_serial_functions(arm: SerialArm, eqs: SerialEquations) -> dict[str, ca
                                                          eqs.h, eqs.ID, eqs.points))
     T, P = to_sx(eqs.T), to_sx(eqs.P)
     x = ca.vertcat(q, dq)
-    ddq = ca.solve(M, u - h - F)
+    factor = LDLT(M)
+    ddq = factor.solve(u - h - F)
     dID_dx = ca.substitute(ca.jacobian(ID, x), a, ddq)
-    A = ca.vertcat(ca.horzcat(ca.SX.zeros(n, n), ca.SX.eye(n)), -ca.solve(M, dID_dx))
-    B = ca.vertcat(ca.SX.zeros(n, n), ca.solve(M, ca.SX.eye(n)))
+    A = ca.vertcat(ca.horzcat(ca.SX.zeros(n, n), ca.SX.eye(n)), -factor.solve(dID_dx))
+    B = ca.vertcat(ca.SX.zeros(n, n), factor.solve(ca.SX.eye(n)))
     xs = ca.SX.sym("x", 2 * n)
 
     def of_x(expr):
