@@ -32,6 +32,7 @@ tune: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+	$(PY) -m bench.urdf
 
 clean:
 	rm -rf results .pytest_cache .cache

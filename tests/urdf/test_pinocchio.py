@@ -8,7 +8,8 @@ quantity, over all states.
 import numpy as np
 import pytest
 
-from tests.urdf.conftest import frictionless, pinocchio_model, relative_error
+from bench.pinocchio_reference import accuracy
+from tests.urdf.conftest import REAL_ARMS, ROBOTS, pinocchio_model, relative_error
 
 STATES = 1000
 
@@ -21,31 +22,8 @@ def _states(n: int, seed: int):
 
 @pytest.fixture(scope="module")
 def comparison(real_arm):
-    import pinocchio as pin
-
-    model = frictionless(real_arm)
-    ref = pinocchio_model(model)
-    data = ref.createData()
-    n = model.n
-    ours = {k: [] for k in "MVGfAB"}
-    theirs = {k: [] for k in "MVGfAB"}
-    for q, dq, u in zip(*_states(n, seed=10)):
-        x = np.concatenate([q, dq])
-        M = pin.crba(ref, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        G = pin.computeGeneralizedGravity(ref, data, q)
-        V = pin.nonLinearEffects(ref, data, q, dq) - G
-        ddq = pin.aba(ref, data, q, dq, u)
-        pin.computeABADerivatives(ref, data, q, dq, u)
-        Minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [data.ddq_dq, data.ddq_dv]])
-        B = np.vstack([np.zeros((n, n)), Minv])
-        for key, value in zip("MVGfAB", (M, V, G, np.concatenate([dq, ddq]), A, B)):
-            theirs[key].append(value)
-        for key, value in zip("MVGfAB", (model.M(q), model.V(q, dq), model.G(q), model.f(x, u),
-                                         model.A(x, u), model.B(x, u))):
-            ours[key].append(value)
-    return model.name, {k: relative_error(ours[k], theirs[k]) for k in "MVGfAB"}
+    urdf = ROBOTS / REAL_ARMS[real_arm.manifest["model"]][0]
+    return real_arm.name, accuracy(real_arm, urdf, states=STATES, seed=10)
 
 
 @pytest.mark.parametrize("key", ["M", "V", "G", "f"])
