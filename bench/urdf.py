@@ -121,7 +121,27 @@ def _rounds(cmd: list[str]) -> tuple[list[float], float]:
     return [float(v) for v in out[:-2]], float(out[-1])
 
 
-def per_call(folder: Path, model, urdf: Path, pin_binary: Path, work: Path, rounds: int,
+def _python_aba(binfile: Path, states: Path, n: int, calls: int) -> tuple[list[float], float]:
+    """The fallback when the C++ benchmark cannot be built: Pinocchio's aba through its
+    Python binding (so including the binding's call overhead), same states and layout."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.loadFromBinary(str(binfile))
+    data = model.createData()
+    S = np.fromfile(states)[: STATES * 3 * n].reshape(STATES, 3 * n)
+    q, v, tau = (np.ascontiguousarray(S[:, k * n:(k + 1) * n]) for k in range(3))
+    out, total = [], 0.0
+    for _ in range(3):
+        start = time.perf_counter()
+        for k in range(calls):
+            i = k % STATES
+            total += pin.aba(model, data, q[i], v[i], tau[i])[0]
+        out.append((time.perf_counter() - start) / calls * 1e9)
+    return out, total
+
+
+def per_call(folder: Path, model, urdf: Path, pin_binary: Path | None, work: Path, rounds: int,
              calls: int) -> dict:
     """ns per call of the generated f and of Pinocchio's aba, alternating, best of each."""
     n = model.n
@@ -141,8 +161,11 @@ def per_call(folder: Path, model, urdf: Path, pin_binary: Path, work: Path, roun
                                 str(frictionless.size), "3", str(calls)])
         ours += times
         sums.append(total)
-        times, total = _rounds([str(pin_binary), str(binfile), str(states), str(STATES), str(n),
-                                "3", str(calls)])
+        if pin_binary is None:
+            times, total = _python_aba(binfile, states, n, max(calls // 20, 1000))
+        else:
+            times, total = _rounds([str(pin_binary), str(binfile), str(states), str(STATES),
+                                    str(n), "3", str(calls)])
         theirs += times
         sums.append(total)
     spread = float(np.ptp(sums) / max(abs(np.mean(sums)), 1e-300))
@@ -182,7 +205,13 @@ def run(quick: bool = False) -> dict:
     bench_cache = REPO / ".cache" / "bench"
     rounds, calls = (2, 20_000) if quick else (5, 200_000)
     try:
-        pin_binary = _pinocchio_binary(bench_cache)
+        try:
+            pin_binary, aba_route = _pinocchio_binary(bench_cache), "C++"
+        except (RuntimeError, subprocess.CalledProcessError) as err:
+            reason = getattr(err, "stderr", None) or str(err)
+            _log(f"Pinocchio's C++ benchmark cannot be built ({reason.strip()[:300]}); timing "
+                 "aba through its Python binding instead")
+            pin_binary, aba_route = None, f"Python binding (C++ build failed: {reason.strip()[:300]})"
         chains = [(f"planar{n}", _planar(n, work), None, n) for n in range(2, 8)]
         chains += [(name, ROBOTS / REAL_ARMS[name][0], REAL_ARMS[name][1], None) for name in ARMS]
         rows = []
@@ -205,7 +234,8 @@ def run(quick: bool = False) -> dict:
             rows.append(row)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return {"rows": rows, "states": STATES, "rounds": rounds, "calls_per_round": 3 * calls,
+    return {"rows": rows, "aba_route": aba_route, "states": STATES, "rounds": rounds,
+            "calls_per_round": 3 * calls,
             "flags": FLAGS, "pin": version("pin"), "quick": quick}
 
 
@@ -227,7 +257,8 @@ def format_report(results: dict) -> str:
                          + ", ".join(f"{k} {v:.1e}" for k, v in r["accuracy"].items()))
     lines.append(f"best of {results['rounds']} alternating rounds x 3 of "
                  f"{results['calls_per_round'] // 3} calls over {results['states']} seeded "
-                 f"states; {' '.join(results['flags'])}; pin {results['pin']}; shared machine")
+                 f"states; {' '.join(results['flags'])}; pin {results['pin']}, aba via "
+                 f"{results['aba_route']}; shared machine")
     return "\n".join(lines)
 
 

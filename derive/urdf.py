@@ -169,6 +169,19 @@ def _joint(element, where: str, links: dict) -> Joint:
                  mimic=None if mimic is None else mimic.get("joint", ""))
 
 
+def _named(root, tag: str, source: str):
+    """``(name, element)`` of every ``<tag>`` child of ``root``, names present and unique."""
+    seen = set()
+    for element in root.findall(tag):
+        name = element.get("name")
+        if not name:
+            raise UrdfError(f"{source}: a <{tag}> has no name")
+        if name in seen:
+            raise UrdfError(f"{source}: {tag} {name!r} is defined twice")
+        seen.add(name)
+        yield name, element
+
+
 def parse_urdf(text: str, source: str = "<string>") -> Robot:
     """Parse URDF ``text``; ``source`` names it in error messages."""
     try:
@@ -178,22 +191,10 @@ def parse_urdf(text: str, source: str = "<string>") -> Robot:
     if root.tag != "robot":
         raise UrdfError(f"{source}: the root element is <{root.tag}>, not <robot>")
     links = {}
-    for element in root.findall("link"):
-        name = element.get("name")
-        if not name:
-            raise UrdfError(f"{source}: a <link> has no name")
-        if name in links:
-            raise UrdfError(f"{source}: link {name!r} is defined twice")
+    for name, element in _named(root, "link", source):
         links[name] = Link(name, _inertial(element, f"{source}: link {name!r}"))
-    joints, seen = [], set()
-    for element in root.findall("joint"):
-        name = element.get("name")
-        if not name:
-            raise UrdfError(f"{source}: a <joint> has no name")
-        if name in seen:
-            raise UrdfError(f"{source}: joint {name!r} is defined twice")
-        seen.add(name)
-        joints.append(_joint(element, f"{source}: joint {name!r}", links))
+    joints = [_joint(element, f"{source}: joint {name!r}", links)
+              for name, element in _named(root, "joint", source)]
     if not links:
         raise UrdfError(f"{source}: no <link> elements")
     return Robot(name=root.get("name") or "robot", source=source, links=links,

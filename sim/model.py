@@ -262,7 +262,8 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
     manifest_path = folder / "manifest.json"
     if not manifest_path.is_file():
         raise ModelNotGeneratedError(
-            f"no generated model at {folder} (missing manifest.json); run `make derive`")
+            f"no generated model at {folder} (missing manifest.json); run `make derive`, or "
+            "`python -m derive --urdf FILE --name NAME` for a URDF arm")
     manifest = json.loads(manifest_path.read_text())
     _check_files(folder, manifest)
     functions = {key: ca.Function.load(str(folder / spec["file"]))

@@ -7,7 +7,7 @@ import math
 import sys
 import warnings
 
-__all__ = ["positive_float", "one_line_warnings"]
+__all__ = ["positive_float", "one_line_warnings", "check_model"]
 
 
 def positive_float(flag: str):
@@ -33,3 +33,14 @@ def one_line_warnings():
     with warnings.catch_warnings():
         warnings.showwarning = _one_line
         yield
+
+
+def check_model(parser: argparse.ArgumentParser, name: str) -> None:
+    """Exit 2 naming ``--model`` when ``name`` is not a loadable generated model (checked
+    before any long work starts)."""
+    from sim.model import ModelNotGeneratedError, StaleModelError, load_model
+
+    try:
+        load_model(name)
+    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
+        parser.error(f"argument --model: {err}")

@@ -34,7 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--variant", nargs="+", default=["paper"], metavar="NAME",
                         help=f"readings of the paper, from {sorted(VARIANTS)}, joined with '+' "
                              "to combine, or 'all' (default: paper)")
-    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model: a name under generated/ or a folder path (default arm2)")
     parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
                         help="simulated time in s (default 10)")
     parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
@@ -77,9 +78,9 @@ def main(argv=None) -> int:
         return 2
     cases, controllers = _uniq(args.case), _uniq(args.controller)
     for v in variants:
-        if v.linearisation == "appendix-ii" and model.n != 2:
+        if v.linearisation == "appendix-ii" and "hand_AB" not in model.functions:
             parser.error(f"argument --variant: {v.name} uses Appendix II, which exists only for "
-                         f"the 2-link arm, not {model.name}")
+                         f"the planar 2-link arm, not {model.name}")
     with one_line_warnings():
         return _run(args, model, settings, variants, cases, controllers)
 

@@ -11,7 +11,7 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from sim.cli.args import one_line_warnings
+from sim.cli.args import check_model, one_line_warnings
 from sim.cli.progress import progress_bar
 from sim.controllers import registry
 from sim.extensions.perturbations import PerturbationSettings
@@ -37,7 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES, metavar="CASE")
     parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers, metavar="NAME")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
-    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model: a name under generated/ or a folder path (default arm2)")
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time in s (default 10)")
     parser.add_argument("--dt", type=float, default=1e-4, help="control step in s (default 1e-4)")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
@@ -82,6 +83,7 @@ def main(argv=None) -> int:
                               samples=args.samples, seed=args.seed, perturbation=perturbation)
     except ValueError as err:
         parser.error(str(err))
+    check_model(parser, args.model)
 
     with one_line_warnings():
         return _run(args, spec)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.cli.args import one_line_warnings
+from sim.cli.args import check_model, one_line_warnings
 from sim.cli.progress import progress_bar
 from sim.engine.settings import SimulationSettings
 from sim.scenarios import CASE_NAMES
@@ -26,7 +26,8 @@ def main(argv=None) -> int:
                                      description="Tune OISMC's Q_o, R_o, delta_o for least energy "
                                                  "at ISMC's MSE.")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
-    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model: a name under generated/ or a folder path (default arm2)")
     parser.add_argument("--seed", type=int, default=0, help="optimiser and sampling seed (default 0)")
     parser.add_argument("--maxiter", type=int, default=40, help="generations (default 40)")
     parser.add_argument("--popsize", type=int, default=8, help="population per dimension (default 8)")
@@ -47,6 +48,7 @@ def main(argv=None) -> int:
         settings = SimulationSettings(dt=args.dt, duration=args.duration)
     except ValueError as err:
         parser.error(str(err))
+    check_model(parser, args.model)
 
     with one_line_warnings():
         return _run(args, variant, settings)

@@ -73,3 +73,17 @@ def test_robustness_and_tune_run_on_ur5(urdf_models, tmp_path, capsys):
     assert tune.main(["--model", folder, "--maxiter", "1", "--popsize", "1", "--samples", "1",
                       *SHORT, "--no-plots", "--out", str(tmp_path / "tune")]) == 0
     assert json.loads((tmp_path / "tune" / "tune.json").read_text())["evaluations"] > 0
+
+
+def test_a_missing_model_folder_exits_2_naming_model(tmp_path, capsys):
+    missing = str(tmp_path / "nowhere")
+    for main, extra in ((robustness.main, ["--samples", "1"]), (tune.main, [])):
+        try:
+            main(["--model", missing, *extra])
+        except SystemExit as exit_info:
+            assert exit_info.code == 2
+        else:
+            raise AssertionError("no exit")
+        assert "argument --model: no generated model at" in capsys.readouterr().err
+    assert compare(["--model", missing]) == 2
+    assert "no generated model at" in capsys.readouterr().err
