@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ROBOTS", "REAL_ARMS", "reduced_model", "reference_terms", "relative_error",
-           "accuracy", "frictionless"]
+__all__ = ["ROBOTS", "REAL_ARMS", "reduced_model", "configuration", "reference_terms",
+           "relative_error", "accuracy", "frictionless"]
 
 ROBOTS = Path(distribution("example-robot-data").locate_file(
     "cmeel.prefix/share/example-robot-data/robots"))
@@ -39,11 +39,21 @@ def _symmetric(upper: np.ndarray) -> np.ndarray:
     return np.triu(upper) + np.triu(upper, 1).T
 
 
+def configuration(ref, q) -> np.ndarray:
+    """Pinocchio's configuration vector for joint positions ``q``: a continuous joint's
+    angle is stored as (cos q, sin q)."""
+    parts = []
+    for joint, angle in zip(list(ref.joints)[1:], q):
+        parts.append([np.cos(angle), np.sin(angle)] if joint.nq == 2 else [angle])
+    return np.concatenate(parts)
+
+
 def reference_terms(ref, data, q, dq, u) -> dict:
     """Pinocchio's M, V, G, f, A, B at one state (module docstring)."""
     import pinocchio as pin
 
     n = ref.nv
+    q = configuration(ref, q)
     M = _symmetric(pin.crba(ref, data, q))
     G = pin.computeGeneralizedGravity(ref, data, q).copy()
     V = pin.nonLinearEffects(ref, data, q, dq) - G
@@ -55,9 +65,11 @@ def reference_terms(ref, data, q, dq, u) -> dict:
 
 
 def relative_error(ours, reference) -> float:
-    """max |ours - reference| / max |reference|."""
+    """max |ours - reference| / max |reference| (the absolute error where the reference is
+    identically 0, e.g. G of an arm moving in a horizontal plane)."""
     ours, reference = np.asarray(ours), np.asarray(reference)
-    return float(np.abs(ours - reference).max() / np.abs(reference).max())
+    scale = np.abs(reference).max()
+    return float(np.abs(ours - reference).max() / (scale if scale > 0 else 1.0))
 
 
 def frictionless(model):

@@ -123,7 +123,7 @@ def _inertial(link, where: str) -> Inertial:
             raise UrdfError(f"{where} <inertial>: zero mass with a non-zero <inertia>")
         return Inertial.zero()
     eig = np.linalg.eigvalsh(I_frame)
-    if eig.min() <= 0:
+    if eig.min() <= 0 and np.any(I_frame):  # an all-zero tensor is a point mass
         raise UrdfError(f"{where} <inertia>: not positive definite (eigenvalues "
                         f"{', '.join(f'{v:.6g}' for v in eig)} kg m^2)")
     T = _origin(element, f"{where} <inertial>")

@@ -138,3 +138,17 @@ def test_bad_flags_exit_2(argv, needle, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2 and needle in capsys.readouterr().err
+
+
+def test_a_point_mass_and_a_massless_frame_are_accepted(tmp_path):
+    """mass > 0 with a zero tensor is a point mass; mass 0 with a zero tensor a frame."""
+    text = GOOD.replace('<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>'
+                        '</inertial>\n  </link>\n</robot>',
+                        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
+                        '  </link>\n</robot>').replace("</robot>", BRANCH.replace(
+                            '<link name="camera"/>', '<link name="camera"><inertial><mass value="0"/>'
+                            '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
+                            '</inertial></link>'))
+    (tmp_path / "point.urdf").write_text(text)
+    assert main(["--urdf", str(tmp_path / "point.urdf"), "--tip", "l2",
+                 "--out", str(tmp_path / "point")]) == 0

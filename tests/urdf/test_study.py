@@ -87,3 +87,13 @@ def test_a_missing_model_folder_exits_2_naming_model(tmp_path, capsys):
         assert "argument --model: no generated model at" in capsys.readouterr().err
     assert compare(["--model", missing]) == 2
     assert "no generated model at" in capsys.readouterr().err
+
+
+def test_a_diverging_run_on_ur5_is_reported_not_raised(urdf_models, tmp_path, capsys):
+    """OISMC with eq. (9)'s sign of e is positive feedback: it diverges on UR5 too."""
+    assert compare(["--model", str(urdf_models / "ur5"), "--variant", "oismc-eq9-sign",
+                    "--controller", "oismc", "ismc", "--case", "I", "--duration", "2", "--dt",
+                    "1e-3", "--no-plots", "--out", str(tmp_path)]) == 0
+    runs = {r["controller"]: r for r in json.loads((tmp_path / "results.json").read_text())["runs"]}
+    assert "oismc diverged in case I at t =" in runs["oismc"]["error"]
+    assert runs["ismc"]["error"] is None and len(runs["ismc"]["mse"]) == 6
