@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     for v in variants:
         if v.linearisation == "appendix-ii" and "hand_AB" not in model.functions:
             parser.error(f"argument --variant: {v.name} uses Appendix II, which exists only for "
-                         f"the planar 2-link arm, not {model.name}")
+                         f"the 2-link arm of the paper (arm2), not {model.name}")
     with one_line_warnings():
         return _run(args, model, settings, variants, cases, controllers)
 
