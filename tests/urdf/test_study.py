@@ -97,3 +97,15 @@ def test_a_diverging_run_on_ur5_is_reported_not_raised(urdf_models, tmp_path, ca
     runs = {r["controller"]: r for r in json.loads((tmp_path / "results.json").read_text())["runs"]}
     assert "oismc diverged in case I at t =" in runs["oismc"]["error"]
     assert runs["ismc"]["error"] is None and len(runs["ismc"]["mse"]) == 6
+
+
+def test_appendix_ii_is_refused_for_a_two_joint_urdf_arm(urdf_models, tmp_path, capsys):
+    """paper_arm2 has two joints but no printed hand linearisation (only generated/arm2 does)."""
+    try:
+        compare(["--model", str(urdf_models / "paper_arm2"), "--variant", "appendix-ii",
+                 "--out", str(tmp_path)])
+    except SystemExit as exit_info:
+        assert exit_info.code == 2
+    else:
+        raise AssertionError("no exit")
+    assert "Appendix II" in capsys.readouterr().err
