@@ -33,6 +33,7 @@ tune: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m bench
 	$(PY) -m bench.cli_startup
+	$(PY) -m bench.urdf
 
 clean:
 	rm -rf results .pytest_cache .cache build dist

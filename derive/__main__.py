@@ -1,26 +1,68 @@
-"""``python -m derive``: derive an n-link arm and write ``generated/arm<n>/``."""
+"""``python -m derive``: derive an arm and write its generated model folder.
+
+``--links N`` derives the planar arm of N uniform rods (``generated/arm<N>``);
+``--urdf FILE`` derives the serial chain of a URDF (``generated/<NAME>``, NAME
+defaulting to the URDF's robot name). In a source checkout the default folder is its
+``generated/``; an installed armctl needs ``--out`` (its models are read-only package
+data). Bad input exits with status 2 and one line.
+"""
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from pathlib import Path
 
 from derive.arm import DEFAULT_PARAMETERS
-from derive.codegen import STAGES, write_model
 
 REPO = Path(__file__).resolve().parent.parent
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+class _Parser(argparse.ArgumentParser):
+    """Errors are one line (``prog: error: ...``, exit 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser(prog: str) -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog=prog,
+        description="Derive an arm's equations of motion with SymPy and generate CasADi "
+                    "functions, C source and a manifest: a planar arm of uniform rods "
+                    "(--links) or any serial chain of a URDF (--urdf).")
+    parser.add_argument("--links", type=int, default=None, choices=sorted(DEFAULT_PARAMETERS),
+                        help="number of links of the planar arm (default 2, the paper's arm)")
+    parser.add_argument("--urdf", type=Path, default=None, metavar="FILE",
+                        help="derive the serial chain of this URDF instead")
+    parser.add_argument("--base", default=None, metavar="LINK",
+                        help="with --urdf: first link of the chain (default the root link)")
+    parser.add_argument("--tip", default=None, metavar="LINK",
+                        help="with --urdf: last link of the chain (default the only leaf)")
+    parser.add_argument("--name", default=None,
+                        help="with --urdf: model name (default the URDF's robot name)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default in a source checkout: generated/<name>; "
+                             "required for an installed armctl)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
 
 
 def checkout_models() -> Path | None:
     """The source checkout's ``generated/``, or None when derive runs from an installed
     package (whose models are read-only package data)."""
-    return REPO / "generated" if (REPO / "pyproject.toml").is_file() and (REPO / "generated").is_dir() else None
+    root = REPO / "generated"
+    return root if (REPO / "pyproject.toml").is_file() and root.is_dir() else None
 
 
 def _stage_bar(quiet: bool):
-    """``(report, close)``: a tqdm bar over :data:`STAGES` on stderr, silent off a terminal."""
+    """``(report, close)``: a tqdm bar over the stages of ``derive.codegen.STAGES`` on stderr,
+    silent off a terminal."""
     from tqdm import tqdm
+
+    from derive.codegen import STAGES
 
     bar = tqdm(total=len(STAGES), unit="stage", file=sys.stderr, leave=False,
                disable=quiet or not sys.stderr.isatty())
@@ -33,32 +75,70 @@ def _stage_bar(quiet: bool):
 
 
 def main(argv=None, prog: str = "python -m derive") -> int:
-    parser = argparse.ArgumentParser(
-        prog=prog,
-        description="Derive a planar arm's equations of motion with SymPy and generate "
-                    "CasADi functions, C source and a manifest.")
-    parser.add_argument("--links", type=int, default=2, choices=sorted(DEFAULT_PARAMETERS),
-                        help="number of links (default 2, the paper's arm)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="output folder (default in a source checkout: generated/arm<links>; "
-                             "required for an installed armctl)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser = _parser(prog)
     args = parser.parse_args(argv)
+    if args.urdf is None:
+        for flag in ("base", "tip", "name"):
+            if getattr(args, flag) is not None:
+                parser.error(f"argument --{flag}: only with --urdf")
+    elif args.links is not None:
+        parser.error("argument --links: not with --urdf")
+    if args.name is not None and not NAME.fullmatch(args.name):
+        parser.error(f"argument --name: {args.name!r} must be letters, digits, '_', '.' "
+                     "or '-', starting with a letter or digit")
     models = checkout_models()
     if args.out is None and models is None:
         parser.error("argument --out: required outside a source checkout (the installed models "
-                     "are read-only), e.g. --out models/arm%d" % args.links)
-    out = args.out if args.out is not None else models / f"arm{args.links}"
+                     "are read-only), e.g. --out models/arm2")
+    if args.urdf is None:
+        return _planar(args.links if args.links is not None else 2, args.out, models, args.quiet)
+    return _urdf(args, models)
+
+
+def _planar(links: int, out: Path | None, models: Path | None, quiet: bool) -> int:
+    from derive.artifacts import OutputFolderError
+    from derive.codegen import write_model
+
+    out = out if out is not None else models / f"arm{links}"
     start = time.perf_counter()
-    report, close = _stage_bar(args.quiet)
+    report, close = _stage_bar(quiet)
     try:
-        manifest = write_model(args.links, out, progress=report)
+        manifest = write_model(links, out, progress=report)
+    except OutputFolderError as err:
+        print(f"python -m derive: error: {err}", file=sys.stderr)
+        return 2
     finally:
         close()
-    elapsed = time.perf_counter() - start
-    count = len(manifest["functions"])
-    print(f"derived {manifest['model']}: {count} functions into {out} in {elapsed:.2f} s")
+    _report(manifest, out, time.perf_counter() - start)
     return 0
+
+
+def _urdf(args, models: Path | None) -> int:
+    from derive.artifacts import OutputFolderError
+    from derive.serial_codegen import write_urdf_model
+    from derive.urdf import UrdfError, read_urdf
+
+    start = time.perf_counter()
+    try:
+        name = args.name
+        if name is None and args.out is None:
+            name = read_urdf(args.urdf).name
+            if not NAME.fullmatch(name):
+                raise UrdfError(f"{args.urdf}: robot name {name!r} is not a folder name; "
+                                "give --name")
+        out = args.out if args.out is not None else models / name
+        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip)
+    except (UrdfError, OutputFolderError) as err:
+        print(f"python -m derive: error: {err}", file=sys.stderr)
+        return 2
+    _report(manifest, out, time.perf_counter() - start)
+    return 0
+
+
+def _report(manifest: dict, out: Path, elapsed: float) -> None:
+    count = len(manifest["functions"])
+    print(f"derived {manifest['model']}: {manifest['links']} joints, {count} functions into "
+          f"{out} in {elapsed:.2f} s")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ import sympy as sp
 
 from derive.arm import planar_arm
 from derive.jacobians import explicit_jacobians
-from derive.kinematics import joint_points
+from derive.planar_kinematics import joint_points
 from derive.lagrange import derive_equations
 from sim.model import GENERATED_DIR
 from tests.conftest import SEEDS, random_state

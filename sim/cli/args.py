@@ -9,7 +9,7 @@ import warnings
 from pathlib import Path
 
 __all__ = ["Parser", "positive_float", "positive_int", "one_line_warnings", "add_hardware",
-           "hardware_profile"]
+           "hardware_profile", "load_model_or_exit"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -78,3 +78,14 @@ def one_line_warnings():
     with warnings.catch_warnings():
         warnings.showwarning = _one_line
         yield
+
+
+def load_model_or_exit(parser: argparse.ArgumentParser, name: str):
+    """The generated model ``name`` (a name or a folder path); a model that cannot be loaded
+    exits 2 with one line naming ``--model`` (checked before any long work starts)."""
+    from sim.model import ModelNotGeneratedError, StaleModelError, load_model
+
+    try:
+        return load_model(name)
+    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
+        parser.error(f"argument --model: {err}")

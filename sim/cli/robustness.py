@@ -11,7 +11,8 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
+from sim.cli.args import (Parser, add_hardware, hardware_profile, load_model_or_exit,
+                          one_line_warnings)
 from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.controllers import names
@@ -37,7 +38,8 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES, metavar="CASE")
     parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers, metavar="NAME")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
-    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model: a name under generated/ or a folder path (default arm2)")
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time in s (default 10)")
     parser.add_argument("--dt", type=float, default=1e-4, help="control step in s (default 1e-4)")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
@@ -84,9 +86,8 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
             sine_torque=args.sine_torque, noise_torque=args.noise_torque,
             noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
         from sim.extensions.robustness import RobustnessSpec
-        from sim.model import load_model
 
-        model = load_model(args.model)
+        model = load_model_or_exit(parser, args.model)
         hardware = hardware_profile(parser, args.hardware, model.n, args.dt)
         spec = RobustnessSpec(model=args.model, lanes=args.lanes, hardware=hardware,
                               variant=args.variant, dt=args.dt, duration=args.duration,

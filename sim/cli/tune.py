@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.cli.args import Parser, add_hardware, hardware_profile, one_line_warnings
+from sim.cli.args import (Parser, add_hardware, hardware_profile, load_model_or_exit,
+                          one_line_warnings)
 from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.engine.settings import SimulationSettings
@@ -27,7 +28,8 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
                                      description="Tune OISMC's Q_o, R_o, delta_o for least energy "
                                                  "at ISMC's MSE.")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
-    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model: a name under generated/ or a folder path (default arm2)")
     parser.add_argument("--seed", type=int, default=0, help="optimiser and sampling seed (default 0)")
     parser.add_argument("--maxiter", type=int, default=40, help="generations (default 40)")
     parser.add_argument("--popsize", type=int, default=8, help="population per dimension (default 8)")
@@ -50,10 +52,7 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
         settings = SimulationSettings(dt=args.dt, duration=args.duration)
     except ValueError as err:
         parser.error(str(err))
-
-    from sim.model import load_model
-
-    model = load_model(args.model)
+    model = load_model_or_exit(parser, args.model)
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     folder = OutputFolder(parser, "--out", args.out, "sim.tune")
     with one_line_warnings(), folder as out:
