@@ -17,6 +17,8 @@ $(STAMP): pyproject.toml
 derive: $(STAMP)
 	$(PY) -m derive --links 2
 	$(PY) -m derive --links 3
+	$(PY) -m derive --links 2 --q1-zero hanging --out generated/arm2_hanging
+	$(PY) -m derive --links 2 --q1-zero upright --out generated/arm2_upright
 
 test: $(STAMP)
 	$(PY) -m pytest -q

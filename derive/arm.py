@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["Parameter", "PlanarArm", "planar_arm", "DEFAULT_PARAMETERS"]
+__all__ = ["Parameter", "PlanarArm", "planar_arm", "DEFAULT_PARAMETERS", "Q1_ZEROS"]
 
 
 @dataclass(frozen=True)
@@ -35,13 +35,19 @@ DEFAULT_PARAMETERS: dict[int, dict[str, float]] = {
     3: {"m1": 1.0, "m2": 2.0, "m3": 0.5, "l1": 0.5, "l2": 0.5, "l3": 0.5},
 }
 
+#: Where ``q1 = 0`` points, and that direction's angle from the horizontal (rad):
+#: ``horizontal`` is Appendix I as printed (G ~ cos q1); ``hanging`` measures q1 from the
+#: downward vertical (x = 0 is the stable equilibrium), ``upright`` from the upward one.
+Q1_ZEROS: dict[str, sp.Expr] = {"horizontal": sp.S.Zero, "hanging": -sp.pi / 2,
+                                "upright": sp.pi / 2}
+
 
 @dataclass(frozen=True)
 class PlanarArm:
     """A planar serial arm of ``n`` uniform rods with relative joint angles.
 
-    Link 1 is measured from the horizontal, link ``i > 1`` from link ``i - 1``;
-    gravity acts along -y. Rod ``i`` has mass ``m_i``, length ``l_i``, centre of
+    Link 1 is measured from the direction ``q1_zero`` (the horizontal unless told,
+    see :data:`Q1_ZEROS`), link ``i > 1`` from link ``i - 1``; gravity acts along -y. Rod ``i`` has mass ``m_i``, length ``l_i``, centre of
     mass at ``l_i / 2`` and inertia ``m_i l_i^2 / 12`` about it. A point payload
     ``mp`` sits at the tip of the last rod.
 
@@ -53,6 +59,8 @@ class PlanarArm:
         Link masses (kg) and lengths (m).
     mp, g : sympy.Symbol
         Tip payload (kg) and gravitational acceleration (m/s^2).
+    q1_zero : {"horizontal", "hanging", "upright"}
+        Where ``q1 = 0`` points.
     """
 
     n: int
@@ -64,6 +72,12 @@ class PlanarArm:
     l: tuple
     mp: sp.Symbol
     g: sp.Symbol
+    q1_zero: str = "horizontal"
+
+    @property
+    def q1_offset(self) -> sp.Expr:
+        """Angle (rad) of the direction ``q1 = 0`` from the horizontal."""
+        return Q1_ZEROS[self.q1_zero]
 
     @property
     def p(self) -> sp.Matrix:
@@ -81,14 +95,17 @@ class PlanarArm:
         out.append(Parameter("mp", 0.0, "kg", "point payload at the tip of the last link",
                              "payload", allow_zero=True))
         out.append(Parameter("g", 9.81, "m/s^2", "gravitational acceleration along -y",
-                             "gravity"))
+                             "gravity", allow_zero=True))
         return tuple(out)
 
 
-def planar_arm(n: int) -> PlanarArm:
-    """Create the symbols of an ``n``-link planar arm (``n`` in 1..3)."""
+def planar_arm(n: int, q1_zero: str = "horizontal") -> PlanarArm:
+    """Create the symbols of an ``n``-link planar arm (``n`` in 1..3), ``q1`` measured
+    from ``q1_zero`` (a key of :data:`Q1_ZEROS`)."""
     if n not in DEFAULT_PARAMETERS:
         raise ValueError(f"links must be one of {sorted(DEFAULT_PARAMETERS)}, got {n!r}")
+    if q1_zero not in Q1_ZEROS:
+        raise ValueError(f"q1_zero must be one of {list(Q1_ZEROS)}, got {q1_zero!r}")
     idx = range(1, n + 1)
     real = {"real": True}
     positive = {"positive": True}
@@ -101,5 +118,6 @@ def planar_arm(n: int) -> PlanarArm:
         m=tuple(sp.Symbol(f"m{i}", **positive) for i in idx),
         l=tuple(sp.Symbol(f"l{i}", **positive) for i in idx),
         mp=sp.Symbol("mp", nonnegative=True),
-        g=sp.Symbol("g", positive=True),
+        g=sp.Symbol("g", nonnegative=True),
+        q1_zero=q1_zero,
     )

@@ -107,6 +107,10 @@ def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
     return ca.Function("hand_AB", [p], [to_sx(A), to_sx(B)], ["p"], ["A", "B"])
 
 
+_Q1_ZERO_TEXT = {"horizontal": "horizontal", "hanging": "hanging (downward) vertical",
+                 "upright": "upright vertical"}
+
+
 def _signature(fun: ca.Function) -> dict:
     def ports(count, name, sparsity):
         return [{"name": name(i), "shape": list(sparsity(i).shape)} for i in range(count)]
@@ -121,14 +125,15 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def write_model(n: int, out_dir: Path) -> dict:
-    """Derive the ``n``-link arm and write it into ``out_dir`` atomically.
+def write_model(n: int, out_dir: Path, q1_zero: str = "horizontal") -> dict:
+    """Derive the ``n``-link arm, ``q1`` measured from ``q1_zero`` (see
+    :data:`derive.arm.Q1_ZEROS`), and write it into ``out_dir`` atomically.
 
     Files are produced in a sibling temporary folder that replaces ``out_dir``
     only when complete, so a failed run never leaves a half-written model.
     Returns the manifest.
     """
-    arm = planar_arm(n)
+    arm = planar_arm(n, q1_zero)
     functions = build_functions(arm)
     out_dir = Path(out_dir)
     name = out_dir.name
@@ -150,7 +155,8 @@ def write_model(n: int, out_dir: Path) -> dict:
         "model": name,
         "links": n,
         "description": f"planar {n}-link arm of uniform rods, relative angles, "
-                       "link 1 from the horizontal, gravity along -y",
+                       f"link 1 from the {_Q1_ZERO_TEXT[q1_zero]}, gravity along -y",
+        "q1_zero": q1_zero,
         "source_sha256": source_sha256(),
         "tools": {"python": ".".join(platform.python_version_tuple()[:2]), "sympy": sp.__version__,
                   "casadi": ca.__version__},

@@ -23,8 +23,9 @@ __all__ = ["EquationsOfMotion", "kinetic_energy", "potential_energy", "derive_eq
 
 
 def _absolute_angles(arm: PlanarArm) -> list[sp.Expr]:
-    """theta_a = q_1 + ... + q_a: angle of link a from the horizontal (rad)."""
-    return [sum(arm.q[: a + 1], sp.S.Zero) for a in range(arm.n)]
+    """theta_a = q_1 + ... + q_a (+ the angle of ``q1 = 0`` from the horizontal, see
+    ``PlanarArm.q1_zero``): angle of link a from the horizontal (rad)."""
+    return [arm.q1_offset + sum(arm.q[: a + 1], sp.S.Zero) for a in range(arm.n)]
 
 
 def _point_speed_squared(arm: PlanarArm, radii: list[sp.Expr]) -> sp.Expr:

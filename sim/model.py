@@ -160,10 +160,12 @@ def load_model(name: str = "arm2", params=None, root: Path | None = None) -> Mod
     Parameters
     ----------
     name : str
-        Model folder, ``"arm2"`` (the paper's arm) or ``"arm3"``.
+        Model folder: ``"arm2"`` (the paper's arm), ``"arm3"``, or ``"arm2_hanging"`` and
+        ``"arm2_upright"`` (q1 from the downward or upward vertical).
     params : mapping or array_like, optional
         Parameter overrides by name, or a full vector in manifest order. Every
-        parameter must be finite and positive (the payload ``mp`` may be 0).
+        parameter must be finite and positive; those the manifest marks ``allow_zero``
+        (the payload ``mp``, gravity ``g``) may be 0.
     root : path, optional
         Folder holding the models (default: the repository's ``generated/``).
 

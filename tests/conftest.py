@@ -9,9 +9,10 @@ from sim.model import load_model
 SEEDS = [0, 1, 2, 3, 4]
 
 
-@pytest.fixture(scope="session", params=["arm2", "arm3"])
+@pytest.fixture(scope="session", params=["arm2", "arm3", "arm2_hanging", "arm2_upright"])
 def model(request):
-    """Each generated model at its default parameters."""
+    """Each generated model at its default parameters (q1 from the horizontal, or from the
+    hanging or upright vertical)."""
     return load_model(request.param)
 
 

@@ -14,8 +14,8 @@ from sim.model import GENERATED_DIR
 from tests.conftest import SEEDS, random_state
 
 
-def _lambdified(n):
-    arm = planar_arm(n)
+def _lambdified(n, q1_zero):
+    arm = planar_arm(n, q1_zero)
     eom = derive_equations(arm)
     args = [list(arm.q), list(arm.dq), list(arm.tau), list(arm.p)]
     fns = {key: sp.lambdify(args, getattr(eom, key), "numpy") for key in ("M", "C", "V", "G")}
@@ -28,7 +28,15 @@ def _lambdified(n):
 
 @pytest.fixture(scope="module")
 def sympy_functions():
-    return {n: _lambdified(n) for n in (2, 3)}
+    """Lambdified SymPy expressions per (links, q1_zero), built on first use."""
+    cache = {}
+
+    def get(model):
+        key = (model.n, model.manifest["q1_zero"])
+        if key not in cache:
+            cache[key] = _lambdified(*key)
+        return cache[key]
+    return get
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -37,7 +45,7 @@ def test_casadi_matches_sympy(model, sympy_functions, seed):
     q, dq, u = random_state(rng, model.n)
     p = model.p * rng.uniform(0.5, 1.5, model.p.size)  # also away from the defaults
     m = model.with_parameters(p)
-    ref = sympy_functions[model.n]
+    ref = sympy_functions(model)
     args = (q, dq, u, p)
     np.testing.assert_allclose(m.M(q), ref["M"](*args), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(m.C(q, dq), ref["C"](*args), rtol=1e-12, atol=1e-12)

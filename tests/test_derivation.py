@@ -1,4 +1,5 @@
 """The SymPy derivation against Appendix I, Lagrange's equations and the pendulum."""
+import pytest
 import sympy as sp
 
 from derive.arm import planar_arm
@@ -38,3 +39,23 @@ def test_one_link_reduces_to_the_rod_pendulum():
     closed_form = (tau - (m / 2 + mp) * g * l * sp.cos(q)) / ((m / 3 + mp) * l**2)
     assert sp.simplify(ddq - closed_form) == 0
     assert sp.simplify(ddq.subs(mp, 0) - (tau - m * g * l / 2 * sp.cos(q)) / (m * l**2 / 3)) == 0
+
+
+def test_q1_from_a_vertical_rotates_gravity_only():
+    """Measuring q1 from the hanging (upright) vertical is the horizontal model at
+    q1 - pi/2 (q1 + pi/2): M and V unchanged, G shifted; the one-link hanging rod
+    has G = m g (l / 2) sin q, zero and stable at q = 0."""
+    base = derive_equations(planar_arm(2))
+    q1 = base.arm.q[0]
+    for q1_zero, shift in (("hanging", -sp.pi / 2), ("upright", sp.pi / 2)):
+        eom = derive_equations(planar_arm(2, q1_zero))
+        assert eom.M == base.M and eom.V == base.V, q1_zero
+        assert sp.simplify(eom.G - base.G.subs(q1, q1 + shift)) == sp.zeros(2, 1), q1_zero
+    rod = derive_equations(planar_arm(1, "hanging"))
+    m, l, g, mp, q = rod.arm.m[0], rod.arm.l[0], rod.arm.g, rod.arm.mp, rod.arm.q[0]
+    assert sp.simplify(rod.G[0] - (m / 2 + mp) * g * l * sp.sin(q)) == 0
+
+
+def test_unknown_q1_zero_is_refused():
+    with pytest.raises(ValueError, match="q1_zero must be one of"):
+        planar_arm(2, "sideways")

@@ -6,7 +6,9 @@ import pytest
 from derive.codegen import source_sha256, write_model
 from sim.model import GENERATED_DIR
 
-MODELS = {"arm2": 2, "arm3": 3}
+# folder -> (links, where q1 = 0 points); the order of `make derive`
+MODELS = {"arm2": (2, "horizontal"), "arm3": (3, "horizontal"),
+          "arm2_hanging": (2, "hanging"), "arm2_upright": (2, "upright")}
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
@@ -19,7 +21,8 @@ def test_manifest_hash_matches_derive_sources(name):
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_regenerating_reproduces_generated_bytes(name, tmp_path):
     out = tmp_path / name
-    write_model(MODELS[name], out)
+    links, q1_zero = MODELS[name]
+    write_model(links, out, q1_zero)
     committed = sorted(p.name for p in (GENERATED_DIR / name).iterdir())
     assert sorted(p.name for p in out.iterdir()) == committed
     for file in committed:
