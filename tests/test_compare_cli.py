@@ -30,7 +30,8 @@ def test_results_json_layout(short_run):
                                          "steady_state_error"}
     case1 = next(r for r in data["runs"] if r["case"] == "I" and r["controller"] == "lqrt")
     assert set(case1["step"]) == {"link1", "link2"}
-    assert {c["verdict"] for c in data["claims"]} <= {"reproduced", "not reproduced", "not evaluable"}
+    assert {c["verdict"] for c in data["claims"]} <= {"reproduced", "partly reproduced",
+                                                      "not reproduced", "not evaluable"}
     assert len(data["claims"]) == 10
 
 

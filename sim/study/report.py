@@ -1,11 +1,13 @@
 """Text tables in the paper's layout, computed from a results dict (never from runs)."""
 from __future__ import annotations
 
+import textwrap
+
 from sim.controllers import registry
 
 __all__ = ["grid", "num", "controller_title", "format_table2", "format_appendix_iii", "format_appendix_iv",
            "format_claims", "format_closest", "format_errors", "format_gravity_floor",
-           "format_study"]
+           "format_study", "distance_cells", "DISTANCE_HEADER", "DISTANCE_NOTE"]
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
                 ("undershoot", "us (%)"), ("steady_state_error", "e_ss (rad)")]
 
@@ -55,11 +57,27 @@ def _n_links(results: dict) -> int:
     return len(next((r["mse"] for r in results["runs"] if r["mse"]), [0, 0]))
 
 
+UNSETTLED = "*"
+
+
+def _step_cells(ours: dict, ref: dict, show: bool) -> list[str]:
+    """One row of Table 2; an e_ss of a link that has not settled is marked :data:`UNSETTLED`."""
+    cells = []
+    for key, _ in STEP_COLUMNS:
+        cell = _pair(ours.get(key), ref.get(key), show)
+        if key == "steady_state_error" and ours and ours.get("settling_time") is None:
+            value, _, rest = cell.partition(" ")
+            cell = f"{value}{UNSETTLED} {rest}".rstrip()
+        cells.append(cell)
+    return cells
+
+
 def format_table2(results: dict, variant: str) -> str:
-    """Table 2 (a) link 1, (b) link 2, ... of Case I: ours (paper); "-" where the paper has none."""
+    """Table 2 (a) link 1, (b) link 2, ... of Case I: ours (paper); "-" where the paper has
+    none; an e_ss of a link that has not settled within the horizon is marked."""
     runs, paper = _runs(results, variant), _paper(results)["step"]["I"]
     show = bool(results["paper"])
-    blocks = []
+    blocks, unsettled = [], False
     for i in range(_n_links(results)):
         label, link = "abcdefgh"[i], f"link{i + 1}"
         rows = []
@@ -68,13 +86,16 @@ def format_table2(results: dict, variant: str) -> str:
             if r is None:
                 continue
             ours = (r["step"] or {}).get(link) or {}
-            ref = paper.get(link, {}).get(ctl, {})
             cells = ["diverged"] * len(STEP_COLUMNS) if r["error"] else \
-                [_pair(ours.get(k), ref.get(k), show) for k, _ in STEP_COLUMNS]
+                _step_cells(ours, paper.get(link, {}).get(ctl, {}), show)
+            unsettled |= any(UNSETTLED in c for c in cells)
             rows.append([controller_title(ctl), *cells])
         if rows:
             blocks.append(f"Table 2({label}): Case I, {link.replace('link', 'Link ')} "
                           f"- {_suffix(results)}\n" + grid(["Controller", *[h for _, h in STEP_COLUMNS]], rows))
+    if unsettled:
+        blocks[-1] += (f"\n{UNSETTLED} not settled within {results['config']['duration']:g} s: e_ss "
+                       "is the mean error of the last 0.5 s, a transient value, not a steady state")
     return "\n\n".join(blocks) if blocks else "Table 2: Case I not run"
 
 
@@ -114,28 +135,50 @@ def format_appendix_iv(results: dict, variant: str) -> str:
                      total=True)
 
 
-def _short(numbers: dict) -> str:
-    parts = []
-    for k, v in numbers.items():
-        if isinstance(v, float):
-            parts.append(f"{k}: {num(v, 3)}")
-        elif isinstance(v, dict):
-            parts.append(f"{k}: " + ", ".join(f"{kk} {num(vv, 3) if isinstance(vv, float) else vv}"
-                                              for kk, vv in v.items()))
-        else:
-            parts.append(f"{k}: {v}")
-    return "; ".join(parts)
+def _item_cell(item: dict) -> str:
+    """``value status (margin)``, e.g. ``85.9 holds (+0.909)`` or ``>= 42.3 undetermined``."""
+    value = "-" if item["value"] is None else f"{item['bound']} {num(item['value'], 3)}".strip()
+    margin = "" if item["margin"] is None or item["status"] == "undetermined" else \
+        f" ({item['margin']:+.3g})"
+    return f"{value} {item['status']}{margin}" + (" [*]" if item["note"] else "")
+
+
+def _wrapped(label: str, text: str) -> list[str]:
+    return textwrap.wrap(text, 100, initial_indent=f"  {label:<10} ", subsequent_indent=" " * 13)
 
 
 def format_claims(claims: list[dict]) -> str:
-    """One block per claim: verdict on our runs, verdict on the paper's own tables, numbers."""
-    lines = [f"Claims of the paper - variant {claims[0]['variant']}" if claims else "No claims"]
+    """One block per claim: claim, scope, criterion, then each item on our runs and on the
+    paper's own tables, with notes; the verdict heads the block."""
+    if not claims:
+        return "No claims"
+    horizon = claims[0].get("horizon")
+    lines = [f"Claims of the paper (second edition) - variant {claims[0]['variant']}"
+             + (f", {horizon:g} s" if horizon else ""),
+             "Each item holds, fails or is undetermined; a margin is > 0 on the side where it "
+             "holds; [*] has a note.\nVerdict: reproduced (all hold), partly reproduced (some "
+             "hold, some fail), not reproduced (some fail, none holds), not evaluable (none "
+             "fails, some undetermined)."]
     for c in claims:
-        lines.append(f"\n[{c['verdict'].upper()}] {c['claim']}")
-        lines.append(f"    criterion: {c['criterion']}")
-        lines.append(f"    ours:  {_short(c['numbers'])}")
-        lines.append(f"    paper ({c['paper_verdict']} by the same criterion): "
-                     f"{_short(c['paper_numbers'])}")
+        lines.append(f"\n[{c['verdict'].upper()}] {c['id']} - the paper's own tables: "
+                     f"{c['paper_verdict']}")
+        lines += _wrapped("claim:", c["claim"]) + _wrapped("scope:", c["scope"])
+        lines += _wrapped("criterion:", c["criterion"])
+        paper = {i["label"]: i for i in c["paper_items"]}
+        rows = [[i["label"], _item_cell(i), _item_cell(paper[i["label"]]) if i["label"] in paper else "-"]
+                for i in c["items"]]
+        lines += ["    " + row for row in grid(["item", "ours", "paper's tables"], rows).splitlines()]
+        for who, items in (("ours", c["items"]), ("paper", c["paper_items"])):
+            notes: dict[str, list[str]] = {}
+            for i in items:
+                if i["note"]:
+                    notes.setdefault(i["note"], []).append(i["label"])
+            for note, labels in notes.items():
+                lines += _wrapped("", f"[*] {who}, {', '.join(labels)}: {note}")
+        for who, context in (("ours", c.get("context")), ("paper", c.get("paper_context"))):
+            if context:
+                lines += _wrapped("", f"outside the scope ({who}): "
+                                  + "; ".join(f"{k} {v}" for k, v in context.items()))
     return "\n".join(lines)
 
 
@@ -160,6 +203,22 @@ def format_gravity_floor(results: dict, variant: str) -> str:
             "(N^2 m^2 s)\n" + grid(header, rows))
 
 
+DISTANCE_HEADER = ["values", "step", "MSE", "ECI", "all", "typical factor"]
+DISTANCE_NOTE = ("median |log10(ours/paper)| (0 = equal, 1 = a factor of 10), each value first "
+                 "raised to its resolution floor (times dt, os/us 0.1 %, e_ss 1e-4 rad, MSE "
+                 "1e-8 rad^2, ECI 0.01); values: compared (+ undefined times scored as the "
+                 "horizon, a lower bound)")
+
+
+def distance_cells(d: dict) -> list[str]:
+    """The :data:`DISTANCE_HEADER` cells of one :func:`~sim.study.paper.distance_to_paper`."""
+    med = d["median_log10"]
+    censored = d.get("censored", 0)
+    return [f"{d['compared']}" + (f" ({censored} at T)" if censored else ""),
+            *[num(med[k], 3) for k in ("step", "mse", "eci", "all")],
+            "-" if d["factor"] is None else f"x{d['factor']:.3g}"]
+
+
 def format_closest(closest: dict) -> str:
     """Median |log10(ours/paper)| per reading and controller; the closest reading marked.
 
@@ -173,15 +232,11 @@ def format_closest(closest: dict) -> str:
         best = min((v for v in shown.values() if v["median_log10"]["all"] is not None),
                    key=lambda v: v["median_log10"]["all"], default=None)
         for variant, d in shown.items():
-            med = d["median_log10"]
             mark = "<- closest" if d is best else ""
-            rows.append([controller_title(ctl), variant, str(d["compared"]),
-                         *[num(med[k], 3) for k in ("step", "mse", "eci", "all")],
-                         "-" if d["factor"] is None else f"x{d['factor']:.3g}", mark])
-    header = ["Controller", "Variant", "values", "step", "MSE", "ECI", "all", "typical factor", ""]
-    return ("Distance to the paper's tables: median |log10(ours/paper)| (0 = equal, 1 = a "
-            "factor of 10); readings without effect on a controller are omitted\n"
-            + grid(header, rows))
+            rows.append([controller_title(ctl), variant, *distance_cells(d), mark])
+    header = ["Controller", "Variant", *DISTANCE_HEADER, ""]
+    return (f"Distance to the paper's tables: {DISTANCE_NOTE}; readings without effect on a "
+            "controller are omitted\n" + grid(header, rows))
 
 
 def format_errors(results: dict) -> str:

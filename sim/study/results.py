@@ -70,8 +70,11 @@ def study_results(model, settings, variants, cases, controllers, records, backen
                              "overshoot": "%", "undershoot": "%"}},
         "runs": records,
         "paper": paper_tables() if two_links else None,
-        "claims": [c for v in variants for c in evaluate_claims(records, v.name)],
-        "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name) for v in variants}
+        "claims": [c for v in variants
+                   for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)],
+        "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
+                                                            horizon=settings.duration)
+                                  for v in variants}
                             for ctl in controllers} if two_links else {},
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},
