@@ -28,16 +28,19 @@ Chattering of a held torque sequence ``u_0..u_{N-1}`` over ``T = N dt``:
 :func:`measure` is the one path from a trajectory to these measures: every study,
 sweep and tuner calls it, and a run that diverged (its
 :class:`~sim.engine.trajectory.RunStatus`) gets no measures at all.
+:func:`measure_horizons` gives the same measures for several prefixes of one run
+(the horizons of the reading search), equal to :func:`measure` of each prefix.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["StepCharacteristics", "step_characteristics", "mse", "eci", "STEP_TAIL_S",
-           "chattering", "max_error_after", "RunMetrics", "measure"]
+__all__ = ["StepCharacteristics", "step_characteristics", "step_characteristics_at", "mse", "eci",
+           "STEP_TAIL_S", "chattering", "max_error_after", "RunMetrics", "measure",
+           "measure_horizons"]
 
 STEP_TAIL_S = 0.5  # s over which the steady-state error is averaged
 
@@ -58,9 +61,9 @@ class StepCharacteristics:
                 for k, v in asdict(self).items()}
 
 
-def _first_time(t: np.ndarray, mask: np.ndarray) -> float:
-    hits = np.flatnonzero(mask)
-    return float(t[hits[0]]) if hits.size else math.nan
+def _first_index(mask: np.ndarray) -> int | None:
+    first = int(np.argmax(mask))
+    return first if mask[first] else None
 
 
 def step_characteristics(t, y, target: float, y0: float = 0.0, *, threshold: float = 0.02,
@@ -77,26 +80,38 @@ def step_characteristics(t, y, target: float, y0: float = 0.0, *, threshold: flo
     target, y0 : float
         Reference after and initial value before the step (rad); ``target != y0``.
     """
+    t = np.asarray(t, dtype=float)
+    return step_characteristics_at(t, y, target, y0, [t.size - 1], threshold=threshold,
+                                   rise_limits=rise_limits, tail=tail)[0]
+
+
+def step_characteristics_at(t, y, target: float, y0: float, ends, *, threshold: float = 0.02,
+                            rise_limits: tuple[float, float] = (0.1, 0.9),
+                            tail: float = STEP_TAIL_S) -> list[StepCharacteristics]:
+    """:func:`step_characteristics` of every prefix ``y[:end + 1]``, ``end`` in ``ends``
+    (sample indices), from one pass over ``y``: first crossings, the last sample outside
+    the band and the running extremes are shared by all prefixes. Each result equals
+    :func:`step_characteristics` of that prefix exactly.
+    """
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     height = target - y0
     if height == 0:
         raise ValueError("step height target - y0 must be non-zero")
     rel = (y - y0) / height  # 0 at the start, 1 at the target
-    t_lo = _first_time(t, rel >= rise_limits[0])
-    t_hi = _first_time(t, rel >= rise_limits[1])
-    rise = t_hi - t_lo if not math.isnan(t_hi) else math.nan
-    outside = np.flatnonzero(np.abs(rel - 1.0) >= threshold)
-    if outside.size == 0:
-        settling = float(t[0])
-    elif outside[-1] + 1 < t.size:
-        settling = float(t[outside[-1] + 1])
-    else:
-        settling = math.nan
-    overshoot = max(0.0, float(rel.max()) - 1.0) * 100.0
-    undershoot = max(0.0, -float(rel.min())) * 100.0
-    in_tail = t >= t[-1] - tail
-    sse = abs(float(np.mean(target - y[in_tail])))
-    return StepCharacteristics(rise, settling, overshoot, undershoot, sse)
+    lo, hi = (_first_index(rel >= limit) for limit in rise_limits)
+    outside = np.abs(rel - 1.0) >= threshold
+    last_outside = np.maximum.accumulate(np.where(outside, np.arange(t.size), -1))
+    peak, trough = np.maximum.accumulate(rel), np.minimum.accumulate(rel)
+    out = []
+    for end in ends:
+        rise = float(t[hi] - t[lo]) if hi is not None and hi <= end else math.nan
+        last = int(last_outside[end])
+        settling = float(t[0]) if last < 0 else float(t[last + 1]) if last < end else math.nan
+        start = int(np.searchsorted(t[: end + 1], t[end] - tail, side="left"))
+        sse = abs(float(np.mean(target - y[start: end + 1])))
+        out.append(StepCharacteristics(rise, settling, max(0.0, float(peak[end]) - 1.0) * 100.0,
+                                       max(0.0, -float(trough[end])) * 100.0, sse))
+    return out
 
 
 def mse(e) -> np.ndarray:
@@ -192,13 +207,69 @@ def measure(traj, scenario, *, q_ref=None, step: bool = True, with_chattering: b
         return RunMetrics(traj.status)
     if q_ref is None:
         q_ref = scenario.reference_angles(traj.t)
+    (core,) = _measure_prefixes(traj, scenario, [traj.t.size - 1], q_ref, step)
+    if not (with_chattering or max_error_from is not None):
+        return core
     e = q_ref - traj.q
-    steps = {}
-    if step:
-        for i in scenario.step_links:
-            steps[f"link{i + 1}"] = step_characteristics(
-                traj.t, traj.q[:, i], target=scenario.references[i].offset, y0=scenario.q0[i])
     return RunMetrics(
-        traj.status, mse=mse(e), eci=eci(traj.u, traj.dt), step=steps,
+        core.status, mse=core.mse, eci=core.eci, step=core.step,
         chattering=chattering(traj.u, traj.dt) if with_chattering else None,
         max_error=None if max_error_from is None else max_error_after(traj.t, e, max_error_from))
+
+
+def measure_horizons(traj, scenario, horizons, *, q_ref=None, step: bool = True) -> list[RunMetrics]:
+    """:func:`measure` of the run cut at each of ``horizons`` (s): the prefix of samples
+    ``t <= T``, exactly as if the run had been simulated for ``T`` only (so one run of
+    the longest horizon serves every shorter one). A prefix that ends before the run
+    diverged is complete. Step times, running extremes and the band test are computed once
+    for all prefixes (:func:`step_characteristics_at`).
+
+    Parameters
+    ----------
+    horizons : sequence of float
+        Whole multiples of ``traj.dt``, each in ``(0, t_N]`` (s).
+    """
+    t = np.asarray(traj.t)
+    ends = []
+    for horizon in horizons:
+        end = int(round(horizon / traj.dt))
+        if not (1 <= end < t.size and math.isclose(end * traj.dt, horizon, rel_tol=1e-9)):
+            raise ValueError(f"horizon {horizon!r} s must be a whole multiple of dt = {traj.dt:g} s "
+                             f"in (0, {t[-1]:g}]")
+        ends.append(end)
+    if q_ref is None:
+        q_ref = scenario.reference_angles(t)
+    return _measure_prefixes(traj, scenario, ends, q_ref, step)
+
+
+def _prefix_status(status, t_end: float):
+    """The status of the run's prefix up to ``t_end``: complete if it ends before the
+    divergence (every earlier sample is within the bound)."""
+    if status.completed or status.diverged_at > t_end:
+        return replace(status, diverged_at=None, reason="")
+    return status
+
+
+def _measure_prefixes(traj, scenario, ends, q_ref, step: bool) -> list[RunMetrics]:
+    """MSE, ECI and step characteristics of the prefixes ending at sample ``ends``."""
+    statuses = [_prefix_status(traj.status, float(traj.t[end])) for end in ends]
+    done = [end for end, st in zip(ends, statuses) if st.completed]
+    # running sums of e^2 and u^2: numpy sums along axis 0 row by row, so each prefix sum
+    # is bit for bit the sum mse() and eci() form over that prefix (tested)
+    e2_sum = np.cumsum((q_ref - traj.q) ** 2, axis=0)
+    u2_sum = np.cumsum(traj.u ** 2, axis=0)
+    steps = {}
+    if step and done:
+        for i in scenario.step_links:
+            steps[f"link{i + 1}"] = step_characteristics_at(
+                traj.t, traj.q[:, i], scenario.references[i].offset, scenario.q0[i], done)
+    out, k = [], 0
+    for end, status in zip(ends, statuses):
+        if not status.completed:
+            out.append(RunMetrics(status))
+            continue
+        # eqs. (33)-(34) of the prefix: mse(e[:end + 1]) and eci(u[:end], dt)
+        out.append(RunMetrics(status, mse=e2_sum[end] / (end + 1), eci=u2_sum[end - 1] * traj.dt,
+                              step={link: values[k] for link, values in steps.items()}))
+        k += 1
+    return out

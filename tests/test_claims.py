@@ -100,6 +100,9 @@ def test_energy_is_compared_only_where_tracking_is_comparable():
     assert energy_lower("c", 110, 100, same, worse, names).status == "undetermined"  # B saves by not tracking
     assert energy_lower("c", 110, 100, worse, same, names).status == "fails"  # worse on both counts
     assert energy_lower("c", 90, 100, worse, same, names, concedes_worse_tracking=True).status == "holds"
+    # no energy at all (g = 0, arm at rest): no saving, not a division by zero
+    assert energy_lower("c", 0.0, 0.0, same, same, names).status == "fails"
+    assert energy_lower("c", 5.0, 0.0, same, same, names).value == -float("inf")
 
 
 # --- the paper's own tables under the same criteria ------------------------------------------

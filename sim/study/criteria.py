@@ -20,6 +20,7 @@ Energy is compared only where the controllers track comparably
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Literal
 
@@ -209,7 +210,10 @@ def energy_lower(label: str, energy_a: float, energy_b: float, mse_a, mse_b, nam
     comparable and the item is undetermined.
     """
     a, b = names
-    saving = 100.0 * (1.0 - energy_a / energy_b)
+    if energy_b > 0:
+        saving = 100.0 * (1.0 - energy_a / energy_b)
+    else:  # B uses no energy: A saves nothing, and is infinitely worse if it uses any
+        saving = 0.0 if energy_a <= 0 else -math.inf
     ratio = ", ".join(f"{x / y:.3g}" for x, y in zip(np.ravel(mse_a), np.ravel(mse_b)))
     if saving > 0:
         if tracks_no_worse(mse_a, mse_b):

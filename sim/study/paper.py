@@ -95,8 +95,10 @@ def distance_to_paper(runs: list[dict], controller: str, variant: str, *, dt: fl
     bounds. Values of runs that diverged or were not run are left out.
 
     Returns ``{"compared": int, "censored": int, "median_log10": {family: x, "all": x},
-    "factor": 10**all}``; ``censored`` counts the undefined times scored as ``horizon``,
-    and ``median_log10`` is None for a family with nothing to compare.
+    "worst_family": x, "factor": 10**all}``; ``censored`` counts the undefined times
+    scored as ``horizon``; ``worst_family`` is the largest family median (a reading that
+    matched the paper would have every family close, not only half of all values);
+    ``median_log10`` is None for a family with nothing to compare.
     """
     floors = resolution_floors(dt)
     paper = paper_values(controller)
@@ -113,6 +115,8 @@ def distance_to_paper(runs: list[dict], controller: str, variant: str, *, dt: fl
         logs[key[0]].append(abs(math.log10(max(o, floor) / max(p, floor))))
     every = [v for values in logs.values() for v in values]
     med = {k: (float(np.median(v)) if v else None) for k, v in logs.items()}
+    families = [v for v in med.values() if v is not None]
     med["all"] = float(np.median(every)) if every else None
     return {"compared": len(every), "censored": censored, "median_log10": med,
+            "worst_family": max(families) if families else None,
             "factor": None if med["all"] is None else 10 ** med["all"]}

@@ -7,7 +7,8 @@ from sim.controllers import registry
 
 __all__ = ["grid", "num", "controller_title", "format_table2", "format_appendix_iii", "format_appendix_iv",
            "format_claims", "format_closest", "format_errors", "format_gravity_floor",
-           "format_study", "distance_cells", "DISTANCE_HEADER", "DISTANCE_NOTE"]
+           "format_study", "distance_cells", "DISTANCE_HEADER", "DISTANCE_NOTE", "format_search",
+           "format_search_floor"]
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
                 ("undershoot", "us (%)"), ("steady_state_error", "e_ss (rad)")]
 
@@ -203,11 +204,12 @@ def format_gravity_floor(results: dict, variant: str) -> str:
             "(N^2 m^2 s)\n" + grid(header, rows))
 
 
-DISTANCE_HEADER = ["values", "step", "MSE", "ECI", "all", "typical factor"]
+DISTANCE_HEADER = ["values", "step", "MSE", "ECI", "all", "typical factor", "worst family"]
 DISTANCE_NOTE = ("median |log10(ours/paper)| (0 = equal, 1 = a factor of 10), each value first "
                  "raised to its resolution floor (times dt, os/us 0.1 %, e_ss 1e-4 rad, MSE "
                  "1e-8 rad^2, ECI 0.01); values: compared (+ undefined times scored as the "
-                 "horizon, a lower bound)")
+                 "horizon, a lower bound); worst family: the largest of the step, MSE and ECI "
+                 "medians")
 
 
 def distance_cells(d: dict) -> list[str]:
@@ -216,7 +218,8 @@ def distance_cells(d: dict) -> list[str]:
     censored = d.get("censored", 0)
     return [f"{d['compared']}" + (f" ({censored} at T)" if censored else ""),
             *[num(med[k], 3) for k in ("step", "mse", "eci", "all")],
-            "-" if d["factor"] is None else f"x{d['factor']:.3g}"]
+            "-" if d["factor"] is None else f"x{d['factor']:.3g}",
+            num(d.get("worst_family"), 3)]
 
 
 def format_closest(closest: dict) -> str:
@@ -259,3 +262,54 @@ def format_study(results: dict, variants: list[str], seconds: float) -> str:
         sections.append(format_closest(results["closest_reading"]))
     sections.append(format_errors(results))
     return "\n\n".join(s for s in sections if s)
+
+
+def _reading_row(rank: int, r: dict) -> list[str]:
+    return [str(rank), r["gravity"], r["variant"], f"{r['horizon']:g}", *distance_cells(r["distance"])]
+
+
+def format_search(data: dict) -> str:
+    """What ``sim.readings`` prints: the closest readings per controller (beside the paper
+    as printed at the shortest horizon), the claims' verdicts under every reading, and the
+    gravity floor per convention."""
+    config = data["config"]
+    horizons = config["horizons"]
+    lines = [f"Reading search on {config['model']}: {len(data['readings'])} (controller, reading) "
+             f"pairs from {config['runs_simulated']} runs of {max(horizons):g} s, dt = "
+             f"{config['dt']:g} s, horizons {', '.join(f'{h:g}' for h in horizons)} s",
+             f"Distance: {DISTANCE_NOTE}"]
+    header = ["rank", "gravity", "reading", "T (s)", *DISTANCE_HEADER]
+    for ctl, top in data["closest"].items():
+        base = next((r for r in data["readings"] if r["controller"] == ctl and r["variant"] == "paper"
+                     and r["gravity"] == "as-printed" and r["horizon"] == min(horizons)), None)
+        rows = [_reading_row(k + 1, r) for k, r in enumerate(top)]
+        if base is not None:
+            rows.append(["ref", *_reading_row(0, base)[1:]])
+        lines.append(f"\nThe {len(top)} closest readings - {controller_title(ctl)} (ref: as printed, "
+                     f"{min(horizons):g} s)\n" + grid(header, rows))
+    claims = data["claims"]
+    rows = [[cid, *[str(counts[v]) for v in counts]] for cid, counts in claims["verdicts"].items()]
+    verdicts = list(next(iter(claims["verdicts"].values())))
+    lines.append(f"\nClaims under every reading ({claims['readings']} readings: gravity x every "
+                 "subset of the variants x horizon)\n" + grid(["claim", *verdicts], rows))
+    for cid, examples in claims["examples"].items():
+        for verdict, labels in examples.items():
+            lines.append(f"  {cid} {verdict}, e.g. under " + ", ".join(labels))
+    lines.append("\n" + format_search_floor(data))
+    return "\n".join(lines)
+
+
+def format_search_floor(data: dict) -> str:
+    """The gravity floor ``int G(q_r)^2 dt`` summed over the joints, per convention and case,
+    at the shortest and the longest horizon, and its growth per second between them."""
+    horizons = data["config"]["horizons"]
+    first, last = f"{min(horizons):g}", f"{max(horizons):g}"
+    rows = []
+    for gravity, per_case in data["gravity_reference_eci"].items():
+        for case, by_t in per_case.items():
+            a, b = sum(by_t[first]), sum(by_t[last])
+            slope = (b - a) / (max(horizons) - min(horizons)) if max(horizons) > min(horizons) else None
+            rows.append([gravity, case, num(a), num(b), num(slope)])
+    return (f"Gravity floor int G(q_r(t))^2 dt, summed over the joints (N^2 m^2 s; grid "
+            f"{data['config']['gravity_floor_dt']:g} s)\n"
+            + grid(["gravity", "case", f"T = {first} s", f"T = {last} s", "per s"], rows))

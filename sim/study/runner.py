@@ -19,7 +19,7 @@ from sim.metrics import RunMetrics, measure
 from sim.scenarios import paper_cases
 from sim.study.variants import Variant
 
-__all__ = ["RunResult", "run_study", "design_controller"]
+__all__ = ["RunResult", "run_study", "design_controller", "controller_settings"]
 
 
 @dataclass(frozen=True)
@@ -95,10 +95,15 @@ def design_controller(name: str, model, variant: Variant, **overrides):
     >>> design_controller("ismc", model, resolve_variant("paper"), delta=8.0).settings.delta
     8.0
     """
-    spec = registry()[name]
-    settings = spec.settings(**{**variant.settings_for(name), **overrides})
+    settings = controller_settings(name, variant, **overrides)
     linear = operating_point_model(model, variant.linearisation)
-    return spec.design(settings, model, linear)
+    return registry()[name].design(settings, model, linear)
+
+
+def controller_settings(name: str, variant: Variant, **overrides):
+    """The settings dataclass of controller ``name`` under ``variant``: its defaults (the
+    paper's values), then the variant's overrides, then ``overrides``."""
+    return registry()[name].settings(**{**variant.settings_for(name), **overrides})
 
 
 def run_study(model, cases: list[str], controllers: list[str], variant: Variant,

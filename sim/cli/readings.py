@@ -1,0 +1,105 @@
+"""``python -m sim.readings``: every combination of the paper's readings, scored.
+
+The search itself is :mod:`sim.study.readings`; this module parses, validates, prints
+the closest readings per controller, the claims under every reading and the gravity
+floor, and writes ``results.json`` and ``readings_distance.png``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from sim.cli.args import one_line_warnings, positive_float
+from sim.cli.progress import progress_bar
+from sim.controllers import registry
+from sim.model import ModelNotGeneratedError, StaleModelError
+from sim.study.readings import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
+from sim.study.variants import VARIANTS
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    controllers = list(registry())
+    variants = sorted(set(VARIANTS) - {"paper"})
+    parser = argparse.ArgumentParser(
+        prog="python -m sim.readings",
+        description="Score every combination of horizon, gravity convention and the paper's "
+                    "ambiguous readings by its distance to the paper's tables.")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model as printed (default arm2); the hanging and upright "
+                             "conventions use <model>_hanging and <model>_upright")
+    parser.add_argument("--horizons", nargs="+", type=positive_float("--horizons"),
+                        default=list(DEFAULT_HORIZONS), metavar="T",
+                        help="horizons in s (default 10 15 ... 80); the longest is simulated")
+    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
+                        help="control step and RK4 step in s (default 1e-4)")
+    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers,
+                        metavar="NAME", help=f"controllers, from {controllers} (default all)")
+    parser.add_argument("--gravity", nargs="+", default=list(GRAVITY), choices=list(GRAVITY),
+                        metavar="NAME", help=f"gravity conventions, from {list(GRAVITY)} (default all)")
+    parser.add_argument("--variant", nargs="+", default=list(SEARCH_VARIANTS), choices=variants,
+                        metavar="NAME", help=f"readings to combine, from {variants} "
+                                             f"(default {' '.join(SEARCH_VARIANTS)})")
+    parser.add_argument("--top", type=int, default=10, help="closest readings shown per controller")
+    parser.add_argument("--out", type=Path, default=Path("results/readings"),
+                        help="output directory (default results/readings/)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the figure")
+    parser.add_argument("--vm", action="store_true",
+                        help="use the CasADi virtual machine instead of compiled C")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.top < 1:
+        parser.error(f"argument --top: must be >= 1, got {args.top}")
+    try:
+        settings = SearchSettings(horizons=tuple(sorted(set(args.horizons))), dt=args.dt,
+                                  controllers=tuple(dict.fromkeys(args.controller)),
+                                  gravity=tuple(dict.fromkeys(args.gravity)),
+                                  variants=tuple(dict.fromkeys(args.variant)), top=args.top)
+    except ValueError as err:
+        parser.error(f"argument --horizons/--dt: {err}")
+    from sim.study.readings import load_convention
+
+    for name in settings.gravity:  # every model is there and fresh before the long work
+        try:
+            load_convention(args.model, GRAVITY[name])
+        except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
+            print(f"error: argument --model/--gravity {name}: {err}", file=sys.stderr)
+            return 2
+    with one_line_warnings():
+        return _run(args, settings)
+
+
+def _run(args, settings: SearchSettings) -> int:
+    from sim.outputs import write_json
+    from sim.study.readings import search_readings
+    from sim.study.report import format_search
+
+    start = time.perf_counter()
+    bars = []
+
+    def progress(total: int):
+        bars.append(progress_bar(total, "runs"))
+        return bars[-1].update
+
+    try:
+        data = search_readings(args.model, settings, mode="vm" if args.vm else "auto",
+                               progress=progress)
+    finally:
+        for bar in bars:
+            bar.close()
+    elapsed = time.perf_counter() - start
+    write_json(args.out / "results.json", data)
+    print(format_search(data))
+    if not args.no_plots:
+        from sim.study.plots import write_search_figure
+
+        print(f"\nfigure: {write_search_figure(args.out, data)}")
+    print(f"\nsearched in {elapsed:.1f} s; results: {args.out / 'results.json'}")
+    return 0

@@ -1,0 +1,7 @@
+"""``python -m sim.readings``: see :mod:`sim.cli.readings`."""
+from sim.cli.readings import main
+
+__all__ = ["main"]
+
+if __name__ == "__main__":
+    raise SystemExit(main())

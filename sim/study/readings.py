@@ -1,0 +1,384 @@
+"""A systematic search of the paper's readings, each scored by its distance to the paper.
+
+A reading combines
+
+- a horizon ``T`` (s). One run of the longest horizon holds every shorter one as its
+  prefix, and :func:`sim.metrics.measure_horizons` measures each prefix exactly as a
+  run of that length;
+- a gravity convention (:data:`GRAVITY`): Appendix I as printed (``q1`` from the
+  horizontal), ``q1`` from the hanging or the upright vertical (their own generated
+  models, ``<model>_hanging`` and ``<model>_upright``: G and the design point change),
+  or ``g = 0`` (a plant parameter). Every controller is designed on, and its nominal
+  terms evaluated with, the same model as the plant;
+- any subset of the variants in :data:`SEARCH_VARIANTS` (ISMC's M-scaling and zero
+  start, the sine links' start, OISMC's compensation, Appendix II's A).
+
+For each controller only the variants that change it are combined: those that set its
+settings or the sine start, and a linearisation under which its design has other gains
+(:func:`relevant_variants`). Every law runs with runtime gains, so readings that only
+change gains share one compiled loop; a reading that changes a law's structure is its
+own compiled loop (cached). Identical runs (Case I has no sine link, so the sine start
+leaves it alone) run once.
+
+Each (controller, reading) is scored by :func:`sim.study.paper.distance_to_paper`, the
+median of ``|log10(ours / paper)|`` at the resolution floors. The claims are judged under
+every full reading too (:func:`sim.study.claims.claim_verdicts`), to show what holds
+whatever the reading.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.checks import check_positive
+from sim.engine.cache import find_compiler
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import EngineMode, Simulator
+from sim.metrics import measure_horizons
+from sim.model import load_model
+from sim.scenarios import CASE_NAMES, paper_cases
+from sim.study.claims import claim_verdicts
+from sim.study.criteria import VERDICTS
+from sim.study.gravity_floor import gravity_reference_eci_at
+from sim.study.paper import distance_to_paper
+from sim.study.runner import controller_settings, design_controller
+from sim.study.variants import VARIANTS, resolve_variant
+
+__all__ = ["Gravity", "GRAVITY", "SEARCH_VARIANTS", "SearchSettings", "load_convention",
+           "relevant_variants", "search_readings", "DEFAULT_HORIZONS"]
+
+
+@dataclass(frozen=True)
+class Gravity:
+    """A gravity convention: which generated model, and whether gravity is switched off.
+
+    ``model_suffix`` is appended to the base model's folder name (``arm2`` ->
+    ``arm2_hanging``); ``zero`` sets every parameter of kind ``"gravity"`` to 0.
+    """
+
+    name: str
+    description: str
+    model_suffix: str = ""
+    zero: bool = False
+
+
+GRAVITY: dict[str, Gravity] = {g.name: g for g in [
+    Gravity("as-printed", "q1 from the horizontal, G ~ cos q1 (Appendix I)"),
+    Gravity("hanging", "q1 from the hanging vertical (x = 0 hangs, stable)", "_hanging"),
+    Gravity("upright", "q1 from the upright vertical (x = 0 stands, unstable)", "_upright"),
+    Gravity("no-gravity", "g = 0", zero=True),
+]}
+
+#: The paper's ambiguities the search combines (see docs/interpretation.md).
+SEARCH_VARIANTS = ("ismc-inertia", "ismc-zero-start", "sine-start-zero", "oismc-compensated",
+                   "appendix-ii")
+DEFAULT_HORIZONS = tuple(float(t) for t in range(10, 81, 5))
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """What the search combines.
+
+    Attributes
+    ----------
+    horizons : tuple of float
+        Horizons (s), each a whole multiple of ``dt``; the longest is simulated.
+    dt : float
+        Control and RK4 step (s).
+    controllers : tuple of str
+    gravity : tuple of str
+        Keys of :data:`GRAVITY`.
+    variants : tuple of str
+        Keys of :data:`sim.study.variants.VARIANTS` to combine.
+    top : int
+        How many closest readings per controller to keep.
+    Properties
+    ----------
+    floor_dt : float
+        Grid (s) of the gravity floor's sum ``sum_k G(q_r(t_k))^2 dt``: 1 ms where ``dt``
+        is finer and every horizon is a multiple of it, else ``dt``. G runs in the CasADi
+        VM, so the coarser grid keeps it cheap; it changes the sum by less than 1e-4
+        relative against the 0.1 ms one of ``sim.compare`` (tested).
+    """
+
+    horizons: tuple = DEFAULT_HORIZONS
+    dt: float = 1e-4
+    controllers: tuple = ("ismc", "oismc", "lqrt")
+    gravity: tuple = tuple(GRAVITY)
+    variants: tuple = SEARCH_VARIANTS
+    top: int = 10
+
+    def __post_init__(self):
+        check_positive("SearchSettings", dt=self.dt, top=self.top)
+        if not self.horizons:
+            raise ValueError("SearchSettings.horizons must not be empty")
+        for h in self.horizons:
+            check_positive("SearchSettings", horizon=h)
+            if not _whole_multiple(h, self.dt):
+                raise ValueError(f"SearchSettings.horizons: {h!r} s is not a whole multiple of "
+                                 f"dt = {self.dt:g} s")
+        for name in self.gravity:
+            if name not in GRAVITY:
+                raise ValueError(f"SearchSettings.gravity = {name!r}; choose from {list(GRAVITY)}")
+        for name in self.variants:
+            if name not in VARIANTS or name == "paper":
+                raise ValueError(f"SearchSettings.variants = {name!r}; choose from "
+                                 f"{sorted(set(VARIANTS) - {'paper'})}")
+
+    @property
+    def longest(self) -> float:
+        return max(self.horizons)
+
+    @property
+    def floor_dt(self) -> float:
+        coarse = 1e-3
+        if self.dt < coarse and all(_whole_multiple(h, coarse) for h in self.horizons):
+            return coarse
+        return self.dt
+
+
+def _whole_multiple(value: float, step: float) -> bool:
+    return math.isclose(value / step, round(value / step), rel_tol=1e-9)
+
+
+def load_convention(base: str, gravity: Gravity):
+    """The generated model of ``base`` under ``gravity`` (raises what :func:`load_model`
+    raises when ``<base><suffix>`` is not generated)."""
+    model = load_model(base + gravity.model_suffix)
+    if gravity.zero:
+        model = model.with_parameters({name: 0.0 for name, kind in
+                                       zip(model.parameter_names, model.parameter_kinds)
+                                       if kind == "gravity"})
+    return model
+
+
+def relevant_variants(controller: str, model, variants) -> tuple[str, ...]:
+    """The variants among ``variants`` that change ``controller`` on ``model``: those that
+    set its settings or move the sine start, and a linearisation under which its design
+    has other gains. A linearisation the model lacks (Appendix II has two links) is skipped
+    with a warning."""
+    paper = VARIANTS["paper"]
+    base = design_controller(controller, model, paper)
+    out = []
+    for name in variants:
+        v = VARIANTS[name]
+        if v.settings_for(controller) or v.sine_start != paper.sine_start:
+            out.append(name)
+        elif v.linearisation != paper.linearisation:
+            try:
+                other = design_controller(controller, model, v)
+            except ValueError as err:
+                warnings.warn(f"reading {name} skipped for {model.name}: {err}", stacklevel=2)
+                continue
+            if not np.array_equal(other.gain_vector(), base.gain_vector()):
+                out.append(name)
+    return tuple(out)
+
+
+def _combinations(names: tuple[str, ...]) -> list[str]:
+    """Every subset of ``names`` as a variant name ("paper" for the empty one), in order."""
+    subsets = itertools.chain.from_iterable(itertools.combinations(names, k)
+                                            for k in range(len(names) + 1))
+    return ["+".join(s) or "paper" for s in subsets]
+
+
+@dataclass
+class _Group:
+    """The runs of one law (controller, settings, linearisation) on one plant: one Simulator."""
+
+    gravity: str
+    controller: object
+    scenarios: list = field(default_factory=list)   # (case, Scenario, theta)
+    index: dict = field(default_factory=dict)        # (theta, x0, r) -> position
+
+
+def _summary(metrics) -> dict:
+    """A run's measures as in ``results.json`` (``error`` for a diverged prefix)."""
+    if not metrics.completed:
+        return {"mse": None, "eci": None, "eci_total": None, "step": None,
+                "error": f"diverged at t = {metrics.status.diverged_at:.4f} s ({metrics.status.reason})"}
+    return {"mse": metrics.mse.tolist(), "eci": metrics.eci.tolist(),
+            "eci_total": float(metrics.eci.sum()),
+            "step": {link: v.as_dict() for link, v in metrics.step.items()}, "error": None}
+
+
+def _plan(models: dict, settings: SearchSettings, runtime_gains: bool):
+    """Jobs ``(gravity, controller, variant) -> {case: (group key, run position)}`` and the
+    groups of runs that share a law (and, without ``runtime_gains``, its gains)."""
+    groups: dict[tuple, _Group] = {}
+    jobs: dict[tuple, dict] = {}
+    relevant: dict[tuple, tuple] = {}
+    for gname, model in models.items():
+        for ctl in settings.controllers:
+            relevant[(gname, ctl)] = relevant_variants(ctl, model, settings.variants)
+            for vname in _combinations(relevant[(gname, ctl)]):
+                variant = resolve_variant(vname)
+                law = design_controller(ctl, model, variant)
+                theta = law.gain_vector()
+                key = (gname, ctl, repr(controller_settings(ctl, variant)), variant.linearisation,
+                       b"" if runtime_gains else theta.tobytes())
+                group = groups.setdefault(key, _Group(gname, law))
+                cases = {}
+                for case, scenario in paper_cases(model.n, sine_start=variant.sine_start).items():
+                    run_key = (theta.tobytes(), scenario.x0.tobytes(),
+                               scenario.reference_vector().tobytes())
+                    if run_key not in group.index:
+                        group.index[run_key] = len(group.scenarios)
+                        group.scenarios.append((case, scenario, theta))
+                    cases[case] = (key, group.index[run_key])
+                jobs[(gname, ctl, vname)] = cases
+    return jobs, groups, relevant
+
+
+def _simulate(models, groups, settings: SearchSettings, mode: EngineMode, runtime_gains: bool,
+              progress, threads: int = 2) -> tuple[dict, list]:
+    """``{(group key, position): [summary per horizon]}`` and the backends used.
+
+    The main thread builds one Simulator per group (compiling or loading its loop) while
+    ``threads`` workers run the groups already built; each trajectory is measured in its
+    worker and dropped, so memory holds one trajectory per worker.
+    """
+    sim_settings = SimulationSettings(dt=settings.dt, duration=settings.longest)
+    backends, pending = set(), {}
+
+    def run_group(sim, rows):
+        def reduce(k, traj):
+            metrics = measure_horizons(traj, rows[k][1], settings.horizons)
+            if progress:
+                progress(1)
+            return [_summary(m) for m in metrics]
+        theta = np.array([th for _, _, th in rows]) if runtime_gains else None
+        return sim.simulate_batch([s.x0 for _, s, _ in rows], [s.reference_vector() for _, s, _ in rows],
+                                  theta=theta, reduce=reduce, threads=1)
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for key, group in groups.items():
+            sim = Simulator(models[group.gravity], group.controller, sim_settings, mode=mode,
+                            runtime_gains=runtime_gains)
+            backends.add(sim.backend)
+            pending[key] = pool.submit(run_group, sim, group.scenarios)
+        results = {(key, position): per_horizon for key, future in pending.items()
+                   for position, per_horizon in enumerate(future.result())}
+    return results, sorted(backends)
+
+
+def _records(jobs, results, horizons) -> dict:
+    """``{(gravity, controller, variant, horizon): [run record per case]}``."""
+    out = {}
+    for (gname, ctl, vname), cases in jobs.items():
+        for j, horizon in enumerate(horizons):
+            label = _label(gname, vname, horizon)
+            out[(gname, ctl, vname, horizon)] = [
+                {"case": case, "controller": ctl, "variant": label, "gravity": gname,
+                 "reading": vname, "horizon": horizon, **results[where][j]}
+                for case, where in cases.items()]
+    return out
+
+
+def _label(gravity: str, variant: str, horizon: float) -> str:
+    return f"{gravity}/{variant}@{horizon:g}s"
+
+
+def _project(full: tuple[str, ...], relevant: tuple[str, ...]) -> str:
+    return "+".join(v for v in full if v in relevant) or "paper"
+
+
+def _claims_under_readings(records, relevant, settings: SearchSettings) -> dict:
+    """The claims' verdicts under every full reading (gravity x horizon x every subset of
+    the variants), each controller's runs taken from its relevant part of the reading."""
+    union = tuple(v for v in settings.variants
+                  if any(v in r for r in relevant.values()))
+    counts: dict = {}
+    per_horizon: dict = {}
+    examples: dict = {}
+    total = 0
+    for gname in settings.gravity:
+        for subset in _combinations(union):
+            parts = () if subset == "paper" else tuple(subset.split("+"))
+            for horizon in settings.horizons:
+                label = _label(gname, subset, horizon)
+                runs = []
+                for ctl in settings.controllers:
+                    own = _project(parts, relevant[(gname, ctl)])
+                    runs += [{**r, "variant": label} for r in records[(gname, ctl, own, horizon)]]
+                total += 1
+                for claim, verdict in claim_verdicts(runs, label, horizon=horizon, dt=settings.dt).items():
+                    counts.setdefault(claim, dict.fromkeys(VERDICTS, 0))[verdict] += 1
+                    per_horizon.setdefault(claim, {}).setdefault(f"{horizon:g}", dict.fromkeys(VERDICTS, 0))[verdict] += 1
+                    if verdict in ("reproduced", "partly reproduced"):
+                        examples.setdefault(claim, {}).setdefault(verdict, [])
+                        if len(examples[claim][verdict]) < 3:
+                            examples[claim][verdict].append(label)
+    return {"readings": total, "verdicts": counts, "by_horizon": per_horizon, "examples": examples}
+
+
+def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMode = "auto",
+                    progress=None) -> dict:
+    """Run every reading and score it; returns the search's ``results.json`` content.
+
+    Parameters
+    ----------
+    base_model : str
+        Generated model of the paper's convention (``"arm2"``); the hanging and upright
+        conventions load ``<base_model>_hanging`` and ``<base_model>_upright``.
+    progress : callable, optional
+        ``progress(total)`` is called once the runs are planned and returns a callable
+        that is called with 1 after each run (from worker threads).
+
+    Returns
+    -------
+    dict
+        ``config``; ``readings`` (controller, gravity, variant, horizon, distance), sorted;
+        ``closest`` (the ``top`` closest per controller); ``claims`` (verdict counts under
+        every full reading); ``gravity_reference_eci`` (per convention, case and horizon);
+        ``runs`` (every case's measures per reading and horizon).
+    """
+    models = {g: load_convention(base_model, GRAVITY[g]) for g in settings.gravity}
+    # gains are runtime inputs of a compiled loop, so readings that change only gains share
+    # one library; the VM has nothing to compile, and there each gain set is its own function
+    runtime_gains = mode != "vm" and find_compiler() is not None
+    jobs, groups, relevant = _plan(models, settings, runtime_gains)
+    tick = progress(sum(len(g.scenarios) for g in groups.values())) if progress else None
+    results, backends = _simulate(models, groups, settings, mode, runtime_gains, tick)
+    records = _records(jobs, results, settings.horizons)
+    readings = []
+    for (gname, ctl, vname, horizon), runs in records.items():
+        d = distance_to_paper(runs, ctl, runs[0]["variant"], dt=settings.dt, horizon=horizon)
+        readings.append({"controller": ctl, "gravity": gname, "variant": vname,
+                         "horizon": horizon, "distance": d})
+    order = {c: i for i, c in enumerate(settings.controllers)}
+    readings.sort(key=lambda r: (order[r["controller"]], r["gravity"], r["variant"], r["horizon"]))
+
+    def score(r):
+        best = r["distance"]["median_log10"]["all"]
+        return (math.inf if best is None else best, r["gravity"], r["variant"], r["horizon"])
+
+    closest = {ctl: sorted((r for r in readings if r["controller"] == ctl), key=score)[: settings.top]
+               for ctl in settings.controllers}
+    scenarios = paper_cases(next(iter(models.values())).n)
+    floor = {g: {case: dict(zip((f"{h:g}" for h in settings.horizons),
+                                gravity_reference_eci_at(models[g], scenarios[case],
+                                                         settings.floor_dt, settings.horizons)))
+                 for case in CASE_NAMES}
+             for g in settings.gravity}
+    return {
+        "config": {"model": base_model, "dt": settings.dt, "horizons": list(settings.horizons),
+                   "gravity_floor_dt": settings.floor_dt,
+                   "controllers": list(settings.controllers),
+                   "gravity": {g: GRAVITY[g].description for g in settings.gravity},
+                   "variants": {v: VARIANTS[v].description for v in settings.variants},
+                   "relevant_variants": {f"{g}/{c}": list(r) for (g, c), r in relevant.items()},
+                   "runs_simulated": sum(len(g.scenarios) for g in groups.values()),
+                   "laws": len(groups), "backend": backends},
+        "readings": readings,
+        "closest": closest,
+        "claims": _claims_under_readings(records, relevant, settings),
+        "gravity_reference_eci": floor,
+        "runs": [r for runs in records.values() for r in runs],
+    }
+
