@@ -185,9 +185,11 @@ def test_cli_writes_results_and_figure(tmp_path, capsys):
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "The 2 closest readings - LQRT" in out and "Claims under every reading" in out
-    assert "Gravity floor" in out
+    assert "Gravity floor" in out and "outside the range of every reading" in out
+    assert "Total ECI (N^2 m^2 s), ours over every reading" in out
     data = json.loads((tmp_path / "results.json").read_text())
-    assert set(data) == {"config", "readings", "closest", "claims", "gravity_reference_eci", "runs"}
+    assert set(data) == {"config", "readings", "closest", "claims", "gravity_reference_eci", "spans",
+                         "eci_ranges", "paper_eci_total", "runs"}
     assert (tmp_path / "readings_distance.png").stat().st_size > 10_000
 
 
@@ -211,3 +213,21 @@ def test_cli_missing_convention_model_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "arm3_hanging" in err and "make derive" in err
     assert not (tmp_path / "results.json").exists()
+
+
+def test_search_spans(small_search):
+    data, _ = small_search
+    spans = {row["key"]: row for row in data["spans"]["lqrt"]}
+    assert len(spans) == 22
+    eci = spans["I/link1/eci"]
+    lqrt_eci = [r["eci"][0] for r in data["runs"] if r["controller"] == "lqrt" and r["case"] == "I"]
+    assert (eci["min"], eci["max"]) == (min(lqrt_eci), max(lqrt_eci))
+    assert eci["outside"] == (not eci["min"] <= eci["paper"] <= eci["max"])
+
+
+def test_search_energy_ranges(small_search):
+    data, _ = small_search
+    lqrt = [r["eci_total"] for r in data["runs"] if r["controller"] == "lqrt" and r["case"] == "II"
+            and r["gravity"] == "hanging"]
+    assert data["eci_ranges"]["lqrt"]["hanging"]["II"] == [min(lqrt), max(lqrt)]
+    assert data["paper_eci_total"]["lqrt"]["I"] == 118.75

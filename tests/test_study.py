@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 
 from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.linearisation import operating_point_model
 from sim.scenarios import paper_cases
 from sim.study.gravity_floor import gravity_reference_eci
-from sim.study.runner import run_study
+from sim.study.runner import design_controller, run_study
 from sim.study.variants import resolve_variant
 
 
@@ -42,3 +44,30 @@ def test_gravity_reference_eci_closed_form(arm2):
     g1 = 2.5 * 9.81 * 0.5 * math.cos(0.7854) + 9.81 * 0.5 * math.cos(2 * 0.7854)
     assert eci[0] == pytest.approx(g1**2 * 2.0, rel=1e-9)
     assert eci[1] == pytest.approx((9.81 * 0.5 * math.cos(2 * 0.7854)) ** 2 * 2.0, abs=1e-12)
+
+
+def test_ismc_link_two_switching_drives_link_one_away_from_its_surface(arm2):
+    """docs/interpretation.md §3: with M(0)^-1 = [[4.8, -12], [-12, 36]] the switching of
+    link 2 pushes s1 up (10.2 -> 13.2) until s2 reaches 0 (0.0895 s); then s1 falls at
+    delta / M11 = 4 rad/s^2 and reaches 0 only at 2.99 s."""
+    np.testing.assert_allclose(np.linalg.inv(arm2.M([0.0, 0.0])), [[4.8, -12.0], [-12.0, 36.0]])
+    case = paper_cases()["I"]
+    law = design_controller("ismc", arm2, resolve_variant("paper"))
+    traj = Simulator(arm2, law, SimulationSettings(duration=3.5), mode="vm").simulate(
+        case.x0, case.reference_vector())
+    e = case.reference_angles(traj.t) - traj.q
+    s = -traj.dq + 13 * e + 13 * traj.xi[:, :2] - traj.xi[:, 2:]   # eq. (10), dq_r = 0
+    np.testing.assert_allclose(s[0], [13 * 0.7854] * 2)
+    assert s[:, 0].max() == pytest.approx(13.2, abs=0.05)
+    first_zero = [traj.t[np.argmax(s[:, i] <= 0)] for i in range(2)]
+    assert first_zero[1] == pytest.approx(0.0895, abs=2e-4)
+    assert first_zero[0] == pytest.approx(2.99, abs=0.01)
+
+
+def test_oismc_surface_poles(arm2):
+    """On its surface OISMC's error follows A - B K_o of the design model, whatever the plant:
+    eigenvalues -179, -3.03, -1.06, -1.00 (docs/interpretation.md, verdict)."""
+    linear = operating_point_model(arm2)
+    K = design_controller("oismc", arm2, resolve_variant("paper")).gains["K_o"]
+    poles = np.sort(np.linalg.eigvals(linear.A - linear.B @ K).real)
+    np.testing.assert_allclose(poles, [-179.247, -3.034, -1.059, -1.000], atol=2e-3)

@@ -45,7 +45,8 @@ from sim.scenarios import CASE_NAMES, paper_cases
 from sim.study.claims import claim_verdicts
 from sim.study.criteria import VERDICTS
 from sim.study.gravity_floor import gravity_reference_eci_at
-from sim.study.paper import distance_to_paper
+from sim.study.paper import (distance_to_paper, paper_tables, paper_values, reproduced_values,
+                             resolved)
 from sim.study.runner import controller_settings, design_controller
 from sim.study.variants import VARIANTS, resolve_variant
 
@@ -317,6 +318,52 @@ def _claims_under_readings(records, relevant, settings: SearchSettings) -> dict:
     return {"readings": total, "verdicts": counts, "by_horizon": per_horizon, "examples": examples}
 
 
+def _spans(records, controllers, dt: float) -> dict:
+    """Per controller, every value the paper reports with the range of ours over all readings
+    and horizons: ``{ctl: [{"key", "paper", "min", "max", "undefined", "outside"}]}``.
+
+    ``undefined`` counts the readings where the value does not exist within the horizon (a
+    step time never reached, or a diverged run); ``outside`` is True when the paper's value
+    lies outside ``[min, max]`` at the quantity's resolution floor, i.e. no searched reading
+    gives it.
+    """
+    values: dict = {ctl: {} for ctl in controllers}
+    undefined: dict = {ctl: {} for ctl in controllers}
+    for (gname, ctl, vname, horizon), runs in records.items():
+        ours = reproduced_values(runs, ctl, runs[0]["variant"])
+        for key in paper_values(ctl):
+            v = ours.get(key)
+            if v is None:
+                undefined[ctl][key] = undefined[ctl].get(key, 0) + 1
+            else:
+                values[ctl].setdefault(key, []).append(v)
+    out = {}
+    for ctl in controllers:
+        rows = []
+        for key, paper in paper_values(ctl).items():
+            seen = values[ctl].get(key, [])
+            low, high = (min(seen), max(seen)) if seen else (None, None)
+            inside = bool(seen) and (resolved(low, key[3], dt) <= resolved(paper, key[3], dt)
+                                     <= resolved(high, key[3], dt))
+            rows.append({"key": "/".join(key[1:3]) + f"/{key[3]}", "paper": paper, "min": low,
+                         "max": high, "undefined": undefined[ctl].get(key, 0), "outside": not inside})
+        out[ctl] = rows
+    return out
+
+
+def _energy_ranges(records) -> dict:
+    """``{controller: {gravity: {case: [min, max]}}}`` of the total ECI over every reading and
+    horizon of that convention (N^2 m^2 s), diverged runs left out."""
+    out: dict = {}
+    for (gname, ctl, _, _), runs in records.items():
+        for r in runs:
+            if r["eci_total"] is None:
+                continue
+            span = out.setdefault(ctl, {}).setdefault(gname, {}).setdefault(r["case"], [math.inf, -math.inf])
+            span[0], span[1] = min(span[0], r["eci_total"]), max(span[1], r["eci_total"])
+    return out
+
+
 def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMode = "auto",
                     progress=None) -> dict:
     """Run every reading and score it; returns the search's ``results.json`` content.
@@ -336,7 +383,10 @@ def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMo
         ``config``; ``readings`` (controller, gravity, variant, horizon, distance), sorted;
         ``closest`` (the ``top`` closest per controller); ``claims`` (verdict counts under
         every full reading); ``gravity_reference_eci`` (per convention, case and horizon);
-        ``runs`` (every case's measures per reading and horizon).
+        ``spans`` (the range of each of the paper's values over every reading);
+        ``eci_ranges`` (total ECI per convention and case over its readings) beside
+        ``paper_eci_total`` (Appendix IV); ``runs``
+        (every case's measures per reading and horizon).
     """
     models = {g: load_convention(base_model, GRAVITY[g]) for g in settings.gravity}
     # gains are runtime inputs of a compiled loop, so readings that change only gains share
@@ -379,6 +429,10 @@ def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMo
         "closest": closest,
         "claims": _claims_under_readings(records, relevant, settings),
         "gravity_reference_eci": floor,
+        "spans": _spans(records, settings.controllers, settings.dt),
+        "eci_ranges": _energy_ranges(records),
+        "paper_eci_total": {ctl: {case: per_ctl[ctl] for case, per_ctl in paper_tables()["eci_total"].items()}
+                            for ctl in settings.controllers},
         "runs": [r for runs in records.values() for r in runs],
     }
 

@@ -4,11 +4,12 @@ from __future__ import annotations
 import textwrap
 
 from sim.controllers import registry
+from sim.scenarios import CASE_NAMES as CASE_ORDER
 
 __all__ = ["grid", "num", "controller_title", "format_table2", "format_appendix_iii", "format_appendix_iv",
            "format_claims", "format_closest", "format_errors", "format_gravity_floor",
            "format_study", "distance_cells", "DISTANCE_HEADER", "DISTANCE_NOTE", "format_search",
-           "format_search_floor"]
+           "format_search_floor", "format_search_spans", "format_search_energy"]
 STEP_COLUMNS = [("rise_time", "t_r (s)"), ("settling_time", "t_s (s)"), ("overshoot", "os (%)"),
                 ("undershoot", "us (%)"), ("steady_state_error", "e_ss (rad)")]
 
@@ -295,8 +296,42 @@ def format_search(data: dict) -> str:
     for cid, examples in claims["examples"].items():
         for verdict, labels in examples.items():
             lines.append(f"  {cid} {verdict}, e.g. under " + ", ".join(labels))
+    lines.append("\n" + format_search_spans(data))
+    lines.append("\n" + format_search_energy(data))
     lines.append("\n" + format_search_floor(data))
     return "\n".join(lines)
+
+
+def format_search_spans(data: dict) -> str:
+    """The paper's values that no searched reading gives: outside the range of ours over
+    every reading and horizon (``undefined``: readings where ours does not exist)."""
+    rows, total, outside = [], 0, 0
+    for ctl, spans in data["spans"].items():
+        for row in spans:
+            total += 1
+            if row["outside"]:
+                outside += 1
+                rows.append([controller_title(ctl), row["key"], num(row["paper"]),
+                             f"{num(row['min'])} .. {num(row['max'])}", str(row["undefined"])])
+    return (f"The paper's values outside the range of every reading: {outside} of {total} "
+            "(step values of Case I, MSE and ECI per case and link)\n"
+            + grid(["controller", "value", "paper", "ours: min .. max", "undefined"], rows))
+
+
+def format_search_energy(data: dict) -> str:
+    """Total ECI per controller and gravity convention: ours over every reading and horizon
+    (min .. max) per case, beside the paper's Appendix IV."""
+    paper = data.get("paper_eci_total", {})
+    rows = []
+    for ctl, per_gravity in data["eci_ranges"].items():
+        cases = sorted({c for spans in per_gravity.values() for c in spans}, key=CASE_ORDER.index)
+        for gravity, spans in per_gravity.items():
+            rows.append([controller_title(ctl), gravity,
+                         *[f"{num(spans[c][0])} .. {num(spans[c][1])}" if c in spans else "-" for c in cases]])
+        if ctl in paper:
+            rows.append([controller_title(ctl), "paper", *[num(paper[ctl].get(c)) for c in cases]])
+    return ("Total ECI (N^2 m^2 s), ours over every reading and horizon of a convention, and "
+            "the paper's\n" + grid(["controller", "gravity", *[f"case {c}" for c in CASE_ORDER]], rows))
 
 
 def format_search_floor(data: dict) -> str:
