@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup derive test compare robustness tune bench clean
+.PHONY: setup derive test compare readings robustness tune bench clean
 
 setup: $(STAMP)
 
@@ -25,6 +25,9 @@ test: $(STAMP)
 
 compare: $(STAMP)
 	$(PY) -m sim.compare
+
+readings: $(STAMP)
+	$(PY) -m sim.readings
 
 robustness: $(STAMP)
 	$(PY) -m sim.robustness

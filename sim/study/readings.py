@@ -296,6 +296,7 @@ def _claims_under_readings(records, relevant, settings: SearchSettings) -> dict:
                   if any(v in r for r in relevant.values()))
     counts: dict = {}
     per_horizon: dict = {}
+    per_gravity: dict = {}
     examples: dict = {}
     total = 0
     for gname in settings.gravity:
@@ -311,11 +312,13 @@ def _claims_under_readings(records, relevant, settings: SearchSettings) -> dict:
                 for claim, verdict in claim_verdicts(runs, label, horizon=horizon, dt=settings.dt).items():
                     counts.setdefault(claim, dict.fromkeys(VERDICTS, 0))[verdict] += 1
                     per_horizon.setdefault(claim, {}).setdefault(f"{horizon:g}", dict.fromkeys(VERDICTS, 0))[verdict] += 1
+                    per_gravity.setdefault(claim, {}).setdefault(gname, dict.fromkeys(VERDICTS, 0))[verdict] += 1
                     if verdict in ("reproduced", "partly reproduced"):
                         examples.setdefault(claim, {}).setdefault(verdict, [])
                         if len(examples[claim][verdict]) < 3:
                             examples[claim][verdict].append(label)
-    return {"readings": total, "verdicts": counts, "by_horizon": per_horizon, "examples": examples}
+    return {"readings": total, "verdicts": counts, "by_horizon": per_horizon,
+            "by_gravity": per_gravity, "examples": examples}
 
 
 def _spans(records, controllers, dt: float) -> dict:

@@ -293,6 +293,10 @@ def format_search(data: dict) -> str:
     verdicts = list(next(iter(claims["verdicts"].values())))
     lines.append(f"\nClaims under every reading ({claims['readings']} readings: gravity x every "
                  "subset of the variants x horizon)\n" + grid(["claim", *verdicts], rows))
+    gravities = list(next(iter(claims["by_gravity"].values())))
+    rows = [[cid, *[f"{per[g]['reproduced']}/{per[g]['partly reproduced']}" for g in gravities]]
+            for cid, per in claims["by_gravity"].items()]
+    lines.append("reproduced/partly reproduced per gravity convention\n" + grid(["claim", *gravities], rows))
     for cid, examples in claims["examples"].items():
         for verdict, labels in examples.items():
             lines.append(f"  {cid} {verdict}, e.g. under " + ", ".join(labels))
