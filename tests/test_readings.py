@@ -199,6 +199,7 @@ def test_cli_writes_results_and_figure(tmp_path, capsys):
     (["--gravity", "sideways"], "invalid choice: 'sideways'"),
     (["--variant", "paper"], "invalid choice: 'paper'"),
     (["--top", "0"], "--top: must be >= 1"),
+    (["--model", "arm3", "--gravity", "as-printed"], "--model: the search scores distances"),
 ])
 def test_cli_bad_input_exits_2_naming_the_argument(argv, needle, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:

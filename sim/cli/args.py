@@ -6,8 +6,9 @@ import contextlib
 import math
 import sys
 import warnings
+from pathlib import Path
 
-__all__ = ["positive_float", "one_line_warnings"]
+__all__ = ["positive_float", "one_line_warnings", "add_output_arguments"]
 
 
 def positive_float(flag: str):
@@ -33,3 +34,11 @@ def one_line_warnings():
     with warnings.catch_warnings():
         warnings.showwarning = _one_line
         yield
+
+
+def add_output_arguments(parser: argparse.ArgumentParser, out: Path, figures: str) -> None:
+    """``--out DIR`` (default ``out``), ``--no-plots`` (skips ``figures``) and ``--vm``."""
+    parser.add_argument("--out", type=Path, default=out, help=f"output directory (default {out}/)")
+    parser.add_argument("--no-plots", action="store_true", help=f"skip the {figures}")
+    parser.add_argument("--vm", action="store_true",
+                        help="use the CasADi virtual machine instead of compiled C")

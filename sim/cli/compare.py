@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from sim.cli.args import one_line_warnings, positive_float
+from sim.cli.args import add_output_arguments, one_line_warnings, positive_float
 from sim.controllers import registry
 from sim.engine.settings import SimulationSettings
 from sim.model import ModelNotGeneratedError, StaleModelError, load_model
@@ -39,11 +39,7 @@ def _parser() -> argparse.ArgumentParser:
                         help="simulated time in s (default 10)")
     parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
                         help="control step and RK4 step in s (default 1e-4)")
-    parser.add_argument("--out", type=Path, default=Path("results"),
-                        help="output directory (default results/)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
-    parser.add_argument("--vm", action="store_true",
-                        help="use the CasADi virtual machine instead of compiled C")
+    add_output_arguments(parser, Path("results"), "figures")
     return parser
 
 

@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from sim.cli.args import one_line_warnings, positive_float
+from sim.cli.args import add_output_arguments, one_line_warnings, positive_float
 from sim.cli.progress import progress_bar
 from sim.controllers import registry
 from sim.model import ModelNotGeneratedError, StaleModelError
@@ -44,11 +44,7 @@ def _parser() -> argparse.ArgumentParser:
                         metavar="NAME", help=f"readings to combine, from {variants} "
                                              f"(default {' '.join(SEARCH_VARIANTS)})")
     parser.add_argument("--top", type=int, default=10, help="closest readings shown per controller")
-    parser.add_argument("--out", type=Path, default=Path("results/readings"),
-                        help="output directory (default results/readings/)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the figure")
-    parser.add_argument("--vm", action="store_true",
-                        help="use the CasADi virtual machine instead of compiled C")
+    add_output_arguments(parser, Path("results/readings"), "figure")
     return parser
 
 
@@ -68,10 +64,13 @@ def main(argv=None) -> int:
 
     for name in settings.gravity:  # every model is there and fresh before the long work
         try:
-            load_convention(args.model, GRAVITY[name])
+            model = load_convention(args.model, GRAVITY[name])
         except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
             print(f"error: argument --model/--gravity {name}: {err}", file=sys.stderr)
             return 2
+        if model.n != 2:
+            parser.error(f"argument --model: the search scores distances to the paper's tables, "
+                         f"which are for its 2-link arm; {model.name} has {model.n} links")
     with one_line_warnings():
         return _run(args, settings)
 
