@@ -100,3 +100,16 @@ def test_choices_are_listed(capsys, tmp_path):
         main(["--controller", "pid", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert "ismc" in err and "oismc" in err and "lqrt" in err
+
+
+def test_second_edition_claims_and_unsettled_marks_are_printed(tmp_path, capsys):
+    assert main([*SHORT, "--out", str(tmp_path), "--no-plots"]) == 0
+    out = capsys.readouterr().out
+    assert "Claims of the paper (second edition)" in out
+    assert "scope:" in out and "criterion:" in out and "paper's tables" in out
+    # in 0.5 s LQRT settles on neither link: its e_ss is marked, and accuracy is not judged
+    assert "* not settled within 0.5 s" in out
+    data = json.loads((tmp_path / "results.json").read_text())
+    accuracy = next(c for c in data["claims"] if c["id"] == "accuracy-lqrt")
+    assert accuracy["verdict"] == "not evaluable" and "has not settled" in accuracy["reason"]
+    assert {"scope", "items", "reason", "paper_items"} <= set(accuracy)
