@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup derive test compare robustness tune bench clean
+.PHONY: setup derive test compare readings robustness tune bench clean
 
 setup: $(STAMP)
 
@@ -17,12 +17,17 @@ $(STAMP): pyproject.toml
 derive: $(STAMP)
 	$(PY) -m derive --links 2
 	$(PY) -m derive --links 3
+	$(PY) -m derive --links 2 --q1-zero hanging --out generated/arm2_hanging
+	$(PY) -m derive --links 2 --q1-zero upright --out generated/arm2_upright
 
 test: $(STAMP)
 	$(PY) -m pytest -q
 
 compare: $(STAMP)
 	$(PY) -m sim.compare
+
+readings: $(STAMP)
+	$(PY) -m sim.readings
 
 robustness: $(STAMP)
 	$(PY) -m sim.robustness

@@ -20,6 +20,8 @@ COMMANDS = {
                                          "boundary-layer sweep (python -m sim.robustness)"),
     "tune": ("sim.cli.tune", "tune OISMC's weights for least energy at ISMC's accuracy "
                              "(python -m sim.tune)"),
+    "readings": ("sim.cli.readings", "score every reading of the paper x horizon x gravity "
+                                     "convention against its tables (python -m sim.readings)"),
     "derive": ("derive.__main__", "derive an arm with SymPy and generate its CasADi functions "
                                   "and C code (python -m derive)"),
     "animate": ("sim.cli.animate", "draw the arm moving from trajectory files into a GIF, MP4 "

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from derive.arm import DEFAULT_PARAMETERS
+from derive.arm import DEFAULT_PARAMETERS, Q1_ZEROS
 
 REPO = Path(__file__).resolve().parent.parent
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
@@ -35,6 +35,10 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                     "(--links) or any serial chain of a URDF (--urdf).")
     parser.add_argument("--links", type=int, default=None, choices=sorted(DEFAULT_PARAMETERS),
                         help="number of links of the planar arm (default 2, the paper's arm)")
+    parser.add_argument("--q1-zero", default=None, choices=list(Q1_ZEROS),
+                        help="planar arm: where q1 = 0 points: horizontal (Appendix I, default), "
+                             "hanging or upright vertical; the default folder gets _<q1-zero> "
+                             "unless horizontal")
     parser.add_argument("--urdf", type=Path, default=None, metavar="FILE",
                         help="derive the serial chain of this URDF instead")
     parser.add_argument("--base", default=None, metavar="LINK",
@@ -81,8 +85,10 @@ def main(argv=None, prog: str = "python -m derive") -> int:
         for flag in ("base", "tip", "name"):
             if getattr(args, flag) is not None:
                 parser.error(f"argument --{flag}: only with --urdf")
-    elif args.links is not None:
-        parser.error("argument --links: not with --urdf")
+    else:
+        for flag in ("links", "q1_zero"):
+            if getattr(args, flag) is not None:
+                parser.error(f"argument --{flag.replace('_', '-')}: not with --urdf")
     if args.name is not None and not NAME.fullmatch(args.name):
         parser.error(f"argument --name: {args.name!r} must be letters, digits, '_', '.' "
                      "or '-', starting with a letter or digit")
@@ -91,19 +97,21 @@ def main(argv=None, prog: str = "python -m derive") -> int:
         parser.error("argument --out: required outside a source checkout (the installed models "
                      "are read-only), e.g. --out models/arm2")
     if args.urdf is None:
-        return _planar(args.links if args.links is not None else 2, args.out, models, args.quiet)
+        return _planar(args.links if args.links is not None else 2, args.q1_zero or "horizontal",
+                       args.out, models, args.quiet)
     return _urdf(args, models)
 
 
-def _planar(links: int, out: Path | None, models: Path | None, quiet: bool) -> int:
+def _planar(links: int, q1_zero: str, out: Path | None, models: Path | None, quiet: bool) -> int:
     from derive.artifacts import OutputFolderError
     from derive.codegen import write_model
 
-    out = out if out is not None else models / f"arm{links}"
+    suffix = "" if q1_zero == "horizontal" else f"_{q1_zero}"
+    out = out if out is not None else models / f"arm{links}{suffix}"
     start = time.perf_counter()
     report, close = _stage_bar(quiet)
     try:
-        manifest = write_model(links, out, progress=report)
+        manifest = write_model(links, out, q1_zero, progress=report)
     except OutputFolderError as err:
         print(f"python -m derive: error: {err}", file=sys.stderr)
         return 2

@@ -108,21 +108,27 @@ def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
     return ca.Function("hand_AB", [p], [to_sx(A), to_sx(B)], ["p"], ["A", "B"])
 
 
-def write_model(n: int, out_dir: Path, progress=_silent) -> dict:
-    """Derive the ``n``-link arm and write it into ``out_dir`` atomically.
+_Q1_ZERO_TEXT = {"horizontal": "horizontal", "hanging": "hanging (downward) vertical",
+                 "upright": "upright vertical"}
+
+
+def write_model(n: int, out_dir: Path, q1_zero: str = "horizontal", progress=_silent) -> dict:
+    """Derive the ``n``-link arm, ``q1`` measured from ``q1_zero`` (see
+    :data:`derive.arm.Q1_ZEROS`), and write it into ``out_dir`` atomically.
 
     Files are produced in a sibling temporary folder that replaces ``out_dir``
     only when complete (:func:`derive.artifacts.write_folder`), so a failed run never
     leaves a half-written model. ``progress(stage)`` is told each of :data:`STAGES` as it
     starts. Returns the manifest.
     """
-    arm = planar_arm(n)
+    arm = planar_arm(n, q1_zero)
     functions = build_functions(arm, progress)
     progress(STAGES[3])
     return write_folder(Path(out_dir), functions, {
         "links": n,
         "description": f"planar {n}-link arm of uniform rods, relative angles, "
-                       "link 1 from the horizontal, gravity along -y",
+                       f"link 1 from the {_Q1_ZERO_TEXT[q1_zero]}, gravity along -y",
+        "q1_zero": q1_zero,
         "state": [f"q{i}" for i in range(1, n + 1)] + [f"dq{i}" for i in range(1, n + 1)],
         "state_units": ["rad"] * n + ["rad/s"] * n,
         "input": [f"tau{i}" for i in range(1, n + 1)],

@@ -2,7 +2,10 @@
 
 Link ``a`` (0-based) points along its absolute angle from the horizontal,
 
-    theta_a = q_1 + ... + q_(a+1),
+    theta_a = theta_0 + q_1 + ... + q_(a+1),
+
+with ``theta_0`` the direction of ``q1 = 0`` (0, the horizontal, in Appendix I; -pi/2 or
+pi/2 when q1 is measured from the hanging or upright vertical),
 
 so joint ``k`` (the base for k = 0, the tip for k = n) sits at
 
@@ -19,8 +22,9 @@ __all__ = ["absolute_angles", "joint_points"]
 
 
 def absolute_angles(arm: PlanarArm) -> list[sp.Expr]:
-    """``theta_a = q_1 + ... + q_(a+1)``: angle of link ``a`` from the horizontal (rad)."""
-    return [sum(arm.q[: a + 1], sp.S.Zero) for a in range(arm.n)]
+    """``theta_a = q_1 + ... + q_(a+1)`` plus the angle of ``q1 = 0`` from the horizontal
+    (``PlanarArm.q1_offset``, 0 as in Appendix I): angle of link ``a`` from the horizontal (rad)."""
+    return [arm.q1_offset + sum(arm.q[: a + 1], sp.S.Zero) for a in range(arm.n)]
 
 
 def joint_points(arm: PlanarArm) -> sp.Matrix:

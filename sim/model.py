@@ -249,12 +249,14 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
     Parameters
     ----------
     name : str or path
-        A model under ``root``: ``"arm2"`` (the paper's arm), ``"arm3"``, or a name given
-        to ``python -m derive --urdf FILE --name NAME``; or the path of a generated
-        folder (anything holding a ``/``, or a :class:`~pathlib.Path`).
+        A model under ``root``: ``"arm2"`` (the paper's arm), ``"arm3"``, ``"arm2_hanging"``
+        and ``"arm2_upright"`` (q1 from the downward or upward vertical), or a name given to
+        ``python -m derive --urdf FILE --name NAME``; or the path of a generated folder
+        (anything holding a ``/``, or a :class:`~pathlib.Path`).
     params : mapping or array_like, optional
         Parameter overrides by name, or a full vector in manifest order. Every
-        parameter must be finite and positive (the payload ``mp`` may be 0).
+        parameter must be finite and positive; those the manifest marks ``allow_zero``
+        (the payload ``mp``, gravity ``g``) may be 0.
     root : path, optional
         Folder holding the models (default :data:`GENERATED_DIR`: the committed models).
 

@@ -24,7 +24,8 @@ ALLOWED = {
 }
 FOUNDATION_OK = {"sim.engine.layout"}  # the packed-vector descriptions are shared vocabulary
 # ``python -m sim.<name>`` shims onto sim/cli/<name>.py: no logic, not counted as modules
-ENTRY_SHIMS = ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report")
+ENTRY_SHIMS = ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report",
+               "sim.readings")
 
 
 def _module_name(path: Path) -> str:

@@ -55,7 +55,7 @@ def test_compare_through_armctl(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, needle", [
     (["bogus"], "argument COMMAND: invalid choice: 'bogus' (choose from 'compare', 'robustness'"),
-    ([], "a COMMAND is required: compare, robustness, tune, derive, animate, report"),
+    ([], "a COMMAND is required: compare, robustness, tune, readings, derive, animate, report"),
     (["compare", "--dt", "0"], "armctl compare: error: argument --dt: --dt must be finite and > 0"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, needle, capsys):

@@ -9,7 +9,7 @@ import warnings
 from pathlib import Path
 
 __all__ = ["Parser", "positive_float", "positive_int", "one_line_warnings", "add_hardware",
-           "hardware_profile", "load_model_or_exit"]
+           "hardware_profile", "load_model_or_exit", "add_output_arguments"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -89,3 +89,11 @@ def load_model_or_exit(parser: argparse.ArgumentParser, name: str):
         return load_model(name)
     except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
         parser.error(f"argument --model: {err}")
+
+
+def add_output_arguments(parser: argparse.ArgumentParser, out: Path, figures: str) -> None:
+    """``--out DIR`` (default ``out``), ``--no-plots`` (skips ``figures``) and ``--vm``."""
+    parser.add_argument("--out", type=Path, default=out, help=f"output directory (default {out}/)")
+    parser.add_argument("--no-plots", action="store_true", help=f"skip the {figures}")
+    parser.add_argument("--vm", action="store_true",
+                        help="use the CasADi virtual machine instead of compiled C")

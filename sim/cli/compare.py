@@ -12,8 +12,8 @@ import sys
 import time
 from pathlib import Path
 
-from sim.cli.args import (Parser, add_hardware, hardware_profile, one_line_warnings,
-                          positive_float, positive_int)
+from sim.cli.args import (Parser, add_hardware, add_output_arguments, hardware_profile,
+                          one_line_warnings, positive_float, positive_int)
 from sim.cli.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
@@ -44,11 +44,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         help="simulated time in s (default 10)")
     parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
                         help="control step and RK4 step in s (default 1e-4)")
-    parser.add_argument("--out", type=Path, default=Path("results"),
-                        help="output directory (default results/)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
-    parser.add_argument("--vm", action="store_true",
-                        help="use the CasADi virtual machine instead of compiled C")
+    add_output_arguments(parser, Path("results"), "figures")
     parser.add_argument("--save-every", type=positive_int("--save-every"), default=1,
                         metavar="N", help="keep every N-th sample in the trajectory files "
                                           "(default 1; the measures always use every step)")
@@ -110,7 +106,7 @@ def _projected_bytes(settings, save_every: int, n: int, with_command: bool, runs
                      readings: int) -> int:
     """What the study will write: every run's trajectory file, and the figures."""
     from sim.engine.backends import saved_counts
-    from sim.study.trajectory_file import trajectory_bytes
+    from sim.study.results import trajectory_bytes
 
     samples, torques = saved_counts(0, settings.steps, save_every)
     return runs * trajectory_bytes(samples + 1, torques, n, with_command) + \
@@ -122,7 +118,7 @@ def _run(args, out, model, settings, variants, cases, controllers, profile) -> i
     from sim.outputs import write_json
     from sim.study.results import run_record, study_results, trajectory_about, trajectory_name
     from sim.study.runner import run_study
-    from sim.study.trajectory_file import TrajectoryFile
+    from sim.study.results import TrajectoryFile
 
     start = time.perf_counter()
     records, backends = [], set()

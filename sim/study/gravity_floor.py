@@ -17,7 +17,8 @@ from sim.engine.layout import REFERENCE
 from sim.engine.settings import SimulationSettings
 from sim.scenarios import Scenario
 
-__all__ = ["gravity_reference_eci"]
+__all__ = ["gravity_reference_eci", "gravity_reference_eci_at"]
+
 
 
 @lru_cache(maxsize=8)
@@ -38,7 +39,18 @@ def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSetting
     of G while moving), but every controller that tracks the reference closely
     must deliver about this much.
     """
-    loop = _floor_loop(model.functions["G"], model.n, model.p.size, settings.dt)
-    z = loop.run(np.zeros(1 + model.n), {"r": scenario.reference_vector(), "p": model.p},
-                 settings.steps)
-    return (z[1:] * settings.dt).tolist()
+    return gravity_reference_eci_at(model, scenario, settings.dt, [settings.duration])[0]
+
+
+def gravity_reference_eci_at(model, scenario: Scenario, dt: float, horizons) -> list[list[float]]:
+    """:func:`gravity_reference_eci` for each of ``horizons`` (s, whole multiples of ``dt``),
+    in one pass of the compiled loop along the longest: ``sum_k G(q_r(t_k))^2 dt`` over the
+    ``T / dt`` held samples ``t_k = k dt``, as :func:`sim.metrics.eci` sums a held torque."""
+    ends = [int(round(h / dt)) for h in horizons]
+    loop = _floor_loop(model.functions["G"], model.n, model.p.size, dt)
+    constants = {"r": scenario.reference_vector(), "p": model.p}
+    z, done, at = np.zeros(1 + model.n), 0, {}
+    for end in sorted(set(ends)):
+        z = loop.run(z, constants, end - done)
+        done, at[end] = end, (z[1:] * dt).tolist()
+    return [at[end] for end in ends]

@@ -69,8 +69,9 @@ def _cell(value) -> str:
 def _table(table: Table) -> str:
     head = "".join(f"<th>{_e(h)}</th>" for h in table.header)
     body = "".join("<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in table.rows)
+    note = "" if table.note is None else f'<p class="note">{_e(table.note)}</p>'
     return (f"<table><caption>{_e(table.title.rstrip(':'))}</caption><thead><tr>{head}</tr></thead>"
-            f"<tbody>{body}</tbody></table>")
+            f"<tbody>{body}</tbody></table>{note}")
 
 
 def _section(section: Section | None) -> str:

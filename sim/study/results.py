@@ -7,9 +7,21 @@ Layout of ``DIR``::
                                      and what the run was (see :func:`write_trajectory`)
 
 Runs of a variant other than ``paper`` are stored as ``<case>_<ctl>_<variant>.npz``.
+
+Long runs stream to disk while they are simulated: a :class:`TrajectoryFile` is a sink of
+:meth:`sim.engine.simulator.Simulator.simulate` that appends every chunk of kept samples to
+one raw file per array in a temporary folder beside the target (memory for one chunk only);
+:meth:`TrajectoryFile.close` assembles the ``.npz`` (uncompressed members, the layout
+``numpy.savez`` writes) and moves it into place with one rename, and
+:meth:`TrajectoryFile.discard` removes it without a trace. Arrays: ``t`` (M,), ``q``, ``dq``,
+``q_ref`` (M, n), ``u`` (M', n) with ``u[j]`` held on ``[t[j], t[j] + dt)``, with
+``with_command`` also ``u_cmd`` (M', n), the torques the law commanded before saturation and
+delay, and :func:`trajectory_about`.
 """
 from __future__ import annotations
 
+import shutil
+import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from sim.outputs import atomic_write
+from sim.outputs import atomic_path, atomic_write
 from sim.scenarios import paper_cases
 from sim.study.claims import evaluate_claims
 from sim.study.gravity_floor import gravity_reference_eci
@@ -25,7 +37,7 @@ from sim.study.paper import distance_to_paper, paper_tables
 from sim.study.runner import RunResult
 
 __all__ = ["trajectory_name", "trajectory_about", "write_trajectory", "read_trajectory",
-           "StoredRun", "run_record", "study_results"]
+           "StoredRun", "run_record", "study_results", "TrajectoryFile", "trajectory_bytes"]
 
 
 def trajectory_name(case: str, controller: str, variant: str) -> str:
@@ -50,7 +62,7 @@ def write_trajectory(out: Path, result: RunResult, model) -> str:
     """Save a run kept in memory into ``out`` (see module docstring; the arrays in s, rad,
     rad/s, N m with ``u[k]`` held on ``[t[k], t[k+1])``, and :func:`trajectory_about`);
     returns the relative file name. Long runs stream to disk instead
-    (:class:`~sim.study.trajectory_file.TrajectoryFile`)."""
+    (:class:`TrajectoryFile`)."""
     name = trajectory_name(result.case, result.controller, result.variant)
     traj = result.trajectory
     about = trajectory_about(result.case, result.controller, result.variant, model)
@@ -156,9 +168,77 @@ def study_results(model, settings, variants, cases, controllers, records, backen
                              "overshoot": "%", "undershoot": "%"}},
         "runs": records,
         "paper": paper_tables() if two_links else None,
-        "claims": [c for v in variants for c in evaluate_claims(records, v.name)],
-        "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name) for v in variants}
+        "claims": [c for v in variants
+                   for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)],
+        "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
+                                                            horizon=settings.duration)
+                                  for v in variants}
                             for ctl in controllers} if two_links else {},
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},
     }
+
+
+_HEADER_SLACK = 128  # bytes of a .npy header, for the size estimate
+
+
+def trajectory_bytes(samples: int, torques: int, n: int, with_command: bool) -> int:
+    """Bytes of a trajectory file with ``samples`` kept samples and ``torques`` torques."""
+    columns = 1 + 3 * n
+    return 8 * (samples * columns + torques * n * (2 if with_command else 1)) \
+        + 6 * _HEADER_SLACK
+
+
+class TrajectoryFile:
+    """Sink writing one run's kept samples to ``path`` (see the module docstring)."""
+
+    def __init__(self, path: Path, scenario, n: int, with_command: bool = False,
+                 about: dict | None = None):
+        self.path, self.scenario, self.n = Path(path), scenario, n
+        self.about = {} if about is None else about
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._dir = Path(tempfile.mkdtemp(prefix=f".{self.path.stem}.", dir=self.path.parent))
+        names = ["t", "q", "dq", "q_ref", "u"] + (["u_cmd"] if with_command else [])
+        self._files = {name: open(self._dir / name, "wb") for name in names}
+        self._rows = dict.fromkeys(names, 0)
+
+    def _append(self, name: str, rows: np.ndarray) -> None:
+        rows = np.ascontiguousarray(rows, dtype="<f8")
+        self._files[name].write(rows.tobytes())
+        self._rows[name] += rows.shape[0]
+
+    def __call__(self, t, x, xi, u, u_cmd) -> None:
+        n = self.n
+        self._append("t", t)
+        self._append("q", x[:, :n])
+        self._append("dq", x[:, n:])
+        if len(t):
+            self._append("q_ref", self.scenario.reference_angles(t))
+        self._append("u", u)
+        if "u_cmd" in self._files:
+            self._append("u_cmd", u_cmd)
+
+    def close(self) -> Path:
+        """Write the ``.npz`` into place (atomically) and remove the temporary folder."""
+        for handle in self._files.values():
+            handle.close()
+        with atomic_path(self.path) as target, \
+                zipfile.ZipFile(target, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as z:
+            for name in self._files:
+                shape = (self._rows[name],) if name == "t" else (self._rows[name], self.n)
+                header = {"descr": "<f8", "fortran_order": False, "shape": shape}
+                with z.open(f"{name}.npy", "w", force_zip64=True) as member, \
+                        open(self._dir / name, "rb") as raw:
+                    np.lib.format.write_array_header_2_0(member, header)
+                    shutil.copyfileobj(raw, member, 1 << 20)
+            for name, value in self.about.items():
+                with z.open(f"{name}.npy", "w") as member:
+                    np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
+        shutil.rmtree(self._dir, ignore_errors=True)
+        return self.path
+
+    def discard(self) -> None:
+        """Remove everything written so far."""
+        for handle in self._files.values():
+            handle.close()
+        shutil.rmtree(self._dir, ignore_errors=True)

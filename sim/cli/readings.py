@@ -1,0 +1,107 @@
+"""``python -m sim.readings``: every combination of the paper's readings, scored.
+
+The search itself is :mod:`sim.study.readings`; this module parses, validates, prints
+the closest readings per controller, the claims under every reading and the gravity
+floor, and writes ``results.json`` and ``readings_distance.png``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from sim.cli.args import Parser, add_output_arguments, one_line_warnings, positive_float
+from sim.cli.output_folder import OutputFolder
+from sim.cli.progress import progress_bar
+from sim.controllers import names
+from sim.model import ModelNotGeneratedError, StaleModelError
+from sim.study.readings import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
+from sim.study.variants import VARIANTS
+
+__all__ = ["main"]
+
+
+def _parser(prog: str) -> argparse.ArgumentParser:
+    controllers = names()
+    variants = sorted(set(VARIANTS) - {"paper"})
+    parser = Parser(
+        prog=prog,
+        description="Score every combination of horizon, gravity convention and the paper's "
+                    "ambiguous readings by its distance to the paper's tables.")
+    parser.add_argument("--model", default="arm2",
+                        help="generated model as printed (default arm2); the hanging and upright "
+                             "conventions use <model>_hanging and <model>_upright")
+    parser.add_argument("--horizons", nargs="+", type=positive_float("--horizons"),
+                        default=list(DEFAULT_HORIZONS), metavar="T",
+                        help="horizons in s (default 10 15 ... 80); the longest is simulated")
+    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
+                        help="control step and RK4 step in s (default 1e-4)")
+    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers,
+                        metavar="NAME", help=f"controllers, from {controllers} (default all)")
+    parser.add_argument("--gravity", nargs="+", default=list(GRAVITY), choices=list(GRAVITY),
+                        metavar="NAME", help=f"gravity conventions, from {list(GRAVITY)} (default all)")
+    parser.add_argument("--variant", nargs="+", default=list(SEARCH_VARIANTS), choices=variants,
+                        metavar="NAME", help=f"readings to combine, from {variants} "
+                                             f"(default {' '.join(SEARCH_VARIANTS)})")
+    parser.add_argument("--top", type=int, default=10, help="closest readings shown per controller")
+    add_output_arguments(parser, Path("results/readings"), "figure")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def main(argv=None, prog: str = "python -m sim.readings") -> int:
+    parser = _parser(prog)
+    args = parser.parse_args(argv)
+    if args.top < 1:
+        parser.error(f"argument --top: must be >= 1, got {args.top}")
+    try:
+        settings = SearchSettings(horizons=tuple(sorted(set(args.horizons))), dt=args.dt,
+                                  controllers=tuple(dict.fromkeys(args.controller)),
+                                  gravity=tuple(dict.fromkeys(args.gravity)),
+                                  variants=tuple(dict.fromkeys(args.variant)), top=args.top)
+    except ValueError as err:
+        parser.error(f"argument --horizons/--dt: {err}")
+    from sim.study.readings import load_convention
+
+    for name in settings.gravity:  # every model is there and fresh before the long work
+        try:
+            model = load_convention(args.model, GRAVITY[name])
+        except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
+            print(f"error: argument --model/--gravity {name}: {err}", file=sys.stderr)
+            return 2
+        if model.n != 2:
+            parser.error(f"argument --model: the search scores distances to the paper's tables, "
+                         f"which are for its 2-link arm; {model.name} has {model.n} links")
+    folder = OutputFolder(parser, "--out", args.out, "sim.readings")
+    with one_line_warnings(), folder as out:
+        return _run(args, out, settings)
+
+
+def _run(args, out, settings: SearchSettings) -> int:
+    from sim.outputs import write_json
+    from sim.study.readings import search_readings
+    from sim.study.report import format_search
+
+    start = time.perf_counter()
+    bars = []
+
+    def progress(total: int):
+        bars.append(progress_bar(total, "runs", quiet=args.quiet))
+        return bars[-1].update
+
+    try:
+        data = search_readings(args.model, settings, mode="vm" if args.vm else "auto",
+                               progress=progress)
+    finally:
+        for bar in bars:
+            bar.close()
+    elapsed = time.perf_counter() - start
+    write_json(out / "results.json", data)
+    print(format_search(data))
+    if not args.no_plots:
+        from sim.study.plots import write_search_figure
+
+        print(f"\nfigure: {args.out / write_search_figure(out, data)}")
+    print(f"\nsearched in {elapsed:.1f} s; results: {args.out / 'results.json'}")
+    return 0
