@@ -105,12 +105,6 @@ def test_search_settings_are_validated(kwargs, needle):
         SearchSettings(**{"dt": DT, **kwargs})
 
 
-def test_floor_grid_is_one_millisecond_where_the_horizons_allow():
-    assert SearchSettings().floor_dt == 1e-3
-    assert SearchSettings(dt=1e-4, horizons=(10.0005,)).floor_dt == 1e-4
-    assert SearchSettings(dt=2e-3, horizons=(1.0,)).floor_dt == 2e-3
-
-
 SMALL = SearchSettings(horizons=(0.5, 1.0), dt=DT, controllers=("ismc", "lqrt"),
                        variants=("ismc-inertia", "sine-start-zero", "appendix-ii"), top=3)
 

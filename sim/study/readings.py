@@ -98,13 +98,6 @@ class SearchSettings:
         Keys of :data:`sim.study.variants.VARIANTS` to combine.
     top : int
         How many closest readings per controller to keep.
-    Properties
-    ----------
-    floor_dt : float
-        Grid (s) of the gravity floor's sum ``sum_k G(q_r(t_k))^2 dt``: 1 ms where ``dt``
-        is finer and every horizon is a multiple of it, else ``dt``. G runs in the CasADi
-        VM, so the coarser grid keeps it cheap; it changes the sum by less than 1e-4
-        relative against the 0.1 ms one of ``sim.compare`` (tested).
     """
 
     horizons: tuple = DEFAULT_HORIZONS
@@ -134,13 +127,6 @@ class SearchSettings:
     @property
     def longest(self) -> float:
         return max(self.horizons)
-
-    @property
-    def floor_dt(self) -> float:
-        coarse = 1e-3
-        if self.dt < coarse and all(_whole_multiple(h, coarse) for h in self.horizons):
-            return coarse
-        return self.dt
 
 
 def _whole_multiple(value: float, step: float) -> bool:
@@ -416,12 +402,12 @@ def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMo
     scenarios = paper_cases(next(iter(models.values())).n)
     floor = {g: {case: dict(zip((f"{h:g}" for h in settings.horizons),
                                 gravity_reference_eci_at(models[g], scenarios[case],
-                                                         settings.floor_dt, settings.horizons)))
+                                                         settings.dt, settings.horizons)))
                  for case in CASE_NAMES}
              for g in settings.gravity}
     return {
         "config": {"model": base_model, "dt": settings.dt, "horizons": list(settings.horizons),
-                   "gravity_floor_dt": settings.floor_dt,
+                   "gravity_floor_dt": settings.dt,
                    "controllers": list(settings.controllers),
                    "gravity": {g: GRAVITY[g].description for g in settings.gravity},
                    "variants": {v: VARIANTS[v].description for v in settings.variants},
