@@ -32,7 +32,7 @@ def _layer(module: str) -> str:
     parts = module.split(".")
     if len(parts) > 1 and parts[1] in ALLOWED:
         return parts[1]
-    if module in ("sim.compare", "sim.robustness", "sim.tune"):
+    if module in ("sim.compare", "sim.robustness", "sim.tune", "sim.hardware"):
         return "entry"
     return "foundation"
 

@@ -40,9 +40,10 @@ def add_hardware(parser: argparse.ArgumentParser) -> None:
                              "rate_filter_hz; default: the ideal loop)")
 
 
-def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float):
+def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float,
+                     flag: str = "--hardware"):
     """The validated profile at ``path`` for ``n`` joints and step ``dt`` (the ideal profile
-    for None); a bad profile exits 2 with one line naming the file and the key."""
+    for None); a bad profile exits 2 with one line naming ``flag``, the file and the key."""
     from sim.engine.hardware import HardwareProfile, HardwareProfileError, load_profile
 
     if path is None:
@@ -51,7 +52,7 @@ def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float):
         profile = load_profile(path)
         profile.check(n, dt)
     except HardwareProfileError as err:
-        parser.error(f"argument --hardware: {err}")
+        parser.error(f"argument {flag}: {err}")
     return profile
 
 

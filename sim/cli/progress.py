@@ -6,7 +6,7 @@ import sys
 __all__ = ["progress_bar"]
 
 
-def progress_bar(total: int, unit: str, *, quiet: bool = False, description: str | None = None):
+def progress_bar(total: int | None, unit: str, *, quiet: bool = False, description: str | None = None):
     """A ``tqdm`` bar over ``total`` ``unit``s, silent when stderr is not a terminal or
     ``quiet`` is set; use ``bar.update(k)``, ``bar.set_postfix_str(text)``, ``bar.close()``."""
     from tqdm import tqdm

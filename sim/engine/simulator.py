@@ -25,7 +25,7 @@ from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver
 from sim.engine.backends.vm import VMBackend
 from sim.engine.graph import build_init, build_step, run_layout
 from sim.engine.hardware import HardwareProfile
-from sim.engine.layout import RECORDED, RunLayout
+from sim.engine.layout import RECORDED, RunLayout, hardware_layout
 from sim.engine.online_metrics import finalize, metric_settings
 from sim.engine.settings import SimulationSettings
 from sim.engine.trajectory import Trajectory
@@ -159,7 +159,9 @@ class Simulator:
         values = {"x0": x0, "p": self.model.p if p is None else p, "r": r,
                   "d": np.zeros(self.layout.port("d").rows) if d is None else d,
                   "theta": theta, "hw": hw, "m": m}
-        return self.layout.checked(values)
+        checked = self.layout.checked(values)
+        _check_hardware_inputs(checked["hw"], self.options, self.model.n)
+        return checked
 
     def prepare(self, x0, r, p=None, d=None, theta=None, hw=None,
                 max_error_from: float | None = None) -> dict:
@@ -351,6 +353,27 @@ class Simulator:
             return [one(k) for k in range(K)]
         with ThreadPoolExecutor(max_workers=threads) as pool:
             return list(pool.map(one, range(K)))
+
+
+def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
+    """Refuse per-run hardware inputs the compiled loop would silently ignore: a delay longer
+    than its delay line (it would act as no delay), or sampled-controller inputs (period,
+    delay, encoder, rate filter) given to a continuous loop."""
+    parts = hardware_layout(n).split(hw)
+    delay, steps = float(parts["delay"][0]), float(parts["period_steps"][0])
+    if options.sampled:
+        if not (delay == int(delay) and 0 <= delay <= options.delay_slots):
+            raise ValueError(f"hw delay = {delay:g} periods; this loop's delay line holds 0.."
+                             f"{options.delay_slots} (build the Simulator with a profile whose "
+                             "delay is the longest one needed)")
+        if not (steps == int(steps) and steps >= 1):
+            raise ValueError(f"hw period_steps = {steps:g} must be a whole number >= 1")
+        return
+    ideal = {"period_steps": 1.0, "delay": 0.0, "resolution": 0.0, "rate_alpha": -1.0}
+    given = [name for name, value in ideal.items() if float(parts[name][0]) != value]
+    if given:
+        raise ValueError(f"hw sets {given}, which only a sampled-data loop honours; build the "
+                         "Simulator with a profile that has a [controller] or [sensor] key")
 
 
 def _effort_limit(model):

@@ -23,7 +23,7 @@ from sim.study.report import grid, num
 from sim.study.runner import design_controller
 from sim.study.variants import Variant
 
-__all__ = ["phi_sweep", "format_sweep", "has_boundary_layer"]
+__all__ = ["phi_sweep", "format_sweep", "has_boundary_layer", "case_totals"]
 
 
 def has_boundary_layer(controller: str) -> bool:
@@ -33,8 +33,11 @@ def has_boundary_layer(controller: str) -> bool:
                                     for f in dataclasses.fields(spec.settings))
 
 
-def _row(metrics) -> dict:
-    """One row of the sweep from the runs of every case at one ``phi``."""
+def case_totals(metrics) -> dict:
+    """The runs of every case summed into one row: MSE over cases and links (rad^2), ECI over
+    cases (N^2 m^2 s), and the total-variation and reversal rates of the applied torque
+    summed over joints and averaged over cases (N m/s, 1/s); ``{"diverged": True}`` if a run
+    diverged."""
     if not all(m.completed for m in metrics):
         return {"diverged": True}
     return {"diverged": False, "mse_sum": float(sum(m.mse.sum() for m in metrics)),
@@ -45,30 +48,32 @@ def _row(metrics) -> dict:
 
 
 def phi_sweep(model, variant: Variant, settings: SimulationSettings, cases, controllers,
-              phis, hardware: HardwareProfile | None = None) -> dict:
+              phis, hardware: HardwareProfile | None = None, **batch) -> dict:
     """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant (with the
     hardware profile, if any); every ``phi`` of a controller runs in one batch
-    (:func:`sim.engine.batch.run_batch`)."""
+    (:func:`sim.engine.batch.run_batch`, given the keywords ``batch``: lanes, math, threads)."""
     scenarios = [paper_cases(model.n, sine_start=variant.sine_start)[c] for c in cases]
     out = {}
     for name in controllers:
         plain = Simulator(model, design_controller(name, model, variant), settings,
                           hardware=hardware)
-        sign = run_batch(plain, [plain.prepare(c.x0, c.reference_vector()) for c in scenarios])
+        sign = run_batch(plain, [plain.prepare(c.x0, c.reference_vector()) for c in scenarios],
+                         **batch)
         layered = design_controller(name, model, variant, boundary_layer=1.0)
         sim = Simulator(model, layered, settings, runtime_gains=True, hardware=hardware)
         thetas = [layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
                   for phi in phis]
         runs = [sim.prepare(c.x0, c.reference_vector(), theta=theta)
                 for theta in thetas for c in scenarios]
-        metrics = run_batch(sim, runs)
+        metrics = run_batch(sim, runs, **batch)
         per_phi = [metrics[i: i + len(scenarios)] for i in range(0, len(metrics), len(scenarios))]
-        out[name] = [{"phi": 0.0, **_row(sign)}] + [{"phi": float(phi), **_row(ms)}
+        out[name] = [{"phi": 0.0, **case_totals(sign)}] + [{"phi": float(phi), **case_totals(ms)}
                                                     for phi, ms in zip(phis, per_phi)]
     return out
 
 
-def format_sweep(sweep: dict) -> str:
+def format_sweep(sweep: dict, where: str = "on the nominal plant") -> str:
+    """The sweep as a text table; ``where`` completes its title."""
     body = []
     for name, rows in sweep.items():
         for r in rows:
@@ -80,4 +85,4 @@ def format_sweep(sweep: dict) -> str:
                          num(r["tv_rate"], 4), num(r["reversal_rate"], 4)])
     header = ["Controller", "phi", "MSE, sum (rad^2)", "ECI, sum (N^2m^2s)", "TV(u)/s (N m/s)",
               "reversals/s"]
-    return ("Boundary layer sat(s/phi) on the nominal plant, cases summed\n" + grid(header, body))
+    return (f"Boundary layer sat(s/phi) {where}, cases summed\n" + grid(header, body))

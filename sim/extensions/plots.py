@@ -68,8 +68,8 @@ def write_robustness_figure(out: Path, data: dict) -> str:
     return save_figure(fig, out / "fig_robustness_boxplots.png")
 
 
-def write_phi_figure(out: Path, sweep: dict) -> str:
-    """MSE, ECI and chattering against the boundary-layer width phi."""
+def write_phi_figure(out: Path, sweep: dict, file: str = "fig_boundary_layer_sweep.png") -> str:
+    """MSE, ECI and chattering against the boundary-layer width phi, into ``out / file``."""
     out = Path(out)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     keys = [("mse_sum", "MSE, cases and links summed (rad^2)"), ("eci_sum", "ECI, cases summed (N^2 m^2 s)"),
@@ -88,4 +88,4 @@ def write_phi_figure(out: Path, sweep: dict) -> str:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    return save_figure(fig, out / "fig_boundary_layer_sweep.png")
+    return save_figure(fig, out / file)

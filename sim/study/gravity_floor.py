@@ -1,8 +1,12 @@
-"""The energy that gravity alone demands along a reference: a floor under every ECI.
+"""What gravity alone demands along a reference: a floor under every ECI and every drive.
 
-``int_0^T G(q_r(t))^2 dt`` per joint, summed over the control instants like the ECI of a
-held torque (``sum_k G(q_r(t_k))^2 dt``, k = 0..N-1), in a compiled loop
-(:class:`~sim.engine.backends.reduction.Reduction`).
+Along the reference ``q_r(t)``, summed and maximised over the control instants
+``t_k = k dt`` (k = 0..N-1, the instants at which a held torque is applied), per joint:
+
+    ECI_G = sum_k G(q_r(t_k))^2 dt           (N^2 m^2 s; the energy of holding the reference)
+    tau_G = max_k |G(q_r(t_k))|              (N m; the torque that holds it anywhere along it)
+
+both in one compiled loop (:class:`~sim.engine.backends.reduction.Reduction`).
 """
 from __future__ import annotations
 
@@ -17,17 +21,26 @@ from sim.engine.layout import REFERENCE
 from sim.engine.settings import SimulationSettings
 from sim.scenarios import Scenario
 
-__all__ = ["gravity_reference_eci"]
+__all__ = ["gravity_reference_eci", "gravity_holding_torque"]
 
 
 @lru_cache(maxsize=8)
 def _floor_loop(model_functions_G: ca.Function, n: int, n_p: int, dt: float) -> Reduction:
-    z, r, p = ca.SX.sym("z", 1 + n), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
-    k, acc = z[0], z[1:]
+    """``z = [k, sum G^2 (n), max |G| (n)]`` advanced by one control instant."""
+    z, r, p = ca.SX.sym("z", 1 + 2 * n), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
+    k, energy, peak = z[0], z[1: 1 + n], z[1 + n:]
     G = model_functions_G(reference_sample(r, k * dt, n).q, p)
-    step = ca.Function("floor", [z, r, p], [ca.vertcat(k + 1, acc + G * G)], ["z", "r", "p"],
-                       ["z_next"])
+    step = ca.Function("floor", [z, r, p], [ca.vertcat(k + 1, energy + G * G,
+                                                       ca.fmax(peak, ca.fabs(G)))],
+                       ["z", "r", "p"], ["z_next"])
     return Reduction(step, "gravity_floor")
+
+
+def _along_reference(model, scenario: Scenario, settings: SimulationSettings) -> np.ndarray:
+    """The loop's final ``z`` along ``scenario``'s reference."""
+    loop = _floor_loop(model.functions["G"], model.n, model.p.size, settings.dt)
+    return loop.run(np.zeros(1 + 2 * model.n), {"r": scenario.reference_vector(), "p": model.p},
+                    settings.steps)
 
 
 def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSettings) -> list[float]:
@@ -38,7 +51,15 @@ def gravity_reference_eci(model, scenario: Scenario, settings: SimulationSetting
     of G while moving), but every controller that tracks the reference closely
     must deliver about this much.
     """
-    loop = _floor_loop(model.functions["G"], model.n, model.p.size, settings.dt)
-    z = loop.run(np.zeros(1 + model.n), {"r": scenario.reference_vector(), "p": model.p},
-                 settings.steps)
-    return (z[1:] * settings.dt).tolist()
+    z = _along_reference(model, scenario, settings)
+    return (z[1: 1 + model.n] * settings.dt).tolist()
+
+
+def gravity_holding_torque(model, scenario: Scenario, settings: SimulationSettings) -> list[float]:
+    """``max_k |G(q_r(t_k))|`` per joint (N m): the smallest torque limit under which the
+    drive can hold the arm still at every point of the reference.
+
+    A drive limited below it cannot track the reference even quasi-statically; tracking
+    (acceleration, the controllers' corrections) needs more on top.
+    """
+    return _along_reference(model, scenario, settings)[1 + model.n:].tolist()

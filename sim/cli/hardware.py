@@ -1,0 +1,153 @@
+"""``python -m sim.hardware``: does the paper's ranking survive real actuators, sensors and sampling?
+
+The study itself is :mod:`sim.extensions.hardware_study` (tables
+:mod:`sim.extensions.hardware_report`, figures :mod:`sim.extensions.hardware_plots`); this
+module parses and validates every option before anything runs, then reports.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+from sim.cli.args import Parser, hardware_profile, one_line_warnings, positive_float
+from sim.cli.progress import progress_bar
+from sim.controllers import registry
+from sim.scenarios import CASE_NAMES
+
+__all__ = ["main"]
+
+DESCRIPTION = ("MSE, ECI and chattering of every controller as each hardware effect varies "
+               "alone (torque limit, control period, delay, encoder, friction), then under "
+               "whole hardware profiles, with the paper's claims re-evaluated under each.")
+
+
+def _parser() -> argparse.ArgumentParser:
+    from sim.extensions.hardware_study import DEFAULT_PROFILES, HardwareStudySpec, Sweeps
+
+    controllers = list(registry())
+    sweeps, spec = Sweeps(), HardwareStudySpec(controllers=tuple(controllers))
+    parser = Parser(prog="python -m sim.hardware", description=DESCRIPTION)
+    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
+    parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
+                        metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")
+    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers,
+                        metavar="NAME", help=f"controllers, from {controllers} (default all)")
+    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
+                        help="simulated time in s (default 10)")
+    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
+                        help="plant step in s (default 1e-4)")
+    parser.add_argument("--profiles", nargs="*", type=Path, default=list(DEFAULT_PROFILES),
+                        metavar="FILE", help="hardware profiles compared with the ideal loop; "
+                                             "the first also gives the sweeps' companions "
+                                             "(default profiles/lab_2dof.toml profiles/strict.toml)")
+    parser.add_argument("--torque-factors", nargs="*", type=float, default=list(sweeps.torque_factors),
+                        metavar="F", help="torque limits as multiples of the gravity-holding "
+                                          "torque, > 0 (default 3 2 1.5 1.25 1.1; none to skip)")
+    parser.add_argument("--periods", nargs="*", type=float, default=list(sweeps.periods),
+                        metavar="S", help="control periods in s, whole multiples of --dt "
+                                          "(default 1e-4 ... 1e-2)")
+    parser.add_argument("--delays", nargs="*", type=int, default=list(sweeps.delays), metavar="D",
+                        help="delays in control periods, >= 0 (default 0 1 2 3)")
+    parser.add_argument("--encoder-bits", nargs="*", type=int, default=list(sweeps.encoder_bits),
+                        metavar="B", help="encoder resolutions in bits per revolution, 1..52 "
+                                          "(default 10 12 14 16 18 20)")
+    parser.add_argument("--friction-factors", nargs="*", type=float,
+                        default=list(sweeps.friction_factors), metavar="F",
+                        help="friction as multiples of the first profile's, >= 0 "
+                             "(default 0 0.5 1 1.5 2)")
+    parser.add_argument("--boundary-layer", type=float, default=spec.boundary_layer, metavar="PHI",
+                        help="phi of the boundary-layer laws sat(s/phi), >= 0 (default 0.01; "
+                             "0 leaves them out)")
+    parser.add_argument("--phi", nargs="*", type=float, default=list(spec.phis),
+                        help="widths of the boundary-layer sweep, > 0 (default 1e-3 ... 1; "
+                             "none to skip)")
+    parser.add_argument("--lanes", default=spec.lanes, choices=["exact", "fast", "off"],
+                        help="SIMD lanes equal to the scalar engine bit for bit (default), lanes "
+                             "with vector math, or one run at a time")
+    parser.add_argument("--threads", type=int, default=spec.threads, help="threads (default 2)")
+    parser.add_argument("--out", type=Path, default=Path("results/hardware"),
+                        help="output directory (default results/hardware)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    return parser
+
+
+def _check_values(parser, args) -> None:
+    """Every list option's values, one line naming the flag and what it allows."""
+    def finite(values):
+        return all(math.isfinite(v) for v in values)
+
+    checks = [("--torque-factors", args.torque_factors, lambda v: v > 0, "finite numbers > 0"),
+              ("--periods", args.periods, lambda v: v > 0, "finite numbers of seconds > 0"),
+              ("--delays", args.delays, lambda v: v >= 0, "whole numbers >= 0"),
+              ("--encoder-bits", args.encoder_bits, lambda v: 1 <= v <= 52,
+               "whole numbers from 1 to 52"),
+              ("--friction-factors", args.friction_factors, lambda v: v >= 0,
+               "finite numbers >= 0"),
+              ("--phi", args.phi, lambda v: v > 0, "finite numbers > 0")]
+    for flag, values, ok, allowed in checks:
+        if not finite(values) or not all(ok(v) for v in values):
+            parser.error(f"argument {flag}: {values} must be {allowed}")
+    if not (math.isfinite(args.boundary_layer) and args.boundary_layer >= 0):
+        parser.error(f"argument --boundary-layer: {args.boundary_layer!r} must be a finite number >= 0")
+    if args.threads < 1:
+        parser.error(f"argument --threads: {args.threads} must be >= 1")
+    for p in args.periods:
+        ratio = p / args.dt
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            parser.error(f"argument --periods: {p!r} s must be a whole multiple of --dt {args.dt!r} s")
+        if p > args.duration:
+            parser.error(f"argument --periods: {p!r} s must not exceed --duration {args.duration!r} s")
+
+
+def main(argv=None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    _check_values(parser, args)
+    from sim.engine.settings import SimulationSettings
+    from sim.extensions.hardware_study import HardwareStudySpec, Sweeps
+    from sim.model import ModelNotGeneratedError, StaleModelError, load_model
+
+    try:
+        settings = SimulationSettings(dt=args.dt, duration=args.duration)
+    except ValueError as err:
+        parser.error(f"argument --duration/--dt: {err}")
+    try:
+        model = load_model(args.model)
+    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
+        parser.error(f"argument --model: {err}")
+    profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
+                for p in dict.fromkeys(args.profiles)]
+    spec = HardwareStudySpec(
+        cases=tuple(dict.fromkeys(args.case)), controllers=tuple(dict.fromkeys(args.controller)),
+        profiles=tuple(profiles), boundary_layer=args.boundary_layer, phis=tuple(args.phi),
+        lanes=args.lanes, threads=args.threads,
+        sweeps=Sweeps(torque_factors=tuple(args.torque_factors), periods=tuple(args.periods),
+                      delays=tuple(args.delays), encoder_bits=tuple(args.encoder_bits),
+                      friction_factors=tuple(args.friction_factors)))
+    with one_line_warnings():
+        return _run(args, model, settings, spec)
+
+
+def _run(args, model, settings, spec) -> int:
+    from sim.extensions.hardware_report import format_hardware
+    from sim.extensions.hardware_study import run_hardware_study
+    from sim.outputs import write_json
+
+    start = time.perf_counter()
+    bar = progress_bar(None, "runs")
+    try:
+        results = run_hardware_study(model, settings, spec, progress=bar.update)
+    finally:
+        bar.close()
+    elapsed = time.perf_counter() - start
+    write_json(args.out / "hardware.json", results)
+    print(format_hardware(results))
+    if not args.no_plots:
+        from sim.extensions.hardware_plots import write_hardware_figures
+
+        print("\nfigures: " + ", ".join(write_hardware_figures(args.out, results)))
+    print(f"\n{results['config']['runs']} runs in {elapsed:.1f} s; results: "
+          f"{args.out / 'hardware.json'}")
+    return 0

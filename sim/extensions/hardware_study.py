@@ -1,0 +1,463 @@
+"""Does the paper's ranking survive hardware? Each effect alone, then whole profiles.
+
+Every *law* (each controller as the paper reads it, and, where its settings have a
+``boundary_layer``, the same law with ``sat(s / phi)`` instead of ``sign(s)``) runs the cases
+under a list of hardware *conditions*, each a :class:`~sim.engine.hardware.HardwareProfile`
+(:mod:`sim.engine.hardware` states what every effect does):
+
+- ``ideal``: the paper's assumptions, no profile;
+- each factor alone, everything else ideal (:func:`sweep_conditions`):
+
+  ================  ================================================================
+  factor            points
+  ================  ================================================================
+  ``torque_limit``  none, then ``f tau_G,i`` per joint for each factor ``f``, with the
+                    gravity-holding torque ``tau_G,i = max |G_i(q_r(t_k))|`` over the
+                    cases' references (:func:`holding_torque`); a joint that gravity
+                    never loads stays unlimited
+  ``period``        control periods ``P`` (exact measurements, no delay)
+  ``delay``         0, 1, ... periods of the lab profile's period
+  ``encoder``       exact angles, then ``2^b`` counts per revolution; rates from the
+                    angles through the lab profile's filter, at its period
+  ``friction``      ``f`` times the lab profile's viscous and Coulomb coefficients
+  ================  ================================================================
+
+  The *lab profile* is the first profile given; a factor defined relative to another (a
+  delay counts periods, encoder rates are filtered differences) takes that companion from
+  it, and the sweep's first point is the companion alone;
+- each profile as a whole.
+
+For every condition the study keeps each run's measures (MSE eq. 33, ECI eq. 34, step
+characteristics, chattering of the applied torque) as ``results.json`` runs, sums them per
+law (:func:`~sim.extensions.boundary_layer.case_totals`), ranks the controllers and
+re-evaluates the paper's claims (:func:`sim.study.claims.evaluate_claims`). The conditions of
+one structure (continuous or sampled-data law) differ only in the runtime input ``hw``, so
+each law compiles at most two loops, and its runs go through the SIMD lanes of
+:func:`sim.engine.batch.run_batch`; identical conditions run once.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from sim.checks import check_choice, check_nonnegative, check_positive
+from sim.controllers import registry
+from sim.engine.batch import run_batch
+from sim.engine.hardware import HardwareProfile
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.extensions.boundary_layer import case_totals, has_boundary_layer, phi_sweep
+from sim.extensions.robustness import Lanes
+from sim.scenarios import CASE_NAMES, paper_cases
+from sim.study.claims import evaluate_claims
+from sim.study.gravity_floor import gravity_holding_torque
+from sim.study.results import run_record
+from sim.study.runner import RunResult, design_controller
+from sim.study.variants import VARIANTS, Variant
+
+__all__ = ["Condition", "Sweeps", "HardwareStudySpec", "FACTORS", "PROFILES_DIR",
+           "DEFAULT_PROFILES", "holding_torque", "sweep_conditions", "readings",
+           "run_hardware_study", "BOUNDARY_LAYER"]
+
+#: The profiles shipped with the project.
+PROFILES_DIR = Path(__file__).resolve().parents[2] / "profiles"
+DEFAULT_PROFILES = (PROFILES_DIR / "lab_2dof.toml", PROFILES_DIR / "strict.toml")
+#: Name of the reading with boundary layers.
+BOUNDARY_LAYER = "boundary-layer"
+
+#: Each swept factor: its title and the unit of its points.
+FACTORS = {"torque_limit": ("torque limit", "x tau_G per joint"),
+           "period": ("control period", "ms"),
+           "delay": ("delay", "control periods"),
+           "encoder": ("encoder resolution", "bits per revolution"),
+           "friction": ("joint friction", "x the lab profile's")}
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One hardware setting under which every law runs every case.
+
+    Attributes
+    ----------
+    factor : str
+        ``"profile"`` (ideal or a whole profile) or a key of :data:`FACTORS`.
+    label : str
+        The point as printed (``"2 ms"``, ``"1.5x"``, ``"lab_2dof"``).
+    value : float or None
+        The swept value in the factor's unit (None for a sweep's reference point).
+    profile : HardwareProfile
+    """
+
+    factor: str
+    label: str
+    value: float | None
+    profile: HardwareProfile
+
+
+@dataclass(frozen=True)
+class Sweeps:
+    """The points of each one-factor sweep (an empty tuple skips that sweep).
+
+    Attributes
+    ----------
+    torque_factors : tuple of float
+        Torque limits as multiples of the gravity-holding torque per joint, > 0 (the point
+        "none" is always first).
+    periods : tuple of float
+        Control periods (s), > 0, whole multiples of the step.
+    delays : tuple of int
+        Delays in control periods, >= 0.
+    encoder_bits : tuple of int
+        Encoder resolutions, ``2^bits`` counts per revolution, 1..52 (the point "exact" is
+        always first).
+    friction_factors : tuple of float
+        Multiples of the lab profile's friction, >= 0.
+    """
+
+    torque_factors: tuple = (3.0, 2.0, 1.5, 1.25, 1.1)
+    periods: tuple = (1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
+    delays: tuple = (0, 1, 2, 3)
+    encoder_bits: tuple = (10, 12, 14, 16, 18, 20)
+    friction_factors: tuple = (0.0, 0.5, 1.0, 1.5, 2.0)
+
+    def __post_init__(self):
+        check_positive("Sweeps", **{f"torque_factors[{i}]": v for i, v in enumerate(self.torque_factors)})
+        check_positive("Sweeps", **{f"periods[{i}]": v for i, v in enumerate(self.periods)})
+        check_nonnegative("Sweeps", **{f"friction_factors[{i}]": v
+                                       for i, v in enumerate(self.friction_factors)})
+        for name, values, low, high in (("delays", self.delays, 0, math.inf),
+                                        ("encoder_bits", self.encoder_bits, 1, 52)):
+            for v in values:
+                if not (isinstance(v, int) and not isinstance(v, bool) and low <= v <= high):
+                    raise ValueError(f"Sweeps.{name} = {values!r} must hold whole numbers in "
+                                     f"[{low}, {high}]")
+
+    @property
+    def longest_delay(self) -> int:
+        return max(self.delays, default=0)
+
+
+@dataclass(frozen=True)
+class HardwareStudySpec:
+    """What :func:`run_hardware_study` runs.
+
+    Attributes
+    ----------
+    cases, controllers : tuple of str
+        Cases (``"I"``..) and registered controller names.
+    profiles : tuple of HardwareProfile
+        Whole profiles to compare with the ideal loop; the first is the lab profile that
+        companions of the sweeps come from.
+    sweeps : Sweeps
+    boundary_layer : float
+        ``phi`` of the boundary-layer laws (0: no such laws).
+    phis : tuple of float
+        Widths of the boundary-layer sweep, run in the ideal loop and under the lab profile
+        (empty: no sweep).
+    lanes : {"exact", "fast", "off"}
+        SIMD lanes equal to the scalar engine bit for bit, lanes with vector math, or one
+        run at a time.
+    threads : int
+    """
+
+    cases: tuple = CASE_NAMES
+    controllers: tuple = ()
+    profiles: tuple = ()
+    sweeps: Sweeps = Sweeps()
+    boundary_layer: float = 0.01
+    phis: tuple = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+    lanes: Lanes = "exact"
+    threads: int = 2
+
+    def __post_init__(self):
+        unknown = [c for c in self.cases if c not in CASE_NAMES]
+        if unknown or not self.cases:
+            raise ValueError(f"HardwareStudySpec.cases = {self.cases!r}; choose from {list(CASE_NAMES)}")
+        known = registry()
+        if not self.controllers or any(c not in known for c in self.controllers):
+            raise ValueError(f"HardwareStudySpec.controllers = {self.controllers!r}; choose from "
+                             f"{list(known)}")
+        check_nonnegative("HardwareStudySpec", boundary_layer=self.boundary_layer)
+        check_positive("HardwareStudySpec", **{f"phis[{i}]": v for i, v in enumerate(self.phis)})
+        check_choice("HardwareStudySpec", "lanes", self.lanes, Lanes)
+        if not (isinstance(self.threads, int) and self.threads >= 1):
+            raise ValueError(f"HardwareStudySpec.threads = {self.threads!r} must be >= 1")
+
+    @property
+    def lab(self) -> HardwareProfile:
+        """The profile the sweeps take their companions from (ideal without profiles)."""
+        return self.profiles[0] if self.profiles else HardwareProfile()
+
+    def batch(self) -> dict:
+        """Keywords of :func:`~sim.engine.batch.run_batch`."""
+        return {"lanes": self.lanes != "off", "math": "fast" if self.lanes == "off" else self.lanes,
+                "threads": self.threads}
+
+
+def profile_name(profile: HardwareProfile) -> str:
+    """``lab_2dof`` for ``profiles/lab_2dof.toml``; ``ideal`` for the ideal profile."""
+    return Path(profile.source).stem if profile.source != "ideal" else "ideal"
+
+
+# --- the conditions -------------------------------------------------------------------------
+
+def holding_torque(model, cases, settings: SimulationSettings) -> dict:
+    """The gravity-holding torque: ``{"per_case": {case: [N m per joint]}, "max": [...]}``,
+    the largest ``|G_i(q_r(t_k))|`` along each case's reference and over all of them."""
+    scenarios = paper_cases(model.n)
+    per_case = {c: gravity_holding_torque(model, scenarios[c], settings) for c in cases}
+    return {"per_case": per_case,
+            "max": [max(per_case[c][i] for c in cases) for i in range(model.n)]}
+
+
+def _scaled(values, factor: float):
+    """``factor`` times a per-joint profile value (a number or a tuple), or None."""
+    if values is None:
+        return None
+    return tuple(factor * v for v in values) if isinstance(values, tuple) else factor * values
+
+
+def _ms(seconds: float) -> str:
+    return f"{1e3 * seconds:.3g} ms"
+
+
+def sweep_conditions(sweeps: Sweeps, tau_g, lab: HardwareProfile, dt: float) -> dict:
+    """``{factor: [Condition, ...]}`` (see the module docstring); ``tau_g`` per joint (N m),
+    ``lab`` the profile companions come from, ``dt`` the step (s)."""
+    out = {}
+    if sweeps.torque_factors:
+        points = [Condition("torque_limit", "none", None, HardwareProfile())]
+        for f in sweeps.torque_factors:
+            limit = tuple(f * t if t > 0 else math.inf for t in tau_g)
+            points.append(Condition("torque_limit", f"{f:g}x", f,
+                                    HardwareProfile(torque_limit=limit, source=f"torque {f:g}x")))
+        out["torque_limit"] = points
+    if sweeps.periods:
+        out["period"] = [Condition("period", _ms(p), 1e3 * p,
+                                   HardwareProfile(period=p, source=f"period {_ms(p)}"))
+                         for p in sweeps.periods]
+    base_period = lab.period if lab.period is not None else dt
+    if sweeps.delays:
+        out["delay"] = [Condition("delay", f"{d}", d,
+                                  HardwareProfile(period=base_period, delay=d,
+                                                  source=f"delay {d} x {_ms(base_period)}"))
+                        for d in sweeps.delays]
+    if sweeps.encoder_bits:
+        sensor = {"period": lab.period, "rate_filter_hz": lab.rate_filter_hz}
+        points = [Condition("encoder", "exact", None, HardwareProfile(**sensor, source="encoder exact"))]
+        points += [Condition("encoder", f"{b} bit", b,
+                             HardwareProfile(**sensor, encoder_counts=2 ** b, source=f"encoder {b} bit"))
+                   for b in sweeps.encoder_bits]
+        out["encoder"] = points
+    if sweeps.friction_factors and (lab.viscous is not None or lab.coulomb is not None):
+        out["friction"] = [Condition("friction", f"{f:g}x", f,
+                                     HardwareProfile(viscous=_scaled(lab.viscous, f),
+                                                     coulomb=_scaled(lab.coulomb, f),
+                                                     source=f"friction {f:g}x"))
+                           for f in sweeps.friction_factors]
+    return out
+
+
+def companions(lab: HardwareProfile, dt: float) -> dict:
+    """What each sweep takes from the lab profile, in words."""
+    name = profile_name(lab)
+    period = _ms(lab.period) if lab.period is not None else f"{_ms(dt)} (the step)"
+    rates = (f"filtered at {lab.rate_filter_hz:g} Hz" if lab.rate_filter_hz is not None
+             else "exact")
+    friction = (f"viscous {lab.viscous!r} N m s/rad, Coulomb {lab.coulomb!r} N m ({name})"
+                if lab.viscous is not None or lab.coulomb is not None
+                else f"{name} sets no friction: the sweep is skipped")
+    return {"torque_limit": "tau_G = max over the cases of |G(q_r(t))| per joint",
+            "period": "exact measurements, no delay",
+            "delay": f"periods of {period} ({name})",
+            "encoder": f"sampled at {period}, rates {rates} ({name})",
+            "friction": friction}
+
+
+def readings(controllers, boundary_layer: float) -> list[Variant]:
+    """The paper's reading, and (for ``boundary_layer > 0``) the one where every law with a
+    boundary layer uses ``sat(s / boundary_layer)``."""
+    out = [VARIANTS["paper"]]
+    layered = [c for c in controllers if has_boundary_layer(c)]
+    if boundary_layer > 0 and layered:
+        out.append(Variant(BOUNDARY_LAYER, f"sat(s/{boundary_layer:g}) instead of sign(s) in "
+                           + ", ".join(layered) + " (chattering mitigation, not the paper)",
+                           settings={c: {"boundary_layer": boundary_layer} for c in layered}))
+    return out
+
+
+# --- running ------------------------------------------------------------------------------
+
+@dataclass
+class _Law:
+    """One designed controller and the loops it runs in (built on first use)."""
+
+    controller: object
+    loops: dict = field(default_factory=dict)
+
+
+def _effort_limit(model):
+    limits = getattr(model, "effort_limits", None)
+    return None if limits is None else list(limits)
+
+
+def _backend(sim: Simulator, batch: dict) -> str:
+    """What runs a batch: ``"lanes-exact"``, ``"lanes-fast"``, ``"compiled"`` or ``"vm"``."""
+    if batch["lanes"] and sim.lanes(batch["math"]) is not None:
+        return f"lanes-{batch['math']}"
+    return sim.backend
+
+
+def _run_law(law: _Law, model, settings, conditions, scenarios, delay_slots: int,
+             batch: dict) -> tuple[list[list], int, set]:
+    """``([condition][case] -> RunMetrics, runs simulated, backends)`` of one law; identical
+    hardware inputs run once."""
+    n, dt = model.n, settings.dt
+    unique, where = {}, []
+    for cond in conditions:
+        hw = cond.profile.inputs(n, dt, _effort_limit(model))
+        key = (cond.profile.sampled, hw.tobytes())
+        unique.setdefault(key, hw)
+        where.append(key)
+    results, backends = {}, set()
+    for sampled in (False, True):
+        keys = [k for k in unique if k[0] == sampled]
+        if not keys:
+            continue
+        if sampled not in law.loops:
+            structure = HardwareProfile(period=dt, delay=delay_slots) if sampled else None
+            law.loops[sampled] = Simulator(model, law.controller, settings, hardware=structure)
+        sim = law.loops[sampled]
+        runs = [sim.prepare(sc.x0, sc.reference_vector(), hw=unique[k]) for k in keys
+                for sc in scenarios]
+        metrics = run_batch(sim, runs, **batch)
+        backends.add(_backend(sim, batch))
+        for j, k in enumerate(keys):
+            results[k] = metrics[j * len(scenarios): (j + 1) * len(scenarios)]
+    return [results[k] for k in where], len(unique) * len(scenarios), backends
+
+
+def _ranking(summary: dict) -> dict:
+    """Controllers from best to worst by each summed measure; diverged ones listed apart."""
+    done = {c: s for c, s in summary.items() if not s["diverged"]}
+    out = {key: sorted(done, key=lambda c: done[c][key])
+           for key in ("mse_sum", "eci_sum", "tv_rate")}
+    out["diverged"] = [c for c, s in summary.items() if s["diverged"]]
+    return out
+
+
+def _evaluate(cond: Condition, per_reading: dict, cases, variants, backend: str) -> dict:
+    """A condition's runs (``per_reading[reading][controller] = [RunMetrics per case]``) as
+    records, sums, rankings, claims and divergence messages."""
+    records, summary, errors = [], {}, []
+    for v in variants:
+        summary[v.name] = {}
+        for ctl, metrics in per_reading[v.name].items():
+            summary[v.name][ctl] = case_totals(metrics)
+            own = v.name == "paper" or v.settings_for(ctl)  # else the paper's law, reported there
+            for case, m in zip(cases, metrics):
+                record = run_record(RunResult(case, ctl, v.name, backend, None, None, m), None)
+                records.append(record)
+                if record["error"] and own:
+                    where = cond.label if v.name == "paper" else f"{cond.label}, {v.name}"
+                    errors.append(f"{record['error']} [{cond.factor}: {where}]")
+    return {"label": cond.label, "value": cond.value,
+            "hardware": {"source": cond.profile.source, **cond.profile.as_dict()},
+            "runs": records, "summary": summary,
+            "ranking": {v.name: _ranking(summary[v.name]) for v in variants},
+            "claims": {v.name: evaluate_claims(records, v.name) for v in variants},
+            "errors": errors}
+
+
+def _profile_notes(profiles, tau_g, n: int) -> list[str]:
+    """A line for each profile whose torque limit cannot hold the arm on its references."""
+    notes = []
+    for prof in profiles:
+        if prof.torque_limit is None:
+            continue
+        limits = prof.torque_limit if isinstance(prof.torque_limit, tuple) else (prof.torque_limit,) * n
+        for i, (limit, need) in enumerate(zip(limits, tau_g)):
+            if limit < need:
+                notes.append(f"{profile_name(prof)}: actuator.torque_limit {limit:g} N m on joint "
+                             f"{i + 1} is below its gravity-holding torque {need:.4g} N m: the "
+                             "drive cannot hold every point of the references")
+    return notes
+
+
+def _config(model, settings: SimulationSettings, spec: HardwareStudySpec, runs: int) -> dict:
+    return {"model": model.name, "parameters": dict(zip(model.parameter_names, model.p.tolist())),
+            "dt": settings.dt, "duration": settings.duration, "steps": settings.steps,
+            "cases": list(spec.cases), "controllers": list(spec.controllers),
+            "profiles": [{"name": profile_name(p), "source": p.source, **p.as_dict()}
+                         for p in spec.profiles],
+            "sweeps": {f.name: list(getattr(spec.sweeps, f.name)) for f in fields(spec.sweeps)},
+            "boundary_layer": spec.boundary_layer, "phis": list(spec.phis), "lanes": spec.lanes,
+            "runs": runs,
+            "integrator": "RK4 at the step dt; the law continuous (every step) or sampled-data",
+            "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
+                      "torque": "N m", "tv_rate": "N m/s", "reversal_rate": "1/s"}}
+
+
+def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudySpec,
+                       progress=None) -> dict:
+    """The whole study as one JSON-ready dict (see the module docstring).
+
+    ``progress(runs)``, if given, is called with the number of runs each batch held. Keys:
+    ``holding_torque``, ``companions``, ``conditions`` (``ideal`` and each profile), ``sweeps``
+    (``{factor: {"title", "unit", "companion", "points"}}``), ``phi_sweep``, ``notes`` and
+    ``errors`` (one line per diverged run: controller, case, time and condition).
+    """
+    cases = list(spec.cases)
+    scenarios = [paper_cases(model.n)[c] for c in cases]
+    tau = holding_torque(model, cases, settings)
+    for prof in spec.profiles:
+        prof.check(model.n, settings.dt)
+    conditions = [Condition("profile", "ideal", None, HardwareProfile())]
+    conditions += [Condition("profile", profile_name(p), None, p) for p in spec.profiles]
+    sweeps = sweep_conditions(spec.sweeps, tau["max"], spec.lab, settings.dt)
+    everything = conditions + [c for points in sweeps.values() for c in points]
+    delay_slots = max([c.profile.delay for c in everything] + [0])
+    variants = readings(spec.controllers, spec.boundary_layer)
+    batch = spec.batch()
+
+    per_condition = [{v.name: {} for v in variants} for _ in everything]
+    runs, backends = 0, set()
+    for v in variants:
+        for ctl in spec.controllers:
+            if v.name != "paper" and not v.settings_for(ctl):
+                for slot in per_condition:  # the reading does not touch this law
+                    slot[v.name][ctl] = slot["paper"][ctl]
+                continue
+            law = _Law(design_controller(ctl, model, v))
+            metrics, simulated, used = _run_law(law, model, settings, everything, scenarios,
+                                                delay_slots, batch)
+            backends |= used
+            for slot, ms in zip(per_condition, metrics):
+                slot[v.name][ctl] = ms
+            runs += simulated
+            if progress is not None:
+                progress(simulated)
+
+    backend = ", ".join(sorted(backends))
+    evaluated = [_evaluate(c, slot, cases, variants, backend)
+                 for c, slot in zip(everything, per_condition)]
+    by_condition = dict(zip(map(id, everything), evaluated))
+    out = {"config": {**_config(model, settings, spec, runs), "backend": backend},
+           "holding_torque": tau,
+           "companions": companions(spec.lab, settings.dt),
+           "readings": {v.name: v.description for v in variants},
+           "conditions": [by_condition[id(c)] for c in conditions],
+           "sweeps": {factor: {"title": FACTORS[factor][0], "unit": FACTORS[factor][1],
+                               "companion": companions(spec.lab, settings.dt)[factor],
+                               "points": [by_condition[id(c)] for c in points]}
+                      for factor, points in sweeps.items()},
+           "notes": _profile_notes(spec.profiles, tau["max"], model.n)}
+    layered = [c for c in spec.controllers if has_boundary_layer(c)]
+    if spec.phis and layered:
+        under = [HardwareProfile()] + list(spec.profiles[:1])
+        out["phi_sweep"] = {profile_name(p): phi_sweep(model, VARIANTS["paper"], settings, cases,
+                                                       layered, list(spec.phis), p, **batch)
+                            for p in under}
+    out["errors"] = [e for item in evaluated for e in item["errors"]]
+    return out
