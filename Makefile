@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup derive test compare robustness tune bench clean
+.PHONY: setup derive test compare robustness tune hardware bench clean
 
 setup: $(STAMP)
 
@@ -29,6 +29,9 @@ robustness: $(STAMP)
 
 tune: $(STAMP)
 	$(PY) -m sim.tune
+
+hardware: $(STAMP)
+	$(PY) -m sim.hardware
 
 bench: $(STAMP)
 	$(PY) -m bench

@@ -208,3 +208,26 @@ def test_cli_refuses_a_bad_profile_before_running(tmp_path, capsys):
     assert exc.value.code == 2 and "--hardware" in err and "controller.period" in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_per_run_hardware_the_loop_cannot_honour_is_refused(arm2, tmp_path):
+    """A delay longer than the compiled delay line, or sampled-controller inputs given to a
+    continuous loop, would be silently ignored: both are refused by name."""
+    ctl = design_controller("lqrt", arm2, PAPER)
+    settings = SimulationSettings(dt=1e-3, duration=0.1)
+    case = paper_cases()["I"]
+    sampled = Simulator(arm2, ctl, settings, hardware=HardwareProfile(period=2e-3, delay=1),
+                        cache=tmp_path)
+    long_delay = HardwareProfile(period=2e-3, delay=5).inputs(2, 1e-3)
+    with pytest.raises(ValueError, match="delay line holds 0..3"):
+        sampled.prepare(case.x0, case.reference_vector(), hw=long_delay)
+    longest = HardwareProfile(period=4e-3, delay=3).inputs(2, 1e-3)  # the line's full length
+    traj = sampled.simulate(case.x0, case.reference_vector(), hw=longest)
+    assert np.all(traj.u[:12] == 0) and np.any(traj.u[12:] != 0)
+    continuous = Simulator(arm2, ctl, settings, cache=tmp_path)
+    for profile in (HardwareProfile(period=2e-3), HardwareProfile(encoder_counts=1024),
+                    HardwareProfile(rate_filter_hz=50.0)):
+        with pytest.raises(ValueError, match="only a sampled-data loop honours"):
+            continuous.prepare(case.x0, case.reference_vector(), hw=profile.inputs(2, 1e-3))
+    limited = HardwareProfile(torque_limit=5.0, viscous=0.1).inputs(2, 1e-3)
+    assert continuous.simulate(case.x0, case.reference_vector(), hw=limited).status.completed

@@ -7,6 +7,7 @@ module parses and validates every option before anything runs, then reports.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 from pathlib import Path
@@ -143,6 +144,7 @@ def _run(args, model, settings, spec) -> int:
         bar.close()
     elapsed = time.perf_counter() - start
     write_json(args.out / "hardware.json", results)
+    results = json.loads((args.out / "hardware.json").read_text())  # report what was written
     print(format_hardware(results))
     if not args.no_plots:
         from sim.extensions.hardware_plots import write_hardware_figures

@@ -1,6 +1,7 @@
 """Figures of the hardware study, drawn from its results dict (never simulating).
 
-- ``fig_hw_<factor>.png``: MSE, ECI and chattering of every law at each point of a sweep;
+- ``fig_hw_<factor>.png``: MSE, ECI and chattering (total variation and reversals of the
+  applied torque) of every law at each point of a sweep;
 - ``fig_hw_profiles.png``: the same for the ideal loop and each whole profile;
 - ``fig_hw_claims.png``: the verdict of every claim under every condition;
 - ``fig_hw_phi_<condition>.png``: the boundary-layer sweep in the ideal loop and under the
@@ -14,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
 
-from sim.extensions.hardware_report import MEASURES, law_title, verdicts
+from sim.extensions.hardware_report import MEASURES, law_title, laws, sweeps_in_order, verdicts
 from sim.extensions.plots import write_phi_figure
 from sim.study.plots import color, save_figure
 
@@ -23,19 +24,13 @@ __all__ = ["write_hardware_figures"]
 _VERDICT_CODE = {"reproduced": 2, "not reproduced": 1}  # anything else: not evaluable (0)
 
 
-def _laws(points: list[dict]) -> list[tuple[str, str]]:
-    summary = points[0]["summary"]
-    return [(reading, ctl) for reading, per_ctl in summary.items() for ctl in per_ctl
-            if reading == "paper" or per_ctl[ctl] != summary["paper"].get(ctl)]
-
-
-def _measures_figure(points: list[dict], title: str, xlabel: str):
-    """Three panels (MSE, ECI, TV rate) with one line per law over the points; a diverged
-    point is left out of its line and marked x at the bottom of the panel."""
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+def _measures_figure(results: dict, points: list[dict], title: str, xlabel: str):
+    """A panel per measure (MSE, ECI, TV and reversal rates) with one line per law over the
+    points; a diverged point is left out of its line and marked x at the bottom of the panel."""
+    fig, axes = plt.subplots(1, len(MEASURES), figsize=(4.6 * len(MEASURES), 4))
     x = np.arange(len(points))
     for ax, (key, label) in zip(axes, MEASURES):
-        for reading, ctl in _laws(points):
+        for reading, ctl in laws(results):
             rows = [p["summary"][reading][ctl] for p in points]
             y = [np.nan if r["diverged"] else r[key] for r in rows]
             style = "-" if reading == "paper" else "--"
@@ -57,8 +52,8 @@ def _measures_figure(points: list[dict], title: str, xlabel: str):
 def _claims_figure(results: dict):
     """A verdict map per reading: a row per claim, a column per condition."""
     columns = [("", p) for p in results["conditions"]]
-    columns += [(factor, p) for factor, sweep in results["sweeps"].items() for p in sweep["points"]]
-    readings = list(results["readings"])
+    columns += [(factor, p) for factor, sweep in sweeps_in_order(results) for p in sweep["points"]]
+    readings = results["config"]["readings"]
     claims = [c["id"] for c in results["conditions"][0]["claims"]["paper"]]
     fig, axes = plt.subplots(len(readings), 1, figsize=(max(8, 0.32 * len(columns) + 3.3),
                                                        0.35 * len(claims) * len(readings) + 2),
@@ -84,14 +79,14 @@ def write_hardware_figures(out: Path, results: dict) -> list[str]:
     """Write the figure set into ``out``; returns the file names."""
     out = Path(out)
     names = []
-    for factor, sweep in results["sweeps"].items():
-        fig = _measures_figure(sweep["points"], f"{sweep['title']}: {sweep['companion']}",
+    for factor, sweep in sweeps_in_order(results):
+        fig = _measures_figure(results, sweep["points"], f"{sweep['title']}: {sweep['companion']}",
                                f"{sweep['title']} ({sweep['unit']})")
         names.append(save_figure(fig, out / f"fig_hw_{factor}.png"))
-    fig = _measures_figure(results["conditions"], "whole profiles beside the ideal loop",
+    fig = _measures_figure(results, results["conditions"], "whole profiles beside the ideal loop",
                            "condition")
     names.append(save_figure(fig, out / "fig_hw_profiles.png"))
     names.append(save_figure(_claims_figure(results), out / "fig_hw_claims.png"))
-    for where, sweep in results.get("phi_sweep", {}).items():
+    for where, sweep in sorted(results.get("phi_sweep", {}).items()):
         names.append(write_phi_figure(out, sweep, file=f"fig_hw_phi_{where}.png"))
     return names

@@ -10,14 +10,16 @@ from __future__ import annotations
 from sim.extensions.boundary_layer import format_sweep
 from sim.study.report import controller_title, grid, num
 
-__all__ = ["format_hardware", "law_title", "VERDICT_MARK", "MEASURES", "verdicts"]
+__all__ = ["format_hardware", "law_title", "laws", "sweeps_in_order", "VERDICT_MARK", "MEASURES",
+           "verdicts"]
 
 #: How each verdict is printed.
 VERDICT_MARK = {"reproduced": "yes", "not reproduced": "no", "not evaluable": "n/e"}
 #: The summed measures shown for every law: key, title.
 MEASURES = (("mse_sum", "MSE, cases and links summed (rad^2)"),
             ("eci_sum", "ECI, cases summed (N^2 m^2 s)"),
-            ("tv_rate", "TV(u) per second, joints summed (N m/s)"))
+            ("tv_rate", "TV(u) per second, joints summed (N m/s)"),
+            ("reversal_rate", "reversals of u per second, joints summed (1/s)"))
 
 
 def law_title(controller: str, reading: str) -> str:
@@ -26,30 +28,29 @@ def law_title(controller: str, reading: str) -> str:
     return title if reading == "paper" else f"{title} [{reading}]"
 
 
-def _laws(point: dict) -> list[tuple[str, str]]:
-    """``(reading, controller)`` of every distinct law of a condition: a reading that leaves
-    a controller as in the paper's reading is not repeated."""
-    summary = point["summary"]
-    out = []
-    for reading, per_ctl in summary.items():
-        for ctl, row in per_ctl.items():
-            if reading != "paper" and row == summary["paper"].get(ctl):
-                continue
-            out.append((reading, ctl))
-    return out
+def laws(results: dict) -> list[tuple[str, str]]:
+    """``(reading, controller)`` of every distinct law, in the study's order: a reading that
+    leaves a controller as the paper's reading has it is not repeated."""
+    config = results["config"]
+    return [(reading, ctl) for reading in config["readings"] for ctl in config["controllers"]
+            if ctl in results["readings"][reading]["controllers"]]
+
+
+def sweeps_in_order(results: dict) -> list[tuple[str, dict]]:
+    """``(factor, sweep)`` in the study's order (JSON files keep keys sorted)."""
+    return [(factor, results["sweeps"][factor]) for factor in results["config"]["factors"]]
 
 
 def _cell(row: dict, key: str) -> str:
     return "diverged" if row["diverged"] else num(row[key], 4)
 
 
-def _matrix(points: list[dict], title: str) -> str:
+def _matrix(results: dict, points: list[dict], title: str) -> str:
     """One table per measure: a row per law, a column per point."""
-    laws = _laws(points[0])
     blocks = []
     for key, label in MEASURES:
         rows = [[law_title(ctl, reading)] + [_cell(p["summary"][reading][ctl], key) for p in points]
-                for reading, ctl in laws]
+                for reading, ctl in laws(results)]
         blocks.append(f"{label}\n" + grid(["law", *[p["label"] for p in points]], rows))
     return title + "\n" + "\n\n".join(blocks)
 
@@ -62,7 +63,7 @@ def verdicts(point: dict, reading: str) -> dict:
 def _claims_side_by_side(results: dict) -> str:
     conditions = results["conditions"]
     claims = conditions[0]["claims"]["paper"]
-    columns = [(reading, p) for reading in results["readings"] for p in conditions]
+    columns = [(reading, p) for reading in results["config"]["readings"] for p in conditions]
     header = ["claim", "paper's tables"] + [p["label"] if reading == "paper"
                                             else f"{p['label']} [{reading}]"
                                             for reading, p in columns]
@@ -87,7 +88,8 @@ def _order(names: list[str]) -> str:
 def _rankings(results: dict) -> str:
     rows = []
     for p in results["conditions"]:
-        for reading, rank in p["ranking"].items():
+        for reading in results["config"]["readings"]:
+            rank = p["ranking"][reading]
             rows.append([p["label"] if reading == "paper" else f"{p['label']} [{reading}]",
                          _order(rank["mse_sum"]), _order(rank["eci_sum"]), _order(rank["tv_rate"]),
                          ", ".join(controller_title(c) for c in rank["diverged"]) or "-"])
@@ -99,10 +101,10 @@ def _changes(results: dict) -> str:
     """Every condition whose verdicts or rankings differ from the ideal loop's."""
     ideal = results["conditions"][0]
     points = [("profile", p) for p in results["conditions"][1:]]
-    points += [(factor, p) for factor, sweep in results["sweeps"].items() for p in sweep["points"]]
+    points += [(factor, p) for factor, sweep in sweeps_in_order(results) for p in sweep["points"]]
     lines = []
     for factor, p in points:
-        for reading in results["readings"]:
+        for reading in results["config"]["readings"]:
             base, now = verdicts(ideal, reading), verdicts(p, reading)
             flips = [f"{k} {_mark(base.get(k))} -> {_mark(v)}" for k, v in now.items()
                      if v != base.get(k)]
@@ -120,19 +122,22 @@ def format_hardware(results: dict) -> str:
     """Everything ``python -m sim.hardware`` prints for ``results`` (its JSON)."""
     config = results["config"]
     tau = results["holding_torque"]
-    torque = "; ".join(f"Case {c}: " + ", ".join(num(v, 4) for v in values)
-                       for c, values in tau["per_case"].items())
+    torque = "; ".join(f"Case {c}: " + ", ".join(num(v, 4) for v in tau["per_case"][c])
+                       for c in config["cases"])
     sections = [f"armctl hardware study: {config['model']}, dt = {config['dt']:g} s, "
                 f"{config['duration']:g} s, cases {', '.join(config['cases'])}, "
                 f"{config['runs']} runs ({config['lanes']} lanes)",
                 f"Gravity-holding torque max |G(q_r(t))| per joint (N m): {torque}; "
                 f"over the cases: {', '.join(num(v, 4) for v in tau['max'])}"]
-    for factor, sweep in results["sweeps"].items():
-        sections.append(_matrix(sweep["points"], f"== {sweep['title']} ({sweep['unit']}): "
-                                                 f"{sweep['companion']}"))
-    sections.append(_matrix(results["conditions"], "== whole profiles beside the ideal loop"))
+    for _, sweep in sweeps_in_order(results):
+        sections.append(_matrix(results, sweep["points"], f"== {sweep['title']} ({sweep['unit']}): "
+                                                          f"{sweep['companion']}"))
+    sections.append(_matrix(results, results["conditions"], "== whole profiles beside the ideal loop"))
     sections += [_claims_side_by_side(results), _rankings(results), _changes(results)]
-    for where, sweep in results.get("phi_sweep", {}).items():
+    for where in [c["label"] for c in results["conditions"]]:
+        sweep = results.get("phi_sweep", {}).get(where)
+        if sweep is None:
+            continue
         sections.append(format_sweep(sweep, "in the ideal loop" if where == "ideal"
                                      else f"under the {where} profile"))
     if results["notes"]:

@@ -443,10 +443,14 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     evaluated = [_evaluate(c, slot, cases, variants, backend)
                  for c, slot in zip(everything, per_condition)]
     by_condition = dict(zip(map(id, everything), evaluated))
-    out = {"config": {**_config(model, settings, spec, runs), "backend": backend},
+    out = {"config": {**_config(model, settings, spec, runs), "backend": backend,
+                      "readings": [v.name for v in variants], "factors": list(sweeps)},
            "holding_torque": tau,
            "companions": companions(spec.lab, settings.dt),
-           "readings": {v.name: v.description for v in variants},
+           "readings": {v.name: {"description": v.description,
+                                 "controllers": [c for c in spec.controllers
+                                                 if v.name == "paper" or v.settings_for(c)]}
+                        for v in variants},
            "conditions": [by_condition[id(c)] for c in conditions],
            "sweeps": {factor: {"title": FACTORS[factor][0], "unit": FACTORS[factor][1],
                                "companion": companions(spec.lab, settings.dt)[factor],
