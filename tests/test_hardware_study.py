@@ -293,3 +293,25 @@ def test_a_bad_profile_names_the_flag_and_the_key(text, needle, tmp_path, capsys
     assert exc.value.code == 2 and "argument --profiles" in err and needle in err and str(path) in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_lqrt_sampled_stability_limit_explains_its_divergence(arm2):
+    """Why LQRT is the one law that diverges at a 10 ms period: its loop at x = 0, with the
+    zero-order hold of the sampled law (control.c2d), has spectral radius < 1 up to 4 ms and
+    > 1 from 5 ms on; its fastest continuous closed-loop pole has a magnitude of about 401 rad/s."""
+    import control
+
+    from sim.controllers.design import augment_with_integrator
+    from sim.linearisation import operating_point_model
+
+    K = np.asarray(design_controller("lqrt", arm2, resolve_variant("paper")).gains["K"])
+    A, B = augment_with_integrator(operating_point_model(arm2, "exact"))
+    assert max(abs(np.linalg.eigvals(A - B @ K))) == pytest.approx(400.8, abs=0.1)
+
+    def radius(period):
+        sampled = control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), period, "zoh")
+        return max(abs(np.linalg.eigvals(sampled.A - sampled.B @ K)))
+
+    assert radius(4e-3) == pytest.approx(0.99654, abs=1e-5)
+    assert radius(5e-3) == pytest.approx(1.0128, abs=1e-4)
+    assert radius(1e-2) == pytest.approx(3.043, abs=1e-3)

@@ -65,6 +65,20 @@ def test_robustness_runs_the_new_controller(tree):
     assert set(data["runs"]) == {name} and len(data["runs"][name]["I"]) == 2
 
 
+def test_hardware_runs_the_new_controller(tree):
+    """The new law takes part in every sweep of `sim.hardware` (no profiles in the copy)."""
+    root, name = tree
+    done = _run(root, "sim.hardware", ["--controller", name, "lqrt", *SHORT, "--out", "hw",
+                                       "--profiles", "--torque-factors", "1.5", "--periods",
+                                       "2e-3", "--delays", "1", "--encoder-bits", "12"])
+    assert done.returncode == 0, done.stderr
+    data = json.loads((root / "hw" / "hardware.json").read_text())
+    assert data["config"]["controllers"] == [name, "lqrt"]
+    for sweep in data["sweeps"].values():
+        for point in sweep["points"]:
+            assert not point["summary"]["paper"][name]["diverged"], point["label"]
+
+
 def test_usage_example_runs(tmp_path, monkeypatch):
     """The python block of the Conventions section, executed as written."""
     monkeypatch.setenv("ARMCTL_CACHE", str(tmp_path))
