@@ -9,7 +9,7 @@ import warnings
 from pathlib import Path
 
 __all__ = ["Parser", "positive_float", "positive_int", "one_line_warnings", "add_hardware",
-           "hardware_profile"]
+           "hardware_profile", "settings_and_model"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -54,6 +54,23 @@ def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float,
     except HardwareProfileError as err:
         parser.error(f"argument {flag}: {err}")
     return profile
+
+
+def settings_and_model(parser: argparse.ArgumentParser, args):
+    """``(SimulationSettings, Model)`` from ``--dt``, ``--duration`` and ``--model``; a bad value
+    or a missing or stale model exits 2 with one line naming the flag."""
+    from sim.engine.settings import SimulationSettings
+    from sim.model import ModelNotGeneratedError, StaleModelError, load_model
+
+    try:
+        settings = SimulationSettings(dt=args.dt, duration=args.duration)
+    except ValueError as err:
+        parser.error(f"argument --duration/--dt: {err}")
+    try:
+        model = load_model(args.model)
+    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
+        parser.error(f"argument --model: {err}")
+    return settings, model
 
 
 def positive_float(flag: str):

@@ -7,15 +7,12 @@ distance to the paper; writes ``results.json``, trajectories and figures.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 from sim.cli.args import (Parser, add_hardware, hardware_profile, one_line_warnings,
-                          positive_float, positive_int)
+                          positive_float, positive_int, settings_and_model)
 from sim.controllers import registry
-from sim.engine.settings import SimulationSettings
-from sim.model import ModelNotGeneratedError, StaleModelError, load_model
 from sim.scenarios import CASE_NAMES
 from sim.study.report import format_study
 from sim.study.variants import VARIANTS, resolve_variant
@@ -71,15 +68,7 @@ def main(argv=None) -> int:
     variants = _variants(parser, args.variant)
     if args.dt > args.duration:
         parser.error(f"argument --dt: {args.dt} s must not exceed --duration {args.duration} s")
-    try:
-        settings = SimulationSettings(dt=args.dt, duration=args.duration)
-    except ValueError as err:
-        parser.error(f"argument --duration/--dt: {err}")
-    try:
-        model = load_model(args.model)
-    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    settings, model = settings_and_model(parser, args)
     cases, controllers = _uniq(args.case), _uniq(args.controller)
     for v in variants:
         if v.linearisation == "appendix-ii" and model.n != 2:

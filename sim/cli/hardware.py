@@ -12,7 +12,8 @@ import math
 import time
 from pathlib import Path
 
-from sim.cli.args import Parser, hardware_profile, one_line_warnings, positive_float
+from sim.cli.args import (Parser, hardware_profile, one_line_warnings, positive_float,
+                          settings_and_model)
 from sim.cli.progress import progress_bar
 from sim.controllers import registry
 from sim.scenarios import CASE_NAMES
@@ -106,18 +107,9 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     _check_values(parser, args)
-    from sim.engine.settings import SimulationSettings
     from sim.extensions.hardware_study import HardwareStudySpec, Sweeps
-    from sim.model import ModelNotGeneratedError, StaleModelError, load_model
 
-    try:
-        settings = SimulationSettings(dt=args.dt, duration=args.duration)
-    except ValueError as err:
-        parser.error(f"argument --duration/--dt: {err}")
-    try:
-        model = load_model(args.model)
-    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
-        parser.error(f"argument --model: {err}")
+    settings, model = settings_and_model(parser, args)
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
                 for p in dict.fromkeys(args.profiles)]
     spec = HardwareStudySpec(

@@ -38,7 +38,7 @@ each law compiles at most two loops, and its runs go through the SIMD lanes of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 from sim.checks import check_choice, check_nonnegative, check_positive
@@ -289,12 +289,10 @@ def readings(controllers, boundary_layer: float) -> list[Variant]:
 
 # --- running ------------------------------------------------------------------------------
 
-@dataclass
-class _Law:
-    """One designed controller and the loops it runs in (built on first use)."""
-
-    controller: object
-    loops: dict = field(default_factory=dict)
+def _changes(reading: Variant, controller: str) -> bool:
+    """Whether ``controller`` under ``reading`` is a law of its own (the paper's reading is
+    every law; another reading only those whose settings it changes)."""
+    return reading.name == "paper" or bool(reading.settings_for(controller))
 
 
 def _effort_limit(model):
@@ -309,10 +307,11 @@ def _backend(sim: Simulator, batch: dict) -> str:
     return sim.backend
 
 
-def _run_law(law: _Law, model, settings, conditions, scenarios, delay_slots: int,
+def _run_law(controller, model, settings, conditions, scenarios, delay_slots: int,
              batch: dict) -> tuple[list[list], int, set]:
-    """``([condition][case] -> RunMetrics, runs simulated, backends)`` of one law; identical
-    hardware inputs run once."""
+    """``([condition][case] -> RunMetrics, runs simulated, backends)`` of one designed law:
+    one continuous and one sampled loop (each built only if a condition needs it), and
+    identical hardware inputs run once."""
     n, dt = model.n, settings.dt
     unique, where = {}, []
     for cond in conditions:
@@ -325,10 +324,8 @@ def _run_law(law: _Law, model, settings, conditions, scenarios, delay_slots: int
         keys = [k for k in unique if k[0] == sampled]
         if not keys:
             continue
-        if sampled not in law.loops:
-            structure = HardwareProfile(period=dt, delay=delay_slots) if sampled else None
-            law.loops[sampled] = Simulator(model, law.controller, settings, hardware=structure)
-        sim = law.loops[sampled]
+        structure = HardwareProfile(period=dt, delay=delay_slots) if sampled else None
+        sim = Simulator(model, controller, settings, hardware=structure)
         runs = [sim.prepare(sc.x0, sc.reference_vector(), hw=unique[k]) for k in keys
                 for sc in scenarios]
         metrics = run_batch(sim, runs, **batch)
@@ -355,7 +352,7 @@ def _evaluate(cond: Condition, per_reading: dict, cases, variants, backend: str)
         summary[v.name] = {}
         for ctl, metrics in per_reading[v.name].items():
             summary[v.name][ctl] = case_totals(metrics)
-            own = v.name == "paper" or v.settings_for(ctl)  # else the paper's law, reported there
+            own = _changes(v, ctl)  # else it is the paper's law, reported there
             for case, m in zip(cases, metrics):
                 record = run_record(RunResult(case, ctl, v.name, backend, None, None, m), None)
                 records.append(record)
@@ -425,13 +422,13 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     runs, backends = 0, set()
     for v in variants:
         for ctl in spec.controllers:
-            if v.name != "paper" and not v.settings_for(ctl):
+            if not _changes(v, ctl):
                 for slot in per_condition:  # the reading does not touch this law
                     slot[v.name][ctl] = slot["paper"][ctl]
                 continue
-            law = _Law(design_controller(ctl, model, v))
-            metrics, simulated, used = _run_law(law, model, settings, everything, scenarios,
-                                                delay_slots, batch)
+            metrics, simulated, used = _run_law(design_controller(ctl, model, v), model,
+                                                settings, everything, scenarios, delay_slots,
+                                                batch)
             backends |= used
             for slot, ms in zip(per_condition, metrics):
                 slot[v.name][ctl] = ms
@@ -439,21 +436,20 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
             if progress is not None:
                 progress(simulated)
 
-    backend = ", ".join(sorted(backends))
+    backend, words = ", ".join(sorted(backends)), companions(spec.lab, settings.dt)
     evaluated = [_evaluate(c, slot, cases, variants, backend)
                  for c, slot in zip(everything, per_condition)]
     by_condition = dict(zip(map(id, everything), evaluated))
     out = {"config": {**_config(model, settings, spec, runs), "backend": backend,
                       "readings": [v.name for v in variants], "factors": list(sweeps)},
            "holding_torque": tau,
-           "companions": companions(spec.lab, settings.dt),
+           "companions": words,
            "readings": {v.name: {"description": v.description,
-                                 "controllers": [c for c in spec.controllers
-                                                 if v.name == "paper" or v.settings_for(c)]}
+                                 "controllers": [c for c in spec.controllers if _changes(v, c)]}
                         for v in variants},
            "conditions": [by_condition[id(c)] for c in conditions],
            "sweeps": {factor: {"title": FACTORS[factor][0], "unit": FACTORS[factor][1],
-                               "companion": companions(spec.lab, settings.dt)[factor],
+                               "companion": words[factor],
                                "points": [by_condition[id(c)] for c in points]}
                       for factor, points in sweeps.items()},
            "notes": _profile_notes(spec.profiles, tau["max"], model.n)}
