@@ -20,6 +20,8 @@ COMMANDS = {
                                          "boundary-layer sweep (python -m sim.robustness)"),
     "tune": ("sim.cli.tune", "tune OISMC's weights for least energy at ISMC's accuracy "
                              "(python -m sim.tune)"),
+    "hardware": ("sim.cli.hardware", "MSE, ECI and chattering under torque limits, sampling, "
+                                     "delay, encoders and friction (python -m sim.hardware)"),
     "readings": ("sim.cli.readings", "score every reading of the paper x horizon x gravity "
                                      "convention against its tables (python -m sim.readings)"),
     "derive": ("derive.__main__", "derive an arm with SymPy and generate its CasADi functions "

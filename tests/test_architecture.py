@@ -25,7 +25,7 @@ ALLOWED = {
 FOUNDATION_OK = {"sim.engine.layout"}  # the packed-vector descriptions are shared vocabulary
 # ``python -m sim.<name>`` shims onto sim/cli/<name>.py: no logic, not counted as modules
 ENTRY_SHIMS = ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report",
-               "sim.readings")
+               "sim.readings", "sim.hardware")
 
 
 def _module_name(path: Path) -> str:

@@ -40,8 +40,8 @@ def test_each_command_is_its_module_with_the_same_options(name, capsys):
 
 
 def test_python_m_forms_remain():
-    for module in ("sim.compare", "sim.robustness", "sim.tune", "sim.animate", "sim.report",
-                   "derive", "armctl"):
+    for module in ("sim.compare", "sim.robustness", "sim.tune", "sim.hardware", "sim.readings",
+                   "sim.animate", "sim.report", "derive", "armctl"):
         done = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True,
                               text=True)
         assert done.returncode == 0 and done.stdout.startswith("usage:"), module
@@ -55,7 +55,8 @@ def test_compare_through_armctl(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, needle", [
     (["bogus"], "argument COMMAND: invalid choice: 'bogus' (choose from 'compare', 'robustness'"),
-    ([], "a COMMAND is required: compare, robustness, tune, readings, derive, animate, report"),
+    ([], "a COMMAND is required: compare, robustness, tune, hardware, readings, derive, animate, "
+                                   "report"),
     (["compare", "--dt", "0"], "armctl compare: error: argument --dt: --dt must be finite and > 0"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, needle, capsys):

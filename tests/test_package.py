@@ -41,8 +41,8 @@ def _source_packages() -> set[str]:
 
 def test_package_list_names_every_package():
     config = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
-    assert set(config["packages"]) == _source_packages() | {"sim.generated"}
-    assert config["package-dir"] == {"sim.generated": "generated"}
+    assert set(config["packages"]) == _source_packages() | {"sim.generated", "sim.profiles"}
+    assert config["package-dir"] == {"sim.generated": "generated", "sim.profiles": "profiles"}
 
 
 def _requirements(wheel: Path) -> list[Requirement]:
@@ -131,6 +131,8 @@ def test_wheel_holds_the_library_its_data_and_nothing_else(installed):
         for file in (REPO / "generated" / model).iterdir():
             assert f"sim/generated/{model}/{file.name}" in names
     assert {"sim/study/data/paper_tables.json", "sim/animation/player.html"} <= names
+    for profile in (REPO / "profiles").glob("*.toml"):
+        assert f"sim/profiles/{profile.name}" in names
     entry_points = zipfile.ZipFile(wheel).read(f"{info}/entry_points.txt").decode()
     assert "armctl = armctl.cli:main" in entry_points
 

@@ -15,8 +15,8 @@ from sim.readings import main
 from sim.scenarios import paper_cases
 from sim.study.gravity_floor import gravity_reference_eci, gravity_reference_eci_at
 from sim.study.paper import distance_to_paper
-from sim.study.readings import (GRAVITY, SearchSettings, load_convention, relevant_variants,
-                                search_readings)
+from sim.study.readings.search import load_convention, relevant_variants, search_readings
+from sim.study.readings.space import GRAVITY, SearchSettings
 from sim.study.results import run_record
 from sim.study.runner import design_controller, run_study
 from sim.study.variants import resolve_variant

@@ -17,7 +17,8 @@ print("HEAVY:" + ",".join(sorted(m for m in {heavy!r} if m in sys.modules)))
 """
 
 
-@pytest.mark.parametrize("module", ["sim.compare", "sim.robustness", "sim.tune"])
+@pytest.mark.parametrize("module", ["sim.compare", "sim.robustness", "sim.tune", "sim.hardware",
+                                    "sim.readings", "sim.animate", "sim.report"])
 def test_help_imports_no_heavy_library(module):
     done = subprocess.run([sys.executable, "-c", PROBE.format(module=module, heavy=HEAVY)],
                           capture_output=True, text=True, check=True)

@@ -9,7 +9,8 @@ import warnings
 from pathlib import Path
 
 __all__ = ["Parser", "positive_float", "positive_int", "one_line_warnings", "add_hardware",
-           "hardware_profile", "load_model_or_exit", "add_output_arguments"]
+           "hardware_profile", "load_model_or_exit", "add_output_arguments",
+           "settings_and_model"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -40,9 +41,10 @@ def add_hardware(parser: argparse.ArgumentParser) -> None:
                              "rate_filter_hz; default: the ideal loop)")
 
 
-def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float):
+def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float,
+                     flag: str = "--hardware"):
     """The validated profile at ``path`` for ``n`` joints and step ``dt`` (the ideal profile
-    for None); a bad profile exits 2 with one line naming the file and the key."""
+    for None); a bad profile exits 2 with one line naming ``flag``, the file and the key."""
     from sim.engine.hardware import HardwareProfile, HardwareProfileError, load_profile
 
     if path is None:
@@ -51,8 +53,20 @@ def hardware_profile(parser: argparse.ArgumentParser, path, n: int, dt: float):
         profile = load_profile(path)
         profile.check(n, dt)
     except HardwareProfileError as err:
-        parser.error(f"argument --hardware: {err}")
+        parser.error(f"argument {flag}: {err}")
     return profile
+
+
+def settings_and_model(parser: argparse.ArgumentParser, args):
+    """``(SimulationSettings, Model)`` from ``--dt``, ``--duration`` and ``--model``; a bad value
+    or a missing or stale model exits 2 with one line naming the flag."""
+    from sim.engine.settings import SimulationSettings
+
+    try:
+        settings = SimulationSettings(dt=args.dt, duration=args.duration)
+    except ValueError as err:
+        parser.error(f"argument --duration/--dt: {err}")
+    return settings, load_model_or_exit(parser, args.model)
 
 
 def positive_float(flag: str):

@@ -8,17 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 from sim.cli.args import (Parser, add_hardware, add_output_arguments, hardware_profile,
-                          one_line_warnings, positive_float, positive_int)
+                          one_line_warnings, positive_float, positive_int, settings_and_model)
 from sim.cli.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
-from sim.engine.settings import SimulationSettings
-from sim.model import ModelNotGeneratedError, StaleModelError, load_model
 from sim.scenarios import CASE_NAMES
 from sim.study.report import format_study
 from sim.study.variants import VARIANTS, resolve_variant
@@ -72,16 +69,10 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     variants = _variants(parser, args.variant)
     if args.dt > args.duration:
         parser.error(f"argument --dt: {args.dt} s must not exceed --duration {args.duration} s")
-    try:
-        settings = SimulationSettings(dt=args.dt, duration=args.duration)
-    except ValueError as err:
-        parser.error(f"argument --duration/--dt: {err}")
-    try:
-        model = load_model(args.model)
-        model.points([0.0] * model.n)  # the trajectory files carry the kinematics
-    except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    settings, model = settings_and_model(parser, args)
+    if "points" not in model.functions:  # the trajectory files carry the kinematics
+        parser.error(f"argument --model: {model.name} has no generated 'points' (its "
+                     "kinematics); derive it again with this armctl")
     cases, controllers = _uniq(args.case), _uniq(args.controller)
     for v in variants:
         if v.linearisation == "appendix-ii" and "hand_AB" not in model.functions:

@@ -1,6 +1,6 @@
 """``python -m sim.readings``: every combination of the paper's readings, scored.
 
-The search itself is :mod:`sim.study.readings`; this module parses, validates, prints
+The search itself is :mod:`sim.study.readings.search`; this module parses, validates, prints
 the closest readings per controller, the claims under every reading and the gravity
 floor, and writes ``results.json`` and ``readings_distance.png``.
 """
@@ -16,7 +16,7 @@ from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.model import ModelNotGeneratedError, StaleModelError
-from sim.study.readings import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
+from sim.study.readings.space import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
 from sim.study.variants import VARIANTS
 
 __all__ = ["main"]
@@ -62,7 +62,7 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
                                   variants=tuple(dict.fromkeys(args.variant)), top=args.top)
     except ValueError as err:
         parser.error(f"argument --horizons/--dt: {err}")
-    from sim.study.readings import load_convention
+    from sim.study.readings.search import load_convention
 
     for name in settings.gravity:  # every model is there and fresh before the long work
         try:
@@ -80,7 +80,7 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
 
 def _run(args, out, settings: SearchSettings) -> int:
     from sim.outputs import write_json
-    from sim.study.readings import search_readings
+    from sim.study.readings.search import search_readings
     from sim.study.report import format_search
 
     start = time.perf_counter()

@@ -49,7 +49,8 @@ import numpy as np
 
 from sim.engine.layout import LoopOptions, hardware_layout
 
-__all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "KEYS"]
+__all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "profile_path", "KEYS",
+           "PROFILES_DIR", "shipped_profiles"]
 
 #: The profile's sections and keys.
 KEYS = {"actuator": ("torque_limit",), "plant": ("viscous", "coulomb"),
@@ -58,6 +59,34 @@ _PER_JOINT = ("torque_limit", "viscous", "coulomb")
 #: Smallest delay line a sampled controller is compiled with (periods); a longer delay compiles
 #: a longer line once.
 MIN_DELAY_SLOTS = 3
+
+
+def _shipped_profiles() -> Path:
+    """The shipped profiles: installed with the package as ``sim/profiles/``, or, in a source
+    checkout, the top-level ``profiles/`` (pyproject.toml maps one onto the other)."""
+    here = Path(__file__).resolve().parents[1]
+    installed = here / "profiles"
+    return installed if installed.is_dir() else here.parent / "profiles"
+
+
+#: Folder of the shipped profiles (``ideal``, ``lab_2dof``, ``strict``).
+PROFILES_DIR = _shipped_profiles()
+
+
+def shipped_profiles() -> list[str]:
+    """Names of the shipped profiles, sorted."""
+    return sorted(p.stem for p in PROFILES_DIR.glob("*.toml"))
+
+
+def profile_path(text) -> Path:
+    """The file of a profile given as a path, or as the bare name of a shipped profile
+    (``lab_2dof`` is ``PROFILES_DIR / "lab_2dof.toml"``); a path that exists wins."""
+    path = Path(text)
+    if not path.exists() and len(path.parts) == 1 and path.suffix == "":
+        shipped = PROFILES_DIR / f"{path}.toml"
+        if shipped.is_file():
+            return shipped
+    return path
 
 
 class HardwareProfileError(ValueError):
@@ -204,8 +233,10 @@ def _key(name: str) -> str:
     return next(f"{section}.{name}" for section, keys in KEYS.items() if name in keys)
 
 
-def load_profile(path: Path) -> HardwareProfile:
+def load_profile(path: Path | str) -> HardwareProfile:
     """Read and validate a profile (see the module docstring).
+
+    ``path`` is a TOML file or the name of a shipped profile (:func:`profile_path`).
 
     Every section and key is checked against :data:`KEYS`; per-joint lists become tuples, a
     single number stays a number (every joint). :meth:`HardwareProfile.check` then fits the
@@ -217,12 +248,13 @@ def load_profile(path: Path) -> HardwareProfile:
         The file is missing or not TOML, or a section, key or value is not allowed; the
         message names the file and the key as written.
     """
-    path = Path(path)
+    path = profile_path(path)
     try:
         data = tomllib.loads(path.read_text())
     except OSError as err:
         raise HardwareProfileError(f"{path}: cannot read the hardware profile "
-                                   f"({err.strerror or err})") from None
+                                   f"({err.strerror or err}); give a TOML file or a shipped "
+                                   f"profile: {', '.join(shipped_profiles())}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise HardwareProfileError(f"{path}: not a valid TOML file ({err})") from None
     values: dict = {}

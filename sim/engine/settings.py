@@ -3,8 +3,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
-__all__ = ["SimulationSettings", "MAX_STEPS"]
+__all__ = ["SimulationSettings", "MAX_STEPS", "Lanes"]
+
+#: How a batch of runs goes through the engine: SIMD lanes with vector math (``"fast"``),
+#: lanes equal to the scalar engine bit for bit (``"exact"``), or one run at a time
+#: (``"off"``); see :func:`sim.engine.batch.run_batch`.
+Lanes = Literal["fast", "exact", "off"]
 
 #: The step counter travels as a double in the carried state: exact up to 2**53.
 MAX_STEPS = 2 ** 53

@@ -19,14 +19,13 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Literal
 
 import numpy as np
 
 from sim.checks import check_choice
 from sim.engine.batch import lockstep
 from sim.engine.hardware import HardwareProfile
-from sim.engine.settings import SimulationSettings
+from sim.engine.settings import Lanes, SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import NoiseStream, PerturbationSettings, draw_samples
 from sim.model import load_model
@@ -36,12 +35,7 @@ from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant
 
 __all__ = ["RobustnessSpec", "evaluate_chunk", "run_robustness", "summarise_runs", "format_table",
-           "samples_of", "Lanes"]
-
-#: How the batch runs: SIMD lanes with vector math, lanes equal to the scalar engine bit for
-#: bit, or the scalar engine one run at a time.
-Lanes = Literal["fast", "exact", "off"]
-
+           "samples_of"]
 
 @dataclass(frozen=True)
 class RobustnessSpec:

@@ -7,7 +7,8 @@
   distances to them;
 - :mod:`~sim.study.criteria`: printed figures and their tolerance, checked items, verdicts;
 - :mod:`~sim.study.claims`: the paper's headline claims, checked (second edition);
-- :mod:`~sim.study.readings`: the systematic search of readings (``python -m sim.readings``);
+- :mod:`~sim.study.readings`: the systematic search of readings (``python -m sim.readings``):
+  :mod:`~sim.study.readings.space` what it combines, :mod:`~sim.study.readings.search` the runs;
 - :mod:`~sim.study.results`: ``results.json`` and the trajectory files;
 - :mod:`~sim.study.report`: text tables; :mod:`~sim.study.plots`: Figs. 5-9.
 """

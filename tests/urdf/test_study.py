@@ -2,6 +2,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from sim.cli import robustness, tune
 from sim.compare import main as compare
@@ -77,16 +78,12 @@ def test_robustness_and_tune_run_on_ur5(urdf_models, tmp_path, capsys):
 
 def test_a_missing_model_folder_exits_2_naming_model(tmp_path, capsys):
     missing = str(tmp_path / "nowhere")
-    for main, extra in ((robustness.main, ["--samples", "1"]), (tune.main, [])):
-        try:
+    for main, extra in ((robustness.main, ["--samples", "1"]), (tune.main, []), (compare, [])):
+        with pytest.raises(SystemExit) as exit_info:
             main(["--model", missing, *extra])
-        except SystemExit as exit_info:
-            assert exit_info.code == 2
-        else:
-            raise AssertionError("no exit")
-        assert "argument --model: no generated model at" in capsys.readouterr().err
-    assert compare(["--model", missing]) == 2
-    assert "no generated model at" in capsys.readouterr().err
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "argument --model: no generated model at" in err[0]
 
 
 def test_a_diverging_run_on_ur5_is_reported_not_raised(urdf_models, tmp_path, capsys):

@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.checks import check_positive
 from sim.engine.backends.cache import find_compiler
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
@@ -47,90 +46,12 @@ from sim.study.criteria import VERDICTS
 from sim.study.gravity_floor import gravity_reference_eci_at
 from sim.study.paper import (distance_to_paper, paper_tables, paper_values, reproduced_values,
                              resolved)
+from sim.study.readings.space import (DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, Gravity,
+                                     SearchSettings)
 from sim.study.runner import controller_settings, design_controller
 from sim.study.variants import VARIANTS, resolve_variant
 
-__all__ = ["Gravity", "GRAVITY", "SEARCH_VARIANTS", "SearchSettings", "load_convention",
-           "relevant_variants", "search_readings", "DEFAULT_HORIZONS"]
-
-
-@dataclass(frozen=True)
-class Gravity:
-    """A gravity convention: which generated model, and whether gravity is switched off.
-
-    ``model_suffix`` is appended to the base model's folder name (``arm2`` ->
-    ``arm2_hanging``); ``zero`` sets every parameter of kind ``"gravity"`` to 0.
-    """
-
-    name: str
-    description: str
-    model_suffix: str = ""
-    zero: bool = False
-
-
-GRAVITY: dict[str, Gravity] = {g.name: g for g in [
-    Gravity("as-printed", "q1 from the horizontal, G ~ cos q1 (Appendix I)"),
-    Gravity("hanging", "q1 from the hanging vertical (x = 0 hangs, stable)", "_hanging"),
-    Gravity("upright", "q1 from the upright vertical (x = 0 stands, unstable)", "_upright"),
-    Gravity("no-gravity", "g = 0", zero=True),
-]}
-
-#: The paper's ambiguities the search combines (see docs/interpretation.md).
-SEARCH_VARIANTS = ("ismc-inertia", "ismc-zero-start", "sine-start-zero", "oismc-compensated",
-                   "appendix-ii")
-DEFAULT_HORIZONS = tuple(float(t) for t in range(10, 81, 5))
-
-
-@dataclass(frozen=True)
-class SearchSettings:
-    """What the search combines.
-
-    Attributes
-    ----------
-    horizons : tuple of float
-        Horizons (s), each a whole multiple of ``dt``; the longest is simulated.
-    dt : float
-        Control and RK4 step (s).
-    controllers : tuple of str
-    gravity : tuple of str
-        Keys of :data:`GRAVITY`.
-    variants : tuple of str
-        Keys of :data:`sim.study.variants.VARIANTS` to combine.
-    top : int
-        How many closest readings per controller to keep.
-    """
-
-    horizons: tuple = DEFAULT_HORIZONS
-    dt: float = 1e-4
-    controllers: tuple = ("ismc", "oismc", "lqrt")
-    gravity: tuple = tuple(GRAVITY)
-    variants: tuple = SEARCH_VARIANTS
-    top: int = 10
-
-    def __post_init__(self):
-        check_positive("SearchSettings", dt=self.dt, top=self.top)
-        if not self.horizons:
-            raise ValueError("SearchSettings.horizons must not be empty")
-        for h in self.horizons:
-            check_positive("SearchSettings", horizon=h)
-            if not _whole_multiple(h, self.dt):
-                raise ValueError(f"SearchSettings.horizons: {h!r} s is not a whole multiple of "
-                                 f"dt = {self.dt:g} s")
-        for name in self.gravity:
-            if name not in GRAVITY:
-                raise ValueError(f"SearchSettings.gravity = {name!r}; choose from {list(GRAVITY)}")
-        for name in self.variants:
-            if name not in VARIANTS or name == "paper":
-                raise ValueError(f"SearchSettings.variants = {name!r}; choose from "
-                                 f"{sorted(set(VARIANTS) - {'paper'})}")
-
-    @property
-    def longest(self) -> float:
-        return max(self.horizons)
-
-
-def _whole_multiple(value: float, step: float) -> bool:
-    return math.isclose(value / step, round(value / step), rel_tol=1e-9)
+__all__ = ["load_convention", "relevant_variants", "search_readings"]
 
 
 def load_convention(base: str, gravity: Gravity):
