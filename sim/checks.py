@@ -2,26 +2,42 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import get_args
 
-__all__ = ["check_positive", "check_nonnegative", "check_choice", "choices_of"]
+__all__ = ["check_positive", "check_nonnegative", "check_choice", "choices_of", "whole_multiple",
+           "is_number"]
+
+#: How far from a whole multiple of the step a value may be, as a fraction of the step.
+WHOLE_MULTIPLE_TOL = 1e-6
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+def is_number(value) -> bool:
+    """A finite real number (NumPy scalars included, bool excluded)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def whole_multiple(value: float, step: float) -> int | None:
+    """The whole ``k >= 1`` with ``|k step - value| <= 1e-6 step`` (or a few units in the last
+    place of ``value``, what its own rounding allows), else None. The tolerance is a fraction
+    of the step at any ``k``: a tolerance relative to ``value`` or to ``value / step`` grows
+    with the horizon and, far enough out, accepts a value half a step off the grid."""
+    k = round(value / step)
+    slack = max(WHOLE_MULTIPLE_TOL * step, 8 * math.ulp(value))
+    return int(k) if k >= 1 and abs(k * step - value) <= slack else None
 
 
 def check_positive(owner: str, **values: float) -> None:
     """Raise ValueError unless every value is a finite number > 0."""
     for name, value in values.items():
-        if not (_is_number(value) and value > 0):
+        if not (is_number(value) and value > 0):
             raise ValueError(f"{owner}.{name} = {value!r} must be finite and > 0")
 
 
 def check_nonnegative(owner: str, **values: float) -> None:
     """Raise ValueError unless every value is a finite number >= 0."""
     for name, value in values.items():
-        if not (_is_number(value) and value >= 0):
+        if not (is_number(value) and value >= 0):
             raise ValueError(f"{owner}.{name} = {value!r} must be finite and >= 0")
 
 

@@ -14,7 +14,7 @@ equals ``control.step_info`` wherever both are defined, which the tests check):
 - steady-state error: ``|mean(target - y)|`` over the last ``tail`` s (rad),
   a mean because sliding-mode chattering makes a single final sample noisy.
 
-MSE (eq. 33) is ``sum_j e_j^2 / N`` over all samples ``t_0..t_N`` of the error
+MSE (eq. 33) is ``sum_j e_j^2 / (N + 1)`` over all samples ``t_0..t_N`` of the error
 ``e = q_r - q``. ECI (eq. 34) is read as ``int_0^T u^2 dt``, exact for the
 held torque: ``sum_k u_k^2 dt`` (N^2 m^2 s).
 
@@ -25,11 +25,14 @@ Chattering of a held torque sequence ``u_0..u_{N-1}`` over ``T = N dt``:
 - reversal rate: changes of sign of ``u_{k+1} - u_k`` per second, i.e. how often
   the torque turns back (chattering shows as one reversal per sample).
 
-:func:`measure` is the one path from a trajectory to these measures: every study,
-sweep and tuner calls it, and a run that diverged (its
+These functions are the definitions. The engine computes the same measures while it runs,
+inside the compiled loop (:mod:`sim.engine.online_metrics`), and that is what the study,
+the sweeps and the tuner read (a run needs no trajectory to be measured);
+``tests/test_online_metrics.py`` holds the two equal on every controller and case.
+:func:`measure` measures a kept trajectory; a run that diverged (its
 :class:`~sim.engine.trajectory.RunStatus`) gets no measures at all.
-:func:`measure_horizons` gives the same measures for several prefixes of one run
-(the horizons of the reading search), equal to :func:`measure` of each prefix.
+:func:`measure_horizons` gives the same measures for several prefixes of one run (the
+horizons of the reading search), equal to :func:`measure` of each prefix.
 """
 from __future__ import annotations
 
@@ -37,6 +40,8 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
+
+from sim.checks import whole_multiple
 
 __all__ = ["StepCharacteristics", "step_characteristics", "step_characteristics_at", "mse", "eci",
            "STEP_TAIL_S", "RISE_LIMITS", "SETTLING_BAND", "chattering", "max_error_after",
@@ -237,8 +242,8 @@ def measure_horizons(traj, scenario, horizons, *, q_ref=None, step: bool = True)
     last = t.size if traj.status.completed else math.inf
     ends = []
     for horizon in horizons:
-        end = int(round(horizon / traj.dt))
-        if not (1 <= end < last and math.isclose(end * traj.dt, horizon, rel_tol=1e-9)):
+        end = whole_multiple(horizon, traj.dt)
+        if end is None or end >= last:
             raise ValueError(f"horizon {horizon!r} s must be a whole multiple of dt = {traj.dt:g} s "
                              f"in (0, {t[-1]:g}]")
         ends.append(end)

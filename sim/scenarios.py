@@ -79,8 +79,10 @@ class Scenario:
 
     @property
     def step_links(self) -> list[int]:
-        """0-based indices of the links whose reference is a step."""
-        return [i for i, r in enumerate(self.references) if r.is_step]
+        """0-based indices of the links whose reference is a step of non-zero height (a
+        constant reference equal to the start angle holds the link: it has no rise, settling
+        or overshoot to measure)."""
+        return [i for i, r in enumerate(self.references) if r.is_step and r.offset != self.q0[i]]
 
     def reference_angles(self, t) -> np.ndarray:
         """``q_r`` at the times ``t`` (N,), shape (N, n), rad."""

@@ -194,7 +194,10 @@ def test_first_divergence():
 @pytest.mark.parametrize("kwargs, match", [({"dt": 0.0}, "dt = 0.0"), ({"duration": -1.0}, "duration = -1.0"),
                                           ({"dt": 2.0, "duration": 1.0}, "must not exceed"),
                                           ({"dt": 3e-4, "duration": 1e-3}, "whole multiple"),
-                                          ({"dt": float("nan")}, "dt = nan")])
+                                          ({"dt": float("nan")}, "dt = nan"),
+                                          # off the grid by 0.4 steps, far into the run
+                                          ({"dt": 1e-4, "duration": 50.00004}, "whole multiple"),
+                                          ({"dt": 1e-4, "duration": 1e6 + 4e-5}, "whole multiple")])
 def test_settings_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SimulationSettings(**kwargs)
@@ -363,3 +366,28 @@ def test_a_state_that_turns_nan_ends_the_run_at_once(tmp_path):
     start_bad = Simulator(_double_integrator(1.0), _Zero(), SimulationSettings(dt=1e-3, duration=0.1),
                           cache=tmp_path).simulate([0.0, np.nan], [0, 0, 1, 0])
     assert start_bad.status.diverged_at == 0.0 and len(start_bad.t) == 2
+
+
+def test_settings_take_numpy_numbers_and_keep_the_grid():
+    settings = SimulationSettings(dt=np.float64(1e-4), duration=np.int64(10))
+    assert settings.steps == 100_000
+    assert SimulationSettings(dt=1e-4, duration=80.0).steps == 800_000
+
+
+def test_the_cache_key_covers_what_shapes_or_runs_the_library(monkeypatch):
+    """The engine's sources, the compiler's version, the libraries and, for native code, the
+    CPU's instruction set are in every key (a cache shared between machines or upgrades must
+    not load a library built for another)."""
+    from sim.engine.backends import cache
+
+    base = cache.cache_key(["step"], "/usr/bin/gcc")
+    assert cache.cache_key(["step"], "/usr/bin/gcc", libs=("-lmvec", "-lm")) != base
+    native = ("-O3", "-march=native")
+    here = cache.cache_key(["step"], "/usr/bin/gcc", native)
+    monkeypatch.setattr(cache, "cpu_identity", lambda: "sse2")
+    assert cache.cache_key(["step"], "/usr/bin/gcc", native) != here
+    assert cache.cache_key(["step"], "/usr/bin/gcc") == base  # portable code ignores the CPU
+    monkeypatch.setattr(cache, "compiler_identity", lambda compiler: "gcc (Debian 99) 99.0")
+    assert cache.cache_key(["step"], "/usr/bin/gcc") != base
+    monkeypatch.setattr(cache, "engine_hash", lambda: "another engine")
+    assert cache.cache_key(["step"], "/usr/bin/gcc") != base

@@ -246,3 +246,29 @@ def test_per_run_hardware_the_loop_cannot_honour_is_refused(arm2, tmp_path):
             continuous.prepare(case.x0, case.reference_vector(), hw=profile.inputs(2, 1e-3))
     limited = HardwareProfile(torque_limit=5.0, viscous=0.1).inputs(2, 1e-3)
     assert continuous.simulate(case.x0, case.reference_vector(), hw=limited).status.completed
+
+
+def test_torque_limit_model_takes_the_urdf_effort_limits(tmp_path):
+    """``torque_limit = "model"`` clips every joint at the model's own effort limit; an absent
+    key leaves the torque unlimited whatever the model states."""
+    import dataclasses
+
+    from sim.model import load_model
+
+    arm2 = load_model("arm2")
+    effort = np.array([3.0, 1.5])
+    limited = dataclasses.replace(arm2, manifest={
+        **arm2.manifest, "joints": [{"limit": {"effort": float(e)}} for e in effort]})
+    np.testing.assert_array_equal(limited.limits.effort, effort)
+    path = tmp_path / "model.toml"
+    path.write_text('[actuator]\ntorque_limit = "model"\n')
+    profile = load_profile(path)
+    clipped = _run(limited, "ismc", profile, cache=tmp_path)
+    assert np.abs(clipped.u).max(axis=0).tolist() == effort.tolist()
+    free = _run(limited, "ismc", HardwareProfile(), cache=tmp_path)
+    assert (np.abs(free.u).max(axis=0) > effort).all()
+    with pytest.raises(HardwareProfileError, match="needs the model's effort limits"):
+        profile.torque_limits(2)
+    path.write_text('[actuator]\ntorque_limit = "urdf"\n')
+    with pytest.raises(HardwareProfileError, match="or 'model'"):
+        load_profile(path)

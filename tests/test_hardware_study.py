@@ -123,6 +123,14 @@ def test_sweeps_take_their_companions_from_the_lab_profile():
     assert "friction" not in sweep_conditions(Sweeps(), [1.0, 1.0], HardwareProfile(), 1e-4)
 
 
+def test_every_encoder_point_is_the_same_kind_of_loop_even_without_a_lab_period():
+    """A lab profile with no period samples the whole encoder sweep at the step, "exact" too,
+    so that the sweep varies quantisation alone (not continuous vs sampled law)."""
+    points = sweep_conditions(Sweeps(encoder_bits=(10, 14)), [1.0, 1.0], HardwareProfile(), 1e-4)
+    assert [p.profile.period for p in points["encoder"]] == [1e-4] * 3
+    assert all(p.profile.sampled for p in points["encoder"])
+
+
 @pytest.mark.parametrize("field, value", [("delays", (-1,)), ("delays", (1.5,)),
                                           ("encoder_bits", (0,)), ("encoder_bits", (53,)),
                                           ("periods", (0.0,)), ("torque_factors", (math.nan,)),

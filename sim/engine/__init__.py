@@ -9,6 +9,7 @@
 - :mod:`~sim.engine.backends`: C from the step's instructions (scalar and SIMD lanes),
   its drivers, the on-disk cache, and the virtual-machine fallback;
 - :mod:`~sim.engine.simulator`: runs and batches of runs, in chunks;
+- :mod:`~sim.engine.batch`: many runs of one loop in lockstep, in SIMD lanes;
 - :mod:`~sim.engine.trajectory`: a run and its status.
 
 ``from sim.engine import Simulator, SimulationSettings`` works; the heavy modules are

@@ -4,7 +4,8 @@ A profile is a TOML file (every key optional; an absent key is the ideal of the
 paper's study)::
 
     [actuator]
-    torque_limit = [20.0, 10.0]    # N m per joint: the applied |u| is clipped to it (inf: none)
+    torque_limit = [20.0, 10.0]    # N m per joint: the applied |u| is clipped to it (inf: none;
+                                   # "model": the model's effort limits, e.g. a URDF's)
     [plant]
     viscous = [0.05, 0.02]         # N m s/rad per joint, added to the model's own friction
     coulomb = [0.2, 0.1]           # N m per joint
@@ -47,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.checks import whole_multiple
 from sim.engine.layout import LoopOptions, hardware_layout
 
 __all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "profile_path", "KEYS",
@@ -56,6 +58,8 @@ __all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "profile_p
 KEYS = {"actuator": ("torque_limit",), "plant": ("viscous", "coulomb"),
         "controller": ("period", "delay"), "sensor": ("encoder_counts", "rate_filter_hz")}
 _PER_JOINT = ("torque_limit", "viscous", "coulomb")
+#: ``torque_limit = "model"``: the model's own effort limits.
+MODEL_LIMIT = "model"
 #: Smallest delay line a sampled controller is compiled with (periods); a longer delay compiles
 #: a longer line once.
 MIN_DELAY_SLOTS = 3
@@ -99,8 +103,10 @@ class HardwareProfile:
 
     Attributes
     ----------
-    torque_limit : float or tuple of float, optional
-        Per joint (one number: every joint), N m, > 0.
+    torque_limit : float, tuple of float or "model", optional
+        Per joint (one number: every joint), N m, > 0 (inf: no limit); ``"model"`` takes the
+        model's own effort limits (a URDF's ``<limit effort>``, inf where it states none).
+        Absent: no limit.
     viscous, coulomb : float or tuple of float, optional
         Per joint (one number: every joint), N m s/rad and N m, >= 0.
     period : float, optional
@@ -126,10 +132,10 @@ class HardwareProfile:
 
     def __post_init__(self):
         where = self.source
-        for name, allowed in (("torque_limit", "numbers > 0 (inf: no limit)"),
+        for name, allowed in (("torque_limit", f"numbers > 0 (inf: no limit), or {MODEL_LIMIT!r}"),
                               ("viscous", "finite numbers >= 0"), ("coulomb", "finite numbers >= 0")):
             values = getattr(self, name)
-            if values is None:
+            if values is None or (name == "torque_limit" and values == MODEL_LIMIT):
                 continue
             for v in (values if isinstance(values, tuple) else (values,)):
                 limit = name == "torque_limit"
@@ -178,8 +184,7 @@ class HardwareProfile:
                                            f"entries; the model has {n} joints (give {n} numbers, "
                                            "or one for every joint)")
         if self.period is not None:
-            ratio = self.period / dt
-            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            if whole_multiple(self.period, dt) is None:
                 raise HardwareProfileError(f"{self.source}: controller.period = {self.period!r} s "
                                            f"must be a whole multiple of the step dt = {dt!r} s")
 
@@ -187,17 +192,30 @@ class HardwareProfile:
         """The control period in steps (1 without a ``period``)."""
         return 1 if self.period is None else int(round(self.period / dt))
 
-    def inputs(self, n: int, dt: float, effort_limit=None) -> np.ndarray:
-        """The runtime vector ``hw`` (:func:`~sim.engine.layout.hardware_layout`).
+    @property
+    def uses_model_limits(self) -> bool:
+        """Whether ``torque_limit = "model"`` (the model's effort limits are needed)."""
+        return self.torque_limit == MODEL_LIMIT
 
-        ``effort_limit`` (per joint, N m) is the model's own limit, used where the profile
-        sets no ``torque_limit``.
-        """
+    def torque_limits(self, n: int, effort_limit=None) -> np.ndarray:
+        """The limit on ``|u_i|`` per joint, shape (n,), N m (inf: none). ``effort_limit``
+        (n,) is the model's own, which ``torque_limit = "model"`` takes."""
+        if self.torque_limit is None:
+            return np.full(n, math.inf)
+        if self.uses_model_limits:
+            if effort_limit is None:
+                raise HardwareProfileError(f"{self.source}: actuator.torque_limit = "
+                                           f"{MODEL_LIMIT!r} needs the model's effort limits")
+            return np.asarray(effort_limit, dtype=float).reshape(n)
+        return np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (n,)).copy()
+
+    def inputs(self, n: int, dt: float, effort_limit=None) -> np.ndarray:
+        """The runtime vector ``hw`` (:func:`~sim.engine.layout.hardware_layout`); see
+        :meth:`torque_limits` for ``effort_limit``."""
         self.check(n, dt)
         layout = hardware_layout(n)
         hw = np.zeros(layout.size)
-        limit = self.torque_limit if self.torque_limit is not None else effort_limit
-        hw[layout.slice("torque_limit")] = math.inf if limit is None else limit
+        hw[layout.slice("torque_limit")] = self.torque_limits(n, effort_limit)
         hw[layout.slice("viscous")] = 0.0 if self.viscous is None else self.viscous
         hw[layout.slice("coulomb")] = 0.0 if self.coulomb is None else self.coulomb
         steps = self.period_steps(dt)
@@ -273,6 +291,8 @@ def load_profile(path: Path | str) -> HardwareProfile:
 
 
 def _per_joint(path, section, key, value):
+    if key == "torque_limit" and value == MODEL_LIMIT:
+        return value
     if isinstance(value, list):
         if not value or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                 for v in value):
@@ -281,5 +301,6 @@ def _per_joint(path, section, key, value):
         return tuple(float(v) for v in value)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
+    also = f", or {MODEL_LIMIT!r} (the model's effort limits)" if key == "torque_limit" else ""
     raise HardwareProfileError(f"{path}: {section}.{key} = {value!r} must be a number or a list "
-                               "of numbers, one per joint")
+                               f"of numbers, one per joint{also}")

@@ -13,17 +13,23 @@ accumulator               update (definitions of :mod:`sim.metrics`)
 ``u2``                    ``+ u_k^2``; ECI (eq. 34) = u2 dt
 ``tv``                    ``+ |u_k - u_{k-1}|`` (k >= 1); total variation
 ``sign_changes``          ``+1`` when ``sign(u_k)`` differs from the last non-zero sign
-``reversals``             the same for ``sign(u_k - u_{k-1})``
+``sign_last``             the last non-zero ``sign(u_k)``
+``reversals``             the same for ``sign(u_k - u_{k-1})`` (last one: ``dsign_last``)
 ``max_error``             ``max |e_k|`` over ``t_k >= max_error_from``
-``t_lo``, ``t_hi``        first ``t_k`` with ``rel_k >= 0.1`` / ``0.9``, where
-                          ``rel = (q - y0) / (offset - y0)`` (step links)
-``t_out_last``            last ``t_k`` with ``|rel_k - 1| >= 0.02``; ``t_after_out`` = t_{k+1}
-``rel_max``, ``rel_min``  extremes of ``rel``
+``before_lo``,            samples before ``max rel`` reached 0.1 / 0.9, where
+``before_hi``             ``rel = (q - y0) / (offset - y0)``: the rise time is
+                          ``(before_hi - before_lo) dt`` (step links)
+``after_out``             ``k + 1`` of the last sample with ``|rel_k - 1| >= 0.02``:
+                          the settling time is ``after_out dt``
+``rel_max``, ``rel_min``  extremes of ``rel`` (overshoot, undershoot)
 ``tail_sum``              ``+ (offset - q_k)`` over ``t_k >= tail_start``
+``y0``                    ``q_0``, the start of each step
 ========================  =============================================================
 
-and for the run: ``tail_count`` and ``diverged_at``, the first ``t_k`` at which a state is
-not finite or above the bound (-1 while the run is valid). :func:`finalize` turns the
+and for the run: ``tail_count``, ``bad`` (1 from the first sample at which a state is not
+finite or above the bound) and ``valid`` (samples before it, so the run diverged at
+``valid dt``). A link is a step link when its reference is constant and differs from its
+start angle (:attr:`sim.scenarios.Scenario.step_links`). :func:`finalize` turns the
 accumulators into a :class:`~sim.metrics.RunMetrics`; the NumPy functions of
 :mod:`sim.metrics` are the reference the tests hold these against (sums are sequential here,
 pairwise in NumPy, so the two agree to rounding).
@@ -36,15 +42,10 @@ import casadi as ca
 import numpy as np
 
 from sim.engine.layout import METRIC_SETTINGS, REFERENCE, accumulator_layout
-from sim.engine.trajectory import RunStatus
+from sim.engine.trajectory import RunStatus, divergence_reason
 from sim.metrics import RISE_LIMITS, SETTLING_BAND, RunMetrics, StepCharacteristics
 
-__all__ = ["initial_accumulators", "update_sample", "update_torque", "finalize",
-           "divergence_reason"]
-
-
-def divergence_reason(bound: float) -> str:
-    return f"|q| or |dq| above {bound:g}, or not finite"
+__all__ = ["initial_accumulators", "update_sample", "update_torque", "finalize"]
 
 
 def _out_of_bounds(x, bound):
@@ -137,7 +138,9 @@ def finalize(acc_vector: np.ndarray, n: int, steps: int, dt: float, r: np.ndarra
         return RunMetrics(RunStatus(float(acc["valid"][0]) * dt, divergence_reason(bound)))
     span = steps * dt
     step = {}
-    for i in np.flatnonzero(REFERENCE.values(r, "amplitude") == 0):
+    # step links: constant references away from the start (as Scenario.step_links)
+    for i in np.flatnonzero((REFERENCE.values(r, "amplitude") == 0)
+                            & (REFERENCE.values(r, "offset") != acc["y0"])):
         reached_hi = acc["before_hi"][i] <= steps
         after_out = acc["after_out"][i]
         settling = math.nan if after_out == steps + 1 else float(after_out) * dt

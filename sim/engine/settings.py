@@ -1,9 +1,10 @@
 """Settings of one simulation: control step, horizon and divergence bound."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
+
+from sim.checks import is_number, whole_multiple
 
 __all__ = ["SimulationSettings", "MAX_STEPS", "Lanes"]
 
@@ -38,7 +39,7 @@ class SimulationSettings:
     def __post_init__(self):
         for name in ("dt", "duration", "divergence_bound"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if not (is_number(value) and value > 0):
                 raise ValueError(f"{name} = {value!r} must be finite and > 0")
         if self.dt > self.duration:
             raise ValueError(f"dt = {self.dt!r} s must not exceed duration = {self.duration!r} s")
@@ -46,7 +47,7 @@ class SimulationSettings:
         if not steps <= MAX_STEPS:
             raise ValueError(f"duration / dt = {steps:.4g} steps; the engine counts at most "
                              f"{MAX_STEPS} (2**53) steps")
-        if abs(steps - round(steps)) > 1e-6 * steps:
+        if whole_multiple(self.duration, self.dt) is None:
             raise ValueError(f"duration = {self.duration!r} s must be a whole multiple of "
                              f"dt = {self.dt!r} s")
 

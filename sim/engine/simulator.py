@@ -10,7 +10,6 @@ loop (:mod:`sim.engine.online_metrics`), and a trajectory is kept only if asked 
 """
 from __future__ import annotations
 
-import hashlib
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -39,16 +38,6 @@ EngineMode = Literal["auto", "vm"]
 ENGINE_MODES: tuple[str, ...] = get_args(EngineMode)
 #: Steps per call of the backend: bounds the memory of per-step inputs and recorded chunks.
 CHUNK_STEPS = 1 << 16
-
-_ENGINE_DIR = Path(__file__).resolve().parent
-
-
-def _engine_hash() -> str:
-    """SHA-256 over the engine package's sources: they shape the generated C."""
-    digest = hashlib.sha256()
-    for path in sorted(_ENGINE_DIR.rglob("*.py")):
-        digest.update(str(path.relative_to(_ENGINE_DIR)).encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
 
 
 class Simulator:
@@ -125,7 +114,7 @@ class Simulator:
             self._backend = VMBackend(self.step, self.layout)
         else:
             # the step holds the model, the law, its gains, dt and the loop's structure
-            key = [self.step.serialize(), _engine_hash()]
+            key = [self.step.serialize()]
 
             def write_source(path):
                 write_driver_source(path, name, self.step, self.layout)
@@ -148,7 +137,8 @@ class Simulator:
         elif theta is None:
             theta = self.controller.gain_vector()
         if hw is None:
-            hw = self.hardware.inputs(self.model.n, st.dt, _effort_limit(self.model))
+            effort = self.model.limits.effort if self.hardware.uses_model_limits else None
+            hw = self.hardware.inputs(self.model.n, st.dt, effort)
         m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
                             max_error_from)
         values = {"x0": x0, "p": self.model.p if p is None else p, "r": r,
@@ -180,14 +170,14 @@ class Simulator:
     def lanes(self, math: str = "fast", width: int | None = None, cache: Path | None = None):
         """The SIMD lane backend of this loop (:mod:`sim.engine.backends.lanes`), compiled once
         per math mode and width; None without a C compiler or in VM mode."""
-        key = (math, width)
+        key = (math, width, None if cache is None else str(cache))
         if key not in self._lanes:
             backend = None
             if self.backend == "compiled":
                 from sim.engine.backends.lanes import LanesBackend
 
                 backend = LanesBackend(f"run_{self.controller.name}", self.step, self.layout,
-                                       [self.step.serialize(), _engine_hash()],
+                                       [self.step.serialize()],
                                        self._cache if cache is None else cache, width=width,
                                        math=math)
             self._lanes[key] = backend
@@ -369,9 +359,3 @@ def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
     if given:
         raise ValueError(f"hw sets {given}, which only a sampled-data loop honours; build the "
                          "Simulator with a profile that has a [controller] or [sensor] key")
-
-
-def _effort_limit(model):
-    """The model's own joint torque limits (N m, per joint), if its manifest has them."""
-    limits = getattr(model, "effort_limits", None)
-    return None if limits is None else np.asarray(limits, dtype=float)

@@ -5,7 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RunStatus", "Trajectory", "SimulationDiverged", "first_divergence", "run_status"]
+__all__ = ["RunStatus", "Trajectory", "SimulationDiverged", "first_divergence", "run_status",
+           "divergence_reason"]
 
 
 @dataclass(frozen=True)
@@ -110,10 +111,17 @@ def first_divergence(t: np.ndarray, x: np.ndarray, bound: float) -> float | None
     return float(t[hits[0]]) if hits.size else None
 
 
+def divergence_reason(bound: float) -> str:
+    """The reason a diverged run gives."""
+    return f"|q| or |dq| above {bound:g}, or not finite"
+
+
 def run_status(t: np.ndarray, x: np.ndarray, bound: float) -> RunStatus:
-    """The one divergence rule: a sample with a non-finite state or ``|q_i|``, ``|dq_i|``
-    above ``bound`` (rad, rad/s) ends the run's validity."""
+    """The engine's divergence rule, applied to a kept trajectory: a sample with a non-finite
+    state or ``|q_i|``, ``|dq_i|`` above ``bound`` (rad, rad/s) ends the run's validity. (The
+    engine applies it inside the loop, :mod:`sim.engine.online_metrics`, to every sample,
+    kept or not.)"""
     when = first_divergence(t, x, bound)
     if when is None:
         return RunStatus()
-    return RunStatus(when, f"|q| or |dq| above {bound:g}, or not finite")
+    return RunStatus(when, divergence_reason(bound))

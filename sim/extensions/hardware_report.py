@@ -18,8 +18,8 @@ VERDICT_MARK = {"reproduced": "yes", "not reproduced": "no", "not evaluable": "n
 #: The summed measures shown for every law: key, title.
 MEASURES = (("mse_sum", "MSE, cases and links summed (rad^2)"),
             ("eci_sum", "ECI, cases summed (N^2 m^2 s)"),
-            ("tv_rate", "TV(u) per second, joints summed (N m/s)"),
-            ("reversal_rate", "reversals of u per second, joints summed (1/s)"))
+            ("tv_rate", "TV(u) per second, joints summed, cases averaged (N m/s)"),
+            ("reversal_rate", "reversals of u per second, joints summed, cases averaged (1/s)"))
 
 
 def law_title(controller: str, reading: str) -> str:
@@ -73,7 +73,9 @@ def _claims_side_by_side(results: dict) -> str:
             for c in claims]
     legend = "\n".join(f"  {c['id']}: {c['claim']}" for c in claims)
     return ("The paper's claims by its own criteria (yes = reproduced, no = not reproduced, "
-            "n/e = not evaluable: a run it needs diverged or never reached the step)\n"
+            "n/e = not evaluable: a run it needs diverged, a time or a steady state it needs "
+            "is not reached within the horizon, or the energies it compares come with tracking "
+            "too different to compare)\n"
             + grid(header, rows) + "\n" + legend)
 
 

@@ -109,7 +109,8 @@ def sweep_conditions(sweeps: Sweeps, tau_g, lab: HardwareProfile, dt: float) -> 
                                                   source=f"delay {d} x {_ms(base_period)}"))
                         for d in sweeps.delays]
     if sweeps.encoder_bits:
-        sensor = {"period": lab.period, "rate_filter_hz": lab.rate_filter_hz}
+        # every point sampled at the same period, "exact" too: the sweep isolates quantisation
+        sensor = {"period": base_period, "rate_filter_hz": lab.rate_filter_hz}
         points = [Condition("encoder", "exact", None, HardwareProfile(**sensor, source="encoder exact"))]
         points += [Condition("encoder", f"{b} bit", b,
                              HardwareProfile(**sensor, encoder_counts=2 ** b, source=f"encoder {b} bit"))
@@ -160,11 +161,6 @@ def _changes(reading: Variant, controller: str) -> bool:
     return reading.name == "paper" or bool(reading.settings_for(controller))
 
 
-def _effort_limit(model):
-    limits = getattr(model, "effort_limits", None)
-    return None if limits is None else list(limits)
-
-
 def _backend(sim: Simulator, batch: dict) -> str:
     """What runs a batch: ``"lanes-exact"``, ``"lanes-fast"``, ``"compiled"`` or ``"vm"``."""
     if batch["lanes"] and sim.lanes(batch["math"]) is not None:
@@ -180,7 +176,7 @@ def _run_law(controller, model, settings, conditions, scenarios, delay_slots: in
     n, dt = model.n, settings.dt
     unique, where = {}, []
     for cond in conditions:
-        hw = cond.profile.inputs(n, dt, _effort_limit(model))
+        hw = cond.profile.inputs(n, dt, model.limits.effort)
         key = (cond.profile.sampled, hw.tobytes())
         unique.setdefault(key, hw)
         where.append(key)
@@ -235,14 +231,12 @@ def _evaluate(cond: Condition, per_reading: dict, cases, variants, backend: str,
             "errors": errors}
 
 
-def _profile_notes(profiles, tau_g, n: int) -> list[str]:
-    """A line for each profile whose torque limit cannot hold the arm on its references."""
+def _profile_notes(profiles, tau_g, effort) -> list[str]:
+    """A line for each profile whose torque limit cannot hold the arm on its references
+    (``effort``: the model's own limits, per joint)."""
     notes = []
     for prof in profiles:
-        if prof.torque_limit is None:
-            continue
-        limits = prof.torque_limit if isinstance(prof.torque_limit, tuple) else (prof.torque_limit,) * n
-        for i, (limit, need) in enumerate(zip(limits, tau_g)):
+        for i, (limit, need) in enumerate(zip(prof.torque_limits(len(tau_g), effort), tau_g)):
             if limit < need:
                 notes.append(f"{profile_name(prof)}: actuator.torque_limit {limit:g} N m on joint "
                              f"{i + 1} is below its gravity-holding torque {need:.4g} N m: the "
@@ -320,7 +314,7 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
                                "companion": words[factor],
                                "points": [by_condition[id(c)] for c in points]}
                       for factor, points in sweeps.items()},
-           "notes": _profile_notes(spec.profiles, tau["max"], model.n)}
+           "notes": _profile_notes(spec.profiles, tau["max"], model.limits.effort)}
     layered = [c for c in spec.controllers if has_boundary_layer(c)]
     if spec.phis and layered:
         under = [HardwareProfile()] + list(spec.profiles[:1])

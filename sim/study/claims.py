@@ -6,8 +6,9 @@ the precision it is printed with). It is checked item by item (per case, link or
 quantity) on the runs of one reading, and by the same criterion on the paper's own
 tables. Quantities are compared at their resolution floors
 (:func:`sim.study.paper.resolution_floors`). A step time that is undefined within
-the horizon is treated as later than the horizon, and a steady-state error counts
-only for a run that has settled. Energy is compared only where the controllers
+the horizon is treated as later than the horizon. LQRT's steady-state error counts only
+once LQRT has settled (before, it is a transient that would still fall); ISMC's and OISMC's
+count as their error at the horizon, with a note where they have not settled. Energy is compared only where the controllers
 track comparably. The verdict is ``reproduced``, ``partly reproduced``,
 ``not reproduced`` or ``not evaluable`` (with the reason).
 """

@@ -2,8 +2,8 @@
 
 A claim is checked item by item (one case, link or quantity each). An item
 *holds*, *fails*, or is *undetermined* with a reason (a run diverged, a time is
-undefined within the horizon, a steady-state error of a run that has not settled,
-tracking that is not comparable). The claim's verdict follows from its items:
+undefined within the horizon, the steady-state error of an LQRT run that has not
+settled, tracking that is not comparable). The claim's verdict follows from its items:
 
 - ``reproduced``: every item holds;
 - ``partly reproduced``: some items hold and some fail;

@@ -46,7 +46,7 @@ def _load() -> str:
 
 
 def paper_tables() -> dict:
-    """A fresh copy of ``sim/data/paper_tables.json``."""
+    """A fresh copy of ``sim/study/data/paper_tables.json``."""
     return json.loads(_load())
 
 

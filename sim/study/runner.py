@@ -102,7 +102,6 @@ def design_controller(name: str, model, variant: Variant | None = None, **overri
     True
     """
     variant = resolve_variant("paper") if variant is None else variant
-    spec = registry()[name]
     settings = controller_settings(name, variant, **overrides)
     linear = operating_point_model(model, variant.linearisation)
     return registry()[name].design(settings, model, linear)

@@ -3,7 +3,10 @@
 - :mod:`~sim.engine.backends.codegen`: C for an SX function, scalar or in SIMD lanes;
 - :mod:`~sim.engine.backends.driver`: the loops around the step (one run, or W in lanes);
 - :mod:`~sim.engine.backends.cache`: compile once, cache on disk, load back;
-- :mod:`~sim.engine.backends.compiled`, :mod:`~sim.engine.backends.vm`: the two backends.
+- :mod:`~sim.engine.backends.compiled`, :mod:`~sim.engine.backends.vm`: the two backends;
+- :mod:`~sim.engine.backends.lanes`: W runs at once in SIMD lanes (exact or vector math);
+- :mod:`~sim.engine.backends.reduction`: a compiled loop ``z <- f(z, ...)`` with no
+  recording (the gravity floor).
 
 Every backend takes the carried state ``z`` (:func:`~sim.engine.layout.sample_layout`),
 advances it by up to ``steps`` steps, writes every ``save_every``-th sample and torque into

@@ -3,8 +3,11 @@
 The caller writes the C source (CasADi's code for its functions plus a driver) and
 names what determines it: the cache key is the SHA-256 of those key parts (callers
 pass the functions' CasADi serialisations, which hold the whole graph: the generated
-model, the law and its gains, the step), the CasADi version, the compiler and its
-flags, so any change to any of them compiles anew. Each entry is
+model, the law and its gains, the step), the engine's own sources (they write the C),
+the CasADi version, the compiler (its path and ``--version``), its flags and libraries,
+and, for code built with ``-march=native``, the CPU's instruction-set flags, so any
+change to any of them compiles anew and a cache shared between machines never loads code
+another CPU cannot run. Each entry is
 ``<name>-<key>.so`` beside ``<name>-<key>.json`` holding the library's own SHA-256;
 an entry whose library does not match, or does not load, is rebuilt. Libraries are
 loaded with ``ctypes`` (each in its own namespace). Without a compiler
@@ -15,9 +18,11 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import functools
 import hashlib
 import json
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -28,7 +33,8 @@ import casadi as ca
 
 from sim.user_cache import cache_dir
 
-__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "COMPILE_FLAGS"]
+__all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "engine_hash",
+           "COMPILE_FLAGS"]
 
 # -Bsymbolic binds a library's calls to its own functions, so two cached libraries that
 # export the same names (run_ismc for two gain sets, say) can never call into each other
@@ -42,10 +48,48 @@ def find_compiler() -> str | None:
     return shutil.which("gcc") or shutil.which("cc")
 
 
-def cache_key(parts, compiler: str, flags=COMPILE_FLAGS) -> str:
-    """SHA-256 over the caller's key parts, the CasADi version and the compiler command."""
+_ENGINE_DIR = Path(__file__).resolve().parents[1]
+
+
+@functools.lru_cache(maxsize=1)
+def engine_hash() -> str:
+    """SHA-256 over the engine package's sources (``sim/engine/**.py``): they write the C."""
     digest = hashlib.sha256()
-    for part in (*parts, ca.__version__, compiler, " ".join(flags)):
+    for path in sorted(_ENGINE_DIR.rglob("*.py")):
+        digest.update(str(path.relative_to(_ENGINE_DIR)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+@functools.lru_cache(maxsize=None)
+def compiler_identity(compiler: str) -> str:
+    """The first line of ``compiler --version`` (empty if it does not answer)."""
+    try:
+        done = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return (done.stdout.splitlines() or [""])[0]
+
+
+@functools.lru_cache(maxsize=1)
+def cpu_identity() -> str:
+    """The instruction-set flags of this CPU (``/proc/cpuinfo``), else the machine name."""
+    try:
+        with open("/proc/cpuinfo") as info:
+            for line in info:
+                if line.startswith(("flags", "Features")):
+                    return " ".join(sorted(line.split(":", 1)[1].split()))
+    except OSError:
+        pass
+    return platform.machine()
+
+
+def cache_key(parts, compiler: str, flags=COMPILE_FLAGS, libs=("-lm",)) -> str:
+    """SHA-256 over the caller's key parts, the engine's sources, the CasADi version, the
+    compiler (path and version), its flags and libraries, and the CPU for native code."""
+    native = any(f.startswith("-march=native") for f in flags)
+    digest = hashlib.sha256()
+    for part in (*parts, engine_hash(), ca.__version__, compiler, compiler_identity(compiler),
+                 " ".join(flags), " ".join(libs), cpu_identity() if native else ""):
         digest.update(str(part).encode() + b"\0")
     return digest.hexdigest()
 
@@ -126,7 +170,7 @@ def load_or_build(name: str, key_parts, write_source, cache: Path | None = None,
     if compiler is None:
         raise RuntimeError("no C compiler found (set CC or install gcc)")
     cache = Path(cache) if cache is not None else cache_dir()
-    key = cache_key(key_parts, compiler, flags)
+    key = cache_key(key_parts, compiler, flags, libs)
     stem = f"{name}-{key[:24]}"
 
     def entry(folder: Path) -> tuple[Path, Path]:

@@ -5,10 +5,9 @@ Kept apart from :mod:`sim.study.readings.search` (the search) so that ``python -
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from sim.checks import check_positive
+from sim.checks import check_positive, whole_multiple
 from sim.study.variants import VARIANTS
 
 __all__ = ["Gravity", "GRAVITY", "SEARCH_VARIANTS", "DEFAULT_HORIZONS", "SearchSettings"]
@@ -73,7 +72,7 @@ class SearchSettings:
             raise ValueError("SearchSettings.horizons must not be empty")
         for h in self.horizons:
             check_positive("SearchSettings", horizon=h)
-            if not _whole_multiple(h, self.dt):
+            if whole_multiple(h, self.dt) is None:
                 raise ValueError(f"SearchSettings.horizons: {h!r} s is not a whole multiple of "
                                  f"dt = {self.dt:g} s")
         for name in self.gravity:
@@ -87,7 +86,3 @@ class SearchSettings:
     @property
     def longest(self) -> float:
         return max(self.horizons)
-
-
-def _whole_multiple(value: float, step: float) -> bool:
-    return math.isclose(value / step, round(value / step), rel_tol=1e-9)
