@@ -1,53 +1,76 @@
-"""``python -m bench``: time the engine against the baselines and write results.json."""
+"""``python -m bench``: measure every target of issue 14, write results and the README table."""
 from __future__ import annotations
 
 import argparse
 import shlex
 import sys
+import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 __all__ = ["main"]
 
-DEFAULT_OUT = Path(__file__).resolve().parent / "results.json"
+HERE = Path(__file__).resolve().parent
+QUICK_DIR = HERE / "quick"
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m bench",
-        description="Time the armctl engine on the paper's nine-run study (3 controllers x "
-                    "3 cases, dt = 0.1 ms, 10 s) against a hand-written C loop, a NumPy "
-                    "loop, SciPy solve_ivp and python-control; check that every baseline "
-                    "reproduces the engine's trajectory.")
+        description="Measure the armctl engine against issue 14's targets: the whole job "
+                    "(sim.compare at 40 s minus 10 s) and the kernel against the best "
+                    "hand-written scalar C, the measures' and the gravity floor's cost per "
+                    "sample, start-up, batches in SIMD lanes against scalar C, sim.robustness "
+                    "and sim.tune at their defaults (and with other threads and a Dask "
+                    "scheduler), large arms. Prints PASS/FAIL per target, writes "
+                    "bench/results.json, bench/last_run.txt and the README's performance "
+                    "section.")
     parser.add_argument("--quick", action="store_true",
-                        help="smoke run: 1 s study, short baselines, 100 batch runs")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                        help=f"where to write the results (default {DEFAULT_OUT})")
-    parser.add_argument("--skip-slow", action="store_true",
-                        help="skip the SciPy and python-control baselines")
-    parser.add_argument("--skip-compare", action="store_true",
-                        help="do not time python -m sim.compare as a subprocess")
+                        help="smoke run of every section on short horizons (about 2 minutes); "
+                             "writes to bench/quick/ and leaves the README alone")
+    parser.add_argument("--skip-long", action="store_true",
+                        help="leave out the sim.robustness and sim.tune runs")
+    parser.add_argument("--arm", action="append", default=[], metavar="FOLDER",
+                        help="a generated model folder to add to the large-arms table (repeatable)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="folder for results.json and last_run.txt (default bench/, or "
+                             "bench/quick/ with --quick)")
+    parser.add_argument("--no-readme", action="store_true",
+                        help="do not rewrite the README's performance section")
     return parser
 
 
 def main(argv=None) -> int:
-    """Run the benchmark; prints the report, writes ``--out``; returns 0."""
+    """Run the benchmark; prints the report, writes the results; returns 0."""
     args = _parser().parse_args(argv)
-    from bench.report import add_ratios, evaluate_targets, format_report, write_json
+    for folder in args.arm:
+        if not (Path(folder) / "manifest.json").is_file():
+            _parser().error(f"argument --arm: {folder} is not a generated model folder "
+                            "(no manifest.json)")
+    from bench.readme import update_readme
+    from bench.report import evaluate_targets, format_report, write_json, write_text
     from bench.runner import options_for, run_benchmark
-    from bench.timing import Stopwatch, machine_info
+    from bench.timing import machine_info
 
-    opts = options_for(args.quick, args.skip_slow, compare=not args.skip_compare)
-    with Stopwatch() as total:
-        results = run_benchmark(opts)
-    add_ratios(results)
-    results["targets"] = evaluate_targets(results)
+    out = args.out or (QUICK_DIR if args.quick else HERE)
+    opts = options_for(args.quick, long=not args.skip_long, arms=args.arm)
+    start = time.perf_counter()
+    results = run_benchmark(opts)
+    results["benchmark_wall_s"] = time.perf_counter() - start
     results["machine"] = machine_info()
-    argv_used = sys.argv[1:] if argv is None else list(argv)
-    results["command"] = "python -m bench" + "".join(" " + shlex.quote(a) for a in argv_used)
-    results["benchmark_wall_s"] = total.seconds
-    print(format_report(results))
-    print(f"\nbenchmark wall time {total.seconds:.1f} s; results written to {args.out}")
-    write_json(results, args.out)
+    used = sys.argv[1:] if argv is None else list(argv)
+    results["command"] = "python -m bench" + "".join(" " + shlex.quote(a) for a in used)
+    results["finished"] = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    results["targets"] = evaluate_targets(results)
+    report = format_report(results)
+    print(report)
+    write_json(results, out / "results.json")
+    write_text(out / "last_run.txt", report + "\n")
+    written = [str(out / "results.json"), str(out / "last_run.txt")]
+    if not (args.quick or args.no_readme or args.out):
+        update_readme(results)
+        written.append("README.md (performance section)")
+    print(f"\nbenchmark wall time {results['benchmark_wall_s']:.0f} s; wrote {', '.join(written)}")
     return 0
 
 

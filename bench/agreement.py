@@ -1,75 +1,88 @@
-"""How closely a baseline's trajectory reproduces the engine's.
+"""How closely two computations of the same run agree: trajectories and measures.
 
-The measure is ``max |q_method - q_engine|`` (rad) over the samples both
-cover. With ``sign(s)`` in ISMC and OISMC a roundoff-level difference in ``s``
-near ``s = 0`` can flip one switching decision and then differences of order
-``dt * delta / M`` (~1e-6 rad) follow; :func:`compare_q` therefore also
-reports the longest prefix of the horizon that stays within the tolerance and
-the first sample where the held torques differ.
+Both sides compute the same IEEE operations in the same order when they agree bit for bit
+(the hand-written C against the engine, exact lanes against the scalar engine). Where one
+side uses other arithmetic (libmvec's sin/cos in fast lanes), the measures of a chattering
+law drift apart by more than the rounding of one step (a flipped ``sign(s)`` decision), so
+the report gives the largest relative difference of each measure over the runs.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["TOLERANCE", "compare_q", "summarise"]
+__all__ = ["MEASURES", "measures_of", "metrics_vector", "compare_measures", "compare_runs"]
 
-TOLERANCE = 1e-9  # rad
+#: The per-link measures a batch keeps (the robustness study's summary, by name).
+MEASURES = ("mse", "eci", "max_error", "tv_rate", "sign_change_rate", "reversal_rate")
 
 
-def compare_q(t: np.ndarray, x_engine: np.ndarray, x_other: np.ndarray,
-              u_engine: np.ndarray | None = None, u_other: np.ndarray | None = None,
-              tol: float = TOLERANCE) -> dict:
-    """Agreement of the joint angles of two runs on their common samples.
+def measures_of(metrics) -> dict:
+    """``{name: list per link}`` of a :class:`~sim.metrics.RunMetrics` (the names of
+    :data:`MEASURES`; ``{"diverged_at": t}`` for a run that diverged)."""
+    if not metrics.completed:
+        return {"diverged_at": metrics.status.diverged_at}
+    out = {"mse": metrics.mse.tolist(), "eci": metrics.eci.tolist(),
+           "max_error": metrics.max_error.tolist()}
+    out.update({k: v.tolist() for k, v in metrics.chattering.items()})
+    return out
 
-    Parameters
-    ----------
-    t : ndarray (M,)
-        Sample times of the compared samples (s).
-    x_engine, x_other : ndarray (>= M, 4)
-        States; only the first ``M`` rows and the angle columns are used.
-    u_engine, u_other : ndarray (>= M-1, 2), optional
-        Held torques, for the first sample at which they differ.
-    tol : float
-        Tolerance on ``|dq|`` (rad).
 
-    Returns
-    -------
-    dict
-        ``max_abs_dq`` (rad), ``bitwise`` (all compared angles identical),
-        ``horizon_s`` (compared), ``agrees`` (within ``tol`` everywhere),
-        ``agree_horizon_s`` (last sample time before the first excess, the whole
-        horizon if none), ``first_excess_s`` (None if none) and
-        ``first_u_difference_s`` (None if the torques are identical or not given).
+def metrics_vector(metrics) -> np.ndarray:
+    """Every number of a RunMetrics in a fixed order (NaN where absent), for bitwise checks."""
+    diverged = metrics.status.diverged_at
+    values = [math.nan if diverged is None else diverged]
+    for array in (metrics.mse, metrics.eci, metrics.max_error):
+        values += [math.nan] if array is None else list(array)
+    for link in sorted(metrics.step):
+        values += list(metrics.step[link].as_dict().values())
+    for key in sorted(metrics.chattering or {}):
+        values += list(metrics.chattering[key])
+    return np.array(values, dtype=float)
+
+
+def _relative(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        return math.inf
+    both_nan = np.isnan(a) & np.isnan(b)
+    scale = np.maximum(np.abs(a), np.abs(b))
+    diff = np.where(both_nan, 0.0, np.abs(a - b) / np.where(scale > 0, scale, 1.0))
+    return float(np.nan_to_num(diff, nan=math.inf).max()) if diff.size else 0.0
+
+
+def compare_measures(pairs) -> dict:
+    """Over ``(a, b)`` pairs of :func:`measures_of` dicts: how many are equal bit for bit,
+    and the largest relative difference of each measure."""
+    pairs = list(pairs)
+    worst = {name: 0.0 for name in MEASURES}
+    equal = diverged_differently = 0
+    for a, b in pairs:
+        if a == b:
+            equal += 1
+        if ("diverged_at" in a) != ("diverged_at" in b):
+            diverged_differently += 1
+            continue
+        for name in MEASURES:
+            if name in a:
+                worst[name] = max(worst[name], _relative(a[name], b[name]))
+    return {"runs": len(pairs), "bitwise_equal": equal, "diverged_differently": diverged_differently,
+            "max_relative_difference": worst}
+
+
+def compare_runs(engine, other) -> dict:
+    """Trajectory and measures of an engine run against another computation of it.
+
+    ``engine`` is a :class:`~sim.engine.trajectory.Trajectory`; ``other`` holds ``x``
+    (N+1, 2n), ``u`` (N, n) and ``metrics`` (a RunMetrics).
     """
-    m = t.size
-    dq = np.abs(x_other[:m, :2] - x_engine[:m, :2]).max(axis=1)
-    over = np.flatnonzero(~(dq <= tol))  # NaN counts as over
-    first_u = None
-    if u_engine is not None and u_other is not None:
-        k = min(m - 1, len(u_engine), len(u_other))
-        diff = np.flatnonzero((u_engine[:k] != u_other[:k]).any(axis=1))
-        first_u = float(t[diff[0]]) if diff.size else None
-    return {
-        "max_abs_dq": float(np.nanmax(dq)) if np.isfinite(dq).any() else float("nan"),
-        "bitwise": bool(np.array_equal(x_other[:m, :2], x_engine[:m, :2])),
-        "horizon_s": float(t[-1]),
-        "agrees": bool(over.size == 0),
-        "agree_horizon_s": float(t[-1]) if over.size == 0 else float(t[max(over[0] - 1, 0)]),
-        "first_excess_s": None if over.size == 0 else float(t[over[0]]),
-        "first_u_difference_s": first_u,
-    }
-
-
-def summarise(per_run: dict) -> dict:
-    """Worst case over runs: ``{label: compare_q(...)}`` -> one summary dict."""
-    values = list(per_run.values())
-    worst = max(per_run, key=lambda k: per_run[k]["max_abs_dq"])
-    return {
-        "max_abs_dq": per_run[worst]["max_abs_dq"],
-        "worst_run": worst,
-        "bitwise_runs": sum(v["bitwise"] for v in values),
-        "runs": len(values),
-        "all_agree": all(v["agrees"] for v in values),
-        "shortest_agree_horizon_s": min(v["agree_horizon_s"] for v in values),
-        "horizon_s": min(v["horizon_s"] for v in values),
-    }
+    m = min(len(engine.x), len(other.x))
+    x_equal = bool(np.array_equal(engine.x[:m], other.x[:m])) and len(engine.x) == len(other.x)
+    u_equal = bool(np.array_equal(engine.u, other.u))
+    metrics_equal = bool(np.array_equal(metrics_vector(engine.metrics),
+                                        metrics_vector(other.metrics), equal_nan=True))
+    dq = np.abs(engine.x[:m, :] - other.x[:m, :])
+    return {"bitwise": x_equal and u_equal and metrics_equal, "x_equal": x_equal,
+            "u_equal": u_equal, "metrics_equal": metrics_equal,
+            "max_abs_dx": float(np.nanmax(dq)) if dq.size else 0.0}

@@ -1,252 +1,313 @@
-"""Turn the benchmark's results into the printed report, the targets and results.json."""
+"""Turn the benchmark's results into issue 14's targets, the printed report and results.json."""
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["TARGETS", "add_ratios", "evaluate_targets", "format_report", "write_json"]
+from bench.whole_job import BARE, HELP, NUMPY_IMPORT
 
-#: (key, description, limit)
-TARGETS = (
-    ("engine_vs_c", "engine warm <= 1.3x hand-written C per step", 1.3),
-    ("numpy_vs_engine", "engine warm >= 300x faster than the NumPy loop", 300.0),
-    ("batch_seconds", "1,000-run batch of 10 s runs with metrics <= 30 s", 30.0),
-)
-
-ENGINE_ROW = "engine warm (runs only)"
-C_ROW = "hand-written C"
-KERNEL_ROW = "engine step kernel in C loop"
+__all__ = ["TARGETS", "evaluate_targets", "format_report", "write_json", "write_text", "fmt"]
 
 
-def _row(results: dict, method: str) -> dict | None:
-    return next((r for r in results["rows"] if r["method"] == method), None)
+@dataclass(frozen=True)
+class Target:
+    """One target of issue 14: ``value(results) -> (value, note)`` against ``limit``."""
+
+    key: str
+    text: str
+    limit: float | None
+    unit: str
+    higher_is_better: bool = False
+    quick_valid: bool = True        # whether a --quick run measures the target's workload
 
 
-def add_ratios(results: dict) -> None:
-    """Per row, ns per step relative to the C loop and to the engine (warm, runs only)."""
-    c, eng = _row(results, C_ROW), _row(results, ENGINE_ROW)
-    for row in results["rows"]:
-        row["vs_c"] = row["ns_per_step"] / c["ns_per_step"] if c else None
-        row["vs_engine_warm"] = row["ns_per_step"] / eng["ns_per_step"] if eng else None
-
-
-def evaluate_targets(results: dict) -> list[dict]:
-    """PASS/FAIL of each target (``None`` value: not measured)."""
-    eng, c, npy = (_row(results, m) for m in (ENGINE_ROW, C_ROW, "NumPy loop"))
-    batch = results.get("batch", {})
-    full_batch = batch.get("runs") == 1000 and math.isclose(batch.get("duration_s", 0), 10.0)
-    values = {
-        "engine_vs_c": eng["ns_per_step"] / c["ns_per_step"] if eng and c else None,
-        "numpy_vs_engine": npy["ns_per_step"] / eng["ns_per_step"] if eng and npy else None,
-        "batch_seconds": batch.get("total_s"),
-    }
-    out = []
-    for key, text, limit in TARGETS:
-        value = values[key]
-        if value is None:
-            verdict = "NOT MEASURED"
-        elif key == "batch_seconds" and not full_batch:
-            verdict = "N/A"
-        elif key == "numpy_vs_engine":
-            verdict = "PASS" if value >= limit else "FAIL"
-        else:
-            verdict = "PASS" if value <= limit else "FAIL"
-        note = ""
-        if key == "batch_seconds" and not full_batch and value is not None:
-            note = f"(smoke run: {batch['runs']} runs of {batch['duration_s']:g} s, not the target's)"
-        out.append({"target": key, "description": text, "limit": limit, "value": value,
-                    "verdict": verdict, "note": note})
-    return out
-
-
-def _fmt(value, spec: str, none: str = "-") -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
+def fmt(value, spec: str = ".3g", none: str = "-") -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return none
     return format(value, spec)
 
 
-def _note(row: dict, full_s: float) -> str:
-    if row["scaled_from_steps"]:
-        return f"scaled from {row['horizon_s']:g} s to {full_s:g} s; {row['note']}"
-    return row["note"]
+TARGETS = (
+    Target("1a", "sim.compare --no-plots, 40 s minus 10 s per step, vs the hand-written C per step",
+           2.0, "x"),
+    Target("1b", "the study's measures in the compiled loop, per sample", 10.0, "ns"),
+    Target("1c", "the gravity floor, per sample", 10.0, "ns"),
+    Target("1d", "warm 10 s study (sim.compare --no-plots) as a whole process", 1.2, "s",
+           quick_valid=False),
+    Target("1e", "python -m sim.compare --help as a whole process", 0.3, "s"),
+    Target("2", "the kernel (ISMC, measures in the loop) vs the best scalar C", 1.3, "x"),
+    Target("3a", "batch: lanes math=fast, RK4 steps/s per core vs the scalar C "
+           "(robustness workload)", 2.0, "x", higher_is_better=True),
+    Target("3b", "batch: lanes math=exact, RK4 steps/s per core vs the scalar C", 2.0, "x",
+           higher_is_better=True),
+    Target("3c", "exact lanes equal the scalar C (and engine) bit for bit on that workload", 1.0,
+           "share of runs", higher_is_better=True),
+    Target("4a", "python -m sim.robustness (defaults) as a whole process", 60.0, "s",
+           quick_valid=False),
+    Target("4b", "python -m sim.tune (defaults) as a whole process", 90.0, "s", quick_valid=False),
+    Target("4c", "sim.robustness results equal with --threads 1, --threads 2, --scheduler", 1.0,
+           "all equal", higher_is_better=True),
+    Target("4d", "the tuner's batches (run_batch) equal with 1 and 2 threads", 1.0, "all equal",
+           higher_is_better=True),
+    Target("5", "large arms: scalar and batch ns/step of the 6- and 7-joint URDF arms", None, ""),
+)
 
 
-def _table(results: dict) -> list[str]:
-    full = results["options"]["duration"]
-    head = (f"{'method':<30} {'horizon simulated':>17} {'study s':>10} {'ns/step':>10} "
-            f"{'vs C':>8} {'vs engine':>10}  note")
-    lines = [f"Nine-run study (3 controllers x 3 cases), dt = {results['options']['dt']:g} s, "
-             f"{full:g} s per run ({results['steps_per_run']:,} RK4 steps per run)", head,
-             "-" * len(head)]
-    for r in results["rows"]:
-        lines.append(f"{r['method']:<30} {r['horizon_s']:>15g} s {r['study_s']:>10.3f} "
-                     f"{r['ns_per_step']:>10.1f} {_fmt(r['vs_c'], '.2f'):>8} "
-                     f"{_fmt(r['vs_engine_warm'], '.2f'):>10}  {_note(r, full)}")
+def _get(results: dict, *path):
+    value = results
+    for key in path:
+        if not isinstance(value, dict) or key not in value:
+            return None
+        value = value[key]
+    return value
+
+
+def _values(results: dict) -> dict:
+    """``{target key: (value or None, note)}``."""
+    k, wj, lanes = (results.get(s, {}) for s in ("kernel", "whole_job", "lanes"))
+    out = {}
+    c_ns = wj.get("c_ns_per_step")
+    short, long_ = (f"{d:g} s" for d in results["options"]["compare_durations"])
+    out["1a"] = (wj.get("marginal_wall_vs_c"),
+                 f"{fmt(wj.get('marginal_wall_ns_per_step'), '.0f')} ns/step wall "
+                 f"({fmt(wj.get('marginal_cpu_ns_per_step'), '.0f')} ns/step CPU = "
+                 f"{fmt(wj.get('marginal_cpu_vs_c'), '.2f')}x; sim.compare runs 2 threads) "
+                 f"vs C {fmt(c_ns, '.0f')} ns/step")
+    m = k.get("measures_ns_per_sample", {})
+    groups = m.get("C by group", {})
+    eng, c = _get(m, "paired", "engine") or {}, _get(m, "paired", "C") or {}
+    out["1b"] = (m.get("engine"),
+                 f"engine with minus without them, median of {m.get('pairs')} pairs "
+                 f"[quartiles {fmt(eng.get('q1'), '.0f')}, {fmt(eng.get('q3'), '.0f')}] "
+                 f"({_get(k, 'instructions', 'step')} vs "
+                 f"{_get(k, 'instructions', 'step without measures')} instructions/step); "
+                 f"the C's {fmt(m.get('C'), '.0f')} ns [{fmt(c.get('q1'), '.0f')}, "
+                 f"{fmt(c.get('q3'), '.0f')}] (by group: "
+                 + ", ".join(f"{g} {fmt(v, '.0f')}" for g, v in groups.items()) + ")",
+                 (eng.get("q1"), eng.get("q3")))
+    gf = results.get("gravity_floor", {})
+    out["1c"] = (gf.get("ns_per_sample"), "compiled reduction, warm")
+    out["1d"] = (_get(wj, "best_wall_s", short), f"best of {wj.get('rounds')} (at {short})")
+    hp = results.get("help", {})
+    out["1e"] = (_get(hp, HELP, "best"), f"{BARE} {fmt(_get(hp, BARE, 'best'), '.3f')} s, "
+                 f"{NUMPY_IMPORT} {fmt(_get(hp, NUMPY_IMPORT, 'best'), '.3f')} s")
+    out["2"] = (k.get("kernel_vs_best_c"),
+                f"engine {fmt(_get(k, 'ns_per_step', 'engine'), '.0f')} ns/step, C "
+                f"{k.get('best_flags')} {fmt(_get(k, 'ns_per_step', 'C ' + str(k.get('best_flags'))), '.0f')}"
+                f" ns/step; with trajectories kept {fmt(k.get('kept_vs_c_kept'), '.2f')}x")
+    vs = lanes.get("vs_c", {})
+    ns = lanes.get("ns_per_run_step", {})
+    w = lanes.get("width")
+    for key, mode in (("3a", "fast"), ("3b", "exact")):
+        out[key] = (vs.get(f"engine lanes={mode}"),
+                    f"W = {w}, {fmt(ns.get(f'engine lanes={mode}'), '.0f')} ns per run-step vs C "
+                    f"{fmt(ns.get('C'), '.0f')}; scalar engine {fmt(vs.get('engine lanes=off'), '.2f')}x")
+    agree = _get(lanes, "agreement", "engine lanes=exact vs C") or {}
+    fast = _get(lanes, "agreement", "fast vs exact", "max_relative_difference") or {}
+    runs = agree.get("runs")
+    out["3c"] = (agree.get("bitwise_equal") / runs if runs else None,
+                 f"{agree.get('bitwise_equal')}/{runs} runs; fast lanes differ from exact by "
+                 f"<= {fmt(max(fast.values()) if fast else None, '.1e')} (relative, measures)")
+    rob, tune = results.get("robustness", {}), results.get("tune", {})
+    out["4a"] = (_get(rob, "runs", "threads 2", "wall"), "--threads 2 (default), warm cache")
+    out["4b"] = (_get(tune, "run", "wall"),
+                 f"{_get(tune, 'run', 'evaluations')} candidates, warm cache")
+    equal = rob.get("bitwise_equal_to_threads_2")
+    out["4c"] = (None if not equal else float(all(equal.values())),
+                 ", ".join(f"{mode}: {'equal' if v else 'DIFFERENT'}" for mode, v in (equal or {}).items()))
+    bt = results.get("batch_threads", {})
+    out["4d"] = (None if "bitwise_equal" not in bt else float(bt["bitwise_equal"]),
+                 f"{bt.get('runs')} runs; sim.tune has no --threads/--scheduler")
+    arms = results.get("large_arms", {})
+    out["5"] = (None, arms.get("status", ""))
+    return out
+
+
+def evaluate_targets(results: dict) -> list[dict]:
+    """PASS/FAIL per target, ``NOT MEASURED`` where a section did not run or failed, ``N/A``
+    where a --quick run did not measure the target's workload, ``INCONCLUSIVE`` where the
+    limit lies between the quartiles of a measured difference."""
+    values = _values(results)
+    quick = results["options"]["quick"]
+    out = []
+    for t in TARGETS:
+        value, note, *interval = values[t.key]
+        low, high = interval[0] if interval else (value, value)
+        if t.limit is None:
+            verdict = "NOT MEASURED" if "not measured" in note else "MEASURED"
+        elif value is None:
+            verdict = "NOT MEASURED"
+        elif quick and not t.quick_valid:
+            verdict = "N/A (quick)"
+        elif low is not None and high is not None and low <= t.limit < high:
+            verdict = "INCONCLUSIVE"   # the limit lies inside the measurement's quartiles
+        else:
+            met = value >= t.limit if t.higher_is_better else value <= t.limit
+            verdict = "PASS" if met else "FAIL"
+        out.append({"target": t.key, "description": t.text, "limit": t.limit, "unit": t.unit,
+                    "higher_is_better": t.higher_is_better, "value": value, "verdict": verdict,
+                    "note": note})
+    return out
+
+
+def _limit(t: dict) -> str:
+    if t["limit"] is None:
+        return ""
+    sign = ">=" if t["higher_is_better"] else "<="
+    return f"{sign} {t['limit']:g} {t['unit']}".strip()
+
+
+def _kernel_lines(k: dict) -> list[str]:
+    if not k or "error" in k:
+        return [f"Kernel: {k.get('error', 'not run')}"]
+    ns = k["ns_per_step"]
+    best = ns[f"C {k['best_flags']}"]
+    lines = [f"Kernel: {k['controller']} on cases {', '.join(k['cases'])}, {k['steps_per_run']:,} "
+             f"steps each, record=False; thread CPU, best of {k['rounds']} interleaved rounds",
+             f"  {'loop':<42} {'ns/step':>9} {'vs best C':>10}"]
+    for name, value in ns.items():
+        lines.append(f"  {name:<42} {value:>9.1f} {value / best:>10.2f}")
+    lines.append("  flag study (C with the measures): " + ", ".join(
+        f"{flags} {v:.0f}" for flags, v in k["flag_study"].items()) + f" ns/step; kept {k['best_flags']}")
+    a = k["agreement"]
+    lines.append(f"  C reproduces the engine bit for bit (trajectory, torques, every measure) in "
+                 f"{a['bitwise']}/{a['total']} runs of the study")
     return lines
 
 
-def _per_run(results: dict) -> list[str]:
-    N = results["steps_per_run"]
-    cold = results.get("engine_cold", {}).get("runs", {})
-    warm = results.get("engine_warm", {}).get("runs", {})
-    c = results.get("c_loop", {}).get("runs", {})
-    kern = results.get("engine_step_kernel", {}).get("runs", {})
-    lines = ["Per run (best of rounds; ns per step)",
-             f"{'run':<10} {'cold 1st run s':>14} {'engine':>8} {'kernel':>8} {'C':>8} "
-             f"{'engine/C':>9} {'kernel/C':>9}"]
-    for label, w in warm.items():
-        e, cc = w["best"] / N * 1e9, c[label]["best"] / N * 1e9
-        k = kern[label]["best"] / N * 1e9 if label in kern else float("nan")
-        lines.append(f"{label:<10} {cold.get(label, float('nan')):>14.4f} {e:>8.1f} {k:>8.1f} "
-                     f"{cc:>8.1f} {e / cc:>9.2f} {k / cc:>9.2f}")
+def _lanes_lines(la: dict) -> list[str]:
+    if not la or "error" in la:
+        return [f"Batches: {la.get('error', 'not run')}"]
+    lines = [f"Batches: robustness workload, {la['samples']} samples x {len(la['controllers'])} "
+             f"controllers x {len(la['cases'])} cases = {la['runs']} runs of {la['duration_s']:g} s; "
+             f"W = {la['width']}; one thread; best of {la['rounds']} rounds",
+             f"  {'method':<24} {'ns per run-step':>16} {'steps/s per core':>17} {'vs C':>7}"]
+    for name, v in la["steps_per_core_second"].items():
+        lines.append(f"  {name:<24} {la['ns_per_run_step'][name]:>16.1f} {v:>17.3g} "
+                     f"{la['vs_c'][name]:>7.2f}")
+    for name, a in la["agreement"].items():
+        worst = max(a["max_relative_difference"].values())
+        lines.append(f"  {name}: {a['bitwise_equal']}/{a['runs']} runs bitwise, largest relative "
+                     f"difference of a measure {worst:.2e}, diverged differently {a['diverged_differently']}")
+    lines.append(f"  C: {la['c_command']}")
     return lines
 
 
-def _agreement(results: dict) -> list[str]:
-    agree = results.get("agreement", {})
-    tol = agree.get("tolerance_rad", 1e-9)
-    lines = [f"Agreement with the engine (max |q - q_engine| over the nine runs, tolerance {tol:g} rad)",
-             f"{'method':<26} {'horizon':>9} {'max |dq| rad':>13} {'bitwise':>8} "
-             f"{'<= tol':>7} {'shortest agreeing horizon':>26}  worst run"]
-    for name, entry in agree.items():
-        if not isinstance(entry, dict) or "summary" not in entry:
-            continue
-        s = entry["summary"]
-        lines.append(f"{name:<26} {s['horizon_s']:>8g}s {s['max_abs_dq']:>13.3e} "
-                     f"{s['bitwise_runs']:>4}/{s['runs']:<3} {'yes' if s['all_agree'] else 'no':>7} "
-                     f"{s['shortest_agree_horizon_s']:>25g}s  {s['worst_run']}")
-    sens = agree.get("C, q1(0) + 1e-15 rad")
-    if sens:
-        lines.append("  roundoff sensitivity (C with q1(0) moved by 1e-15 rad), per run: "
-                     "max |dq| / first time above tolerance")
-        for label, r in sens["runs"].items():
-            first = "never" if r["first_excess_s"] is None else f"{r['first_excess_s']:.4f} s"
-            lines.append(f"    {label:<10} {r['max_abs_dq']:.3e} rad / {first}")
-    margins = results.get("switching_margin")
-    if margins:
-        lines.append("  sign(s) margins: s at t = 0, min |s_k| over the later control instants "
-                     "(per link), sign changes of s (chattering)")
-        for label, m in margins.items():
-            mins = ", ".join(f"{v:.2e}" for v in m["min_abs_s"])
-            s0 = ", ".join(f"{v:.3g}" for v in m["s0"])
-            lines.append(f"    {label:<10} s0 = [{s0}]; min |s| = [{mins}] at t = "
-                         f"[{', '.join(f'{v:.4f}' for v in m['at_s'])}] s; "
-                         f"sign changes {m['sign_changes']}; later exact zeros {m['exact_zeros']}")
-    xi = results.get("xi_check")
-    if xi:
-        worst = max(v["max_abs_dxi_rows_1_to_N"] for v in xi.values())
-        bad0 = [k for k, v in xi.items() if not v["row0_equal"]]
-        unwritten = {k: v["z0_entries"] - v["z0_entries_written_by_engine"] for k, v in xi.items()
-                     if v["z0_entries_written_by_engine"] < v["z0_entries"]}
-        lines.append(f"  controller states xi (C vs engine), samples 1..N: max |dxi| = {worst:.3e}")
-        if unwritten:
-            lines.append(f"  NOTE engine leaves {sorted(set(unwritten.values()))} of z0's entries "
-                         f"unwritten (structural zeros of init) in {sorted(unwritten)}: "
-                         f"Trajectory.xi[0] is uninitialised np.empty memory"
-                         + (f"; it differed from 0 in {bad0}" if bad0 else ""))
-    return lines
-
-
-def _scaling(results: dict) -> list[str]:
-    lines = ["Scaling (engine warm, ISMC, Case I)",
-             f"{'duration':>9} {'steps':>10} {'best s':>9} {'ns/step':>9} {'work MB':>8} "
-             f"{'page faults/run':>16}  Simulator construction s"]
-    for r in results.get("scaling", []):
-        lines.append(f"{r['duration_s']:>8g}s {r['steps']:>10,} {r['run']['best']:>9.4f} "
-                     f"{r['ns_per_step']:>9.1f} {r.get('work_vector_mb', float('nan')):>8.1f} "
-                     f"{min(r.get('minor_page_faults') or [0]):>16,}  "
-                     f"{r['build_s']:.2f} ({r['backend']})")
-    return lines
-
-
-def _batch(results: dict) -> list[str]:
-    b = results.get("batch")
-    if not b:
-        return []
-    return [f"Batch: {b['runs']} {b['controller']} runs of {b['duration_s']:g} s at dt = {b['dt']:g} s, "
-            f"masses +-{b['mass_spread'] * 100:g} % (seed {b['seed']}), {b['threads']} threads, "
-            f"metrics in reduce: {b['total_s']:.2f} s total, {b['ms_per_run']:.1f} ms/run, "
-            f"{b['ns_per_step']:.1f} ns/step, {b['finite_runs']}/{b['runs']} finite"]
-
-
-def _processes(results: dict) -> list[str]:
+def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
     lines = []
-    rss = results.get("peak_rss", {})
-    if "error" in rss:
-        lines.append(f"Peak RSS: failed: {rss['error'][-300:]}")
-    elif rss:
-        lines.append(f"Peak RSS of one {rss['duration_s']:g} s run (fresh interpreter, VmHWM): "
-                     f"{rss['after']['vm_hwm_mb']:.1f} MB, RSS before the run "
-                     f"{rss['before']['vm_rss_mb']:.1f} MB (+{rss['increase_mb']:.1f} MB for the run); "
-                     f"trajectory arrays x+u {rss['x_u_arrays_mb']:.1f} MB, all outputs "
-                     f"{rss['output_arrays_mb']:.1f} MB, work vector {rss['work_vector_mb']:.1f} MB")
-    cmp_ = results.get("sim_compare", {})
-    if cmp_.get("status", "").startswith("skipped"):
-        lines.append(f"sim.compare: {cmp_['status']}")
-    elif cmp_:
-        parts = []
-        for key in ("cold", "warm"):
-            r = cmp_[key]
-            text = f"{r['seconds']:.1f} s" if r.get("seconds") is not None else "n/a"
-            if r.get("returncode") not in (0, None) or "error" in r:
-                text += f" (exit {r.get('returncode')}: {r.get('error', '')[-200:]})"
-            parts.append(f"{key} {text}")
-        lines.append("python -m sim.compare --no-plots (whole process): " + ", ".join(parts))
+    if wj and "error" not in wj:
+        lines.append(f"Whole job: python -m sim.compare --no-plots (warm cache), best of "
+                     f"{wj['rounds']} interleaved rounds with the C")
+        for key in ("wall", "cpu"):
+            b = wj[f"best_{key}_s"]
+            lines.append(f"  {key:>4}: " + ", ".join(f"{d} {fmt(v, '.2f')} s" for d, v in b.items())
+                         + f"; marginal {fmt(wj.get(f'marginal_{key}_ns_per_step'), '.0f')} ns/step "
+                         f"= {fmt(wj.get(f'marginal_{key}_vs_c'), '.2f')}x the C")
+        lines.append(f"  C over the nine runs {wj['c_ns_per_step']:.0f} ns/step; the engine in process "
+                     f"{wj['engine_in_process_ns_per_step']:.0f} ns/step "
+                     f"({wj['engine_in_process_ns_per_step'] / wj['c_ns_per_step']:.2f}x)")
+        if wj["failed"]:
+            lines.append(f"  FAILED runs: {wj['failed']}")
+    elif wj:
+        lines.append(f"Whole job: {wj['error']}")
+    if hp and "error" not in hp:
+        lines.append("Start-up: " + ", ".join(f"{name} best {v.get('best', math.nan):.3f} s "
+                                             f"(median {v.get('median', math.nan):.3f})"
+                                             for name, v in hp.items()))
+    if gf and "error" not in gf:
+        lines.append(f"Gravity floor: {gf['ns_per_sample']:.1f} ns per sample ({gf['cases']} cases "
+                     f"x {gf['samples_per_case']:,} samples)")
+    return lines
+
+
+def _long_lines(results: dict) -> list[str]:
+    lines = []
+    rob = results.get("robustness", {})
+    if "runs" in rob:
+        lines.append("sim.robustness" + (f" {' '.join(rob['arguments'])}" if rob["arguments"] else
+                                         " (defaults)") + f"; warm-up {fmt(_get(rob, 'warm_up', 'wall'), '.1f')} s")
+        for mode, r in rob["runs"].items():
+            lines.append(f"  {mode:<10} wall {fmt(r.get('wall'), '.1f')} s, CPU {fmt(r.get('cpu'), '.1f')} s"
+                         + (f"  ERROR {r['error'][-300:]}" if r.get("error") else ""))
+        lines.append(f"  results equal to --threads 2: {rob['bitwise_equal_to_threads_2']}")
+    elif rob:
+        lines.append(f"sim.robustness: {rob.get('error') or rob.get('skipped')}")
+    tune = results.get("tune", {})
+    if "run" in tune:
+        r = tune["run"]
+        lines.append("sim.tune" + (f" {' '.join(tune['arguments'])}" if tune["arguments"] else
+                                   " (defaults)") + f": wall {fmt(r.get('wall'), '.1f')} s, CPU "
+                     f"{fmt(r.get('cpu'), '.1f')} s, {r.get('evaluations')} candidates"
+                     + (f"  ERROR {r['error'][-300:]}" if r.get("error") else ""))
+    elif tune:
+        lines.append(f"sim.tune: {tune.get('error') or tune.get('skipped')}")
+    return lines
+
+
+def _arms_lines(arms: dict) -> list[str]:
+    if not arms or "error" in arms:
+        return [f"Large arms: {arms.get('error', 'not run')}"]
+    lines = [f"Large arms ({arms['status']}): ISMC, Case I, {arms['duration_s']:g} s"]
+    for r in arms["rows"]:
+        if "error" in r:
+            lines.append(f"  {r['arm']:<8} ERROR {r['error']}")
+        else:
+            lines.append(f"  {r['arm']:<8} {r['joints']} joints, {r['step_instructions']} instructions: "
+                         f"scalar {r['scalar_ns_per_step']:.0f} ns/step, lanes (W = {r.get('width')}) "
+                         f"{fmt(r.get('lanes_ns_per_run_step'), '.0f')} ns per run-step")
+    return lines
+
+
+def _context_lines(ctx: dict, c_ns) -> list[str]:
+    if not ctx or "error" in ctx:
+        return [f"Context: {ctx.get('error', 'not run')}"]
+    lines = ["Context (the nine runs, short horizons, trajectories only)"]
+    for name, r in ctx.items():
+        ratio = f"{r['ns_per_step'] / c_ns:,.0f}x the C" if c_ns else ""
+        lines.append(f"  {name:<38} {r['ns_per_step']:>12,.0f} ns/step {ratio}; over "
+                     f"{r['horizon_s']:g} s max |q - q_engine| = {r['max_abs_dq_rad']:.1e} rad "
+                     f"({r['bitwise_runs']}/{r['runs']} bitwise)")
     return lines
 
 
 def format_report(results: dict) -> str:
-    """The full printed report."""
-    lines = _table(results) + [""]
-    cold = results.get("engine_cold", {})
-    if cold:
-        per = ", ".join(f"{k} {v['construct_s']:.2f} s" for k, v in cold["setup"].items())
-        lines.append(f"Engine cold construction (graph + C + gcc + load) per controller: {per}")
-    vm = results.get("engine_vm", {})
-    if vm:
-        lines.append(f"Engine VM graph construction: {vm['setup_s']:.2f} s for 3 controllers")
-    lines += [""] + _per_run(results) + [""] + _agreement(results) + [""] + _scaling(results) + [""] + _batch(results)
-    lines += _processes(results) + ["", "Targets"]
+    """The full printed report: machine, targets, then every section's numbers."""
+    mach = results.get("machine", {})
+    lines = [f"{results.get('command', 'python -m bench')}  ({'QUICK smoke run' if results['options']['quick'] else 'full run'})",
+             f"machine: {mach.get('cpu')}, {mach.get('cpu_count')} cores, load average "
+             f"{mach.get('load_average')}; gcc {mach.get('gcc')}; casadi {mach.get('casadi')}",
+             "Timing: interleaved rounds, best round; in-process work in thread CPU time, whole "
+             "processes in wall time.", "", "Targets (issue 14)"]
     for t in results.get("targets", []):
-        value = _fmt(t["value"], ".3g")
-        lines.append(f"  {t['verdict']:<5} {t['description']}: measured {value} {t['note']}")
-    eng, c, kern = (_row(results, m) for m in (ENGINE_ROW, C_ROW, KERNEL_ROW))
-    if eng and c and kern:
-        lines.append(f"  decomposition: engine/C = (kernel/C {kern['ns_per_step'] / c['ns_per_step']:.2f})"
-                     f" x (engine/kernel {eng['ns_per_step'] / kern['ns_per_step']:.2f}); the second "
-                     "factor is the horizon function around the same step (sim/driver.py loop)")
+        lines.append(f"  {t['verdict']:<13} {t['target']:<3} {t['description']}: "
+                     f"{fmt(t['value'], '.3g')} {t['unit'] if t['limit'] is not None else ''} "
+                     f"(target {_limit(t)}) {t['note']}".rstrip())
+    lines += [""] + _kernel_lines(results.get("kernel", {}))
+    lines += [""] + _whole_job_lines(results.get("whole_job", {}), results.get("help", {}),
+                                     results.get("gravity_floor", {}))
+    lines += [""] + _lanes_lines(results.get("lanes", {}))
+    lines += [""] + _arms_lines(results.get("large_arms", {}))
+    lines += [""] + _context_lines(results.get("context", {}), _get(results, "whole_job", "c_ns_per_step"))
+    lines += [""] + _long_lines(results)
+    bt = results.get("batch_threads", {})
+    if "bitwise_equal" in bt:
+        lines.append(f"run_batch threads 1 vs 2 ({bt['runs']} OISMC runs with runtime gains): "
+                     f"{'equal' if bt['bitwise_equal'] else 'DIFFERENT'}")
     return "\n".join(lines)
 
 
-def _clean(value):
-    """JSON-safe: NaN and infinities become None, numpy scalars plain numbers."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically, with the mode the umask gives a new file."""
+    from sim.outputs import atomic_write
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(Path(path), lambda handle: handle.write(text.encode()))
 
 
 def write_json(results: dict, path: Path) -> None:
-    """Write ``results`` to ``path`` atomically (temporary file, then ``os.replace``)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would outlive the replace
-        with os.fdopen(fd, "w") as fh:
-            json.dump(_clean(results), fh, indent=2, sort_keys=False)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Strict JSON, written atomically (:func:`sim.outputs.write_json`)."""
+    from sim.outputs import write_json as write
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    write(Path(path), results)

@@ -1,43 +1,45 @@
 """Timing helpers and a description of the machine the numbers come from.
 
-Timings on a shared 2-core machine are noisy: every comparison in the
-benchmark takes the best (minimum) of several repeats, and the methods being
-compared are interleaved within one process, so that a slow period affects
-both sides of a ratio.
+The machine is shared with other sessions, so every comparison in the benchmark is a ratio
+of two things timed in the same run, in interleaved rounds (each round runs every method
+once, in an order that rotates from round to round), and each method's number is the best
+(minimum) of its rounds: the least disturbed repeat. In-process work is timed in the
+thread's CPU time (``time.thread_time``), which does not count the time the thread waits for
+a core another process holds; whole processes in wall time, with their CPU time beside.
 """
 from __future__ import annotations
 
 import os
 import platform
+import resource
+import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-__all__ = ["Stopwatch", "Repeats", "machine_info"]
+__all__ = ["Stopwatch", "Repeats", "interleaved", "paired_difference", "time_process",
+           "machine_info"]
 
 
 class Stopwatch:
-    """``with Stopwatch() as sw: ...`` then ``sw.seconds`` (wall time, ``perf_counter``)."""
+    """``with Stopwatch() as sw: ...`` then ``sw.seconds`` (wall) and ``sw.cpu`` (this
+    thread's CPU seconds)."""
 
     def __enter__(self):
-        self._start = time.perf_counter()
-        self.seconds = float("nan")
+        self._start, self._cpu = time.perf_counter(), time.thread_time()
+        self.seconds = self.cpu = float("nan")
         return self
 
     def __exit__(self, *exc):
         self.seconds = time.perf_counter() - self._start
+        self.cpu = time.thread_time() - self._cpu
         return False
 
 
 @dataclass
 class Repeats:
-    """Wall times of repeated runs of one thing.
-
-    Attributes
-    ----------
-    seconds : list of float
-        One entry per repeat.
-    """
+    """Times of repeated runs of one thing (s)."""
 
     seconds: list = field(default_factory=list)
 
@@ -59,6 +61,67 @@ class Repeats:
         return {"best": self.best, "median": self.median, "repeats": list(self.seconds)}
 
 
+def interleaved(tasks: dict[str, Callable[[], object]], rounds: int, *,
+                keep: bool = False) -> dict[str, dict]:
+    """Run every task once per round, the order rotating by one each round; returns
+    ``{name: {"cpu": Repeats, "wall": Repeats, "results": [per round], "last": the last}}``
+    (CPU of this thread; ``results`` only with ``keep``, e.g. for tasks that run a process
+    and return its times)."""
+    names = list(tasks)
+    out = {name: {"cpu": Repeats(), "wall": Repeats(), "results": [], "last": None}
+           for name in names}
+    for r in range(rounds):
+        shift = r % len(names)
+        for name in names[shift:] + names[:shift]:
+            with Stopwatch() as sw:
+                result = tasks[name]()
+            out[name]["cpu"].add(sw.cpu)
+            out[name]["wall"].add(sw.seconds)
+            if keep:
+                out[name]["results"].append(result)
+            out[name]["last"] = result
+    return out
+
+
+def paired_difference(a: Callable[[], object], b: Callable[[], object], pairs: int) -> dict:
+    """CPU seconds of ``a`` minus ``b``, timed back to back ``pairs`` times (which one goes
+    first alternates): the median difference, with its quartiles as the uncertainty. More
+    robust than a difference of two minima when the cost is small against the noise."""
+    import statistics
+
+    diffs = []
+    for i in range(pairs):
+        times = {}
+        for name, task in ((("a", a), ("b", b)) if i % 2 == 0 else (("b", b), ("a", a))):
+            with Stopwatch() as sw:
+                task()
+            times[name] = sw.cpu
+        diffs.append(times["a"] - times["b"])
+    q1, median, q3 = statistics.quantiles(diffs, n=4) if len(diffs) > 1 else (diffs * 3)
+    return {"median": statistics.median(diffs), "q1": q1, "q3": q3, "pairs": pairs,
+            "differences": diffs}
+
+
+def time_process(cmd: list[str], env: dict | None = None, timeout: float = 3600,
+                 cwd=None) -> dict:
+    """Wall and CPU (user + system, the process and its children) seconds of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                              env=None if env is None else {**os.environ, **env}, cwd=cwd)
+    except subprocess.TimeoutExpired:
+        return {"wall": None, "cpu": None, "returncode": None,
+                "error": f"timed out after {timeout:g} s"}
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    out = {"wall": wall, "cpu": cpu, "returncode": done.returncode}
+    if done.returncode != 0:
+        out["error"] = (done.stderr or done.stdout).strip()[-2000:]
+    return out
+
+
 def _cpu_model() -> str:
     try:
         with open("/proc/cpuinfo") as fh:
@@ -72,7 +135,6 @@ def _cpu_model() -> str:
 
 def _gcc_version(compiler: str = "gcc") -> str:
     import shutil
-    import subprocess
 
     path = shutil.which(compiler)
     if path is None:
@@ -82,26 +144,24 @@ def _gcc_version(compiler: str = "gcc") -> str:
 
 
 def machine_info() -> dict:
-    """Platform, CPU, core count and the versions of Python and the numeric stack."""
+    """Platform, CPU, core count, load and the versions of Python and the numeric stack."""
     import casadi
     import numpy
     import scipy
 
     try:
-        import control
-        control_version = control.__version__
-    except ImportError:  # pragma: no cover - a dependency of sim
-        control_version = None
+        load = os.getloadavg()
+    except OSError:
+        load = None
     return {
         "platform": platform.platform(),
         "machine": platform.machine(),
         "cpu": _cpu_model(),
         "cpu_count": os.cpu_count(),
+        "load_average": load,
         "python": sys.version.split()[0],
-        "implementation": platform.python_implementation(),
         "numpy": numpy.__version__,
         "casadi": casadi.__version__,
         "scipy": scipy.__version__,
-        "control": control_version,
         "gcc": _gcc_version(),
     }

@@ -1,53 +1,114 @@
 /*
- * Hand-written closed loop of the 2-link arm: the benchmark's C baseline.
+ * Hand-written closed loop of the 2-link arm: the benchmark's scalar C baseline.
  *
- * The same discrete closed loop as sim/engine.py, written out by hand:
- * z = [x, xi], t_k = k dt; u_k = output(x_k, xi_k, ref(t_k)) is held over
- * the step, then one classic RK4 step of
- *     dx/dt  = f(x, u_k, p)                      (plant, uniform rods, mp = 0)
- *     dxi/dt = integrand(x, xi, ref(t_k + tau), u_k)
- * with stage offsets tau = 0, dt/2, dt/2, dt.
+ * The discrete closed loop of sim/engine/graph.py, written out by hand for the three laws
+ * of the paper (ISMC, LQRT, OISMC) with the study's measures of
+ * sim/engine/online_metrics.py accumulated in the loop. With t_k = k dt:
  *
- * Every expression is written in the operation order of the model CasADi
- * generated (generated/arm2/arm2.c: f, M, V, G) and of the engine's step
- * function, so that the floating-point results can match the engine bit for
- * bit. Terms the engine multiplies by the payload mp are left out: the
- * baseline requires mp = 0 (adding an exact zero changes nothing). The
- * controllers evaluate M, V, G at the nominal parameters pn; the plant at p.
+ *     u_k     = output(x_k + n_x,k, xi_k, ref(t_k))                 (held over the step)
+ *     [x; xi] <- RK4 over [t_k, t_k + dt] of
+ *                dx/dt  = f(x, u_k + d(t) + tau_w,k, p)            (plant, eq. 3)
+ *                dxi/dt = integrand(x + n_x,k, xi, ref(t), u_k)
+ *     acc     <- the measures of the torque u_k and of the sample x_{k+1}
  *
- * Exported functions (all return 0, or -1 for an unknown argument):
- *   bench_run_ismc (x0[4], r[8], p[6], pn[6], gains[6] = [alpha1 (2), alpha2 (2),
- *                   delta (2)], N, dt, x_out, u_out, xi_out)
- *   bench_run_lqrt (x0[4], r[8], p[6], K[2x6], N, dt, x_out, u_out, xi_out)
- *   bench_run_oismc(x0[4], r[8], p[6], K[2x4], F[2x4], A[4x4], B[4x2], delta[2],
- *                   N, dt, x_out, u_out, xi_out)
- * Matrices are row-major. x_out is (N+1) x 4, u_out N x 2, both row-major;
- * xi_out, (N+1) x n_xi, may be NULL. r holds [c, a, w, phi] per link, so
- * q_r = c + a sin(w t + phi).
+ * with stage offsets tau = 0, dt/2, dt/2, dt, the disturbance
+ * d_i(t) = step_i [t_k >= t_on_i] + sine_i sin(omega_i t) and the exogenous row
+ * w_k = [n_q (2), n_dq (2), tau_w (2)] (measurement noise and a torque). The hardware is the
+ * ideal one (no torque limit, no friction), as in the study and the robustness workload.
  *
- * Build: gcc -O3 -shared -fPIC closed_loop.c -o closed_loop.so -lm
+ * Every expression is written in the operation order of the model CasADi generated
+ * (generated/arm2/arm2.c: f, M, V, G) and of the engine's step, so that the results equal
+ * the engine's bit for bit. What the compiler can do better than a generic step, it is
+ * allowed to: the parameters are locals (their products are hoisted out of the loop), the
+ * trigonometry of x_k is shared by the law and the first RK4 stage (without noise), the
+ * reference at t_{k+1} is computed once for the measures and the next step, and the
+ * disturbance and the noise are compiled in only when asked for:
+ *
+ *     -DWITH_DISTURBANCE=0|1   the torque disturbance d(t) (default 1)
+ *     -DWITH_NOISE=0|1         the exogenous rows w_k (default 1)
+ *     -DWITH_MEASURES=MASK     which measures (default 31, all): 1 MSE and ECI, 2 step
+ *                              characteristics, 4 chattering, 8 maximum error, 16 the
+ *                              divergence test (a run stops at the step it diverges)
+ *
+ * The carried state z has the engine's layout (sim/engine/layout.py sample_layout):
+ *     z = [k, x (4), xi (n_xi), u_last (2), acc (33)]
+ * with acc = [e2, u2, tv, sign_changes, sign_last, reversals, dsign_last, max_error,
+ * before_lo, before_hi, after_out, rel_max, rel_min, tail_sum, y0 (2 each), tail_count, bad,
+ * valid], so that the engine's own finalize() turns it into the run's measures.
+ *
+ * Exported (returns the steps taken, fewer than N only when the run diverged; -1 for a bad
+ * argument):
+ *   long bench_run(int law, const double *x0, const double *p, const double *pn,
+ *                  const double *r, const double *d, const double *m, const double *gains,
+ *                  const double *w, long N, double dt, double *z_end, double *x_out,
+ *                  double *u_out)
+ * law 0 ISMC (gains = [alpha1 (2), alpha2 (2), delta (2)]), 1 LQRT (gains = K, 2x6), 2 OISMC
+ * (gains = [K_o (2x4), F (2x4), A (4x4), B (4x2), delta (2)]); matrices row-major. p, pn: the
+ * plant's and the law's parameters [m1, m2, l1, l2, mp, g]; r = [offset, amplitude, omega,
+ * phase] per link; d = [step, t_on, sine, omega] per joint (ignored without disturbance);
+ * m = [tail_start, max_error_from, bound]; w: N rows of 6 (ignored without noise; NULL: 0).
+ * x_out ((N+1) x 4) and u_out (N x 2) may be NULL. z_end receives z after the last step.
  */
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
+
+#ifndef WITH_DISTURBANCE
+#define WITH_DISTURBANCE 1
+#endif
+#ifndef WITH_NOISE
+#define WITH_NOISE 1
+#endif
+#ifndef WITH_MEASURES
+#define WITH_MEASURES 31
+#endif
+#define MSE_ECI (WITH_MEASURES & 1)
+#define STEP_CHARACTERISTICS (WITH_MEASURES & 2)
+#define CHATTERING (WITH_MEASURES & 4)
+#define MAX_ERROR (WITH_MEASURES & 8)
+#define DIVERGENCE (WITH_MEASURES & 16)
 
 #define THIRD (1.0 / 3.0)
 #define INLINE static inline __attribute__((always_inline))
+#define N_ACC 33
 
 enum law { ISMC = 0, LQRT = 1, OISMC = 2 };
 
-/* Controller data for one run. */
-typedef struct {
-    const double *pn;     /* nominal parameters of the model terms (ISMC) */
-    const double *alpha1, *alpha2, *delta;   /* per link */
-    const double *K;      /* LQRT 2x6, OISMC 2x4 */
-    const double *F, *A, *B;
-} law_t;
-
-/* Reference of both links at time t: q_r, dq_r, ddq_r. */
+typedef struct { double m1, m2, l1, l2, mp, g; } params_t;
+/* cos q1, cos q2, sin q2, cos(q1 + q2): all the model needs */
+typedef struct { double c1, c2, s2, c12; } trig_t;
+/* references of both links at one instant */
 typedef struct { double q[2], dq[2], ddq[2]; } ref_t;
+
+typedef struct {
+    int law, nxi;
+    params_t p, pn;
+    double r[8], d[8];
+    double a1[2], a2[2], delta[2];           /* ISMC; delta also OISMC */
+    double K[12], F[8], A[16], B[8];         /* LQRT K 2x6; OISMC K_o 2x4, F, A, B */
+} loop_t;
+
+/* the measures of sim/engine/online_metrics.py */
+typedef struct {
+    double e2[2], u2[2], tv[2], sign_changes[2], sign_last[2], reversals[2], dsign_last[2],
+        max_error[2], before_lo[2], before_hi[2], after_out[2], rel_max[2], rel_min[2],
+        tail_sum[2], y0[2], tail_count, bad, valid;
+} acc_t;
+_Static_assert(sizeof(acc_t) == N_ACC * sizeof(double), "acc_t is the engine's acc block");
 
 INLINE double sign_of(double s) { return s < 0 ? -1.0 : (s > 0 ? 1.0 : s); }
 
+INLINE params_t read_params(const double *p) {
+    params_t out = {p[0], p[1], p[2], p[3], p[4], p[5]};
+    return out;
+}
+
+INLINE trig_t trig(double q1, double q2) {
+    trig_t t = {cos(q1), cos(q2), sin(q2), cos(q1 + q2)};
+    return t;
+}
+
+/* q_r = c + a sin(w t + phi), dq_r = (a w) cos(.), ddq_r = -((a w) w) sin(.) */
 INLINE void reference(const double *r, double t, ref_t *ref) {
     for (int i = 0; i < 2; ++i) {
         const double c = r[4 * i], a = r[4 * i + 1], w = r[4 * i + 2], phi = r[4 * i + 3];
@@ -58,21 +119,54 @@ INLINE void reference(const double *r, double t, ref_t *ref) {
     }
 }
 
-/* ---- plant: f(x, tau, p) = [dq; M^-1 (tau - V - G)] (generated f's order) ---- */
-INLINE void plant(const double *x, const double *tau, const double *p, double *dx) {
-    const double m1 = p[0], m2 = p[1], l1 = p[2], l2 = p[3], g = p[5];
-    const double q1 = x[0], q2 = x[1], dq1 = x[2], dq2 = x[3];
-    const double c2 = cos(q2), s2 = sin(q2), c1 = cos(q1), c12 = cos(q1 + q2);
-    const double l1s = l1 * l1, l2s = l2 * l2;
-    const double M22 = l2s * (THIRD * m2);
-    const double M11 = (((THIRD * l1s) * m1 + l1s * m2) + (THIRD * l2s) * m2)
-                       + ((l1 * l2) * m2) * c2;
-    const double M12 = l2 * (((THIRD * l2) * m2) + ((0.5 * l1) * m2) * c2);
+/* q_r only (the stage references of the laws that need no rates) */
+INLINE void reference_angles(const double *r, double t, double q[2]) {
+    for (int i = 0; i < 2; ++i)
+        q[i] = r[4 * i] + r[4 * i + 1] * sin(r[4 * i + 2] * t + r[4 * i + 3]);
+}
+
+/* ---- the model (generated f, M, V, G's order) ---- */
+INLINE double M11_of(const params_t *p, double c2) {
+    const double l1s = p->l1 * p->l1, l2s = p->l2 * p->l2;
+    return ((((((THIRD * l1s) * p->m1 + l1s * p->m2) + l1s * p->mp) + (THIRD * l2s) * p->m2)
+             + l2s * p->mp) + ((p->l1 * p->l2) * p->m2) * c2) + (((2. * p->l1) * p->l2) * p->mp) * c2;
+}
+
+INLINE double M12_of(const params_t *p, double c2) {
+    return p->l2 * (((((THIRD * p->l2) * p->m2) + p->l2 * p->mp) + ((0.5 * p->l1) * p->m2) * c2)
+                    + (p->l1 * p->mp) * c2);
+}
+
+INLINE double M22_of(const params_t *p) { return (p->l2 * p->l2) * (THIRD * p->m2 + p->mp); }
+
+INLINE double G1_of(const params_t *p, const trig_t *t) {
+    return p->g * (((((((0.5 * p->l1) * p->m1) * t->c1 + (p->l1 * p->m2) * t->c1)
+                      + (p->l1 * p->mp) * t->c1) + ((0.5 * p->l2) * p->m2) * t->c12)
+                    + (p->l2 * p->mp) * t->c12));
+}
+
+INLINE double G2_of(const params_t *p, const trig_t *t) {
+    return ((p->g * p->l2) * (0.5 * p->m2 + p->mp)) * t->c12;
+}
+
+/* the velocity product of V1 (and of f's first row) */
+INLINE double V1_core(const params_t *p, double dq1, double dq2, double s2) {
+    return (((dq2 * p->l1) * p->l2) * ((((dq1 * p->m2) + (2. * dq1) * p->mp) + (0.5 * dq2) * p->m2)
+                                       + dq2 * p->mp)) * s2;
+}
+
+INLINE double V2_of(const params_t *p, double dq1, double s2) {
+    return ((((dq1 * dq1) * p->l1) * p->l2) * (0.5 * p->m2 + p->mp)) * s2;
+}
+
+/* f(x, tau, p): [dq; M^-1 (tau - V - G)] */
+INLINE void plant(const params_t *p, const double *x, const trig_t *t, double tau1, double tau2,
+                  double *dx) {
+    const double dq1 = x[2], dq2 = x[3];
+    const double M22 = M22_of(p), M11 = M11_of(p, t->c2), M12 = M12_of(p, t->c2);
     const double det = M11 * M22 - M12 * M12;
-    const double G1 = g * ((((0.5 * l1) * m1) * c1 + (l1 * m2) * c1) + ((0.5 * l2) * m2) * c12);
-    const double rhs1 = (tau[0] - G1) + (((dq2 * l1) * l2) * (dq1 * m2 + (0.5 * dq2) * m2)) * s2;
-    const double h2 = 0.5 * m2;
-    const double rhs2 = (tau[1] - ((g * l2) * h2) * c12) - ((((dq1 * dq1) * l1) * l2) * h2) * s2;
+    const double rhs1 = (tau1 - G1_of(p, t)) + V1_core(p, dq1, dq2, t->s2);
+    const double rhs2 = (tau2 - G2_of(p, t)) - V2_of(p, dq1, t->s2);
     const double a12 = M12 / det;
     dx[0] = dq1;
     dx[1] = dq2;
@@ -80,68 +174,33 @@ INLINE void plant(const double *x, const double *tau, const double *p, double *d
     dx[3] = (M11 / det) * rhs2 - a12 * rhs1;
 }
 
-/* ---- model terms of the controllers (generated M, V, G's order, mp = 0) ---- */
-INLINE void model_M(const double *q, const double *p, double M[3]) {
-    const double m1 = p[0], m2 = p[1], l1 = p[2], l2 = p[3];
-    const double l1s = l1 * l1, l2s = l2 * l2, c2 = cos(q[1]);
-    M[0] = (((THIRD * l1s) * m1 + l1s * m2) + (THIRD * l2s) * m2) + ((l1 * l2) * m2) * c2;
-    M[1] = l2 * (((THIRD * l2) * m2) + ((0.5 * l1) * m2) * c2);   /* M12 = M21 */
-    M[2] = l2s * (THIRD * m2);
+/* ---- the laws ---- */
+INLINE double dot(const double *row, const double *v, int n) {
+    double acc = row[0] * v[0];
+    for (int j = 1; j < n; ++j) acc += row[j] * v[j];
+    return acc;
 }
 
-INLINE void model_V(const double *q, const double *dq, const double *p, double V[2]) {
-    const double m2 = p[1], l1 = p[2], l2 = p[3], s2 = sin(q[1]);
-    V[0] = -((((dq[1] * l1) * l2) * (dq[0] * m2 + (0.5 * dq[1]) * m2)) * s2);
-    V[1] = ((((dq[0] * dq[0]) * l1) * l2) * (0.5 * m2)) * s2;
-}
-
-INLINE void model_G(const double *q, const double *p, double G[2]) {
-    const double m1 = p[0], m2 = p[1], l1 = p[2], l2 = p[3], g = p[5];
-    const double c1 = cos(q[0]), c12 = cos(q[0] + q[1]);
-    G[0] = g * ((((0.5 * l1) * m1) * c1 + (l1 * m2) * c1) + ((0.5 * l2) * m2) * c12);
-    G[1] = ((g * l2) * (0.5 * m2)) * c12;
-}
-
-/* ---- ISMC: xi = [int e (2), s0 (2)] ---- */
-INLINE void ismc_output(const law_t *L, const double *x, const double *xi, const ref_t *ref,
-                        double *u) {
-    const double *q = x, *dq = x + 2, *pn = L->pn;
-    double e[2], de[2], v[2], M[3], V[2], G[2];
+INLINE void ismc_output(const loop_t *L, const double *x, const double *xi, const trig_t *t,
+                        const ref_t *ref, double *u) {
+    const params_t *pn = &L->pn;
+    double e[2], de[2], v[2];
     for (int i = 0; i < 2; ++i) {
-        e[i] = ref->q[i] - q[i];
-        de[i] = ref->dq[i] - dq[i];
-        v[i] = (ref->ddq[i] + L->alpha1[i] * de[i]) + L->alpha2[i] * e[i];
+        e[i] = ref->q[i] - x[i];
+        de[i] = ref->dq[i] - x[2 + i];
+        v[i] = (ref->ddq[i] + L->a1[i] * de[i]) + L->a2[i] * e[i];
     }
-    model_M(q, pn, M);
-    model_V(q, dq, pn, V);
-    model_G(q, pn, G);
-    /* u_eq = (M v + V) + G, then the switching term */
-    const double ueq1 = ((M[0] * v[0] + M[1] * v[1]) + V[0]) + G[0];
-    const double ueq2 = ((M[1] * v[0] + M[2] * v[1]) + V[1]) + G[1];
-    const double s1 = ((de[0] + L->alpha1[0] * e[0]) + L->alpha2[0] * xi[0]) - xi[2];
-    const double s2 = ((de[1] + L->alpha1[1] * e[1]) + L->alpha2[1] * xi[1]) - xi[3];
-    u[0] = ueq1 + L->delta[0] * sign_of(s1);
-    u[1] = ueq2 + L->delta[1] * sign_of(s2);
-}
-
-INLINE void ismc_integrand(const double *x, const ref_t *ref, double *dxi) {
-    dxi[0] = ref->q[0] - x[0];
-    dxi[1] = ref->q[1] - x[1];
-    dxi[2] = 0.0;
-    dxi[3] = 0.0;
-}
-
-/* ---- LQRT: u = -K [x; xi], xi = int (q_r - q) ---- */
-INLINE void lqrt_output(const law_t *L, const double *x, const double *xi, double *u) {
-    const double z[6] = {x[0], x[1], x[2], x[3], xi[0], xi[1]};
+    const double M11 = M11_of(pn, t->c2), M12 = M12_of(pn, t->c2), M22 = M22_of(pn);
+    const double V1 = -V1_core(pn, x[2], x[3], t->s2), V2 = V2_of(pn, x[2], t->s2);
+    const double ueq1 = ((M11 * v[0] + M12 * v[1]) + V1) + G1_of(pn, t);
+    const double ueq2 = ((M12 * v[0] + M22 * v[1]) + V2) + G2_of(pn, t);
     for (int i = 0; i < 2; ++i) {
-        double acc = L->K[6 * i] * z[0];
-        for (int j = 1; j < 6; ++j) acc += L->K[6 * i + j] * z[j];
-        u[i] = -acc;
+        const double s = ((de[i] + L->a1[i] * e[i]) + L->a2[i] * xi[i]) - xi[2 + i];
+        u[i] = (i == 0 ? ueq1 : ueq2) + L->delta[i] * sign_of(s);
     }
 }
 
-/* ---- OISMC: e = x - x_r, u_o = -K e, s = F e - xi[2:] - xi[:2] ---- */
+/* e = x - x_r */
 INLINE void oismc_error(const double *x, const ref_t *ref, double *e) {
     e[0] = x[0] - ref->q[0];
     e[1] = x[1] - ref->q[1];
@@ -149,130 +208,267 @@ INLINE void oismc_error(const double *x, const ref_t *ref, double *e) {
     e[3] = x[3] - ref->dq[1];
 }
 
-INLINE void matvec(const double *Mat, int rows, int cols, const double *v, double *out) {
-    for (int i = 0; i < rows; ++i) {
-        double acc = Mat[cols * i] * v[0];
-        for (int j = 1; j < cols; ++j) acc += Mat[cols * i + j] * v[j];
-        out[i] = acc;
-    }
-}
-
-INLINE void oismc_nominal(const law_t *L, const double *e, double *uo) {
-    double Ke[2];
-    matvec(L->K, 2, 4, e, Ke);
-    uo[0] = -Ke[0];
-    uo[1] = -Ke[1];
-}
-
-INLINE void oismc_output(const law_t *L, const double *x, const double *xi, const ref_t *ref,
+INLINE void oismc_output(const loop_t *L, const double *x, const double *xi, const ref_t *ref,
                          double *u) {
-    double e[4], uo[2], Fe[2];
+    double e[4];
     oismc_error(x, ref, e);
-    oismc_nominal(L, e, uo);
-    matvec(L->F, 2, 4, e, Fe);
     for (int i = 0; i < 2; ++i) {
-        const double s = (Fe[i] - xi[2 + i]) - xi[i];
-        u[i] = uo[i] - L->delta[i] * sign_of(s);
+        const double uo = -dot(L->K + 4 * i, e, 4);
+        const double s = (dot(L->F + 4 * i, e, 4) - xi[2 + i]) - xi[i];
+        u[i] = uo - L->delta[i] * sign_of(s);
     }
 }
 
-INLINE void oismc_integrand(const law_t *L, const double *x, const ref_t *ref, double *dxi) {
-    double e[4], uo[2], Ae[4], Bu[4], rate[4], Fr[2];
-    oismc_error(x, ref, e);
-    oismc_nominal(L, e, uo);
-    matvec(L->A, 4, 4, e, Ae);
-    matvec(L->B, 4, 2, uo, Bu);
-    for (int i = 0; i < 4; ++i) rate[i] = Ae[i] + Bu[i];
-    matvec(L->F, 2, 4, rate, Fr);
-    dxi[0] = Fr[0];
-    dxi[1] = Fr[1];
-    dxi[2] = 0.0;
-    dxi[3] = 0.0;
+INLINE void lqrt_output(const loop_t *L, const double *x, const double *xi, double *u) {
+    const double z[6] = {x[0], x[1], x[2], x[3], xi[0], xi[1]};
+    u[0] = -dot(L->K, z, 6);
+    u[1] = -dot(L->K + 6, z, 6);
 }
 
-/* ---- the closed loop ---- */
-INLINE int n_states(int law) { return law == LQRT ? 2 : 4; }
-
-INLINE void output(int law, const law_t *L, const double *z, const ref_t *ref, double *u) {
-    if (law == ISMC) ismc_output(L, z, z + 4, ref, u);
-    else if (law == LQRT) lqrt_output(L, z, z + 4, u);
-    else oismc_output(L, z, z + 4, ref, u);
+/* d xi / dt of OISMC at the measured stage state y: [F (A e + B u_o); 0] */
+INLINE void oismc_integrand(const loop_t *L, const double *y, const ref_t *ref, double *dxi) {
+    double e[4], uo[2], rate[4];
+    oismc_error(y, ref, e);
+    uo[0] = -dot(L->K, e, 4);
+    uo[1] = -dot(L->K + 4, e, 4);
+    for (int i = 0; i < 4; ++i) rate[i] = dot(L->A + 4 * i, e, 4) + dot(L->B + 2 * i, uo, 2);
+    dxi[0] = dot(L->F, rate, 4);
+    dxi[1] = dot(L->F + 4, rate, 4);
 }
 
-/* dz/dt at stage state w with the reference at the stage time. */
-INLINE void rhs(int law, const law_t *L, const double *w, const double *u, const double *p,
-                const ref_t *ref, double *dw) {
-    plant(w, u, p, dw);
-    if (law == ISMC) ismc_integrand(w, ref, dw + 4);
-    else if (law == LQRT) { dw[4] = ref->q[0] - w[0]; dw[5] = ref->q[1] - w[1]; }
-    else oismc_integrand(L, w, ref, dw + 4);
+/* ---- one step ---- */
+typedef struct { double t_k, t_on_eps; double noise[4], tau_w[2]; } step_inputs_t;
+
+/* the torque disturbance at the stage time ts (the step switches at t_k) */
+INLINE double disturbance(const loop_t *L, const step_inputs_t *in, int i, double ts) {
+#if WITH_DISTURBANCE
+    const double *d = L->d + 4 * i;
+    return (d[1] <= in->t_on_eps ? d[0] : 0) + d[2] * sin(d[3] * ts);
+#else
+    (void)L; (void)in; (void)i; (void)ts;
+    return 0.0;
+#endif
 }
 
-INLINE void initial_state(int law, const law_t *L, const double *x0, const double *r,
-                          double *xi) {
-    for (int i = 0; i < 4; ++i) xi[i] = 0.0;
-    if (law == OISMC) {          /* xi = [0, F e(0)] */
-        ref_t ref0;
-        double e[4], Fe[2];
-        reference(r, 0.0, &ref0);
-        oismc_error(x0, &ref0, e);
-        matvec(L->F, 2, 4, e, Fe);
-        xi[2] = Fe[0];
-        xi[3] = Fe[1];
+/* dz/dt at the stage state zs (x, xi), time ts, with u held; t_s the plant's trigonometry */
+INLINE void rhs(const loop_t *L, const step_inputs_t *in, const double *zs, const trig_t *ts_trig,
+                const double *u, double ts, const ref_t *ref_stage, double *dz) {
+    double tau1 = u[0], tau2 = u[1];
+#if WITH_DISTURBANCE
+    tau1 = tau1 + disturbance(L, in, 0, ts);
+    tau2 = tau2 + disturbance(L, in, 1, ts);
+#endif
+#if WITH_NOISE
+    tau1 = tau1 + in->tau_w[0];
+    tau2 = tau2 + in->tau_w[1];
+#endif
+    (void)in;
+    plant(&L->p, zs, ts_trig, tau1, tau2, dz);
+#if WITH_NOISE
+    const double y[4] = {zs[0] + in->noise[0], zs[1] + in->noise[1], zs[2] + in->noise[2],
+                         zs[3] + in->noise[3]};
+#else
+    const double *y = zs;
+#endif
+    if (L->law == ISMC) {
+        dz[4] = ref_stage->q[0] - y[0];
+        dz[5] = ref_stage->q[1] - y[1];
+    } else if (L->law == LQRT) {
+        dz[4] = ref_stage->q[0] - y[0];
+        dz[5] = ref_stage->q[1] - y[1];
+    } else {
+        oismc_integrand(L, y, ref_stage, dz + 4);
     }
+    (void)ts;
 }
 
-INLINE int run(int law, const law_t *L, const double *x0, const double *r, const double *p,
-               long N, double dt, double *x_out, double *u_out, double *xi_out) {
-    if (N < 0 || !(dt > 0) || p[4] != 0.0) return -1;
-    const int nz = 4 + n_states(law);
+#if WITH_MEASURES
+__attribute__((unused)) INLINE double out_of_bounds(const double *x, double bound) {
+    double peak = fabs(x[0]), total = x[0];
+    for (int i = 1; i < 4; ++i) { peak = fmax(peak, fabs(x[i])); total = total + x[i]; }
+    return (!(peak <= bound) || !(fabs(total) < INFINITY)) ? 1.0 : 0.0;
+}
+
+/* the measures of sample ks (time ks dt) with state x and references q_ref */
+INLINE void update_sample(acc_t *a, double ks, const double *x, const double *q_ref,
+                          const double *r, const double *m, double dt) {
+    const double t = ks * dt;
+    const double in_tail = t >= m[0], from = t >= m[1];
+    for (int i = 0; i < 2; ++i) {
+        const double q = x[i], e = q_ref[i] - q, offset = r[4 * i];
+#if MSE_ECI
+        a->e2[i] = a->e2[i] + e * e;
+#endif
+#if MAX_ERROR
+        a->max_error[i] = fmax(a->max_error[i], from * fabs(e));
+#endif
+#if STEP_CHARACTERISTICS
+        const double rel = (q - a->y0[i]) / (offset - a->y0[i]);
+        const double rel_max = fmax(a->rel_max[i], rel);
+        a->before_lo[i] = a->before_lo[i] + (rel_max < 0.1);
+        a->before_hi[i] = a->before_hi[i] + (rel_max < 0.9);
+        a->after_out[i] = fmax(a->after_out[i], (fabs(rel - 1) >= 0.02) * (ks + 1));
+        a->rel_max[i] = rel_max;
+        a->rel_min[i] = fmin(a->rel_min[i], rel);
+        a->tail_sum[i] = a->tail_sum[i] + in_tail * (offset - q);
+#endif
+        (void)e; (void)offset; (void)from;
+    }
+#if STEP_CHARACTERISTICS
+    a->tail_count = a->tail_count + in_tail;
+#endif
+#if DIVERGENCE
+    a->bad = fmax(a->bad, out_of_bounds(x, m[2]));
+    a->valid = a->valid + (1 - a->bad);
+#endif
+    (void)a; (void)in_tail;
+}
+
+/* (count', last'): one more when the sign s is non-zero and opposite to the last one */
+__attribute__((unused)) INLINE void count_change(double *count, double *last, double s) {
+    *count = *count + (s * *last < 0);
+    *last = s + (s == 0) * *last;
+}
+
+INLINE void update_torque(acc_t *a, double k, const double *u, const double *u_last) {
+    const double later = k >= 1;
+    for (int i = 0; i < 2; ++i) {
+#if CHATTERING
+        const double du = u[i] - u_last[i];
+        count_change(&a->sign_changes[i], &a->sign_last[i], sign_of(u[i]));
+        count_change(&a->reversals[i], &a->dsign_last[i], later * sign_of(du));
+        a->tv[i] = a->tv[i] + later * fabs(du);
+#endif
+#if MSE_ECI
+        a->u2[i] = a->u2[i] + u[i] * u[i];
+#endif
+    }
+    (void)a; (void)later; (void)u; (void)u_last;
+}
+#endif
+
+INLINE long run(const loop_t *L, const double *x0, const double *r, const double *m,
+                const double *w, long N, double dt, double *z_end, double *x_out,
+                double *u_out) {
+    const int nxi = L->nxi, nz = 4 + nxi;
     const double h = dt / 2, h6 = dt / 6;
-    double z[8], zs[8], k1[8], k2[8], k3[8], k4[8], u[2];
+    /* z = [x (4), xi (n_xi)]; rows 4-5 are integrated, rows 6-7 (ISMC s_0, OISMC F e(0)) held */
+    double z[8] = {0}, zs[8] = {0}, k1[8], k2[8], k3[8], k4[8], u[2] = {0, 0}, u_last[2] = {0, 0};
     ref_t ref0, refh, ref1;
+    double k = 0;
+    long steps = 0;
     for (int i = 0; i < 4; ++i) z[i] = x0[i];
-    initial_state(law, L, x0, r, z + 4);
-    for (long k = 0;; ++k) {
-        for (int i = 0; i < 4; ++i) x_out[4 * k + i] = z[i];
-        if (xi_out)
-            for (int i = 4; i < nz; ++i) xi_out[(nz - 4) * k + i - 4] = z[i];
-        if (k == N) break;
-        const double t = dt * (double)k;
-        reference(r, t, &ref0);
-        output(law, L, z, &ref0, u);
-        u_out[2 * k] = u[0];
-        u_out[2 * k + 1] = u[1];
-        reference(r, t + h, &refh);
-        reference(r, t + dt, &ref1);
-        rhs(law, L, z, u, p, &ref0, k1);
-        for (int i = 0; i < nz; ++i) zs[i] = z[i] + h * k1[i];
-        rhs(law, L, zs, u, p, &refh, k2);
-        for (int i = 0; i < nz; ++i) zs[i] = z[i] + h * k2[i];
-        rhs(law, L, zs, u, p, &refh, k3);
-        for (int i = 0; i < nz; ++i) zs[i] = z[i] + dt * k3[i];
-        rhs(law, L, zs, u, p, &ref1, k4);
-        for (int i = 0; i < nz; ++i)
-            z[i] = z[i] + h6 * (((k1[i] + 2 * k2[i]) + 2 * k3[i]) + k4[i]);
+    reference(r, 0.0, &ref0);
+    if (L->law == OISMC) {                       /* xi = [0, F e(0)] */
+        double e[4];
+        oismc_error(x0, &ref0, e);
+        z[6] = dot(L->F, e, 4);
+        z[7] = dot(L->F + 4, e, 4);
     }
-    return 0;
+#if WITH_MEASURES
+    acc_t acc;
+    memset(&acc, 0, sizeof acc);
+    for (int i = 0; i < 2; ++i) {
+        acc.rel_max[i] = -INFINITY;
+        acc.rel_min[i] = INFINITY;
+        acc.y0[i] = x0[i];
+    }
+    update_sample(&acc, 0.0, x0, ref0.q, r, m, dt);
+#else
+    (void)m;
+#endif
+    if (x_out) for (int i = 0; i < 4; ++i) x_out[i] = z[i];
+    for (; steps < N; ++steps) {
+        step_inputs_t in;
+        const double t = dt * k;
+        in.t_k = t;
+        in.t_on_eps = t + 1e-9 * dt;
+#if WITH_NOISE
+        for (int i = 0; i < 4; ++i) in.noise[i] = w ? w[6 * steps + i] : 0.0;
+        for (int i = 0; i < 2; ++i) in.tau_w[i] = w ? w[6 * steps + 4 + i] : 0.0;
+        const double y[4] = {z[0] + in.noise[0], z[1] + in.noise[1], z[2] + in.noise[2],
+                             z[3] + in.noise[3]};
+        const trig_t ty = trig(y[0], y[1]);
+#else
+        const double *y = z;
+        (void)w;
+#endif
+        const trig_t t1 = trig(z[0], z[1]);
+#if !WITH_NOISE
+        const trig_t ty = t1;
+#endif
+        if (L->law == ISMC) ismc_output(L, y, z + 4, &ty, &ref0, u);
+        else if (L->law == LQRT) lqrt_output(L, y, z + 4, u);
+        else oismc_output(L, y, z + 4, &ref0, u);
+        if (u_out) { u_out[2 * steps] = u[0]; u_out[2 * steps + 1] = u[1]; }
+
+        const double th = t + h, t1s = t + dt;
+        if (L->law == OISMC) { reference(r, th, &refh); reference(r, t1s, &ref1); }
+        else { reference_angles(r, th, refh.q); reference_angles(r, t1s, ref1.q); }
+        rhs(L, &in, z, &t1, u, t, &ref0, k1);
+        for (int i = 0; i < 6; ++i) zs[i] = z[i] + h * k1[i];
+        trig_t ts = trig(zs[0], zs[1]);
+        rhs(L, &in, zs, &ts, u, th, &refh, k2);
+        for (int i = 0; i < 6; ++i) zs[i] = z[i] + h * k2[i];
+        ts = trig(zs[0], zs[1]);
+        rhs(L, &in, zs, &ts, u, th, &refh, k3);
+        for (int i = 0; i < 6; ++i) zs[i] = z[i] + dt * k3[i];
+        ts = trig(zs[0], zs[1]);
+        rhs(L, &in, zs, &ts, u, t1s, &ref1, k4);
+        for (int i = 0; i < 4; ++i)
+            z[i] = z[i] + h6 * (((k1[i] + 2 * k2[i]) + 2 * k3[i]) + k4[i]);
+        for (int i = 4; i < 6; ++i)            /* integrated states; s_0 / F e(0) stay */
+            z[i] = z[i] + h6 * (((k1[i] + 2 * k2[i]) + 2 * k3[i]) + k4[i]);
+        if (x_out) for (int i = 0; i < 4; ++i) x_out[4 * (steps + 1) + i] = z[i];
+
+        /* the reference at t_{k+1} = (k + 1) dt: the measures' now, the law's next step */
+        reference(r, dt * (k + 1), &ref0);
+#if WITH_MEASURES
+        update_torque(&acc, k, u, u_last);
+        update_sample(&acc, k + 1, z, ref0.q, r, m, dt);
+#endif
+        u_last[0] = u[0];
+        u_last[1] = u[1];
+        k = k + 1;
+#if DIVERGENCE
+        if (acc.bad != 0) { ++steps; break; }
+#endif
+    }
+    z_end[0] = k;
+    for (int i = 0; i < nz; ++i) z_end[1 + i] = z[i];
+    z_end[1 + nz] = u_last[0];
+    z_end[2 + nz] = u_last[1];
+#if WITH_MEASURES
+    memcpy(z_end + 3 + nz, &acc, sizeof acc);   /* acc_t is the acc block, in order */
+#else
+    for (int i = 0; i < N_ACC; ++i) z_end[3 + nz + i] = 0.0;
+#endif
+    return steps;
 }
 
-int bench_run_ismc(const double *x0, const double *r, const double *p, const double *pn,
-                   const double *gains, long N, double dt, double *x_out, double *u_out,
-                   double *xi_out) {
-    if (pn[4] != 0.0) return -1;
-    law_t L = {pn, gains, gains + 2, gains + 4, NULL, NULL, NULL, NULL};
-    return run(ISMC, &L, x0, r, p, N, dt, x_out, u_out, xi_out);
-}
-
-int bench_run_lqrt(const double *x0, const double *r, const double *p, const double *K,
-                   long N, double dt, double *x_out, double *u_out, double *xi_out) {
-    law_t L = {NULL, NULL, NULL, NULL, K, NULL, NULL, NULL};
-    return run(LQRT, &L, x0, r, p, N, dt, x_out, u_out, xi_out);
-}
-
-int bench_run_oismc(const double *x0, const double *r, const double *p, const double *K,
-                    const double *F, const double *A, const double *B, const double *delta, long N,
-                    double dt, double *x_out, double *u_out, double *xi_out) {
-    law_t L = {NULL, NULL, NULL, delta, K, F, A, B};
-    return run(OISMC, &L, x0, r, p, N, dt, x_out, u_out, xi_out);
+long bench_run(int law, const double *x0, const double *p, const double *pn, const double *r,
+               const double *d, const double *m, const double *gains, const double *w, long N,
+               double dt, double *z_end, double *x_out, double *u_out) {
+    loop_t L = {0};
+    if (N < 0 || !(dt > 0) || law < ISMC || law > OISMC) return -1;
+    L.law = law;
+    L.nxi = law == LQRT ? 2 : 4;
+    L.p = read_params(p);
+    L.pn = read_params(pn);
+    for (int i = 0; i < 8; ++i) { L.r[i] = r[i]; L.d[i] = d ? d[i] : 0.0; }
+    if (law == ISMC) {
+        for (int i = 0; i < 2; ++i) {
+            L.a1[i] = gains[i];
+            L.a2[i] = gains[2 + i];
+            L.delta[i] = gains[4 + i];
+        }
+    } else if (law == LQRT) {
+        for (int i = 0; i < 12; ++i) L.K[i] = gains[i];
+    } else {
+        for (int i = 0; i < 8; ++i) { L.K[i] = gains[i]; L.F[i] = gains[8 + i]; }
+        for (int i = 0; i < 16; ++i) L.A[i] = gains[16 + i];
+        for (int i = 0; i < 8; ++i) L.B[i] = gains[32 + i];
+        for (int i = 0; i < 2; ++i) L.delta[i] = gains[40 + i];
+    }
+    return run(&L, x0, L.r, m, w, N, dt, z_end, x_out, u_out);
 }

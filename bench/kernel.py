@@ -1,0 +1,163 @@
+"""The engine's compiled loop against the best hand-written scalar C (issue 14, target 2),
+and what the study's measures cost inside it (target 1).
+
+The workload is the issue's: ISMC on the paper's three cases, ``record=False`` (the measures
+accumulate in the loop, no trajectory is kept), dt = 0.1 ms. The C is ``bench/c/closed_loop.c``
+built with each flag set of :data:`~bench.baselines.c_loop.FLAG_SETS` and with and without
+the measures; the engine is a :class:`~sim.engine.simulator.Simulator` as the study builds
+it, and the same loop built with the measures left out (:func:`engine_without_measures`).
+Everything runs in interleaved rounds, timed in the thread's CPU time, best round each.
+A second pass, with the fastest flags, keeps the trajectories (``Simulator.simulate``)
+and times the C with one group of measures at a time (the cost of each group is its time
+less the time without measures, from the same pass). The measures' cost per sample, small
+against the noise of a shared machine, is then timed in ``pairs`` back-to-back pairs (with and
+without, Case I), each pair's difference kept: the median and quartiles are reported. Last, the C reproduces the engine's
+nine runs bit for bit: trajectory, torques and every measure.
+"""
+from __future__ import annotations
+
+from contextlib import contextmanager
+
+from bench.agreement import compare_runs
+from bench.baselines.c_loop import (FLAG_SETS, MEASURE_GROUPS, STUDY, CLoop, Features,
+                                    gain_vector)
+from bench.study import Study
+from bench.timing import interleaved, paired_difference
+
+__all__ = ["engine_without_measures", "kernel_benchmark", "NO_MEASURES"]
+
+#: The C without the measures (and without the divergence test that rides on them).
+NO_MEASURES = Features(disturbance=False, noise=False, measures=())
+
+
+@contextmanager
+def _measures_left_out():
+    """Build steps whose measures pass through unchanged (so does the divergence flag)."""
+    import sim.engine.graph as graph
+
+    saved = graph.update_sample, graph.update_torque
+    graph.update_sample = lambda acc, *args, **kwargs: acc
+    graph.update_torque = lambda acc, *args, **kwargs: acc
+    try:
+        yield
+    finally:
+        graph.update_sample, graph.update_torque = saved
+
+
+def engine_without_measures(model, controller, settings, cache=None):
+    """The study's compiled loop with the measures (and the divergence test) left out:
+    the difference to the real one is what the measures cost per sample. Its runs report
+    a completed status and no measures."""
+    from sim.engine.simulator import Simulator
+    from sim.engine.trajectory import RunStatus
+    from sim.metrics import RunMetrics
+
+    class Unmeasured(Simulator):
+        def metrics_of(self, z, inputs, steps):
+            return RunMetrics(RunStatus())
+
+    with _measures_left_out():
+        return Unmeasured(model, controller, settings, cache=cache)
+
+
+def _per_step(seconds: float, runs: int, steps: int) -> float:
+    return seconds / (runs * steps) * 1e9
+
+
+def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
+                     controller: str = "ismc", pairs: int = 10) -> dict:
+    """Engine against C for ``controller`` on every case of ``study``; see the module docstring."""
+    from sim.engine.simulator import Simulator
+
+    model, ctl = study.model, study.controllers[controller]
+    law = study.laws[controller]
+    runs = [r for r in study.runs if r.controller == controller]
+    sim = Simulator(model, ctl, settings, cache=cache)
+    bare = engine_without_measures(model, ctl, settings, cache=cache)
+    inputs = [sim.prepare(r.x0, r.r) for r in runs]
+    gains = gain_vector(law)
+    builds = {}
+    try:
+        for label, flags in FLAG_SETS.items():
+            builds[label] = CLoop(flags, STUDY)
+            builds[label + ", no measures"] = CLoop(flags, NO_MEASURES)
+
+        def c_task(loop):
+            return lambda: [loop.run_like(law, sim, i, gains=gains) for i in inputs]
+
+        tasks = {"engine": lambda: [sim.run(i, record=False) for i in inputs],
+                 "engine, no measures": lambda: [bare.run(i, record=False) for i in inputs]}
+        tasks.update({f"C {label}": c_task(loop) for label, loop in builds.items()})
+        timed = interleaved(tasks, rounds)
+        N, K = settings.steps, len(runs)
+        ns = {name: _per_step(t["cpu"].best, K, N) for name, t in timed.items()}
+        scalar = [label for label in FLAG_SETS]
+        best = min(scalar, key=lambda label: ns[f"C {label}"])
+        best_loop = builds[best]
+
+        for group in MEASURE_GROUPS:
+            builds[f"{best}, only {group}"] = CLoop(FLAG_SETS[best], Features(False, False, (group,)))
+        # the engine's generality: its step evaluates the (here zero) disturbance every stage
+        builds[f"{best}, with the disturbance terms"] = CLoop(FLAG_SETS[best],
+                                                              Features(True, False))
+        second = {"engine, trajectory kept": lambda: [sim.run(i) for i in inputs],
+                  "C, trajectory kept": lambda: [best_loop.run_like(law, sim, i, record=True,
+                                                                    gains=gains) for i in inputs],
+                  f"C {best}, no measures": c_task(builds[f"{best}, no measures"])}
+        second.update({f"C {best}, only {g}": c_task(builds[f"{best}, only {g}"])
+                       for g in MEASURE_GROUPS})
+        second[f"C {best}, with the disturbance terms"] = c_task(
+            builds[f"{best}, with the disturbance terms"])
+        kept = interleaved(second, rounds)
+        ns.update({name: _per_step(t["cpu"].best, K, N) for name, t in kept.items()
+                   if name != f"C {best}, no measures"})
+        none_again = _per_step(kept[f"C {best}, no measures"]["cpu"].best, K, N)
+        groups = {g: ns[f"C {best}, only {g}"] - none_again for g in MEASURE_GROUPS}
+        paired = {
+            "engine": paired_difference(lambda: sim.run(inputs[0], record=False),
+                                        lambda: bare.run(inputs[0], record=False), pairs),
+            "C": paired_difference(lambda: best_loop.run_like(law, sim, inputs[0], gains=gains),
+                                   lambda: builds[f"{best}, no measures"].run_like(
+                                       law, sim, inputs[0], gains=gains), pairs)}
+        per_sample = {name: {k: v / N * 1e9 for k, v in d.items() if k in ("median", "q1", "q3")}
+                      for name, d in paired.items()}
+        agreement = nine_run_agreement(study, settings, best_loop, cache)
+        c_measures = ns[f"C {best}"] - ns[f"C {best}, no measures"]
+        return {
+            "controller": controller, "cases": [r.case for r in runs], "steps_per_run": N,
+            "rounds": rounds, "ns_per_step": ns,
+            "times": {name: {k: t[k].as_dict() for k in ("cpu", "wall")}
+                      for name, t in [*timed.items(), *kept.items()]},
+            "c_commands": {label: loop.command for label, loop in builds.items()},
+            "flag_study": {label: ns[f"C {label}"] for label in scalar},
+            "best_flags": best,
+            "kernel_vs_best_c": ns["engine"] / ns[f"C {best}"],
+            "kept_vs_c_kept": ns["engine, trajectory kept"] / ns["C, trajectory kept"],
+            "measures_ns_per_sample": {"engine": per_sample["engine"]["median"],
+                                       "C": per_sample["C"]["median"], "paired": per_sample,
+                                       "pairs": pairs, "case": runs[0].case,
+                                       "difference of best rounds": {
+                                           "engine": ns["engine"] - ns["engine, no measures"],
+                                           "C": c_measures},
+                                       "C by group": groups},
+            "instructions": {"step": sim.step.n_instructions(),
+                             "step without measures": bare.step.n_instructions()},
+            "agreement": agreement,
+        }
+    finally:
+        for loop in builds.values():
+            loop.close()
+
+
+def nine_run_agreement(study: Study, settings, loop: CLoop, cache=None) -> dict:
+    """Every run of the study in the engine and in C (trajectories kept), compared."""
+    from sim.engine.simulator import Simulator
+
+    out = {}
+    for name, ctl in study.controllers.items():
+        sim = Simulator(study.model, ctl, settings, cache=cache)
+        for run in (r for r in study.runs if r.controller == name):
+            inputs = sim.prepare(run.x0, run.r)
+            out[run.label] = compare_runs(sim.run(inputs),
+                                          loop.run_like(study.laws[name], sim, inputs, record=True))
+    return {"runs": out, "bitwise": sum(v["bitwise"] for v in out.values()), "total": len(out)}

@@ -1,0 +1,124 @@
+"""The whole job a user pays for (issue 14, target 1).
+
+- ``python -m sim.compare --no-plots`` as a whole process at 40 s and at 10 s: the
+  difference per simulated step (nine runs of 300,000 more steps each) against the
+  hand-written C per step over the same nine runs, in the same rounds;
+- the warm 10 s study as a whole process, and ``python -m sim.compare --help`` beside a bare
+  ``python -c pass``;
+- the gravity floor (:func:`sim.study.gravity_floor.gravity_reference_eci`) per sample.
+
+Processes get a warm engine cache of their own (``ARMCTL_CACHE``), filled by one short
+study first, and a fresh ``--out`` folder each. Wall times are the issue's measure; the
+processes' CPU times (user + system, all threads) are reported beside them, since
+``sim.compare`` runs the cases of a controller on two threads.
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+from bench.baselines.c_loop import STUDY, CLoop, gain_vector
+from bench.study import Study
+from bench.timing import Repeats, interleaved, time_process
+
+__all__ = ["compare_command", "whole_job_benchmark", "help_benchmark", "gravity_floor_benchmark",
+           "BARE", "NUMPY_IMPORT", "HELP"]
+
+BARE, NUMPY_IMPORT, HELP = ("python -c pass", "python -c 'import numpy'",
+                            "python -m sim.compare --help")
+
+
+def compare_command(out: Path, duration: float | None = None) -> list[str]:
+    cmd = [sys.executable, "-m", "sim.compare", "--no-plots", "--quiet", "--out", str(out)]
+    return cmd + ([] if duration is None else ["--duration", repr(float(duration))])
+
+
+def _best(results: list[dict], key: str) -> float | None:
+    values = [r[key] for r in results if r.get("returncode") == 0 and r.get(key) is not None]
+    return min(values) if values else None
+
+
+def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: int, cache: Path,
+                        flags=("-O3",), dt: float = 1e-4, work: Path | None = None) -> dict:
+    """``sim.compare`` at the short and the long horizon, and the C over the study's nine
+    runs at the short one, interleaved; the marginal cost per step of the long one."""
+    from sim.engine.settings import SimulationSettings
+    from sim.engine.simulator import Simulator
+
+    short, long_ = durations
+    env = {"ARMCTL_CACHE": str(cache)}
+    work = Path(tempfile.mkdtemp(prefix="armctl-bench-compare-", dir=work))
+    warm = time_process(compare_command(work / "warm-up", 0.01), env)
+    settings = SimulationSettings(dt=dt, duration=short)
+    sims = {name: Simulator(study.model, ctl, settings, cache=cache)
+            for name, ctl in study.controllers.items()}
+    jobs = [(study.laws[r.controller], sims[r.controller],
+             sims[r.controller].prepare(r.x0, r.r)) for r in study.runs]
+    gains = {name: gain_vector(law) for name, law in study.laws.items()}
+    counter = iter(range(10 ** 6))
+    loop = CLoop(flags, STUDY)
+    try:
+        tasks = {
+            f"compare {short:g} s": lambda: time_process(
+                compare_command(work / f"run{next(counter)}", short), env),
+            f"compare {long_:g} s": lambda: time_process(
+                compare_command(work / f"run{next(counter)}", long_), env),
+            "C, nine runs": lambda: [loop.run_like(law, sim, i, gains=gains[law.name])
+                                     for law, sim, i in jobs],
+            "engine in process, nine runs": lambda: [sim.run(i, record=False)
+                                                     for _, sim, i in jobs],
+        }
+        timed = interleaved(tasks, rounds, keep=True)
+    finally:
+        loop.close()
+    short_runs, long_runs = timed[f"compare {short:g} s"]["results"], timed[f"compare {long_:g} s"]["results"]
+    steps = (int(round(long_ / dt)) - int(round(short / dt))) * len(study.runs)
+    c_ns = timed["C, nine runs"]["cpu"].best / (len(study.runs) * settings.steps) * 1e9
+    eng_ns = timed["engine in process, nine runs"]["cpu"].best / (len(study.runs) * settings.steps) * 1e9
+    out = {"durations_s": [short, long_], "rounds": rounds, "warm_up": warm,
+           "processes": {f"{short:g} s": short_runs, f"{long_:g} s": long_runs},
+           "c_command": loop.command, "c_ns_per_step": c_ns, "engine_in_process_ns_per_step": eng_ns,
+           "c_times": timed["C, nine runs"]["cpu"].as_dict(),
+           "engine_times": timed["engine in process, nine runs"]["cpu"].as_dict(),
+           "failed": [r.get("error", "") for r in short_runs + long_runs if r.get("returncode") != 0]}
+    for key in ("wall", "cpu"):
+        a, b = _best(short_runs, key), _best(long_runs, key)
+        out[f"best_{key}_s"] = {f"{short:g} s": a, f"{long_:g} s": b}
+        if a is not None and b is not None:
+            out[f"marginal_{key}_ns_per_step"] = (b - a) / steps * 1e9
+            out[f"marginal_{key}_vs_c"] = out[f"marginal_{key}_ns_per_step"] / c_ns
+    return out
+
+
+def help_benchmark(rounds: int) -> dict:
+    """``python -m sim.compare --help`` against ``python -c pass`` and ``import numpy``,
+    whole processes."""
+    commands = {BARE: [sys.executable, "-c", "pass"],
+                NUMPY_IMPORT: [sys.executable, "-c", "import numpy"],
+                HELP: [sys.executable, "-m", "sim.compare", "--help"]}
+    timed = interleaved({name: (lambda cmd=cmd: time_process(cmd)) for name, cmd in commands.items()},
+                        rounds, keep=True)
+    out = {}
+    for name, t in timed.items():
+        wall = Repeats([r["wall"] for r in t["results"] if r["returncode"] == 0])
+        out[name] = wall.as_dict() if wall.seconds else {"error": t["last"].get("error")}
+    return out
+
+
+def gravity_floor_benchmark(study: Study, duration: float, rounds: int, dt: float = 1e-4) -> dict:
+    """ns per sample of the gravity floor over the study's cases (compiled reduction, warm)."""
+    from sim.engine.settings import SimulationSettings
+    from sim.study.gravity_floor import gravity_reference_eci
+
+    settings = SimulationSettings(dt=dt, duration=duration)
+    cases = list(study.scenarios.values())
+
+    def floors():
+        return [gravity_reference_eci(study.model, sc, settings) for sc in cases]
+
+    floors()  # compile or load the reduction
+    timed = interleaved({"gravity floor": floors}, rounds)["gravity floor"]
+    return {"cases": len(cases), "samples_per_case": settings.steps,
+            "times": timed["cpu"].as_dict(),
+            "ns_per_sample": timed["cpu"].best / (len(cases) * settings.steps) * 1e9}
