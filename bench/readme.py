@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 
 from bench.report import fmt
-from bench.whole_job import BARE, HELP, NUMPY_IMPORT
+from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
 
 __all__ = ["START", "END", "performance_section", "update_readme", "main"]
 
@@ -62,21 +62,23 @@ def _targets_table(results: dict) -> list[str]:
 
 
 def _kernel_table(k: dict) -> list[str]:
-    ns = k["ns_per_step"]
-    best = k["best_flags"]
-    c = ns[f"C {best}"]
-    rows = [("engine (`Simulator.run`, `record=False`)", "engine"),
-            ("engine without the measures", "engine, no measures"),
-            *[(f"hand-written C, `{flags}`", f"C {flags}") for flags in k["flag_study"]],
-            (f"hand-written C, `{best}`, without the measures", f"C {best}, no measures"),
-            (f"hand-written C, `{best}`, with the (zero) disturbance terms the engine evaluates",
-             f"C {best}, with the disturbance terms"),
-            ("engine, trajectory kept (`Simulator.simulate`)", "engine, trajectory kept"),
-            ("hand-written C, trajectory kept", "C, trajectory kept")]
-    lines = ["| loop | ns/step | vs best C |", "|---|---|---|"]
-    for label, key in rows:
+    ref, best = k["reference"], k["best_flags"]
+    first, second = k["passes"]["flags"], k["passes"]["diagnostics"]
+    rows = [(first, "engine (`Simulator.run`, `record=False`)", "engine"),
+            (first, "engine, the measures left out", "engine, no measures"),
+            *[(first, f"hand-written C, `{flags}`", f"C {flags}") for flags in k["flag_study"]],
+            *[(first, f"hand-written C, `{flags}`, no measures", f"C {flags}, no measures")
+              for flags in k["flag_study"]],
+            (second, "engine (second pass)", "engine"),
+            (second, f"hand-written C, `{best}` (second pass)", ref),
+            (second, f"hand-written C, `{best}`, with the (zero) disturbance terms the engine "
+                     "evaluates", f"{ref}, with the disturbance terms"),
+            (second, "engine, trajectory kept (`Simulator.simulate`)", "engine, trajectory kept"),
+            (second, "hand-written C, trajectory kept", "C, trajectory kept")]
+    lines = [f"| loop | ns/step | vs `{best}` C of the same pass |", "|---|---|---|"]
+    for ns, label, key in rows:
         if key in ns:
-            lines.append(f"| {label} | {ns[key]:.0f} | {ns[key] / c:.2f} |")
+            lines.append(f"| {label} | {ns[key]:.0f} | {ns[key] / ns[ref]:.2f} |")
     return lines
 
 
@@ -125,14 +127,23 @@ def _misses(results: dict) -> list[str]:
     def missed(key):
         return verdicts.get(key, {}).get("verdict") == "FAIL"
 
+    if missed("1a"):
+        out.append(
+            f"- **The whole job (1a)** costs {wj['marginal_wall_ns_per_step']:.0f} ns per extra "
+            f"step ({wj['marginal_cpu_ns_per_step']:.0f} ns of CPU) against the C's "
+            f"{wj['c_ns_per_step']:.0f} and the engine's own {wj['engine_in_process_ns_per_step']:.0f}"
+            " (the nine runs in process, `record=False`, same rounds): the rest is what the study "
+            "does per sample besides the loop (the trajectory files, the references, the results).")
     if missed("1b"):
         m = k["measures_ns_per_sample"]
         by = ", ".join(f"{g} {v:.0f}" for g, v in m["C by group"].items())
+        e, c = m["paired"]["engine"], m["paired"]["C"]
         out.append(
             f"- **The measures (1b)** cost {m['engine']:.0f} ns per sample in the engine "
-            f"({k['instructions']['step'] - k['instructions']['step without measures']} more "
-            f"instructions per step) and {m['C']:.0f} ns in the hand-written C (by group: {by} ns; "
-            "each group alone against none, so rounding noise of a few ns remains). The engine "
+            f"(quartiles {e['q1']:.0f}-{e['q3']:.0f} over {m['pairs']} back-to-back pairs; "
+            f"{k['instructions']['step'] - k['instructions']['step without measures']} more "
+            f"instructions per step) and {m['C']:.0f} ns ({c['q1']:.0f}-{c['q3']:.0f}) in the "
+            f"hand-written C (by group, each alone against none: {by} ns). The engine "
             "evaluates the reference at t_{k+1} for the measures and again, with its rate, for "
             "the next step's law (sin at (k+1) dt is computed twice per link), and reads and writes "
             "the 33 accumulators through the carried state every step; the C shares that reference "
@@ -155,18 +166,18 @@ def _misses(results: dict) -> list[str]:
             f"for a bare interpreter and {hp[NUMPY_IMPORT]['best']:.3f} s for `import numpy`: the "
             "help path imports NumPy (through `sim.model`).")
     if missed("2"):
-        ns = k["ns_per_step"]
-        best = k["best_flags"]
-        dist = ns.get(f"C {best}, with the disturbance terms")
-        extra = (f" Compiling the (zero) disturbance terms into the C alone costs "
-                 f"{dist - ns[f'C {best}']:.0f} ns/step." if dist else "")
+        ns = k["passes"]["flags"]
+        ref = k["reference"]
         out.append(
             f"- **The kernel (2)** runs at {k['kernel_vs_best_c']:.2f}× the best C "
-            f"({ns['engine']:.0f} against {ns[f'C {best}']:.0f} ns/step). The generated step "
+            f"({ns['engine']:.0f} against {ns[ref]:.0f} ns/step; "
+            f"{k['kernel_vs_best_c_again']:.2f}× in the second pass). The generated step "
             "evaluates the torque disturbance (sin at three stage times per joint), the friction "
-            "and the torque limit of the ideal hardware, which are runtime inputs, every step; "
-            f"and its measures cost {k['measures_ns_per_sample']['engine']:.0f} ns against the C's "
-            f"{k['measures_ns_per_sample']['C']:.0f} (see 1b).{extra}")
+            "and the torque limit of the ideal hardware, which are runtime inputs, every step: "
+            f"compiled into the C, the disturbance terms alone cost "
+            f"{k['disturbance_terms_ns_per_step']:.0f} ns/step. And its measures cost "
+            f"{k['measures_ns_per_sample']['engine']:.0f} ns against the C's "
+            f"{k['measures_ns_per_sample']['C']:.0f} (see 1b).")
     if missed("3b"):
         out.append(
             f"- **Exact lanes (3b)** reach {la['vs_c']['engine lanes=exact']:.2f}× the C: they call "
@@ -177,10 +188,13 @@ def _misses(results: dict) -> list[str]:
     rob, tune = results.get("robustness", {}), results.get("tune", {})
     if missed("4a"):
         r = rob["runs"]["threads 2"]
+        one, pair = rob["runs"].get("threads 1", {}), rob["runs"].get("scheduler", {})
         out.append(
             f"- **`sim.robustness` (4a)** takes {r['wall']:.0f} s ({r['cpu']:.0f} s of CPU on the "
-            f"shared 2 cores); its Monte Carlo part reports {fmt(r.get('reported_s'), '.0f')} s, the "
-            "rest is the boundary-layer sweep, start-up and writing.")
+            f"shared 2 cores, so the two threads overlap little); its Monte Carlo part reports "
+            f"{fmt(r.get('reported_s'), '.0f')} s, the rest is the boundary-layer sweep, start-up "
+            f"and writing. With `--threads 1` it took {fmt(one.get('wall'), '.0f')} s, on the Dask "
+            f"pair (two worker processes of one thread) {fmt(pair.get('wall'), '.0f')} s.")
     if missed("4b"):
         r = tune["run"]
         out.append(f"- **`sim.tune` (4b)** takes {r['wall']:.0f} s ({r['cpu']:.0f} s of CPU) for "
@@ -206,7 +220,7 @@ def performance_section(results: dict) -> str:
     misses = _misses(results)
     if misses:
         lines += ["Why the misses, from the same run:", ""] + misses + [""]
-    if "ns_per_step" in k:
+    if "passes" in k:
         a = k["agreement"]
         lines += [f"**The kernel against the best scalar C** ({k['controller'].upper()}, the three "
                   "cases, the measures accumulated in the loop; thread CPU time per RK4 step). "

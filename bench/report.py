@@ -5,7 +5,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from bench.whole_job import BARE, HELP, NUMPY_IMPORT
+from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
 
 __all__ = ["TARGETS", "evaluate_targets", "format_report", "write_json", "write_text", "fmt"]
 
@@ -93,9 +93,10 @@ def _values(results: dict) -> dict:
     out["1e"] = (_get(hp, HELP, "best"), f"{BARE} {fmt(_get(hp, BARE, 'best'), '.3f')} s, "
                  f"{NUMPY_IMPORT} {fmt(_get(hp, NUMPY_IMPORT, 'best'), '.3f')} s")
     out["2"] = (k.get("kernel_vs_best_c"),
-                f"engine {fmt(_get(k, 'ns_per_step', 'engine'), '.0f')} ns/step, C "
-                f"{k.get('best_flags')} {fmt(_get(k, 'ns_per_step', 'C ' + str(k.get('best_flags'))), '.0f')}"
-                f" ns/step; with trajectories kept {fmt(k.get('kept_vs_c_kept'), '.2f')}x")
+                f"engine {fmt(_get(k, 'passes', 'flags', 'engine'), '.0f')} ns/step, "
+                f"{k.get('reference')} {fmt(_get(k, 'passes', 'flags', k.get('reference')), '.0f')}"
+                f" ns/step; again in the second pass {fmt(k.get('kernel_vs_best_c_again'), '.2f')}x;"
+                f" with trajectories kept {fmt(k.get('kept_vs_c_kept'), '.2f')}x")
     vs = lanes.get("vs_c", {})
     ns = lanes.get("ns_per_run_step", {})
     w = lanes.get("width")
@@ -161,15 +162,20 @@ def _limit(t: dict) -> str:
 def _kernel_lines(k: dict) -> list[str]:
     if not k or "error" in k:
         return [f"Kernel: {k.get('error', 'not run')}"]
-    ns = k["ns_per_step"]
-    best = ns[f"C {k['best_flags']}"]
+    ref = k["reference"]
     lines = [f"Kernel: {k['controller']} on cases {', '.join(k['cases'])}, {k['steps_per_run']:,} "
-             f"steps each, record=False; thread CPU, best of {k['rounds']} interleaved rounds",
-             f"  {'loop':<42} {'ns/step':>9} {'vs best C':>10}"]
-    for name, value in ns.items():
-        lines.append(f"  {name:<42} {value:>9.1f} {value / best:>10.2f}")
+             f"steps each, record=False; thread CPU, best of {k['rounds']} interleaved rounds; "
+             f"ratios against {ref} of the same pass"]
+    for name, ns in k["passes"].items():
+        lines.append(f"  pass '{name}':  {'loop':<44} {'ns/step':>9} {'vs ' + ref:>14}")
+        for row, value in ns.items():
+            lines.append(f"  {'':<14}{row:<44} {value:>9.1f} {value / ns[ref]:>14.2f}")
     lines.append("  flag study (C with the measures): " + ", ".join(
         f"{flags} {v:.0f}" for flags, v in k["flag_study"].items()) + f" ns/step; kept {k['best_flags']}")
+    m = k["measures_ns_per_sample"]
+    lines.append(f"  measures per sample, median of {m['pairs']} back-to-back pairs (Case {m['case']}): "
+                 + "; ".join(f"{name} {v['median']:.1f} ns [quartiles {v['q1']:.1f}, {v['q3']:.1f}]"
+                             for name, v in m["paired"].items()))
     a = k["agreement"]
     lines.append(f"  C reproduces the engine bit for bit (trajectory, torques, every measure) in "
                  f"{a['bitwise']}/{a['total']} runs of the study")

@@ -28,6 +28,7 @@ class Options:
     dt: float = 1e-4
     kernel_duration: float = 10.0
     kernel_rounds: int = 5
+    kernel_pairs: int = 12
     compare_durations: tuple = (10.0, 40.0)
     compare_rounds: int = 3
     help_rounds: int = 10
@@ -51,7 +52,7 @@ def options_for(quick: bool, long: bool = True, arms=()) -> Options:
     """The full benchmark, or with ``quick`` a smoke run of every section on short horizons."""
     opts = Options(long=long, arms=tuple(str(a) for a in arms))
     if quick:
-        opts = replace(opts, quick=True, kernel_duration=0.5, kernel_rounds=2,
+        opts = replace(opts, quick=True, kernel_duration=0.5, kernel_rounds=2, kernel_pairs=4,
                        compare_durations=(0.5, 2.0), compare_rounds=2, help_rounds=3,
                        floor_duration=1.0, floor_rounds=2, lanes_duration=0.5, lanes_rounds=1,
                        arms_duration=0.1, arms_rounds=1,
@@ -82,7 +83,7 @@ def run_benchmark(opts: Options) -> dict:
     """Run every section ``opts`` asks for; returns the results (JSON-ready)."""
     from sim.engine.settings import SimulationSettings
 
-    from bench import consequences, context, kernel, lanes, large_arms, whole_job
+    from bench.targets import consequences, context, kernel, lanes, large_arms, whole_job
     from bench.study import load_study
 
     tmp = Path(tempfile.mkdtemp(prefix="armctl-bench-"))
@@ -96,7 +97,8 @@ def run_benchmark(opts: Options) -> dict:
         settings = SimulationSettings(dt=dt, duration=opts.kernel_duration)
         _section(res, "kernel", f"kernel: ISMC, 3 cases of {opts.kernel_duration:g} s, "
                  f"{opts.kernel_rounds} rounds (engine, C flag study, measures)",
-                 lambda: kernel.kernel_benchmark(study, settings, opts.kernel_rounds, cache))
+                 lambda: kernel.kernel_benchmark(study, settings, opts.kernel_rounds, cache,
+                                                 pairs=opts.kernel_pairs))
         flags = ("-O3",)
         if "best_flags" in res["kernel"]:
             from bench.baselines.c_loop import FLAG_SETS

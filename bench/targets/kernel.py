@@ -7,9 +7,11 @@ built with each flag set of :data:`~bench.baselines.c_loop.FLAG_SETS` and with a
 the measures; the engine is a :class:`~sim.engine.simulator.Simulator` as the study builds
 it, and the same loop built with the measures left out (:func:`engine_without_measures`).
 Everything runs in interleaved rounds, timed in the thread's CPU time, best round each.
-A second pass, with the fastest flags, keeps the trajectories (``Simulator.simulate``)
-and times the C with one group of measures at a time (the cost of each group is its time
-less the time without measures, from the same pass). The measures' cost per sample, small
+A second pass, with the fastest flags, times the engine and that C again beside the C with
+one group of measures at a time (a group's cost is its time less the time without
+measures), with the disturbance terms the engine's step evaluates, and both loops keeping
+their trajectories (``Simulator.simulate``). The speed of a shared machine drifts between
+passes, so every ratio is taken within one pass. The measures' cost per sample, small
 against the noise of a shared machine, is then timed in ``pairs`` back-to-back pairs (with and
 without, Case I), each pair's difference kept: the median and quartiles are reported. Last, the C reproduces the engine's
 nine runs bit for bit: trajectory, torques and every measure.
@@ -85,14 +87,15 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
         def c_task(loop):
             return lambda: [loop.run_like(law, sim, i, gains=gains) for i in inputs]
 
-        tasks = {"engine": lambda: [sim.run(i, record=False) for i in inputs],
+        engine = lambda: [sim.run(i, record=False) for i in inputs]  # noqa: E731
+        tasks = {"engine": engine,
                  "engine, no measures": lambda: [bare.run(i, record=False) for i in inputs]}
         tasks.update({f"C {label}": c_task(loop) for label, loop in builds.items()})
-        timed = interleaved(tasks, rounds)
         N, K = settings.steps, len(runs)
-        ns = {name: _per_step(t["cpu"].best, K, N) for name, t in timed.items()}
-        scalar = [label for label in FLAG_SETS]
-        best = min(scalar, key=lambda label: ns[f"C {label}"])
+        first = interleaved(tasks, rounds)
+        ns1 = {name: _per_step(t["cpu"].best, K, N) for name, t in first.items()}
+        best = min(FLAG_SETS, key=lambda label: ns1[f"C {label}"])
+        ref = f"C {best}"
         best_loop = builds[best]
 
         for group in MEASURE_GROUPS:
@@ -100,19 +103,18 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
         # the engine's generality: its step evaluates the (here zero) disturbance every stage
         builds[f"{best}, with the disturbance terms"] = CLoop(FLAG_SETS[best],
                                                               Features(True, False))
-        second = {"engine, trajectory kept": lambda: [sim.run(i) for i in inputs],
+        second = {"engine": engine, ref: c_task(best_loop),
+                  f"{ref}, no measures": c_task(builds[f"{best}, no measures"]),
+                  **{f"{ref}, only {g}": c_task(builds[f"{best}, only {g}"])
+                     for g in MEASURE_GROUPS},
+                  f"{ref}, with the disturbance terms": c_task(
+                      builds[f"{best}, with the disturbance terms"]),
+                  "engine, trajectory kept": lambda: [sim.run(i) for i in inputs],
                   "C, trajectory kept": lambda: [best_loop.run_like(law, sim, i, record=True,
-                                                                    gains=gains) for i in inputs],
-                  f"C {best}, no measures": c_task(builds[f"{best}, no measures"])}
-        second.update({f"C {best}, only {g}": c_task(builds[f"{best}, only {g}"])
-                       for g in MEASURE_GROUPS})
-        second[f"C {best}, with the disturbance terms"] = c_task(
-            builds[f"{best}, with the disturbance terms"])
-        kept = interleaved(second, rounds)
-        ns.update({name: _per_step(t["cpu"].best, K, N) for name, t in kept.items()
-                   if name != f"C {best}, no measures"})
-        none_again = _per_step(kept[f"C {best}, no measures"]["cpu"].best, K, N)
-        groups = {g: ns[f"C {best}, only {g}"] - none_again for g in MEASURE_GROUPS}
+                                                                    gains=gains) for i in inputs]}
+        again = interleaved(second, rounds)
+        ns2 = {name: _per_step(t["cpu"].best, K, N) for name, t in again.items()}
+        groups = {g: ns2[f"{ref}, only {g}"] - ns2[f"{ref}, no measures"] for g in MEASURE_GROUPS}
         paired = {
             "engine": paired_difference(lambda: sim.run(inputs[0], record=False),
                                         lambda: bare.run(inputs[0], record=False), pairs),
@@ -122,23 +124,24 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
         per_sample = {name: {k: v / N * 1e9 for k, v in d.items() if k in ("median", "q1", "q3")}
                       for name, d in paired.items()}
         agreement = nine_run_agreement(study, settings, best_loop, cache)
-        c_measures = ns[f"C {best}"] - ns[f"C {best}, no measures"]
         return {
             "controller": controller, "cases": [r.case for r in runs], "steps_per_run": N,
-            "rounds": rounds, "ns_per_step": ns,
-            "times": {name: {k: t[k].as_dict() for k in ("cpu", "wall")}
-                      for name, t in [*timed.items(), *kept.items()]},
+            "rounds": rounds, "reference": ref, "best_flags": best,
+            "passes": {"flags": ns1, "diagnostics": ns2},
+            "times": {"flags": {name: t["cpu"].as_dict() for name, t in first.items()},
+                      "diagnostics": {name: t["cpu"].as_dict() for name, t in again.items()}},
             "c_commands": {label: loop.command for label, loop in builds.items()},
-            "flag_study": {label: ns[f"C {label}"] for label in scalar},
-            "best_flags": best,
-            "kernel_vs_best_c": ns["engine"] / ns[f"C {best}"],
-            "kept_vs_c_kept": ns["engine, trajectory kept"] / ns["C, trajectory kept"],
+            "flag_study": {label: ns1[f"C {label}"] for label in FLAG_SETS},
+            "kernel_vs_best_c": ns1["engine"] / ns1[ref],
+            "kernel_vs_best_c_again": ns2["engine"] / ns2[ref],
+            "kept_vs_c_kept": ns2["engine, trajectory kept"] / ns2["C, trajectory kept"],
+            "disturbance_terms_ns_per_step": ns2[f"{ref}, with the disturbance terms"] - ns2[ref],
             "measures_ns_per_sample": {"engine": per_sample["engine"]["median"],
                                        "C": per_sample["C"]["median"], "paired": per_sample,
                                        "pairs": pairs, "case": runs[0].case,
                                        "difference of best rounds": {
-                                           "engine": ns["engine"] - ns["engine, no measures"],
-                                           "C": c_measures},
+                                           "engine": ns1["engine"] - ns1["engine, no measures"],
+                                           "C": ns1[ref] - ns1[f"{ref}, no measures"]},
                                        "C by group": groups},
             "instructions": {"step": sim.step.n_instructions(),
                              "step without measures": bare.step.n_instructions()},

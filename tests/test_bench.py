@@ -1,0 +1,89 @@
+"""The benchmark's own claims and code paths, on tiny sizes (no timing is asserted): the
+hand-written C reproduces the engine bit for bit, the large-arm hook says when it measured
+nothing, and a tiny run fills every target and the README's generated section."""
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from bench.agreement import compare_runs
+from bench.baselines.c_loop import ROBUSTNESS, STUDY, CLoop
+from bench.baselines.laws import law_from_controller
+from bench.readme import END, START, performance_section, update_readme
+from bench.report import evaluate_targets, format_report
+from bench.runner import Options, run_benchmark
+from bench.targets.large_arms import (NOT_MEASURED, large_arms_benchmark, measure_arm,
+                                     urdf_unavailable)
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
+from sim.scenarios import paper_cases
+from sim.study.runner import design_controller
+
+REPO = Path(__file__).resolve().parent.parent
+VERDICTS = {"PASS", "FAIL", "INCONCLUSIVE", "NOT MEASURED", "MEASURED", "N/A (quick)"}
+
+
+@pytest.mark.parametrize("features", [STUDY, ROBUSTNESS], ids=["study", "robustness"])
+def test_hand_written_c_reproduces_the_engine_bit_for_bit(arm2, tmp_path, features):
+    """Trajectory, torques and every measure of each law and case; the robustness build with
+    a perturbed plant (payload included), torque disturbances and noise."""
+    settings = SimulationSettings(dt=1e-3, duration=0.5)
+    sample = draw_samples(arm2, PerturbationSettings(), 1, 9)[0]
+    noisy = features is ROBUSTNESS
+    w = noise_record(PerturbationSettings(), sample.noise_seed, settings.steps, 2, settings.dt)
+    with CLoop(("-O2",), features) as loop:
+        for name in ("ismc", "lqrt", "oismc"):
+            ctl = design_controller(name, arm2)
+            sim = Simulator(arm2, ctl, settings, cache=tmp_path, exogenous=noisy)
+            for case in paper_cases().values():
+                extra = {"p": sample.p, "d": sample.d} if noisy else {}
+                inputs = sim.prepare(case.x0, case.reference_vector(), **extra)
+                engine = sim.run(inputs, w if noisy else None)
+                c = loop.run_like(law_from_controller(ctl, arm2), sim, inputs,
+                                  w=w if noisy else None, record=True)
+                assert compare_runs(engine, c)["bitwise"], (name, case.name)
+
+
+def test_large_arm_hook_reports_what_it_measured(tmp_path):
+    result = large_arms_benchmark(0.01, 1, arms=[REPO / "generated" / "arm3"], cache=tmp_path)
+    assert [r["arm"] for r in result["rows"][:2]] == ["arm2", "arm3"]
+    assert all(r["scalar_ns_per_step"] > 0 for r in result["rows"][:2])
+    reason = urdf_unavailable()
+    if reason is not None:
+        assert result["status"] == f"{NOT_MEASURED} ({reason})"
+    else:
+        assert result["status"] == "measured"
+    row = measure_arm(REPO / "generated" / "arm3", "arm3", 0.01, 1, cache=tmp_path)
+    assert row["joints"] == 3
+
+
+def test_a_tiny_run_fills_every_target_and_the_readme(tmp_path):
+    opts = replace(Options(), quick=True, kernel_duration=0.01, kernel_rounds=1, kernel_pairs=2,
+                   compare_durations=(0.01, 0.02), compare_rounds=1, help_rounds=1,
+                   floor_duration=0.01, floor_rounds=1, lanes_duration=0.01, lanes_rounds=1,
+                   arms_duration=0.01, arms_rounds=1,
+                   context_horizons=(("engine, CasADi VM (no compiler)", 0.001),
+                                     ("NumPy RK4 loop", 0.001), ("SciPy solve_ivp RK45", 0.0002),
+                                     ("python-control input_output_response", 0.0002)),
+                   long=False)
+    results = run_benchmark(opts)
+    failed = {k: v["error"] for k, v in results.items() if isinstance(v, dict) and "error" in v}
+    assert not failed, failed
+    results.update(benchmark_wall_s=1.0, command="python -m bench (test)",
+                   machine={"cpu": "test", "cpu_count": 2})
+    results["targets"] = evaluate_targets(results)
+    assert {t["target"] for t in results["targets"]} >= {"1a", "1b", "2", "3a", "3b", "5"}
+    assert all(t["verdict"] in VERDICTS for t in results["targets"])
+    measured = {t["target"] for t in results["targets"] if t["value"] is not None}
+    assert measured >= {"1a", "1b", "1c", "1e", "2", "3a", "3b", "3c"}
+    assert results["kernel"]["agreement"]["bitwise"] == 9
+    assert "Targets (issue 14)" in format_report(results)
+
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# title\n\nbefore\n{START}\nold\n{END}\nafter\n")
+    update_readme(results, readme)
+    text = readme.read_text()
+    assert text.startswith("# title\n\nbefore\n") and text.endswith(f"{END}\nafter\n")
+    assert "old" not in text and performance_section(results) in text
+    assert "| target (issue 14) | measured | target | verdict |" in text
