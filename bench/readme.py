@@ -12,7 +12,7 @@ import json
 import math
 from pathlib import Path
 
-from bench.report import fmt
+from bench.report import fmt, lookup
 from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
 
 __all__ = ["START", "END", "performance_section", "update_readme", "main"]
@@ -22,15 +22,6 @@ END = "<!-- end of the generated performance section -->"
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 RESULTS = Path(__file__).resolve().parent / "results.json"
-
-
-def _get(results: dict, *path):
-    value = results
-    for key in path:
-        if not isinstance(value, dict) or key not in value:
-            return None
-        value = value[key]
-    return value
 
 
 def _measured(t: dict) -> str:
@@ -131,9 +122,10 @@ def _misses(results: dict) -> list[str]:
         out.append(
             f"- **The whole job (1a)** costs {wj['marginal_wall_ns_per_step']:.0f} ns per extra "
             f"step ({wj['marginal_cpu_ns_per_step']:.0f} ns of CPU) against the C's "
-            f"{wj['c_ns_per_step']:.0f} and the engine's own {wj['engine_in_process_ns_per_step']:.0f}"
-            " (the nine runs in process, `record=False`, same rounds): the rest is what the study "
-            "does per sample besides the loop (the trajectory files, the references, the results).")
+            f"{wj['c_ns_per_step']:.0f} (trajectory kept) and the engine's own "
+            f"{wj['engine_in_process_ns_per_step']:.0f} (the nine runs in process, `record=False`, "
+            "same rounds): the rest is what the study does per sample besides the loop (the "
+            "trajectory files, the references, the results).")
     if missed("1b"):
         m = k["measures_ns_per_sample"]
         by = ", ".join(f"{g} {v:.0f}" for g, v in m["C by group"].items())
@@ -143,11 +135,12 @@ def _misses(results: dict) -> list[str]:
             f"(quartiles {e['q1']:.0f}-{e['q3']:.0f} over {m['pairs']} back-to-back pairs; "
             f"{k['instructions']['step'] - k['instructions']['step without measures']} more "
             f"instructions per step) and {m['C']:.0f} ns ({c['q1']:.0f}-{c['q3']:.0f}) in the "
-            f"hand-written C (by group, each alone against none: {by} ns). The engine "
+            f"hand-written C (by group, each alone against none in half as many pairs: {by} ns). "
+            "The engine "
             "evaluates the reference at t_{k+1} for the measures and again, with its rate, for "
             "the next step's law (sin at (k+1) dt is computed twice per link), and reads and writes "
             "the 33 accumulators through the carried state every step; the C shares that reference "
-            "with the next step and keeps the accumulators in registers.")
+            "with the next step and keeps the accumulators in a local structure.")
     if missed("1c"):
         out.append(
             f"- **The gravity floor (1c)** costs {gf['ns_per_sample']:.0f} ns per sample: each "
@@ -157,9 +150,9 @@ def _misses(results: dict) -> list[str]:
     if missed("1d"):
         short = f"{results['options']['compare_durations'][0]:g} s"
         out.append(
-            f"- **The warm study (1d)** takes {fmt(_get(wj, 'best_wall_s', short), '.2f')} s as a "
+            f"- **The warm study (1d)** takes {fmt(lookup(wj, 'best_wall_s', short), '.2f')} s as a "
             f"whole process; its nine runs alone take {wj['engine_times']['best']:.2f} s of CPU in "
-            f"process, and `{NUMPY_IMPORT}` alone {fmt(_get(hp, NUMPY_IMPORT, 'best'), '.2f')} s.")
+            f"process, and `{NUMPY_IMPORT}` alone {fmt(lookup(hp, NUMPY_IMPORT, 'best'), '.2f')} s.")
     if missed("1e"):
         out.append(
             f"- **`--help` (1e)** takes {hp[HELP]['best']:.3f} s against {hp[BARE]['best']:.3f} s "

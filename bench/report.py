@@ -7,7 +7,8 @@ from pathlib import Path
 
 from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
 
-__all__ = ["TARGETS", "evaluate_targets", "format_report", "write_json", "write_text", "fmt"]
+__all__ = ["TARGETS", "evaluate_targets", "format_report", "write_json", "write_text", "fmt",
+           "lookup"]
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,8 @@ TARGETS = (
 )
 
 
-def _get(results: dict, *path):
+def lookup(results: dict, *path):
+    """``results[path[0]][path[1]]...``, or None where a key is missing."""
     value = results
     for key in path:
         if not isinstance(value, dict) or key not in value:
@@ -73,28 +75,29 @@ def _values(results: dict) -> dict:
                  f"{fmt(wj.get('marginal_wall_ns_per_step'), '.0f')} ns/step wall "
                  f"({fmt(wj.get('marginal_cpu_ns_per_step'), '.0f')} ns/step CPU = "
                  f"{fmt(wj.get('marginal_cpu_vs_c'), '.2f')}x; sim.compare runs 2 threads) "
-                 f"vs C {fmt(c_ns, '.0f')} ns/step")
+                 f"vs C {fmt(c_ns, '.0f')} ns/step (trajectory kept; "
+                 f"{fmt(wj.get('c_measures_only_ns_per_step'), '.0f')} without)")
     m = k.get("measures_ns_per_sample", {})
     groups = m.get("C by group", {})
-    eng, c = _get(m, "paired", "engine") or {}, _get(m, "paired", "C") or {}
+    eng, c = lookup(m, "paired", "engine") or {}, lookup(m, "paired", "C") or {}
     out["1b"] = (m.get("engine"),
                  f"engine with minus without them, median of {m.get('pairs')} pairs "
                  f"[quartiles {fmt(eng.get('q1'), '.0f')}, {fmt(eng.get('q3'), '.0f')}] "
-                 f"({_get(k, 'instructions', 'step')} vs "
-                 f"{_get(k, 'instructions', 'step without measures')} instructions/step); "
+                 f"({lookup(k, 'instructions', 'step')} vs "
+                 f"{lookup(k, 'instructions', 'step without measures')} instructions/step); "
                  f"the C's {fmt(m.get('C'), '.0f')} ns [{fmt(c.get('q1'), '.0f')}, "
                  f"{fmt(c.get('q3'), '.0f')}] (by group: "
                  + ", ".join(f"{g} {fmt(v, '.0f')}" for g, v in groups.items()) + ")",
                  (eng.get("q1"), eng.get("q3")))
     gf = results.get("gravity_floor", {})
     out["1c"] = (gf.get("ns_per_sample"), "compiled reduction, warm")
-    out["1d"] = (_get(wj, "best_wall_s", short), f"best of {wj.get('rounds')} (at {short})")
+    out["1d"] = (lookup(wj, "best_wall_s", short), f"best of {wj.get('rounds')} (at {short})")
     hp = results.get("help", {})
-    out["1e"] = (_get(hp, HELP, "best"), f"{BARE} {fmt(_get(hp, BARE, 'best'), '.3f')} s, "
-                 f"{NUMPY_IMPORT} {fmt(_get(hp, NUMPY_IMPORT, 'best'), '.3f')} s")
+    out["1e"] = (lookup(hp, HELP, "best"), f"{BARE} {fmt(lookup(hp, BARE, 'best'), '.3f')} s, "
+                 f"{NUMPY_IMPORT} {fmt(lookup(hp, NUMPY_IMPORT, 'best'), '.3f')} s")
     out["2"] = (k.get("kernel_vs_best_c"),
-                f"engine {fmt(_get(k, 'passes', 'flags', 'engine'), '.0f')} ns/step, "
-                f"{k.get('reference')} {fmt(_get(k, 'passes', 'flags', k.get('reference')), '.0f')}"
+                f"engine {fmt(lookup(k, 'passes', 'flags', 'engine'), '.0f')} ns/step, "
+                f"{k.get('reference')} {fmt(lookup(k, 'passes', 'flags', k.get('reference')), '.0f')}"
                 f" ns/step; again in the second pass {fmt(k.get('kernel_vs_best_c_again'), '.2f')}x;"
                 f" with trajectories kept {fmt(k.get('kept_vs_c_kept'), '.2f')}x")
     vs = lanes.get("vs_c", {})
@@ -104,16 +107,16 @@ def _values(results: dict) -> dict:
         out[key] = (vs.get(f"engine lanes={mode}"),
                     f"W = {w}, {fmt(ns.get(f'engine lanes={mode}'), '.0f')} ns per run-step vs C "
                     f"{fmt(ns.get('C'), '.0f')}; scalar engine {fmt(vs.get('engine lanes=off'), '.2f')}x")
-    agree = _get(lanes, "agreement", "engine lanes=exact vs C") or {}
-    fast = _get(lanes, "agreement", "fast vs exact", "max_relative_difference") or {}
+    agree = lookup(lanes, "agreement", "engine lanes=exact vs C") or {}
+    fast = lookup(lanes, "agreement", "fast vs exact", "max_relative_difference") or {}
     runs = agree.get("runs")
     out["3c"] = (agree.get("bitwise_equal") / runs if runs else None,
                  f"{agree.get('bitwise_equal')}/{runs} runs; fast lanes differ from exact by "
                  f"<= {fmt(max(fast.values()) if fast else None, '.1e')} (relative, measures)")
     rob, tune = results.get("robustness", {}), results.get("tune", {})
-    out["4a"] = (_get(rob, "runs", "threads 2", "wall"), "--threads 2 (default), warm cache")
-    out["4b"] = (_get(tune, "run", "wall"),
-                 f"{_get(tune, 'run', 'evaluations')} candidates, warm cache")
+    out["4a"] = (lookup(rob, "runs", "threads 2", "wall"), "--threads 2 (default), warm cache")
+    out["4b"] = (lookup(tune, "run", "wall"),
+                 f"{lookup(tune, 'run', 'evaluations')} candidates, warm cache")
     equal = rob.get("bitwise_equal_to_threads_2")
     out["4c"] = (None if not equal else float(all(equal.values())),
                  ", ".join(f"{mode}: {'equal' if v else 'DIFFERENT'}" for mode, v in (equal or {}).items()))
@@ -167,15 +170,16 @@ def _kernel_lines(k: dict) -> list[str]:
              f"steps each, record=False; thread CPU, best of {k['rounds']} interleaved rounds; "
              f"ratios against {ref} of the same pass"]
     for name, ns in k["passes"].items():
-        lines.append(f"  pass '{name}':  {'loop':<44} {'ns/step':>9} {'vs ' + ref:>14}")
+        lines.append(f"  pass '{name}'")
+        lines.append(f"    {'loop':<48} {'ns/step':>9} {'vs ' + ref:>14}")
         for row, value in ns.items():
-            lines.append(f"  {'':<14}{row:<44} {value:>9.1f} {value / ns[ref]:>14.2f}")
+            lines.append(f"    {row:<48} {value:>9.1f} {value / ns[ref]:>14.2f}")
     lines.append("  flag study (C with the measures): " + ", ".join(
         f"{flags} {v:.0f}" for flags, v in k["flag_study"].items()) + f" ns/step; kept {k['best_flags']}")
     m = k["measures_ns_per_sample"]
     lines.append(f"  measures per sample, median of {m['pairs']} back-to-back pairs (Case {m['case']}): "
                  + "; ".join(f"{name} {v['median']:.1f} ns [quartiles {v['q1']:.1f}, {v['q3']:.1f}]"
-                             for name, v in m["paired"].items()))
+                             for name, v in m["paired"].items() if not name.startswith("C, only")))
     a = k["agreement"]
     lines.append(f"  C reproduces the engine bit for bit (trajectory, torques, every measure) in "
                  f"{a['bitwise']}/{a['total']} runs of the study")
@@ -210,7 +214,8 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
             lines.append(f"  {key:>4}: " + ", ".join(f"{d} {fmt(v, '.2f')} s" for d, v in b.items())
                          + f"; marginal {fmt(wj.get(f'marginal_{key}_ns_per_step'), '.0f')} ns/step "
                          f"= {fmt(wj.get(f'marginal_{key}_vs_c'), '.2f')}x the C")
-        lines.append(f"  C over the nine runs {wj['c_ns_per_step']:.0f} ns/step; the engine in process "
+        lines.append(f"  C over the nine runs {wj['c_ns_per_step']:.0f} ns/step with the trajectory kept "
+                     f"({wj['c_measures_only_ns_per_step']:.0f} without); the engine in process "
                      f"{wj['engine_in_process_ns_per_step']:.0f} ns/step "
                      f"({wj['engine_in_process_ns_per_step'] / wj['c_ns_per_step']:.2f}x)")
         if wj["failed"]:
@@ -232,7 +237,7 @@ def _long_lines(results: dict) -> list[str]:
     rob = results.get("robustness", {})
     if "runs" in rob:
         lines.append("sim.robustness" + (f" {' '.join(rob['arguments'])}" if rob["arguments"] else
-                                         " (defaults)") + f"; warm-up {fmt(_get(rob, 'warm_up', 'wall'), '.1f')} s")
+                                         " (defaults)") + f"; warm-up {fmt(lookup(rob, 'warm_up', 'wall'), '.1f')} s")
         for mode, r in rob["runs"].items():
             lines.append(f"  {mode:<10} wall {fmt(r.get('wall'), '.1f')} s, CPU {fmt(r.get('cpu'), '.1f')} s"
                          + (f"  ERROR {r['error'][-300:]}" if r.get("error") else ""))
@@ -294,7 +299,7 @@ def format_report(results: dict) -> str:
                                      results.get("gravity_floor", {}))
     lines += [""] + _lanes_lines(results.get("lanes", {}))
     lines += [""] + _arms_lines(results.get("large_arms", {}))
-    lines += [""] + _context_lines(results.get("context", {}), _get(results, "whole_job", "c_ns_per_step"))
+    lines += [""] + _context_lines(results.get("context", {}), lookup(results, "whole_job", "c_ns_per_step"))
     lines += [""] + _long_lines(results)
     bt = results.get("batch_threads", {})
     if "bitwise_equal" in bt:

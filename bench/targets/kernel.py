@@ -8,12 +8,12 @@ the measures; the engine is a :class:`~sim.engine.simulator.Simulator` as the st
 it, and the same loop built with the measures left out (:func:`engine_without_measures`).
 Everything runs in interleaved rounds, timed in the thread's CPU time, best round each.
 A second pass, with the fastest flags, times the engine and that C again beside the C with
-one group of measures at a time (a group's cost is its time less the time without
-measures), with the disturbance terms the engine's step evaluates, and both loops keeping
-their trajectories (``Simulator.simulate``). The speed of a shared machine drifts between
-passes, so every ratio is taken within one pass. The measures' cost per sample, small
-against the noise of a shared machine, is then timed in ``pairs`` back-to-back pairs (with and
-without, Case I), each pair's difference kept: the median and quartiles are reported. Last, the C reproduces the engine's
+the disturbance terms the engine's step evaluates, and both loops keeping their trajectories
+(``Simulator.simulate``). The speed of a shared machine drifts between passes, so every ratio
+is taken within one pass. The measures' cost per sample, small against the noise, is timed in
+``pairs`` back-to-back pairs (with and without, Case I), each pair's difference kept: the
+median and quartiles are reported; so is each group of measures alone in the C (against none,
+half as many pairs). Last, the C reproduces the engine's
 nine runs bit for bit: trajectory, torques and every measure.
 """
 from __future__ import annotations
@@ -105,8 +105,6 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
                                                               Features(True, False))
         second = {"engine": engine, ref: c_task(best_loop),
                   f"{ref}, no measures": c_task(builds[f"{best}, no measures"]),
-                  **{f"{ref}, only {g}": c_task(builds[f"{best}, only {g}"])
-                     for g in MEASURE_GROUPS},
                   f"{ref}, with the disturbance terms": c_task(
                       builds[f"{best}, with the disturbance terms"]),
                   "engine, trajectory kept": lambda: [sim.run(i) for i in inputs],
@@ -114,15 +112,19 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
                                                                     gains=gains) for i in inputs]}
         again = interleaved(second, rounds)
         ns2 = {name: _per_step(t["cpu"].best, K, N) for name, t in again.items()}
-        groups = {g: ns2[f"{ref}, only {g}"] - ns2[f"{ref}, no measures"] for g in MEASURE_GROUPS}
+        def one_run(loop):
+            return lambda: loop.run_like(law, sim, inputs[0], gains=gains)
+
+        none = one_run(builds[f"{best}, no measures"])
         paired = {
             "engine": paired_difference(lambda: sim.run(inputs[0], record=False),
                                         lambda: bare.run(inputs[0], record=False), pairs),
-            "C": paired_difference(lambda: best_loop.run_like(law, sim, inputs[0], gains=gains),
-                                   lambda: builds[f"{best}, no measures"].run_like(
-                                       law, sim, inputs[0], gains=gains), pairs)}
+            "C": paired_difference(one_run(best_loop), none, pairs),
+            **{f"C, only {g}": paired_difference(one_run(builds[f"{best}, only {g}"]), none,
+                                                 max(2, pairs // 2)) for g in MEASURE_GROUPS}}
         per_sample = {name: {k: v / N * 1e9 for k, v in d.items() if k in ("median", "q1", "q3")}
                       for name, d in paired.items()}
+        groups = {g: per_sample[f"C, only {g}"]["median"] for g in MEASURE_GROUPS}
         agreement = nine_run_agreement(study, settings, best_loop, cache)
         return {
             "controller": controller, "cases": [r.case for r in runs], "steps_per_run": N,

@@ -2,7 +2,8 @@
 
 - ``python -m sim.compare --no-plots`` as a whole process at 40 s and at 10 s: the
   difference per simulated step (nine runs of 300,000 more steps each) against the
-  hand-written C per step over the same nine runs, in the same rounds;
+  hand-written C per step over the same nine runs, in the same rounds (keeping the
+  trajectory, as the study does and as the issue's C loop did; without it, beside);
 - the warm 10 s study as a whole process, and ``python -m sim.compare --help`` beside a bare
   ``python -c pass``;
 - the gravity floor (:func:`sim.study.gravity_floor.gravity_reference_eci`) per sample.
@@ -66,6 +67,9 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
                 compare_command(work / f"run{next(counter)}", long_), env),
             "C, nine runs": lambda: [loop.run_like(law, sim, i, gains=gains[law.name])
                                      for law, sim, i in jobs],
+            "C, nine runs, trajectory kept": lambda: [
+                loop.run_like(law, sim, i, gains=gains[law.name], record=True)
+                for law, sim, i in jobs],
             "engine in process, nine runs": lambda: [sim.run(i, record=False)
                                                      for _, sim, i in jobs],
         }
@@ -74,12 +78,15 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
         loop.close()
     short_runs, long_runs = timed[f"compare {short:g} s"]["results"], timed[f"compare {long_:g} s"]["results"]
     steps = (int(round(long_ / dt)) - int(round(short / dt))) * len(study.runs)
-    c_ns = timed["C, nine runs"]["cpu"].best / (len(study.runs) * settings.steps) * 1e9
-    eng_ns = timed["engine in process, nine runs"]["cpu"].best / (len(study.runs) * settings.steps) * 1e9
+    def per_step(name):
+        return timed[name]["cpu"].best / (len(study.runs) * settings.steps) * 1e9
+
+    c_ns, eng_ns = per_step("C, nine runs, trajectory kept"), per_step("engine in process, nine runs")
     out = {"durations_s": [short, long_], "rounds": rounds, "warm_up": warm,
            "processes": {f"{short:g} s": short_runs, f"{long_:g} s": long_runs},
            "c_command": loop.command, "c_ns_per_step": c_ns, "engine_in_process_ns_per_step": eng_ns,
-           "c_times": timed["C, nine runs"]["cpu"].as_dict(),
+           "c_measures_only_ns_per_step": per_step("C, nine runs"),
+           "c_times": timed["C, nine runs, trajectory kept"]["cpu"].as_dict(),
            "engine_times": timed["engine in process, nine runs"]["cpu"].as_dict(),
            "failed": [r.get("error", "") for r in short_runs + long_runs if r.get("returncode") != 0]}
     for key in ("wall", "cpu"):
