@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+from bench.baselines.c_loop import MEASURE_GROUPS
 from bench.report import fmt, lookup
 from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
 
@@ -54,22 +55,29 @@ def _targets_table(results: dict) -> list[str]:
 
 def _kernel_table(k: dict) -> list[str]:
     ref, best = k["reference"], k["best_flags"]
-    first, second = k["passes"]["flags"], k["passes"]["diagnostics"]
-    rows = [(first, "engine (`Simulator.run`, `record=False`)", "engine"),
-            (first, "engine, the measures left out", "engine, no measures"),
-            *[(first, f"hand-written C, `{flags}`", f"C {flags}") for flags in k["flag_study"]],
-            *[(first, f"hand-written C, `{flags}`, no measures", f"C {flags}, no measures")
-              for flags in k["flag_study"]],
-            (second, "engine (second pass)", "engine"),
-            (second, f"hand-written C, `{best}` (second pass)", ref),
-            (second, f"hand-written C, `{best}`, with the (zero) disturbance terms the engine "
-                     "evaluates", f"{ref}, with the disturbance terms"),
-            (second, "engine, trajectory kept (`Simulator.simulate`)", "engine, trajectory kept"),
-            (second, "hand-written C, trajectory kept", "C, trajectory kept")]
-    lines = [f"| loop | ns/step | vs `{best}` C of the same pass |", "|---|---|---|"]
-    for ns, label, key in rows:
-        if key in ns:
-            lines.append(f"| {label} | {ns[key]:.0f} | {ns[key] / ns[ref]:.2f} |")
+    first = k["passes"]["flags"]
+    rows = [("engine (`Simulator.run`, `record=False`)", "engine"),
+            ("engine, the measures left out", "engine, no measures"),
+            *[(f"hand-written C, `{flags}`", f"C {flags}") for flags in k["flag_study"]],
+            *[(f"hand-written C, `{flags}`, no measures", f"C {flags}, no measures")
+              for flags in k["flag_study"]]]
+    lines = [f"| loop (best of {k['rounds']} interleaved rounds) | ns/step | vs `{best}` C |",
+             "|---|---|---|"]
+    for label, key in rows:
+        lines.append(f"| {label} | {first[key]:.0f} | {first[key] / first[ref]:.2f} |")
+    lines += ["", f"| back to back, {k['pairs']} pairs (half as many for the last five rows) | "
+              "median | quartiles |", "|---|---|---|"]
+    for name, r in k["paired_ratios"].items():
+        if "/" in name:
+            lines.append(f"| {name} | {r['median']:.2f}× | {r['q1']:.2f}–{r['q3']:.2f} |")
+    labels = {"engine measures": "the measures in the engine",
+              "C measures": "the measures in the C",
+              **{f"C {g}": f"the C's {g.replace('_', ' ')} alone" for g in MEASURE_GROUPS},
+              "C disturbance terms": "the (zero) disturbance terms, compiled into the C"}
+    for name, d in k["paired_ns_per_step"].items():
+        if name in labels:
+            lines.append(f"| {labels[name]} | {d['median']:+.0f} ns/step | "
+                         f"{d['q1']:+.0f} to {d['q3']:+.0f} |")
     return lines
 
 
@@ -159,18 +167,15 @@ def _misses(results: dict) -> list[str]:
             f"for a bare interpreter and {hp[NUMPY_IMPORT]['best']:.3f} s for `import numpy`: the "
             "help path imports NumPy (through `sim.model`).")
     if missed("2"):
-        ns = k["passes"]["flags"]
-        ref = k["reference"]
+        q = k["kernel_vs_best_c_quartiles"]
         out.append(
-            f"- **The kernel (2)** runs at {k['kernel_vs_best_c']:.2f}× the best C "
-            f"({ns['engine']:.0f} against {ns[ref]:.0f} ns/step; "
-            f"{k['kernel_vs_best_c_again']:.2f}× in the second pass). The generated step "
-            "evaluates the torque disturbance (sin at three stage times per joint), the friction "
-            "and the torque limit of the ideal hardware, which are runtime inputs, every step: "
-            f"compiled into the C, the disturbance terms alone cost "
-            f"{k['disturbance_terms_ns_per_step']:.0f} ns/step. And its measures cost "
-            f"{k['measures_ns_per_sample']['engine']:.0f} ns against the C's "
-            f"{k['measures_ns_per_sample']['C']:.0f} (see 1b).")
+            f"- **The kernel (2)** runs at {k['kernel_vs_best_c']:.2f}× the best C (median of "
+            f"{k['pairs']} pairs, quartiles {q[0]:.2f}–{q[1]:.2f}). The generated step evaluates "
+            "the torque disturbance (sin at three stage times per joint), the friction and the "
+            "torque limit of the ideal hardware, which are runtime inputs, every step (compiled "
+            f"into the C, the disturbance terms cost {k['disturbance_terms_ns_per_step']:+.0f} "
+            f"ns/step); and its measures cost {k['measures_ns_per_sample']['engine']:.0f} ns "
+            f"against the C's {k['measures_ns_per_sample']['C']:.0f} (see 1b).")
     if missed("3b"):
         out.append(
             f"- **Exact lanes (3b)** reach {la['vs_c']['engine lanes=exact']:.2f}× the C: they call "
@@ -184,14 +189,16 @@ def _misses(results: dict) -> list[str]:
         one, pair = rob["runs"].get("threads 1", {}), rob["runs"].get("scheduler", {})
         out.append(
             f"- **`sim.robustness` (4a)** takes {r['wall']:.0f} s ({r['cpu']:.0f} s of CPU on the "
-            f"shared 2 cores, so the two threads overlap little); its Monte Carlo part reports "
+            f"shared 2 cores, load average {fmt(r.get('load_average_after'), '.1f')} when it "
+            "ended, so the two threads overlap little); its Monte Carlo part reports "
             f"{fmt(r.get('reported_s'), '.0f')} s, the rest is the boundary-layer sweep, start-up "
             f"and writing. With `--threads 1` it took {fmt(one.get('wall'), '.0f')} s, on the Dask "
             f"pair (two worker processes of one thread) {fmt(pair.get('wall'), '.0f')} s.")
     if missed("4b"):
         r = tune["run"]
         out.append(f"- **`sim.tune` (4b)** takes {r['wall']:.0f} s ({r['cpu']:.0f} s of CPU) for "
-                   f"{r.get('evaluations')} candidates.")
+                   f"{r.get('evaluations')} candidates; the machine's load average was "
+                   f"{fmt(r.get('load_average_after'), '.1f')} on 2 cores when it ended.")
     return out
 
 

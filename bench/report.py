@@ -71,12 +71,14 @@ def _values(results: dict) -> dict:
     out = {}
     c_ns = wj.get("c_ns_per_step")
     short, long_ = (f"{d:g} s" for d in results["options"]["compare_durations"])
+    q = wj.get("marginal_wall_vs_c_quartiles") or (None, None)
     out["1a"] = (wj.get("marginal_wall_vs_c"),
-                 f"{fmt(wj.get('marginal_wall_ns_per_step'), '.0f')} ns/step wall "
-                 f"({fmt(wj.get('marginal_cpu_ns_per_step'), '.0f')} ns/step CPU = "
-                 f"{fmt(wj.get('marginal_cpu_vs_c'), '.2f')}x; sim.compare runs 2 threads) "
-                 f"vs C {fmt(c_ns, '.0f')} ns/step (trajectory kept; "
-                 f"{fmt(wj.get('c_measures_only_ns_per_step'), '.0f')} without)")
+                 f"median of {wj.get('rounds')} rounds [quartiles {fmt(q[0], '.2f')}, "
+                 f"{fmt(q[1], '.2f')}]; best rounds: {fmt(wj.get('marginal_wall_ns_per_step'), '.0f')}"
+                 f" ns/step wall, {fmt(wj.get('marginal_cpu_ns_per_step'), '.0f')} CPU (CPU ratio "
+                 f"{fmt(wj.get('marginal_cpu_vs_c'), '.2f')}x; sim.compare runs 2 threads), C "
+                 f"{fmt(c_ns, '.0f')} ns/step (trajectory kept; "
+                 f"{fmt(wj.get('c_measures_only_ns_per_step'), '.0f')} without)", tuple(q))
     m = k.get("measures_ns_per_sample", {})
     groups = m.get("C by group", {})
     eng, c = lookup(m, "paired", "engine") or {}, lookup(m, "paired", "C") or {}
@@ -95,11 +97,14 @@ def _values(results: dict) -> dict:
     hp = results.get("help", {})
     out["1e"] = (lookup(hp, HELP, "best"), f"{BARE} {fmt(lookup(hp, BARE, 'best'), '.3f')} s, "
                  f"{NUMPY_IMPORT} {fmt(lookup(hp, NUMPY_IMPORT, 'best'), '.3f')} s")
+    q = k.get("kernel_vs_best_c_quartiles") or (None, None)
     out["2"] = (k.get("kernel_vs_best_c"),
-                f"engine {fmt(lookup(k, 'passes', 'flags', 'engine'), '.0f')} ns/step, "
-                f"{k.get('reference')} {fmt(lookup(k, 'passes', 'flags', k.get('reference')), '.0f')}"
-                f" ns/step; again in the second pass {fmt(k.get('kernel_vs_best_c_again'), '.2f')}x;"
-                f" with trajectories kept {fmt(k.get('kept_vs_c_kept'), '.2f')}x")
+                f"median of {k.get('pairs')} back-to-back pairs [quartiles {fmt(q[0], '.2f')}, "
+                f"{fmt(q[1], '.2f')}] against {k.get('reference')}; best rounds: engine "
+                f"{fmt(lookup(k, 'passes', 'flags', 'engine'), '.0f')} ns/step, C "
+                f"{fmt(lookup(k, 'passes', 'flags', k.get('reference')), '.0f')} ns/step; with "
+                f"trajectories kept {fmt(k.get('kept_vs_c_kept'), '.2f')}x",
+                tuple(q))
     vs = lanes.get("vs_c", {})
     ns = lanes.get("ns_per_run_step", {})
     w = lanes.get("width")
@@ -176,10 +181,13 @@ def _kernel_lines(k: dict) -> list[str]:
             lines.append(f"    {row:<48} {value:>9.1f} {value / ns[ref]:>14.2f}")
     lines.append("  flag study (C with the measures): " + ", ".join(
         f"{flags} {v:.0f}" for flags, v in k["flag_study"].items()) + f" ns/step; kept {k['best_flags']}")
-    m = k["measures_ns_per_sample"]
-    lines.append(f"  measures per sample, median of {m['pairs']} back-to-back pairs (Case {m['case']}): "
-                 + "; ".join(f"{name} {v['median']:.1f} ns [quartiles {v['q1']:.1f}, {v['q3']:.1f}]"
-                             for name, v in m["paired"].items() if not name.startswith("C, only")))
+    lines.append(f"  back-to-back pairs (one run each, cases in turn), median [quartiles]:")
+    for name, r in k["paired_ratios"].items():
+        if "/" in name:
+            lines.append(f"    {name:<46} ratio {r['median']:.2f} [{r['q1']:.2f}, {r['q3']:.2f}]")
+    for name, d in k["paired_ns_per_step"].items():
+        if "/" not in name:
+            lines.append(f"    {name:<46} {d['median']:+.1f} ns/step [{d['q1']:+.1f}, {d['q3']:+.1f}]")
     a = k["agreement"]
     lines.append(f"  C reproduces the engine bit for bit (trajectory, torques, every measure) in "
                  f"{a['bitwise']}/{a['total']} runs of the study")
@@ -213,7 +221,9 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
             b = wj[f"best_{key}_s"]
             lines.append(f"  {key:>4}: " + ", ".join(f"{d} {fmt(v, '.2f')} s" for d, v in b.items())
                          + f"; marginal {fmt(wj.get(f'marginal_{key}_ns_per_step'), '.0f')} ns/step "
-                         f"= {fmt(wj.get(f'marginal_{key}_vs_c'), '.2f')}x the C")
+                         f"(best rounds); per round "
+                         + ", ".join(f"{v:.2f}" for v in wj.get(f"marginal_{key}_vs_c_rounds", []))
+                         + "x the C")
         lines.append(f"  C over the nine runs {wj['c_ns_per_step']:.0f} ns/step with the trajectory kept "
                      f"({wj['c_measures_only_ns_per_step']:.0f} without); the engine in process "
                      f"{wj['engine_in_process_ns_per_step']:.0f} ns/step "
@@ -239,7 +249,8 @@ def _long_lines(results: dict) -> list[str]:
         lines.append("sim.robustness" + (f" {' '.join(rob['arguments'])}" if rob["arguments"] else
                                          " (defaults)") + f"; warm-up {fmt(lookup(rob, 'warm_up', 'wall'), '.1f')} s")
         for mode, r in rob["runs"].items():
-            lines.append(f"  {mode:<10} wall {fmt(r.get('wall'), '.1f')} s, CPU {fmt(r.get('cpu'), '.1f')} s"
+            lines.append(f"  {mode:<10} wall {fmt(r.get('wall'), '.1f')} s, CPU {fmt(r.get('cpu'), '.1f')} s,"
+                         f" load average after {fmt(r.get('load_average_after'), '.1f')}"
                          + (f"  ERROR {r['error'][-300:]}" if r.get("error") else ""))
         lines.append(f"  results equal to --threads 2: {rob['bitwise_equal_to_threads_2']}")
     elif rob:
@@ -249,7 +260,8 @@ def _long_lines(results: dict) -> list[str]:
         r = tune["run"]
         lines.append("sim.tune" + (f" {' '.join(tune['arguments'])}" if tune["arguments"] else
                                    " (defaults)") + f": wall {fmt(r.get('wall'), '.1f')} s, CPU "
-                     f"{fmt(r.get('cpu'), '.1f')} s, {r.get('evaluations')} candidates"
+                     f"{fmt(r.get('cpu'), '.1f')} s, {r.get('evaluations')} candidates, load average "
+                     f"after {fmt(r.get('load_average_after'), '.1f')}"
                      + (f"  ERROR {r['error'][-300:]}" if r.get("error") else ""))
     elif tune:
         lines.append(f"sim.tune: {tune.get('error') or tune.get('skipped')}")

@@ -30,7 +30,7 @@ class Options:
     kernel_rounds: int = 5
     kernel_pairs: int = 12
     compare_durations: tuple = (10.0, 40.0)
-    compare_rounds: int = 3
+    compare_rounds: int = 4
     help_rounds: int = 10
     floor_duration: float = 10.0
     floor_rounds: int = 5

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-__all__ = ["Stopwatch", "Repeats", "interleaved", "paired_difference", "time_process",
+__all__ = ["Stopwatch", "Repeats", "interleaved", "quartiles", "paired", "time_process",
            "machine_info"]
 
 
@@ -83,28 +83,38 @@ def interleaved(tasks: dict[str, Callable[[], object]], rounds: int, *,
     return out
 
 
-def paired_difference(a: Callable[[], object], b: Callable[[], object], pairs: int) -> dict:
-    """CPU seconds of ``a`` minus ``b``, timed back to back ``pairs`` times (which one goes
-    first alternates): the median difference, with its quartiles as the uncertainty. More
-    robust than a difference of two minima when the cost is small against the noise."""
+def quartiles(values) -> dict:
+    """``{"median", "q1", "q3"}`` of a list of numbers (all three the value for one)."""
     import statistics
 
-    diffs = []
+    values = list(values)
+    q1, _, q3 = statistics.quantiles(values, n=4, method="inclusive") if len(values) > 1 \
+        else values * 3
+    return {"median": statistics.median(values), "q1": q1, "q3": q3}
+
+
+def paired(a: Callable[[int], object], b: Callable[[int], object], pairs: int) -> dict:
+    """``a(i)`` and ``b(i)`` timed back to back (CPU of this thread) for ``i = 0 .. pairs - 1``,
+    which one goes first alternating: the quartiles of the per-pair differences ``a - b`` (s)
+    and ratios ``a / b``. A burst of load from another process then hits one pair, not one
+    side, which makes this more robust than comparing two minima when the effect is small."""
+    diffs, ratios = [], []
     for i in range(pairs):
         times = {}
         for name, task in ((("a", a), ("b", b)) if i % 2 == 0 else (("b", b), ("a", a))):
             with Stopwatch() as sw:
-                task()
+                task(i)
             times[name] = sw.cpu
         diffs.append(times["a"] - times["b"])
-    q1, median, q3 = statistics.quantiles(diffs, n=4) if len(diffs) > 1 else (diffs * 3)
-    return {"median": statistics.median(diffs), "q1": q1, "q3": q3, "pairs": pairs,
-            "differences": diffs}
+        ratios.append(times["a"] / times["b"])
+    return {"pairs": pairs, "difference": quartiles(diffs), "ratio": quartiles(ratios),
+            "differences": diffs, "ratios": ratios}
 
 
 def time_process(cmd: list[str], env: dict | None = None, timeout: float = 3600,
                  cwd=None) -> dict:
-    """Wall and CPU (user + system, the process and its children) seconds of one command."""
+    """Wall and CPU (user + system, the process and its children) seconds of one command, and
+    the 1-minute load average of the machine when it ended."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     try:
@@ -116,7 +126,8 @@ def time_process(cmd: list[str], env: dict | None = None, timeout: float = 3600,
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    out = {"wall": wall, "cpu": cpu, "returncode": done.returncode}
+    out = {"wall": wall, "cpu": cpu, "returncode": done.returncode,
+           "load_average_after": os.getloadavg()[0]}
     if done.returncode != 0:
         out["error"] = (done.stderr or done.stdout).strip()[-2000:]
     return out

@@ -6,15 +6,15 @@ accumulate in the loop, no trajectory is kept), dt = 0.1 ms. The C is ``bench/c/
 built with each flag set of :data:`~bench.baselines.c_loop.FLAG_SETS` and with and without
 the measures; the engine is a :class:`~sim.engine.simulator.Simulator` as the study builds
 it, and the same loop built with the measures left out (:func:`engine_without_measures`).
-Everything runs in interleaved rounds, timed in the thread's CPU time, best round each.
-A second pass, with the fastest flags, times the engine and that C again beside the C with
-the disturbance terms the engine's step evaluates, and both loops keeping their trajectories
-(``Simulator.simulate``). The speed of a shared machine drifts between passes, so every ratio
-is taken within one pass. The measures' cost per sample, small against the noise, is timed in
-``pairs`` back-to-back pairs (with and without, Case I), each pair's difference kept: the
-median and quartiles are reported; so is each group of measures alone in the C (against none,
-half as many pairs). Last, the C reproduces the engine's
-nine runs bit for bit: trajectory, torques and every measure.
+A first pass runs them all in interleaved rounds (thread CPU time, best round each) to pick
+the fastest flags. With those, the comparisons that decide the targets are then timed in
+back-to-back pairs (one run each, the cases in turn; which side goes first alternates), each
+pair's difference and ratio kept, and reported as medians with quartiles: the engine against
+the C (target 2), both keeping their trajectories, each with and without the measures
+(target 1), every group of measures alone in the C, and the C with the (zero) disturbance
+terms the engine's step evaluates. A burst of load from another session then spoils a pair,
+not a side. Last, the C reproduces the engine's nine runs bit for bit: trajectory, torques
+and every measure.
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from bench.agreement import compare_runs
 from bench.baselines.c_loop import (FLAG_SETS, MEASURE_GROUPS, STUDY, CLoop, Features,
                                     gain_vector)
 from bench.study import Study
-from bench.timing import interleaved, paired_difference
+from bench.timing import interleaved, paired
 
 __all__ = ["engine_without_measures", "kernel_benchmark", "NO_MEASURES"]
 
@@ -101,50 +101,55 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
         for group in MEASURE_GROUPS:
             builds[f"{best}, only {group}"] = CLoop(FLAG_SETS[best], Features(False, False, (group,)))
         # the engine's generality: its step evaluates the (here zero) disturbance every stage
-        builds[f"{best}, with the disturbance terms"] = CLoop(FLAG_SETS[best],
-                                                              Features(True, False))
-        second = {"engine": engine, ref: c_task(best_loop),
-                  f"{ref}, no measures": c_task(builds[f"{best}, no measures"]),
-                  f"{ref}, with the disturbance terms": c_task(
-                      builds[f"{best}, with the disturbance terms"]),
-                  "engine, trajectory kept": lambda: [sim.run(i) for i in inputs],
-                  "C, trajectory kept": lambda: [best_loop.run_like(law, sim, i, record=True,
-                                                                    gains=gains) for i in inputs]}
-        again = interleaved(second, rounds)
-        ns2 = {name: _per_step(t["cpu"].best, K, N) for name, t in again.items()}
-        def one_run(loop):
-            return lambda: loop.run_like(law, sim, inputs[0], gains=gains)
+        builds[f"{best}, disturbance"] = CLoop(FLAG_SETS[best], Features(True, False))
 
-        none = one_run(builds[f"{best}, no measures"])
-        paired = {
-            "engine": paired_difference(lambda: sim.run(inputs[0], record=False),
-                                        lambda: bare.run(inputs[0], record=False), pairs),
-            "C": paired_difference(one_run(best_loop), none, pairs),
-            **{f"C, only {g}": paired_difference(one_run(builds[f"{best}, only {g}"]), none,
-                                                 max(2, pairs // 2)) for g in MEASURE_GROUPS}}
-        per_sample = {name: {k: v / N * 1e9 for k, v in d.items() if k in ("median", "q1", "q3")}
-                      for name, d in paired.items()}
-        groups = {g: per_sample[f"C, only {g}"]["median"] for g in MEASURE_GROUPS}
+        def c_run(loop, record=False):   # pair i runs case i mod 3
+            return lambda i: loop.run_like(law, sim, inputs[i % K], gains=gains, record=record)
+
+        def engine_run(simulator, record=False):
+            return lambda i: simulator.run(inputs[i % K], record=record)
+
+        none = c_run(builds[f"{best}, no measures"])
+        half = max(2, pairs // 2)
+        pairs_of = {
+            "engine / C": paired(engine_run(sim), c_run(best_loop), pairs),
+            "engine, trajectory kept / C, trajectory kept": paired(
+                engine_run(sim, True), c_run(best_loop, True), half),
+            "engine measures": paired(engine_run(sim), engine_run(bare), pairs),
+            "C measures": paired(c_run(best_loop), none, pairs),
+            **{f"C {g}": paired(c_run(builds[f"{best}, only {g}"]), none, half)
+               for g in MEASURE_GROUPS},
+            "C disturbance terms": paired(c_run(builds[f"{best}, disturbance"]), c_run(best_loop),
+                                          half)}
+        per_sample = {name: {k: v / N * 1e9 for k, v in p["difference"].items()}
+                      for name, p in pairs_of.items()}
+        ratios = {name: p["ratio"] for name, p in pairs_of.items()}
         agreement = nine_run_agreement(study, settings, best_loop, cache)
         return {
             "controller": controller, "cases": [r.case for r in runs], "steps_per_run": N,
-            "rounds": rounds, "reference": ref, "best_flags": best,
-            "passes": {"flags": ns1, "diagnostics": ns2},
-            "times": {"flags": {name: t["cpu"].as_dict() for name, t in first.items()},
-                      "diagnostics": {name: t["cpu"].as_dict() for name, t in again.items()}},
+            "rounds": rounds, "pairs": pairs, "reference": ref, "best_flags": best,
+            "passes": {"flags": ns1},
+            "times": {name: t["cpu"].as_dict() for name, t in first.items()},
+            "paired": {name: {k: p[k] for k in ("pairs", "differences", "ratios")}
+                       for name, p in pairs_of.items()},
+            "paired_ns_per_step": per_sample, "paired_ratios": ratios,
             "c_commands": {label: loop.command for label, loop in builds.items()},
             "flag_study": {label: ns1[f"C {label}"] for label in FLAG_SETS},
-            "kernel_vs_best_c": ns1["engine"] / ns1[ref],
-            "kernel_vs_best_c_again": ns2["engine"] / ns2[ref],
-            "kept_vs_c_kept": ns2["engine, trajectory kept"] / ns2["C, trajectory kept"],
-            "disturbance_terms_ns_per_step": ns2[f"{ref}, with the disturbance terms"] - ns2[ref],
-            "measures_ns_per_sample": {"engine": per_sample["engine"]["median"],
-                                       "C": per_sample["C"]["median"], "paired": per_sample,
-                                       "pairs": pairs, "case": runs[0].case,
+            "kernel_vs_best_c": ratios["engine / C"]["median"],
+            "kernel_vs_best_c_quartiles": [ratios["engine / C"]["q1"], ratios["engine / C"]["q3"]],
+            "kernel_vs_best_c_best_rounds": ns1["engine"] / ns1[ref],
+            "kept_vs_c_kept": ratios["engine, trajectory kept / C, trajectory kept"]["median"],
+            "disturbance_terms_ns_per_step": per_sample["C disturbance terms"]["median"],
+            "measures_ns_per_sample": {"engine": per_sample["engine measures"]["median"],
+                                       "C": per_sample["C measures"]["median"],
+                                       "paired": {"engine": per_sample["engine measures"],
+                                                  "C": per_sample["C measures"]},
+                                       "pairs": pairs,
                                        "difference of best rounds": {
                                            "engine": ns1["engine"] - ns1["engine, no measures"],
                                            "C": ns1[ref] - ns1[f"{ref}, no measures"]},
-                                       "C by group": groups},
+                                       "C by group": {g: per_sample[f"C {g}"]["median"]
+                                                      for g in MEASURE_GROUPS}},
             "instructions": {"step": sim.step.n_instructions(),
                              "step without measures": bare.step.n_instructions()},
             "agreement": agreement,

@@ -3,7 +3,8 @@
 - ``python -m sim.compare --no-plots`` as a whole process at 40 s and at 10 s: the
   difference per simulated step (nine runs of 300,000 more steps each) against the
   hand-written C per step over the same nine runs, in the same rounds (keeping the
-  trajectory, as the study does and as the issue's C loop did; without it, beside);
+  trajectory, as the study does and as the issue's C loop did; without it, beside): each
+  round's marginal cost against that round's C, median over the rounds;
 - the warm 10 s study as a whole process, and ``python -m sim.compare --help`` beside a bare
   ``python -c pass``;
 - the gravity floor (:func:`sim.study.gravity_floor.gravity_reference_eci`) per sample.
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from bench.baselines.c_loop import STUDY, CLoop, gain_vector
 from bench.study import Study
-from bench.timing import Repeats, interleaved, time_process
+from bench.timing import Repeats, interleaved, quartiles, time_process
 
 __all__ = ["compare_command", "whole_job_benchmark", "help_benchmark", "gravity_floor_benchmark",
            "BARE", "NUMPY_IMPORT", "HELP"]
@@ -89,12 +90,22 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
            "c_times": timed["C, nine runs, trajectory kept"]["cpu"].as_dict(),
            "engine_times": timed["engine in process, nine runs"]["cpu"].as_dict(),
            "failed": [r.get("error", "") for r in short_runs + long_runs if r.get("returncode") != 0]}
+    c_rounds = timed["C, nine runs, trajectory kept"]["cpu"].seconds
     for key in ("wall", "cpu"):
         a, b = _best(short_runs, key), _best(long_runs, key)
         out[f"best_{key}_s"] = {f"{short:g} s": a, f"{long_:g} s": b}
         if a is not None and b is not None:
             out[f"marginal_{key}_ns_per_step"] = (b - a) / steps * 1e9
-            out[f"marginal_{key}_vs_c"] = out[f"marginal_{key}_ns_per_step"] / c_ns
+            out[f"marginal_{key}_vs_c_best_rounds"] = out[f"marginal_{key}_ns_per_step"] / c_ns
+        # each round's own ratio: its marginal cost against its own C
+        per_round = [((lr[key] - sr[key]) / steps) / (c / (len(study.runs) * settings.steps))
+                     for sr, lr, c in zip(short_runs, long_runs, c_rounds)
+                     if sr.get("returncode") == 0 and lr.get("returncode") == 0]
+        if per_round:
+            out[f"marginal_{key}_vs_c_rounds"] = per_round
+            out[f"marginal_{key}_vs_c"] = quartiles(per_round)["median"]
+            out[f"marginal_{key}_vs_c_quartiles"] = [quartiles(per_round)["q1"],
+                                                    quartiles(per_round)["q3"]]
     return out
 
 
