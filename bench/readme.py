@@ -136,16 +136,13 @@ def _misses(results: dict) -> list[str]:
             "trajectory files, the references, the results).")
     if missed("1b"):
         m = k["measures_ns_per_sample"]
-        by = ", ".join(f"{g} {v:.0f}" for g, v in m["C by group"].items())
         e, c = m["paired"]["engine"], m["paired"]["C"]
         out.append(
             f"- **The measures (1b)** cost {m['engine']:.0f} ns per sample in the engine "
             f"(quartiles {e['q1']:.0f}-{e['q3']:.0f} over {m['pairs']} back-to-back pairs; "
             f"{k['instructions']['step'] - k['instructions']['step without measures']} more "
             f"instructions per step) and {m['C']:.0f} ns ({c['q1']:.0f}-{c['q3']:.0f}) in the "
-            f"hand-written C (by group, each alone against none in half as many pairs: {by} ns). "
-            "The engine "
-            "evaluates the reference at t_{k+1} for the measures and again, with its rate, for "
+            "hand-written C (the groups alone, below, are within the noise). The engine evaluates the reference at t_{k+1} for the measures and again, with its rate, for "
             "the next step's law (sin at (k+1) dt is computed twice per link), and reads and writes "
             "the 33 accumulators through the carried state every step; the C shares that reference "
             "with the next step and keeps the accumulators in a local structure.")
@@ -210,12 +207,16 @@ def performance_section(results: dict) -> str:
     wj = results.get("whole_job", {})
     lines = [
         f"Measured by `make bench` (`python -m bench`{' --quick' if quick else ''}, "
-        f"{results['benchmark_wall_s'] / 60:.0f} min in all) on {mach['cpu']} with "
-        f"{mach['cpu_count']} cores shared with other sessions; full output in "
+        f"{results['benchmark_wall_s'] / 60:.0f} min in all, finished {results.get('finished', '')})"
+        f" on {mach['cpu']} with {mach['cpu_count']} cores shared with other sessions (load "
+        f"average {fmt((mach.get('load_average') or [None])[0], '.1f')} at the end, so absolute "
+        "times vary from run to run; ratios less); full output in "
         "`bench/last_run.txt`, numbers in `bench/results.json`. Every ratio comes from one run: "
-        "the methods being compared alternate in rounds and each keeps its best round; in-process "
-        "work is timed in thread CPU time, whole processes in wall time. The runs are the paper's "
-        "(dt = 0.1 ms, 10 s) unless a row says otherwise.", ""]
+        "the methods being compared alternate, either in rounds (each keeps its best round) or "
+        "in back-to-back pairs (the median of the pairs, with quartiles, where a target is "
+        "decided by a ratio or a small difference); in-process work is timed in thread CPU "
+        "time, whole processes in wall time. The runs are the paper's (dt = 0.1 ms, 10 s) unless "
+        "a row says otherwise.", ""]
     lines += _targets_table(results) + [""]
     misses = _misses(results)
     if misses:

@@ -300,8 +300,9 @@ def format_report(results: dict) -> str:
     lines = [f"{results.get('command', 'python -m bench')}  ({'QUICK smoke run' if results['options']['quick'] else 'full run'})",
              f"machine: {mach.get('cpu')}, {mach.get('cpu_count')} cores, load average "
              f"{mach.get('load_average')}; gcc {mach.get('gcc')}; casadi {mach.get('casadi')}",
-             "Timing: interleaved rounds, best round; in-process work in thread CPU time, whole "
-             "processes in wall time.", "", "Targets (issue 14)"]
+             "Timing: interleaved rounds (best round) or back-to-back pairs (median, quartiles); "
+             "in-process work in thread CPU time, whole processes in wall time.", "",
+             "Targets (issue 14)"]
     for t in results.get("targets", []):
         lines.append(f"  {t['verdict']:<13} {t['target']:<3} {t['description']}: "
                      f"{fmt(t['value'], '.3g')} {t['unit'] if t['limit'] is not None else ''} "
