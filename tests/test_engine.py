@@ -146,7 +146,7 @@ def test_fallback_without_compiler(arm2, ismc, tmp_path, monkeypatch):
 
 def test_batch_equals_single_runs_with_parameters_and_disturbance(arm2, ismc, tmp_path):
     settings = SimulationSettings(duration=0.5)
-    sim = Simulator(arm2, ismc, settings, cache=tmp_path)
+    sim = Simulator(arm2, ismc, settings, cache=tmp_path, disturbance=True)
     cases = list(paper_cases().values())
     rng = np.random.default_rng(3)
     P = np.tile(arm2.p, (3, 1)) * np.r_[rng.uniform(0.8, 1.2, (3, 4)).T, np.ones((2, 3))].T
@@ -163,7 +163,8 @@ def test_batch_equals_single_runs_with_parameters_and_disturbance(arm2, ismc, tm
 def test_step_disturbance_enters_the_plant(arm2, tmp_path):
     """LQRT at rest at the origin: a 1 N m step on joint 2 at 0.1 s changes nothing before it."""
     ctl = design_lqrt(LQRTSettings(), arm2, operating_point_model(arm2))
-    sim = Simulator(arm2, ctl, SimulationSettings(dt=1e-3, duration=0.3), cache=tmp_path)
+    sim = Simulator(arm2, ctl, SimulationSettings(dt=1e-3, duration=0.3), cache=tmp_path,
+                    disturbance=True)
     x0, r = np.zeros(4), np.zeros(8)
     a = sim.simulate(x0, r)
     b = sim.simulate(x0, r, d=[0, 0, 0, 0, 1.0, 0.1, 0, 0])
@@ -261,7 +262,8 @@ def test_known_disturbances_on_a_linear_plant_give_closed_forms(tmp_path):
     """m q'' = a [t >= t0] + b sin(w t) + c, from rest: RK4 reproduces the closed form."""
     m, a, t0, b, w, c = 2.0, 3.0, 0.25, 1.5, 4.0, 0.5
     settings = SimulationSettings(dt=1e-3, duration=1.0)
-    sim = Simulator(_double_integrator(m), _Zero(), settings, cache=tmp_path, exogenous=True)
+    sim = Simulator(_double_integrator(m), _Zero(), settings, cache=tmp_path, exogenous=True,
+                    disturbance=True)
     torque = np.zeros((settings.steps, 3))
     torque[:, 2] = c  # a constant "noise" torque
     traj = sim.simulate([0.0, 0.0], [0, 0, 1, 0], d=[a, t0, b, w], w=torque)

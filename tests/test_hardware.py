@@ -156,11 +156,15 @@ def test_replaying_the_applied_torques_reproduces_the_run(arm2, tmp_path):
 def test_sweeps_over_hardware_never_recompile(arm2, tmp_path):
     ctl = design_controller("lqrt", arm2, PAPER)
     settings = SimulationSettings(dt=1e-3, duration=0.2)
-    sampled = HardwareProfile(period=2e-3)
+    # the structure: a sampled law (delay line of 3) and plant effects; every number is an input
+    sampled = HardwareProfile(period=2e-3, torque_limit=math.inf)
     Simulator(arm2, ctl, settings, hardware=sampled, cache=tmp_path)
-    for other in (HardwareProfile(period=5e-3, delay=2), HardwareProfile(encoder_counts=1024),
+    for other in (HardwareProfile(period=5e-3, delay=2, viscous=0.1),
+                  HardwareProfile(encoder_counts=1024, coulomb=(0.2, 0.1)),
                   HardwareProfile(torque_limit=3.0, rate_filter_hz=100.0, period=1e-3)):
         assert Simulator(arm2, ctl, settings, hardware=other, cache=tmp_path).cache_hit
+    assert not Simulator(arm2, ctl, settings, hardware=HardwareProfile(period=2e-3),
+                         cache=tmp_path).cache_hit  # no plant effects: its own, leaner loop
 
 
 def test_profile_file_round_trip(tmp_path):
@@ -226,8 +230,10 @@ def test_cli_refuses_a_bad_profile_before_running(tmp_path, capsys):
 
 
 def test_per_run_hardware_the_loop_cannot_honour_is_refused(arm2, tmp_path):
-    """A delay longer than the compiled delay line, or sampled-controller inputs given to a
-    continuous loop, would be silently ignored: both are refused by name."""
+    """A delay longer than the compiled delay line, sampled-controller inputs given to a
+    continuous loop, a torque limit or friction given to a loop without plant effects, or a
+    disturbance given to a loop without one, would be silently ignored: all are refused by
+    name."""
     ctl = design_controller("lqrt", arm2, PAPER)
     settings = SimulationSettings(dt=1e-3, duration=0.1)
     case = paper_cases()["I"]
@@ -245,7 +251,14 @@ def test_per_run_hardware_the_loop_cannot_honour_is_refused(arm2, tmp_path):
         with pytest.raises(ValueError, match="only a sampled-data loop honours"):
             continuous.prepare(case.x0, case.reference_vector(), hw=profile.inputs(2, 1e-3))
     limited = HardwareProfile(torque_limit=5.0, viscous=0.1).inputs(2, 1e-3)
-    assert continuous.simulate(case.x0, case.reference_vector(), hw=limited).status.completed
+    with pytest.raises(ValueError, match=r"hw sets \['viscous', 'torque_limit'\], which only a "
+                                         "loop with plant effects honours"):
+        continuous.prepare(case.x0, case.reference_vector(), hw=limited)
+    effects = Simulator(arm2, ctl, settings, hardware=HardwareProfile(torque_limit=math.inf),
+                        cache=tmp_path)
+    assert effects.simulate(case.x0, case.reference_vector(), hw=limited).status.completed
+    with pytest.raises(ValueError, match="needs a Simulator built with disturbance=True"):
+        continuous.prepare(case.x0, case.reference_vector(), d=[1.0, 0, 0, 0, 0, 0, 0, 0])
 
 
 def test_torque_limit_model_takes_the_urdf_effort_limits(tmp_path):

@@ -146,7 +146,7 @@ def test_every_structure_compiles_once_per_law(arm2, monkeypatch):
 
     class Counting(Simulator):
         def __init__(self, model, controller, *args, **kw):
-            built.append((id(controller), kw.get("hardware") is not None))
+            built.append((id(controller), kw["hardware"].sampled))
             super().__init__(model, controller, *args, **kw)
 
     monkeypatch.setattr(hardware_study, "Simulator", Counting)

@@ -34,7 +34,7 @@ def cache(tmp_path_factory):
 
 def _simulator(arm2, name, cache, hardware=None):
     return Simulator(arm2, design_controller(name, arm2), SETTINGS, cache=cache, exogenous=True,
-                     hardware=hardware)
+                     disturbance=True, hardware=hardware)
 
 
 def _runs(sim, arm2, count: int, seed: int = 0):
@@ -175,7 +175,8 @@ def test_padding_lanes_change_nothing(arm2, cache, math_mode):
 def test_batches_do_not_depend_on_threads_or_grouping(arm2, cache):
     """run_batch: the same metrics with 1 or 2 threads, and for a run whatever else is in
     its lane group."""
-    sim = Simulator(arm2, design_controller("lqrt", arm2), SETTINGS, cache=cache)
+    sim = Simulator(arm2, design_controller("lqrt", arm2), SETTINGS, cache=cache,
+                    disturbance=True)
     cases = list(paper_cases().values())
     runs = [sim.prepare(c.x0, c.reference_vector(), p=s.p, d=s.d)
             for c in cases for s in draw_samples(arm2, PerturbationSettings(), 7, 5)]

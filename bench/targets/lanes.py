@@ -64,7 +64,7 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     c_runs = []
     for ctl in controllers:
         ctl_object = design_controller(ctl, model)
-        sim = Simulator(model, ctl_object, st, exogenous=True)
+        sim = Simulator(model, ctl_object, st, exogenous=True, disturbance=True)
         law = law_from_controller(ctl_object, model)
         for case in cases:
             sc = scenarios[case]

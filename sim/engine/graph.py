@@ -12,13 +12,17 @@ For a step ``dt`` and ``t_k = k dt``, the continuous law of the study (no sample
 with), ``ref`` the per-link references and ``d(t)`` a joint torque disturbance, both laid
 out as :mod:`sim.engine.layout` describes; ``n_x`` and ``tau_w`` the optional per-step
 noise and torque (``w``); ``sat`` and the joint friction ``tau_f`` come from the hardware
-inputs ``hw`` (:mod:`sim.engine.hardware`), and are the identity and zero without a profile,
-bit for bit. A sampled-data law (``LoopOptions.sampled``) instead evaluates the law and its
+inputs ``hw`` (:mod:`sim.engine.hardware`). A loop built without ``LoopOptions.disturbance``
+or ``LoopOptions.plant_effects`` leaves those terms out of its code (the study's loop needs
+neither, and its step is that much cheaper); with them, zero inputs are the identity and
+zero, bit for bit. A sampled-data law (``LoopOptions.sampled``) instead evaluates the law and its
 Euler-integrated states only at control instants, through the encoder, rate filter and delay
 line of :mod:`sim.engine.hardware`, and holds the applied torque in between.
 
 After the plant step, :mod:`sim.engine.online_metrics` accumulates the measures of the new
-sample, so that ``z`` carries everything a run needs and runs proceed in chunks of any size.
+sample with the reference at ``t_k+1``, which ``z`` carries to the next step's law (one
+evaluation of the reference per sample), so that ``z`` carries everything a run needs and
+runs proceed in chunks of any size.
 
 The controller's gains are either baked into the graph (the default: the compiled code is
 specific to them) or, with ``runtime_gains``, an input ``theta`` (one compiled code for any
@@ -46,6 +50,15 @@ def reference_sample(r, t, n: int) -> ReferenceSample:
     arg = w * t + phi
     return ReferenceSample(q=c + a * ca.sin(arg), dq=a * w * ca.cos(arg),
                            ddq=-a * w * w * ca.sin(arg))
+
+
+def _pack_reference(ref: ReferenceSample):
+    """The ``ref`` block of ``z``: ``[q_r, dq_r, ddq_r]``."""
+    return ca.vertcat(ref.q, ref.dq, ref.ddq)
+
+
+def _unpack_reference(block, n: int) -> ReferenceSample:
+    return ReferenceSample(q=block[:n], dq=block[n:2 * n], ddq=block[2 * n:])
 
 
 def disturbance_torque(d, t, t_k, dt: float, n: int):
@@ -130,7 +143,7 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
     z = layout.sample.split(sym["z"])
     k, x, xi, u_last = z["k"], z["x"], z["xi"], z["u_last"]
     t = k * dt
-    ref_k = reference_sample(r, t, n)
+    ref_k = _unpack_reference(z["ref"], n)  # = reference_sample(r, k dt), from the step before
     f = model.functions["f"]
     n_x = 2 * n
 
@@ -142,28 +155,33 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
         state = x
     else:
         u_cmd = law.output(x + noise, xi, ref_k)
-        u = saturate(u_cmd, hw["torque_limit"])
+        u = saturate(u_cmd, hw["torque_limit"]) if options.plant_effects else u_cmd
         state = ca.vertcat(x, xi)
 
+    # terms the loop's structure leaves out are exactly zero, not computed as zero
     def rhs(tau, wz, held):
         xs = wz[:n_x]
-        torque = held + disturbance_torque(d, t + tau, t, dt, n) + torque_noise \
-            - joint_friction(xs[n:], hw)
+        torque = held + torque_noise
+        if options.disturbance:
+            torque = held + disturbance_torque(d, t + tau, t, dt, n) + torque_noise
+        if options.plant_effects:
+            torque = torque - joint_friction(xs[n:], hw)
         dx = f(xs, torque, p)
         if options.sampled:
             return dx
-        ref = reference_sample(r, t + tau, n)
+        ref = ref_k if tau == 0 else reference_sample(r, t + tau, n)
         return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], ref, u_cmd))
 
     stepped = rk4_step(rhs, state, u, dt)
     x_next = stepped[:n_x]
     if not options.sampled:
         xi_next = stepped[n_x:]
+    ref_next = reference_sample(r, (k + 1) * dt, n)  # sample k+1's, and the next step's law's
     acc = accumulator_layout(n).split(z["acc"])
     acc = update_torque(acc, k, u, u_last)
-    acc = update_sample(acc, k + 1, x_next, reference_sample(r, (k + 1) * dt, n).q, r, m, dt, n)
+    acc = update_sample(acc, k + 1, x_next, ref_next.q, r, m, dt, n)
     parts = {"k": k + 1, "x": x_next, "xi": xi_next, "u_last": u,
-             "acc": accumulator_layout(n).pack(**acc)}
+             "acc": accumulator_layout(n).pack(**acc), "ref": _pack_reference(ref_next)}
     if options.sampled:
         parts["hold"] = hold_layout.pack(**hold_next)
     z_next = layout.sample.pack(**parts)
@@ -195,7 +213,9 @@ def _sampled_law(law, x, xi, u_last, noise, hold: dict, hw: dict, ref_k, k, dt: 
     y = ca.vertcat(q_meas, rate)
     command = law.output(y, xi, ref_k)
     slots, line = options.delay_slots, hold["delay_line"]
-    applied = saturate(_delayed(command, line, hw["delay"], slots, n), hw["torque_limit"])
+    applied = _delayed(command, line, hw["delay"], slots, n)
+    if options.plant_effects:
+        applied = saturate(applied, hw["torque_limit"])
 
     def choose(new, old):
         return ca.if_else(sample_now, new, old)
@@ -224,7 +244,7 @@ def build_init(model, controller, dt: float, options: LoopOptions = LoopOptions(
     hw = hardware_layout(n).split(sym["hw"])
     m = METRIC_SETTINGS.split(sym["m"])
     ref0 = reference_sample(r, 0.0, n)
-    parts = {"k": ca.DM(0), "x": x0, "u_last": ca.DM.zeros(n)}
+    parts = {"k": ca.DM(0), "x": x0, "u_last": ca.DM.zeros(n), "ref": _pack_reference(ref0)}
     if options.sampled:
         q_meas = _measure_angles(x0[:n], hw)
         parts["xi"] = ca.SX(law.initial_state(ca.vertcat(q_meas, x0[n:]), ref0))

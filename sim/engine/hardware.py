@@ -169,11 +169,19 @@ class HardwareProfile:
     def is_ideal(self) -> bool:
         return all(getattr(self, f.name) in (None, 0) for f in fields(self) if f.name != "source")
 
-    def options(self, runtime_gains: bool = False, exogenous: bool = False) -> LoopOptions:
-        """The structural choices this profile needs."""
+    @property
+    def acts_on_plant(self) -> bool:
+        """Whether a torque limit or joint friction is set (``LoopOptions.plant_effects``)."""
+        return any(getattr(self, name) is not None for name in _PER_JOINT)
+
+    def options(self, runtime_gains: bool = False, exogenous: bool = False,
+                disturbance: bool = False) -> LoopOptions:
+        """The structural choices this profile needs: a sampled controller and its delay line
+        for any controller or sensor key, the plant effects for any actuator or plant key."""
         slots = max(MIN_DELAY_SLOTS, self.delay) if self.sampled else 0
         return LoopOptions(runtime_gains=runtime_gains, exogenous=exogenous,
-                           sampled=self.sampled, delay_slots=slots)
+                           sampled=self.sampled, delay_slots=slots, disturbance=disturbance,
+                           plant_effects=self.acts_on_plant)
 
     def check(self, n: int, dt: float) -> None:
         """Raise :class:`HardwareProfileError` unless the profile fits ``n`` joints and step ``dt``."""

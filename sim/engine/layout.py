@@ -10,10 +10,12 @@ Per-link records (link-major: entry ``len(fields) * i + j`` is field ``j`` of li
 Blocks (field-major: each name owns one contiguous slice):
 
 - ``z``, the state the closed loop carries from step to step (:func:`sample_layout`):
-  ``[k, x, xi, u_last, <sampled-controller state>, <metric accumulators>]``, with the step
-  counter ``k`` (``t = k dt``), the plant state ``x = [q, dq]`` (2n; rad, rad/s), the
-  controller's states ``xi`` (n_xi) and the applied torque of the last step ``u_last``
-  (n, N m); the accumulators are those of :mod:`sim.engine.online_metrics`;
+  ``[k, x, xi, u_last, <sampled-controller state>, <metric accumulators>, ref]``, with the
+  step counter ``k`` (``t = k dt``), the plant state ``x = [q, dq]`` (2n; rad, rad/s), the
+  controller's states ``xi`` (n_xi), the applied torque of the last step ``u_last``
+  (n, N m), the accumulators of :mod:`sim.engine.online_metrics` and the reference sample
+  at ``t_k``, ``ref = [q_r, dq_r, ddq_r]`` (n each; rad, rad/s, rad/s^2), computed once by
+  the step before (where it measured sample k) and read by the law;
 - ``w``, one control step's exogenous sample, ``[noise_q, noise_dq, torque]`` (n each; rad,
   rad/s, N m);
 - ``hw``, the hardware inputs (:func:`hardware_layout`), ``m``, the metric settings
@@ -122,12 +124,21 @@ class LoopOptions:
         :mod:`sim.engine.hardware`) instead of the continuous-time law evaluated at every step.
     delay_slots : int
         Capacity of the delay line of a sampled controller, in control periods.
+    disturbance : bool
+        The torque disturbance ``d`` acts on the plant (without it the input is ignored, and
+        the simulator refuses a non-zero one).
+    plant_effects : bool
+        The torque limit and the joint friction of ``hw`` act (without them the applied
+        torque is the command and the joints are frictionless, and the simulator refuses
+        ``hw`` that sets either).
     """
 
     runtime_gains: bool = False
     exogenous: bool = False
     sampled: bool = False
     delay_slots: int = 0
+    disturbance: bool = False
+    plant_effects: bool = False
 
     def __post_init__(self):
         if self.delay_slots < 0 or (self.delay_slots and not self.sampled):
@@ -170,6 +181,7 @@ def sample_layout(n: int, n_xi: int, options: LoopOptions = LoopOptions()) -> Bl
         hold = sampled_state_layout(n, options.delay_slots)
         sizes["hold"] = hold.size
     sizes["acc"] = accumulator_layout(n).size
+    sizes["ref"] = 3 * n
     return Blocks.of(**sizes)
 
 

@@ -59,6 +59,9 @@ class Simulator:
         one compiled code serves any gains; default: bake them in.
     exogenous : bool
         Accept per-step measurement noise and torque samples (``w`` of :meth:`simulate`).
+    disturbance : bool
+        Accept a torque disturbance (``d`` of :meth:`simulate`); without it the loop's code
+        leaves the disturbance out, and a non-zero ``d`` is refused.
     hardware : sim.engine.hardware.HardwareProfile, optional
         Actuator, friction, sampling and sensor effects (default: the ideal loop). Its
         numbers are runtime inputs (``hw`` of :meth:`simulate` overrides them per run).
@@ -91,13 +94,14 @@ class Simulator:
 
     def __init__(self, model, controller, settings: SimulationSettings, *,
                  mode: EngineMode = "auto", cache: Path | None = None, runtime_gains: bool = False,
-                 exogenous: bool = False, hardware: HardwareProfile | None = None):
+                 exogenous: bool = False, disturbance: bool = False,
+                 hardware: HardwareProfile | None = None):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {list(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
         self.hardware = HardwareProfile() if hardware is None else hardware
         self.hardware.check(model.n, settings.dt)
-        self.options = self.hardware.options(runtime_gains, exogenous)
+        self.options = self.hardware.options(runtime_gains, exogenous, disturbance)
         self.runtime_gains, self.exogenous = runtime_gains, exogenous
         self.layout: RunLayout = run_layout(model, controller, self.options)
         self.step = build_step(model, controller, settings.dt, self.options)
@@ -146,6 +150,9 @@ class Simulator:
                   "theta": theta, "hw": hw, "m": m}
         checked = self.layout.checked(values)
         _check_hardware_inputs(checked["hw"], self.options, self.model.n)
+        if not self.options.disturbance and checked["d"].any():
+            raise ValueError("d (a torque disturbance) needs a Simulator built with "
+                             "disturbance=True")
         return checked
 
     def prepare(self, x0, r, p=None, d=None, theta=None, hw=None,
@@ -341,10 +348,18 @@ class Simulator:
 
 
 def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
-    """Refuse per-run hardware inputs the compiled loop would silently ignore: a delay longer
-    than its delay line (it would act as no delay), or sampled-controller inputs (period,
-    delay, encoder, rate filter) given to a continuous loop."""
+    """Refuse per-run hardware inputs the compiled loop would silently ignore: a torque limit
+    or friction given to a loop without plant effects, a delay longer than its delay line (it
+    would act as no delay), or sampled-controller inputs (period, delay, encoder, rate
+    filter) given to a continuous loop."""
     parts = hardware_layout(n).split(hw)
+    if not options.plant_effects:
+        given = [name for name in ("viscous", "coulomb") if parts[name].any()]
+        given += ["torque_limit"] if np.isfinite(parts["torque_limit"]).any() else []
+        if given:
+            raise ValueError(f"hw sets {given}, which only a loop with plant effects honours; "
+                             "build the Simulator with a profile that has an [actuator] or "
+                             "[plant] key")
     delay, steps = float(parts["delay"][0]), float(parts["period_steps"][0])
     if options.sampled:
         if not (delay == int(delay) and 0 <= delay <= options.delay_slots):

@@ -185,7 +185,9 @@ def _run_law(controller, model, settings, conditions, scenarios, delay_slots: in
         keys = [k for k in unique if k[0] == sampled]
         if not keys:
             continue
-        structure = HardwareProfile(period=dt, delay=delay_slots) if sampled else None
+        # plant effects compiled in (an unlimited drive): every condition's hw is honoured
+        structure = (HardwareProfile(period=dt, delay=delay_slots, torque_limit=math.inf)
+                     if sampled else HardwareProfile(torque_limit=math.inf))
         sim = Simulator(model, controller, settings, hardware=structure)
         runs = [sim.prepare(sc.x0, sc.reference_vector(), hw=unique[k]) for k in keys
                 for sc in scenarios]

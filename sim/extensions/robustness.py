@@ -77,7 +77,8 @@ def samples_of(spec: RobustnessSpec):
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     model = load_model(spec.model)
     ctl = design_controller(controller, model, resolve_variant(spec.variant))
-    return Simulator(model, ctl, spec.settings, exogenous=True, hardware=spec.hardware)
+    return Simulator(model, ctl, spec.settings, exogenous=True, disturbance=True,
+                     hardware=spec.hardware)
 
 
 def _summary(m) -> dict:
