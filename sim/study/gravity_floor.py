@@ -6,7 +6,12 @@ Along the reference ``q_r(t)``, summed and maximised over the control instants
     ECI_G = sum_k G(q_r(t_k))^2 dt           (N^2 m^2 s; the energy of holding the reference)
     tau_G = max_k |G(q_r(t_k))|              (N m; the torque that holds it anywhere along it)
 
-both in one compiled loop (:class:`~sim.engine.backends.reduction.Reduction`).
+both in one compiled loop. With a C compiler the samples go through the SIMD lanes
+(:class:`~sim.engine.backends.reduction.LaneReduction`): lane ``l`` of ``W`` takes the
+instants ``k = l, l + W, ...`` and the lanes are added at the end, a few nanoseconds per
+sample; without one, :class:`~sim.engine.backends.reduction.Reduction` runs the instants in
+turn in CasADi's virtual machine. The two agree to rounding (the lanes sum in another order
+and take sin/cos from libmvec).
 """
 from __future__ import annotations
 
@@ -15,7 +20,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from sim.engine.backends.reduction import Reduction
+from sim.engine.backends.reduction import LaneReduction, Reduction
 from sim.engine.graph import reference_sample
 from sim.engine.layout import REFERENCE
 from sim.engine.settings import SimulationSettings
@@ -36,14 +41,50 @@ def _floor_loop(model_functions_G: ca.Function, n: int, n_p: int, dt: float) -> 
     return Reduction(step, "gravity_floor")
 
 
+@lru_cache(maxsize=8)
+def _floor_lanes(model_functions_G: ca.Function, n: int, n_p: int, dt: float) -> LaneReduction:
+    """The same loop in lanes: each lane advances ``k`` by the lane count ``W``, and counts
+    only instants before ``end`` (the last, partial block of a horizon)."""
+    from sim.engine.backends.lanes import native_width
+
+    width = native_width()
+    z, r, p = ca.SX.sym("z", 1 + 2 * n), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
+    end = ca.SX.sym("end")
+    k, energy, peak = z[0], z[1: 1 + n], z[1 + n:]
+    G = model_functions_G(reference_sample(r, k * dt, n).q, p)
+    counted = k < end
+    step = ca.Function("floor", [z, r, p, end],
+                       [ca.vertcat(k + width, energy + counted * (G * G),
+                                   ca.fmax(peak, counted * ca.fabs(G)))],
+                       ["z", "r", "p", "end"], ["z_next"])
+    return LaneReduction(step, "gravity_floor", width=width)
+
+
 def _along_reference(model, scenario: Scenario, dt: float, ends) -> list[np.ndarray]:
-    """The loop's ``z`` along ``scenario``'s reference after each of ``ends`` steps (one pass)."""
-    loop = _floor_loop(model.functions["G"], model.n, model.p.size, dt)
-    constants = {"r": scenario.reference_vector(), "p": model.p}
-    z, done, at = np.zeros(1 + 2 * model.n), 0, {}
+    """``[k, sum_k G^2 (n), max_k |G| (n)]`` along ``scenario``'s reference after each of
+    ``ends`` instants (one pass along the longest)."""
+    n, r = model.n, scenario.reference_vector()
+    lanes = _floor_lanes(model.functions["G"], n, model.p.size, dt)
+    at = {}
+    if not lanes.available:
+        loop = _floor_loop(model.functions["G"], n, model.p.size, dt)
+        z, done = np.zeros(1 + 2 * n), 0
+        for end in sorted(set(ends)):
+            z = loop.run(z, {"r": r, "p": model.p}, end - done)
+            done, at[end] = end, z
+        return [at[end] for end in ends]
+    W = lanes.width
+    lane_z = np.zeros((W, 1 + 2 * n))
+    lane_z[:, 0] = np.arange(W)
+    constants = {"r": np.tile(r, (W, 1)), "p": np.tile(model.p, (W, 1))}
+    blocks = 0
     for end in sorted(set(ends)):
-        z = loop.run(z, constants, end - done)
-        done, at[end] = end, z
+        lane_z = lanes.run(lane_z, {**constants, "end": np.full(W, np.inf)}, end // W - blocks)
+        blocks = end // W
+        # the instants of the last, partial block: counted on a copy, the pass goes on
+        last = lane_z if end % W == 0 else lanes.run(lane_z, {**constants, "end": np.full(W, end)}, 1)
+        at[end] = np.concatenate([[end], last[:, 1: 1 + n].sum(axis=0),
+                                  last[:, 1 + n:].max(axis=0)])
     return [at[end] for end in ends]
 
 

@@ -43,7 +43,9 @@ _SCALAR = {
     "TWICE": "2.*{a}", "SQ": "{a}*{a}", "SQRT": "sqrt({a})", "INV": "1./{a}",
     "FABS": "fabs({a})", "FLOOR": "floor({a})", "CEIL": "ceil({a})",
     "SIGN": "({a}<0 ? -1. : {a}>0 ? 1. : {a})",
-    "FMIN": "fmin({a},{b})", "FMAX": "fmax({a},{b})",
+    # fmin/fmax inline (a libm call each otherwise), with glibc's results bit for bit:
+    # the non-NaN operand, and the second one on ties (signed zeros included)
+    "FMIN": "({a}<{b}||{b}!={b} ? {a} : {b})", "FMAX": "({a}>{b}||{b}!={b} ? {a} : {b})",
     "LT": "({a}<{b})", "LE": "({a}<={b})", "EQ": "({a}=={b})", "NE": "({a}!={b})",
     "NOT": "(!{a})", "AND": "({a}&&{b})", "OR": "({a}||{b})",
     "IF_ELSE_ZERO": "({a}?{b}:0)", "ASSIGN": "{a}",
