@@ -8,8 +8,6 @@ model ``[s1..sn, mp, g, b1..bn, fc1..fcn]``, see docs/derivation.md).
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -17,9 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
-           "GENERATED_DIR"]
+from sim.manifest import (ManifestError, ModelNotGeneratedError, StaleModelError, check_signature,
+                          read_manifest)
 
+__all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
+           "ManifestError", "GENERATED_DIR"]
 
 
 def _committed_models() -> Path:
@@ -34,27 +34,9 @@ def _committed_models() -> Path:
 GENERATED_DIR = _committed_models()
 
 
-class ModelNotGeneratedError(FileNotFoundError):
-    """The model folder or its manifest is missing."""
-
-
-class StaleModelError(RuntimeError):
-    """A generated file does not match the hash its manifest records."""
-
-
-def _check_files(folder: Path, manifest: dict) -> None:
-    for name, expected in sorted(manifest["files"].items()):
-        path = folder / name
-        if not path.is_file():
-            raise ModelNotGeneratedError(f"{path} is missing; run `make derive`")
-        actual = hashlib.sha256(path.read_bytes()).hexdigest()
-        if actual != expected:
-            raise StaleModelError(
-                f"{path} does not match {folder / 'manifest.json'} (sha256 {actual[:12]} != "
-                f"{expected[:12]}); run `make derive`")
-
-
-def _parameter_vector(manifest: dict, params) -> np.ndarray:
+def _parameter_vector(manifest: dict, params, what: str = "parameter vector") -> np.ndarray:
+    """The parameter vector of ``params`` (None, overrides by name, or a full vector),
+    each entry finite and > 0 (>= 0 where the manifest says ``allow_zero``)."""
     specs = manifest["parameters"]
     names = [s["name"] for s in specs]
     values = {s["name"]: float(s["default"]) for s in specs}
@@ -68,7 +50,8 @@ def _parameter_vector(manifest: dict, params) -> np.ndarray:
     else:
         arr = np.asarray(params, dtype=float).ravel()
         if arr.shape != (len(names),):
-            raise ValueError(f"parameter vector must have {len(names)} entries {names}, "
+            units = ", ".join(s["unit"] for s in specs)
+            raise ValueError(f"{what} must have shape ({len(names)},): {names} ({units}), "
                              f"got shape {np.shape(params)}")
         values = dict(zip(names, arr.tolist()))
     for spec in specs:
@@ -76,8 +59,9 @@ def _parameter_vector(manifest: dict, params) -> np.ndarray:
         allow_zero = bool(spec["allow_zero"])
         if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
             bound = ">= 0" if allow_zero else "> 0"
-            raise ValueError(f"parameter {spec['name']} = {value!r} {spec['unit']} must be "
-                             f"finite and {bound}")
+            prefix = "" if what == "parameter vector" else f"{what}: "
+            raise ValueError(f"{prefix}parameter {spec['name']} = {value!r} {spec['unit']} "
+                             f"({spec['kind']}) must be finite and {bound}")
     return np.array([values[n] for n in names])
 
 
@@ -174,6 +158,16 @@ class Model:
         return Model(self.name, self.n, _parameter_vector(self.manifest, params),
                      self.functions, self.manifest)
 
+    def checked_parameters(self, p, what: str = "p") -> np.ndarray:
+        """``p``, a full parameter vector in manifest order, checked as ``load_model(params=)``
+        checks one (shape, finite, > 0 or >= 0 as the manifest says); errors name ``what``."""
+        if "parameters" in self.manifest:
+            return _parameter_vector(self.manifest, p, what)
+        arr = np.asarray(p, dtype=float).ravel()  # a hand-built model: shape and finiteness
+        if arr.shape != self.p.shape or not np.isfinite(arr).all():
+            raise ValueError(f"{what} must be {self.p.size} finite numbers, got {np.shape(p)}")
+        return arr
+
     def _vec(self, value, size: int, what: str) -> np.ndarray:
         arr = np.asarray(value, dtype=float).ravel()
         if arr.shape != (size,):
@@ -234,17 +228,23 @@ class Model:
         return float(T), float(P)
 
 
+def _is_path(name, root) -> bool:
+    """Whether ``name`` is a folder path (a Path, or text holding a separator or starting
+    with '.') rather than a model name under ``root``."""
+    text = str(name)
+    return root is None and (isinstance(name, Path) or "/" in text or "\\" in text
+                             or text.startswith("."))
+
+
 def _folder(name, root) -> Path:
     """A name under ``root`` (default ``generated/``), or a path to a generated folder."""
-    text = str(name)
-    if root is None and (isinstance(name, Path) or "/" in text or "\\" in text
-                         or text.startswith(".")):
+    if _is_path(name, root):
         return Path(name)
-    return Path(root if root is not None else GENERATED_DIR) / text
+    return Path(root if root is not None else GENERATED_DIR) / str(name)
 
 
 def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
-    """Load a generated model after checking every file against its manifest.
+    """Load a generated model after checking its manifest whole and every file against it.
 
     Parameters
     ----------
@@ -266,6 +266,9 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
         The folder, its manifest or a listed file is missing.
     StaleModelError
         A file's SHA-256 differs from the manifest's (names the file).
+    ManifestError
+        The manifest is not a generated model's (its JSON, keys, types, or a file in the
+        folder it does not list; see :mod:`sim.manifest`). A ValueError.
     ValueError
         A parameter is unknown, non-finite or out of range.
 
@@ -280,16 +283,23 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
     [1.0, 2.0, 0.5, 0.5, 0.5, 9.81]
     """
     folder = _folder(name, root)
-    manifest_path = folder / "manifest.json"
-    if not manifest_path.is_file():
+    if not (folder / "manifest.json").is_file() and not _is_path(name, root):
+        base = Path(root if root is not None else GENERATED_DIR)
+        there = sorted(p.parent.name for p in base.glob("*/manifest.json")) if base.is_dir() else []
         raise ModelNotGeneratedError(
-            f"no generated model at {folder} (missing manifest.json); run `make derive`, or "
-            "`python -m derive --urdf FILE --name NAME` for a URDF arm")
+            f"no generated model named {str(name)!r} in {base} (there: "
+            f"{', '.join(there) or 'none'}); run `make derive`, or `python -m derive --urdf FILE "
+            "--name NAME` for a URDF arm; a folder path needs a '/' (./NAME)")
+    manifest = read_manifest(folder)
     import casadi as ca  # on first load, so that tools that only parse arguments stay fast
 
-    manifest = json.loads(manifest_path.read_text())
-    _check_files(folder, manifest)
-    functions = {key: ca.Function.load(str(folder / spec["file"]))
-                 for key, spec in manifest["functions"].items()}
-    return Model(name=str(manifest.get("model", folder.name)), n=int(manifest["links"]), p=_parameter_vector(manifest, params),
-                 functions=functions, manifest=manifest)
+    functions = {}
+    for key, spec in manifest["functions"].items():
+        try:
+            functions[key] = ca.Function.load(str(folder / spec["file"]))
+        except RuntimeError as err:  # hash-checked, so the manifest itself vouched for junk
+            raise ManifestError(f"{folder / spec['file']}: CasADi cannot load it "
+                                f"({str(err).strip().splitlines()[-1][:120]})") from None
+        check_signature(folder / "manifest.json", key, functions[key], spec)
+    return Model(name=manifest["model"], n=manifest["links"],
+                 p=_parameter_vector(manifest, params), functions=functions, manifest=manifest)
