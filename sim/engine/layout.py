@@ -182,12 +182,18 @@ RECORDED = ("x", "xi")
 
 @dataclass(frozen=True)
 class Port:
-    """One input of ``step``: ``rows`` entries, or ``rows`` per control step."""
+    """One input of ``step``: ``rows`` entries, or ``rows`` per control step.
+
+    ``values`` says what its entries may be: ``"finite"``; ``"not nan"`` (an infinite entry
+    means "none", as a torque limit); ``"any"`` (a non-finite initial state is a run that
+    diverges at t = 0).
+    """
 
     name: str
     rows: int
     per_step: bool
     meaning: str
+    values: str = "finite"
 
 
 @dataclass(frozen=True)
@@ -206,13 +212,17 @@ class RunLayout:
     @classmethod
     def build(cls, n: int, n_p: int, n_xi: int, n_theta: int,
               options: LoopOptions = LoopOptions()) -> "RunLayout":
-        ports = [Port("x0", 2 * n, False, "initial state [q, dq] (rad, rad/s)"),
+        ports = [Port("x0", 2 * n, False, "initial state [q, dq] (rad, rad/s)", "any"),
                  Port("p", n_p, False, "plant parameters, manifest order"),
-                 Port("r", REFERENCE.size(n), False, "references, REFERENCE per link"),
-                 Port("d", DISTURBANCE.size(n), False, "torque disturbance, DISTURBANCE per joint"),
+                 Port("r", REFERENCE.size(n), False, "references, [offset, amplitude, omega, "
+                      "phase] per link (rad, rad, rad/s, rad)"),
+                 Port("d", DISTURBANCE.size(n), False, "torque disturbance, [step, t_on, sine, "
+                      "omega] per joint (N m, s, N m, rad/s)"),
                  Port("theta", n_theta, False, "runtime gains (empty when baked in)"),
-                 Port("hw", hardware_layout(n).size, False, "hardware inputs, hardware_layout"),
-                 Port("m", METRIC_SETTINGS.size, False, "metric settings, METRIC_SETTINGS")]
+                 Port("hw", hardware_layout(n).size, False, "hardware inputs, hardware_layout",
+                      "not nan"),
+                 Port("m", METRIC_SETTINGS.size, False, "metric settings, METRIC_SETTINGS",
+                      "not nan")]
         if options.exogenous:
             ports.append(Port("w", exogenous_layout(n).size, True,
                               "per-step [noise_q, noise_dq, torque] (rad, rad/s, N m)"))
@@ -246,7 +256,8 @@ class RunLayout:
 
     def checked(self, values: Mapping[str, np.ndarray]) -> dict:
         """The constant inputs in ``values`` as contiguous float arrays, each checked against
-        its port's shape (per-step inputs are checked chunk by chunk where they are read)."""
+        its port's shape and :attr:`Port.values` (per-step inputs are checked chunk by chunk
+        where they are read)."""
         unknown = sorted(set(values) - set(self.names))
         if unknown:
             raise ValueError(f"unknown run input(s) {unknown}; the run takes {list(self.names)}")
@@ -256,9 +267,20 @@ class RunLayout:
                 continue
             if port.name not in values:
                 raise ValueError(f"run input {port.name} ({port.meaning}) is missing")
-            value = np.ascontiguousarray(values[port.name], dtype=float)
+            try:
+                value = np.ascontiguousarray(values[port.name], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{port.name} ({port.meaning}) must be numbers, got "
+                                 f"{values[port.name]!r:.60}") from None
             if value.shape != (port.rows,):
                 raise ValueError(f"{port.name} ({port.meaning}) must have shape ({port.rows},), "
                                  f"got {value.shape}")
+            bad = {"finite": ~np.isfinite(value), "not nan": np.isnan(value),
+                   "any": np.zeros(value.shape, bool)}[port.values]
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise ValueError(f"{port.name} ({port.meaning}) must be "
+                                 f"{'finite' if port.values == 'finite' else 'a number'}: entry "
+                                 f"{i} is {float(value[i])!r}")
             out[port.name] = value
         return out

@@ -151,7 +151,8 @@ class Simulator:
             hw = self.hardware.inputs(self.model.n, st.dt, _effort_limit(self.model))
         m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
                             max_error_from)
-        values = {"x0": x0, "p": self.model.p if p is None else p, "r": r,
+        p = self.model.p if p is None else self.model.checked_parameters(p)
+        values = {"x0": x0, "p": p, "r": r,
                   "d": np.zeros(self.layout.port("d").rows) if d is None else d,
                   "theta": theta, "hw": hw, "m": m}
         checked = self.layout.checked(values)
@@ -208,6 +209,10 @@ class Simulator:
             raise ValueError(f"w must give shape ({count}, {rows}) for steps {start}.."
                              f"{start + count - 1} (steps, [noise_q, noise_dq, torque]), "
                              f"got {chunk.shape}")
+        if not np.isfinite(chunk).all():
+            row = int(np.flatnonzero(~np.isfinite(chunk).all(axis=1))[0])
+            raise ValueError(f"w (per-step [noise_q, noise_dq, torque]) must be finite: step "
+                             f"{start + row} is {chunk[row].tolist()}")
         return chunk
 
     # --- runs -------------------------------------------------------------------------------
@@ -253,6 +258,14 @@ class Simulator:
         Trajectory
             The kept samples (``t`` every ``save_every`` steps up to the end, or to the
             divergence), with ``status`` and ``metrics`` of the whole run.
+
+        Raises
+        ------
+        ValueError
+            An input of the wrong shape, or not finite (``x0`` may be: such a run diverges
+            at t = 0), or ``p`` out of its range (:meth:`sim.model.Model.checked_parameters`:
+            masses and lengths > 0, payload and gravity >= 0, as the manifest says); the
+            message names the argument, its shape and units.
         """
         if not (isinstance(save_every, int) and save_every >= 1):
             raise ValueError(f"save_every = {save_every!r} must be a whole number >= 1")
