@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write", "atomic_path", "file_mode", "write_json", "to_json"]
+__all__ = ["atomic_write", "atomic_path", "file_mode", "write_json", "to_json", "StreamedList"]
 
 _UMASK_LOCK = threading.Lock()
 
@@ -74,8 +74,34 @@ def atomic_write(path: Path, write) -> None:
         write(handle)
 
 
+class StreamedList(list):
+    """A list of ``length`` items that :func:`write_json` writes as ``items()`` makes them,
+    one at a time, so that a file with millions of records never holds them all.
+
+    ``items`` is a callable returning a fresh iterator of exactly ``length`` items. (The
+    standard ``json`` encoder asks a list for its truth and iterates it; this subclass
+    answers both without storing anything.)
+    """
+
+    def __init__(self, length: int, items):
+        super().__init__()
+        self._length, self._items = int(length), items
+
+    def __len__(self) -> int:
+        return self._length
+
+    def __bool__(self) -> bool:
+        return self._length > 0
+
+    def __iter__(self):
+        return iter(self._items())
+
+
 def to_json(value):
-    """NaN/inf to None, NumPy scalars and arrays to Python, recursively (strict JSON)."""
+    """NaN/inf to None, NumPy scalars and arrays to Python, recursively (strict JSON);
+    a :class:`StreamedList` stays streamed (its items are converted as they come)."""
+    if isinstance(value, StreamedList):
+        return StreamedList(len(value), lambda: (to_json(v) for v in value))
     if isinstance(value, dict):
         return {k: to_json(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -90,6 +116,13 @@ def to_json(value):
 
 
 def write_json(path: Path, data: dict) -> None:
-    """Strict JSON (no NaN), sorted keys, written atomically."""
-    text = json.dumps(to_json(data), indent=1, sort_keys=True, allow_nan=False) + "\n"
-    atomic_write(Path(path), lambda h: h.write(text.encode()))
+    """Strict JSON (no NaN), sorted keys, written atomically; the text of
+    ``json.dumps(data, indent=1, sort_keys=True)``, written piece by piece as the encoder
+    makes it (so :class:`StreamedList` items are never all in memory)."""
+    encoder = json.JSONEncoder(indent=1, sort_keys=True, allow_nan=False)
+
+    def write(handle) -> None:
+        for piece in encoder.iterencode(to_json(data)):
+            handle.write(piece.encode())
+        handle.write(b"\n")
+    atomic_write(Path(path), write)

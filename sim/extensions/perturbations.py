@@ -1,9 +1,11 @@
 """Seeded perturbations of a nominal run: plant parameters, torque disturbances, noise.
 
 Sample ``k`` of a study with seed ``S`` draws everything from
-``numpy.random.default_rng(SeedSequence(S).spawn(K)[k])``, so a sample does not depend
-on how the samples are split among threads or machines, and every controller and
-case sees the same plant and the same disturbance for the same k (paired samples):
+``numpy.random.default_rng(SeedSequence(S, spawn_key=(k,)))`` (the k-th child of
+``SeedSequence(S).spawn``), so a sample depends on nothing but ``S`` and ``k``: not on how
+many samples there are, nor on how they are split among threads or machines, and every
+controller and case sees the same plant and the same disturbance for the same k (paired
+samples):
 
 - masses and lengths scaled by ``U(1 - P/100, 1 + P/100)`` each, tip payload ``U(0, M)`` kg;
 - per joint a step torque ``U(-a, a)`` N m switched on at ``U(1, 9)`` s, and a
@@ -26,8 +28,8 @@ import numpy as np
 from sim.checks import check_nonnegative
 from sim.engine.layout import DISTURBANCE, exogenous_layout
 
-__all__ = ["PerturbationSettings", "Sample", "draw_samples", "NoiseStream", "noise_record",
-           "SCALED_KINDS"]
+__all__ = ["PerturbationSettings", "Sample", "draw_sample", "draw_samples", "NoiseStream",
+           "noise_record", "SCALED_KINDS"]
 
 #: Parameter kinds scaled by ``U(1 - P/100, 1 + P/100)`` (a URDF arm's per-body mass scales too).
 SCALED_KINDS = ("mass", "length", "mass_scale")
@@ -74,30 +76,33 @@ class Sample:
         return asdict(self)
 
 
-def draw_samples(model, settings: PerturbationSettings, count: int, seed: int) -> list[Sample]:
-    """``count`` samples for ``model`` (see module docstring).
+def draw_sample(model, settings: PerturbationSettings, seed: int, index: int) -> Sample:
+    """Sample ``index`` of the study seeded ``seed`` (see module docstring), drawn from
+    ``SeedSequence(seed, spawn_key=(index,))`` alone: the ``index``-th child of
+    ``SeedSequence(seed).spawn``, without drawing the others (any chunk of a study can be
+    rebuilt on its own, in any process).
 
     Which entries of ``p`` are scaled, and which one is the payload, comes from the
     model's parameter kinds (``"mass"``, ``"length"``; ``"payload"``), not their names.
     """
-    children = np.random.SeedSequence(seed).spawn(count)
-    kinds = model.parameter_kinds
-    scaled = [j for j, kind in enumerate(kinds) if kind in SCALED_KINDS]
-    payload = [j for j, kind in enumerate(kinds) if kind == "payload"]
-    out = []
-    for k, child in enumerate(children):
-        rng = np.random.default_rng(child)
-        p = model.p.copy()
-        for j in scaled:
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
+    p = model.p.copy()
+    for j, kind in enumerate(model.parameter_kinds):
+        if kind in SCALED_KINDS:
             p[j] *= rng.uniform(1 - settings.percent / 100, 1 + settings.percent / 100)
-        for j in payload:
+    for j, kind in enumerate(model.parameter_kinds):
+        if kind == "payload":
             p[j] = rng.uniform(0.0, settings.payload)
-        joints = [{"step": rng.uniform(-settings.step_torque, settings.step_torque),
-                   "t_on": rng.uniform(1.0, 9.0), "sine": rng.uniform(0.0, settings.sine_torque),
-                   "omega": rng.uniform(0.5, 5.0)} for _ in range(model.n)]
-        out.append(Sample(index=k, p=p.tolist(), d=DISTURBANCE.pack(joints).tolist(),
-                          noise_seed=int(rng.integers(2**63))))
-    return out
+    joints = [{"step": rng.uniform(-settings.step_torque, settings.step_torque),
+               "t_on": rng.uniform(1.0, 9.0), "sine": rng.uniform(0.0, settings.sine_torque),
+               "omega": rng.uniform(0.5, 5.0)} for _ in range(model.n)]
+    return Sample(index=index, p=p.tolist(), d=DISTURBANCE.pack(joints).tolist(),
+                  noise_seed=int(rng.integers(2**63)))
+
+
+def draw_samples(model, settings: PerturbationSettings, count: int, seed: int) -> list[Sample]:
+    """Samples ``0 .. count - 1`` (:func:`draw_sample`), for studies small enough to hold."""
+    return [draw_sample(model, settings, seed, k) for k in range(count)]
 
 
 class NoiseStream:

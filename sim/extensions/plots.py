@@ -35,24 +35,36 @@ def write_tune_figure(out: Path, tune: dict) -> str:
     return save_figure(fig, out / "fig_tune_convergence.png")
 
 
-def write_robustness_figure(out: Path, data: dict) -> str:
-    """Box plots per case and controller of MSE (links summed), ECI, max error, TV(u)/s."""
+def write_robustness_figure(out: Path, data: dict, values=None) -> str:
+    """Box plots per case and controller of MSE (links summed), ECI, max error, TV(u)/s.
+
+    ``values(controller, case, key)`` gives the completed samples' quantity ``key``
+    (:func:`sim.extensions.robustness.quantity`); by default they come from
+    ``data["runs"]``. The boxes are drawn from their statistics (one quantity at a time).
+    """
+    from matplotlib import cbook
+
+    from sim.extensions.robustness import quantity
+
     out = Path(out)
     runs = data["runs"]
     controllers = list(runs)
     cases = list(next(iter(runs.values())))
-    panels = [("MSE, links summed (rad^2)", lambda s: sum(s["mse"])),
-              ("ECI, total (N^2 m^2 s)", lambda s: sum(s["eci"])),
-              ("max |e| after T/2 (rad)", lambda s: max(s["max_error"])),
-              ("TV(u) per second (N m/s)", lambda s: sum(s["tv_rate"]))]
+    if values is None:
+        def values(ctl, case, key):
+            ok = [s for s in runs[ctl][case] if not s["diverged"]]
+            return quantity(lambda name: np.array([s[name] for s in ok], dtype=float), key) \
+                if ok else np.empty(0)
+    panels = [("MSE, links summed (rad^2)", "mse_sum"), ("ECI, total (N^2 m^2 s)", "eci_total"),
+              ("max |e| after T/2 (rad)", "max_error"), ("TV(u) per second (N m/s)", "tv_rate")]
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     width = 0.8 / len(controllers)
-    for ax, (label, value) in zip(axes.ravel(), panels):
+    for ax, (label, key) in zip(axes.ravel(), panels):
         for i, ctl in enumerate(controllers):
-            series = [[value(s) for s in runs[ctl][c] if not s["diverged"]] for c in cases]
+            stats = [cbook.boxplot_stats(values(ctl, c, key), whis=(5, 95))[0] for c in cases]
             pos = np.arange(len(cases)) + (i - (len(controllers) - 1) / 2) * width
-            box = ax.boxplot(series, positions=pos, widths=width * 0.9, patch_artist=True,
-                             showfliers=False, whis=(5, 95))
+            box = ax.bxp(stats, positions=pos, widths=width * 0.9, patch_artist=True,
+                         showfliers=False)
             for patch in box["boxes"]:
                 patch.set_facecolor(color(ctl))
                 patch.set_alpha(0.6)

@@ -11,11 +11,17 @@ sample's inputs and outputs. A sample that diverges is recorded as diverged, wit
 inputs, and counted.
 
 Work is split into chunks of samples. Locally each chunk runs on threads; with
-``--scheduler tcp://HOST:PORT`` the chunks are Dask tasks. A chunk's numbers depend
-only on its sample indices, so both ways give identical results.
+``--scheduler tcp://HOST:PORT`` the chunks are Dask tasks (the task is
+:func:`evaluate_chunk` of this module, which a worker imports: nothing is sent from
+``__main__``). A chunk's numbers depend only on its sample indices (each sample is drawn
+from its index), so both ways give identical results, and no part of the study holds
+more than a few chunks: :func:`iter_robustness` yields them as they complete, and
+``python -m sim.robustness`` writes them to disk at once
+(:mod:`sim.extensions.sample_records`).
 """
 from __future__ import annotations
 
+import itertools
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
@@ -27,15 +33,18 @@ from sim.engine.batch import lockstep
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import Lanes, SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.extensions.perturbations import NoiseStream, PerturbationSettings, draw_samples
+from sim.extensions.perturbations import NoiseStream, PerturbationSettings, Sample, draw_sample
+from sim.extensions.sample_records import FIELDS, SampleRecords
 from sim.model import load_model
 from sim.scenarios import paper_cases
 from sim.study.report import grid, num
 from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant
 
-__all__ = ["RobustnessSpec", "evaluate_chunk", "run_robustness", "summarise_runs", "format_table",
-           "samples_of"]
+__all__ = ["RobustnessSpec", "SchedulerError", "connect", "sample_of", "evaluate_chunk",
+           "chunks_of", "iter_robustness", "run_robustness", "quantity", "summary_row",
+           "summarise_runs", "summarise_records", "format_table"]
+
 
 @dataclass(frozen=True)
 class RobustnessSpec:
@@ -67,28 +76,50 @@ class RobustnessSpec:
         return SimulationSettings(dt=self.dt, duration=self.duration)
 
 
+class SchedulerError(ValueError):
+    """The Dask scheduler cannot be reached (or Dask is not installed)."""
+
+
+def connect(address: str, timeout: float = 10.0):
+    """A ``distributed.Client`` of the scheduler at ``address``, or :class:`SchedulerError`
+    after ``timeout`` seconds (before any work is sent)."""
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise SchedulerError("needs Dask: pip install 'armctl[dask]'") from None
+    try:
+        return Client(address, timeout=f"{timeout}s")
+    except (OSError, TimeoutError, ValueError) as err:
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address} "
+                             f"({str(err).strip().splitlines()[0][:160]})") from None
+
+
 @lru_cache(maxsize=8)
-def samples_of(spec: RobustnessSpec):
-    """The drawn samples of ``spec`` (drawn once per process)."""
-    return draw_samples(load_model(spec.model), spec.perturbation, spec.samples, spec.seed)
+def _model(name: str):
+    return load_model(name)
+
+
+def sample_of(spec: RobustnessSpec, index: int) -> Sample:
+    """Sample ``index`` of ``spec``, drawn from its index alone (:func:`draw_sample`)."""
+    return draw_sample(_model(spec.model), spec.perturbation, spec.seed, index)
 
 
 @lru_cache(maxsize=16)
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
-    model = load_model(spec.model)
+    model = _model(spec.model)
     ctl = design_controller(controller, model, resolve_variant(spec.variant))
     return Simulator(model, ctl, spec.settings, exogenous=True, hardware=spec.hardware)
 
 
 def _summary(m) -> dict:
-    """One sample's record in robustness.json from its run's measures."""
+    """One sample's record in robustness.json from its run's measures (:data:`FIELDS`)."""
     if not m.completed:
         return {"diverged": True, "diverged_at": m.status.diverged_at}
-    return {"diverged": False, "mse": m.mse.tolist(), "eci": m.eci.tolist(),
-            "max_error": m.max_error.tolist(), **{k: v.tolist() for k, v in m.chattering.items()}}
+    values = {"mse": m.mse, "eci": m.eci, "max_error": m.max_error, **m.chattering}
+    return {"diverged": False, **{name: values[name].tolist() for name in FIELDS}}
 
 
-def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
+def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
                    threads: int = 1) -> dict:
     """``{controller: {case: [summary per index]}}`` for the given sample indices.
 
@@ -96,15 +127,16 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
     every controller's and case's group is the same sample), in lockstep chunk by chunk, so
     that each sample's noise is drawn once per chunk and shared by its runs of every
     controller and case: the paired design, and most of the sampling cost saved. Blocks of
-    samples spread over ``threads``; every number depends only on its sample.
+    samples spread over ``threads``; every number depends only on its sample, which is
+    drawn here from its index (so a worker needs nothing but ``spec`` and the indices).
     """
-    model = load_model(spec.model)
+    model = _model(spec.model)
     scenarios = paper_cases(model.n, sine_start=resolve_variant(spec.variant).sine_start)
     sims = {ctl: _simulator(spec, ctl) for ctl in controllers}
     backends = {ctl: None if spec.lanes == "off" else sim.lanes(spec.lanes)
                 for ctl, sim in sims.items()}
     dt, n = spec.settings.dt, model.n
-    samples = samples_of(spec)
+    indices = list(indices)
 
     def inputs(sim, case, sample):
         sc = scenarios[case]
@@ -114,7 +146,7 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
         return NoiseStream(spec.perturbation, sample.noise_seed, n, dt)
 
     def block(members: list[int]) -> dict:
-        chosen = [samples[i] for i in members]
+        chosen = [sample_of(spec, i) for i in members]
         if any(b is None for b in backends.values()):  # no compiler: one run at a time
             return {(ctl, case): [_summary(sim.run(inputs(sim, case, s), stream(s),
                                                    record=False).metrics) for s in chosen]
@@ -137,40 +169,103 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices: list[int],
             for ctl in controllers}
 
 
-def _chunks(samples: int, size: int) -> list[list[int]]:
-    return [list(range(i, min(i + size, samples))) for i in range(0, samples, size)]
+def chunks_of(samples: int, size: int):
+    """The chunks of sample indices, ``range(0, size)``, ``range(size, 2 size)``, ...
+    (made one at a time: nothing here grows with ``samples``)."""
+    return (range(i, min(i + size, samples)) for i in range(0, samples, size))
 
 
-def run_robustness(spec: RobustnessSpec, cases, controllers, *, scheduler: str | None = None,
+def iter_robustness(spec: RobustnessSpec, cases, controllers, *, scheduler=None,
+                    chunk: int = 32, threads: int = 2):
+    """Yield ``(indices, {controller: {case: [summary per index]}})`` for every chunk of
+    samples, as each completes: in order locally; in any order on a Dask cluster, where
+    ``scheduler`` (an address or a ``distributed.Client``) gets at most two chunks per
+    worker thread at a time, so that neither side holds the whole study."""
+    jobs = chunks_of(spec.samples, chunk)
+    if scheduler is None:
+        for idx in jobs:
+            yield idx, evaluate_chunk(spec, cases, controllers, idx, threads)
+        return
+    from dask.distributed import as_completed
+
+    owned = isinstance(scheduler, str)
+    client = connect(scheduler) if owned else scheduler
+    try:
+        pending, done = {}, as_completed()
+
+        def submit(idx) -> None:
+            future = client.submit(evaluate_chunk, spec, list(cases), list(controllers),
+                                   list(idx), 1, pure=False)
+            pending[future] = idx
+            done.add(future)
+
+        for idx in itertools.islice(jobs, max(2, 2 * sum(client.nthreads().values()))):
+            submit(idx)
+        for future in done:
+            idx = pending.pop(future)
+            result = future.result()
+            following = next(jobs, None)
+            if following is not None:
+                submit(following)
+            yield idx, result
+    finally:
+        if owned:
+            client.close()
+
+
+def run_robustness(spec: RobustnessSpec, cases, controllers, *, scheduler=None,
                    chunk: int = 32, threads: int = 2, progress=None) -> dict:
-    """``{controller: {case: [summary per sample]}}``, locally or on a Dask cluster.
+    """``{controller: {case: [summary per sample]}}``, locally or on a Dask cluster, held in
+    memory (:func:`iter_robustness` with :class:`~sim.extensions.sample_records.SampleRecords`
+    keeps a study of any size on disk instead).
 
     ``progress(runs)``, if given, is called with the number of runs each finished chunk held.
     """
-    jobs = _chunks(spec.samples, chunk)
-    per_sample_runs = len(cases) * len(controllers)
     out = {ctl: {case: [None] * spec.samples for case in cases} for ctl in controllers}
-
-    def store(idx, result):
+    for idx, result in iter_robustness(spec, cases, controllers, scheduler=scheduler,
+                                       chunk=chunk, threads=threads):
         for ctl in controllers:
             for case in cases:
                 for i, summary in zip(idx, result[ctl][case]):
                     out[ctl][case][i] = summary
         if progress is not None:
-            progress(len(idx) * per_sample_runs)
-
-    if scheduler is None:
-        for idx in jobs:
-            store(idx, evaluate_chunk(spec, cases, controllers, idx, threads))
-    else:
-        from dask.distributed import Client, as_completed
-
-        with Client(scheduler) as client:
-            futures = {client.submit(evaluate_chunk, spec, list(cases), list(controllers), idx, 1,
-                                     pure=False): idx for idx in jobs}
-            for future in as_completed(futures):
-                store(futures[future], future.result())
+            progress(len(idx) * len(cases) * len(controllers))
     return out
+
+
+#: The summarised quantities per (controller, case) beyond ``mse_link<i>``: the field they
+#: come from and how its per-joint values combine.
+_COMBINED = {"eci_total": ("eci", "sum"), "max_error": ("max_error", "max"),
+             "tv_rate": ("tv_rate", "sum"), "sign_change_rate": ("sign_change_rate", "sum"),
+             "reversal_rate": ("reversal_rate", "sum"), "mse_sum": ("mse", "sum")}
+
+
+def quantity(field, key: str) -> np.ndarray:
+    """Quantity ``key`` of the completed samples from ``field(name)`` (shape (completed, n)
+    per field of :data:`FIELDS`): ``mse_link<i>`` per link, ECI and the chattering rates
+    summed over links, ``max_error`` the largest, ``mse_sum`` the links' MSE summed."""
+    if key.startswith("mse_link"):
+        return field("mse")[:, int(key[len("mse_link"):]) - 1]
+    name, how = _COMBINED[key]
+    values = field(name)
+    return values.sum(axis=1) if how == "sum" else values.max(axis=1)
+
+
+def summary_row(controller: str, case: str, samples: int, completed: int, field, n: int) -> dict:
+    """Median and 5-95 % range of each quantity (:func:`quantity`), one at a time."""
+    row = {"controller": controller, "case": case, "samples": samples,
+           "diverged": samples - completed}
+    if completed:
+        keys = [f"mse_link{i + 1}" for i in range(n)] + [k for k in _COMBINED if k != "mse_sum"]
+        for key in keys:
+            p5, med, p95 = np.percentile(quantity(field, key), [5, 50, 95])
+            row[key] = {"median": float(med), "p5": float(p5), "p95": float(p95)}
+    return row
+
+
+def _dict_field(summaries: list):
+    ok = [s for s in summaries if not s["diverged"]]
+    return ok, lambda name: np.array([s[name] for s in ok], dtype=float)
 
 
 def summarise_runs(runs: dict) -> list[dict]:
@@ -179,22 +274,20 @@ def summarise_runs(runs: dict) -> list[dict]:
     rows = []
     for ctl, per_case in runs.items():
         for case, summaries in per_case.items():
-            ok = [s for s in summaries if not s["diverged"]]
-            row = {"controller": ctl, "case": case, "samples": len(summaries),
-                   "diverged": len(summaries) - len(ok)}
-            if ok:
-                values = {
-                    **{f"mse_link{i + 1}": [s["mse"][i] for s in ok] for i in range(len(ok[0]["mse"]))},
-                    "eci_total": [sum(s["eci"]) for s in ok],
-                    "max_error": [max(s["max_error"]) for s in ok],
-                    "tv_rate": [sum(s["tv_rate"]) for s in ok],
-                    "sign_change_rate": [sum(s["sign_change_rate"]) for s in ok],
-                    "reversal_rate": [sum(s["reversal_rate"]) for s in ok],
-                }
-                for key, v in values.items():
-                    p5, med, p95 = np.percentile(v, [5, 50, 95])
-                    row[key] = {"median": float(med), "p5": float(p5), "p95": float(p95)}
-            rows.append(row)
+            ok, field = _dict_field(summaries)
+            n = len(ok[0]["mse"]) if ok else 0
+            rows.append(summary_row(ctl, case, len(summaries), len(ok), field, n))
+    return rows
+
+
+def summarise_records(records: SampleRecords, cases, controllers) -> list[dict]:
+    """:func:`summarise_runs` of a study kept on disk, reading one quantity at a time."""
+    rows = []
+    for ctl in controllers:
+        for case in cases:
+            completed = int(records.completed(ctl, case).sum())
+            rows.append(summary_row(ctl, case, records.samples, completed,
+                                    records.field(ctl, case), records.n))
     return rows
 
 
