@@ -96,14 +96,24 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.out is None and models is None:
         parser.error("argument --out: required outside a source checkout (the installed models "
                      "are read-only), e.g. --out models/arm2")
-    if args.urdf is None:
-        return _planar(args.links if args.links is not None else 2, args.q1_zero or "horizontal",
-                       args.out, models, args.quiet)
-    return _urdf(args, models)
+    from sim.cli.output_folder import signals_end_the_block
+
+    with signals_end_the_block():  # SIGTERM, Ctrl-C: the temporary folder is removed
+        if args.urdf is None:
+            return _planar(parser, args.links if args.links is not None else 2,
+                           args.q1_zero or "horizontal", args.out, models, args.quiet)
+        return _urdf(parser, args, models)
 
 
-def _planar(links: int, q1_zero: str, out: Path | None, models: Path | None, quiet: bool) -> int:
-    from derive.artifacts import OutputFolderError
+def _fail(parser: argparse.ArgumentParser, err: Exception) -> int:
+    """Report ``err`` as one line (``prog: error: ...``); the exit status 2."""
+    print(f"{parser.prog}: error: {err}", file=sys.stderr)
+    return 2
+
+
+def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | None,
+            quiet: bool) -> int:
+    from derive.artifacts import OutputFolderError, check_output_folder
     from derive.codegen import write_model
 
     suffix = "" if q1_zero == "horizontal" else f"_{q1_zero}"
@@ -111,17 +121,17 @@ def _planar(links: int, q1_zero: str, out: Path | None, models: Path | None, qui
     start = time.perf_counter()
     report, close = _stage_bar(quiet)
     try:
+        check_output_folder(out)  # before the derivation, and again at the swap
         manifest = write_model(links, out, q1_zero, progress=report)
     except OutputFolderError as err:
-        print(f"python -m derive: error: {err}", file=sys.stderr)
-        return 2
+        return _fail(parser, err)
     finally:
         close()
     _report(manifest, out, time.perf_counter() - start)
     return 0
 
 
-def _urdf(args, models: Path | None) -> int:
+def _urdf(parser, args, models: Path | None) -> int:
     from derive.artifacts import OutputFolderError
     from derive.serial_codegen import write_urdf_model
     from derive.urdf import UrdfError, read_urdf
@@ -137,8 +147,7 @@ def _urdf(args, models: Path | None) -> int:
         out = args.out if args.out is not None else models / name
         manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip)
     except (UrdfError, OutputFolderError) as err:
-        print(f"python -m derive: error: {err}", file=sys.stderr)
-        return 2
+        return _fail(parser, err)
     _report(manifest, out, time.perf_counter() - start)
     return 0
 

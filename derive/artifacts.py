@@ -1,9 +1,12 @@
 """Write a generated model folder: ``.casadi`` files, one C source, ``manifest.json``.
 
-The folder is built in a sibling temporary folder and swapped in by renames when
-complete, so a failed or interrupted run leaves either the old model or the new one,
-never a partial or mixed folder. An existing ``out_dir`` is replaced only if it holds
-a generated model and nothing else (:func:`check_output_folder`).
+The folder is built in a sibling temporary folder ``.<name>.tmp-<pid>-<random>`` and swapped
+in by renames when complete, so a failed or interrupted run leaves either the old model or
+the new one, never a partial or mixed folder (a killed run's temporary folder is removed by
+the next one). An existing ``out_dir`` is replaced only if it holds a generated model and
+nothing else (:func:`check_output_folder`, before the derivation and again at the swap);
+nothing else is ever removed. The folder helpers are :mod:`sim.cli.output_folder`'s, which
+the study's ``--out`` folders use too.
 """
 from __future__ import annotations
 
@@ -12,11 +15,13 @@ import json
 import os
 import platform
 import shutil
-import tempfile
 from pathlib import Path
 
 import casadi as ca
 import sympy as sp
+
+from sim.cli.output_folder import (leftover_name, remove_leftovers, signals_held,
+                                   writable_parent)
 
 __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
            "write_folder"]
@@ -38,8 +43,11 @@ def source_sha256(root: Path = DERIVE_DIR) -> str:
 
 
 def check_output_folder(out_dir: Path) -> None:
-    """Refuse an ``out_dir`` that is a file, or a folder with files its manifest does not list."""
+    """Refuse an ``out_dir`` that is a file, a folder with files its manifest does not list,
+    or one that cannot be created or written (checked before any derivation)."""
     out_dir = Path(out_dir)
+    if not writable_parent(out_dir):
+        raise OutputFolderError(f"--out {out_dir}: cannot create it: no writable folder holds it")
     if not out_dir.exists():
         return
     if not out_dir.is_dir():
@@ -54,7 +62,8 @@ def check_output_folder(out_dir: Path) -> None:
         raise OutputFolderError(f"--out {out_dir}: holds {out_dir / present[0]} and no readable "
                                 f"{MANIFEST_NAME} of a generated model; choose an empty or new "
                                 "folder") from None
-    foreign = [name for name in present if name not in listed]
+    foreign = [name for name in present if name not in listed
+               or not (out_dir / name).is_file()]
     if foreign:
         raise OutputFolderError(f"--out {out_dir}: holds {out_dir / foreign[0]}, which is not "
                                 "part of its generated model; choose another folder")
@@ -81,7 +90,9 @@ def write_folder(out_dir: Path, functions: dict, fields: dict) -> dict:
     check_output_folder(out_dir)
     name = out_dir.name
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", suffix="-tmp", dir=out_dir.parent))
+    remove_leftovers(out_dir)
+    tmp = leftover_name(out_dir, "tmp")
+    tmp.mkdir()
     try:
         files = {}
         for key, fun in functions.items():
@@ -120,16 +131,17 @@ def _umask() -> int:
 
 def _swap_in(tmp: Path, out_dir: Path) -> None:
     """Replace ``out_dir`` by ``tmp`` with renames only (the old folder is kept until the
-    new one is in place)."""
-    if not out_dir.exists():
-        tmp.rename(out_dir)
-        return
-    old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}-", suffix="-old", dir=out_dir.parent))
-    old.rmdir()
-    out_dir.rename(old)
-    try:
-        tmp.rename(out_dir)
-    except BaseException:
-        old.rename(out_dir)
-        raise
-    shutil.rmtree(old)
+    new one is in place), after checking it again: files may have been added since."""
+    with signals_held():
+        check_output_folder(out_dir)
+        if not out_dir.exists():
+            tmp.rename(out_dir)
+            return
+        old = leftover_name(out_dir, "old")
+        out_dir.rename(old)
+        try:
+            tmp.rename(out_dir)
+        except BaseException:
+            old.rename(out_dir)
+            raise
+    shutil.rmtree(old)  # only the generated files its manifest listed (checked above)
