@@ -33,8 +33,16 @@ COMMANDS = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """Errors are one line (``armctl: error: ...``, exit 2), as every command's are
+    (``sim.cli.args.Parser``, not imported here: ``armctl --help`` starts nothing)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="armctl", description="Manipulator control from symbolic model to simulation: "
                                    "derive an arm, compare controllers, see the arm move.",
         epilog="'armctl COMMAND --help' lists the options of a command.")

@@ -34,11 +34,16 @@ DPI = 80
 _PLANAR_TOL = 1e-12  # m: a chain whose every z is below this is drawn in the x-y plane
 
 
+def frame_count(horizon: float, fps: float, speed: float) -> float:
+    """K, the number of frames ``t_k = speed k / fps`` up to ``horizon`` (s), as a float (it
+    may exceed any array: callers check it before :func:`frame_times`)."""
+    check_positive("frame_times", horizon=horizon, fps=fps, speed=speed)
+    return float(np.floor(horizon * fps / speed + 1e-9)) + 1
+
+
 def frame_times(horizon: float, fps: float, speed: float) -> np.ndarray:
     """``t_k = speed k / fps`` for every frame up to ``horizon`` (s), shape (K,)."""
-    check_positive("frame_times", horizon=horizon, fps=fps, speed=speed)
-    count = int(np.floor(horizon * fps / speed + 1e-9)) + 1
-    return np.arange(count) * (speed / fps)
+    return np.arange(int(frame_count(horizon, fps, speed))) * (speed / fps)
 
 
 def chain_at(run: StoredRun, times: np.ndarray, angles: np.ndarray) -> np.ndarray:

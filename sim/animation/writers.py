@@ -21,18 +21,24 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_times
+from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_count, frame_times
 from sim.checks import check_positive
 from sim.outputs import atomic_path
 from sim.study.results import StoredRun
 
 __all__ = ["FORMATS", "AnimationPlan", "plan_animation", "write_animation", "find_ffmpeg",
-           "HELD_BYTES"]
+           "HELD_BYTES", "MAX_FRAMES", "FPS_RANGE"]
 
 FORMATS = (".gif", ".mp4", ".html")
 #: GIF and HTML files are assembled in memory: at most this many bytes of frames (one byte
 #: per pixel for a GIF's palette images); MP4 frames stream to ffmpeg.
 HELD_BYTES = 1_000_000_000
+#: Most frames of an MP4 (about 14 h at 20 frames/s): the poses of every frame are computed
+#: before drawing.
+MAX_FRAMES = 1_000_000
+#: Playback rates written (frames/s): a GIF frame lasts at most 655.35 s, and no screen
+#: shows more than a few hundred frames a second.
+FPS_RANGE = (0.01, 1000.0)
 _PLAYER = Path(__file__).with_name("player.html")
 
 
@@ -78,15 +84,23 @@ def plan_animation(runs: list[StoredRun], path: Path, fps: float = 20.0, speed: 
                          "(imageio-ffmpeg ships one)")
     if not runs:
         raise ValueError("no runs to animate")
+    if not FPS_RANGE[0] <= fps <= FPS_RANGE[1]:
+        raise ValueError(f"--fps: {fps!r} frames/s must be from {FPS_RANGE[0]:g} to "
+                         f"{FPS_RANGE[1]:g}")
     played = _gif_fps(fps) if suffix == ".gif" else fps
-    times = frame_times(max(float(r.t[-1]) for r in runs), played, speed)
+    horizon = max(float(r.t[-1]) for r in runs)
     size = (PANEL_PX * len(runs), PANEL_PX + TITLE_PX)
-    if suffix != ".mp4" and times.size * size[0] * size[1] > HELD_BYTES:
+    count = frame_count(horizon, played, speed)
+    if suffix == ".mp4" and count > MAX_FRAMES:
+        raise ValueError(f"--fps/--speed: {count:.4g} frames exceed the {MAX_FRAMES} an MP4 is "
+                         "drawn from (their poses are computed at once); raise --speed or lower "
+                         "--fps")
+    if suffix != ".mp4" and count * size[0] * size[1] > HELD_BYTES:
         limit = HELD_BYTES // (size[0] * size[1])
-        raise ValueError(f"--fps/--speed: {times.size} frames of {size[0]}x{size[1]} px exceed the "
+        raise ValueError(f"--fps/--speed: {count:.0f} frames of {size[0]}x{size[1]} px exceed the "
                          f"{limit} a {suffix[1:].upper()} file holds in memory; raise --speed, lower "
                          "--fps or write an .mp4")
-    return AnimationPlan(path, times, played, speed, size)
+    return AnimationPlan(path, frame_times(horizon, played, speed), played, speed, size)
 
 
 def _paletted(rgb: np.ndarray, first: Image.Image | None) -> Image.Image:

@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim.cli.args import positive_float
+from sim.cli.args import Parser, positive_float
+from sim.cli.output_folder import check_output_file
 from sim.cli.progress import progress_bar
 
 __all__ = ["main", "render"]
@@ -18,7 +19,7 @@ DEFAULT_FPS = 20.0
 
 
 def _parser(prog: str) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog=prog, description="Draw the arm moving, from the model's forward kinematics, for "
                                "one or more trajectory files side by side.")
     parser.add_argument("runs", nargs="+", type=Path, metavar="RUN.npz",
@@ -60,6 +61,7 @@ def main(argv=None, prog: str = "python -m sim.animate") -> int:
         plan = plan_animation(runs, args.out, args.fps, args.speed)  # checked before drawing
     except ValueError as err:
         parser.error(f"argument {err}")
+    check_output_file(parser, "--out", args.out)
     if plan.fps != args.fps:
         print(f"note: a GIF's frame delays are whole hundredths of a second: {args.fps:g} frames/s "
               f"plays as {plan.fps:.4g} frames/s, timed to stay at {args.speed:g} x real time")

@@ -12,13 +12,14 @@ import time
 from pathlib import Path
 
 from sim.cli.args import (Parser, add_hardware, add_output_arguments, hardware_profile,
-                          one_line_warnings, positive_float, positive_int, settings_and_model)
+                          one_line_warnings, positive_float, positive_int, settings_and_model,
+                          variants_or_exit)
 from sim.cli.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.scenarios import CASE_NAMES
 from sim.study.report import format_study
-from sim.study.variants import VARIANTS, resolve_variant
+from sim.study.variants import VARIANTS
 
 __all__ = ["main"]
 
@@ -50,15 +51,6 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     return parser
 
 
-def _variants(parser, names: list[str]) -> list:
-    if names == ["all"]:
-        names = list(VARIANTS)
-    try:
-        return [resolve_variant(n) for n in dict.fromkeys(names)]
-    except ValueError as err:
-        parser.error(f"argument --variant: {err}")
-
-
 def _uniq(values: list[str]) -> list[str]:
     return list(dict.fromkeys(values))
 
@@ -66,22 +58,17 @@ def _uniq(values: list[str]) -> list[str]:
 def main(argv=None, prog: str = "python -m sim.compare") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
-    variants = _variants(parser, args.variant)
-    if args.dt > args.duration:
-        parser.error(f"argument --dt: {args.dt} s must not exceed --duration {args.duration} s")
     settings, model = settings_and_model(parser, args)
+    variants = variants_or_exit(parser, args.variant, model)
     if "points" not in model.functions:  # the trajectory files carry the kinematics
         parser.error(f"argument --model: {model.name} has no generated 'points' (its "
                      "kinematics); derive it again with this armctl")
     cases, controllers = _uniq(args.case), _uniq(args.controller)
-    for v in variants:
-        if v.linearisation == "appendix-ii" and "hand_AB" not in model.functions:
-            parser.error(f"argument --variant: {v.name} uses Appendix II, which exists only for "
-                         f"the 2-link arm of the paper (arm2), not {model.name}")
     profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
     projected = _projected_bytes(settings, args.save_every, model.n, not profile.is_ideal,
                                  len(variants) * len(cases) * len(controllers), len(variants))
-    folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected)
+    folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected,
+                          hint="keep fewer samples with --save-every, or simulate less")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")
     with one_line_warnings(), folder as out:
         status = _run(args, out, model, settings, variants, cases, controllers, profile)

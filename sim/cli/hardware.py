@@ -12,11 +12,12 @@ import math
 import time
 from pathlib import Path
 
-from sim.cli.args import (Parser, hardware_profile, one_line_warnings, positive_float,
-                          settings_and_model)
+from sim.cli.args import (MAX_THREADS, Parser, hardware_profile, one_line_warnings,
+                          positive_float, settings_and_model)
 from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.controllers import names
+from sim.engine.hardware import MAX_DELAY
 from sim.scenarios import CASE_NAMES
 
 __all__ = ["main"]
@@ -53,7 +54,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         metavar="S", help="control periods in s, whole multiples of --dt "
                                           "(default 1e-4 ... 1e-2)")
     parser.add_argument("--delays", nargs="*", type=int, default=list(sweeps.delays), metavar="D",
-                        help="delays in control periods, >= 0 (default 0 1 2 3)")
+                        help=f"delays in control periods, 0 .. {MAX_DELAY} (default 0 1 2 3)")
     parser.add_argument("--encoder-bits", nargs="*", type=int, default=list(sweeps.encoder_bits),
                         metavar="B", help="encoder resolutions in bits per revolution, 1..52 "
                                           "(default 10 12 14 16 18 20)")
@@ -85,7 +86,8 @@ def _check_values(parser, args) -> None:
 
     checks = [("--torque-factors", args.torque_factors, lambda v: v > 0, "finite numbers > 0"),
               ("--periods", args.periods, lambda v: v > 0, "finite numbers of seconds > 0"),
-              ("--delays", args.delays, lambda v: v >= 0, "whole numbers >= 0"),
+              ("--delays", args.delays, lambda v: 0 <= v <= MAX_DELAY,
+               f"whole numbers from 0 to {MAX_DELAY}"),
               ("--encoder-bits", args.encoder_bits, lambda v: 1 <= v <= 52,
                "whole numbers from 1 to 52"),
               ("--friction-factors", args.friction_factors, lambda v: v >= 0,
@@ -96,8 +98,8 @@ def _check_values(parser, args) -> None:
             parser.error(f"argument {flag}: {values} must be {allowed}")
     if not (math.isfinite(args.boundary_layer) and args.boundary_layer >= 0):
         parser.error(f"argument --boundary-layer: {args.boundary_layer!r} must be a finite number >= 0")
-    if args.threads < 1:
-        parser.error(f"argument --threads: {args.threads} must be >= 1")
+    if not 1 <= args.threads <= MAX_THREADS:
+        parser.error(f"argument --threads: {args.threads} must be from 1 to {MAX_THREADS}")
     for p in args.periods:
         ratio = p / args.dt
         if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):

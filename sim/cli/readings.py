@@ -11,7 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-from sim.cli.args import Parser, add_output_arguments, one_line_warnings, positive_float
+from sim.cli.args import (Parser, add_output_arguments, check_settings, one_line_warnings,
+                          positive_float)
 from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
 from sim.controllers import names
@@ -62,13 +63,15 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
                                   variants=tuple(dict.fromkeys(args.variant)), top=args.top)
     except ValueError as err:
         parser.error(f"argument --horizons/--dt: {err}")
+    check_settings(parser, settings.dt, settings.longest, "--horizons")
     from sim.study.readings.search import load_convention
 
     for name in settings.gravity:  # every model is there and fresh before the long work
         try:
             model = load_convention(args.model, GRAVITY[name])
         except (ModelNotGeneratedError, StaleModelError, ValueError) as err:
-            print(f"error: argument --model/--gravity {name}: {err}", file=sys.stderr)
+            print(f"{parser.prog}: error: argument --model/--gravity {name}: {err}",
+                  file=sys.stderr)  # returned, not raised: the callers of main see 2
             return 2
         if model.n != 2:
             parser.error(f"argument --model: the search scores distances to the paper's tables, "

@@ -6,12 +6,13 @@ with the same :func:`write_report`.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 from sim.cli.animate import DEFAULT_FPS, render
+from sim.cli.args import Parser
+from sim.cli.output_folder import check_writable
 
 __all__ = ["main", "write_report", "ANIMATED_CASE"]
 
@@ -60,7 +61,7 @@ def write_report(out: Path, results: dict, plots: bool = True, quiet: bool = Fal
 
 
 def main(argv=None, prog: str = "python -m sim.report") -> int:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog=prog, description="Rebuild DIR/report.html (one self-contained page: tables, claims, "
                                "readings, figures, the Case I animation) from DIR/results.json.")
     parser.add_argument("dir", type=Path, metavar="DIR", help="a results folder of compare")
@@ -77,9 +78,13 @@ def main(argv=None, prog: str = "python -m sim.report") -> int:
             and "variants" in results.get("config", {})):
         parser.error(f"argument DIR: {source} is not the results.json of compare "
                      "(no runs or config.variants)")
+    check_writable(parser, "DIR", args.dir)
     try:
         lines = write_report(args.dir, results, plots=not args.no_plots, quiet=args.quiet)
-    except (OSError, ValueError) as err:  # a trajectory file results.json names is unreadable
+    except KeyError as err:  # a results.json of another version, or edited
+        print(f"error: {source} has no {err} where the report needs one", file=sys.stderr)
+        return 2
+    except (OSError, ValueError, TypeError) as err:  # or a trajectory file it names
         print(f"error: {err}", file=sys.stderr)
         return 2
     print("\n".join(lines))

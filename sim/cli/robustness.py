@@ -6,14 +6,19 @@ The study itself is :mod:`sim.extensions.robustness` (and the boundary-layer swe
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import math
+import os
+import shutil
 import time
 from dataclasses import asdict
 from pathlib import Path
 
-from sim.cli.args import (Parser, add_hardware, hardware_profile, load_model_or_exit,
-                          one_line_warnings)
-from sim.cli.output_folder import OutputFolder
+from sim.cli.args import (MAX_THREADS, SEED_MAX, Parser, add_hardware, check_settings,
+                          hardware_profile, load_model_or_exit, one_line_warnings, positive_float,
+                          scheduler_address, seed, variants_or_exit)
+from sim.cli.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.extensions.perturbations import PerturbationSettings
@@ -21,6 +26,9 @@ from sim.scenarios import CASE_NAMES
 from sim.study.variants import VARIANTS
 
 __all__ = ["main"]
+
+#: Scratch folder (inside the temporary output folder) of the per-sample records.
+_RECORDS = ".samples"
 
 DESCRIPTION = ("Monte Carlo robustness and chattering of the controllers: perturbed plants, "
                "torque disturbances and measurement noise, with a boundary-layer sweep.")
@@ -31,17 +39,21 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     d = PerturbationSettings()
     parser = Parser(prog=prog, description=DESCRIPTION)
     parser.add_argument("--samples", type=int, default=1000, help="samples per controller and case (default 1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of every draw (default 0)")
+    parser.add_argument("--seed", type=seed(), default=0,
+                        help=f"seed of every draw, 0 .. {SEED_MAX} (default 0)")
     parser.add_argument("--out", type=Path, default=Path("results/robustness"), help="output directory")
-    parser.add_argument("--scheduler", default=None, metavar="ADDR",
-                        help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads)")
+    parser.add_argument("--scheduler", type=scheduler_address(), default=None, metavar="ADDR",
+                        help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads); "
+                             "see docs/guarantees.md")
     parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES, metavar="CASE")
     parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers, metavar="NAME")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
     parser.add_argument("--model", default="arm2",
                         help="generated model: a name under generated/ or a folder path (default arm2)")
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated time in s (default 10)")
-    parser.add_argument("--dt", type=float, default=1e-4, help="control step in s (default 1e-4)")
+    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
+                        help="simulated time in s (default 10)")
+    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
+                        help="control step in s (default 1e-4)")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
     parser.add_argument("--payload", type=float, default=d.payload, help="maximum tip payload in kg (default 1)")
     parser.add_argument("--sigma-q", type=float, default=d.sigma_q, help="angle noise sigma in rad (default 1e-3)")
@@ -52,7 +64,8 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--noise-cutoff", type=float, default=d.noise_cutoff_hz, help="its cutoff in Hz (default 5)")
     parser.add_argument("--phi", type=float, nargs="*", default=None,
                         help="boundary layers for the sweep (default 1e-3 ... 1); none to skip")
-    parser.add_argument("--threads", type=int, default=2, help="local threads (default 2)")
+    parser.add_argument("--threads", type=int, default=2,
+                        help=f"local threads, 1 .. {MAX_THREADS} (default 2)")
     parser.add_argument("--lanes", default="fast", choices=["fast", "exact", "off"],
                         help="SIMD lanes with vector math (default), lanes equal to the scalar "
                              "engine bit for bit, or one run at a time")
@@ -74,72 +87,138 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
               "--sine-torque": (args.sine_torque, args.sine_torque >= 0, ">= 0"),
               "--noise-torque": (args.noise_torque, args.noise_torque >= 0, ">= 0"),
               "--noise-cutoff": (args.noise_cutoff, args.noise_cutoff > 0, "> 0"),
-              "--threads": (args.threads, args.threads >= 1, ">= 1")}
+              "--threads": (args.threads, 1 <= args.threads <= MAX_THREADS,
+                            f"from 1 to {MAX_THREADS}")}
     for name, (value, ok, allowed) in checks.items():
         if not ok or (isinstance(value, float) and not math.isfinite(value)):
             parser.error(f"argument {name}: {value!r} must be {allowed}")
     if args.phi is not None and any(not (math.isfinite(v) and v > 0) for v in args.phi):
         parser.error(f"argument --phi: every boundary layer must be finite and > 0, got {args.phi}")
+    settings = check_settings(parser, args.dt, args.duration)
+    model = load_model_or_exit(parser, args.model)
+    (variant,) = variants_or_exit(parser, [args.variant], model)
+    hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    from sim.extensions.robustness import RobustnessSpec
+
+    perturbation = PerturbationSettings(
+        percent=args.percent, payload=args.payload, step_torque=args.step_torque,
+        sine_torque=args.sine_torque, noise_torque=args.noise_torque,
+        noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
+    spec = RobustnessSpec(model=_portable(args.model), lanes=args.lanes, hardware=hardware,
+                          variant=variant.name, dt=settings.dt, duration=settings.duration,
+                          samples=args.samples, seed=args.seed, perturbation=perturbation)
+    cases, controllers = list(dict.fromkeys(args.case)), list(dict.fromkeys(args.controller))
+    runs = len(cases) * len(controllers)
+    _check_memory(parser, spec.samples, model.n)
+    client = _connect(parser, args.scheduler)
+    folder = OutputFolder(parser, "--out", args.out, "sim.robustness",
+                          _projected_bytes(spec.samples, model, runs), hint="fewer --samples")
+    with one_line_warnings(), folder as out, contextlib.ExitStack() as stack:
+        if client is not None:
+            stack.enter_context(client)
+        return _run(args, spec, out, client, model, cases, controllers)
+
+
+#: Upper bounds of the text robustness.json spends on one number (a float's repr, a comma,
+#: a line break and the indentation) and on one key ("sign_change_rate": [ and its line).
+_NUMBER_BYTES, _KEY_BYTES = 40, 32
+_FIGURE_BYTES = 4_000_000  # the two figures (an allowance)
+
+
+def _projected_bytes(samples: int, model, runs: int) -> int:
+    """What the study writes at most: the per-sample records (scratch, removed at the end)
+    and robustness.json, which lists every sample's inputs and every run's record."""
+    from sim.extensions.sample_records import FIELDS, record_bytes
+
+    n = model.n
+    run_json = len(FIELDS) * (_KEY_BYTES + n * _NUMBER_BYTES) + 2 * _KEY_BYTES
+    sample_json = (len(model.p) + 4 * n + 2) * _NUMBER_BYTES + 4 * _KEY_BYTES
+    return samples * (runs * (record_bytes(n) + run_json) + sample_json) + _FIGURE_BYTES
+
+
+def _check_memory(parser, samples: int, n: int) -> None:
+    """The summaries read one quantity of every completed sample at a time: about
+    ``8 (n + 3)`` bytes per sample; refuse a study for which that is over half the RAM."""
     try:
-        perturbation = PerturbationSettings(
-            percent=args.percent, payload=args.payload, step_torque=args.step_torque,
-            sine_torque=args.sine_torque, noise_torque=args.noise_torque,
-            noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
-        from sim.extensions.robustness import RobustnessSpec
-
-        model = load_model_or_exit(parser, args.model)
-        hardware = hardware_profile(parser, args.hardware, model.n, args.dt)
-        spec = RobustnessSpec(model=args.model, lanes=args.lanes, hardware=hardware,
-                              variant=args.variant, dt=args.dt, duration=args.duration,
-                              samples=args.samples, seed=args.seed, perturbation=perturbation)
-    except ValueError as err:
-        parser.error(str(err))
-
-    folder = OutputFolder(parser, "--out", args.out, "sim.robustness")
-    with one_line_warnings(), folder as out:
-        return _run(args, spec, out)
+        ram = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        return
+    need = 8 * (n + 3) * samples
+    if need > ram / 2:
+        parser.error(f"argument --samples: {samples} samples need about {human_bytes(need)} "
+                     f"of memory to summarise, over half of this machine's "
+                     f"{human_bytes(ram)}; at most {int(ram / 2 / (8 * (n + 3)))}")
 
 
-def _run(args, spec, out) -> int:
+def _portable(model: str) -> str:
+    """A model name as given, a model folder as an absolute path: the spec travels to
+    threads and Dask workers, whose working folder may differ."""
+    return str(Path(model).resolve()) if "/" in model or model.startswith(".") else model
+
+
+def _connect(parser, address: str | None):
+    """A Dask client of the scheduler at ``address`` (None for local threads); a scheduler
+    that cannot be reached exits 2 naming ``--scheduler``, before anything runs."""
+    if address is None:
+        return None
+    from sim.extensions.robustness import SchedulerError, connect
+
+    try:
+        return connect(address)
+    except SchedulerError as err:
+        parser.error(f"argument --scheduler: {err}")
+
+
+def _run(args, spec, out, client, model, cases, controllers) -> int:
     from sim.extensions.boundary_layer import format_sweep, has_boundary_layer, phi_sweep
-    from sim.extensions.robustness import format_table, run_robustness, samples_of, summarise_runs
-    from sim.model import load_model
-    from sim.outputs import write_json
+    from sim.extensions.robustness import (format_table, iter_robustness, quantity, sample_of,
+                                           summarise_records)
+    from sim.extensions.sample_records import SampleRecords
+    from sim.outputs import StreamedList, write_json
     from sim.study.variants import resolve_variant
 
     start = time.perf_counter()
-    total = spec.samples * len(args.case) * len(args.controller)
-    bar = progress_bar(total, "runs", quiet=args.quiet)
-    try:
-        runs = run_robustness(spec, args.case, args.controller, scheduler=args.scheduler,
-                              threads=args.threads, progress=bar.update)
-    finally:
-        bar.close()
-    elapsed = time.perf_counter() - start
-    table = summarise_runs(runs)
-    data = {"config": {**asdict(spec), "cases": args.case, "controllers": args.controller,
-                       "scheduler": args.scheduler or "local threads",
-                       "max_error_from_s": spec.duration / 2,
-                       "units": {"mse": "rad^2", "eci": "N^2 m^2 s", "max_error": "rad",
-                                 "tv_rate": "N m/s", "sign_change_rate": "1/s", "reversal_rate": "1/s"}},
-            "samples": [s.as_dict() for s in samples_of(spec)], "runs": runs, "table": table,
-            "seconds": elapsed}
-    print(format_table(table))
-    phis = [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0] if args.phi is None else args.phi
-    sweep_controllers = [c for c in args.controller if has_boundary_layer(c)]
-    if phis and sweep_controllers:
-        data["phi_sweep"] = phi_sweep(load_model(spec.model), resolve_variant(spec.variant),
-                                      spec.settings, args.case, sweep_controllers, phis,
-                                      spec.hardware)
-        print("\n" + format_sweep(data["phi_sweep"]))
-    write_json(out / "robustness.json", data)
-    if not args.no_plots:
-        from sim.extensions.plots import write_phi_figure, write_robustness_figure
+    per_sample = len(cases) * len(controllers)
+    total = spec.samples * per_sample
+    records = SampleRecords(out / _RECORDS, controllers, cases, model.n, spec.samples)
+    with records:
+        bar = progress_bar(total, "runs", quiet=args.quiet)
+        try:
+            for idx, result in iter_robustness(spec, cases, controllers, scheduler=client,
+                                               threads=args.threads):
+                records.store(idx, result)
+                bar.update(len(idx) * per_sample)
+        finally:
+            bar.close()
+        elapsed = time.perf_counter() - start
+        table = summarise_records(records, cases, controllers)
+        data = {"config": {**asdict(spec), "cases": cases, "controllers": controllers,
+                           "scheduler": args.scheduler or "local threads",
+                           "max_error_from_s": spec.duration / 2,
+                           "units": {"mse": "rad^2", "eci": "N^2 m^2 s", "max_error": "rad",
+                                     "tv_rate": "N m/s", "sign_change_rate": "1/s",
+                                     "reversal_rate": "1/s"}},
+                "samples": StreamedList(spec.samples, lambda: (
+                    sample_of(spec, i).as_dict() for i in range(spec.samples))),
+                "runs": {ctl: {case: StreamedList(spec.samples, functools.partial(
+                    records.summaries, ctl, case)) for case in cases} for ctl in controllers},
+                "table": table, "seconds": elapsed}
+        print(format_table(table))
+        phis = [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0] if args.phi is None else args.phi
+        sweep_controllers = [c for c in controllers if has_boundary_layer(c)]
+        if phis and sweep_controllers:
+            data["phi_sweep"] = phi_sweep(model, resolve_variant(spec.variant), spec.settings,
+                                          cases, sweep_controllers, phis, spec.hardware)
+            print("\n" + format_sweep(data["phi_sweep"]))
+        write_json(out / "robustness.json", data)
+        if not args.no_plots:
+            from sim.extensions.plots import write_phi_figure, write_robustness_figure
 
-        names = [write_robustness_figure(out, data)]
-        if "phi_sweep" in data:
-            names.append(write_phi_figure(out, data["phi_sweep"]))
-        print("figures: " + ", ".join(names))
+            names = [write_robustness_figure(
+                out, data, lambda ctl, case, key: quantity(records.field(ctl, case), key))]
+            if "phi_sweep" in data:
+                names.append(write_phi_figure(out, data["phi_sweep"]))
+            print("figures: " + ", ".join(names))
+    shutil.rmtree(out / _RECORDS)
     print(f"\n{total} runs in {elapsed:.1f} s; results: {args.out / 'robustness.json'}")
     return 0
-

@@ -12,47 +12,49 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.cli.args import (Parser, add_hardware, hardware_profile, load_model_or_exit,
-                          one_line_warnings)
+from sim.cli.args import (SEED_MAX, Parser, add_hardware, hardware_profile, one_line_warnings,
+                          positive_float, positive_int, seed, settings_and_model,
+                          variants_or_exit, whole_number)
 from sim.cli.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
-from sim.engine.settings import SimulationSettings
 from sim.scenarios import CASE_NAMES
-from sim.study.variants import VARIANTS, resolve_variant
+from sim.study.variants import VARIANTS
 
 __all__ = ["main"]
 
+#: Largest population per dimension: a generation runs popsize x dimensions plants.
+MAX_POPSIZE = 1000
+#: Largest robustness check: its plants and their results are held in memory together;
+#: python -m sim.robustness streams larger studies.
+MAX_SAMPLES = 1_000_000
+
 
 def main(argv=None, prog: str = "python -m sim.tune") -> int:
-    parser = Parser(prog=prog,
-                                     description="Tune OISMC's Q_o, R_o, delta_o for least energy "
-                                                 "at ISMC's MSE.")
+    parser = Parser(prog=prog, description="Tune OISMC's Q_o, R_o, delta_o for least energy at "
+                                           "ISMC's MSE.")
     parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
     parser.add_argument("--model", default="arm2",
                         help="generated model: a name under generated/ or a folder path (default arm2)")
-    parser.add_argument("--seed", type=int, default=0, help="optimiser and sampling seed (default 0)")
-    parser.add_argument("--maxiter", type=int, default=40, help="generations (default 40)")
-    parser.add_argument("--popsize", type=int, default=8, help="population per dimension (default 8)")
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated time in s (default 10)")
-    parser.add_argument("--dt", type=float, default=1e-4, help="control step in s (default 1e-4)")
-    parser.add_argument("--samples", type=int, default=100,
-                        help="perturbed plants for the robustness check (default 100, 0 to skip)")
+    parser.add_argument("--seed", type=seed(), default=0,
+                        help=f"optimiser and sampling seed, 0 .. {SEED_MAX} (default 0)")
+    parser.add_argument("--maxiter", type=positive_int("--maxiter"), default=40,
+                        help="generations (default 40)")
+    parser.add_argument("--popsize", type=whole_number("--popsize", 1, MAX_POPSIZE), default=8,
+                        help=f"population per dimension, 1 .. {MAX_POPSIZE} (default 8)")
+    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
+                        help="simulated time in s (default 10)")
+    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
+                        help="control step in s (default 1e-4)")
+    parser.add_argument("--samples", type=whole_number("--samples", 0, MAX_SAMPLES), default=100,
+                        help="perturbed plants for the robustness check (default 100, 0 to skip, "
+                             f"at most {MAX_SAMPLES}: each one's results are held in memory)")
     parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
     parser.add_argument("--no-plots", action="store_true")
     add_hardware(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    for name in ("maxiter", "popsize"):
-        if getattr(args, name) < 1:
-            parser.error(f"argument --{name}: must be >= 1, got {getattr(args, name)}")
-    if args.samples < 0:
-        parser.error(f"argument --samples: must be >= 0, got {args.samples}")
-    try:
-        variant = resolve_variant(args.variant)
-        settings = SimulationSettings(dt=args.dt, duration=args.duration)
-    except ValueError as err:
-        parser.error(str(err))
-    model = load_model_or_exit(parser, args.model)
+    settings, model = settings_and_model(parser, args)
+    (variant,) = variants_or_exit(parser, [args.variant], model)
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     folder = OutputFolder(parser, "--out", args.out, "sim.tune")
     with one_line_warnings(), folder as out:

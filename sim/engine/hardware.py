@@ -59,6 +59,8 @@ _PER_JOINT = ("torque_limit", "viscous", "coulomb")
 #: Smallest delay line a sampled controller is compiled with (periods); a longer delay compiles
 #: a longer line once.
 MIN_DELAY_SLOTS = 3
+#: Longest delay (control periods): the delay line is part of the compiled loop's state.
+MAX_DELAY = 1000
 
 
 def _shipped_profiles() -> Path:
@@ -141,9 +143,9 @@ class HardwareProfile:
         if self.period is not None and not (_number(self.period) and self.period > 0):
             raise HardwareProfileError(f"{where}: controller.period = {self.period!r} must be a "
                                        "finite number of seconds > 0")
-        if not (_integer(self.delay) and self.delay >= 0):
+        if not (_integer(self.delay) and 0 <= self.delay <= MAX_DELAY):
             raise HardwareProfileError(f"{where}: controller.delay = {self.delay!r} must be a "
-                                       "whole number of control periods >= 0")
+                                       f"whole number of control periods from 0 to {MAX_DELAY}")
         if self.encoder_counts is not None and not (_integer(self.encoder_counts)
                                                     and self.encoder_counts >= 1):
             raise HardwareProfileError(f"{where}: sensor.encoder_counts = {self.encoder_counts!r} "
