@@ -64,6 +64,12 @@ def _is(value, kind) -> bool:
     return isinstance(value, kind)
 
 
+def _json_type(value) -> str:
+    """The JSON name of a parsed value's type."""
+    return {dict: "an object", list: "a list", str: "a string", bool: "true or false",
+            type(None): "null", int: "a number", float: "a number"}.get(type(value), "other")
+
+
 def _type_name(kind) -> str:
     names = {str: "a string", int: "a whole number", dict: "an object", list: "a list",
              bool: "true or false", _NUMBER: "a number"}
@@ -82,7 +88,7 @@ class _Checker:
 
     def fields(self, record, schema: dict, where: str, optional: dict | None = None) -> None:
         if not isinstance(record, dict):
-            self.fail(f"{where} must be a JSON object, got {type(record).__name__}")
+            self.fail(f"{where} must be a JSON object, got {_json_type(record)}")
         missing = [key for key in schema if key not in record]
         if missing:
             self.fail(f"{where} has no {', '.join(repr(k) for k in missing)}")

@@ -95,9 +95,9 @@ def scheduler_address(flag: str = "--scheduler"):
             get_backend(scheme)
             host, port = get_address_host_port(text)
         except (ValueError, TypeError) as err:
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: {err}; {example}") from None
+            raise argparse.ArgumentTypeError(f"{text!r}: {err}; {example}") from None
         if not host or not 1 <= port <= 65535:
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: {example}")
+            raise argparse.ArgumentTypeError(f"{text!r}: {example}")
         return text
     return parse
 

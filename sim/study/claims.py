@@ -89,6 +89,9 @@ def _guard(label: str, make: Callable[[], Item]) -> Item:
         return make()
     except _Missing as why:
         return undetermined(label, str(why))
+    except ZeroDivisionError:  # a run that spent no energy (or had no error) to compare with
+        return undetermined(label, "a ratio's reference is 0 (no energy or error to compare "
+                                   "with)")
 
 
 NINETY = Figure("90")
