@@ -71,7 +71,8 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
                           hint="keep fewer samples with --save-every, or simulate less")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")
     with one_line_warnings(), folder as out:
-        status = _run(args, out, model, settings, variants, cases, controllers, profile)
+        status = _run(args, out, model, settings, variants, cases, controllers, profile,
+                      folder.stop_point)
     print(f"results: {args.out / 'results.json'}")
     return status
 
@@ -91,7 +92,7 @@ def _projected_bytes(settings, save_every: int, n: int, with_command: bool, runs
         readings * _FIGURE_BYTES
 
 
-def _run(args, out, model, settings, variants, cases, controllers, profile) -> int:
+def _run(args, out, model, settings, variants, cases, controllers, profile, stop_point) -> int:
     from sim.cli.report import write_report
     from sim.outputs import write_json
     from sim.study.results import run_record, study_results, trajectory_about, trajectory_name
@@ -108,10 +109,14 @@ def _run(args, out, model, settings, variants, cases, controllers, profile) -> i
             def sinks(scenario, controller):
                 name = trajectory_name(scenario.name, controller, variant.name)
                 about = trajectory_about(scenario.name, controller, variant.name, model)
-                files[(scenario.name, controller)] = (name, TrajectoryFile(
-                    out / name, scenario, model.n, with_command=not profile.is_ideal,
-                    about=about))
-                return files[(scenario.name, controller)][1]
+                file = TrajectoryFile(out / name, scenario, model.n,
+                                      with_command=not profile.is_ideal, about=about)
+                files[(scenario.name, controller)] = (name, file)
+
+                def sink(*rows):  # chunk by chunk, in the run's thread: a signal ends it here
+                    stop_point()
+                    file(*rows)
+                return sink
 
             for result in run_study(model, cases, controllers, variant, settings,
                                     mode="vm" if args.vm else "auto", hardware=profile,

@@ -148,14 +148,19 @@ def remove_leftovers(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def signals_end_the_block():
+def signals_end_the_block(noted=None):
     """Within the block (in the main thread), SIGTERM and SIGINT raise :class:`Interrupted`,
     so that ``finally`` clauses and ``__exit__`` methods run (the default SIGTERM ends the
-    process without them)."""
+    process without them); ``noted(signum)``, if given, is told first."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {s: signal.signal(s, _interrupt) for s in _CAUGHT}
+
+    def handler(signum, frame):
+        if noted is not None:
+            noted(signum)
+        _interrupt(signum, frame)
+    previous = {s: signal.signal(s, handler) for s in _CAUGHT}
     try:
         yield
     finally:
@@ -183,7 +188,7 @@ class OutputFolder:
     def __init__(self, parser, flag: str, path: Path, tool: str, projected_bytes: int = 0,
                  hint: str = "simulate less"):
         self.path, self.tool, self.projected = Path(path), tool, int(projected_bytes)
-        self.hint = hint
+        self.hint, self.signal = hint, None
         self._check(parser, flag)
         self._clean_leftovers()
         self.temporary: Path | None = None
@@ -216,7 +221,7 @@ class OutputFolder:
     def __enter__(self) -> Path:
         parent = self.path.absolute().parent
         parent.mkdir(parents=True, exist_ok=True)
-        self._signals = signals_end_the_block()
+        self._signals = signals_end_the_block(self._noted)
         self._signals.__enter__()
         try:
             self.temporary = leftover_name(self.path, "tmp")
@@ -226,6 +231,15 @@ class OutputFolder:
             self._signals.__exit__(None, None, None)
             raise
         return self.temporary
+
+    def _noted(self, signum: int) -> None:
+        self.signal = signum
+
+    def stop_point(self) -> None:
+        """Raise :class:`Interrupted` once a signal has ended the command: for the worker
+        threads of a run, which signals do not reach (call it between chunks of work)."""
+        if self.signal is not None:
+            raise Interrupted(self.signal)
 
     def __exit__(self, kind, value, traceback) -> bool:
         try:

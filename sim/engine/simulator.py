@@ -62,7 +62,8 @@ class Simulator:
         Designed control law.
     settings : SimulationSettings
     mode : {"auto", "vm"}
-        ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM.
+        ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM (as it does,
+        after a one-line warning naming the cause, when compiling or loading fails).
     cache : path, optional
         Cache folder (default :func:`sim.engine.backends.cache.cache_dir`).
     runtime_gains : bool
@@ -121,19 +122,25 @@ class Simulator:
             mode = "vm"
         self.cache_hit = False
         self._cache, self._lanes = cache, {}
-        if mode == "vm":
-            self._backend = VMBackend(self.step, self.layout)
-        else:
+        self._backend = None
+        if mode != "vm":
             # the step holds the model, the law, its gains, dt and the loop's structure
             key = [self.step.serialize(), _engine_hash()]
 
             def write_source(path):
                 write_driver_source(path, name, self.step, self.layout)
 
-            library, origin = load_or_build(name, key, write_source, cache,
-                                            symbol=name + DRIVE_SUFFIX)
-            self._backend = CompiledBackend(library, name, self.layout)
-            self.cache_hit = origin == "cached"
+            try:
+                library, origin = load_or_build(name, key, write_source, cache,
+                                                symbol=name + DRIVE_SUFFIX)
+            except RuntimeError as err:  # the compiler failed, or its library does not load
+                warnings.warn(f"{str(err).splitlines()[0]}; running {name} in the CasADi "
+                              "virtual machine instead (slower)", RuntimeWarning, stacklevel=2)
+            else:
+                self._backend = CompiledBackend(library, name, self.layout)
+                self.cache_hit = origin == "cached"
+        if self._backend is None:
+            self._backend = VMBackend(self.step, self.layout)
         self.backend = self._backend.kind
 
     # --- inputs -----------------------------------------------------------------------------
@@ -180,17 +187,23 @@ class Simulator:
 
     def lanes(self, math: str = "fast", width: int | None = None, cache: Path | None = None):
         """The SIMD lane backend of this loop (:mod:`sim.engine.backends.lanes`), compiled once
-        per math mode and width; None without a C compiler or in VM mode."""
+        per math mode and width; None without a C compiler, in VM mode, or when its library
+        cannot be built or loaded (after a warning)."""
         key = (math, width)
         if key not in self._lanes:
             backend = None
             if self.backend == "compiled":
                 from sim.engine.backends.lanes import LanesBackend
 
-                backend = LanesBackend(f"run_{self.controller.name}", self.step, self.layout,
-                                       [self.step.serialize(), _engine_hash()],
-                                       self._cache if cache is None else cache, width=width,
-                                       math=math)
+                try:
+                    backend = LanesBackend(f"run_{self.controller.name}", self.step, self.layout,
+                                           [self.step.serialize(), _engine_hash()],
+                                           self._cache if cache is None else cache,
+                                           width=width, math=math)
+                except RuntimeError as err:  # as in __init__: one run at a time instead
+                    warnings.warn(f"{str(err).splitlines()[0]}; running the lanes of run_"
+                                  f"{self.controller.name} one at a time", RuntimeWarning,
+                                  stacklevel=2)
             self._lanes[key] = backend
         return self._lanes[key]
 
