@@ -41,7 +41,7 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     from sim.engine.backends.lanes import native_width
     from sim.extensions.perturbations import noise_record
     from sim.engine.simulator import Simulator
-    from sim.extensions.robustness import RobustnessSpec, evaluate_chunk, samples_of
+    from sim.extensions.robustness import RobustnessSpec, evaluate_chunk, sample_of
     from sim.model import load_model
     from sim.scenarios import CASE_NAMES, paper_cases
     from sim.study.runner import design_controller
@@ -58,7 +58,7 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     model = load_model(base.model)
     scenarios = paper_cases(model.n)
     st = base.settings
-    draws = samples_of(base)
+    draws = [sample_of(base, i) for i in indices]
     noise = [noise_record(base.perturbation, draws[i].noise_seed, st.steps, model.n, st.dt)
              for i in indices]
     c_runs = []

@@ -51,7 +51,8 @@ class Simulator:
         Designed control law.
     settings : SimulationSettings
     mode : {"auto", "vm"}
-        ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM.
+        ``"auto"`` compiles (cached) when a C compiler exists, else uses the VM (as it does,
+        after a one-line warning naming the cause, when compiling or loading fails).
     cache : path, optional
         Cache folder (default :func:`sim.engine.backends.cache.cache_dir`).
     runtime_gains : bool
@@ -114,19 +115,25 @@ class Simulator:
             mode = "vm"
         self.cache_hit = False
         self._cache, self._lanes = cache, {}
-        if mode == "vm":
-            self._backend = VMBackend(self.step, self.layout)
-        else:
+        self._backend = None
+        if mode != "vm":
             # the step holds the model, the law, its gains, dt and the loop's structure
             key = [self.step.serialize()]
 
             def write_source(path):
                 write_driver_source(path, name, self.step, self.layout)
 
-            library, origin = load_or_build(name, key, write_source, cache,
-                                            symbol=name + DRIVE_SUFFIX)
-            self._backend = CompiledBackend(library, name, self.layout)
-            self.cache_hit = origin == "cached"
+            try:
+                library, origin = load_or_build(name, key, write_source, cache,
+                                                symbol=name + DRIVE_SUFFIX)
+            except RuntimeError as err:  # the compiler failed, or its library does not load
+                warnings.warn(f"{str(err).splitlines()[0]}; running {name} in the CasADi "
+                              "virtual machine instead (slower)", RuntimeWarning, stacklevel=2)
+            else:
+                self._backend = CompiledBackend(library, name, self.layout)
+                self.cache_hit = origin == "cached"
+        if self._backend is None:
+            self._backend = VMBackend(self.step, self.layout)
         self.backend = self._backend.kind
 
     # --- inputs -----------------------------------------------------------------------------
@@ -145,7 +152,8 @@ class Simulator:
             hw = self.hardware.inputs(self.model.n, st.dt, effort)
         m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
                             max_error_from)
-        values = {"x0": x0, "p": self.model.p if p is None else p, "r": r,
+        p = self.model.p if p is None else self.model.checked_parameters(p)
+        values = {"x0": x0, "p": p, "r": r,
                   "d": np.zeros(self.layout.port("d").rows) if d is None else d,
                   "theta": theta, "hw": hw, "m": m}
         checked = self.layout.checked(values)
@@ -176,17 +184,23 @@ class Simulator:
 
     def lanes(self, math: str = "fast", width: int | None = None, cache: Path | None = None):
         """The SIMD lane backend of this loop (:mod:`sim.engine.backends.lanes`), compiled once
-        per math mode and width; None without a C compiler or in VM mode."""
+        per math mode and width; None without a C compiler, in VM mode, or when its library
+        cannot be built or loaded (after a warning)."""
         key = (math, width, None if cache is None else str(cache))
         if key not in self._lanes:
             backend = None
             if self.backend == "compiled":
                 from sim.engine.backends.lanes import LanesBackend
 
-                backend = LanesBackend(f"run_{self.controller.name}", self.step, self.layout,
-                                       [self.step.serialize()],
-                                       self._cache if cache is None else cache, width=width,
-                                       math=math)
+                try:
+                    backend = LanesBackend(f"run_{self.controller.name}", self.step, self.layout,
+                                           [self.step.serialize()],
+                                           self._cache if cache is None else cache,
+                                           width=width, math=math)
+                except RuntimeError as err:  # as in __init__: one run at a time instead
+                    warnings.warn(f"{str(err).splitlines()[0]}; running the lanes of run_"
+                                  f"{self.controller.name} one at a time", RuntimeWarning,
+                                  stacklevel=2)
             self._lanes[key] = backend
         return self._lanes[key]
 
@@ -205,6 +219,10 @@ class Simulator:
             raise ValueError(f"w must give shape ({count}, {rows}) for steps {start}.."
                              f"{start + count - 1} (steps, [noise_q, noise_dq, torque]), "
                              f"got {chunk.shape}")
+        if not np.isfinite(chunk).all():
+            row = int(np.flatnonzero(~np.isfinite(chunk).all(axis=1))[0])
+            raise ValueError(f"w (per-step [noise_q, noise_dq, torque]) must be finite: step "
+                             f"{start + row} is {chunk[row].tolist()}")
         return chunk
 
     # --- runs -------------------------------------------------------------------------------
@@ -250,6 +268,14 @@ class Simulator:
         Trajectory
             The kept samples (``t`` every ``save_every`` steps up to the end, or to the
             divergence), with ``status`` and ``metrics`` of the whole run.
+
+        Raises
+        ------
+        ValueError
+            An input of the wrong shape, or not finite (``x0`` may be: such a run diverges
+            at t = 0), or ``p`` out of its range (:meth:`sim.model.Model.checked_parameters`:
+            masses and lengths > 0, payload and gravity >= 0, as the manifest says); the
+            message names the argument, its shape and units.
         """
         if not (isinstance(save_every, int) and save_every >= 1):
             raise ValueError(f"save_every = {save_every!r} must be a whole number >= 1")
