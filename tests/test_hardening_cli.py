@@ -62,6 +62,8 @@ def _main(tool: str):
     ("tune", ["--maxiter", "1.5"], "argument --maxiter: --maxiter must be a whole number >= 1"),
     ("tune", ["--variant", "x"], "argument --variant: unknown variant 'x'"),
     ("readings", ["--horizons", "1e300"], "argument --horizons/--dt"),
+    ("readings", ["--horizons", "10", "5000"], "argument --horizons: the longest, 5000 s at --dt "
+                                               "0.0001, would hold about 29.1 GB"),
     ("hardware", ["--delays", "5000"], "argument --delays: [5000] must be whole numbers from 0 to 1000"),
     ("hardware", ["--threads", "0"], "argument --threads: 0 must be from 1 to 1024"),
     ("compare", ["--model", "nosuch"], "argument --model: no generated model named 'nosuch'"),

@@ -6,6 +6,7 @@ import pytest
 
 from sim.engine.settings import SimulationSettings
 from sim.model import load_model
+from sim.engine.layout import DISTURBANCE
 from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
 from sim.extensions.robustness import RobustnessSpec, run_robustness, summarise_runs
 from sim.robustness import main
@@ -29,6 +30,20 @@ def test_zero_perturbation_reproduces_the_nominal_study_exactly(lanes):
                 np.testing.assert_allclose(sample["eci"], r.eci, rtol=1e-12)
             else:
                 assert sample["mse"] == r.mse and sample["eci"] == r.eci, (r.controller, r.case)
+
+
+def test_step_torques_switch_on_within_the_run():
+    """t_on ~ U(T/10, 9T/10): inside any horizon, and U(1, 9) s at the default 10 s."""
+    model = load_model("arm2")
+    fields = len(DISTURBANCE.fields)
+    t_on = DISTURBANCE.fields.index("t_on")
+    for duration in (0.5, 10.0, 200.0):
+        samples = draw_samples(model, PerturbationSettings(), 200, seed=5, duration=duration)
+        on = np.array([s.d[t_on::fields] for s in samples])
+        assert on.min() >= duration / 10 and on.max() <= 9 * duration / 10, duration
+        assert on.max() - on.min() > 0.7 * duration  # spread over the window, not clustered
+    default = draw_samples(model, PerturbationSettings(), 20, seed=5)
+    assert default == draw_samples(model, PerturbationSettings(), 20, seed=5, duration=10.0)
 
 
 def test_draws_are_reproducible_and_independent_of_chunking():

@@ -15,6 +15,7 @@ from pathlib import Path
 from sim.cli.args import (MAX_THREADS, Parser, hardware_profile, one_line_warnings,
                           positive_float, settings_and_model)
 from sim.cli.output_folder import OutputFolder
+from sim.checks import whole_multiple
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.engine.hardware import MAX_DELAY
@@ -101,8 +102,7 @@ def _check_values(parser, args) -> None:
     if not 1 <= args.threads <= MAX_THREADS:
         parser.error(f"argument --threads: {args.threads} must be from 1 to {MAX_THREADS}")
     for p in args.periods:
-        ratio = p / args.dt
-        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        if whole_multiple(p, args.dt) is None:  # the tolerance the engine's check uses
             parser.error(f"argument --periods: {p!r} s must be a whole multiple of --dt {args.dt!r} s")
         if p > args.duration:
             parser.error(f"argument --periods: {p!r} s must not exceed --duration {args.duration!r} s")

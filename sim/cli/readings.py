@@ -7,13 +7,14 @@ floor, and writes ``results.json`` and ``readings_distance.png``.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
 from sim.cli.args import (Parser, add_output_arguments, check_settings, one_line_warnings,
                           positive_float)
-from sim.cli.output_folder import OutputFolder
+from sim.cli.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.model import ModelNotGeneratedError, StaleModelError
@@ -76,9 +77,29 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
         if model.n != 2:
             parser.error(f"argument --model: the search scores distances to the paper's tables, "
                          f"which are for its 2-link arm; {model.name} has {model.n} links")
+    _check_memory(parser, settings, model.n)
     folder = OutputFolder(parser, "--out", args.out, "sim.readings")
     with one_line_warnings(), folder as out:
         return _run(args, out, settings)
+
+
+#: Most memory the search may hold (its runs measure every horizon from one trajectory).
+MEMORY_BUDGET = 4_000_000_000
+
+
+def _check_memory(parser, settings: SearchSettings, n: int) -> None:
+    """Refuse, before any work, a longest horizon whose runs would not fit in
+    :data:`MEMORY_BUDGET` (:func:`~sim.study.readings.search.held_bytes`)."""
+    from sim.study.readings.search import held_bytes
+
+    held = held_bytes(settings, n)
+    if held > MEMORY_BUDGET:
+        longest = settings.longest * MEMORY_BUDGET / held
+        parser.error(f"argument --horizons: the longest, {settings.longest:g} s at --dt "
+                     f"{settings.dt:g}, would hold about {human_bytes(held)} in memory (each "
+                     f"run keeps its trajectory to measure every horizon); at most "
+                     f"{human_bytes(MEMORY_BUDGET)}: horizons up to {math.floor(longest):d} s "
+                     "at this --dt, or a larger --dt")
 
 
 def _run(args, out, settings: SearchSettings) -> int:

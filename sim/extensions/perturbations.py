@@ -8,7 +8,8 @@ controller and case sees the same plant and the same disturbance for the same k 
 samples):
 
 - masses and lengths scaled by ``U(1 - P/100, 1 + P/100)`` each, tip payload ``U(0, M)`` kg;
-- per joint a step torque ``U(-a, a)`` N m switched on at ``U(1, 9)`` s, and a
+- per joint a step torque ``U(-a, a)`` N m switched on at ``U(T/10, 9 T/10)`` s for a run
+  of ``T`` s (``U(1, 9)`` s for the default 10 s), and a
   sinusoid of amplitude ``U(0, b)`` N m at ``U(0.5, 5)`` rad/s;
 - per joint band-limited torque noise: white Gaussian noise through a first-order
   low-pass of cutoff ``f_c`` Hz (exact discretisation), scaled to an RMS of ``c`` N m;
@@ -76,7 +77,8 @@ class Sample:
         return asdict(self)
 
 
-def draw_sample(model, settings: PerturbationSettings, seed: int, index: int) -> Sample:
+def draw_sample(model, settings: PerturbationSettings, seed: int, index: int,
+                duration: float = 10.0) -> Sample:
     """Sample ``index`` of the study seeded ``seed`` (see module docstring), drawn from
     ``SeedSequence(seed, spawn_key=(index,))`` alone: the ``index``-th child of
     ``SeedSequence(seed).spawn``, without drawing the others (any chunk of a study can be
@@ -84,6 +86,7 @@ def draw_sample(model, settings: PerturbationSettings, seed: int, index: int) ->
 
     Which entries of ``p`` are scaled, and which one is the payload, comes from the
     model's parameter kinds (``"mass"``, ``"length"``; ``"payload"``), not their names.
+    ``duration`` (s) is the run's: the step torques switch on within its middle 80 %.
     """
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
     p = model.p.copy()
@@ -94,15 +97,17 @@ def draw_sample(model, settings: PerturbationSettings, seed: int, index: int) ->
         if kind == "payload":
             p[j] = rng.uniform(0.0, settings.payload)
     joints = [{"step": rng.uniform(-settings.step_torque, settings.step_torque),
-               "t_on": rng.uniform(1.0, 9.0), "sine": rng.uniform(0.0, settings.sine_torque),
+               "t_on": rng.uniform(duration / 10, 9 * duration / 10),
+               "sine": rng.uniform(0.0, settings.sine_torque),
                "omega": rng.uniform(0.5, 5.0)} for _ in range(model.n)]
     return Sample(index=index, p=p.tolist(), d=DISTURBANCE.pack(joints).tolist(),
                   noise_seed=int(rng.integers(2**63)))
 
 
-def draw_samples(model, settings: PerturbationSettings, count: int, seed: int) -> list[Sample]:
+def draw_samples(model, settings: PerturbationSettings, count: int, seed: int,
+                 duration: float = 10.0) -> list[Sample]:
     """Samples ``0 .. count - 1`` (:func:`draw_sample`), for studies small enough to hold."""
-    return [draw_sample(model, settings, seed, k) for k in range(count)]
+    return [draw_sample(model, settings, seed, k, duration) for k in range(count)]
 
 
 class NoiseStream:

@@ -1,12 +1,12 @@
 """Monte Carlo robustness and chattering of the controllers (``python -m sim.robustness``).
 
 Controllers are designed on the nominal model. They then run against perturbed plants,
-torque disturbances and measurement noise, drawn by :mod:`sim.perturbations` (seeded,
+torque disturbances and measurement noise, drawn by :mod:`sim.extensions.perturbations` (seeded,
 with the same draws for every controller and case). For each case and controller the
 study reports MSE, ECI, the maximum error after settling (``max |e|`` over the second
 half of the run) and chattering (total variation of u per second, sign changes and
 reversals of u per second). It gives the median and the 5-95 % range, box plots, a
-boundary-layer sweep (:mod:`sim.boundary_layer`) and ``robustness.json`` with every
+boundary-layer sweep (:mod:`sim.extensions.boundary_layer`) and ``robustness.json`` with every
 sample's inputs and outputs. A sample that diverges is recorded as diverged, with its
 inputs, and counted.
 
@@ -101,7 +101,8 @@ def _model(name: str):
 
 def sample_of(spec: RobustnessSpec, index: int) -> Sample:
     """Sample ``index`` of ``spec``, drawn from its index alone (:func:`draw_sample`)."""
-    return draw_sample(_model(spec.model), spec.perturbation, spec.seed, index)
+    return draw_sample(_model(spec.model), spec.perturbation, spec.seed, index,
+                       spec.settings.duration)
 
 
 @lru_cache(maxsize=16)

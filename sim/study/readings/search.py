@@ -51,7 +51,19 @@ from sim.study.readings.space import (DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS
 from sim.study.runner import controller_settings, design_controller
 from sim.study.variants import VARIANTS, resolve_variant
 
-__all__ = ["load_convention", "relevant_variants", "search_readings"]
+__all__ = ["load_convention", "relevant_variants", "search_readings", "WORKERS", "held_bytes"]
+
+#: Runs measured at once (threads); each holds its whole trajectory while it is measured.
+WORKERS = 2
+
+
+def held_bytes(settings: SearchSettings, n: int) -> int:
+    """Memory the search holds at most: :data:`WORKERS` runs of the longest horizon, each
+    its trajectory (``t``, ``x``, ``u`` and at most ``3 n`` law states: ``8 (1 + 6 n)``
+    bytes a sample) and the temporaries of :func:`sim.metrics.measure_horizons` (1.8 times
+    the trajectory, measured with ``tracemalloc`` on an 80 s ISMC run of arm2)."""
+    samples = round(settings.longest / settings.dt) + 1
+    return int(WORKERS * 2.8 * 8 * (1 + 6 * n) * samples)
 
 
 def load_convention(base: str, gravity: Gravity):
@@ -144,7 +156,7 @@ def _plan(models: dict, settings: SearchSettings, runtime_gains: bool):
 
 
 def _simulate(models, groups, settings: SearchSettings, mode: EngineMode, runtime_gains: bool,
-              progress, threads: int = 2) -> tuple[dict, list]:
+              progress, threads: int = WORKERS) -> tuple[dict, list]:
     """``{(group key, position): [summary per horizon]}`` and the backends used.
 
     The main thread builds one Simulator per group (compiling or loading its loop) while
