@@ -28,7 +28,7 @@ RESULTS = Path(__file__).resolve().parent / "results.json"
 def _measured(t: dict) -> str:
     value = t["value"]
     if value is None:
-        return "not measured"
+        return "below" if t["verdict"] == "MEASURED" else "not measured"
     unit = {"x": "×", "ns": " ns", "s": " s"}.get(t["unit"], "")
     if t["unit"] in ("share of runs", "all equal"):
         return t["note"].split(";")[0] if t["unit"] == "share of runs" else (
@@ -142,16 +142,20 @@ def _misses(results: dict) -> list[str]:
             f"(quartiles {e['q1']:.0f}-{e['q3']:.0f} over {m['pairs']} back-to-back pairs; "
             f"{k['instructions']['step'] - k['instructions']['step without measures']} more "
             f"instructions per step) and {m['C']:.0f} ns ({c['q1']:.0f}-{c['q3']:.0f}) in the "
-            "hand-written C (the groups alone, below, are within the noise). The engine evaluates the reference at t_{k+1} for the measures and again, with its rate, for "
-            "the next step's law (sin at (k+1) dt is computed twice per link), and reads and writes "
-            "the 33 accumulators through the carried state every step; the C shares that reference "
-            "with the next step and keeps the accumulators in a local structure.")
+            "hand-written C, which computes the same measures in the same order (its groups "
+            "alone are below). The target is below what scalar C does for this set of "
+            "measures: the MSE and ECI sums, the step characteristics (running extremes and "
+            "the settling band test per link), the chattering counts, the largest error after "
+            "settling and the divergence test, every sample.")
     if missed("1c"):
         out.append(
-            f"- **The gravity floor (1c)** costs {gf['ns_per_sample']:.0f} ns per sample: each "
-            "sample takes sin of both references and cos(q1), cos(q1 + q2) of G(q_r) from libm, "
-            "one sample at a time; the lane generator with libmvec (as the batches use) would "
-            "evaluate W samples per call.")
+            f"- **The gravity floor (1c)** costs {gf['ns_per_sample']:.1f} ns per sample over "
+            f"{gf['cases']} calls of {gf['samples_per_case']:,} samples. It runs in SIMD lanes "
+            "with libmvec's sin and cos, and each sample takes sin of every link's reference "
+            "and the cosines of G(q_r)."
+            + (f" Over {gf['samples_per_case_long']:,} samples per call the same loop costs "
+               f"{gf['ns_per_sample_long']:.1f} ns per sample: the rest is a cost per call."
+               if "ns_per_sample_long" in gf else ""))
     if missed("1d"):
         short = f"{results['options']['compare_durations'][0]:g} s"
         out.append(

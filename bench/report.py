@@ -238,7 +238,9 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
                                              for name, v in hp.items()))
     if gf and "error" not in gf:
         lines.append(f"Gravity floor: {gf['ns_per_sample']:.1f} ns per sample ({gf['cases']} cases "
-                     f"x {gf['samples_per_case']:,} samples)")
+                     f"x {gf['samples_per_case']:,} samples)"
+                     + (f"; {gf['ns_per_sample_long']:.1f} ns over {gf['samples_per_case_long']:,}"
+                        " samples per case" if "ns_per_sample_long" in gf else ""))
     return lines
 
 

@@ -124,19 +124,25 @@ def help_benchmark(rounds: int) -> dict:
     return out
 
 
-def gravity_floor_benchmark(study: Study, duration: float, rounds: int, dt: float = 1e-4) -> dict:
-    """ns per sample of the gravity floor over the study's cases (compiled reduction, warm)."""
+def gravity_floor_benchmark(study: Study, duration: float, rounds: int, dt: float = 1e-4,
+                            longer: float = 10.0) -> dict:
+    """ns per sample of the gravity floor over the study's cases (compiled reduction, warm),
+    at ``duration`` and at ``longer`` times it (what a call costs besides its samples)."""
     from sim.engine.settings import SimulationSettings
     from sim.study.gravity_floor import gravity_reference_eci
 
-    settings = SimulationSettings(dt=dt, duration=duration)
     cases = list(study.scenarios.values())
+    out = {}
+    for label, horizon in (("", duration), ("_long", duration * longer)):
+        settings = SimulationSettings(dt=dt, duration=horizon)
 
-    def floors():
-        return [gravity_reference_eci(study.model, sc, settings) for sc in cases]
+        def floors(settings=settings):
+            return [gravity_reference_eci(study.model, sc, settings) for sc in cases]
 
-    floors()  # compile or load the reduction
-    timed = interleaved({"gravity floor": floors}, rounds)["gravity floor"]
-    return {"cases": len(cases), "samples_per_case": settings.steps,
-            "times": timed["cpu"].as_dict(),
-            "ns_per_sample": timed["cpu"].best / (len(cases) * settings.steps) * 1e9}
+        floors()  # compile or load the reduction
+        timed = interleaved({"gravity floor": floors}, rounds)["gravity floor"]
+        out.update({f"samples_per_case{label}": settings.steps,
+                    f"times{label}": timed["cpu"].as_dict(),
+                    f"ns_per_sample{label}": timed["cpu"].best / (len(cases) * settings.steps)
+                    * 1e9})
+    return {"cases": len(cases), **out}
