@@ -1,5 +1,5 @@
 """``python -m armctl``: the same as the ``armctl`` command."""
-from armctl.cli import main
+from armctl.cli import run
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run()

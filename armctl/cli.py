@@ -10,7 +10,7 @@ import argparse
 import importlib
 import sys
 
-__all__ = ["main", "COMMANDS"]
+__all__ = ["main", "run", "COMMANDS"]
 
 #: command -> (module whose ``main(argv, prog)`` runs it, one line of help)
 COMMANDS = {
@@ -67,3 +67,11 @@ def main(argv=None) -> int:
         return 0
     parser.error("a COMMAND is required: " + ", ".join(COMMANDS))
     return 2
+
+
+def run() -> None:
+    """The ``armctl`` console script: :func:`main` as a process (see
+    :func:`sim.cli.args.run_command`)."""
+    from sim.cli.args import run_command
+
+    run_command(main)

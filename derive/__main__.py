@@ -46,7 +46,8 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--tip", default=None, metavar="LINK",
                         help="with --urdf: last link of the chain (default the only leaf)")
     parser.add_argument("--name", default=None,
-                        help="with --urdf: model name (default the URDF's robot name)")
+                        help="with --urdf: model name (default the URDF's robot name, or the "
+                             "--out folder's name)")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default in a source checkout: generated/<name>; "
                              "required for an installed armctl)")
@@ -145,7 +146,7 @@ def _urdf(parser, args, models: Path | None) -> int:
                 raise UrdfError(f"{args.urdf}: robot name {name!r} is not a folder name; "
                                 "give --name")
         out = args.out if args.out is not None else models / name
-        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip)
+        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name)
     except (UrdfError, OutputFolderError) as err:
         return _fail(parser, err)
     _report(manifest, out, time.perf_counter() - start)
@@ -159,4 +160,6 @@ def _report(manifest: dict, out: Path, elapsed: float) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from sim.cli.args import run_command
+
+    run_command(main)

@@ -12,19 +12,19 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import platform
+import re
 import shutil
 from pathlib import Path
 
 import casadi as ca
 import sympy as sp
 
-from sim.cli.output_folder import (leftover_name, remove_leftovers, signals_held,
+from sim.cli.output_folder import (leftover_name, name_problem, remove_leftovers, signals_held,
                                    writable_parent)
 
 __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
-           "write_folder"]
+           "write_folder", "c_identifier"]
 
 MANIFEST_NAME = "manifest.json"
 DERIVE_DIR = Path(__file__).resolve().parent
@@ -46,6 +46,9 @@ def check_output_folder(out_dir: Path) -> None:
     """Refuse an ``out_dir`` that is a file, a folder with files its manifest does not list,
     or one that cannot be created or written (checked before any derivation)."""
     out_dir = Path(out_dir)
+    problem = name_problem(out_dir)
+    if problem:
+        raise OutputFolderError(f"--out {out_dir}: cannot create it: {problem}")
     if not writable_parent(out_dir):
         raise OutputFolderError(f"--out {out_dir}: cannot create it: no writable folder holds it")
     if not out_dir.exists():
@@ -83,12 +86,23 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def write_folder(out_dir: Path, functions: dict, fields: dict) -> dict:
+def c_identifier(name: str) -> str:
+    """``name`` as CasADi's code generator accepts it for the C file: letters, digits and
+    single underscores, starting with a letter (``my-arm`` -> ``my_arm``, ``2arm`` ->
+    ``m_2arm``); a name that already is one is kept."""
+    ident = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", name)).strip("_") or "model"
+    return ident if ident[0].isalpha() else f"m_{ident}"
+
+
+def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None = None) -> dict:
     """Write ``functions`` into ``out_dir`` with a manifest holding ``fields`` plus the
-    source hash, tool versions, signatures and per-file SHA-256; returns the manifest."""
+    source hash, tool versions, signatures and per-file SHA-256; returns the manifest.
+    The model is called ``name`` (default the folder's name); its C file is named after
+    :func:`c_identifier` of it."""
     out_dir = Path(out_dir)
     check_output_folder(out_dir)
-    name = out_dir.name
+    name = out_dir.name if name is None else name
+    source = f"{c_identifier(name)}.c"
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     remove_leftovers(out_dir)
     tmp = leftover_name(out_dir, "tmp")
@@ -98,11 +112,11 @@ def write_folder(out_dir: Path, functions: dict, fields: dict) -> dict:
         for key, fun in functions.items():
             fun.save(str(tmp / f"{key}.casadi"))
             files[f"{key}.casadi"] = _sha256(tmp / f"{key}.casadi")
-        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen = ca.CodeGenerator(source, {"with_header": False})
         for fun in functions.values():
             gen.add(fun)
         gen.generate(str(tmp) + "/")
-        files[f"{name}.c"] = _sha256(tmp / f"{name}.c")
+        files[source] = _sha256(tmp / source)
         manifest = {
             "model": name,
             **fields,
@@ -111,22 +125,15 @@ def write_folder(out_dir: Path, functions: dict, fields: dict) -> dict:
                       "sympy": sp.__version__, "casadi": ca.__version__},
             "functions": {key: {"file": f"{key}.casadi", **_signature(fun)}
                           for key, fun in functions.items()},
-            "c_source": f"{name}.c",
+            "c_source": source,
             "files": files,
         }
         (tmp / MANIFEST_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        tmp.chmod(0o777 & ~_umask())
         _swap_in(tmp, out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return manifest
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _swap_in(tmp: Path, out_dir: Path) -> None:

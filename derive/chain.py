@@ -192,6 +192,9 @@ def extract_chain(robot: Robot, base: str | None = None, tip: str | None = None)
     for k, joint in enumerate(moving):
         after = moving[k + 1] if k + 1 < len(moving) else None
         frames = _rigid(joint.child, after, children)
+        for name in frames:  # these links move with the chain: their inertia must be physical
+            if robot.links[name].problem is not None:
+                raise UrdfError(robot.links[name].problem)
         body = combine_inertials([robot.links[name].inertial.moved(T)
                                   for name, T in frames.items()])
         joints.append(ChainJoint(

@@ -141,8 +141,9 @@ def manifest_fields(chain: SerialChain, arm: SerialArm, urdf_name: str, urdf_sha
 
 
 def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
-                     tip: str | None = None) -> dict:
-    """Derive the chain ``base -> tip`` of ``urdf`` and write it into ``out_dir`` atomically.
+                     tip: str | None = None, name: str | None = None) -> dict:
+    """Derive the chain ``base -> tip`` of ``urdf`` and write it into ``out_dir`` atomically,
+    as the model ``name`` (default the folder's name).
 
     Raises :class:`~derive.urdf.UrdfError` or
     :class:`~derive.artifacts.OutputFolderError` before writing anything.
@@ -155,4 +156,5 @@ def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
     defaults = np.array([par.default for par in arm.parameters])
     _check_mass_matrix(chain, functions, defaults, robot.source)
     sha = hashlib.sha256(Path(urdf).read_bytes()).hexdigest()
-    return write_folder(out_dir, functions, manifest_fields(chain, arm, Path(urdf).name, sha))
+    return write_folder(out_dir, functions, manifest_fields(chain, arm, Path(urdf).name, sha),
+                        name=name)

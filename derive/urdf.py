@@ -60,10 +60,16 @@ class Joint:
 
 @dataclass(frozen=True)
 class Link:
-    """One ``<link>``; ``inertial`` in the link frame (zero mass when absent)."""
+    """One ``<link>``; ``inertial`` in the link frame (zero mass when absent).
+
+    ``problem`` says why the inertia is not physical (a tensor that is not positive
+    definite), or is None. It is refused only for a link whose body moves with the chain
+    (:func:`derive.chain.extract_chain`): a link that stays with the fixed base never enters
+    the dynamics, and real robots' files carry such links (e.g. Tiago's antennas)."""
 
     name: str
     inertial: Inertial
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
@@ -102,10 +108,11 @@ def _origin(element, where: str) -> Transform:
                                  _numbers(origin.get("rpy"), 3, f"{where} <origin rpy>", "0 0 0"))
 
 
-def _inertial(link, where: str) -> Inertial:
+def _inertial(link, where: str) -> tuple[Inertial, str | None]:
+    """The link's inertial and, for a tensor that is not positive definite, the problem."""
     element = link.find("inertial")
     if element is None:
-        return Inertial.zero()
+        return Inertial.zero(), None
     mass_el = element.find("mass")
     if mass_el is None or mass_el.get("value") is None:
         raise UrdfError(f"{where} <inertial>: missing <mass value>")
@@ -121,13 +128,14 @@ def _inertial(link, where: str) -> Inertial:
     if mass == 0:
         if np.any(I_frame):
             raise UrdfError(f"{where} <inertial>: zero mass with a non-zero <inertia>")
-        return Inertial.zero()
+        return Inertial.zero(), None
     eig = np.linalg.eigvalsh(I_frame)
+    problem = None
     if eig.min() <= 0 and np.any(I_frame):  # an all-zero tensor is a point mass
-        raise UrdfError(f"{where} <inertia>: not positive definite (eigenvalues "
-                        f"{', '.join(f'{v:.6g}' for v in eig)} kg m^2)")
+        problem = (f"{where} <inertia>: not positive definite (eigenvalues "
+                   f"{', '.join(f'{v:.6g}' for v in eig)} kg m^2)")
     T = _origin(element, f"{where} <inertial>")
-    return Inertial(mass, T.p, T.R @ I_frame @ T.R.T)
+    return Inertial(mass, T.p, T.R @ I_frame @ T.R.T), problem
 
 
 def _joint(element, where: str, links: dict) -> Joint:
@@ -192,7 +200,7 @@ def parse_urdf(text: str, source: str = "<string>") -> Robot:
         raise UrdfError(f"{source}: the root element is <{root.tag}>, not <robot>")
     links = {}
     for name, element in _named(root, "link", source):
-        links[name] = Link(name, _inertial(element, f"{source}: link {name!r}"))
+        links[name] = Link(name, *_inertial(element, f"{source}: link {name!r}"))
     joints = [_joint(element, f"{source}: joint {name!r}", links)
               for name, element in _named(root, "joint", source)]
     if not links:

@@ -1,7 +1,8 @@
 """``python -m sim.animate``: see :mod:`sim.cli.animate`."""
+from sim.cli.args import run_command
 from sim.cli.animate import main
 
 __all__ = ["main"]
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_command(main)

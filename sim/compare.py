@@ -1,7 +1,8 @@
 """``python -m sim.compare``: see :mod:`sim.cli.compare`."""
+from sim.cli.args import run_command
 from sim.cli.compare import main
 
 __all__ = ["main"]
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_command(main)

@@ -1,7 +1,8 @@
 """``python -m sim.hardware``: see :mod:`sim.cli.hardware`."""
+from sim.cli.args import run_command
 from sim.cli.hardware import main
 
 __all__ = ["main"]
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_command(main)

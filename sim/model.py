@@ -96,10 +96,12 @@ def _limits(manifest: dict, n: int) -> JointLimits:
         values = [j.get("limit", {}).get(key) for j in joints]
         return np.array([absent if v is None else float(v) for v in values])
 
-    position = manifest["state_units"][:n]
+    # a generated manifest always has the units (sim.manifest); a hand-built model's
+    # manifest may not, and then its joints are revolute
+    position = manifest.get("state_units", ["rad"] * n)[:n]
     return JointLimits(effort=column("effort", math.inf), velocity=column("velocity", math.inf),
                        lower=column("lower", -math.inf), upper=column("upper", math.inf),
-                       units={"effort": list(manifest["input_units"]),
+                       units={"effort": list(manifest.get("input_units", ["N m"] * n)),
                               "velocity": [f"{u}/s" for u in position],
                               "position": list(position)})
 

@@ -1,7 +1,8 @@
 """``python -m sim.readings``: see :mod:`sim.cli.readings`."""
+from sim.cli.args import run_command
 from sim.cli.readings import main
 
 __all__ = ["main"]
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_command(main)

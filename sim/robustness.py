@@ -1,7 +1,8 @@
 """``python -m sim.robustness``: see :mod:`sim.cli.robustness`."""
+from sim.cli.args import run_command
 from sim.cli.robustness import main
 
 __all__ = ["main"]
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_command(main)

@@ -59,9 +59,12 @@ def _main(tool: str):
     ("robustness", ["--variant", "appendix-ii", "--model", "arm3"], "argument --variant: appendix-ii uses Appendix II"),
     ("tune", ["--popsize", "0"], "argument --popsize: --popsize must be a whole number from 1 to 1000"),
     ("tune", ["--samples", "-1"], "argument --samples: --samples must be a whole number from 0 to 1000000"),
-    ("tune", ["--maxiter", "1.5"], "argument --maxiter: --maxiter must be a whole number >= 1"),
+    ("tune", ["--maxiter", "1.5"], "argument --maxiter: --maxiter must be a whole number from 1 to"),
     ("tune", ["--variant", "x"], "argument --variant: unknown variant 'x'"),
     ("readings", ["--horizons", "1e300"], "argument --horizons/--dt"),
+    ("compare", ["--save-every", "99999999999999999999999"],
+     "argument --save-every: --save-every must be a whole number from 1 to 9007199254740992"),
+    ("tune", ["--maxiter", str(2 ** 63)], "argument --maxiter: --maxiter must be a whole number"),
     ("readings", ["--horizons", "10", "5000"], "argument --horizons: the longest, 5000 s at --dt "
                                                "0.0001, would hold about 29.1 GB"),
     ("hardware", ["--delays", "5000"], "argument --delays: [5000] must be whole numbers from 0 to 1000"),
@@ -326,3 +329,44 @@ def test_plots_of_a_study_where_every_run_diverged(tmp_path, capsys):
         assert (tmp_path / "res" / name).stat().st_size > 5_000, name
     assert plt.get_fignums() == []  # no stray figures
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
+
+
+@pytest.mark.parametrize("tool", ["compare", "robustness", "tune", "readings", "hardware",
+                                  "derive", "animate"])
+def test_an_out_name_too_long_for_its_temporary_is_refused_before_any_work(tool, tmp_path, capsys,
+                                                                          monkeypatch):
+    """A 240-byte name is a valid file name, but not once the temporary sibling it is
+    written under adds its suffix (the file system's limit is 255 bytes)."""
+    monkeypatch.chdir(tmp_path)
+    name = "a" * 240
+    argv = ["--out", name]
+    if tool == "animate":
+        from sim.compare import main as compare
+
+        assert compare([*SHORT, "--case", "I", "--controller", "ismc", "--out", "r"]) == 0
+        capsys.readouterr()
+        argv = ["r/trajectories/I_ismc.npz", "--out", name + ".gif"]
+    line = _exits_2(_main(tool), argv, capsys)
+    assert "argument --out" in line or "--out" in line, line
+    assert "bytes; at most" in line, line
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(("a", ".a"))]
+
+
+@pytest.mark.parametrize("command", [["-m", "sim.compare"], ["-m", "armctl", "compare"]])
+def test_a_reader_that_goes_away_ends_the_command_quietly(command, tmp_path):
+    """``python -m sim.compare ... | head -1``: exit 128 + SIGPIPE and no traceback."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)  # a reader that is already gone: the first line fails, every time
+    try:
+        done = subprocess.run([sys.executable, *command, *SHORT, "--case", "I", "--controller",
+                               "ismc", "--out", str(tmp_path / "r")], stdout=write,
+                              stderr=subprocess.PIPE, cwd=tmp_path, timeout=120)
+    finally:
+        os.close(write)
+    err = done.stderr.decode()
+    assert done.returncode == 128 + signal.SIGPIPE and "Traceback" not in err, err

@@ -104,8 +104,9 @@ def installed(tmp_path_factory):
                            "install", "--no-index", "--no-cache-dir", str(wheel)],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr  # --no-index: every pin was there
+    clean = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
     where = subprocess.run([str(venv / "bin" / "python"), "-c", "import sim; print(sim.__file__)"],
-                           cwd=root, capture_output=True, text=True, check=True).stdout
+                           cwd=root, capture_output=True, text=True, check=True, env=clean).stdout
     assert where.startswith(str(site)), where  # the wheel's sim, not the checkout's
     return venv, wheel, site
 
@@ -134,7 +135,7 @@ def test_wheel_holds_the_library_its_data_and_nothing_else(installed):
     for profile in (REPO / "profiles").glob("*.toml"):
         assert f"sim/profiles/{profile.name}" in names
     entry_points = zipfile.ZipFile(wheel).read(f"{info}/entry_points.txt").decode()
-    assert "armctl = armctl.cli:main" in entry_points
+    assert "armctl = armctl.cli:run" in entry_points
 
 
 @pytest.mark.package

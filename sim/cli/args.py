@@ -8,15 +8,32 @@ import sys
 import warnings
 from pathlib import Path
 
-__all__ = ["Parser", "positive_float", "positive_int", "whole_number", "number", "seed",
-           "SEED_MAX", "MAX_THREADS", "scheduler_address", "one_line_warnings", "add_hardware",
-           "hardware_profile", "load_model_or_exit", "add_output_arguments",
+__all__ = ["run_command", "Parser", "positive_float", "positive_int", "whole_number", "number",
+           "seed", "SEED_MAX", "MAX_THREADS", "MAX_COUNT", "scheduler_address", "one_line_warnings",
+           "add_hardware", "hardware_profile", "load_model_or_exit", "add_output_arguments",
            "settings_and_model", "check_settings", "variants_or_exit"]
 
 #: Largest seed (NumPy's and SciPy's legacy seeding take 32 bits).
 SEED_MAX = 2 ** 32 - 1
 #: Most threads a command starts (more than any machine's cores only adds overhead).
 MAX_THREADS = 1024
+
+
+def run_command(main, argv=None) -> None:
+    """Run a command's ``main`` as a process and exit with its status. A reader of standard
+    output that goes away (``... | head``) ends the command quietly with 128 + SIGPIPE, as
+    it ends a Unix tool, instead of a traceback; the work in hand is left unfinished (an
+    output folder is then not swapped in: :class:`~sim.cli.output_folder.OutputFolder`)."""
+    try:
+        code = main(argv)
+        sys.stdout.flush()  # a pipe closed since the last line fails here, not at exit
+    except BrokenPipeError:
+        import os
+        import signal
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 128 + signal.SIGPIPE
+    raise SystemExit(code)
 
 
 class Parser(argparse.ArgumentParser):
@@ -44,9 +61,14 @@ def whole_number(flag: str, low: int, high: int | None = None):
     return parse
 
 
+#: Largest count a flag takes: the engine's step limit (beyond it nothing can use the count).
+MAX_COUNT = 2 ** 53
+
+
 def positive_int(flag: str):
-    """An argparse type: a whole number >= 1; errors name ``flag`` as the user typed it."""
-    return whole_number(flag, 1)
+    """An argparse type: a whole number from 1 to :data:`MAX_COUNT`; errors name ``flag`` as
+    the user typed it."""
+    return whole_number(flag, 1, MAX_COUNT)
 
 
 def seed(flag: str = "--seed"):

@@ -51,9 +51,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--torque-factors", nargs="*", type=float, default=list(sweeps.torque_factors),
                         metavar="F", help="torque limits as multiples of the gravity-holding "
                                           "torque, > 0 (default 3 2 1.5 1.25 1.1; none to skip)")
-    parser.add_argument("--periods", nargs="*", type=float, default=list(sweeps.periods),
+    parser.add_argument("--periods", nargs="*", type=float, default=None,
                         metavar="S", help="control periods in s, whole multiples of --dt "
-                                          "(default 1e-4 ... 1e-2)")
+                                          "(default those of 1e-4 ... 1e-2 that are)")
     parser.add_argument("--delays", nargs="*", type=int, default=list(sweeps.delays), metavar="D",
                         help=f"delays in control periods, 0 .. {MAX_DELAY} (default 0 1 2 3)")
     parser.add_argument("--encoder-bits", nargs="*", type=int, default=list(sweeps.encoder_bits),
@@ -80,8 +80,20 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     return parser
 
 
+def _default_periods(dt: float, duration: float) -> list[float]:
+    """The default sweep's periods that a run at ``dt`` for ``duration`` can hold (else
+    ``[dt]``, the law computed at every step)."""
+    from sim.extensions.hardware_spec import Sweeps
+
+    usable = [p for p in Sweeps().periods if whole_multiple(p, dt) is not None and p <= duration]
+    return usable or [dt]
+
+
 def _check_values(parser, args) -> None:
     """Every list option's values, one line naming the flag and what it allows."""
+    if args.periods is None:
+        args.periods = _default_periods(args.dt, args.duration)
+
     def finite(values):
         return all(math.isfinite(v) for v in values)
 

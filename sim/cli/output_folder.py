@@ -27,8 +27,8 @@ import threading
 from pathlib import Path
 
 __all__ = ["OutputFolder", "MARKER", "human_bytes", "check_output_file", "check_writable",
-           "Interrupted", "leftover_name", "remove_leftovers", "signals_end_the_block",
-           "signals_held", "writable_parent"]
+           "name_problem", "Interrupted", "leftover_name", "remove_leftovers",
+           "signals_end_the_block", "signals_held", "writable_parent"]
 
 #: File that marks a folder as armctl's output (its text names the tool that wrote it).
 MARKER = ".armctl-output"
@@ -95,6 +95,9 @@ def check_writable(parser, flag: str, folder: Path) -> None:
 def check_output_file(parser, flag: str, path: Path) -> None:
     """``parser.error`` unless ``path`` can be written as a file (before any work)."""
     path = Path(path)
+    problem = name_problem(path)
+    if problem:
+        parser.error(f"argument {flag}: cannot create {path}: {problem}")
     if path.is_dir():
         parser.error(f"argument {flag}: {path} is a folder; name a file")
     check_writable(parser, flag, path.absolute().parent)
@@ -123,6 +126,30 @@ def _interrupt(signum, frame):
 
 
 _CAUGHT = (signal.SIGTERM, signal.SIGINT)
+
+
+#: Longest file name and path the file system takes (POSIX's usual limits, and Linux's).
+_NAME_MAX, _PATH_MAX = 255, 4096
+#: Bytes a temporary sibling may add to a name: a folder's ``.<name>.tmp-<pid>-<8 hex>``,
+#: a file's ``.<name>.<8 random>.tmp<suffix>`` (:mod:`sim.outputs`), with room to spare.
+_LEFTOVER_EXTRA = 32
+
+
+def name_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be written as an output folder or file whatever the permissions
+    (a name longer than the file system takes once its temporary sibling's additions are
+    counted), or None."""
+    path = Path(path).absolute()
+    if len(os.fsencode(str(path))) + _LEFTOVER_EXTRA > _PATH_MAX:
+        return f"its path is longer than the {_PATH_MAX} bytes a path may have"
+    for part in path.parts:
+        if len(os.fsencode(part)) > _NAME_MAX:
+            return f"the name {part[:40]!r}... is longer than {_NAME_MAX} bytes"
+    limit = _NAME_MAX - _LEFTOVER_EXTRA
+    if len(os.fsencode(path.name)) > limit:
+        return (f"its name is {len(os.fsencode(path.name))} bytes; at most {limit} (the "
+                "temporary name it is first written under adds to it)")
+    return None
 
 
 def leftover_name(path: Path, kind: str) -> Path:
@@ -195,6 +222,9 @@ class OutputFolder:
 
     def _check(self, parser, flag: str) -> None:
         path = self.path
+        problem = name_problem(path)
+        if problem:
+            parser.error(f"argument {flag}: cannot create {path}: {problem}")
         if path.exists() and not path.is_dir():
             parser.error(f"argument {flag}: {path} is a file, not a folder")
         if path.is_dir():
@@ -212,8 +242,8 @@ class OutputFolder:
             free = shutil.disk_usage(existing).free
             if free < self.projected * _MARGIN:
                 parser.error(f"argument {flag}: the outputs need about "
-                             f"{human_bytes(self.projected)} but {existing} has "
-                             f"{human_bytes(free)} free ({self.hint})")
+                             f"{human_bytes(self.projected)}, plus {_MARGIN - 1:.0%} to spare, "
+                             f"but {existing} has {human_bytes(free)} free ({self.hint})")
 
     def _clean_leftovers(self) -> None:
         remove_leftovers(self.path)

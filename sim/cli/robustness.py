@@ -111,8 +111,10 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     runs = len(cases) * len(controllers)
     _check_memory(parser, spec.samples, model.n)
     client = _connect(parser, args.scheduler)
-    folder = OutputFolder(parser, "--out", args.out, "sim.robustness",
-                          _projected_bytes(spec.samples, model, runs), hint="fewer --samples")
+    projected = _projected_bytes(spec.samples, model, runs)
+    folder = OutputFolder(parser, "--out", args.out, "sim.robustness", projected,
+                          hint="fewer --samples")
+    print(f"armctl: writing about {human_bytes(projected)} into {args.out}")
     with one_line_warnings(), folder as out, contextlib.ExitStack() as stack:
         if client is not None:
             stack.enter_context(client)

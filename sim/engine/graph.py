@@ -107,7 +107,8 @@ def _symbols(layout: RunLayout, names, theta) -> dict:
 
 
 def _measure_angles(q, hw: dict):
-    """Encoder reading ``h round(q / h)`` (``h = resolution``), or ``q`` for ``h = 0``."""
+    """Encoder reading ``h_i round(q_i / h_i)`` per joint (``h = resolution``, n), or ``q_i``
+    where ``h_i = 0``."""
     h = hw["resolution"]
     return ca.if_else(h > 0, h * ca.floor(q / h + 0.5), q)
 

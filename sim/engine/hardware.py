@@ -17,6 +17,9 @@ paper's study)::
     rate_filter_hz = 200           # rates from the measured angles: difference + low-pass
 
 Per-joint values are lists with one number per joint (a single number means every joint).
+On a prismatic joint (a URDF arm's, position in m) the actuator and friction values are in N,
+N s/m and N, and the encoder, whose counts are per revolution, does not apply: its position
+is read exactly (:meth:`HardwareProfile.inputs`).
 
 What the engine does with it (``sim.engine.graph``). The plant is integrated by RK4 at the
 step ``dt`` with the applied torque held over each step and the joint friction
@@ -24,7 +27,8 @@ step ``dt`` with the applied torque held over each step and the joint friction
 ``[controller]`` or ``[sensor]`` key the law becomes a sampled-data controller: at the
 control instants ``t_j = j P`` (``P = period``) it reads the measurement
 
-    q_m = h round((q + n_q) / h)                 (h = 2 pi / encoder_counts; exact without it)
+    q_m = h round((q + n_q) / h)                 (h = 2 pi / encoder_counts per revolute
+                                                  joint; exact without it)
     v_j = a v_{j-1} + (1 - a) (q_m,j - q_m,j-1) / P,   a = exp(-2 pi f_c P)
                                                  (exact dq + n_dq without a rate filter)
 
@@ -219,9 +223,11 @@ class HardwareProfile:
             return np.asarray(effort_limit, dtype=float).reshape(n)
         return np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (n,)).copy()
 
-    def inputs(self, n: int, dt: float, effort_limit=None) -> np.ndarray:
+    def inputs(self, n: int, dt: float, effort_limit=None, position_units=None) -> np.ndarray:
         """The runtime vector ``hw`` (:func:`~sim.engine.layout.hardware_layout`); see
-        :meth:`torque_limits` for ``effort_limit``."""
+        :meth:`torque_limits` for ``effort_limit``. The encoder's counts are per revolution:
+        with ``position_units`` (n,) given, a joint whose position is not in ``"rad"`` (a
+        prismatic joint, in m) is read exactly."""
         self.check(n, dt)
         layout = hardware_layout(n)
         hw = np.zeros(layout.size)
@@ -231,8 +237,10 @@ class HardwareProfile:
         steps = self.period_steps(dt)
         hw[layout.slice("period_steps")] = steps
         hw[layout.slice("delay")] = self.delay
-        hw[layout.slice("resolution")] = (0.0 if self.encoder_counts is None
-                                          else 2 * math.pi / self.encoder_counts)
+        step = 0.0 if self.encoder_counts is None else 2 * math.pi / self.encoder_counts
+        revolute = np.ones(n) if position_units is None else \
+            np.array([u == "rad" for u in position_units], dtype=float)
+        hw[layout.slice("resolution")] = step * revolute
         hw[layout.slice("rate_alpha")] = (-1.0 if self.rate_filter_hz is None
                                           else math.exp(-2 * math.pi * self.rate_filter_hz
                                                         * steps * dt))

@@ -149,7 +149,9 @@ class Simulator:
             theta = self.controller.gain_vector()
         if hw is None:
             effort = self.model.limits.effort if self.hardware.uses_model_limits else None
-            hw = self.hardware.inputs(self.model.n, st.dt, effort)
+            units = (self.model.limits.units["position"]
+                     if self.hardware.encoder_counts is not None else None)
+            hw = self.hardware.inputs(self.model.n, st.dt, effort, units)
         m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
                             max_error_from)
         p = self.model.p if p is None else self.model.checked_parameters(p)
@@ -396,7 +398,7 @@ def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
             raise ValueError(f"hw period_steps = {steps:g} must be a whole number >= 1")
         return
     ideal = {"period_steps": 1.0, "delay": 0.0, "resolution": 0.0, "rate_alpha": -1.0}
-    given = [name for name, value in ideal.items() if float(parts[name][0]) != value]
+    given = [name for name, value in ideal.items() if np.any(np.asarray(parts[name]) != value)]
     if given:
         raise ValueError(f"hw sets {given}, which only a sampled-data loop honours; build the "
                          "Simulator with a profile that has a [controller] or [sensor] key")

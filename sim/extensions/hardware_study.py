@@ -176,7 +176,7 @@ def _run_law(controller, model, settings, conditions, scenarios, delay_slots: in
     n, dt = model.n, settings.dt
     unique, where = {}, []
     for cond in conditions:
-        hw = cond.profile.inputs(n, dt, model.limits.effort)
+        hw = cond.profile.inputs(n, dt, model.limits.effort, model.limits.units["position"])
         key = (cond.profile.sampled, hw.tobytes())
         unique.setdefault(key, hw)
         where.append(key)

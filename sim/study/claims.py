@@ -28,6 +28,9 @@ from sim.study.paper import paper_tables, resolved
 __all__ = ["Claim", "CLAIMS", "Evidence", "evaluate_claims", "claim_verdicts", "PAPER_DT"]
 
 PAPER_DT = 1e-4  # s, the paper's "sampling period for all studies" of 0.1 ms
+#: The paper's names of its three controllers. The claims quote the paper and are about
+#: these laws alone, so they use its names, not the registry's titles (which a user may
+#: change, and which a fourth controller adds to without adding claims).
 _NAMES = {"ismc": "ISMC", "oismc": "OISMC", "lqrt": "LQRT"}
 _TIME_WORDS = {"rise_time": "reach 90 % of the step", "settling_time": "settle"}
 

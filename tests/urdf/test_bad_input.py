@@ -152,3 +152,23 @@ def test_a_point_mass_and_a_massless_frame_are_accepted(tmp_path):
     (tmp_path / "point.urdf").write_text(text)
     assert main(["--urdf", str(tmp_path / "point.urdf"), "--tip", "l2",
                  "--out", str(tmp_path / "point")]) == 0
+
+
+@pytest.mark.parametrize("argv, model, source", [
+    (["--name", "myarm", "--out", "bar"], "myarm", "myarm.c"),     # --name names the model
+    (["--out", "my-arm"], "my-arm", "my_arm.c"),                   # any folder name works:
+    (["--name", "x.v2", "--out", "q"], "x.v2", "x_v2.c"),           # the C file is named
+    (["--out", "2arm"], "2arm", "m_2arm.c"),                        # after a C identifier
+])
+def test_model_and_folder_names_that_are_not_c_identifiers(argv, model, source, tmp_path,
+                                                           monkeypatch, capsys):
+    from sim.model import load_model
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "two.urdf").write_text(GOOD)
+    assert main(["--urdf", "two.urdf", "--quiet", *argv]) == 0
+    folder = tmp_path / argv[-1]
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert (manifest["model"], manifest["c_source"]) == (model, source)
+    loaded = load_model(str(folder))
+    assert loaded.name == model and loaded.n == 2

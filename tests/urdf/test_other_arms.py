@@ -1,6 +1,7 @@
 """Arms nothing was written for: every serial arm of example-robot-data we tried, including
 sub-chains of trees (one arm of Baxter and of Talos, every other joint locked), continuous
-joints (stored by Pinocchio as cos, sin) and a point-mass link, against Pinocchio."""
+joints (stored by Pinocchio as cos, sin), a point-mass link and a prismatic joint, against
+Pinocchio."""
 import numpy as np
 import pytest
 
@@ -19,6 +20,9 @@ OTHERS = {
     "kinova": ("kinova_description/robots/kinova.urdf", None, "j2s6s200_end_effector", 6),
     "baxter_left": ("baxter_description/urdf/baxter.urdf", "torso", "left_gripper", 7),
     "talos_left": ("talos_data/robots/talos_reduced.urdf", "torso_2_link", "arm_left_7_link", 7),
+    # a prismatic torso and 7 arm joints; the base carries antenna links whose inertia is
+    # not positive definite, which is allowed: they never move with the chain
+    "tiago": ("tiago_description/robots/tiago_no_hand.urdf", None, "arm_tool_link", 8),
 }
 
 

@@ -106,3 +106,22 @@ def test_appendix_ii_is_refused_for_a_two_joint_urdf_arm(urdf_models, tmp_path, 
     else:
         raise AssertionError("no exit")
     assert "Appendix II" in capsys.readouterr().err
+
+
+def test_the_encoder_quantises_revolute_joints_and_reads_prismatic_ones_exactly(urdf_models,
+                                                                              tmp_path):
+    """Counts are per revolution: the Panda's finger (m) gets resolution 0 (exact), its arm's
+    joints 2 pi / counts; and the study runs on it with that profile."""
+    from sim.engine.hardware import HardwareProfile
+    from sim.engine.layout import hardware_layout
+
+    finger = load_model(urdf_models / "panda_finger")
+    units = finger.limits.units["position"]
+    hw = HardwareProfile(encoder_counts=4096, period=1e-3).inputs(finger.n, 1e-4, None, units)
+    resolution = hw[hardware_layout(finger.n).slice("resolution")]
+    assert units[-1] == "m" and resolution[-1] == 0.0
+    np.testing.assert_array_equal(resolution[:-1], np.full(finger.n - 1, 2 * np.pi / 4096))
+    (tmp_path / "enc.toml").write_text("[sensor]\nencoder_counts = 4096\n")
+    assert compare(["--model", str(urdf_models / "panda_finger"), *SHORT, "--case", "I",
+                    "--controller", "lqrt", "--no-plots", "--quiet", "--hardware",
+                    str(tmp_path / "enc.toml"), "--out", str(tmp_path / "out")]) == 0
