@@ -192,6 +192,16 @@ class RunMetrics:
     def completed(self) -> bool:
         return self.status.completed
 
+    def record(self) -> dict:
+        """``mse``, ``eci`` (per link lists), ``eci_total`` (their sum, in link order) and
+        ``step`` (``{"link1": StepCharacteristics.as_dict(), ...}``) as results.json holds
+        them; all None for a run that diverged."""
+        if not self.completed:
+            return {"mse": None, "eci": None, "eci_total": None, "step": None}
+        eci = self.eci.tolist()
+        return {"mse": self.mse.tolist(), "eci": eci, "eci_total": float(sum(eci)),
+                "step": {link: values.as_dict() for link, values in self.step.items()}}
+
 
 def measure(traj, scenario, *, q_ref=None, step: bool = True, with_chattering: bool = False,
             max_error_from: float | None = None) -> RunMetrics:

@@ -60,23 +60,21 @@ class RunResult:
     @property
     def mse(self) -> list | None:
         """Per link MSE (rad^2, eq. 33)."""
-        return None if self.metrics.mse is None else self.metrics.mse.tolist()
+        return self.metrics.record()["mse"]
 
     @property
     def eci(self) -> list | None:
         """Per link ECI (N^2 m^2 s, eq. 34)."""
-        return None if self.metrics.eci is None else self.metrics.eci.tolist()
+        return self.metrics.record()["eci"]
 
     @property
     def eci_total(self) -> float | None:
-        return None if self.eci is None else float(sum(self.eci))
+        return self.metrics.record()["eci_total"]
 
     @property
     def step(self) -> dict | None:
         """``{"link1": StepCharacteristics.as_dict(), ...}`` for the links with a step."""
-        if not self.completed:
-            return None
-        return {link: values.as_dict() for link, values in self.metrics.step.items()}
+        return self.metrics.record()["step"]
 
 
 def design_controller(name: str, model, variant: Variant | None = None, **overrides):

@@ -119,12 +119,9 @@ class _Group:
 
 def _summary(metrics) -> dict:
     """A run's measures as in ``results.json`` (``error`` for a diverged prefix)."""
-    if not metrics.completed:
-        return {"mse": None, "eci": None, "eci_total": None, "step": None,
-                "error": f"diverged at t = {metrics.status.diverged_at:.4f} s ({metrics.status.reason})"}
-    return {"mse": metrics.mse.tolist(), "eci": metrics.eci.tolist(),
-            "eci_total": float(metrics.eci.sum()),
-            "step": {link: v.as_dict() for link, v in metrics.step.items()}, "error": None}
+    error = None if metrics.completed else \
+        f"diverged at t = {metrics.status.diverged_at:.4f} s ({metrics.status.reason})"
+    return {**metrics.record(), "error": error}
 
 
 def _plan(models: dict, settings: SearchSettings, runtime_gains: bool):
