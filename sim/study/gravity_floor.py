@@ -22,21 +22,29 @@ import numpy as np
 
 from sim.engine.backends.reduction import LaneReduction, Reduction
 from sim.engine.graph import reference_sample
-from sim.engine.layout import REFERENCE
+from sim.engine.layout import REFERENCE, Blocks
 from sim.engine.settings import SimulationSettings
 from sim.scenarios import Scenario
 
-__all__ = ["gravity_reference_eci", "gravity_reference_eci_at", "gravity_holding_torque"]
+__all__ = ["floor_state", "gravity_reference_eci", "gravity_reference_eci_at",
+           "gravity_holding_torque"]
+
+
+def floor_state(n: int) -> Blocks:
+    """The carried ``z``: ``k`` (the next instant), ``energy`` (n, sum of G^2 so far, N^2 m^2)
+    and ``peak`` (n, max |G| so far, N m)."""
+    return Blocks.of(k=1, energy=n, peak=n)
 
 
 @lru_cache(maxsize=8)
 def _floor_loop(model_functions_G: ca.Function, n: int, n_p: int, dt: float) -> Reduction:
-    """``z = [k, sum G^2 (n), max |G| (n)]`` advanced by one control instant."""
-    z, r, p = ca.SX.sym("z", 1 + 2 * n), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
-    k, energy, peak = z[0], z[1: 1 + n], z[1 + n:]
-    G = model_functions_G(reference_sample(r, k * dt, n).q, p)
-    step = ca.Function("floor", [z, r, p], [ca.vertcat(k + 1, energy + G * G,
-                                                       ca.fmax(peak, ca.fabs(G)))],
+    """:func:`floor_state` advanced by one control instant."""
+    blocks = floor_state(n)
+    z, r, p = ca.SX.sym("z", blocks.size), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
+    zs = blocks.split(z)
+    G = model_functions_G(reference_sample(r, zs["k"] * dt, n).q, p)
+    step = ca.Function("floor", [z, r, p], [blocks.pack(
+        k=zs["k"] + 1, energy=zs["energy"] + G * G, peak=ca.fmax(zs["peak"], ca.fabs(G)))],
                        ["z", "r", "p"], ["z_next"])
     return Reduction(step, "gravity_floor")
 
@@ -48,43 +56,46 @@ def _floor_lanes(model_functions_G: ca.Function, n: int, n_p: int, dt: float) ->
     from sim.engine.backends.lanes import native_width
 
     width = native_width()
-    z, r, p = ca.SX.sym("z", 1 + 2 * n), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
+    blocks = floor_state(n)
+    z, r, p = ca.SX.sym("z", blocks.size), ca.SX.sym("r", REFERENCE.size(n)), ca.SX.sym("p", n_p)
     end = ca.SX.sym("end")
-    k, energy, peak = z[0], z[1: 1 + n], z[1 + n:]
-    G = model_functions_G(reference_sample(r, k * dt, n).q, p)
-    counted = k < end
+    zs = blocks.split(z)
+    G = model_functions_G(reference_sample(r, zs["k"] * dt, n).q, p)
+    counted = zs["k"] < end
     step = ca.Function("floor", [z, r, p, end],
-                       [ca.vertcat(k + width, energy + counted * (G * G),
-                                   ca.fmax(peak, counted * ca.fabs(G)))],
+                       [blocks.pack(k=zs["k"] + width, energy=zs["energy"] + counted * (G * G),
+                                    peak=ca.fmax(zs["peak"], counted * ca.fabs(G)))],
                        ["z", "r", "p", "end"], ["z_next"])
     return LaneReduction(step, "gravity_floor", width=width)
 
 
-def _along_reference(model, scenario: Scenario, dt: float, ends) -> list[np.ndarray]:
-    """``[k, sum_k G^2 (n), max_k |G| (n)]`` along ``scenario``'s reference after each of
+def _along_reference(model, scenario: Scenario, dt: float, ends) -> list[dict]:
+    """:func:`floor_state` (split by block) along ``scenario``'s reference after each of
     ``ends`` instants (one pass along the longest)."""
     n, r = model.n, scenario.reference_vector()
+    blocks = floor_state(n)
     lanes = _floor_lanes(model.functions["G"], n, model.p.size, dt)
     at = {}
     if not lanes.available:
         loop = _floor_loop(model.functions["G"], n, model.p.size, dt)
-        z, done = np.zeros(1 + 2 * n), 0
+        z, done = np.zeros(blocks.size), 0
         for end in sorted(set(ends)):
             z = loop.run(z, {"r": r, "p": model.p}, end - done)
-            done, at[end] = end, z
+            done, at[end] = end, blocks.split(z)
         return [at[end] for end in ends]
     W = lanes.width
-    lane_z = np.zeros((W, 1 + 2 * n))
-    lane_z[:, 0] = np.arange(W)
+    lane_z = np.zeros((W, blocks.size))
+    lane_z[:, blocks.slice("k")] = np.arange(W)[:, None]
     constants = {"r": np.tile(r, (W, 1)), "p": np.tile(model.p, (W, 1))}
-    blocks = 0
+    done = 0  # whole blocks of W instants
     for end in sorted(set(ends)):
-        lane_z = lanes.run(lane_z, {**constants, "end": np.full(W, np.inf)}, end // W - blocks)
-        blocks = end // W
+        lane_z = lanes.run(lane_z, {**constants, "end": np.full(W, np.inf)}, end // W - done)
+        done = end // W
         # the instants of the last, partial block: counted on a copy, the pass goes on
         last = lane_z if end % W == 0 else lanes.run(lane_z, {**constants, "end": np.full(W, end)}, 1)
-        at[end] = np.concatenate([[end], last[:, 1: 1 + n].sum(axis=0),
-                                  last[:, 1 + n:].max(axis=0)])
+        at[end] = {"k": np.array([end]),
+                   "energy": last[:, blocks.slice("energy")].sum(axis=0),
+                   "peak": last[:, blocks.slice("peak")].max(axis=0)}
     return [at[end] for end in ends]
 
 
@@ -103,7 +114,7 @@ def gravity_reference_eci_at(model, scenario: Scenario, dt: float, horizons) -> 
     """:func:`gravity_reference_eci` for each of ``horizons`` (s, whole multiples of ``dt``),
     in one pass of the compiled loop along the longest."""
     ends = [int(round(h / dt)) for h in horizons]
-    return [(z[1: 1 + model.n] * dt).tolist() for z in _along_reference(model, scenario, dt, ends)]
+    return [(z["energy"] * dt).tolist() for z in _along_reference(model, scenario, dt, ends)]
 
 
 def gravity_holding_torque(model, scenario: Scenario, settings: SimulationSettings) -> list[float]:
@@ -113,4 +124,4 @@ def gravity_holding_torque(model, scenario: Scenario, settings: SimulationSettin
     A drive limited below it cannot track the reference even quasi-statically; tracking
     (acceleration, the controllers' corrections) needs more on top.
     """
-    return _along_reference(model, scenario, settings.dt, [settings.steps])[0][1 + model.n:].tolist()
+    return _along_reference(model, scenario, settings.dt, [settings.steps])[0]["peak"].tolist()
