@@ -30,9 +30,10 @@ _VM_CHUNK = 4096
 
 _TEMPLATE = r"""
 #include <math.h>
+{preamble}
 {step}
-void {name}_reduce(double* z, const double* const* constants, long long steps) {{
-  double zb[{nz}];
+void {symbol}(double* z, const double* const* constants, long long steps) {{
+  double zb[{rows}];
   const double* arg[{n_in}];
   double* res[1];
   long long k, i;
@@ -41,10 +42,47 @@ void {name}_reduce(double* z, const double* const* constants, long long steps) {
   arg[0] = z;
   for (k = 0; k < steps; ++k) {{
     {name}_step(arg, res);
-    for (i = 0; i < {nz}; ++i) z[i] = zb[i];
+    for (i = 0; i < {rows}; ++i) z[i] = zb[i];
   }}
 }}
 """
+
+
+def _compiled_loop(fun: ca.Function, name: str, cache: Path | None, width: int = 1):
+    """The compiled ``symbol(z, constants, steps)`` of :data:`_TEMPLATE` for ``fun`` on
+    ``width`` lanes (1: scalar C), and the library that holds it."""
+    wiring = "\n".join(f"  arg[{i + 1}] = constants[{i}];" for i in range(fun.n_in() - 1))
+    options = {}
+    if width == 1:
+        library_name, symbol, preamble, rows = name, f"{name}_reduce", "", f"{fun.size1_in(0)}"
+        key = [fun.serialize(), hashlib.sha256(_TEMPLATE.encode()).hexdigest()]
+    else:
+        from sim.engine.backends.lanes import LANE_FLAGS
+
+        math = "fast" if width in LIBMVEC else "exact"
+        library_name, symbol = f"{name}_lanes{width}", f"{name}_reduce_lanes"
+        preamble, rows = vector_preamble(width, math), f"{fun.size1_in(0)} * V_W"
+        key = [fun.serialize(), hashlib.sha256(_TEMPLATE.encode()).hexdigest(), "lanes",
+               width, math]
+        options = {"flags": LANE_FLAGS,
+                   "libs": ("-lmvec", "-lm") if math == "fast" else ("-lm",)}
+
+    def write_source(path):
+        Path(path).write_text(_TEMPLATE.format(
+            preamble=preamble, step=function_source(fun, f"{name}_step", width), symbol=symbol,
+            name=name, rows=rows, n_in=fun.n_in(), wiring=wiring))
+
+    library, _ = load_or_build(library_name, key, write_source, cache, symbol=symbol, **options)
+    loop = getattr(library, symbol)
+    loop.restype = None
+    loop.argtypes = [_POINTER, _POINTER, ctypes.c_longlong]
+    return loop, library
+
+
+def _call(loop, z: np.ndarray, values, steps: int) -> None:
+    """``loop`` on ``z`` in place, the constants ``values`` (contiguous float64) by pointer."""
+    table = (_POINTER * len(values))(*[v.ctypes.data_as(_POINTER) for v in values])
+    loop(z.ctypes.data_as(_POINTER), ctypes.cast(table, _POINTER), steps)
 
 
 class Reduction:
@@ -55,28 +93,14 @@ class Reduction:
         self.constants = fun.name_in()[1:]
         self._reduce = None
         if find_compiler() is not None:
-            wiring = "\n".join(f"  arg[{i + 1}] = constants[{i}];"
-                               for i in range(len(self.constants)))
-
-            def write_source(path):
-                Path(path).write_text(_TEMPLATE.format(
-                    step=function_source(fun, f"{name}_step"), name=name,
-                    nz=fun.size1_in(0), n_in=fun.n_in(), wiring=wiring))
-
-            key = [fun.serialize(), hashlib.sha256(_TEMPLATE.encode()).hexdigest()]
-            library, _ = load_or_build(name, key, write_source, cache, symbol=f"{name}_reduce")
-            self._reduce = getattr(library, f"{name}_reduce")
-            self._reduce.restype = None
-            self._reduce.argtypes = [_POINTER, _POINTER, ctypes.c_longlong]
-            self._library = library
+            self._reduce, self._library = _compiled_loop(fun, name, cache)
 
     def run(self, z0, constants: dict, steps: int) -> np.ndarray:
         """``z`` after ``steps`` steps from ``z0``, with the named constant inputs."""
         z = np.array(z0, dtype=float).ravel()
         values = [np.ascontiguousarray(constants[name], dtype=float) for name in self.constants]
         if self._reduce is not None:
-            table = (_POINTER * len(values))(*[v.ctypes.data_as(_POINTER) for v in values])
-            self._reduce(z.ctypes.data_as(_POINTER), ctypes.cast(table, _POINTER), steps)
+            _call(self._reduce, z, values, steps)
             return z
         done = 0
         while done < steps:
@@ -84,26 +108,6 @@ class Reduction:
             z = np.asarray(self.fun.mapaccum("chunk", size)(z, *values))[:, -1].copy()
             done += size
         return z
-
-
-_LANE_TEMPLATE = r"""
-#include <math.h>
-{preamble}
-{step}
-void {name}_reduce_lanes(double* z, const double* const* constants, long long steps) {{
-  double zb[{nz} * V_W];
-  const double* arg[{n_in}];
-  double* res[1];
-  long long k, i;
-{wiring}
-  res[0] = zb;
-  arg[0] = z;
-  for (k = 0; k < steps; ++k) {{
-    {name}_step(arg, res);
-    for (i = 0; i < {nz} * V_W; ++i) z[i] = zb[i];
-  }}
-}}
-"""
 
 
 class LaneReduction:
@@ -115,32 +119,14 @@ class LaneReduction:
 
     def __init__(self, fun: ca.Function, name: str, cache: Path | None = None,
                  width: int | None = None):
-        from sim.engine.backends.lanes import LANE_FLAGS, native_width
+        from sim.engine.backends.lanes import native_width
 
         self.fun, self.name = fun, name
         self.width = native_width() if width is None else int(width)
         self.constants = fun.name_in()[1:]
         self.available = find_compiler() is not None
-        if not self.available:
-            return
-        math = "fast" if self.width in LIBMVEC else "exact"
-        wiring = "\n".join(f"  arg[{i + 1}] = constants[{i}];" for i in range(len(self.constants)))
-
-        def write_source(path):
-            Path(path).write_text(_LANE_TEMPLATE.format(
-                preamble=vector_preamble(self.width, math),
-                step=function_source(fun, f"{name}_step", self.width), name=name,
-                nz=fun.size1_in(0), n_in=fun.n_in(), wiring=wiring))
-
-        key = [fun.serialize(), hashlib.sha256(_LANE_TEMPLATE.encode()).hexdigest(), "lanes",
-               self.width, math]
-        library, _ = load_or_build(f"{name}_lanes{self.width}", key, write_source, cache,
-                                   symbol=f"{name}_reduce_lanes", flags=LANE_FLAGS,
-                                   libs=("-lmvec", "-lm") if math == "fast" else ("-lm",))
-        self._reduce = getattr(library, f"{name}_reduce_lanes")
-        self._reduce.restype = None
-        self._reduce.argtypes = [_POINTER, _POINTER, ctypes.c_longlong]
-        self._library = library
+        if self.available:
+            self._reduce, self._library = _compiled_loop(fun, name, cache, self.width)
 
     def _interleaved(self, rows) -> np.ndarray:
         rows = np.asarray(rows, dtype=float).reshape(self.width, -1)
@@ -152,6 +138,5 @@ class LaneReduction:
             raise RuntimeError("no C compiler: lane reductions need one")
         z = self._interleaved(z_lanes)
         values = [self._interleaved(constants[name]) for name in self.constants]
-        table = (_POINTER * len(values))(*[v.ctypes.data_as(_POINTER) for v in values])
-        self._reduce(z.ctypes.data_as(_POINTER), ctypes.cast(table, _POINTER), steps)
+        _call(self._reduce, z, values, steps)
         return z.reshape(-1, self.width).T.copy()
