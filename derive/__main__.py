@@ -18,6 +18,7 @@ from derive.arm import DEFAULT_PARAMETERS, Q1_ZEROS
 
 REPO = Path(__file__).resolve().parent.parent
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+NAME_MAX = 128  # characters of a model name
 
 
 class _Parser(argparse.ArgumentParser):
@@ -93,6 +94,9 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.name is not None and not NAME.fullmatch(args.name):
         parser.error(f"argument --name: {args.name!r} must be letters, digits, '_', '.' "
                      "or '-', starting with a letter or digit")
+    if args.name is not None and len(args.name) > NAME_MAX:
+        parser.error(f"argument --name: {len(args.name)} characters; at most {NAME_MAX} (it "
+                     "names the model's folder and C file)")
     models = checkout_models()
     if args.out is None and models is None:
         parser.error("argument --out: required outside a source checkout (the installed models "

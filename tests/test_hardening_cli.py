@@ -76,6 +76,9 @@ def _main(tool: str):
     ("report", [], "the following arguments are required: DIR"),
     ("derive", ["--links", "7"], "argument --links: invalid choice: 7"),
     ("derive", ["--name", "a b", "--urdf", "x.urdf"], "argument --name: 'a b' must be letters"),
+    ("derive", ["--name", "n" * 300, "--urdf", "x.urdf"],
+     "argument --name: 300 characters; at most 128"),
+    ("readings", ["--horizons", "10", "--dt", "1e-9"], "at most 4.0 GB: a larger --dt"),
 ])
 def test_bad_values_exit_2_with_one_line_naming_the_flag(tool, argv, needle, tmp_path, capsys,
                                                          monkeypatch):

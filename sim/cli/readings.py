@@ -94,12 +94,12 @@ def _check_memory(parser, settings: SearchSettings, n: int) -> None:
 
     held = held_bytes(settings, n)
     if held > MEMORY_BUDGET:
-        longest = settings.longest * MEMORY_BUDGET / held
+        longest = math.floor(settings.longest * MEMORY_BUDGET / held)
+        fits = f"horizons up to {longest:d} s at this --dt, or " if longest >= 1 else ""
         parser.error(f"argument --horizons: the longest, {settings.longest:g} s at --dt "
                      f"{settings.dt:g}, would hold about {human_bytes(held)} in memory (each "
                      f"run keeps its trajectory to measure every horizon); at most "
-                     f"{human_bytes(MEMORY_BUDGET)}: horizons up to {math.floor(longest):d} s "
-                     "at this --dt, or a larger --dt")
+                     f"{human_bytes(MEMORY_BUDGET)}: {fits}a larger --dt")
 
 
 def _run(args, out, settings: SearchSettings) -> int:
