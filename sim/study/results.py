@@ -134,8 +134,7 @@ def read_trajectory(path: Path) -> StoredRun:
 def run_record(result: RunResult, trajectory: str | None) -> dict:
     """The ``runs[]`` entry of results.json for one run."""
     return {"case": result.case, "controller": result.controller, "variant": result.variant,
-            "backend": result.backend, "mse": result.mse, "eci": result.eci,
-            "eci_total": result.eci_total, "step": result.step, "trajectory": trajectory,
+            "backend": result.backend, **result.metrics.record(), "trajectory": trajectory,
             "error": result.error}
 
 
