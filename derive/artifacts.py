@@ -1,4 +1,9 @@
-"""Write a generated model folder: ``.casadi`` files, one C source, ``manifest.json``.
+"""Write a generated model folder: ``tapes.npz``, ``.casadi`` files, one C source, ``manifest.json``.
+
+``tapes.npz`` holds every function as its tape (:mod:`armctl.base.tape`: plain arrays,
+members ``<function>.<array>``); it is what :mod:`sim` loads, rebuilding each function from
+arithmetic only. The ``.casadi`` files are the same functions in CasADi's own format, for
+users of CasADi; armctl never loads them (a CasADi file can name a shared library).
 
 The folder is built in a sibling temporary folder ``.<name>.tmp-<pid>-<random>`` and swapped
 in by renames when complete, so a failed or interrupted run leaves either the old model or
@@ -20,6 +25,9 @@ from pathlib import Path
 import casadi as ca
 import sympy as sp
 
+from armctl.base.npz import write_npz
+from armctl.base.tape import TAPE_KEYS, tape_of
+
 from sim.cli.output_folder import (leftover_name, name_problem, remove_leftovers, signals_held,
                                    writable_parent)
 
@@ -27,6 +35,7 @@ __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_
            "write_folder", "c_identifier"]
 
 MANIFEST_NAME = "manifest.json"
+TAPES_NAME = "tapes.npz"
 DERIVE_DIR = Path(__file__).resolve().parent
 
 
@@ -112,6 +121,13 @@ def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None 
         for key, fun in functions.items():
             fun.save(str(tmp / f"{key}.casadi"))
             files[f"{key}.casadi"] = _sha256(tmp / f"{key}.casadi")
+        tapes = {}
+        for key, fun in functions.items():
+            tape = tape_of(fun)
+            tapes.update({f"{key}.{part}": tape[part] for part in TAPE_KEYS})
+        with open(tmp / TAPES_NAME, "wb") as handle:
+            write_npz(handle, tapes)
+        files[TAPES_NAME] = _sha256(tmp / TAPES_NAME)
         gen = ca.CodeGenerator(source, {"with_header": False})
         for fun in functions.values():
             gen.add(fun)
@@ -126,6 +142,7 @@ def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None 
             "functions": {key: {"file": f"{key}.casadi", **_signature(fun)}
                           for key, fun in functions.items()},
             "c_source": source,
+            "tapes": TAPES_NAME,
             "files": files,
         }
         (tmp / MANIFEST_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")

@@ -1,6 +1,7 @@
 """The manifest of a generated model folder, read and checked whole before anything loads.
 
-``python -m derive`` writes ``manifest.json`` beside the ``.casadi`` files and the C source
+``python -m derive`` writes ``manifest.json`` beside ``tapes.npz`` (the functions as plain
+arrays, what :mod:`sim.model` loads), the ``.casadi`` files and the C source
 (:mod:`derive.artifacts`). :func:`read_manifest` checks, in this order:
 
 1. the file is a JSON object holding every key the loader reads, each of its type
@@ -46,7 +47,7 @@ _NUMBER = (int, float)
 #: Top-level keys every manifest has, and their JSON types.
 REQUIRED = {"model": str, "links": int, "files": dict, "functions": dict, "parameters": list,
             "state": list, "state_units": list, "input": list, "input_units": list,
-            "c_source": str}
+            "c_source": str, "tapes": str}
 #: Keys some manifests have (URDF models, older planar ones), and their types.
 OPTIONAL = {"description": str, "q1_zero": str, "source_sha256": str, "tools": dict,
             "source": dict, "joint_names": list, "joints": list, "points": str}
@@ -142,6 +143,7 @@ def _check_listing(check: _Checker, folder: Path, manifest: dict) -> None:
     files = manifest["files"]
     needed = {spec["file"]: f"functions[{key!r}]" for key, spec in manifest["functions"].items()}
     needed[manifest["c_source"]] = "c_source"
+    needed[manifest["tapes"]] = "tapes"
     for name, where in sorted(needed.items()):
         if name not in files:
             check.fail(f"{where} names {name}, which files does not list (so nothing vouches "

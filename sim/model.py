@@ -293,15 +293,23 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
             f"{', '.join(there) or 'none'}); run `make derive`, or `python -m derive --urdf FILE "
             "--name NAME` for a URDF arm; a folder path needs a '/' (./NAME)")
     manifest = read_manifest(folder)
-    import casadi as ca  # on first load, so that tools that only parse arguments stay fast
+    from armctl.base.npz import NpzError, read_npz  # on first load, so that tools that only
+    from armctl.base.tape import TAPE_KEYS, TapeError, function_from_tape  # parse arguments stay fast
 
+    tapes_path = folder / manifest["tapes"]
+    try:
+        arrays = read_npz(tapes_path)
+    except NpzError as err:
+        raise ManifestError(f"{err}; derive the model again") from None
     functions = {}
     for key, spec in manifest["functions"].items():
+        tape = {part: arrays[f"{key}.{part}"] for part in TAPE_KEYS if f"{key}.{part}" in arrays}
         try:
-            functions[key] = ca.Function.load(str(folder / spec["file"]))
-        except RuntimeError as err:  # hash-checked, so the manifest itself vouched for junk
-            raise ManifestError(f"{folder / spec['file']}: CasADi cannot load it "
-                                f"({str(err).strip().splitlines()[-1][:120]})") from None
+            functions[key] = function_from_tape(
+                key, tape, [port["name"] for port in spec["inputs"]],
+                [port["name"] for port in spec["outputs"]], where=f"{tapes_path} ({key})")
+        except TapeError as err:
+            raise ManifestError(f"{err}; derive the model again") from None
         check_signature(folder / "manifest.json", key, functions[key], spec)
     return Model(name=manifest["model"], n=manifest["links"],
                  p=_parameter_vector(manifest, params), functions=functions, manifest=manifest)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from armctl.base.tape import tape_of
 from sim.animate import main
 from sim.animation import writers
 from sim.animation.scene import ArmScene, chain_at, frame_times
@@ -126,7 +127,7 @@ def _spatial_run(path):
     angles = np.column_stack([t, 0.5 * t, -t])
     np.savez(path, t=t, q=angles, dq=np.gradient(angles, axis=0), q_ref=np.ones_like(angles),
              u=np.zeros((100, 3)), p=np.array([0.4, 0.3]), parameter_names=np.array(["a", "b"]),
-             points=np.frombuffer(points.serialize().encode(), dtype=np.uint8),
+             **{f"points.{k}": v for k, v in tape_of(points).items()},
              case=np.str_("I"), controller=np.str_("ismc"), variant=np.str_("paper"),
              model=np.str_("spatial3"))
 
@@ -158,7 +159,7 @@ def test_frame_budget_is_checked_before_drawing(runs):
 @pytest.mark.parametrize("args, needle", [
     (["missing.npz"], "argument RUN.npz: missing.npz: not a trajectory file"),
     (["results.json"], "not a trajectory file"),
-    (["old.npz"], "missing ['p', 'parameter_names', 'points', 'case'"),
+    (["old.npz"], "missing ['p', 'parameter_names', 'case'"),
     (["I_ismc.npz", "--fps", "0"], "--fps must be finite and > 0, got '0'"),
     (["I_ismc.npz", "--speed", "-1"], "--speed must be finite and > 0"),
     (["I_ismc.npz", "--out", "arm.avi"], "argument --out arm.avi: the file must end in one of"),

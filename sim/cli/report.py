@@ -26,13 +26,13 @@ def _animation_name(variant: str) -> str:
 def _animate_case(out: Path, results: dict, variant: str, quiet: bool) -> str | None:
     """Every completed run of Case I under ``variant``, side by side, into a GIF; its name."""
     from sim.animation.writers import plan_animation
-    from sim.study.results import read_trajectory
+    from sim.study.results import read_trajectory, trajectory_path
 
     files = [r["trajectory"] for r in results["runs"]
              if r["case"] == ANIMATED_CASE and r["variant"] == variant and r.get("trajectory")]
     if not files:
         return None
-    runs = [read_trajectory(out / f) for f in files]
+    runs = [read_trajectory(trajectory_path(out, f)) for f in files]
     name = _animation_name(variant)
     render(runs, plan_animation(runs, out / name, DEFAULT_FPS), quiet)
     return name

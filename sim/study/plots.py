@@ -10,8 +10,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from sim.controllers import registry  # noqa: E402
+from armctl.base.npz import read_npz  # noqa: E402
 from sim.outputs import atomic_write  # noqa: E402
 from sim.study.report import controller_title  # noqa: E402
+from sim.study.results import trajectory_path  # noqa: E402
 
 __all__ = ["write_figures", "save_figure", "color", "FIGURES", "figure_caption",
            "write_search_figure"]
@@ -68,8 +70,8 @@ def _load(out: Path, results: dict, variant: str) -> dict:
     runs = {}
     for r in results["runs"]:
         if r["variant"] == variant and r["trajectory"]:
-            with np.load(out / r["trajectory"]) as data:
-                runs[(r["case"], r["controller"])] = {k: data[k] for k in ("t", "q", "q_ref", "u")}
+            runs[(r["case"], r["controller"])] = read_npz(trajectory_path(out, r["trajectory"]),
+                                                          names=("t", "q", "q_ref", "u"))
             runs[(r["case"], r["controller"])]["error"] = r.get("error")
     return runs
 

@@ -29,6 +29,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from armctl.base.npz import NpzError, read_npz
+from armctl.base.tape import TAPE_KEYS, TapeError, function_from_tape, tape_of
 from sim.outputs import atomic_path, atomic_write
 from sim.scenarios import paper_cases
 from sim.study.claims import evaluate_claims
@@ -37,6 +39,7 @@ from sim.study.paper import distance_to_paper, paper_tables
 from sim.study.runner import RunResult
 
 __all__ = ["trajectory_name", "trajectory_about", "write_trajectory", "read_trajectory",
+           "trajectory_path",
            "StoredRun", "run_record", "study_results", "TrajectoryFile", "trajectory_bytes"]
 
 
@@ -48,13 +51,14 @@ def trajectory_name(case: str, controller: str, variant: str) -> str:
 
 def trajectory_about(case: str, controller: str, variant: str, model) -> dict:
     """What a trajectory file says of its run: ``case``, ``controller``, ``variant``,
-    ``model`` (its name), ``parameter_names`` and ``p`` (their values), and ``points``, the
-    model's generated forward kinematics ``points(q, p) -> (3, n+1)`` serialised by CasADi
-    (ASCII bytes), so that the run can be drawn without the model's folder
-    (:func:`read_trajectory`)."""
-    points = np.frombuffer(model.functions["points"].serialize().encode("ascii"), dtype=np.uint8)
+    ``model`` (its name), ``parameter_names`` and ``p`` (their values), and the model's
+    generated forward kinematics ``points(q, p) -> (3, n+1)`` as its tape, the arrays
+    ``points.ops``, ``points.consts``, ... of :mod:`armctl.base.tape` (numbers only, never
+    code), so that the run can be drawn without the model's folder (:func:`read_trajectory`)."""
+    tape = tape_of(model.functions["points"])
     text = {"case": case, "controller": controller, "variant": variant, "model": model.name}
-    return {"p": model.p, "parameter_names": np.array(model.parameter_names), "points": points,
+    return {"p": model.p, "parameter_names": np.array(model.parameter_names),
+            **{f"points.{k}": tape[k] for k in TAPE_KEYS},
             **{k: np.str_(v) for k, v in text.items()}}
 
 
@@ -69,6 +73,22 @@ def write_trajectory(out: Path, result: RunResult, model) -> str:
     atomic_write(Path(out) / name, lambda h: np.savez(
         h, t=traj.t, q=traj.q, dq=traj.dq, q_ref=result.q_ref, u=traj.u, **about))
     return name
+
+
+def trajectory_path(out: Path, name) -> Path:
+    """The file ``name`` that ``results.json`` in ``out`` names for a run, which must be a
+    relative path inside ``out/trajectories`` (ValueError otherwise: a results file is data
+    and may not point anywhere else)."""
+    out = Path(out)
+    if not isinstance(name, str) or not name.startswith("trajectories/") \
+            or Path(name).is_absolute() or ".." in Path(name).parts or "\0" in name:
+        raise ValueError(f"{out / 'results.json'}: a run's trajectory {str(name)[:80]!r} is not "
+                         "a file under trajectories/ of its folder")
+    path = out / name
+    if path.is_symlink() or not path.resolve().is_relative_to((out / "trajectories").resolve()):
+        raise ValueError(f"{out / 'results.json'}: a run's trajectory {name!r} leads outside "
+                         f"{out / 'trajectories'}")
+    return path
 
 
 @dataclass(frozen=True)
@@ -102,16 +122,23 @@ class StoredRun:
 
 
 def read_trajectory(path: Path) -> StoredRun:
-    """Read a file of :func:`write_trajectory`; ValueError names the file and what it lacks."""
+    """Read a file of :func:`write_trajectory`; ValueError names the file and what it lacks.
+
+    The file is data: its arrays are read with :func:`armctl.base.npz.read_npz`'s limits and
+    without pickles, and the drawing's forward kinematics is rebuilt from its tape by
+    arithmetic only (:func:`armctl.base.tape.function_from_tape`); nothing in it can load
+    or run code.
+    """
     path = Path(path)
     try:
-        with np.load(path) as data:
-            stored = {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        stored = read_npz(path)
+    except NpzError as err:
         raise ValueError(f"{path}: not a trajectory file ({err})") from None
-    needed = ["t", "q", "q_ref", "p", "parameter_names", "points", "case", "controller",
-              "variant", "model"]
+    needed = ["t", "q", "q_ref", "p", "parameter_names", "case", "controller", "variant",
+              "model"]
     missing = [k for k in needed if k not in stored]
+    if any(f"points.{k}" not in stored for k in TAPE_KEYS):
+        missing.append("points.* (the tape of its forward kinematics)")
     if missing:
         raise ValueError(f"{path}: not an armctl trajectory with its model, missing {missing} "
                          "(an older armctl wrote it: run the study again)")
@@ -120,14 +147,18 @@ def read_trajectory(path: Path) -> StoredRun:
         raise ValueError(f"{path}: t {t.shape}, q {q.shape} and q_ref {q_ref.shape} must be "
                          "(N+1,), (N+1, n), (N+1, n)")
     try:
-        points = ca.Function.deserialize(stored["points"].tobytes().decode("ascii"))
-    except (RuntimeError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path}: its 'points' is not a CasADi function ({err})") from None
+        points = function_from_tape("points", {k: stored[f"points.{k}"] for k in TAPE_KEYS},
+                                    ["q", "p"], ["P"], where=f"{path} (points)")
+    except TapeError as err:
+        raise ValueError(str(err)) from None
+    p = np.asarray(stored["p"], dtype=float).ravel() if stored["p"].dtype.kind == "f" else None
+    if p is None or points.size1_in(1) != p.size:
+        raise ValueError(f"{path}: 'p' must hold the {points.size1_in(1)} numbers 'points' takes")
     if points.size1_in(0) != q.shape[1] or points.size1_out(0) != 3:
         raise ValueError(f"{path}: 'points' takes {points.size1_in(0)} angles and gives "
                          f"{points.size1_out(0)} coordinates; the run has {q.shape[1]} joints")
     text = {k: str(stored[k]) for k in ("case", "controller", "variant", "model")}
-    return StoredRun(t=t, q=q, q_ref=q_ref, p=stored["p"], points=points,
+    return StoredRun(t=t, q=q, q_ref=q_ref, p=p, points=points,
                      parameter_names=tuple(str(s) for s in stored["parameter_names"]), **text)
 
 
