@@ -35,7 +35,7 @@ COMMANDS = {
 
 class _Parser(argparse.ArgumentParser):
     """Errors are one line (``armctl: error: ...``, exit 2), as every command's are
-    (``sim.cli.args.Parser``, not imported here: ``armctl --help`` starts nothing)."""
+    (``armctl.base.command.Parser``, not imported here: ``armctl --help`` starts nothing)."""
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -71,7 +71,7 @@ def main(argv=None) -> int:
 
 def run() -> None:
     """The ``armctl`` console script: :func:`main` as a process (see
-    :func:`sim.cli.args.run_command`)."""
-    from sim.cli.args import run_command
+    :func:`armctl.base.command.run_command`)."""
+    from armctl.base.command import run_command
 
     run_command(main)

@@ -19,7 +19,7 @@ MEASURES = ("mse", "eci", "max_error", "tv_rate", "sign_change_rate", "reversal_
 
 
 def measures_of(metrics) -> dict:
-    """``{name: list per link}`` of a :class:`~sim.metrics.RunMetrics` (the names of
+    """``{name: list per link}`` of a :class:`~sim.core.metrics.RunMetrics` (the names of
     :data:`MEASURES`; ``{"diverged_at": t}`` for a run that diverged)."""
     if not metrics.completed:
         return {"diverged_at": metrics.status.diverged_at}

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 from bench.baselines.c_loop import MEASURE_GROUPS
@@ -166,7 +165,7 @@ def _misses(results: dict) -> list[str]:
         out.append(
             f"- **`--help` (1e)** takes {hp[HELP]['best']:.3f} s against {hp[BARE]['best']:.3f} s "
             f"for a bare interpreter and {hp[NUMPY_IMPORT]['best']:.3f} s for `import numpy`: the "
-            "help path imports NumPy (through `sim.model`).")
+            "help path imports NumPy (through `sim.core.model`).")
     if missed("2"):
         q = k["kernel_vs_best_c_quartiles"]
         out.append(

@@ -181,7 +181,7 @@ def _kernel_lines(k: dict) -> list[str]:
             lines.append(f"    {row:<48} {value:>9.1f} {value / ns[ref]:>14.2f}")
     lines.append("  flag study (C with the measures): " + ", ".join(
         f"{flags} {v:.0f}" for flags, v in k["flag_study"].items()) + f" ns/step; kept {k['best_flags']}")
-    lines.append(f"  back-to-back pairs (one run each, cases in turn), median [quartiles]:")
+    lines.append("  back-to-back pairs (one run each, cases in turn), median [quartiles]:")
     for name, r in k["paired_ratios"].items():
         if "/" in name:
             lines.append(f"    {name:<46} ratio {r['median']:.2f} [{r['q1']:.2f}, {r['q3']:.2f}]")
@@ -325,15 +325,15 @@ def format_report(results: dict) -> str:
 
 def write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically, with the mode the umask gives a new file."""
-    from sim.outputs import atomic_write
+    from sim.core.outputs import atomic_write
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     atomic_write(Path(path), lambda handle: handle.write(text.encode()))
 
 
 def write_json(results: dict, path: Path) -> None:
-    """Strict JSON, written atomically (:func:`sim.outputs.write_json`)."""
-    from sim.outputs import write_json as write
+    """Strict JSON, written atomically (:func:`sim.core.outputs.write_json`)."""
+    from sim.core.outputs import write_json as write
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     write(Path(path), results)

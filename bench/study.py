@@ -38,14 +38,14 @@ class Study:
 
     Attributes
     ----------
-    model : sim.model.Model
+    model : sim.core.model.Model
     variant : sim.study.variants.Variant
     controllers : dict
         Name -> designed controller.
     laws : dict
         Name -> :class:`Law` read from that controller.
     scenarios : dict
-        Case name -> :class:`sim.scenarios.Scenario`.
+        Case name -> :class:`sim.core.scenarios.Scenario`.
     runs : list of Run
         Controllers x cases, in that order.
     """
@@ -63,8 +63,8 @@ class Study:
 
 def load_study(model_name: str = "arm2", variant_name: str = "paper") -> Study:
     """Design the three controllers on the nominal model and lay out the nine runs."""
-    from sim.model import load_model
-    from sim.scenarios import paper_cases
+    from sim.core.model import load_model
+    from sim.core.scenarios import paper_cases
     from sim.study.runner import design_controller
     from sim.study.variants import resolve_variant
 

@@ -177,7 +177,7 @@ def closed_loop_ns(model, cache: Path) -> dict:
     """ns per RK4 step of the compiled closed loop (ISMC, Case I, 1 s at 0.1 ms), warm."""
     from sim.engine.settings import SimulationSettings
     from sim.engine.simulator import Simulator
-    from sim.scenarios import paper_cases
+    from sim.core.scenarios import paper_cases
     from sim.study.runner import design_controller
     from sim.study.variants import resolve_variant
 
@@ -198,7 +198,7 @@ def closed_loop_ns(model, cache: Path) -> dict:
 
 def run(quick: bool = False) -> dict:
     """Everything in the module docstring; returns the results (JSON-ready)."""
-    from sim.model import load_model
+    from sim.core.model import load_model
 
     work = Path(tempfile.mkdtemp(prefix="armctl-bench-urdf-"))
     cache = Path(os.environ.get("ARMCTL_CACHE", REPO / ".cache" / "engine"))

@@ -101,7 +101,7 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.out is None and models is None:
         parser.error("argument --out: required outside a source checkout (the installed models "
                      "are read-only), e.g. --out models/arm2")
-    from sim.cli.output_folder import signals_end_the_block
+    from armctl.base.output_folder import signals_end_the_block
 
     with signals_end_the_block():  # SIGTERM, Ctrl-C: the temporary folder is removed
         if args.urdf is None:
@@ -164,6 +164,6 @@ def _report(manifest: dict, out: Path, elapsed: float) -> None:
 
 
 if __name__ == "__main__":
-    from sim.cli.args import run_command
+    from armctl.base.command import run_command
 
     run_command(main)

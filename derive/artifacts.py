@@ -10,7 +10,7 @@ in by renames when complete, so a failed or interrupted run leaves either the ol
 the new one, never a partial or mixed folder (a killed run's temporary folder is removed by
 the next one). An existing ``out_dir`` is replaced only if it holds a generated model and
 nothing else (:func:`check_output_folder`, before the derivation and again at the swap);
-nothing else is ever removed. The folder helpers are :mod:`sim.cli.output_folder`'s, which
+nothing else is ever removed. The folder helpers are :mod:`armctl.base.output_folder`'s, which
 the study's ``--out`` folders use too.
 """
 from __future__ import annotations
@@ -28,8 +28,8 @@ import sympy as sp
 from armctl.base.npz import write_npz
 from armctl.base.tape import TAPE_KEYS, tape_of
 
-from sim.cli.output_folder import (leftover_name, name_problem, remove_leftovers, signals_held,
-                                   writable_parent)
+from armctl.base.output_folder import (leftover_name, name_problem, remove_leftovers, signals_held,
+                                       writable_parent)
 
 __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
            "write_folder", "c_identifier"]

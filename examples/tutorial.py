@@ -6,9 +6,9 @@ Run it from any folder once armctl is installed (``pip install armctl``, or
 import matplotlib.pyplot as plt
 
 from sim.engine import SimulationSettings, Simulator
-from sim.metrics import measure
-from sim.model import load_model
-from sim.scenarios import paper_cases
+from sim.core.metrics import measure
+from sim.core.model import load_model
+from sim.core.scenarios import paper_cases
 from sim.study.runner import design_controller
 
 model = load_model("arm2")                       # the paper's 2-link arm (Table 3)

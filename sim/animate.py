@@ -1,5 +1,5 @@
 """``python -m sim.animate``: see :mod:`sim.cli.animate`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.animate import main
 
 __all__ = ["main"]

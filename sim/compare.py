@@ -1,5 +1,5 @@
 """``python -m sim.compare``: see :mod:`sim.cli.compare`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.compare import main
 
 __all__ = ["main"]

@@ -1,5 +1,5 @@
 """``python -m sim.hardware``: see :mod:`sim.cli.hardware`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.hardware import main
 
 __all__ = ["main"]

@@ -1,5 +1,5 @@
 """``python -m sim.readings``: see :mod:`sim.cli.readings`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.readings import main
 
 __all__ = ["main"]

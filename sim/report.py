@@ -1,5 +1,5 @@
 """``python -m sim.report``: see :mod:`sim.cli.report`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.report import main
 
 __all__ = ["main"]

@@ -1,5 +1,5 @@
 """``python -m sim.robustness``: see :mod:`sim.cli.robustness`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.robustness import main
 
 __all__ = ["main"]

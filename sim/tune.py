@@ -1,5 +1,5 @@
 """``python -m sim.tune``: see :mod:`sim.cli.tune`."""
-from sim.cli.args import run_command
+from armctl.base.command import run_command
 from sim.cli.tune import main
 
 __all__ = ["main"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.model import load_model
+from sim.core.model import load_model
 
 SEEDS = [0, 1, 2, 3, 4]
 

@@ -17,7 +17,7 @@ from bench.targets.large_arms import (NOT_MEASURED, large_arms_benchmark, measur
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.study.runner import design_controller
 
 REPO = Path(__file__).resolve().parent.parent

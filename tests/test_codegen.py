@@ -11,7 +11,7 @@ from derive.arm import planar_arm
 from derive.jacobians import explicit_jacobians
 from derive.planar_kinematics import joint_points
 from derive.lagrange import derive_equations
-from sim.model import GENERATED_DIR
+from sim.core.model import GENERATED_DIR
 from tests.conftest import SEEDS, random_state
 
 
@@ -63,7 +63,7 @@ def test_casadi_matches_sympy(model, sympy_functions, seed):
 
 @pytest.mark.parametrize("n", [2, 3])
 def test_points_match_sympy(n):
-    from sim.model import load_model
+    from sim.core.model import load_model
 
     arm, model = planar_arm(n), load_model(f"arm{n}")
     reference = sp.lambdify([list(arm.q), list(arm.p)], joint_points(arm), "numpy")

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from armctl.base.tape import TapeError, function_from_tape, tape_of
-from sim.manifest import ManifestError
-from sim.model import load_model
+from sim.core.manifest import ManifestError
+from sim.core.model import load_model
 from sim.study.results import read_trajectory
 
 _CONSTRUCTOR = r"""
@@ -153,5 +153,5 @@ def test_a_model_folder_with_a_call_in_its_tape_is_refused(tmp_path):
 
 
 def _committed(name):
-    from sim.model import GENERATED_DIR
+    from sim.core.model import GENERATED_DIR
     return GENERATED_DIR / name

@@ -10,8 +10,8 @@ from sim.controllers.ismc import ISMCSettings, design_ismc
 from sim.controllers.lqrt import LQRTSettings, design_lqrt
 from sim.controllers.oismc import OISMCSettings, design_oismc
 from sim.engine.settings import SimulationSettings
-from sim.linearisation import operating_point_model
-from sim.scenarios import paper_cases
+from sim.core.linearisation import operating_point_model
+from sim.core.scenarios import paper_cases
 from sim.engine.simulator import Simulator
 from sim.engine.trajectory import RunStatus, SimulationDiverged, Trajectory, first_divergence, run_status
 
@@ -251,7 +251,7 @@ class _Zero:
 
 def _double_integrator(mass: float):
     """A linear test plant, m q'' = u, posing as a 1-link model."""
-    from sim.model import Model
+    from sim.core.model import Model
 
     x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
     f = ca.Function("f", [x, u, p], [ca.vertcat(x[1], u / p[0])], ["x", "u", "p"], ["xdot"])

@@ -4,7 +4,7 @@ import json
 import pytest
 
 from derive.codegen import source_sha256, write_model
-from sim.model import GENERATED_DIR
+from sim.core.model import GENERATED_DIR
 
 # folder -> (links, where q1 = 0 points); the order of `make derive`
 MODELS = {"arm2": (2, "horizontal"), "arm3": (3, "horizontal"),

@@ -15,8 +15,9 @@ import pytest
 
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.model import GENERATED_DIR, ManifestError, ModelNotGeneratedError, StaleModelError, load_model
-from sim.scenarios import paper_cases
+from sim.core.model import (GENERATED_DIR, ManifestError, ModelNotGeneratedError, StaleModelError,
+                            load_model)
+from sim.core.scenarios import paper_cases
 from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant
 from tests.read_only import read_only

@@ -9,7 +9,7 @@ from sim.engine.hardware import HardwareProfile, HardwareProfileError, load_prof
 from sim.engine.integrators import rk4_step
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant
 
@@ -39,7 +39,7 @@ class Echo:
 
 
 def _double_integrator():
-    from sim.model import Model
+    from sim.core.model import Model
 
     x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
     f = ca.Function("f", [x, u, p], [ca.vertcat(x[1], u / p[0])], ["x", "u", "p"], ["xdot"])
@@ -266,7 +266,7 @@ def test_torque_limit_model_takes_the_urdf_effort_limits(tmp_path):
     key leaves the torque unlimited whatever the model states."""
     import dataclasses
 
-    from sim.model import load_model
+    from sim.core.model import load_model
 
     arm2 = load_model("arm2")
     effort = np.array([3.0, 1.5])

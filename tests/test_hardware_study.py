@@ -14,8 +14,7 @@ from sim.extensions.hardware_study import (DEFAULT_PROFILES, HardwareStudySpec,
                                            Sweeps, holding_torque, run_hardware_study,
                                            sweep_conditions)
 from sim.hardware import main
-from sim.model import load_model
-from sim.scenarios import STEP_HEIGHT, paper_cases
+from sim.core.scenarios import STEP_HEIGHT, paper_cases
 from sim.study.gravity_floor import gravity_holding_torque
 from sim.study.runner import design_controller, run_study
 from sim.study.variants import resolve_variant
@@ -310,7 +309,7 @@ def test_lqrt_sampled_stability_limit_explains_its_divergence(arm2):
     import control
 
     from sim.controllers.design import augment_with_integrator
-    from sim.linearisation import operating_point_model
+    from sim.core.linearisation import operating_point_model
 
     K = np.asarray(design_controller("lqrt", arm2, resolve_variant("paper")).gains["K"])
     A, B = augment_with_integrator(operating_point_model(arm2, "exact"))

@@ -12,7 +12,7 @@ from sim.engine.online_metrics import finalize
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.study.runner import design_controller
 
 SETTINGS = SimulationSettings(dt=1e-3, duration=0.3)

@@ -5,7 +5,7 @@ import control
 import numpy as np
 import pytest
 
-from sim.metrics import eci, mse, step_characteristics
+from sim.core.metrics import eci, mse, step_characteristics
 
 DT = 1e-4
 T = np.arange(0, 10 + DT / 2, DT)

@@ -4,7 +4,7 @@ import shutil
 
 import pytest
 
-from sim.model import GENERATED_DIR, ModelNotGeneratedError, StaleModelError, load_model
+from sim.core.model import GENERATED_DIR, ModelNotGeneratedError, StaleModelError, load_model
 
 
 @pytest.mark.parametrize("name, value", [("m1", 0.0), ("l2", -0.5), ("g", math.nan),
@@ -38,7 +38,7 @@ def test_wrong_shape_names_the_argument(arm2):
 
 
 def test_a_model_without_kinematics_says_derive_again(arm2):
-    from sim.model import Model
+    from sim.core.model import Model
 
     older = Model(arm2.name, arm2.n, arm2.p,
                   {k: f for k, f in arm2.functions.items() if k != "points"}, arm2.manifest)

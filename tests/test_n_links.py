@@ -6,8 +6,8 @@ import pytest
 
 from sim.compare import main
 from sim.engine.settings import SimulationSettings
-from sim.model import load_model
-from sim.scenarios import paper_cases
+from sim.core.model import load_model
+from sim.core.scenarios import paper_cases
 from sim.engine.simulator import Simulator
 from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant

@@ -1,5 +1,5 @@
 """The measures accumulated inside the compiled loop (sim.engine.online_metrics) equal the
-NumPy reference definitions of sim.metrics on the kept trajectory of the same run.
+NumPy reference definitions of sim.core.metrics on the kept trajectory of the same run.
 
 Sums run sequentially in the loop and pairwise in NumPy, so MSE, ECI and the chattering rates
 agree to rounding (relative 1e-12); step times come from sample indices and agree exactly;
@@ -13,8 +13,8 @@ import pytest
 from sim.engine import simulator as simulator_module
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.metrics import measure
-from sim.scenarios import LinkReference, paper_cases
+from sim.core.metrics import measure
+from sim.core.scenarios import LinkReference, paper_cases
 from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant
 

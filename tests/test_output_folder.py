@@ -5,8 +5,8 @@ import sys
 
 import pytest
 
-from sim.cli.args import Parser
-from sim.cli.output_folder import MARKER, OutputFolder
+from armctl.base.command import Parser
+from armctl.base.output_folder import MARKER, OutputFolder
 from sim.compare import main as compare
 
 SHORT = ["--duration", "0.05", "--dt", "1e-3", "--no-plots", "--case", "I", "--controller", "lqrt"]

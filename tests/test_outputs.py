@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from sim.engine.backends import cache
-from sim.model import GENERATED_DIR
-from sim.outputs import atomic_path, atomic_write, file_mode, write_json
+from sim.core.model import GENERATED_DIR
+from sim.core.outputs import atomic_path, atomic_write, file_mode, write_json
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -106,7 +106,7 @@ def test_derive_writes_into_the_checkout_or_needs_out(monkeypatch, tmp_path, cap
 
 
 def test_remembered_results_are_computed_once_and_survive_corruption(monkeypatch, tmp_path):
-    from sim.user_cache import remembered
+    from sim.core.user_cache import remembered
 
     monkeypatch.setenv("ARMCTL_CACHE", str(tmp_path))
     calls = []

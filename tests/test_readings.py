@@ -9,10 +9,10 @@ import pytest
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.engine.trajectory import Trajectory, run_status
-from sim.metrics import measure, measure_horizons
-from sim.model import load_model
+from sim.core.metrics import measure, measure_horizons
+from sim.core.model import load_model
 from sim.readings import main
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.study.gravity_floor import gravity_reference_eci, gravity_reference_eci_at
 from sim.study.paper import distance_to_paper
 from sim.study.readings.search import load_convention, relevant_variants, search_readings

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sim.engine.settings import SimulationSettings
-from sim.model import load_model
+from sim.core.model import load_model
 from sim.engine.layout import DISTURBANCE
 from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
 from sim.extensions.robustness import RobustnessSpec, run_robustness, summarise_runs

@@ -6,8 +6,8 @@ import pytest
 
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.linearisation import operating_point_model
-from sim.scenarios import paper_cases
+from sim.core.linearisation import operating_point_model
+from sim.core.scenarios import paper_cases
 from sim.study.gravity_floor import gravity_reference_eci
 from sim.study.runner import design_controller, run_study
 from sim.study.variants import resolve_variant

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sim.engine.settings import SimulationSettings
-from sim.model import load_model
+from sim.core.model import load_model
 from sim.engine.simulator import Simulator
 from sim.extensions.optimiser import optimise
 from sim.extensions.tuning import OISMCTuningProblem

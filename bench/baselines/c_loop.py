@@ -5,7 +5,7 @@ and its features (``disturbance``, ``noise``, ``metrics``: what the loop compute
 plant, the law and RK4). The library is built into a temporary folder that
 :meth:`CLoop.close` removes; only the C source is part of the repository. The C writes the
 final carried state in the engine's layout, so :func:`sim.engine.online_metrics.finalize`
-turns it into the same :class:`~sim.metrics.RunMetrics` as an engine run.
+turns it into the same :class:`~sim.core.metrics.RunMetrics` as an engine run.
 """
 from __future__ import annotations
 

@@ -161,7 +161,7 @@ def run_batch_threads(duration: float, candidates: int, cache=None) -> dict:
     from sim.engine.batch import run_batch
     from sim.engine.settings import SimulationSettings
     from sim.extensions.tuning import OISMCTuningProblem
-    from sim.model import load_model
+    from sim.core.model import load_model
     from sim.study.variants import resolve_variant
 
     from bench.agreement import metrics_vector

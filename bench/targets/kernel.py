@@ -52,7 +52,7 @@ def engine_without_measures(model, controller, settings, cache=None):
     a completed status and no measures."""
     from sim.engine.simulator import Simulator
     from sim.engine.trajectory import RunStatus
-    from sim.metrics import RunMetrics
+    from sim.core.metrics import RunMetrics
 
     class Unmeasured(Simulator):
         def metrics_of(self, z, inputs, steps):

@@ -42,8 +42,8 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     from sim.extensions.perturbations import noise_record
     from sim.engine.simulator import Simulator
     from sim.extensions.robustness import RobustnessSpec, evaluate_chunk, sample_of
-    from sim.model import load_model
-    from sim.scenarios import CASE_NAMES, paper_cases
+    from sim.core.model import load_model
+    from sim.core.scenarios import CASE_NAMES, paper_cases
     from sim.study.runner import design_controller
 
     width = native_width()

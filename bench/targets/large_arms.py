@@ -66,8 +66,8 @@ def measure_arm(folder: Path | None, name: str, duration: float, rounds: int, ca
     from sim.engine.batch import lockstep
     from sim.engine.settings import SimulationSettings
     from sim.engine.simulator import Simulator
-    from sim.model import load_model
-    from sim.scenarios import paper_cases
+    from sim.core.model import load_model
+    from sim.core.scenarios import paper_cases
     from sim.study.runner import design_controller
 
     model = load_model(name) if folder is None else load_model(folder.name, root=folder.parent)

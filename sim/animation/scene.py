@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sim.checks import check_positive  # noqa: E402
+from sim.core.checks import check_positive  # noqa: E402
 from sim.study.plots import color  # noqa: E402
 from sim.study.report import controller_title  # noqa: E402
 from sim.study.results import StoredRun  # noqa: E402

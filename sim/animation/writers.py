@@ -22,8 +22,8 @@ import numpy as np
 from PIL import Image
 
 from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_count, frame_times
-from sim.checks import check_positive
-from sim.outputs import atomic_path
+from sim.core.checks import check_positive
+from sim.core.outputs import atomic_path
 from sim.study.results import StoredRun
 
 __all__ = ["FORMATS", "AnimationPlan", "plan_animation", "write_animation", "find_ffmpeg",

@@ -9,8 +9,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim.cli.args import Parser, positive_float
-from sim.cli.output_folder import check_output_file
+from armctl.base.command import Parser
+from armctl.base.argtypes import positive_float
+from armctl.base.output_folder import check_output_file
 from sim.cli.progress import progress_bar
 
 __all__ = ["main", "render"]

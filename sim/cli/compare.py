@@ -11,13 +11,14 @@ import json
 import time
 from pathlib import Path
 
-from sim.cli.args import (Parser, add_hardware, add_output_arguments, hardware_profile,
-                          one_line_warnings, positive_float, positive_int, settings_and_model,
-                          variants_or_exit)
-from sim.cli.output_folder import OutputFolder, human_bytes
+from armctl.base.command import Parser, one_line_warnings
+from sim.cli.options import (add_hardware, add_output_arguments, hardware_profile,
+                             settings_and_model, variants_or_exit)
+from armctl.base.argtypes import positive_float, positive_int
+from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
-from sim.scenarios import CASE_NAMES
+from sim.core.scenarios import CASE_NAMES
 from sim.study.report import format_study
 from sim.study.variants import VARIANTS
 
@@ -94,7 +95,7 @@ def _projected_bytes(settings, save_every: int, n: int, with_command: bool, runs
 
 def _run(args, out, model, settings, variants, cases, controllers, profile, stop_point) -> int:
     from sim.cli.report import write_report
-    from sim.outputs import write_json
+    from sim.core.outputs import write_json
     from sim.study.results import run_record, study_results, trajectory_about, trajectory_name
     from sim.study.runner import run_study
     from sim.study.results import TrajectoryFile

@@ -12,14 +12,15 @@ import math
 import time
 from pathlib import Path
 
-from sim.cli.args import (MAX_THREADS, Parser, hardware_profile, one_line_warnings,
-                          positive_float, settings_and_model)
-from sim.cli.output_folder import OutputFolder
-from sim.checks import whole_multiple
+from armctl.base.argtypes import MAX_THREADS, positive_float
+from armctl.base.command import Parser, one_line_warnings
+from sim.cli.options import hardware_profile, settings_and_model
+from armctl.base.output_folder import OutputFolder
+from sim.core.checks import whole_multiple
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.engine.hardware import MAX_DELAY
-from sim.scenarios import CASE_NAMES
+from sim.core.scenarios import CASE_NAMES
 
 __all__ = ["main"]
 
@@ -144,7 +145,7 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
 def _run(args, out: Path, model, settings, spec) -> int:
     from sim.extensions.hardware_report import format_hardware
     from sim.extensions.hardware_study import run_hardware_study
-    from sim.outputs import write_json
+    from sim.core.outputs import write_json
 
     start = time.perf_counter()
     bar = progress_bar(None, "runs", quiet=args.quiet)

@@ -12,12 +12,13 @@ import sys
 import time
 from pathlib import Path
 
-from sim.cli.args import (Parser, add_output_arguments, check_settings, one_line_warnings,
-                          positive_float)
-from sim.cli.output_folder import OutputFolder, human_bytes
+from armctl.base.command import Parser, one_line_warnings
+from sim.cli.options import add_output_arguments, check_settings
+from armctl.base.argtypes import positive_float
+from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
-from sim.model import ModelNotGeneratedError, StaleModelError
+from sim.core.model import ModelNotGeneratedError, StaleModelError
 from sim.study.readings.space import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
 from sim.study.variants import VARIANTS
 
@@ -103,7 +104,7 @@ def _check_memory(parser, settings: SearchSettings, n: int) -> None:
 
 
 def _run(args, out, settings: SearchSettings) -> int:
-    from sim.outputs import write_json
+    from sim.core.outputs import write_json
     from sim.study.readings.search import search_readings
     from sim.study.report import format_search
 

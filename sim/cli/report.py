@@ -11,8 +11,8 @@ import sys
 from pathlib import Path
 
 from sim.cli.animate import DEFAULT_FPS, render
-from sim.cli.args import Parser
-from sim.cli.output_folder import check_writable
+from armctl.base.command import Parser
+from armctl.base.output_folder import check_writable
 
 __all__ = ["main", "write_report", "ANIMATED_CASE"]
 

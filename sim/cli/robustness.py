@@ -15,14 +15,15 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from sim.cli.args import (MAX_THREADS, SEED_MAX, Parser, add_hardware, check_settings,
-                          hardware_profile, load_model_or_exit, one_line_warnings, positive_float,
-                          scheduler_address, seed, variants_or_exit)
-from sim.cli.output_folder import OutputFolder, human_bytes
+from armctl.base.argtypes import MAX_THREADS, SEED_MAX, positive_float, seed
+from armctl.base.command import Parser, one_line_warnings
+from sim.cli.options import (add_hardware, check_settings, hardware_profile, load_model_or_exit,
+                             scheduler_address, variants_or_exit)
+from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.extensions.perturbations import PerturbationSettings
-from sim.scenarios import CASE_NAMES
+from sim.core.scenarios import CASE_NAMES
 from sim.study.variants import VARIANTS
 
 __all__ = ["main"]
@@ -176,7 +177,7 @@ def _run(args, spec, out, client, model, cases, controllers) -> int:
     from sim.extensions.robustness import (format_table, iter_robustness, quantity, sample_of,
                                            summarise_records)
     from sim.extensions.sample_records import SampleRecords
-    from sim.outputs import StreamedList, write_json
+    from sim.core.outputs import StreamedList, write_json
     from sim.study.variants import resolve_variant
 
     start = time.perf_counter()

@@ -5,19 +5,18 @@ The problem and the robustness check are :mod:`sim.extensions.tuning`, the optim
 """
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from sim.cli.args import (SEED_MAX, Parser, add_hardware, hardware_profile, one_line_warnings,
-                          positive_float, positive_int, seed, settings_and_model,
-                          variants_or_exit, whole_number)
-from sim.cli.output_folder import OutputFolder
+from armctl.base.argtypes import SEED_MAX, positive_float, positive_int, seed, whole_number
+from armctl.base.command import Parser, one_line_warnings
+from sim.cli.options import add_hardware, hardware_profile, settings_and_model, variants_or_exit
+from armctl.base.output_folder import OutputFolder
 from sim.cli.progress import progress_bar
-from sim.scenarios import CASE_NAMES
+from sim.core.scenarios import CASE_NAMES
 from sim.study.variants import VARIANTS
 
 __all__ = ["main"]
@@ -74,7 +73,7 @@ def _progress(maxiter: int, quiet: bool):
 def _run(args, out, model, variant, settings, hardware) -> int:
     from sim.extensions.optimiser import optimise
     from sim.extensions.tuning import OISMCTuningProblem, robustness_check
-    from sim.outputs import write_json
+    from sim.core.outputs import write_json
 
     start = time.perf_counter()
     problem = OISMCTuningProblem(model, variant, settings, hardware=hardware)

@@ -6,8 +6,8 @@ from importlib.metadata import version
 import casadi as ca
 import numpy as np
 
-from sim.linearisation import LinearModel
-from sim.user_cache import remembered
+from sim.core.linearisation import LinearModel
+from sim.core.user_cache import remembered
 
 __all__ = ["augment_with_integrator", "lqr_gain", "switching"]
 
@@ -27,7 +27,7 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.n
     python-control (with the SciPy and matplotlib it imports, seconds on this machine) is
     loaded only when a gain is designed for the first time: the gain is remembered in the
     user's cache under ``(A, B, Q, R)`` and python-control's version
-    (:func:`sim.user_cache.remembered`), like a compiled loop.
+    (:func:`sim.core.user_cache.remembered`), like a compiled loop.
     """
     arrays = [np.ascontiguousarray(m, dtype=float) for m in (A, B, Q, R)]
 

@@ -21,7 +21,7 @@ class ControllerSpec:
         Frozen dataclass of the law's settings; its defaults are the paper's values.
     design : callable
         ``design(settings, model, linear) -> Controller``; ``linear`` is the
-        :class:`sim.linearisation.LinearModel` at the design operating point.
+        :class:`sim.core.linearisation.LinearModel` at the design operating point.
     color : str, optional
         Matplotlib colour of the controller in figures (default: from the colour cycle).
     order : int

@@ -3,7 +3,7 @@
 :func:`run_batch` takes K runs (their inputs from :meth:`Simulator.prepare`, and optionally
 a per-step input stream each), puts them W at a time into the lanes of
 :mod:`sim.engine.backends.lanes`, advances every group chunk by chunk and returns each
-run's :class:`~sim.metrics.RunMetrics`. Groups are fixed by the runs' order alone, and each
+run's :class:`~sim.core.metrics.RunMetrics`. Groups are fixed by the runs' order alone, and each
 group's numbers depend only on its own runs, so the results do not depend on the number of
 threads. Without a compiler (or with ``lanes=False``) each run goes through the scalar
 engine instead.

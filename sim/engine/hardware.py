@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.checks import whole_multiple
+from sim.core.checks import whole_multiple
 from sim.engine.layout import LoopOptions, hardware_layout
 
 __all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "profile_path", "KEYS",

@@ -7,7 +7,7 @@ trajectory to be measured and costs a few dozen flops per sample. With the sampl
 applied torques ``u_k`` (k = 0..N-1), per joint:
 
 ========================  =============================================================
-accumulator               update (definitions of :mod:`sim.metrics`)
+accumulator               update (definitions of :mod:`sim.core.metrics`)
 ========================  =============================================================
 ``e2``                    ``+ e_k^2``; MSE (eq. 33) = e2 / (N + 1)
 ``u2``                    ``+ u_k^2``; ECI (eq. 34) = u2 dt
@@ -29,9 +29,9 @@ accumulator               update (definitions of :mod:`sim.metrics`)
 and for the run: ``tail_count``, ``bad`` (1 from the first sample at which a state is not
 finite or above the bound) and ``valid`` (samples before it, so the run diverged at
 ``valid dt``). A link is a step link when its reference is constant and differs from its
-start angle (:attr:`sim.scenarios.Scenario.step_links`). :func:`finalize` turns the
-accumulators into a :class:`~sim.metrics.RunMetrics`; the NumPy functions of
-:mod:`sim.metrics` are the reference the tests hold these against (sums are sequential here,
+start angle (:attr:`sim.core.scenarios.Scenario.step_links`). :func:`finalize` turns the
+accumulators into a :class:`~sim.core.metrics.RunMetrics`; the NumPy functions of
+:mod:`sim.core.metrics` are the reference the tests hold these against (sums are sequential here,
 pairwise in NumPy, so the two agree to rounding).
 """
 from __future__ import annotations
@@ -43,7 +43,7 @@ import numpy as np
 
 from sim.engine.layout import METRIC_SETTINGS, REFERENCE, accumulator_layout
 from sim.engine.trajectory import RunStatus, divergence_reason
-from sim.metrics import RISE_LIMITS, SETTLING_BAND, RunMetrics, StepCharacteristics
+from sim.core.metrics import RISE_LIMITS, SETTLING_BAND, RunMetrics, StepCharacteristics
 
 __all__ = ["initial_accumulators", "update_sample", "update_torque", "finalize"]
 
@@ -95,7 +95,7 @@ def update_sample(acc: dict, k, x, q_ref, r, m: dict, dt: float, n: int) -> dict
 
 def _count_change(count, last, s):
     """``(count', last')``: one more when the sign ``s`` (-1, 0 or 1) is non-zero and opposite
-    to the last non-zero sign; zeros are skipped, as in :func:`sim.metrics.chattering`."""
+    to the last non-zero sign; zeros are skipped, as in :func:`sim.core.metrics.chattering`."""
     return count + (s * last < 0), s + (s == 0) * last
 
 
@@ -128,7 +128,7 @@ def _maybe(value: float) -> float:
 
 def finalize(acc_vector: np.ndarray, n: int, steps: int, dt: float, r: np.ndarray,
              bound: float) -> RunMetrics:
-    """The :class:`~sim.metrics.RunMetrics` of a run from its final accumulators.
+    """The :class:`~sim.core.metrics.RunMetrics` of a run from its final accumulators.
 
     ``steps`` is the number of steps run (N); ``r`` the run's references, whose step links
     (amplitude 0) get step characteristics.

@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from sim.checks import is_number, whole_multiple
+from sim.core.checks import is_number, whole_multiple
 
 __all__ = ["SimulationSettings", "MAX_STEPS", "Lanes"]
 

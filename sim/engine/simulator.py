@@ -28,7 +28,7 @@ from sim.engine.layout import RECORDED, RunLayout, hardware_layout
 from sim.engine.online_metrics import finalize, metric_settings
 from sim.engine.settings import MAX_STEPS, SimulationSettings
 from sim.engine.trajectory import Trajectory
-from sim.metrics import STEP_TAIL_S, RunMetrics
+from sim.core.metrics import STEP_TAIL_S, RunMetrics
 
 __all__ = ["Simulator", "EngineMode", "ENGINE_MODES", "CHUNK_STEPS", "MAX_STEPS"]
 
@@ -45,7 +45,7 @@ class Simulator:
 
     Parameters
     ----------
-    model : sim.model.Model
+    model : sim.core.model.Model
         Plant; its parameters ``model.p`` are the default plant parameters.
     controller : sim.controllers.base.Controller
         Designed control law.
@@ -78,8 +78,8 @@ class Simulator:
 
     Examples
     --------
-    >>> from sim.model import load_model
-    >>> from sim.scenarios import paper_cases
+    >>> from sim.core.model import load_model
+    >>> from sim.core.scenarios import paper_cases
     >>> from sim.study.runner import design_controller
     >>> from sim.study.variants import resolve_variant
     >>> model = load_model("arm2")
@@ -275,7 +275,7 @@ class Simulator:
         ------
         ValueError
             An input of the wrong shape, or not finite (``x0`` may be: such a run diverges
-            at t = 0), or ``p`` out of its range (:meth:`sim.model.Model.checked_parameters`:
+            at t = 0), or ``p`` out of its range (:meth:`sim.core.model.Model.checked_parameters`:
             masses and lengths > 0, payload and gravity >= 0, as the manifest says); the
             message names the argument, its shape and units.
         """

@@ -62,7 +62,7 @@ class Trajectory:
         The control step (s).
     status : RunStatus
         Completed, or where and why the run diverged.
-    metrics : sim.metrics.RunMetrics, optional
+    metrics : sim.core.metrics.RunMetrics, optional
         The run's measures, accumulated over every step (not only the kept samples).
     u_cmd : ndarray (N, n), optional
         The torques the law commanded (before saturation and delay); ``u`` is applied.

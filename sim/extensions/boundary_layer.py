@@ -18,7 +18,7 @@ from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.study.report import grid, num
 from sim.study.runner import design_controller
 from sim.study.variants import Variant

@@ -38,7 +38,7 @@ each law compiles at most two loops, and its runs go through the SIMD lanes of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from pathlib import Path
 
 from sim.engine.batch import run_batch
@@ -48,7 +48,7 @@ from sim.engine.simulator import Simulator
 from sim.extensions.boundary_layer import case_totals, has_boundary_layer, phi_sweep
 from sim.extensions.hardware_spec import (BOUNDARY_LAYER, DEFAULT_PROFILES, FACTORS, Condition,
                                           HardwareStudySpec, Sweeps)
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.study.claims import evaluate_claims
 from sim.study.gravity_floor import gravity_holding_torque
 from sim.study.results import run_record

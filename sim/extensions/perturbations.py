@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sim.checks import check_nonnegative
+from sim.core.checks import check_nonnegative
 from sim.engine.layout import DISTURBANCE, exogenous_layout
 
 __all__ = ["PerturbationSettings", "Sample", "draw_sample", "draw_samples", "NoiseStream",

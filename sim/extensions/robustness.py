@@ -28,15 +28,15 @@ from functools import lru_cache
 
 import numpy as np
 
-from sim.checks import check_choice
+from sim.core.checks import check_choice
 from sim.engine.batch import lockstep
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import Lanes, SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import NoiseStream, PerturbationSettings, Sample, draw_sample
 from sim.extensions.sample_records import FIELDS, SampleRecords
-from sim.model import load_model
-from sim.scenarios import paper_cases
+from sim.core.model import load_model
+from sim.core.scenarios import paper_cases
 from sim.study.report import grid, num
 from sim.study.runner import design_controller
 from sim.study.variants import resolve_variant

@@ -27,8 +27,8 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.extensions.perturbations import PerturbationSettings, draw_samples
-from sim.linearisation import operating_point_model
-from sim.scenarios import CASE_NAMES, paper_cases
+from sim.core.linearisation import operating_point_model
+from sim.core.scenarios import CASE_NAMES, paper_cases
 from sim.study.runner import design_controller
 
 __all__ = ["OISMCTuningProblem", "robustness_check", "tracking_cost", "tracking_costs"]

@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from sim.scenarios import CASE_NAMES as CASES
+from sim.core.scenarios import CASE_NAMES as CASES
 from sim.study.criteria import (Figure, Item, all_of, at_least, at_most, energy_lower,
                                 tracks_no_worse, undetermined, verdict, within)
 from sim.study.paper import paper_tables, resolved

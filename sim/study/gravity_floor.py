@@ -24,7 +24,7 @@ from sim.engine.backends.reduction import LaneReduction, Reduction
 from sim.engine.graph import reference_sample
 from sim.engine.layout import REFERENCE, Blocks
 from sim.engine.settings import SimulationSettings
-from sim.scenarios import Scenario
+from sim.core.scenarios import Scenario
 
 __all__ = ["floor_state", "gravity_reference_eci", "gravity_reference_eci_at",
            "gravity_holding_torque"]

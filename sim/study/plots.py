@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 
 from sim.controllers import registry  # noqa: E402
 from armctl.base.npz import read_npz  # noqa: E402
-from sim.outputs import atomic_write  # noqa: E402
+from sim.core.outputs import atomic_write  # noqa: E402
 from sim.study.report import controller_title  # noqa: E402
 from sim.study.results import trajectory_path  # noqa: E402
 

@@ -10,7 +10,7 @@ import textwrap
 from dataclasses import dataclass
 
 from sim.controllers import registry
-from sim.scenarios import CASE_NAMES as CASE_ORDER
+from sim.core.scenarios import CASE_NAMES as CASE_ORDER
 
 __all__ = ["grid", "num", "controller_title", "Cell", "Table", "Section", "table2", "appendix_iii",
            "appendix_iv", "gravity_floor", "format_table2", "format_appendix_iii",

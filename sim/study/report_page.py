@@ -15,7 +15,7 @@ import html
 import re
 from pathlib import Path
 
-from sim.outputs import atomic_write
+from sim.core.outputs import atomic_write
 from sim.study.report import (Cell, Section, Table, appendix_iii, appendix_iv, controller_title,
                               gravity_floor, num, table2)
 

@@ -31,8 +31,8 @@ import numpy as np
 
 from armctl.base.npz import NpzError, read_npz
 from armctl.base.tape import TAPE_KEYS, TapeError, function_from_tape, tape_of
-from sim.outputs import atomic_path, atomic_write
-from sim.scenarios import paper_cases
+from sim.core.outputs import atomic_path, atomic_write
+from sim.core.scenarios import paper_cases
 from sim.study.claims import evaluate_claims
 from sim.study.gravity_floor import gravity_reference_eci
 from sim.study.paper import distance_to_paper, paper_tables

@@ -16,9 +16,9 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
 from sim.engine.trajectory import Trajectory
-from sim.linearisation import operating_point_model
-from sim.metrics import RunMetrics
-from sim.scenarios import paper_cases
+from sim.core.linearisation import operating_point_model
+from sim.core.metrics import RunMetrics
+from sim.core.scenarios import paper_cases
 from sim.study.variants import Variant, resolve_variant
 
 __all__ = ["RunResult", "run_study", "design_controller", "controller_settings"]
@@ -87,7 +87,7 @@ def design_controller(name: str, model, variant: Variant | None = None, **overri
 
     Examples
     --------
-    >>> from sim.model import load_model
+    >>> from sim.core.model import load_model
     >>> from sim.study.variants import resolve_variant
     >>> model = load_model("arm2")
     >>> lqrt = design_controller("lqrt", model, resolve_variant("paper"))

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from sim.checks import check_choice
-from sim.linearisation import Linearisation
+from sim.core.checks import check_choice
+from sim.core.linearisation import Linearisation
 
 __all__ = ["Variant", "VARIANTS", "resolve_variant"]
 

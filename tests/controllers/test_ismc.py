@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sim.controllers.ismc import ISMCSettings, design_ismc
-from sim.linearisation import operating_point_model
+from sim.core.linearisation import operating_point_model
 from tests.conftest import appendix_i_numpy, evaluate_law
 
 X = np.array([0.3, -0.4, 0.5, -0.2])

@@ -6,7 +6,7 @@ from scipy.linalg import solve_continuous_are
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.lqrt import LQRTSettings, design_lqrt
 from sim.controllers.oismc import OISMCSettings, design_oismc
-from sim.linearisation import operating_point_model
+from sim.core.linearisation import operating_point_model
 from tests.conftest import appendix_i_numpy, evaluate_law
 
 X = np.array([0.3, -0.4, 0.5, -0.2])
@@ -91,7 +91,7 @@ def test_settings_validation():
 
 
 def test_appendix_ii_design_only_for_two_links():
-    from sim.model import load_model
+    from sim.core.model import load_model
 
     with pytest.raises(ValueError, match="only for the 2-link arm"):
         operating_point_model(load_model("arm3"), "appendix-ii")

@@ -5,7 +5,7 @@ import numpy as np
 
 import sim.controllers as controllers
 from sim.engine.settings import SimulationSettings
-from sim.scenarios import paper_cases
+from sim.core.scenarios import paper_cases
 from sim.engine.simulator import Simulator
 
 PD = '''

@@ -3,8 +3,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.metrics import step_characteristics
-from sim.model import load_model
+from sim.core.metrics import step_characteristics
+from sim.core.model import load_model
 
 ARM2 = load_model("arm2")
 angle = st.floats(-10.0, 10.0, allow_nan=False)

@@ -13,7 +13,7 @@ import pytest
 from bench.pinocchio_reference import REAL_ARMS, ROBOTS, frictionless, reduced_model, relative_error
 from derive.planar_urdf import planar_urdf
 from derive.serial_codegen import write_urdf_model
-from sim.model import load_model
+from sim.core.model import load_model
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
 

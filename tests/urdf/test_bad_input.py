@@ -162,7 +162,7 @@ def test_a_point_mass_and_a_massless_frame_are_accepted(tmp_path):
 ])
 def test_model_and_folder_names_that_are_not_c_identifiers(argv, model, source, tmp_path,
                                                            monkeypatch, capsys):
-    from sim.model import load_model
+    from sim.core.model import load_model
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "two.urdf").write_text(GOOD)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sim.engine.integrators import rk4_step
-from sim.model import load_model
+from sim.core.model import load_model
 from tests.conftest import SEEDS, random_state
 from tests.urdf.conftest import frictionless, pinocchio_model, relative_error
 

@@ -7,7 +7,7 @@ import pytest
 
 from bench.pinocchio_reference import ROBOTS, accuracy
 from derive.serial_codegen import write_urdf_model
-from sim.model import load_model
+from sim.core.model import load_model
 
 #: name -> (URDF below ROBOTS, --base, --tip, joints)
 OTHERS = {

@@ -12,7 +12,7 @@ from derive.planar_urdf import planar_urdf
 from derive.serial_arm import serial_arm
 from derive.serial_dynamics import derive_serial
 from derive.urdf import Limit
-from sim.model import load_model
+from sim.core.model import load_model
 from tests.urdf.conftest import MODELS, relative_error
 
 PAIRS = [("paper_arm2", "arm2"), ("planar3", "arm3")]

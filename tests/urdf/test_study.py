@@ -7,8 +7,8 @@ import pytest
 from sim.cli import robustness, tune
 from sim.compare import main as compare
 from sim.extensions.perturbations import PerturbationSettings, draw_samples
-from sim.linearisation import operating_point_model
-from sim.model import load_model
+from sim.core.linearisation import operating_point_model
+from sim.core.model import load_model
 
 SHORT = ["--duration", "0.2", "--dt", "1e-3"]
 

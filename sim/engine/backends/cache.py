@@ -31,7 +31,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from sim.user_cache import cache_dir
+from sim.core.user_cache import cache_dir
 
 __all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "engine_hash",
            "COMPILE_FLAGS"]

@@ -3,7 +3,7 @@
 A reading combines
 
 - a horizon ``T`` (s). One run of the longest horizon holds every shorter one as its
-  prefix, and :func:`sim.metrics.measure_horizons` measures each prefix exactly as a
+  prefix, and :func:`sim.core.metrics.measure_horizons` measures each prefix exactly as a
   run of that length;
 - a gravity convention (:data:`GRAVITY`): Appendix I as printed (``q1`` from the
   horizontal), ``q1`` from the hanging or the upright vertical (their own generated
@@ -38,15 +38,15 @@ import numpy as np
 from sim.engine.backends.cache import find_compiler
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
-from sim.metrics import measure_horizons
-from sim.model import load_model
-from sim.scenarios import CASE_NAMES, paper_cases
+from sim.core.metrics import measure_horizons
+from sim.core.model import load_model
+from sim.core.scenarios import CASE_NAMES, paper_cases
 from sim.study.claims import claim_verdicts
 from sim.study.criteria import VERDICTS
 from sim.study.gravity_floor import gravity_reference_eci_at
 from sim.study.paper import (distance_to_paper, paper_tables, paper_values, reproduced_values,
                              resolved)
-from sim.study.readings.space import (DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, Gravity,
+from sim.study.readings.space import (GRAVITY, Gravity,
                                      SearchSettings)
 from sim.study.runner import controller_settings, design_controller
 from sim.study.variants import VARIANTS, resolve_variant
@@ -60,7 +60,7 @@ WORKERS = 2
 def held_bytes(settings: SearchSettings, n: int) -> int:
     """Memory the search holds at most: :data:`WORKERS` runs of the longest horizon, each
     its trajectory (``t``, ``x``, ``u`` and at most ``3 n`` law states: ``8 (1 + 6 n)``
-    bytes a sample) and the temporaries of :func:`sim.metrics.measure_horizons` (1.8 times
+    bytes a sample) and the temporaries of :func:`sim.core.metrics.measure_horizons` (1.8 times
     the trajectory, measured with ``tracemalloc`` on an 80 s ISMC run of arm2)."""
     samples = round(settings.longest / settings.dt) + 1
     return int(WORKERS * 2.8 * 8 * (1 + 6 * n) * samples)

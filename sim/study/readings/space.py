@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sim.checks import check_positive, whole_multiple
+from sim.core.checks import check_positive, whole_multiple
 from sim.study.variants import VARIANTS
 
 __all__ = ["Gravity", "GRAVITY", "SEARCH_VARIANTS", "DEFAULT_HORIZONS", "SearchSettings"]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.outputs import atomic_write
+from sim.core.outputs import atomic_write
 
 __all__ = ["cache_dir", "remembered"]
 

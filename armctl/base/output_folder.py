@@ -131,7 +131,7 @@ _CAUGHT = (signal.SIGTERM, signal.SIGINT)
 #: Longest file name and path the file system takes (POSIX's usual limits, and Linux's).
 _NAME_MAX, _PATH_MAX = 255, 4096
 #: Bytes a temporary sibling may add to a name: a folder's ``.<name>.tmp-<pid>-<8 hex>``,
-#: a file's ``.<name>.<8 random>.tmp<suffix>`` (:mod:`sim.outputs`), with room to spare.
+#: a file's ``.<name>.<8 random>.tmp<suffix>`` (:mod:`sim.core.outputs`), with room to spare.
 _LEFTOVER_EXTRA = 32
 
 

@@ -1,103 +1,11 @@
-"""Argument types and notices shared by every command-line tool."""
+"""The options the :mod:`sim` commands share, and their checks before any work starts."""
 from __future__ import annotations
 
 import argparse
-import contextlib
-import math
-import sys
-import warnings
 from pathlib import Path
 
-__all__ = ["run_command", "Parser", "positive_float", "positive_int", "whole_number", "number",
-           "seed", "SEED_MAX", "MAX_THREADS", "MAX_COUNT", "scheduler_address", "one_line_warnings",
-           "add_hardware", "hardware_profile", "load_model_or_exit", "add_output_arguments",
-           "settings_and_model", "check_settings", "variants_or_exit"]
-
-#: Largest seed (NumPy's and SciPy's legacy seeding take 32 bits).
-SEED_MAX = 2 ** 32 - 1
-#: Most threads a command starts (more than any machine's cores only adds overhead).
-MAX_THREADS = 1024
-
-
-def run_command(main, argv=None) -> None:
-    """Run a command's ``main`` as a process and exit with its status. A reader of standard
-    output that goes away (``... | head``) ends the command quietly with 128 + SIGPIPE, as
-    it ends a Unix tool, instead of a traceback; the work in hand is left unfinished (an
-    output folder is then not swapped in: :class:`~sim.cli.output_folder.OutputFolder`)."""
-    try:
-        code = main(argv)
-        sys.stdout.flush()  # a pipe closed since the last line fails here, not at exit
-    except BrokenPipeError:
-        import os
-        import signal
-
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        code = 128 + signal.SIGPIPE
-    raise SystemExit(code)
-
-
-class Parser(argparse.ArgumentParser):
-    """``argparse.ArgumentParser`` whose errors are one line (``prog: error: ...``, exit 2)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def whole_number(flag: str, low: int, high: int | None = None):
-    """An argparse type: a whole number in ``low .. high`` (no upper bound for None); errors
-    name ``flag`` as the user typed it and the allowed range."""
-    allowed = f">= {low}" if high is None else f"from {low} to {high}"
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a whole number {allowed}, got "
-                                             f"{text!r}") from None
-        if value < low or (high is not None and value > high):
-            raise argparse.ArgumentTypeError(f"{flag} must be a whole number {allowed}, got "
-                                             f"{text!r}")
-        return value
-    return parse
-
-
-#: Largest count a flag takes: the engine's step limit (beyond it nothing can use the count).
-MAX_COUNT = 2 ** 53
-
-
-def positive_int(flag: str):
-    """An argparse type: a whole number from 1 to :data:`MAX_COUNT`; errors name ``flag`` as
-    the user typed it."""
-    return whole_number(flag, 1, MAX_COUNT)
-
-
-def seed(flag: str = "--seed"):
-    """An argparse type: a seed, a whole number from 0 to 2**32 - 1."""
-    return whole_number(flag, 0, SEED_MAX)
-
-
-def number(flag: str, low: float = -math.inf, high: float = math.inf, *,
-           low_open: bool = False, high_open: bool = False):
-    """An argparse type: a finite number in the interval from ``low`` to ``high`` (each end
-    closed unless ``low_open``/``high_open``); errors name ``flag`` and the interval."""
-    ends = []
-    if low > -math.inf:
-        ends.append(f"{'>' if low_open else '>='} {low:g}")
-    if high < math.inf:
-        ends.append(f"{'<' if high_open else '<='} {high:g}")
-    allowed = "finite" + (" and " + " and ".join(ends) if ends else "")
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a number, got {text!r}") from None
-        inside = (value > low if low_open else value >= low) and \
-            (value < high if high_open else value <= high)
-        if not (math.isfinite(value) and inside):
-            raise argparse.ArgumentTypeError(f"{flag} must be {allowed}, got {text!r}")
-        return value
-    return parse
+__all__ = ["scheduler_address", "add_hardware", "hardware_profile", "load_model_or_exit",
+           "add_output_arguments", "settings_and_model", "check_settings", "variants_or_exit"]
 
 
 def scheduler_address(flag: str = "--scheduler"):
@@ -168,27 +76,10 @@ def check_settings(parser: argparse.ArgumentParser, dt: float, duration: float,
         parser.error(f"argument {duration_flag}/--dt: {err}")
 
 
-def positive_float(flag: str):
-    """An argparse type: a finite number > 0; errors name ``flag`` as the user typed it."""
-    return number(flag, 0.0, low_open=True)
-
-
-def _one_line(message, category, filename, lineno, file=None, line=None):
-    print(f"armctl: {message}", file=sys.stderr if file is None else file)
-
-
-@contextlib.contextmanager
-def one_line_warnings():
-    """Within the block, show the library's warnings as one ``armctl: ...`` line each."""
-    with warnings.catch_warnings():
-        warnings.showwarning = _one_line
-        yield
-
-
 def load_model_or_exit(parser: argparse.ArgumentParser, name: str):
     """The generated model ``name`` (a name or a folder path); a model that cannot be loaded
     exits 2 with one line naming ``--model`` (checked before any long work starts)."""
-    from sim.model import ModelNotGeneratedError, StaleModelError, load_model
+    from sim.core.model import ModelNotGeneratedError, StaleModelError, load_model
 
     try:
         return load_model(name)

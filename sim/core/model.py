@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.manifest import (ManifestError, ModelNotGeneratedError, StaleModelError, check_signature,
-                          read_manifest)
+from sim.core.manifest import (ManifestError, ModelNotGeneratedError, StaleModelError,
+                               check_signature, read_manifest)
 
 __all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
            "ManifestError", "GENERATED_DIR"]
@@ -25,9 +25,9 @@ __all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "Stal
 def _committed_models() -> Path:
     """The committed models: installed with the package as ``sim/generated/``, or, in a
     source checkout, the top-level ``generated/`` (pyproject.toml maps one onto the other)."""
-    here = Path(__file__).resolve().parent
-    installed = here / "generated"
-    return installed if installed.is_dir() else here.parent / "generated"
+    sim = Path(__file__).resolve().parent.parent
+    installed = sim / "generated"
+    return installed if installed.is_dir() else sim.parent / "generated"
 
 
 #: Folder holding the committed models (read-only once installed: derive writes elsewhere).
@@ -96,7 +96,7 @@ def _limits(manifest: dict, n: int) -> JointLimits:
         values = [j.get("limit", {}).get(key) for j in joints]
         return np.array([absent if v is None else float(v) for v in values])
 
-    # a generated manifest always has the units (sim.manifest); a hand-built model's
+    # a generated manifest always has the units (sim.core.manifest); a hand-built model's
     # manifest may not, and then its joints are revolute
     position = manifest.get("state_units", ["rad"] * n)[:n]
     return JointLimits(effort=column("effort", math.inf), velocity=column("velocity", math.inf),
@@ -270,7 +270,7 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
         A file's SHA-256 differs from the manifest's (names the file).
     ManifestError
         The manifest is not a generated model's (its JSON, keys, types, or a file in the
-        folder it does not list; see :mod:`sim.manifest`). A ValueError.
+        folder it does not list; see :mod:`sim.core.manifest`). A ValueError.
     ValueError
         A parameter is unknown, non-finite or out of range.
 

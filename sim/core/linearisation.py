@@ -18,7 +18,7 @@ from typing import Literal
 
 import numpy as np
 
-from sim.checks import choices_of
+from sim.core.checks import choices_of
 
 __all__ = ["LinearModel", "operating_point_model", "Linearisation", "LINEARISATIONS"]
 

@@ -1,7 +1,7 @@
 """The manifest of a generated model folder, read and checked whole before anything loads.
 
 ``python -m derive`` writes ``manifest.json`` beside ``tapes.npz`` (the functions as plain
-arrays, what :mod:`sim.model` loads), the ``.casadi`` files and the C source
+arrays, what :mod:`sim.core.model` loads), the ``.casadi`` files and the C source
 (:mod:`derive.artifacts`). :func:`read_manifest` checks, in this order:
 
 1. the file is a JSON object holding every key the loader reads, each of its type
@@ -53,7 +53,7 @@ OPTIONAL = {"description": str, "q1_zero": str, "source_sha256": str, "tools": d
             "source": dict, "joint_names": list, "joints": list, "points": str}
 _PARAMETER = {"name": str, "default": _NUMBER, "unit": str, "kind": str, "allow_zero": bool}
 _FUNCTION = {"file": str, "inputs": list, "outputs": list}
-#: Functions :class:`sim.model.Model` evaluates (``points`` and ``friction`` are optional).
+#: Functions :class:`sim.core.model.Model` evaluates (``points`` and ``friction`` are optional).
 REQUIRED_FUNCTIONS = ("M", "C", "V", "G", "f", "A", "B", "energy")
 _LIMITS = ("effort", "velocity", "lower", "upper")
 

@@ -41,7 +41,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from sim.checks import whole_multiple
+from sim.core.checks import whole_multiple
 
 __all__ = ["StepCharacteristics", "step_characteristics", "step_characteristics_at", "mse", "eci",
            "STEP_TAIL_S", "RISE_LIMITS", "SETTLING_BAND", "chattering", "max_error_after",
@@ -210,7 +210,7 @@ def measure(traj, scenario, *, q_ref=None, step: bool = True, with_chattering: b
     Parameters
     ----------
     traj : sim.engine.trajectory.Trajectory
-    scenario : sim.scenarios.Scenario
+    scenario : sim.core.scenarios.Scenario
         Gives the references and which links step from where.
     q_ref : ndarray (N+1, n), optional
         ``scenario.reference_angles(traj.t)``, if the caller has it already.
