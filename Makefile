@@ -4,7 +4,14 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup derive test compare readings robustness tune hardware bench clean
+# The study commands, from the one list of commands (armctl/commands.py, plain Python)
+STUDIES := $(shell $(PYTHON) armctl/commands.py make-targets)
+
+.PHONY: help setup derive test $(STUDIES) bench clean
+
+help:
+	@echo "make setup | derive | test | bench | clean, and one target per study:"
+	@$(PYTHON) armctl/commands.py help
 
 setup: $(STAMP)
 
@@ -23,20 +30,9 @@ derive: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-compare: $(STAMP)
-	$(PY) -m sim.compare
-
-readings: $(STAMP)
-	$(PY) -m sim.readings
-
-robustness: $(STAMP)
-	$(PY) -m sim.robustness
-
-tune: $(STAMP)
-	$(PY) -m sim.tune
-
-hardware: $(STAMP)
-	$(PY) -m sim.hardware
+# make compare, make robustness, ...: `python -m armctl NAME` with its defaults
+$(STUDIES): $(STAMP)
+	$(PY) -m armctl $@
 
 bench: $(STAMP)
 	$(PY) -m bench

@@ -1,8 +1,9 @@
 """``armctl COMMAND [options]``: one command over the ``python -m`` entry points.
 
-Each command is the ``main(argv, prog)`` of a module, imported only when that command
-runs, so that ``armctl --help`` starts no numerical library. The options are the
-module's own: ``armctl compare --out res`` is ``python -m sim.compare --out res``.
+Each command of :data:`armctl.commands.COMMANDS` is the ``main(argv, prog)`` of a module,
+imported only when that command runs, so that ``armctl --help`` starts no numerical
+library. The options are the module's own: ``armctl compare --out res`` is
+``python -m sim.compare --out res``.
 """
 from __future__ import annotations
 
@@ -10,27 +11,10 @@ import argparse
 import importlib
 import sys
 
+from armctl.commands import COMMANDS
+
 __all__ = ["main", "run", "COMMANDS"]
 
-#: command -> (module whose ``main(argv, prog)`` runs it, one line of help)
-COMMANDS = {
-    "compare": ("sim.cli.compare", "the paper's study: tables, claims, trajectories, figures, "
-                                   "report.html (python -m sim.compare)"),
-    "robustness": ("sim.cli.robustness", "Monte Carlo over plants, disturbances and noise; "
-                                         "boundary-layer sweep (python -m sim.robustness)"),
-    "tune": ("sim.cli.tune", "tune OISMC's weights for least energy at ISMC's accuracy "
-                             "(python -m sim.tune)"),
-    "hardware": ("sim.cli.hardware", "MSE, ECI and chattering under torque limits, sampling, "
-                                     "delay, encoders and friction (python -m sim.hardware)"),
-    "readings": ("sim.cli.readings", "score every reading of the paper x horizon x gravity "
-                                     "convention against its tables (python -m sim.readings)"),
-    "derive": ("derive.__main__", "derive an arm with SymPy and generate its CasADi functions "
-                                  "and C code (python -m derive)"),
-    "animate": ("sim.cli.animate", "draw the arm moving from trajectory files into a GIF, MP4 "
-                                   "or HTML file (python -m sim.animate)"),
-    "report": ("sim.cli.report", "rebuild DIR/report.html from DIR/results.json and the files "
-                                 "beside it (python -m sim.report)"),
-}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,15 +32,15 @@ def _parser() -> argparse.ArgumentParser:
         epilog="'armctl COMMAND --help' lists the options of a command.")
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, (_, text) in COMMANDS.items():
-        commands.add_parser(name, help=text, add_help=False)
+    for name, command in COMMANDS.items():
+        commands.add_parser(name, help=command.help, add_help=False)
     return parser
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in COMMANDS:
-        module = importlib.import_module(COMMANDS[argv[0]][0])
+        module = importlib.import_module(COMMANDS[argv[0]].module)
         return module.main(argv[1:], prog=f"armctl {argv[0]}")
     parser = _parser()
     args = parser.parse_args(argv)  # --help, or an unknown command: exits

@@ -74,7 +74,7 @@ def compare_measures(pairs) -> dict:
 def compare_runs(engine, other) -> dict:
     """Trajectory and measures of an engine run against another computation of it.
 
-    ``engine`` is a :class:`~sim.engine.trajectory.Trajectory`; ``other`` holds ``x``
+    ``engine`` is a :class:`~sim.core.trajectory.Trajectory`; ``other`` holds ``x``
     (N+1, 2n), ``u`` (N, n) and ``metrics`` (a RunMetrics).
     """
     m = min(len(engine.x), len(other.x))

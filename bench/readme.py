@@ -240,7 +240,7 @@ def performance_section(results: dict) -> str:
                   "with a payload, step and sine torque disturbances, measurement and band-limited "
                   f"torque noise, the measures), {la['samples']} samples × 3 controllers × 3 cases = "
                   f"{la['runs']} runs of {la['duration_s']:g} s on one core, run as "
-                  "`sim.extensions.robustness.evaluate_chunk` runs them (each sample's noise drawn "
+                  "`sim.studies.robustness.run.evaluate_chunk` runs them (each sample's noise drawn "
                   "once and shared by its nine runs).", ""]
         lines += _lanes_table(la) + [""]
     arms = results.get("large_arms", {})

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bench.baselines.laws import Law, law_from_controller
+from sim.engine.layout import reference_input
 
 __all__ = ["CONTROLLERS", "CASES", "Run", "Study", "load_study"]
 
@@ -39,7 +40,7 @@ class Study:
     Attributes
     ----------
     model : sim.core.model.Model
-    variant : sim.study.variants.Variant
+    variant : sim.studies.common.readings.Variant
     controllers : dict
         Name -> designed controller.
     laws : dict
@@ -65,14 +66,14 @@ def load_study(model_name: str = "arm2", variant_name: str = "paper") -> Study:
     """Design the three controllers on the nominal model and lay out the nine runs."""
     from sim.core.model import load_model
     from sim.core.scenarios import paper_cases
-    from sim.study.runner import design_controller
-    from sim.study.variants import resolve_variant
+    from sim.studies.common.runs import design_controller
+    from sim.studies.common.readings import resolve_variant
 
     model = load_model(model_name)
     variant = resolve_variant(variant_name)
     controllers = {name: design_controller(name, model, variant) for name in CONTROLLERS}
     laws = {name: law_from_controller(ctl, model) for name, ctl in controllers.items()}
     scenarios = paper_cases(model.n, sine_start=variant.sine_start)
-    runs = [Run(name, case, scenarios[case].x0, scenarios[case].reference_vector())
+    runs = [Run(name, case, scenarios[case].x0, reference_input(scenarios[case]))
             for name in CONTROLLERS for case in CASES]
     return Study(model, variant, controllers, laws, scenarios, runs)

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.pinocchio_reference import REAL_ARMS, ROBOTS, accuracy, reduced_model
+from sim.engine.layout import reference_input
 
 __all__ = ["main", "run", "format_report"]
 
@@ -178,8 +179,8 @@ def closed_loop_ns(model, cache: Path) -> dict:
     from sim.engine.settings import SimulationSettings
     from sim.engine.simulator import Simulator
     from sim.core.scenarios import paper_cases
-    from sim.study.runner import design_controller
-    from sim.study.variants import resolve_variant
+    from sim.studies.common.runs import design_controller
+    from sim.studies.common.readings import resolve_variant
 
     settings = SimulationSettings(dt=1e-4, duration=1.0)
     case = paper_cases(model.n)["I"]
@@ -190,7 +191,7 @@ def closed_loop_ns(model, cache: Path) -> dict:
     best = float("inf")
     for _ in range(3):
         start = time.perf_counter()
-        traj = sim.simulate(case.x0, case.reference_vector())
+        traj = sim.simulate(case.x0, reference_input(case))
         best = min(best, time.perf_counter() - start)
     return {"ns_per_step": best / settings.steps * 1e9, "build_s": build, "backend": sim.backend,
             "completed": bool(traj.status.completed)}

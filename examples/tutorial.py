@@ -9,13 +9,13 @@ from sim.engine import SimulationSettings, Simulator
 from sim.core.metrics import measure
 from sim.core.model import load_model
 from sim.core.scenarios import paper_cases
-from sim.study.runner import design_controller
+from sim.studies.common.runs import design_controller
 
 model = load_model("arm2")                       # the paper's 2-link arm (Table 3)
 controller = design_controller("ismc", model)    # integral sliding mode, the paper's gains
 case = paper_cases()["I"]                        # both links step to 0.7854 rad
 simulator = Simulator(model, controller, SimulationSettings(dt=1e-4, duration=5.0))
-run = simulator.simulate(case.x0, case.reference_vector())   # compiled once, then cached
+run = simulator.simulate(case.x0, case)   # compiled once, then cached
 print(f"q(5 s) = {run.q[-1].round(3)} rad, MSE = {measure(run, case).mse.round(4)} rad^2")
 
 plt.plot(run.t, run.q, label=["q1", "q2"])

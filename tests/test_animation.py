@@ -13,7 +13,7 @@ from sim.animation.scene import ArmScene, chain_at, frame_times
 from sim.animation.writers import plan_animation
 from sim.compare import main as compare
 from sim.core.model import load_model
-from sim.study.results import read_trajectory
+from sim.core.saved_runs import read_trajectory
 
 SHORT = ["--duration", "0.5", "--dt", "1e-3", "--no-plots"]
 

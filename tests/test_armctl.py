@@ -26,7 +26,7 @@ def test_help_lists_every_command_and_imports_no_library():
 
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_each_command_is_its_module_with_the_same_options(name, capsys):
-    module = importlib.import_module(COMMANDS[name][0])
+    module = importlib.import_module(COMMANDS[name].module)
     with pytest.raises(SystemExit) as exc:
         main([name, "--help"])
     assert exc.value.code == 0

@@ -16,9 +16,10 @@ from bench.targets.large_arms import (NOT_MEASURED, large_arms_benchmark, measur
                                      urdf_unavailable)
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
+from sim.studies.common.perturbations import PerturbationSettings, draw_samples, noise_record
 from sim.core.scenarios import paper_cases
-from sim.study.runner import design_controller
+from sim.studies.common.runs import design_controller
+from sim.engine.layout import reference_input
 
 REPO = Path(__file__).resolve().parent.parent
 VERDICTS = {"PASS", "FAIL", "INCONCLUSIVE", "NOT MEASURED", "MEASURED", "N/A (quick)"}
@@ -38,7 +39,7 @@ def test_hand_written_c_reproduces_the_engine_bit_for_bit(arm2, tmp_path, featur
             sim = Simulator(arm2, ctl, settings, cache=tmp_path, exogenous=noisy, disturbance=noisy)
             for case in paper_cases().values():
                 extra = {"p": sample.p, "d": sample.d} if noisy else {}
-                inputs = sim.prepare(case.x0, case.reference_vector(), **extra)
+                inputs = sim.prepare(case.x0, reference_input(case), **extra)
                 engine = sim.run(inputs, w if noisy else None)
                 c = loop.run_like(law_from_controller(ctl, arm2), sim, inputs,
                                   w=w if noisy else None, record=True)

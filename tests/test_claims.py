@@ -7,10 +7,10 @@ import copy
 
 import pytest
 
-from sim.study.claims import evaluate_claims
-from sim.study.criteria import (Figure, Item, at_least, energy_lower, printed_tolerance,
-                                tracks_no_worse, verdict, within)
-from sim.study.paper import paper_tables
+from sim.studies.paper.claims import evaluate_claims
+from sim.studies.paper.criteria import (Figure, Item, at_least, energy_lower, printed_tolerance,
+                                        tracks_no_worse, verdict, within)
+from sim.studies.paper.published import paper_tables
 
 DT, T = 1e-4, 10.0
 

@@ -15,7 +15,7 @@ import pytest
 from armctl.base.tape import TapeError, function_from_tape, tape_of
 from sim.core.manifest import ManifestError
 from sim.core.model import load_model
-from sim.study.results import read_trajectory
+from sim.core.saved_runs import read_trajectory
 
 _CONSTRUCTOR = r"""
 #include <stdio.h>

@@ -13,7 +13,9 @@ from sim.engine.settings import SimulationSettings
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import paper_cases
 from sim.engine.simulator import Simulator
-from sim.engine.trajectory import RunStatus, SimulationDiverged, Trajectory, first_divergence, run_status
+from sim.core.trajectory import (RunStatus, SimulationDiverged, Trajectory, first_divergence,
+                                 run_status)
+from sim.engine.layout import reference_input
 
 
 def _numpy_reference(model, controller, case, dt, steps, d=None):
@@ -67,7 +69,7 @@ def test_engine_equals_numpy_rk4_loop(arm2, name, case, tmp_path):
     ctl = CONTROLLERS[name](arm2)
     settings = SimulationSettings(dt=1e-3, duration=0.3)
     scenario = paper_cases()[case]
-    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(scenario.x0, scenario.reference_vector())
+    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(scenario.x0, reference_input(scenario))
     ref = _numpy_reference(arm2, ctl, scenario, settings.dt, settings.steps)
     np.testing.assert_allclose(traj.x[:, :2], ref[:, :2], rtol=0, atol=1e-9)
     np.testing.assert_allclose(traj.x, ref, rtol=0, atol=1e-8)
@@ -78,7 +80,7 @@ def test_sign_law_equals_numpy_loop_before_sliding(arm2, tmp_path):
     ctl = design_ismc(ISMCSettings(), arm2, operating_point_model(arm2))
     settings = SimulationSettings(dt=1e-4, duration=0.05)
     case = paper_cases()["I"]
-    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
+    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, reference_input(case))
     ref = _numpy_reference(arm2, ctl, case, settings.dt, settings.steps)
     np.testing.assert_allclose(traj.x[:, :2], ref[:, :2], rtol=0, atol=1e-9)
 
@@ -94,8 +96,8 @@ def test_compiled_equals_virtual_machine(arm2, ismc, tmp_path):
     compiled = Simulator(arm2, ismc, settings, cache=tmp_path)
     assert compiled.backend == "compiled" and not compiled.cache_hit
     vm = Simulator(arm2, ismc, settings, mode="vm")
-    a = compiled.simulate(case.x0, case.reference_vector())
-    b = vm.simulate(case.x0, case.reference_vector())
+    a = compiled.simulate(case.x0, reference_input(case))
+    b = vm.simulate(case.x0, reference_input(case))
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-12)
 
@@ -119,7 +121,7 @@ def test_cache_hit_and_invalidation(arm2, ismc, tmp_path):
 def test_corrupt_cache_entry_is_rebuilt(arm2, ismc, tmp_path):
     settings = SimulationSettings(duration=0.2)
     case = paper_cases()["I"]
-    good = Simulator(arm2, ismc, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
+    good = Simulator(arm2, ismc, settings, cache=tmp_path).simulate(case.x0, reference_input(case))
     (lib,) = tmp_path.glob("*.so")
     # replaced, not written in place: this process still has the good library mapped
     broken = tmp_path / "broken"
@@ -127,7 +129,7 @@ def test_corrupt_cache_entry_is_rebuilt(arm2, ismc, tmp_path):
     broken.replace(lib)
     sim = Simulator(arm2, ismc, settings, cache=tmp_path)
     assert sim.backend == "compiled" and not sim.cache_hit
-    np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)
+    np.testing.assert_array_equal(sim.simulate(case.x0, reference_input(case)).x, good.x)
     (meta,) = tmp_path.glob("*.json")
     meta.write_text("{ truncated")
     assert not Simulator(arm2, ismc, settings, cache=tmp_path).cache_hit
@@ -141,7 +143,7 @@ def test_fallback_without_compiler(arm2, ismc, tmp_path, monkeypatch):
     assert len(notices) == 1 and len(str(notices[0].message).splitlines()) == 1
     assert not list(tmp_path.iterdir())
     case = paper_cases()["I"]
-    assert np.isfinite(sim.simulate(case.x0, case.reference_vector()).x).all()
+    assert np.isfinite(sim.simulate(case.x0, reference_input(case)).x).all()
 
 
 def test_batch_equals_single_runs_with_parameters_and_disturbance(arm2, ismc, tmp_path):
@@ -152,11 +154,11 @@ def test_batch_equals_single_runs_with_parameters_and_disturbance(arm2, ismc, tm
     P = np.tile(arm2.p, (3, 1)) * np.r_[rng.uniform(0.8, 1.2, (3, 4)).T, np.ones((2, 3))].T
     D = np.zeros((3, 8))
     D[1, [0, 1]] = [2.0, 0.1]  # joint 1: 2 N m step at t = 0.1 s
-    batch = sim.simulate_batch([c.x0 for c in cases], [c.reference_vector() for c in cases], P, D)
+    batch = sim.simulate_batch([c.x0 for c in cases], [reference_input(c) for c in cases], P, D)
     for k, c in enumerate(cases):
-        one = sim.simulate(c.x0, c.reference_vector(), P[k], D[k])
+        one = sim.simulate(c.x0, reference_input(c), P[k], D[k])
         np.testing.assert_array_equal(batch[k].x, one.x)
-    sums = sim.simulate_batch(cases[0].x0, cases[0].reference_vector(), P, reduce=lambda k, tr: tr.u.sum())
+    sums = sim.simulate_batch(cases[0].x0, reference_input(cases[0]), P, reduce=lambda k, tr: tr.u.sum())
     assert len(sums) == 3 and len(set(sums)) == 3
 
 
@@ -215,11 +217,11 @@ def test_runtime_gains_equal_baked_gains(arm2, tmp_path):
     # one compiled code for any gains: a controller with other gains hits the cache
     assert Simulator(arm2, other, settings, cache=tmp_path, runtime_gains=True).cache_hit
     for ctl in (base, other):
-        baked = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
-        free = runtime.simulate(case.x0, case.reference_vector(), theta=ctl.gain_vector())
+        baked = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, reference_input(case))
+        free = runtime.simulate(case.x0, reference_input(case), theta=ctl.gain_vector())
         np.testing.assert_allclose(free.x, baked.x, rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="runtime_gains=True"):
-        Simulator(arm2, base, settings, cache=tmp_path).simulate(case.x0, case.reference_vector(),
+        Simulator(arm2, base, settings, cache=tmp_path).simulate(case.x0, reference_input(case),
                                                                  theta=base.gain_vector())
 
 
@@ -278,14 +280,14 @@ def test_measurement_noise_reaches_only_the_controller(arm2, tmp_path):
     case = paper_cases()["I"]
     plain = Simulator(arm2, ctl, settings, cache=tmp_path)
     noisy = Simulator(arm2, ctl, settings, cache=tmp_path, exogenous=True)
-    base = plain.simulate(case.x0, case.reference_vector())
-    np.testing.assert_allclose(noisy.simulate(case.x0, case.reference_vector()).x, base.x, atol=1e-12)
+    base = plain.simulate(case.x0, reference_input(case))
+    np.testing.assert_allclose(noisy.simulate(case.x0, reference_input(case)).x, base.x, atol=1e-12)
     w = np.zeros((settings.steps, 6))
     w[:, 0] = 0.01  # the controller believes q1 is 0.01 rad higher than it is
-    shifted = noisy.simulate(case.x0, case.reference_vector(), w=w)
+    shifted = noisy.simulate(case.x0, reference_input(case), w=w)
     K = ctl.gains["K"]
     np.testing.assert_allclose(shifted.u[0], base.u[0] - K[:, 0] * 0.01, rtol=1e-12)
-    runs = noisy.simulate_batch(case.x0, case.reference_vector(), p=np.tile(arm2.p, (2, 1)),
+    runs = noisy.simulate_batch(case.x0, reference_input(case), p=np.tile(arm2.p, (2, 1)),
                                 w=lambda k: w * k)
     np.testing.assert_allclose(runs[0].x, base.x, atol=1e-12)
     np.testing.assert_array_equal(runs[1].x, shifted.x)
@@ -299,7 +301,7 @@ def test_every_output_entry_is_written(arm2, tmp_path, monkeypatch):
     monkeypatch.setattr(simulator.np, "empty", lambda *a, **k: np.full(*a, np.nan, **k))
     ctl = design_ismc(ISMCSettings(), arm2, operating_point_model(arm2))
     traj = Simulator(arm2, ctl, SimulationSettings(duration=0.1), cache=tmp_path).simulate(
-        paper_cases()["II"].x0, paper_cases()["II"].reference_vector())
+        paper_cases()["II"].x0, paper_cases()["II"])
     monkeypatch.setattr(simulator.np, "empty", real_empty)
     assert np.isfinite(traj.x).all() and np.isfinite(traj.xi).all() and np.isfinite(traj.u).all()
     np.testing.assert_array_equal(traj.xi[0], np.zeros(4))
@@ -313,8 +315,8 @@ def test_libraries_with_the_same_names_stay_apart(arm2, tmp_path):
         ctl = design_ismc(ISMCSettings(delta=delta), arm2, operating_point_model(arm2))
         compiled = Simulator(arm2, ctl, settings, cache=tmp_path)
         vm = Simulator(arm2, ctl, settings, mode="vm")
-        np.testing.assert_array_equal(compiled.simulate(case.x0, case.reference_vector()).u,
-                                      vm.simulate(case.x0, case.reference_vector()).u)
+        np.testing.assert_array_equal(compiled.simulate(case.x0, reference_input(case)).u,
+                                      vm.simulate(case.x0, reference_input(case)).u)
 
 
 def test_with_gains_replaces_named_gains_only(arm2):
@@ -332,14 +334,14 @@ def test_an_unusable_cache_falls_back_with_one_notice(arm2, ismc, tmp_path, wher
     warning and a temporary cache; the run is the same."""
     settings = SimulationSettings(duration=0.1)
     case = paper_cases()["I"]
-    good = Simulator(arm2, ismc, settings, cache=tmp_path / "good").simulate(case.x0, case.reference_vector())
+    good = Simulator(arm2, ismc, settings, cache=tmp_path / "good").simulate(case.x0, reference_input(case))
     bad = tmp_path / "file" if where == "file" else where
     if where == "file":
         bad.write_text("not a folder")
     with pytest.warns(RuntimeWarning, match="cannot be written") as notices:
         sim = Simulator(arm2, ismc, settings, cache=bad)
     assert len(notices) == 1 and len(str(notices[0].message).splitlines()) == 1
-    np.testing.assert_array_equal(sim.simulate(case.x0, case.reference_vector()).x, good.x)
+    np.testing.assert_array_equal(sim.simulate(case.x0, reference_input(case)).x, good.x)
 
 
 class _NaNAfter:

@@ -91,7 +91,7 @@ def test_bad_values_exit_2_with_one_line_naming_the_flag(tool, argv, needle, tmp
 
 def test_an_unreachable_scheduler_is_named_before_anything_runs():
     pytest.importorskip("distributed")
-    from sim.extensions.robustness import SchedulerError, connect
+    from sim.studies.robustness.run import SchedulerError, connect
 
     with pytest.raises(SchedulerError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:1"):
         connect("tcp://127.0.0.1:1", timeout=1.0)

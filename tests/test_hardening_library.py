@@ -18,9 +18,10 @@ from sim.engine.simulator import Simulator
 from sim.core.model import (GENERATED_DIR, ManifestError, ModelNotGeneratedError, StaleModelError,
                             load_model)
 from sim.core.scenarios import paper_cases
-from sim.study.runner import design_controller
-from sim.study.variants import resolve_variant
+from sim.studies.common.runs import design_controller
+from sim.studies.common.readings import resolve_variant
 from tests.read_only import read_only
+from sim.engine.layout import reference_input
 
 CASE = paper_cases()["I"]
 
@@ -155,7 +156,7 @@ def ismc_sim(tmp_path_factory):
     ({"d": ["a"] * 8}, "d (torque disturbance"),
 ])
 def test_run_inputs_are_checked_and_named(ismc_sim, kwargs, needle):
-    args = {"x0": CASE.x0, "r": CASE.reference_vector(), **kwargs}
+    args = {"x0": CASE.x0, "r": reference_input(CASE), **kwargs}
     with pytest.raises(ValueError) as err:
         ismc_sim.simulate(**args)
     assert needle in str(err.value) and len(str(err.value).splitlines()) == 1, str(err.value)
@@ -169,12 +170,12 @@ def test_exogenous_rows_must_be_finite(tmp_path):
     w = np.zeros((20, 6))
     w[7, 4] = np.inf
     with pytest.raises(ValueError, match=r"w \(per-step .*\) must be finite: step 7"):
-        sim.simulate(CASE.x0, CASE.reference_vector(), w=w)
+        sim.simulate(CASE.x0, reference_input(CASE), w=w)
 
 
 def test_a_valid_parameter_vector_is_the_models_own(ismc_sim):
-    a = ismc_sim.simulate(CASE.x0, CASE.reference_vector())
-    b = ismc_sim.simulate(CASE.x0, CASE.reference_vector(), p=ismc_sim.model.p.tolist())
+    a = ismc_sim.simulate(CASE.x0, reference_input(CASE))
+    b = ismc_sim.simulate(CASE.x0, reference_input(CASE), p=ismc_sim.model.p.tolist())
     np.testing.assert_array_equal(a.x, b.x)
 
 
@@ -209,18 +210,18 @@ def test_a_read_only_cache_is_used_and_a_missing_entry_falls_back(tmp_path):
     settings = SimulationSettings(dt=1e-3, duration=0.05)
     ismc = design_controller("ismc", model, resolve_variant("paper"))
     lqrt = design_controller("lqrt", model, resolve_variant("paper"))
-    first = Simulator(model, ismc, settings, cache=cache).simulate(CASE.x0, CASE.reference_vector())
+    first = Simulator(model, ismc, settings, cache=cache).simulate(CASE.x0, reference_input(CASE))
     fresh = Simulator(model, lqrt, settings, cache=tmp_path / "other").simulate(
-        CASE.x0, CASE.reference_vector())
+        CASE.x0, reference_input(CASE))
     before = sorted(p.name for p in cache.iterdir())
     with read_only(cache):
         hit = Simulator(model, ismc, settings, cache=cache)  # read from it
         assert hit.cache_hit
-        np.testing.assert_array_equal(hit.simulate(CASE.x0, CASE.reference_vector()).x, first.x)
+        np.testing.assert_array_equal(hit.simulate(CASE.x0, reference_input(CASE)).x, first.x)
         with pytest.warns(RuntimeWarning, match="cannot be written") as notices:
             missing = Simulator(model, lqrt, settings, cache=cache)
         assert len(notices) == 1 and missing.backend == "compiled"
-        np.testing.assert_array_equal(missing.simulate(CASE.x0, CASE.reference_vector()).x, fresh.x)
+        np.testing.assert_array_equal(missing.simulate(CASE.x0, reference_input(CASE)).x, fresh.x)
     assert sorted(p.name for p in cache.iterdir()) == before
 
 
@@ -246,7 +247,7 @@ def test_a_library_that_does_not_load_is_removed_and_the_run_falls_back(tmp_path
         sim = Simulator(model, ctl, SimulationSettings(dt=1e-3, duration=0.05), cache=tmp_path)
     assert len(notices) == 1 and sim.backend == "vm"
     assert not list(tmp_path.glob("*.so")) and not list(tmp_path.glob("*.json"))
-    assert sim.simulate(CASE.x0, CASE.reference_vector()).status.completed
+    assert sim.simulate(CASE.x0, reference_input(CASE)).status.completed
 
 
 def test_a_step_count_nothing_can_hold_is_refused_before_compiling(tmp_path, monkeypatch):
@@ -305,7 +306,7 @@ def test_a_huge_study_allocates_nothing_per_sample_up_front(tmp_path, monkeypatc
     and, interrupted, leaves nothing behind."""
     import shutil as shutil_module
 
-    from sim.extensions.sample_records import SampleRecords
+    from sim.studies.robustness.records import SampleRecords
     from sim.robustness import main
 
     usage = shutil_module.disk_usage(tmp_path)
@@ -341,7 +342,8 @@ def test_a_study_that_cannot_fit_on_the_disk_is_refused_at_once(tmp_path, capsys
 
 
 def test_any_chunk_of_a_study_is_rebuilt_alone():
-    from sim.extensions.robustness import RobustnessSpec, evaluate_chunk, run_robustness
+    from sim.studies.robustness.spec import RobustnessSpec
+    from sim.studies.robustness.run import evaluate_chunk, run_robustness
 
     spec = RobustnessSpec(samples=10**9, seed=3, dt=1e-2, duration=0.1)
     far = evaluate_chunk(spec, ["II"], ["ismc"], range(10**9 - 2, 10**9))

@@ -10,8 +10,9 @@ from sim.engine.integrators import rk4_step
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.core.scenarios import paper_cases
-from sim.study.runner import design_controller
-from sim.study.variants import resolve_variant
+from sim.studies.common.runs import design_controller
+from sim.studies.common.readings import resolve_variant
+from sim.engine.layout import reference_input
 
 PAPER = resolve_variant("paper")
 
@@ -20,7 +21,7 @@ def _run(model, name, profile, duration=0.5, case="I", dt=1e-3, **kw):
     ctl = design_controller(name, model, PAPER)
     sim = Simulator(model, ctl, SimulationSettings(dt=dt, duration=duration), hardware=profile, **kw)
     sc = paper_cases(model.n)[case]
-    return sim.simulate(sc.x0, sc.reference_vector())
+    return sim.simulate(sc.x0, reference_input(sc))
 
 
 class Echo:
@@ -241,24 +242,24 @@ def test_per_run_hardware_the_loop_cannot_honour_is_refused(arm2, tmp_path):
                         cache=tmp_path)
     long_delay = HardwareProfile(period=2e-3, delay=5).inputs(2, 1e-3)
     with pytest.raises(ValueError, match="delay line holds 0..3"):
-        sampled.prepare(case.x0, case.reference_vector(), hw=long_delay)
+        sampled.prepare(case.x0, reference_input(case), hw=long_delay)
     longest = HardwareProfile(period=4e-3, delay=3).inputs(2, 1e-3)  # the line's full length
-    traj = sampled.simulate(case.x0, case.reference_vector(), hw=longest)
+    traj = sampled.simulate(case.x0, reference_input(case), hw=longest)
     assert np.all(traj.u[:12] == 0) and np.any(traj.u[12:] != 0)
     continuous = Simulator(arm2, ctl, settings, cache=tmp_path)
     for profile in (HardwareProfile(period=2e-3), HardwareProfile(encoder_counts=1024),
                     HardwareProfile(rate_filter_hz=50.0)):
         with pytest.raises(ValueError, match="only a sampled-data loop honours"):
-            continuous.prepare(case.x0, case.reference_vector(), hw=profile.inputs(2, 1e-3))
+            continuous.prepare(case.x0, reference_input(case), hw=profile.inputs(2, 1e-3))
     limited = HardwareProfile(torque_limit=5.0, viscous=0.1).inputs(2, 1e-3)
     with pytest.raises(ValueError, match=r"hw sets \['viscous', 'torque_limit'\], which only a "
                                          "loop with plant effects honours"):
-        continuous.prepare(case.x0, case.reference_vector(), hw=limited)
+        continuous.prepare(case.x0, reference_input(case), hw=limited)
     effects = Simulator(arm2, ctl, settings, hardware=HardwareProfile(torque_limit=math.inf),
                         cache=tmp_path)
-    assert effects.simulate(case.x0, case.reference_vector(), hw=limited).status.completed
+    assert effects.simulate(case.x0, reference_input(case), hw=limited).status.completed
     with pytest.raises(ValueError, match="needs a Simulator built with disturbance=True"):
-        continuous.prepare(case.x0, case.reference_vector(), d=[1.0, 0, 0, 0, 0, 0, 0, 0])
+        continuous.prepare(case.x0, reference_input(case), d=[1.0, 0, 0, 0, 0, 0, 0, 0])
 
 
 def test_torque_limit_model_takes_the_urdf_effort_limits(tmp_path):

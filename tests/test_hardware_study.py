@@ -9,15 +9,16 @@ import pytest
 from sim.engine.hardware import PROFILES_DIR, HardwareProfile, load_profile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.extensions import hardware_study
-from sim.extensions.hardware_study import (DEFAULT_PROFILES, HardwareStudySpec,
-                                           Sweeps, holding_torque, run_hardware_study,
-                                           sweep_conditions)
+from sim.studies.hardware import run as hardware_study
+from sim.studies.hardware.run import (DEFAULT_PROFILES, HardwareStudySpec, Sweeps, holding_torque,
+                                      run_hardware_study, sweep_conditions)
 from sim.hardware import main
 from sim.core.scenarios import STEP_HEIGHT, paper_cases
-from sim.study.gravity_floor import gravity_holding_torque
-from sim.study.runner import design_controller, run_study
-from sim.study.variants import resolve_variant
+from sim.studies.common.gravity_floor import gravity_holding_torque
+from sim.studies.common.runs import design_controller
+from sim.studies.paper.run import run_study
+from sim.studies.common.readings import resolve_variant
+from sim.engine.layout import reference_input
 
 SHORT = ["--duration", "0.3", "--dt", "1e-3"]
 SMALL = ["--torque-factors", "1.5", "--periods", "2e-3", "--delays", "0", "1",
@@ -47,8 +48,8 @@ def test_every_shipped_profile_loads_and_runs_on_every_model(path, model):
     lqrt = design_controller("lqrt", model, resolve_variant("paper"))
     settings = SimulationSettings(dt=1e-3, duration=0.5)
     case = paper_cases(model.n)["I"]
-    traj = Simulator(model, lqrt, settings, hardware=profile).simulate(case.x0, case.reference_vector())
-    ideal = Simulator(model, lqrt, settings).simulate(case.x0, case.reference_vector())
+    traj = Simulator(model, lqrt, settings, hardware=profile).simulate(case.x0, reference_input(case))
+    ideal = Simulator(model, lqrt, settings).simulate(case.x0, reference_input(case))
     assert traj.status.completed
     if profile.is_ideal:
         np.testing.assert_array_equal(traj.x, ideal.x)  # bit for bit the run without a profile

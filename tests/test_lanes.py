@@ -11,9 +11,10 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.online_metrics import finalize
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
+from sim.studies.common.perturbations import PerturbationSettings, draw_samples, noise_record
 from sim.core.scenarios import paper_cases
-from sim.study.runner import design_controller
+from sim.studies.common.runs import design_controller
+from sim.engine.layout import reference_input
 
 SETTINGS = SimulationSettings(dt=1e-3, duration=0.3)
 #: A sampled-data profile touching every hardware input: limit, friction, period, delay,
@@ -45,7 +46,7 @@ def _runs(sim, arm2, count: int, seed: int = 0):
     runs, rows = [], []
     for k, s in enumerate(samples):
         case = cases[k % len(cases)]
-        runs.append(sim.prepare(case.x0, case.reference_vector(), p=s.p, d=s.d))
+        runs.append(sim.prepare(case.x0, reference_input(case), p=s.p, d=s.d))
         rows.append(noise_record(PerturbationSettings(), s.noise_seed, SETTINGS.steps, arm2.n,
                                  SETTINGS.dt))
     return runs, rows
@@ -136,10 +137,10 @@ def test_a_diverging_lane_leaves_the_others_bit_for_bit_unchanged(arm2, cache, m
         pytest.skip("needs three lanes")
     runs, rows = _runs(sim, arm2, backend.width, seed=3)
     case = paper_cases()["I"]
-    runs[1] = sim.prepare(np.r_[case.x0[:3], np.nan], case.reference_vector())
+    runs[1] = sim.prepare(np.r_[case.x0[:3], np.nan], reference_input(case))
     d = np.zeros(8)
     d[[0, 1]] = [1e5, 0.1]
-    runs[2] = sim.prepare(case.x0, case.reference_vector(), d=d)
+    runs[2] = sim.prepare(case.x0, reference_input(case), d=d)
     together = _lanes(backend, sim, runs, rows)
     for l, (z, inputs, w) in enumerate(zip(together, runs, rows)):
         alone = sim.run(inputs, w)
@@ -178,7 +179,7 @@ def test_batches_do_not_depend_on_threads_or_grouping(arm2, cache):
     sim = Simulator(arm2, design_controller("lqrt", arm2), SETTINGS, cache=cache,
                     disturbance=True)
     cases = list(paper_cases().values())
-    runs = [sim.prepare(c.x0, c.reference_vector(), p=s.p, d=s.d)
+    runs = [sim.prepare(c.x0, reference_input(c), p=s.p, d=s.d)
             for c in cases for s in draw_samples(arm2, PerturbationSettings(), 7, 5)]
     one, two = run_batch(sim, runs, threads=1), run_batch(sim, runs, threads=2)
     shifted = run_batch(sim, runs[3:], threads=2)

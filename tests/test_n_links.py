@@ -9,9 +9,10 @@ from sim.engine.settings import SimulationSettings
 from sim.core.model import load_model
 from sim.core.scenarios import paper_cases
 from sim.engine.simulator import Simulator
-from sim.study.runner import design_controller
-from sim.study.variants import resolve_variant
+from sim.studies.common.runs import design_controller
+from sim.studies.common.readings import resolve_variant
 from tests.conftest import SEEDS, appendix_i_numpy, random_state
+from sim.engine.layout import reference_input
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -35,7 +36,7 @@ def test_generic_ismc_at_n2_is_the_papers_two_link_law_along_a_run(arm2, tmp_pat
     ctl = design_controller("ismc", arm2, resolve_variant("paper"))
     settings = SimulationSettings(duration=1.0)
     case = paper_cases()["II"]
-    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, case.reference_vector())
+    traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, reference_input(case))
     t = traj.t[:-1]
     q_r = case.reference_angles(t)
     a = np.array([r.amplitude for r in case.references])

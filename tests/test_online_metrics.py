@@ -15,8 +15,9 @@ from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.core.metrics import measure
 from sim.core.scenarios import LinkReference, paper_cases
-from sim.study.runner import design_controller
-from sim.study.variants import resolve_variant
+from sim.studies.common.runs import design_controller
+from sim.studies.common.readings import resolve_variant
+from sim.engine.layout import reference_input
 
 PAPER = resolve_variant("paper")
 SETTINGS = SimulationSettings(dt=1e-3, duration=2.0)
@@ -43,7 +44,7 @@ def _assert_same(online, reference):
 def test_online_measures_equal_the_numpy_reference(arm2, controller, case, tmp_path):
     scenario = paper_cases(arm2.n)[case]
     sim = Simulator(arm2, design_controller(controller, arm2, PAPER), SETTINGS, cache=tmp_path)
-    traj = sim.simulate(scenario.x0, scenario.reference_vector())
+    traj = sim.simulate(scenario.x0, reference_input(scenario))
     reference = measure(traj, scenario, with_chattering=True,
                         max_error_from=SETTINGS.duration / 2)
     _assert_same(traj.metrics, reference)
@@ -57,7 +58,7 @@ def test_a_link_held_at_its_start_has_no_step_characteristics(arm2, tmp_path):
                                                  LinkReference(offset=case.q0[1])))
     assert held.step_links == [0]
     sim = Simulator(arm2, design_controller("ismc", arm2, PAPER), SETTINGS, cache=tmp_path)
-    traj = sim.simulate(held.x0, held.reference_vector())
+    traj = sim.simulate(held.x0, reference_input(held))
     reference = measure(traj, held, with_chattering=True, max_error_from=1.0)
     assert list(traj.metrics.step) == ["link1"]
     _assert_same(traj.metrics, reference)
@@ -66,9 +67,9 @@ def test_a_link_held_at_its_start_has_no_step_characteristics(arm2, tmp_path):
 def test_measures_do_not_depend_on_the_chunk_length(arm2, tmp_path, monkeypatch):
     scenario = paper_cases(arm2.n)["II"]
     sim = Simulator(arm2, design_controller("ismc", arm2, PAPER), SETTINGS, cache=tmp_path)
-    whole = sim.simulate(scenario.x0, scenario.reference_vector(), record=False).metrics
+    whole = sim.simulate(scenario.x0, reference_input(scenario), record=False).metrics
     monkeypatch.setattr(simulator_module, "CHUNK_STEPS", 7)
-    chunked = sim.simulate(scenario.x0, scenario.reference_vector(), record=False).metrics
+    chunked = sim.simulate(scenario.x0, reference_input(scenario), record=False).metrics
     np.testing.assert_array_equal(chunked.mse, whole.mse)
     np.testing.assert_array_equal(chunked.eci, whole.eci)
     assert {k: v.as_dict() for k, v in chunked.step.items()} == \

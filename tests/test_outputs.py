@@ -64,7 +64,7 @@ def test_derived_model_files_follow_the_umask(umask, tmp_path):
 
 def test_cache_entries_are_readable_by_all_under_022(umask, tmp_path, arm2):
     from sim.engine import Simulator, SimulationSettings
-    from sim.study.runner import design_controller
+    from sim.studies.common.runs import design_controller
 
     umask(0o022)
     Simulator(arm2, design_controller("ismc", arm2), SimulationSettings(dt=1e-3, duration=0.01),

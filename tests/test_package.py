@@ -131,7 +131,7 @@ def test_wheel_holds_the_library_its_data_and_nothing_else(installed):
     for model in ("arm2", "arm3"):
         for file in (REPO / "generated" / model).iterdir():
             assert f"sim/generated/{model}/{file.name}" in names
-    assert {"sim/study/data/paper_tables.json", "sim/animation/player.html"} <= names
+    assert {"sim/studies/paper/data/paper_tables.json", "sim/animation/player.html"} <= names
     for profile in (REPO / "profiles").glob("*.toml"):
         assert f"sim/profiles/{profile.name}" in names
     entry_points = zipfile.ZipFile(wheel).read(f"{info}/entry_points.txt").decode()

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.study.paper import RESOLUTION, distance_to_paper, paper_tables, resolution_floors, resolved
+from sim.studies.paper.published import (RESOLUTION, distance_to_paper, paper_tables,
+                                         resolution_floors, resolved)
 
 DT, T = 1e-4, 10.0
 

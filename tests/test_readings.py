@@ -8,18 +8,20 @@ import pytest
 
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.engine.trajectory import Trajectory, run_status
+from sim.core.trajectory import Trajectory, run_status
 from sim.core.metrics import measure, measure_horizons
 from sim.core.model import load_model
 from sim.readings import main
 from sim.core.scenarios import paper_cases
-from sim.study.gravity_floor import gravity_reference_eci, gravity_reference_eci_at
-from sim.study.paper import distance_to_paper
-from sim.study.readings.search import load_convention, relevant_variants, search_readings
-from sim.study.readings.space import GRAVITY, SearchSettings
-from sim.study.results import run_record
-from sim.study.runner import design_controller, run_study
-from sim.study.variants import resolve_variant
+from sim.studies.common.gravity_floor import gravity_reference_eci, gravity_reference_eci_at
+from sim.studies.paper.published import distance_to_paper
+from sim.studies.readings.run import load_convention, relevant_variants, search_readings
+from sim.studies.readings.spec import GRAVITY, SearchSettings
+from sim.studies.paper.result import run_record
+from sim.studies.common.runs import design_controller
+from sim.studies.paper.run import run_study
+from sim.studies.common.readings import resolve_variant
+from sim.engine.layout import reference_input
 
 DT = 1e-3
 
@@ -40,7 +42,7 @@ def test_measure_horizons_equals_measure_of_each_prefix(arm2, controller, varian
     sim = Simulator(arm2, design_controller(controller, arm2, resolve_variant(variant)), settings,
                     mode="vm")
     case = paper_cases()["I"]
-    traj = sim.simulate(case.x0, case.reference_vector())
+    traj = sim.simulate(case.x0, reference_input(case))
     for horizon, got in zip(horizons, measure_horizons(traj, case, horizons)):
         want = measure(prefix(traj, horizon, settings.divergence_bound), case)
         assert got.status == want.status, horizon
@@ -58,7 +60,7 @@ def test_measure_horizons_refuses_a_horizon_off_the_grid(arm2):
     sim = Simulator(arm2, design_controller("lqrt", arm2, resolve_variant("paper")),
                     SimulationSettings(dt=DT, duration=1.0), mode="vm")
     case = paper_cases()["I"]
-    traj = sim.simulate(case.x0, case.reference_vector())
+    traj = sim.simulate(case.x0, reference_input(case))
     for bad in (0.0005, 2.0, 0.0):
         with pytest.raises(ValueError, match="whole multiple"):
             measure_horizons(traj, case, [bad])

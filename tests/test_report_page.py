@@ -7,7 +7,7 @@ import pytest
 
 from sim.compare import main as compare
 from sim.report import main as report
-from sim.study.report_page import report_page
+from sim.studies.paper.report_page import report_page
 
 SHORT = ["--duration", "0.5", "--dt", "1e-3"]
 

@@ -7,11 +7,12 @@ import pytest
 from sim.engine.settings import SimulationSettings
 from sim.core.model import load_model
 from sim.engine.layout import DISTURBANCE
-from sim.extensions.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.extensions.robustness import RobustnessSpec, run_robustness, summarise_runs
+from sim.studies.common.perturbations import PerturbationSettings, draw_samples, noise_record
+from sim.studies.robustness.spec import RobustnessSpec
+from sim.studies.robustness.run import run_robustness, summarise_runs
 from sim.robustness import main
-from sim.study.runner import run_study
-from sim.study.variants import resolve_variant
+from sim.studies.paper.run import run_study
+from sim.studies.common.readings import resolve_variant
 
 SHORT = {"dt": 1e-3, "duration": 1.0}
 

@@ -8,9 +8,11 @@ from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import paper_cases
-from sim.study.gravity_floor import gravity_reference_eci
-from sim.study.runner import design_controller, run_study
-from sim.study.variants import resolve_variant
+from sim.studies.common.gravity_floor import gravity_reference_eci
+from sim.studies.common.runs import design_controller
+from sim.studies.paper.run import run_study
+from sim.studies.common.readings import resolve_variant
+from sim.engine.layout import reference_input
 
 
 def test_ismc_on_its_surface_follows_the_surface_ode(arm2):
@@ -54,7 +56,7 @@ def test_ismc_link_two_switching_drives_link_one_away_from_its_surface(arm2):
     case = paper_cases()["I"]
     law = design_controller("ismc", arm2, resolve_variant("paper"))
     traj = Simulator(arm2, law, SimulationSettings(duration=3.5), mode="vm").simulate(
-        case.x0, case.reference_vector())
+        case.x0, reference_input(case))
     e = case.reference_angles(traj.t) - traj.q
     s = -traj.dq + 13 * e + 13 * traj.xi[:, :2] - traj.xi[:, 2:]   # eq. (10), dq_r = 0
     np.testing.assert_allclose(s[0], [13 * 0.7854] * 2)

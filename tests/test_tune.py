@@ -5,10 +5,11 @@ import pytest
 from sim.engine.settings import SimulationSettings
 from sim.core.model import load_model
 from sim.engine.simulator import Simulator
-from sim.extensions.optimiser import optimise
-from sim.extensions.tuning import OISMCTuningProblem
+from sim.studies.tuning.optimiser import optimise
+from sim.studies.tuning.run import OISMCTuningProblem
 from sim.tune import main
-from sim.study.variants import resolve_variant
+from sim.studies.common.readings import resolve_variant
+from sim.engine.layout import reference_input
 
 
 def test_optimiser_finds_constrained_quadratic_optimum():
@@ -44,7 +45,7 @@ def test_tuned_weights_keep_the_mse_constraint(tmp_path):
     tuned = problem.paper_oismc.with_gain_vector(problem.gains(result.x))
     sim = Simulator(model, tuned, settings, cache=tmp_path)
     for k, case in enumerate(problem.cases):
-        traj = sim.simulate(case.x0, case.reference_vector())
+        traj = sim.simulate(case.x0, reference_input(case))
         q_ref = case.reference_angles(traj.t)
         mse = np.mean((q_ref - traj.q) ** 2, axis=0)
         assert np.all(mse <= problem.ismc_mse[k] * (1 + 1e-9)), (case.name, mse, problem.ismc_mse[k])
@@ -52,7 +53,7 @@ def test_tuned_weights_keep_the_mse_constraint(tmp_path):
 
 def test_perturbed_plants_ranges():
     """The plants of the robustness check: masses and lengths within 20 %, payload 0-1 kg."""
-    from sim.extensions.perturbations import PerturbationSettings, draw_samples
+    from sim.studies.common.perturbations import PerturbationSettings, draw_samples
 
     model = load_model("arm2")
     settings = PerturbationSettings(percent=20, payload=1.0, step_torque=0, sine_torque=0,

@@ -151,7 +151,7 @@ def _per_link(value) -> np.ndarray:
 
 
 def law_from_controller(ctl, model) -> Law:
-    """Read the gains of a controller designed by :func:`sim.study.runner.design_controller`.
+    """Read the gains of a controller designed by :func:`sim.studies.common.runs.design_controller`.
 
     Gains come from the controller's ``gains`` dict (name -> array), or, for
     controllers without one, from its settings and ``gain`` attribute. Only

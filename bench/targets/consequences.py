@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from bench.timing import time_process
+from sim.engine.layout import reference_input
 
 __all__ = ["robustness_benchmark", "tune_benchmark", "run_batch_threads", "dask_pair",
            "SAME_KEYS"]
@@ -160,9 +161,9 @@ def run_batch_threads(duration: float, candidates: int, cache=None) -> dict:
 
     from sim.engine.batch import run_batch
     from sim.engine.settings import SimulationSettings
-    from sim.extensions.tuning import OISMCTuningProblem
+    from sim.studies.tuning.run import OISMCTuningProblem
     from sim.core.model import load_model
-    from sim.study.variants import resolve_variant
+    from sim.studies.common.readings import resolve_variant
 
     from bench.agreement import metrics_vector
 
@@ -172,7 +173,7 @@ def run_batch_threads(duration: float, candidates: int, cache=None) -> dict:
     lows, highs = np.array(problem.bounds).T
     X = rng.uniform(lows, highs, size=(candidates, lows.size))
     sim = problem.simulator
-    runs = [sim.prepare(sc.x0, sc.reference_vector(), theta=problem.gains(x))
+    runs = [sim.prepare(sc.x0, reference_input(sc), theta=problem.gains(x))
             for x in X for sc in problem.cases]
     one, two = (run_batch(sim, runs, threads=t) for t in (1, 2))
     equal = all(np.array_equal(metrics_vector(a), metrics_vector(b), equal_nan=True)

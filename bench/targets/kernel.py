@@ -51,7 +51,7 @@ def engine_without_measures(model, controller, settings, cache=None):
     the difference to the real one is what the measures cost per sample. Its runs report
     a completed status and no measures."""
     from sim.engine.simulator import Simulator
-    from sim.engine.trajectory import RunStatus
+    from sim.core.trajectory import RunStatus
     from sim.core.metrics import RunMetrics
 
     class Unmeasured(Simulator):

@@ -4,7 +4,7 @@ The workload is ``python -m sim.robustness``'s: every controller on every case, 
 with its perturbed plant (masses, lengths, a tip payload), its step and sine torque
 disturbances and its noise stream (measurement noise on q and dq, band-limited torque
 noise), the measures accumulated in the loop. The engine runs it as the study does
-(:func:`sim.extensions.robustness.evaluate_chunk` on one thread: W samples in the SIMD lanes
+(:func:`sim.studies.robustness.run.evaluate_chunk` on one thread: W samples in the SIMD lanes
 of each controller's and case's group, in lockstep, each sample's noise drawn once per chunk
 and shared by its runs), with ``lanes="fast"`` (libmvec), ``"exact"`` (libm per lane) and
 ``"off"`` (the scalar engine, one run at a time). The C runs the same runs one at a time with
@@ -19,6 +19,7 @@ from bench.baselines.c_loop import ROBUSTNESS, CLoop, gain_vector
 from bench.baselines.laws import law_from_controller
 from bench.study import CONTROLLERS
 from bench.timing import interleaved
+from sim.engine.layout import reference_input
 
 __all__ = ["lanes_benchmark", "MODES"]
 
@@ -39,12 +40,14 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     from dataclasses import replace
 
     from sim.engine.backends.lanes import native_width
-    from sim.extensions.perturbations import noise_record
+    from sim.studies.common.perturbations import noise_record
     from sim.engine.simulator import Simulator
-    from sim.extensions.robustness import RobustnessSpec, evaluate_chunk, sample_of
+    from sim.studies.robustness.spec import RobustnessSpec
+    from sim.studies.robustness.run import evaluate_chunk
+    from sim.studies.robustness.samples import sample_of
     from sim.core.model import load_model
     from sim.core.scenarios import CASE_NAMES, paper_cases
-    from sim.study.runner import design_controller
+    from sim.studies.common.runs import design_controller
 
     width = native_width()
     count = width if samples is None else samples
@@ -69,7 +72,7 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
         for case in cases:
             sc = scenarios[case]
             for i in indices:
-                inputs = sim.prepare(sc.x0, sc.reference_vector(), p=draws[i].p, d=draws[i].d)
+                inputs = sim.prepare(sc.x0, reference_input(sc), p=draws[i].p, d=draws[i].d)
                 c_runs.append((ctl, case, i, law, sim, inputs, noise[i], gain_vector(law)))
     loop = CLoop(flags, ROBUSTNESS)
     try:

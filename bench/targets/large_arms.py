@@ -19,6 +19,7 @@ from importlib.metadata import PackageNotFoundError
 from pathlib import Path
 
 from bench.timing import interleaved
+from sim.engine.layout import reference_input
 
 __all__ = ["URDF_ARMS", "urdf_unavailable", "derive_urdf_arms", "measure_arm",
            "large_arms_benchmark"]
@@ -68,13 +69,13 @@ def measure_arm(folder: Path | None, name: str, duration: float, rounds: int, ca
     from sim.engine.simulator import Simulator
     from sim.core.model import load_model
     from sim.core.scenarios import paper_cases
-    from sim.study.runner import design_controller
+    from sim.studies.common.runs import design_controller
 
     model = load_model(name) if folder is None else load_model(folder.name, root=folder.parent)
     settings = SimulationSettings(dt=1e-4, duration=duration)
     sim = Simulator(model, design_controller("ismc", model), settings, cache=cache)
     case = paper_cases(model.n)["I"]
-    inputs = sim.prepare(case.x0, case.reference_vector())
+    inputs = sim.prepare(case.x0, reference_input(case))
     lanes = sim.lanes("fast")
     tasks = {"scalar": lambda: sim.run(inputs, record=False)}
     if lanes is not None:

@@ -7,7 +7,7 @@
   round's marginal cost against that round's C, median over the rounds;
 - the warm 10 s study as a whole process, and ``python -m sim.compare --help`` beside a bare
   ``python -c pass``;
-- the gravity floor (:func:`sim.study.gravity_floor.gravity_reference_eci`) per sample.
+- the gravity floor (:func:`sim.studies.common.gravity_floor.gravity_reference_eci`) per sample.
 
 Processes get a warm engine cache of their own (``ARMCTL_CACHE``), filled by one short
 study first, and a fresh ``--out`` folder each. Wall times are the issue's measure; the
@@ -129,7 +129,7 @@ def gravity_floor_benchmark(study: Study, duration: float, rounds: int, dt: floa
     """ns per sample of the gravity floor over the study's cases (compiled reduction, warm),
     at ``duration`` and at ``longer`` times it (what a call costs besides its samples)."""
     from sim.engine.settings import SimulationSettings
-    from sim.study.gravity_floor import gravity_reference_eci
+    from sim.studies.common.gravity_floor import gravity_reference_eci
 
     cases = list(study.scenarios.values())
     out = {}

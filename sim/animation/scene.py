@@ -22,9 +22,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from sim.core.checks import check_positive  # noqa: E402
-from sim.study.plots import color  # noqa: E402
-from sim.study.report import controller_title  # noqa: E402
-from sim.study.results import StoredRun  # noqa: E402
+from sim.controllers import color  # noqa: E402
+from sim.controllers import title as controller_title  # noqa: E402
+from sim.core.saved_runs import StoredRun  # noqa: E402
 
 __all__ = ["frame_times", "chain_at", "ArmScene", "PANEL_PX", "TITLE_PX", "DPI"]
 

@@ -24,7 +24,7 @@ from PIL import Image
 from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_count, frame_times
 from sim.core.checks import check_positive
 from sim.core.outputs import atomic_path
-from sim.study.results import StoredRun
+from sim.core.saved_runs import StoredRun
 
 __all__ = ["FORMATS", "AnimationPlan", "plan_animation", "write_animation", "find_ffmpeg",
            "HELD_BYTES", "MAX_FRAMES", "FPS_RANGE"]

@@ -14,7 +14,7 @@ from armctl.base.argtypes import positive_float
 from armctl.base.output_folder import check_output_file
 from sim.cli.progress import progress_bar
 
-__all__ = ["main", "render"]
+__all__ = ["main"]
 
 DEFAULT_FPS = 20.0
 
@@ -36,21 +36,10 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     return parser
 
 
-def render(runs, plan, quiet: bool = False):
-    """Draw and write ``plan`` (:func:`sim.animation.writers.plan_animation`) with a progress bar."""
-    from sim.animation.writers import write_animation
-
-    bar = progress_bar(plan.frames, "frame", quiet=quiet, description="animation")
-    try:
-        return write_animation(runs, plan, progress=bar.update)
-    finally:
-        bar.close()
-
-
 def main(argv=None, prog: str = "python -m sim.animate") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
-    from sim.study.results import read_trajectory
+    from sim.core.saved_runs import read_trajectory
 
     try:
         runs = [read_trajectory(path) for path in args.runs]
@@ -66,7 +55,13 @@ def main(argv=None, prog: str = "python -m sim.animate") -> int:
     if plan.fps != args.fps:
         print(f"note: a GIF's frame delays are whole hundredths of a second: {args.fps:g} frames/s "
               f"plays as {plan.fps:.4g} frames/s, timed to stay at {args.speed:g} x real time")
-    render(runs, plan, args.quiet)
+    from sim.animation.writers import write_animation
+
+    bar = progress_bar(plan.frames, "frame", quiet=args.quiet, description="animation")
+    try:
+        write_animation(runs, plan, progress=bar.update)
+    finally:
+        bar.close()
     print(f"animation: {args.out} ({plan.frames} frames at {plan.fps:.4g} frames/s, "
           f"{plan.times[-1]:.2f} s simulated at {args.speed:g} x real time)")
     return 0

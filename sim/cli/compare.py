@@ -7,8 +7,6 @@ distance to the paper; writes ``results.json``, trajectories and figures.
 from __future__ import annotations
 
 import argparse
-import json
-import time
 from pathlib import Path
 
 from armctl.base.command import Parser, one_line_warnings
@@ -16,11 +14,11 @@ from sim.cli.options import (add_hardware, add_output_arguments, hardware_profil
                              settings_and_model, variants_or_exit)
 from armctl.base.argtypes import positive_float, positive_int
 from armctl.base.output_folder import OutputFolder, human_bytes
-from sim.cli.progress import progress_bar
+from sim.cli.progress import frame_bar, progress_bar
 from sim.controllers import names
 from sim.core.scenarios import CASE_NAMES
-from sim.study.report import format_study
-from sim.study.variants import VARIANTS
+
+from sim.studies.common.readings import VARIANTS
 
 __all__ = ["main"]
 
@@ -52,10 +50,6 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     return parser
 
 
-def _uniq(values: list[str]) -> list[str]:
-    return list(dict.fromkeys(values))
-
-
 def main(argv=None, prog: str = "python -m sim.compare") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
@@ -64,77 +58,37 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     if "points" not in model.functions:  # the trajectory files carry the kinematics
         parser.error(f"argument --model: {model.name} has no generated 'points' (its "
                      "kinematics); derive it again with this armctl")
-    cases, controllers = _uniq(args.case), _uniq(args.controller)
     profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
-    projected = _projected_bytes(settings, args.save_every, model.n, not profile.is_ideal,
-                                 len(variants) * len(cases) * len(controllers), len(variants))
+    from sim.studies.paper.result import projected_bytes
+    from sim.studies.paper.spec import PaperSpec
+
+    spec = PaperSpec(model=args.model, cases=tuple(args.case), controllers=tuple(args.controller),
+                     variants=tuple(v.name for v in variants), dt=settings.dt,
+                     duration=settings.duration, hardware=profile, save_every=args.save_every,
+                     mode="vm" if args.vm else "auto")
+    projected = projected_bytes(spec, model.n)
     folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected,
                           hint="keep fewer samples with --save-every, or simulate less")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")
     with one_line_warnings(), folder as out:
-        status = _run(args, out, model, settings, variants, cases, controllers, profile,
-                      folder.stop_point)
+        status = _run(args, out, model, spec, folder.stop_point)
     print(f"results: {args.out / 'results.json'}")
     return status
 
 
-#: Figures, animation and report page per reading, beside the trajectories (an allowance).
-_FIGURE_BYTES = 16_000_000
+def _run(args, out, model, spec, stop_point) -> int:
+    from sim.studies.paper.report import format_study
+    from sim.studies.paper.report_page import write_report
+    from sim.studies.paper.run import run
 
-
-def _projected_bytes(settings, save_every: int, n: int, with_command: bool, runs: int,
-                     readings: int) -> int:
-    """What the study will write: every run's trajectory file, and the figures."""
-    from sim.engine.backends import saved_counts
-    from sim.study.results import trajectory_bytes
-
-    samples, torques = saved_counts(0, settings.steps, save_every)
-    return runs * trajectory_bytes(samples + 1, torques, n, with_command) + \
-        readings * _FIGURE_BYTES
-
-
-def _run(args, out, model, settings, variants, cases, controllers, profile, stop_point) -> int:
-    from sim.cli.report import write_report
-    from sim.core.outputs import write_json
-    from sim.study.results import run_record, study_results, trajectory_about, trajectory_name
-    from sim.study.runner import run_study
-    from sim.study.results import TrajectoryFile
-
-    start = time.perf_counter()
-    records, backends = [], set()
-    bar = progress_bar(len(variants) * len(cases) * len(controllers), "run", quiet=args.quiet)
+    bar = progress_bar(spec.runs, "run", quiet=args.quiet)
     try:
-        for variant in variants:
-            files = {}
-
-            def sinks(scenario, controller):
-                name = trajectory_name(scenario.name, controller, variant.name)
-                about = trajectory_about(scenario.name, controller, variant.name, model)
-                file = TrajectoryFile(out / name, scenario, model.n,
-                                      with_command=not profile.is_ideal, about=about)
-                files[(scenario.name, controller)] = (name, file)
-
-                def sink(*rows):  # chunk by chunk, in the run's thread: a signal ends it here
-                    stop_point()
-                    file(*rows)
-                return sink
-
-            for result in run_study(model, cases, controllers, variant, settings,
-                                    mode="vm" if args.vm else "auto", hardware=profile,
-                                    save_every=args.save_every, sinks=sinks, progress=bar.update):
-                name, file = files.pop((result.case, result.controller))
-                file.close()  # a run that diverged keeps its samples up to the divergence
-                records.append(run_record(result, name))
-                backends.add(result.backend)
+        result = run(spec, out, model=model, progress=bar.update, stop_point=stop_point)
     finally:
         bar.close()
-    elapsed = time.perf_counter() - start
-
-    data = study_results(model, settings, variants, cases, controllers, records, sorted(backends),
-                         hardware=profile, save_every=args.save_every)
-    write_json(out / "results.json", data)
-    print(format_study(data, [v.name for v in variants], elapsed))
-    written = json.loads((out / "results.json").read_text())  # the page shows the file
-    lines = write_report(out, written, plots=not args.no_plots, quiet=args.quiet)
+    result.write(out)
+    data = result.as_json()  # the page shows what the file holds
+    print(format_study(result.data, list(spec.variants), result.seconds))
+    lines = write_report(out, data, plots=not args.no_plots, frame_bar=frame_bar(args.quiet))
     print("\n" + "\n".join(line.replace(str(out), str(args.out)) for line in lines))
     return 0

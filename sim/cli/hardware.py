@@ -1,15 +1,13 @@
 """``python -m sim.hardware``: does the paper's ranking survive real actuators, sensors and sampling?
 
-The study itself is :mod:`sim.extensions.hardware_study` (tables
-:mod:`sim.extensions.hardware_report`, figures :mod:`sim.extensions.hardware_plots`); this
+The study itself is :mod:`sim.studies.hardware.run` (tables
+:mod:`sim.studies.hardware.report`, figures :mod:`sim.studies.hardware.figures`); this
 module parses and validates every option before anything runs, then reports.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import time
 from pathlib import Path
 
 from armctl.base.argtypes import MAX_THREADS, positive_float
@@ -30,7 +28,7 @@ DESCRIPTION = ("MSE, ECI and chattering of every controller as each hardware eff
 
 
 def _parser(prog: str) -> argparse.ArgumentParser:
-    from sim.extensions.hardware_spec import DEFAULT_PROFILES, HardwareStudySpec, Sweeps
+    from sim.studies.hardware.spec import DEFAULT_PROFILES, HardwareStudySpec, Sweeps
 
     controllers = names()
     sweeps, spec = Sweeps(), HardwareStudySpec(controllers=tuple(controllers))
@@ -84,7 +82,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
 def _default_periods(dt: float, duration: float) -> list[float]:
     """The default sweep's periods that a run at ``dt`` for ``duration`` can hold (else
     ``[dt]``, the law computed at every step)."""
-    from sim.extensions.hardware_spec import Sweeps
+    from sim.studies.hardware.spec import Sweeps
 
     usable = [p for p in Sweeps().periods if whole_multiple(p, dt) is not None and p <= duration]
     return usable or [dt]
@@ -125,7 +123,7 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
     _check_values(parser, args)
-    from sim.extensions.hardware_spec import HardwareStudySpec, Sweeps
+    from sim.studies.hardware.spec import HardwareStudySpec, Sweeps
 
     settings, model = settings_and_model(parser, args)
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
@@ -133,34 +131,31 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     spec = HardwareStudySpec(
         cases=tuple(dict.fromkeys(args.case)), controllers=tuple(dict.fromkeys(args.controller)),
         profiles=tuple(profiles), boundary_layer=args.boundary_layer, phis=tuple(args.phi),
-        lanes=args.lanes, threads=args.threads,
+        lanes=args.lanes, threads=args.threads, model=args.model, dt=settings.dt,
+        duration=settings.duration,
         sweeps=Sweeps(torque_factors=tuple(args.torque_factors), periods=tuple(args.periods),
                       delays=tuple(args.delays), encoder_bits=tuple(args.encoder_bits),
                       friction_factors=tuple(args.friction_factors)))
     folder = OutputFolder(parser, "--out", args.out, "sim.hardware")
     with one_line_warnings(), folder as out:
-        return _run(args, out, model, settings, spec)
+        return _run(args, out, model, spec)
 
 
-def _run(args, out: Path, model, settings, spec) -> int:
-    from sim.extensions.hardware_report import format_hardware
-    from sim.extensions.hardware_study import run_hardware_study
-    from sim.core.outputs import write_json
+def _run(args, out: Path, model, spec) -> int:
+    from sim.studies.hardware.figures import write_hardware_figures
+    from sim.studies.hardware.report import format_hardware
+    from sim.studies.hardware.run import run
 
-    start = time.perf_counter()
     bar = progress_bar(None, "runs", quiet=args.quiet)
     try:
-        results = run_hardware_study(model, settings, spec, progress=bar.update)
+        result = run(spec, model=model, progress=bar.update)
     finally:
         bar.close()
-    elapsed = time.perf_counter() - start
-    write_json(out / "hardware.json", results)
-    results = json.loads((out / "hardware.json").read_text())  # report what was written
-    print(format_hardware(results))
+    result.write(out)
+    data = result.as_json()  # report what was written
+    print(format_hardware(data))
     if not args.no_plots:
-        from sim.extensions.hardware_plots import write_hardware_figures
-
-        print("\nfigures: " + ", ".join(write_hardware_figures(out, results)))
-    print(f"\n{results['config']['runs']} runs in {elapsed:.1f} s; results: "
+        print("\nfigures: " + ", ".join(write_hardware_figures(out, data)))
+    print(f"\n{data['config']['runs']} runs in {result.seconds:.1f} s; results: "
           f"{args.out / 'hardware.json'}")
     return 0

@@ -100,7 +100,7 @@ def variants_or_exit(parser: argparse.ArgumentParser, names: list[str], model,
     """The readings ``names`` (each a name or names joined by '+'; ``["all"]`` for every
     one) resolved for ``model``; an unknown one, or Appendix II's linearisation on a model
     other than the paper's arm, exits 2 naming ``flag``."""
-    from sim.study.variants import VARIANTS, resolve_variant
+    from sim.studies.common.readings import VARIANTS, resolve_variant
 
     if names == ["all"]:
         names = list(VARIANTS)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["progress_bar"]
+__all__ = ["progress_bar", "frame_bar"]
 
 
 def progress_bar(total: int | None, unit: str, *, quiet: bool = False, description: str | None = None):
@@ -13,3 +13,10 @@ def progress_bar(total: int | None, unit: str, *, quiet: bool = False, descripti
 
     return tqdm(total=total, unit=unit, desc=description, file=sys.stderr, dynamic_ncols=True,
                 disable=quiet or not sys.stderr.isatty(), leave=False)
+
+
+def frame_bar(quiet: bool = False):
+    """A factory ``frames -> bar`` of the animation's progress bars (or None when ``quiet``)."""
+    if quiet:
+        return None
+    return lambda frames: progress_bar(frames, "frame", description="animation")

@@ -1,6 +1,6 @@
 """``python -m sim.readings``: every combination of the paper's readings, scored.
 
-The search itself is :mod:`sim.study.readings.search`; this module parses, validates, prints
+The search itself is :mod:`sim.studies.readings.run`; this module parses, validates, prints
 the closest readings per controller, the claims under every reading and the gravity
 floor, and writes ``results.json`` and ``readings_distance.png``.
 """
@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from pathlib import Path
 
 from armctl.base.command import Parser, one_line_warnings
@@ -19,8 +18,8 @@ from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.core.model import ModelNotGeneratedError, StaleModelError
-from sim.study.readings.space import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
-from sim.study.variants import VARIANTS
+from sim.studies.readings.spec import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
+from sim.studies.common.readings import VARIANTS
 
 __all__ = ["main"]
 
@@ -62,11 +61,12 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
         settings = SearchSettings(horizons=tuple(sorted(set(args.horizons))), dt=args.dt,
                                   controllers=tuple(dict.fromkeys(args.controller)),
                                   gravity=tuple(dict.fromkeys(args.gravity)),
-                                  variants=tuple(dict.fromkeys(args.variant)), top=args.top)
+                                  variants=tuple(dict.fromkeys(args.variant)), top=args.top,
+                                  model=args.model, mode="vm" if args.vm else "auto")
     except ValueError as err:
         parser.error(f"argument --horizons/--dt: {err}")
     check_settings(parser, settings.dt, settings.longest, "--horizons")
-    from sim.study.readings.search import load_convention
+    from sim.studies.readings.run import load_convention
 
     for name in settings.gravity:  # every model is there and fresh before the long work
         try:
@@ -90,8 +90,8 @@ MEMORY_BUDGET = 4_000_000_000
 
 def _check_memory(parser, settings: SearchSettings, n: int) -> None:
     """Refuse, before any work, a longest horizon whose runs would not fit in
-    :data:`MEMORY_BUDGET` (:func:`~sim.study.readings.search.held_bytes`)."""
-    from sim.study.readings.search import held_bytes
+    :data:`MEMORY_BUDGET` (:func:`~sim.studies.readings.run.held_bytes`)."""
+    from sim.studies.readings.run import held_bytes
 
     held = held_bytes(settings, n)
     if held > MEMORY_BUDGET:
@@ -104,11 +104,9 @@ def _check_memory(parser, settings: SearchSettings, n: int) -> None:
 
 
 def _run(args, out, settings: SearchSettings) -> int:
-    from sim.core.outputs import write_json
-    from sim.study.readings.search import search_readings
-    from sim.study.report import format_search
+    from sim.studies.readings.report import format_search, write_figures
+    from sim.studies.readings.run import run
 
-    start = time.perf_counter()
     bars = []
 
     def progress(total: int):
@@ -116,17 +114,15 @@ def _run(args, out, settings: SearchSettings) -> int:
         return bars[-1].update
 
     try:
-        data = search_readings(args.model, settings, mode="vm" if args.vm else "auto",
-                               progress=progress)
+        result = run(settings, progress=progress)
     finally:
         for bar in bars:
             bar.close()
-    elapsed = time.perf_counter() - start
-    write_json(out / "results.json", data)
+    result.write(out)
+    data = result.data
     print(format_search(data))
     if not args.no_plots:
-        from sim.study.plots import write_search_figure
-
-        print(f"\nfigure: {args.out / write_search_figure(out, data)}")
+        print(f"\nfigure: {args.out / write_figures(out, data)[0]}")
+    elapsed = result.seconds
     print(f"\nsearched in {elapsed:.1f} s; results: {args.out / 'results.json'}")
     return 0

@@ -1,18 +1,14 @@
 """``python -m sim.robustness``: Monte Carlo robustness and chattering of the controllers.
 
-The study itself is :mod:`sim.extensions.robustness` (and the boundary-layer sweep
-:mod:`sim.extensions.boundary_layer`); this module parses, validates and reports.
+The study itself is :mod:`sim.studies.robustness.run` (and the boundary-layer sweep
+:mod:`sim.studies.common.boundary_layer`); this module parses, validates and reports.
 """
 from __future__ import annotations
 
 import argparse
 import contextlib
-import functools
 import math
 import os
-import shutil
-import time
-from dataclasses import asdict
 from pathlib import Path
 
 from armctl.base.argtypes import MAX_THREADS, SEED_MAX, positive_float, seed
@@ -22,14 +18,12 @@ from sim.cli.options import (add_hardware, check_settings, hardware_profile, loa
 from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.progress import progress_bar
 from sim.controllers import names
-from sim.extensions.perturbations import PerturbationSettings
+from sim.studies.common.perturbations import PerturbationSettings
 from sim.core.scenarios import CASE_NAMES
-from sim.study.variants import VARIANTS
+from sim.studies.robustness.result import projected_bytes
+from sim.studies.common.readings import VARIANTS
 
 __all__ = ["main"]
-
-#: Scratch folder (inside the temporary output folder) of the per-sample records.
-_RECORDS = ".samples"
 
 DESCRIPTION = ("Monte Carlo robustness and chattering of the controllers: perturbed plants, "
                "torque disturbances and measurement noise, with a boundary-layer sweep.")
@@ -99,7 +93,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     model = load_model_or_exit(parser, args.model)
     (variant,) = variants_or_exit(parser, [args.variant], model)
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
-    from sim.extensions.robustness import RobustnessSpec
+    from sim.studies.robustness.spec import DEFAULT_PHIS, RobustnessSpec
 
     perturbation = PerturbationSettings(
         percent=args.percent, payload=args.payload, step_torque=args.step_torque,
@@ -107,36 +101,20 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
         noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
     spec = RobustnessSpec(model=_portable(args.model), lanes=args.lanes, hardware=hardware,
                           variant=variant.name, dt=settings.dt, duration=settings.duration,
-                          samples=args.samples, seed=args.seed, perturbation=perturbation)
-    cases, controllers = list(dict.fromkeys(args.case)), list(dict.fromkeys(args.controller))
-    runs = len(cases) * len(controllers)
+                          samples=args.samples, seed=args.seed, perturbation=perturbation,
+                          cases=tuple(args.case), controllers=tuple(args.controller),
+                          phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi))
+    runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)
     client = _connect(parser, args.scheduler)
-    projected = _projected_bytes(spec.samples, model, runs)
+    projected = projected_bytes(spec.samples, model.n, len(model.p), runs)
     folder = OutputFolder(parser, "--out", args.out, "sim.robustness", projected,
                           hint="fewer --samples")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")
     with one_line_warnings(), folder as out, contextlib.ExitStack() as stack:
         if client is not None:
             stack.enter_context(client)
-        return _run(args, spec, out, client, model, cases, controllers)
-
-
-#: Upper bounds of the text robustness.json spends on one number (a float's repr, a comma,
-#: a line break and the indentation) and on one key ("sign_change_rate": [ and its line).
-_NUMBER_BYTES, _KEY_BYTES = 40, 32
-_FIGURE_BYTES = 4_000_000  # the two figures (an allowance)
-
-
-def _projected_bytes(samples: int, model, runs: int) -> int:
-    """What the study writes at most: the per-sample records (scratch, removed at the end)
-    and robustness.json, which lists every sample's inputs and every run's record."""
-    from sim.extensions.sample_records import FIELDS, record_bytes
-
-    n = model.n
-    run_json = len(FIELDS) * (_KEY_BYTES + n * _NUMBER_BYTES) + 2 * _KEY_BYTES
-    sample_json = (len(model.p) + 4 * n + 2) * _NUMBER_BYTES + 4 * _KEY_BYTES
-    return samples * (runs * (record_bytes(n) + run_json) + sample_json) + _FIGURE_BYTES
+        return _run(args, spec, out, client)
 
 
 def _check_memory(parser, samples: int, n: int) -> None:
@@ -164,7 +142,7 @@ def _connect(parser, address: str | None):
     that cannot be reached exits 2 naming ``--scheduler``, before anything runs."""
     if address is None:
         return None
-    from sim.extensions.robustness import SchedulerError, connect
+    from sim.studies.robustness.run import SchedulerError, connect
 
     try:
         return connect(address)
@@ -172,56 +150,26 @@ def _connect(parser, address: str | None):
         parser.error(f"argument --scheduler: {err}")
 
 
-def _run(args, spec, out, client, model, cases, controllers) -> int:
-    from sim.extensions.boundary_layer import format_sweep, has_boundary_layer, phi_sweep
-    from sim.extensions.robustness import (format_table, iter_robustness, quantity, sample_of,
-                                           summarise_records)
-    from sim.extensions.sample_records import SampleRecords
-    from sim.core.outputs import StreamedList, write_json
-    from sim.study.variants import resolve_variant
+def _run(args, spec, out, client) -> int:
+    from sim.studies.common.boundary_layer import format_sweep
+    from sim.studies.robustness.report import format_table, write_figures
+    from sim.studies.robustness.run import run
 
-    start = time.perf_counter()
-    per_sample = len(cases) * len(controllers)
-    total = spec.samples * per_sample
-    records = SampleRecords(out / _RECORDS, controllers, cases, model.n, spec.samples)
-    with records:
-        bar = progress_bar(total, "runs", quiet=args.quiet)
-        try:
-            for idx, result in iter_robustness(spec, cases, controllers, scheduler=client,
-                                               threads=args.threads):
-                records.store(idx, result)
-                bar.update(len(idx) * per_sample)
-        finally:
-            bar.close()
-        elapsed = time.perf_counter() - start
-        table = summarise_records(records, cases, controllers)
-        data = {"config": {**asdict(spec), "cases": cases, "controllers": controllers,
-                           "scheduler": args.scheduler or "local threads",
-                           "max_error_from_s": spec.duration / 2,
-                           "units": {"mse": "rad^2", "eci": "N^2 m^2 s", "max_error": "rad",
-                                     "tv_rate": "N m/s", "sign_change_rate": "1/s",
-                                     "reversal_rate": "1/s"}},
-                "samples": StreamedList(spec.samples, lambda: (
-                    sample_of(spec, i).as_dict() for i in range(spec.samples))),
-                "runs": {ctl: {case: StreamedList(spec.samples, functools.partial(
-                    records.summaries, ctl, case)) for case in cases} for ctl in controllers},
-                "table": table, "seconds": elapsed}
-        print(format_table(table))
-        phis = [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0] if args.phi is None else args.phi
-        sweep_controllers = [c for c in controllers if has_boundary_layer(c)]
-        if phis and sweep_controllers:
-            data["phi_sweep"] = phi_sweep(model, resolve_variant(spec.variant), spec.settings,
-                                          cases, sweep_controllers, phis, spec.hardware)
-            print("\n" + format_sweep(data["phi_sweep"]))
-        write_json(out / "robustness.json", data)
+    total = spec.samples * len(spec.cases) * len(spec.controllers)
+    bar = progress_bar(total, "runs", quiet=args.quiet)
+    try:
+        result = run(spec, out, scheduler=client, where=args.scheduler or "local threads",
+                     threads=args.threads, progress=bar.update)
+    finally:
+        bar.close()
+    try:
+        print(format_table(result.table))
+        if result.phi_sweep is not None:
+            print("\n" + format_sweep(result.phi_sweep))
+        result.write(out)
         if not args.no_plots:
-            from sim.extensions.plots import write_phi_figure, write_robustness_figure
-
-            names = [write_robustness_figure(
-                out, data, lambda ctl, case, key: quantity(records.field(ctl, case), key))]
-            if "phi_sweep" in data:
-                names.append(write_phi_figure(out, data["phi_sweep"]))
-            print("figures: " + ", ".join(names))
-    shutil.rmtree(out / _RECORDS)
-    print(f"\n{total} runs in {elapsed:.1f} s; results: {args.out / 'robustness.json'}")
+            print("figures: " + ", ".join(write_figures(out, result)))
+    finally:
+        result.close()
+    print(f"\n{total} runs in {result.seconds:.1f} s; results: {args.out / 'robustness.json'}")
     return 0

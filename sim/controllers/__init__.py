@@ -4,7 +4,8 @@ A new controller is one new file ``sim/controllers/<name>.py`` defining
 ``SPEC = ControllerSpec(name="<name>", ...)``; nothing else in the tree needs to change. The
 registry is the only list of controllers: names, titles, colours and order come from the
 specs. :func:`names` reads them without importing the modules (command-line help stays
-fast); :func:`registry` imports them.
+fast); :func:`registry` imports them; :func:`title` and :func:`color` are what tables,
+figures and animations show of a controller.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 
 from sim.controllers.spec import ControllerSpec
 
-__all__ = ["registry", "names", "ControllerSpec"]
+__all__ = ["registry", "names", "title", "color", "ControllerSpec"]
 
 _DEFAULT_ORDER = 100
 
@@ -77,3 +78,25 @@ def registry() -> dict[str, ControllerSpec]:
         if isinstance(spec, ControllerSpec):
             specs[spec.name] = spec
     return dict(sorted(specs.items(), key=lambda kv: (kv[1].order, kv[0])))
+
+
+#: matplotlib's default colour cycle ("tab10"), for controllers that declare no colour
+_CYCLE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+          "#7f7f7f", "#bcbd22", "#17becf")
+
+
+def title(controller: str) -> str:
+    """The registered title of ``controller`` ("ISMC"), or its name if it is not registered."""
+    spec = registry().get(controller)
+    return spec.title if spec else controller
+
+
+def color(controller: str) -> str:
+    """The controller's registered colour, else one of matplotlib's default cycle, fixed by
+    its place in the registry (or by its name, if it is not registered)."""
+    specs = registry()
+    spec = specs.get(controller)
+    if spec is not None and spec.color:
+        return spec.color
+    slot = list(specs).index(controller) if spec is not None else sum(map(ord, controller))
+    return _CYCLE[slot % len(_CYCLE)]

@@ -30,7 +30,7 @@ inside the compiled loop (:mod:`sim.engine.online_metrics`), and that is what th
 the sweeps and the tuner read (a run needs no trajectory to be measured);
 ``tests/test_online_metrics.py`` holds the two equal on every controller and case.
 :func:`measure` measures a kept trajectory; a run that diverged (its
-:class:`~sim.engine.trajectory.RunStatus`) gets no measures at all.
+:class:`~sim.core.trajectory.RunStatus`) gets no measures at all.
 :func:`measure_horizons` gives the same measures for several prefixes of one run (the
 horizons of the reading search), equal to :func:`measure` of each prefix.
 """
@@ -170,7 +170,7 @@ class RunMetrics:
 
     Attributes
     ----------
-    status : sim.engine.trajectory.RunStatus
+    status : sim.core.trajectory.RunStatus
     mse, eci : ndarray (n,) or None
         Per link: rad^2 (eq. 33), N^2 m^2 s (eq. 34).
     step : dict of str to StepCharacteristics
@@ -209,7 +209,7 @@ def measure(traj, scenario, *, q_ref=None, step: bool = True, with_chattering: b
 
     Parameters
     ----------
-    traj : sim.engine.trajectory.Trajectory
+    traj : sim.core.trajectory.Trajectory
     scenario : sim.core.scenarios.Scenario
         Gives the references and which links step from where.
     q_ref : ndarray (N+1, n), optional

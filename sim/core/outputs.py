@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write", "atomic_path", "file_mode", "write_json", "to_json", "StreamedList"]
+__all__ = ["atomic_write", "atomic_path", "file_mode", "write_json", "to_json", "StreamedList", "plain"]
 
 _UMASK_LOCK = threading.Lock()
 
@@ -113,6 +113,12 @@ def to_json(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def plain(data: dict) -> dict:
+    """``data`` as :func:`write_json` writes it and ``json.load`` reads it back (strict JSON:
+    NaN and inf as None, tuples as lists, keys as strings and sorted), without touching a file."""
+    return json.loads(json.dumps(to_json(data), allow_nan=False, sort_keys=True))
 
 
 def write_json(path: Path, data: dict) -> None:

@@ -18,8 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.engine.layout import REFERENCE
-
 __all__ = ["LinkReference", "Scenario", "paper_cases", "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE"]
 
 STEP_HEIGHT = 0.7854  # rad, paper Section 4
@@ -46,10 +44,6 @@ class LinkReference:
     def is_step(self) -> bool:
         """A constant reference, i.e. a step applied at t = 0."""
         return self.amplitude == 0.0
-
-    def vector(self) -> list[float]:
-        """This link's entries of the engine's reference input (:data:`REFERENCE` order)."""
-        return [getattr(self, name) for name in REFERENCE.fields]
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """``q_r`` at the times ``t`` (rad)."""
@@ -87,10 +81,6 @@ class Scenario:
     def reference_angles(self, t) -> np.ndarray:
         """``q_r`` at the times ``t`` (N,), shape (N, n), rad."""
         return np.column_stack([r.evaluate(t) for r in self.references])
-
-    def reference_vector(self) -> np.ndarray:
-        """Engine reference input ``r``, shape (4n,): :data:`REFERENCE` per link."""
-        return np.array([v for r in self.references for v in r.vector()])
 
 
 def paper_cases(n: int = 2, sine_start: float = math.pi / 2, sine_phase: float = 0.0,

@@ -10,7 +10,7 @@
   its drivers, the on-disk cache, and the virtual-machine fallback;
 - :mod:`~sim.engine.simulator`: runs and batches of runs, in chunks;
 - :mod:`~sim.engine.batch`: many runs of one loop in lockstep, in SIMD lanes;
-- :mod:`~sim.engine.trajectory`: a run and its status.
+- :mod:`~sim.core.trajectory`: a run and its status.
 
 ``from sim.engine import Simulator, SimulationSettings`` works; the heavy modules are
 imported on first use, so that importing the settings alone stays cheap.

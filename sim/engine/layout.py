@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PerLink", "Blocks", "Port", "LoopOptions", "RunLayout", "REFERENCE", "DISTURBANCE",
+__all__ = ["PerLink", "Blocks", "Port", "LoopOptions", "RunLayout", "REFERENCE", "reference_input",
+           "DISTURBANCE",
            "METRIC_SETTINGS", "sample_layout", "exogenous_layout", "hardware_layout",
            "accumulator_layout", "STEP_OUTPUTS", "RECORDED"]
 
@@ -62,6 +63,13 @@ class PerLink:
 
 
 REFERENCE = PerLink(("offset", "amplitude", "omega", "phase"))
+
+
+def reference_input(scenario) -> np.ndarray:
+    """The engine's reference input ``r`` (4n,) of a :class:`sim.core.scenarios.Scenario`:
+    each link's ``offset, amplitude, omega, phase`` (:data:`REFERENCE` order; rad, rad/s)."""
+    return np.array([getattr(ref, name) for ref in scenario.references for name in REFERENCE.fields],
+                    dtype=float)
 DISTURBANCE = PerLink(("step", "t_on", "sine", "omega"))
 
 

@@ -24,10 +24,10 @@ from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver
 from sim.engine.backends.vm import VMBackend
 from sim.engine.graph import build_init, build_step, run_layout
 from sim.engine.hardware import HardwareProfile
-from sim.engine.layout import RECORDED, RunLayout, hardware_layout
+from sim.engine.layout import RECORDED, RunLayout, hardware_layout, reference_input
 from sim.engine.online_metrics import finalize, metric_settings
 from sim.engine.settings import MAX_STEPS, SimulationSettings
-from sim.engine.trajectory import Trajectory
+from sim.core.trajectory import Trajectory
 from sim.core.metrics import STEP_TAIL_S, RunMetrics
 
 __all__ = ["Simulator", "EngineMode", "ENGINE_MODES", "CHUNK_STEPS", "MAX_STEPS"]
@@ -80,13 +80,13 @@ class Simulator:
     --------
     >>> from sim.core.model import load_model
     >>> from sim.core.scenarios import paper_cases
-    >>> from sim.study.runner import design_controller
-    >>> from sim.study.variants import resolve_variant
+    >>> from sim.studies.common.runs import design_controller
+    >>> from sim.studies.common.readings import resolve_variant
     >>> model = load_model("arm2")
     >>> ismc = design_controller("ismc", model, resolve_variant("paper"))
     >>> sim = Simulator(model, ismc, SimulationSettings(dt=1e-3, duration=1.0))
     >>> case = paper_cases()["I"]
-    >>> traj = sim.simulate(case.x0, case.reference_vector())
+    >>> traj = sim.simulate(case.x0, reference_input(case))
     >>> traj.q.shape, traj.u.shape, traj.status.completed
     ((1001, 2), (1000, 2), True)
     >>> traj.metrics.mse.round(4)          # rad^2 per link, eq. (33)
@@ -155,6 +155,8 @@ class Simulator:
         m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
                             max_error_from)
         p = self.model.p if p is None else self.model.checked_parameters(p)
+        if hasattr(r, "references"):  # a Scenario: the engine adapts it to its input
+            r = reference_input(r)
         values = {"x0": x0, "p": p, "r": r,
                   "d": np.zeros(self.layout.port("d").rows) if d is None else d,
                   "theta": theta, "hw": hw, "m": m}
@@ -238,9 +240,10 @@ class Simulator:
         ----------
         x0 : array_like (2n,)
             Initial state ``[q, dq]`` (rad, rad/s).
-        r : array_like (4n,)
-            References, ``[offset, amplitude, omega, phase]`` per link
-            (:data:`sim.engine.layout.REFERENCE`).
+        r : Scenario or array_like (4n,)
+            The references: a :class:`sim.core.scenarios.Scenario` (its references), or
+            ``[offset, amplitude, omega, phase]`` per link
+            (:data:`sim.engine.layout.REFERENCE`, :func:`sim.engine.layout.reference_input`).
         p : array_like, optional
             Plant parameters in manifest order (default: the model's).
         d : array_like (4n,), optional

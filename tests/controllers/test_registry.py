@@ -6,6 +6,7 @@ import numpy as np
 import sim.controllers as controllers
 from sim.engine.settings import SimulationSettings
 from sim.core.scenarios import paper_cases
+from sim.engine.layout import reference_input
 from sim.engine.simulator import Simulator
 
 PD = '''
@@ -56,5 +57,5 @@ def test_new_file_is_a_new_controller(tmp_path, monkeypatch, arm2):
     ctl = spec.design(spec.settings(), arm2, None)
     case = paper_cases()["I"]
     sim = Simulator(arm2, ctl, SimulationSettings(duration=3.0), mode="vm")
-    traj = sim.simulate(case.x0, case.reference_vector())
+    traj = sim.simulate(case.x0, reference_input(case))
     np.testing.assert_allclose(traj.q[-1], [0.7854, 0.7854], atol=1e-3)

@@ -6,7 +6,7 @@ import pytest
 
 from sim.cli import robustness, tune
 from sim.compare import main as compare
-from sim.extensions.perturbations import PerturbationSettings, draw_samples
+from sim.studies.common.perturbations import PerturbationSettings, draw_samples
 from sim.core.linearisation import operating_point_model
 from sim.core.model import load_model
 

@@ -1,0 +1,89 @@
+"""Chattering mitigation: switching laws with ``sign(s)`` replaced by ``sat(s / phi)``.
+
+For each boundary-layer width ``phi`` the nominal Cases run once; the study reports
+MSE (summed over cases and links), total ECI (summed over cases) and the chattering
+rates (total variation and reversals of u per second, summed over joints, averaged
+over cases), beside ``phi = 0``, the paper's ``sign(s)``. ``phi`` is a runtime gain,
+so the whole sweep compiles one closed loop per controller. Every registered
+controller whose settings have a ``boundary_layer`` field takes part.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from sim.controllers import registry
+from sim.engine.batch import run_batch
+from sim.engine.hardware import HardwareProfile
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.core.scenarios import paper_cases
+from sim.studies.common.tables import grid, num
+from sim.studies.common.runs import design_controller
+from sim.studies.common.readings import Variant
+from sim.engine.layout import reference_input
+
+__all__ = ["phi_sweep", "format_sweep", "has_boundary_layer", "case_totals"]
+
+
+def has_boundary_layer(controller: str) -> bool:
+    """Whether the registered controller's settings have a ``boundary_layer`` field."""
+    spec = registry().get(controller)
+    return spec is not None and any(f.name == "boundary_layer"
+                                    for f in dataclasses.fields(spec.settings))
+
+
+def case_totals(metrics) -> dict:
+    """The runs of every case summed into one row: MSE over cases and links (rad^2), ECI over
+    cases (N^2 m^2 s), and the total-variation and reversal rates of the applied torque
+    summed over joints and averaged over cases (N m/s, 1/s); ``{"diverged": True}`` if a run
+    diverged."""
+    if not all(m.completed for m in metrics):
+        return {"diverged": True}
+    return {"diverged": False, "mse_sum": float(sum(m.mse.sum() for m in metrics)),
+            "eci_sum": float(sum(m.eci.sum() for m in metrics)),
+            "tv_rate": float(np.mean([m.chattering["tv_rate"].sum() for m in metrics])),
+            "reversal_rate": float(np.mean([m.chattering["reversal_rate"].sum()
+                                            for m in metrics]))}
+
+
+def phi_sweep(model, variant: Variant, settings: SimulationSettings, cases, controllers,
+              phis, hardware: HardwareProfile | None = None, **batch) -> dict:
+    """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant (with the
+    hardware profile, if any); every ``phi`` of a controller runs in one batch
+    (:func:`sim.engine.batch.run_batch`, given the keywords ``batch``: lanes, math, threads)."""
+    scenarios = [paper_cases(model.n, sine_start=variant.sine_start)[c] for c in cases]
+    out = {}
+    for name in controllers:
+        plain = Simulator(model, design_controller(name, model, variant), settings,
+                          hardware=hardware)
+        sign = run_batch(plain, [plain.prepare(c.x0, reference_input(c)) for c in scenarios],
+                         **batch)
+        layered = design_controller(name, model, variant, boundary_layer=1.0)
+        sim = Simulator(model, layered, settings, runtime_gains=True, hardware=hardware)
+        thetas = [layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
+                  for phi in phis]
+        runs = [sim.prepare(c.x0, reference_input(c), theta=theta)
+                for theta in thetas for c in scenarios]
+        metrics = run_batch(sim, runs, **batch)
+        per_phi = [metrics[i: i + len(scenarios)] for i in range(0, len(metrics), len(scenarios))]
+        out[name] = [{"phi": 0.0, **case_totals(sign)}] + [{"phi": float(phi), **case_totals(ms)}
+                                                    for phi, ms in zip(phis, per_phi)]
+    return out
+
+
+def format_sweep(sweep: dict, where: str = "on the nominal plant") -> str:
+    """The sweep as a text table; ``where`` completes its title."""
+    body = []
+    for name, rows in sweep.items():
+        for r in rows:
+            label = "0 (sign)" if r["phi"] == 0 else num(r["phi"], 3)
+            if r["diverged"]:
+                body.append([name, label, "diverged", "", "", ""])
+                continue
+            body.append([name, label, num(r["mse_sum"], 4), num(r["eci_sum"], 5),
+                         num(r["tv_rate"], 4), num(r["reversal_rate"], 4)])
+    header = ["Controller", "phi", "MSE, sum (rad^2)", "ECI, sum (N^2m^2s)", "TV(u)/s (N m/s)",
+              "reversals/s"]
+    return (f"Boundary layer sat(s/phi) {where}, cases summed\n" + grid(header, body))

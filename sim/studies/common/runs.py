@@ -1,0 +1,109 @@
+"""What every study does with a law: design it under a reading, and keep a run's result.
+
+:func:`design_controller` designs a registered law on a model under a reading of the paper
+(its settings overridden as the reading says); :class:`RunResult` is one run with its
+labels and measures (a diverging run keeps its status: controller, case and time are in
+:attr:`RunResult.error`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.controllers import registry
+from sim.core.trajectory import Trajectory
+from sim.core.linearisation import operating_point_model
+from sim.core.metrics import RunMetrics
+from sim.studies.common.readings import Variant, resolve_variant
+
+__all__ = ["RunResult", "design_controller", "controller_settings"]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One (case, controller, variant) run and its measures.
+
+    Attributes
+    ----------
+    backend : {"compiled", "vm"}
+        What ran the horizon.
+    trajectory : Trajectory
+        The run, with its status.
+    q_ref : ndarray (N+1, n)
+        Reference angles at the sample times (rad).
+    metrics : RunMetrics
+        Its measures (None when the run diverged).
+    """
+
+    case: str
+    controller: str
+    variant: str
+    backend: str
+    trajectory: Trajectory
+    q_ref: np.ndarray
+    metrics: RunMetrics
+
+    @property
+    def completed(self) -> bool:
+        return self.metrics.completed
+
+    @property
+    def error(self) -> str | None:
+        """The divergence message, e.g. ``"oismc diverged in case II at t = ... s (...)"``."""
+        return None if self.completed else self.metrics.status.message(self.controller, self.case)
+
+    @property
+    def mse(self) -> list | None:
+        """Per link MSE (rad^2, eq. 33)."""
+        return self.metrics.record()["mse"]
+
+    @property
+    def eci(self) -> list | None:
+        """Per link ECI (N^2 m^2 s, eq. 34)."""
+        return self.metrics.record()["eci"]
+
+    @property
+    def eci_total(self) -> float | None:
+        return self.metrics.record()["eci_total"]
+
+    @property
+    def step(self) -> dict | None:
+        """``{"link1": StepCharacteristics.as_dict(), ...}`` for the links with a step."""
+        return self.metrics.record()["step"]
+
+
+def design_controller(name: str, model, variant: Variant | None = None, **overrides):
+    """Design controller ``name`` on ``model`` under a reading of the paper (default: the
+    paper as written, ``resolve_variant("paper")``).
+
+    The settings are the registered dataclass's defaults (the paper's values), then the
+    variant's overrides, then ``overrides``; the linear model is the variant's
+    linearisation at ``x = 0``.
+
+    Examples
+    --------
+    >>> from sim.core.model import load_model
+    >>> from sim.studies.common.readings import resolve_variant
+    >>> model = load_model("arm2")
+    >>> lqrt = design_controller("lqrt", model, resolve_variant("paper"))
+    >>> lqrt.gains["K"].shape          # u = -K [x; x_e], eq. (22)
+    (2, 6)
+    >>> design_controller("ismc", model, resolve_variant("paper"), delta=8.0).settings.delta
+    8.0
+    >>> design_controller("ismc", model).settings == design_controller(
+    ...     "ismc", model, resolve_variant("paper")).settings
+    True
+    """
+    variant = resolve_variant("paper") if variant is None else variant
+    settings = controller_settings(name, variant, **overrides)
+    linear = operating_point_model(model, variant.linearisation)
+    return registry()[name].design(settings, model, linear)
+
+
+def controller_settings(name: str, variant: Variant, **overrides):
+    """The settings dataclass of controller ``name`` under ``variant``: its defaults (the
+    paper's values), then the variant's overrides, then ``overrides``."""
+    return registry()[name].settings(**{**variant.settings_for(name), **overrides})
+
+

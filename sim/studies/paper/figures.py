@@ -1,0 +1,164 @@
+"""Figures matching the paper's Figs. 5-9, drawn from a results directory (never simulating)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from armctl.base.npz import read_npz  # noqa: E402
+from sim.controllers import title as controller_title  # noqa: E402
+from sim.core.saved_runs import trajectory_path  # noqa: E402
+from sim.controllers import color  # noqa: E402
+from sim.studies.common.figures import save_figure  # noqa: E402
+
+__all__ = ["write_figures", "FIGURES", "figure_caption"]
+
+#: File stem -> caption of each figure :func:`write_figures` draws (the paper's Figs. 5-9)
+FIGURES = {
+    "fig5_case1_step_response": "Fig. 5: Case I, every link steps to 0.7854 rad",
+    "fig6_tracking": "Fig. 6: tracking in Cases II and III",
+    "fig7_mse": "Fig. 7: MSE of the tracking error, eq. (33)",
+    "fig8_control_inputs": "Fig. 8: joint torques",
+    "fig9_eci": "Fig. 9: energy of the control input (ECI), eq. (34)",
+}
+
+
+def _file(stem: str, variant: str) -> str:
+    return f"{stem}.png" if variant == "paper" else f"{stem}_{variant}.png"
+
+
+def figure_caption(name: str) -> str:
+    """The caption of a file :func:`write_figures` wrote, with its reading if not ``paper``."""
+    stem = Path(name).stem
+    for key, caption in FIGURES.items():
+        if stem == key:
+            return caption
+        if stem.startswith(key + "_"):
+            return f"{caption} [{stem[len(key) + 1:]}]"
+    return stem
+
+
+def _load(out: Path, results: dict, variant: str) -> dict:
+    """The stored arrays of every run with a trajectory file (a run that diverged has one up
+    to its divergence), with ``"error"`` holding its divergence message or None."""
+    runs = {}
+    for r in results["runs"]:
+        if r["variant"] == variant and r["trajectory"]:
+            runs[(r["case"], r["controller"])] = read_npz(trajectory_path(out, r["trajectory"]),
+                                                          names=("t", "q", "q_ref", "u"))
+            runs[(r["case"], r["controller"])]["error"] = r.get("error")
+    return runs
+
+
+def _label(ctl: str, d: dict) -> str:
+    title = controller_title(ctl)
+    return f"{title} (diverged at t = {d['t'][-1]:.4g} s)" if d.get("error") else title
+
+
+def _mark_divergence(ax, d: dict, values, colour) -> None:
+    """A cross where a diverged run's last kept sample is."""
+    if d.get("error") and len(values):
+        ax.plot(d["t"][len(values) - 1], values[-1], "x", color=colour, ms=9, mew=2)
+
+
+def _response(ax, runs, case, link, controllers, title):
+    ref_drawn = False
+    for ctl in controllers:
+        d = runs.get((case, ctl))
+        if d is None:
+            continue
+        if not ref_drawn:
+            ax.plot(d["t"], d["q_ref"][:, link], "k--", lw=1.0, label="reference")
+            ref_drawn = True
+        ax.plot(d["t"], d["q"][:, link], color=color(ctl), lw=1.2, label=_label(ctl, d))
+        _mark_divergence(ax, d, d["q"][:, link], color(ctl))
+    ax.set(title=title, xlabel="time t (s)", ylabel=f"q{link + 1} (rad)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def _bars(ax, values: dict, groups: list[str], controllers: list[str], ylabel: str, title: str):
+    """Bars per group and controller; log scale when there is something positive to show."""
+    width = 0.8 / max(1, len(controllers))
+    x = np.arange(len(groups))
+    shown = []
+    for i, ctl in enumerate(controllers):
+        heights = [values.get((g, ctl), np.nan) for g in groups]
+        shown += [h for h in heights if h is not None and np.isfinite(h) and h > 0]
+        ax.bar(x + (i - (len(controllers) - 1) / 2) * width, heights, width,
+               color=color(ctl), label=controller_title(ctl))
+    ax.set_xticks(x, groups)
+    if shown:
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "no completed run", transform=ax.transAxes, ha="center", va="center")
+    ax.set(ylabel=ylabel, title=title)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+
+
+def write_figures(out: Path, results: dict, variant: str) -> list[str]:
+    """Write fig5..fig9 PNGs into ``out`` for one variant (``fig5_..._<variant>.png`` for a
+    variant other than ``paper``); returns their file names."""
+    out = Path(out)
+    controllers = list(results["config"]["controllers"])
+    cases = list(results["config"]["cases"])
+    runs = _load(out, results, variant)
+    n = results["config"].get("joints") or (next(iter(runs.values()))["q"].shape[1] if runs else 1)
+    written = []
+    tag = "" if variant == "paper" else f" [{variant}]"  # one set of files per reading
+
+    if "I" in cases:
+        fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4), squeeze=False)
+        for link in range(n):
+            _response(axes[0, link], runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
+        fig.tight_layout()
+        written.append(save_figure(fig, out / _file("fig5_case1_step_response", variant)))
+
+    tracking = [c for c in cases if c != "I"]
+    if tracking:
+        fig, axes = plt.subplots(len(tracking), n, figsize=(5.5 * n, 3.6 * len(tracking)), squeeze=False)
+        for row, case in enumerate(tracking):
+            for link in range(n):
+                _response(axes[row, link], runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
+        fig.tight_layout()
+        written.append(save_figure(fig, out / _file("fig6_tracking", variant)))
+
+    ok = [r for r in results["runs"] if r["variant"] == variant and not r["error"]]
+    groups = [f"{c} / L{i + 1}" for c in cases for i in range(n)]
+    mse = {(f"{r['case']} / L{i + 1}", r["controller"]): v for r in ok for i, v in enumerate(r["mse"])}
+    fig, ax = plt.subplots(figsize=(9, 4))
+    _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
+    fig.tight_layout()
+    written.append(save_figure(fig, out / _file("fig7_mse", variant)))
+
+    fig, axes = plt.subplots(len(cases), n, figsize=(5.5 * n, 3.2 * len(cases)), squeeze=False)
+    for row, case in enumerate(cases):
+        for link in range(n):
+            ax = axes[row, link]
+            for ctl in controllers:
+                d = runs.get((case, ctl))
+                if d is not None:
+                    ax.plot(d["t"][: len(d["u"])], d["u"][:, link], color=color(ctl), lw=0.6,
+                            label=_label(ctl, d))
+                    _mark_divergence(ax, d, d["u"][:, link], color(ctl))
+            ax.set(title=f"Case {case}: torque of joint {link + 1}{tag}", xlabel="time t (s)",
+                   ylabel=f"tau{link + 1} (N m)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.tight_layout()
+    written.append(save_figure(fig, out / _file("fig8_control_inputs", variant)))
+
+    eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
+    fig, ax = plt.subplots(figsize=(7, 4))
+    _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
+    ax.set_xlabel("case")
+    fig.tight_layout()
+    written.append(save_figure(fig, out / _file("fig9_eci", variant)))
+    return written
+
+

@@ -1,0 +1,313 @@
+"""``DIR/report.html``: the study in one self-contained page, built from ``results.json``
+and the files beside it (never from runs).
+
+The page holds Table 2 and Appendices III-IV with the paper's value beside each of ours,
+the energy gravity alone demands, the claims with their criteria and verdicts, the
+readings run and their effect, the figures and the Case I animation embedded as data
+URIs, and relative links to ``results.json`` and the trajectory files. It loads nothing
+from any server. Claims and distances are rendered from whatever fields ``results.json``
+gives them, so new fields show up without a change here.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import re
+from pathlib import Path
+
+from sim.core.outputs import atomic_write
+from sim.studies.common.tables import Cell, Section, Table, num
+from sim.studies.paper.report import appendix_iii, appendix_iv, gravity_floor, table2
+from sim.controllers import title as controller_title
+
+__all__ = ["report_page", "write_report_page", "write_report", "variant_order", "PAGE_NAME",
+           "ANIMATED_CASE", "ANIMATION_FPS"]
+
+PAGE_NAME = "report.html"
+#: The case the report animates, and its frames per second of playback
+ANIMATED_CASE, ANIMATION_FPS = "I", 20.0
+_MIME = {".png": "image/png", ".gif": "image/gif"}
+_CLAIM_FIELDS = ("id", "variant", "claim", "criterion", "verdict", "numbers", "paper_verdict",
+                 "paper_numbers")
+_STYLE = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 75em; padding: 0 1em;
+       color: #222; line-height: 1.4; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.25em; margin-top: 2em; border-bottom: 1px solid #ccc; }
+h3 { font-size: 1.05em; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.92em; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+th { background: #f3f3f3; }
+caption { text-align: left; font-weight: 600; padding: 0.3em 0; }
+td.num { font-variant-numeric: tabular-nums; white-space: nowrap; }
+.paper { color: #777; font-size: 0.88em; }
+.verdict { display: inline-block; padding: 0.05em 0.5em; border-radius: 0.8em; font-weight: 600;
+           font-size: 0.85em; white-space: nowrap; background: #ddd; }
+.verdict.reproduced { background: #cdeccf; color: #14591b; }
+.verdict.partly-reproduced { background: #fbe7b5; color: #6b4b00; }
+.verdict.not-reproduced { background: #f6cccc; color: #7a1111; }
+.verdict.not-evaluable { background: #e4e4e4; color: #555; }
+ul.numbers { margin: 0; padding-left: 1.1em; }
+figure { margin: 1em 0 2em; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+figcaption { color: #555; font-size: 0.92em; }
+dl.config { display: grid; grid-template-columns: max-content auto; gap: 0.1em 1em; }
+dl.config dt { font-weight: 600; } dl.config dd { margin: 0; }
+nav a { margin-right: 1em; }
+"""
+
+
+def _e(value) -> str:
+    return html.escape(str(value))
+
+
+def _data_uri(path: Path) -> str:
+    return f"data:{_MIME[path.suffix.lower()]};base64," + base64.b64encode(path.read_bytes()).decode()
+
+
+def _cell(value) -> str:
+    if isinstance(value, Cell):
+        paper = "" if value.paper is None else f' <span class="paper">(paper {_e(value.paper)})</span>'
+        return f'<td class="num">{_e(value.ours)}{paper}</td>'
+    return f"<td>{_e(value)}</td>"
+
+
+def _table(table: Table) -> str:
+    head = "".join(f"<th>{_e(h)}</th>" for h in table.header)
+    body = "".join("<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in table.rows)
+    note = "" if table.note is None else f'<p class="note">{_e(table.note)}</p>'
+    return (f"<table><caption>{_e(table.title.rstrip(':'))}</caption><thead><tr>{head}</tr></thead>"
+            f"<tbody>{body}</tbody></table>{note}")
+
+
+def _section(section: Section | None) -> str:
+    if section is None:
+        return ""
+    heading = "" if section.heading is None else f"<h3>{_e(section.heading)}</h3>"
+    return heading + "".join(_table(t) for t in section.tables)
+
+
+def _value(value, inline: bool = False) -> str:
+    """Any JSON value, readably: a dict as a list (inline, ``k v; k v``, when asked or when
+    its values are all plain), numbers to 3-4 digits."""
+    if isinstance(value, dict):
+        if not value:
+            return "-"
+        plain = not any(isinstance(v, dict) or isinstance(v, list) and any(isinstance(i, (dict, list))
+                                                                            for i in v)
+                        for v in value.values())
+        if inline or plain and len(value) <= 3:
+            return "; ".join(f"{_e(k)} {_value(v, True)}" for k, v in value.items())
+        return '<ul class="numbers">' + "".join(f"<li><b>{_e(k)}</b>: {_value(v)}</li>"
+                                                 for k, v in value.items()) + "</ul>"
+    if isinstance(value, list):
+        return ", ".join(_value(v) for v in value)
+    if isinstance(value, bool) or value is None:
+        return _e("-" if value is None else value)
+    if isinstance(value, (int, float)):
+        return _e(num(value, 3))
+    return _e(value)
+
+
+def _verdict(text) -> str:
+    slug = re.sub(r"[^a-z0-9]+", "-", str(text).lower()).strip("-")
+    return f'<span class="verdict {slug}">{_e(text)}</span>'
+
+
+def _claims(claims: list[dict], variant: str) -> str:
+    rows = []
+    for c in claims:
+        extra = {k: v for k, v in c.items() if k not in _CLAIM_FIELDS}
+        more = "".join(f"<div><b>{_e(k)}</b>: {_value(v)}</div>" for k, v in extra.items())
+        rows.append(f"<tr><td>{_e(c.get('claim', c.get('id', '?')))}{more}</td>"
+                    f"<td>{_e(c.get('criterion', '-'))}</td>"
+                    f"<td>{_verdict(c.get('verdict', '-'))}{_value(c.get('numbers', {}))}</td>"
+                    f"<td>{_verdict(c.get('paper_verdict', '-'))}{_value(c.get('paper_numbers', {}))}</td></tr>")
+    if not rows:
+        return f"<p>No claims for the reading <code>{_e(variant)}</code>.</p>"
+    return (f"<table><caption>Claims, reading <code>{_e(variant)}</code></caption><thead><tr>"
+            "<th>Claim</th><th>Criterion</th><th>Our runs</th><th>The paper's own tables, same "
+            f"criterion</th></tr></thead><tbody>{''.join(rows)}</tbody></table>")
+
+
+def _verdict_matrix(results: dict, variants: list[str]) -> str:
+    """Claim x reading -> verdict: what each reading changes."""
+    verdicts: dict[str, dict[str, str]] = {}
+    titles: dict[str, str] = {}
+    for c in results.get("claims", []):
+        key = c.get("id", c.get("claim"))
+        titles.setdefault(key, c.get("claim", key))
+        verdicts.setdefault(key, {})[c.get("variant")] = c.get("verdict", "-")
+    head = "".join(f"<th><code>{_e(v)}</code></th>" for v in variants)
+    body = "".join(f"<tr><td>{_e(titles[k])}</td>" + "".join(f"<td>{_verdict(per.get(v, '-'))}</td>"
+                                                            for v in variants) + "</tr>"
+                   for k, per in verdicts.items())
+    return (f"<table><caption>Verdict of each claim under each reading</caption><thead><tr>"
+            f"<th>Claim</th>{head}</tr></thead><tbody>{body}</tbody></table>")
+
+
+def _distances(closest: dict) -> str:
+    """``closest_reading`` as a table: one row per controller and reading, a column per field."""
+    rows, columns = [], []
+    for ctl, per_variant in closest.items():
+        for variant, d in per_variant.items():
+            flat = {}
+            for key, value in d.items():
+                if isinstance(value, dict):
+                    flat.update({f"{key} {k}": v for k, v in value.items()})
+                else:
+                    flat[key] = value
+            columns.extend(k for k in flat if k not in columns)
+            rows.append((ctl, variant, flat))
+    if not rows:
+        return ""
+    head = "".join(f"<th>{_e(c)}</th>" for c in columns)
+    body = "".join(f"<tr><td>{_e(controller_title(ctl))}</td><td><code>{_e(v)}</code></td>"
+                   + "".join(f'<td class="num">{_value(flat.get(c))}</td>' for c in columns) + "</tr>"
+                   for ctl, v, flat in rows)
+    return ("<table><caption>Distance to the paper's tables: median |log10(ours/paper)| (0 = equal, "
+            f"1 = a factor of 10)</caption><thead><tr><th>Controller</th><th>Reading</th>{head}</tr>"
+            f"</thead><tbody>{body}</tbody></table>")
+
+
+def _config(config: dict) -> str:
+    shown = {"model": config.get("model"), "parameters": config.get("parameters"),
+             "time step": f"{config.get('dt')} s", "horizon": f"{config.get('duration')} s",
+             "integrator": config.get("integrator"), "backend": config.get("backend"),
+             "cases": config.get("cases"), "controllers": config.get("controllers"),
+             "versions": config.get("versions")}
+    return '<dl class="config">' + "".join(f"<dt>{_e(k)}</dt><dd>{_value(v, inline=True)}</dd>"
+                                           for k, v in shown.items() if v is not None) + "</dl>"
+
+
+def variant_order(results: dict) -> list[str]:
+    """The readings in the order they were run (results.json stores ``config.variants`` with
+    sorted keys; its runs keep the order): the first is the primary reading."""
+    ran = list(dict.fromkeys(r["variant"] for r in results["runs"]))
+    return ran + sorted(set(results["config"].get("variants", {})) - set(ran))
+
+
+def report_page(out: Path, results: dict, figures: list[str], animation: str | None) -> str:
+    """The HTML text of the page for ``results`` (the parsed ``out/results.json``), embedding
+    the files ``figures`` and ``animation`` of ``out`` (names relative to it; None: no
+    animation)."""
+    out = Path(out)
+    config = results["config"]
+    variants = variant_order(results)
+    primary = variants[0]
+    parts = [f"<h1>armctl: the paper's study on {_e(config.get('model'))}</h1>",
+             '<nav><a href="#animation">Animation</a><a href="#tables">Tables</a>'
+             '<a href="#claims">Claims</a><a href="#readings">Readings</a>'
+             '<a href="#figures">Figures</a><a href="#files">Files</a></nav>', _config(config)]
+
+    parts.append('<h2 id="animation">Case I: the arms moving</h2>')
+    if "I" not in config.get("cases", []):
+        parts.append("<p>Case I was not run.</p>")
+    elif animation:
+        parts.append(f'<figure><img src="{_data_uri(out / animation)}" alt="animation of Case I">'
+                     f"<figcaption>Case I, reading <code>{_e(primary)}</code>: each controller's arm "
+                     "(coloured), the reference pose (grey ghost) and the tip's path, in real time "
+                     f"(<a href=\"{_e(animation)}\">{_e(animation)}</a>).</figcaption></figure>")
+    else:
+        parts.append("<p>Not drawn (run without <code>--no-plots</code>, or "
+                     "<code>armctl report DIR</code>, to draw it).</p>")
+
+    parts.append(f'<h2 id="tables">Tables, reading <code>{_e(primary)}</code></h2>')
+    parts.append("<p>Each of our values with the paper's beside it, where the paper has one.</p>")
+    for section in (table2(results, primary), appendix_iii(results, primary),
+                    appendix_iv(results, primary), gravity_floor(results, primary)):
+        parts.append(_section(section))
+    errors = [r["error"] for r in results["runs"] if r.get("error")]
+    if errors:
+        parts.append("<h3>Diverged runs</h3><ul>" + "".join(f"<li>{_e(e)}</li>" for e in errors) + "</ul>")
+
+    parts.append('<h2 id="claims">Claims of the paper</h2>')
+    for v in variants:
+        parts.append(_claims([c for c in results.get("claims", []) if c.get("variant") == v], v))
+
+    parts.append('<h2 id="readings">Readings of the paper and their effect</h2>')
+    parts.append("<table><caption>Readings run</caption><thead><tr><th>Reading</th><th>What it "
+                 "changes</th></tr></thead><tbody>" + "".join(
+                     f"<tr><td><code>{_e(v)}</code></td><td>{_e(config['variants'].get(v, ''))}</td></tr>"
+                     for v in variants) + "</tbody></table>")
+    if len(variants) > 1:
+        parts.append(_verdict_matrix(results, variants))
+        parts.append(_distances(results.get("closest_reading") or {}))
+    else:
+        parts.append("<p>One reading was run; <code>--variant all</code> compares them.</p>")
+
+    parts.append('<h2 id="figures">Figures</h2>')
+    if figures:
+        from sim.studies.paper.figures import figure_caption
+
+        parts.extend(f'<figure><img src="{_data_uri(out / name)}" alt="{_e(figure_caption(name))}">'
+                     f'<figcaption>{_e(figure_caption(name))} (<a href="{_e(name)}">{_e(name)}</a>)'
+                     "</figcaption></figure>" for name in figures)
+    else:
+        parts.append("<p>Not drawn (run without <code>--no-plots</code>, or "
+                     "<code>armctl report DIR</code>, to draw them).</p>")
+
+    trajectories = [r["trajectory"] for r in results["runs"] if r.get("trajectory")]
+    parts.append('<h2 id="files">Files</h2><ul><li><a href="results.json">results.json</a>: '
+                 "everything above, and more, as JSON</li>" + "".join(
+                     f'<li><a href="{_e(t)}">{_e(t)}</a></li>' for t in trajectories) + "</ul>")
+    body = "\n".join(p for p in parts if p)
+    return (f'<!doctype html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+            f"<title>armctl study: {_e(config.get('model'))}</title>\n<style>{_STYLE}</style>\n"
+            f"</head>\n<body>\n{body}\n</body>\n</html>\n")
+
+
+def write_report_page(out: Path, results: dict, figures: list[str], animation: str | None) -> Path:
+    """Write :func:`report_page` to ``out/report.html`` atomically; returns its path."""
+    path = Path(out) / PAGE_NAME
+    text = report_page(out, results, figures, animation)
+    atomic_write(path, lambda h: h.write(text.encode("utf-8")))
+    return path
+
+
+def _animation_name(variant: str) -> str:
+    return "arm_case1.gif" if variant == "paper" else f"arm_case1_{variant}.gif"
+
+
+def _animate_case(out: Path, results: dict, variant: str, frame_bar=None) -> str | None:
+    """Every run of :data:`ANIMATED_CASE` under ``variant`` that has a trajectory file, side
+    by side, into a GIF; its name (None if there is none)."""
+    from sim.animation.writers import plan_animation, write_animation
+    from sim.core.saved_runs import read_trajectory, trajectory_path
+
+    files = [r["trajectory"] for r in results["runs"]
+             if r["case"] == ANIMATED_CASE and r["variant"] == variant and r.get("trajectory")]
+    if not files:
+        return None
+    runs = [read_trajectory(trajectory_path(out, f)) for f in files]
+    name = _animation_name(variant)
+    plan = plan_animation(runs, out / name, ANIMATION_FPS)
+    bar = None if frame_bar is None else frame_bar(plan.frames)
+    try:
+        write_animation(runs, plan, progress=None if bar is None else bar.update)
+    finally:
+        if bar is not None:
+            bar.close()
+    return name
+
+
+def write_report(out: Path, results: dict, plots: bool = True, frame_bar=None) -> list[str]:
+    """Draw the figures of every reading and the Case I animation of the first (when
+    ``plots``), then write ``out/report.html``; returns lines that tell what was written.
+
+    ``frame_bar(frames)``, if given, makes a progress bar (``update(k)``, ``close()``) for
+    the animation's frames.
+    """
+    out = Path(out)
+    variants = variant_order(results)
+    lines, figures, animation = [], [], None
+    if plots:
+        from sim.studies.paper.figures import write_figures
+
+        for v in variants:
+            names = write_figures(out, results, v)
+            figures.extend(names)
+            lines.append(f"figures ({v}): " + ", ".join(names))
+        animation = _animate_case(out, results, variants[0], frame_bar)
+        if animation:
+            lines.append(f"animation: {animation}")
+    lines.append(f"report: {write_report_page(out, results, figures, animation)}")
+    return lines

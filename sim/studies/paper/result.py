@@ -1,0 +1,103 @@
+"""The paper study's result: ``results.json`` (config, runs, the paper's tables, claims,
+distances to the paper, the gravity floor), beside the saved runs of
+:mod:`sim.core.saved_runs` under ``trajectories/``."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sim.core.outputs import plain, write_json
+from sim.core.saved_runs import trajectory_bytes
+
+from sim.core.scenarios import paper_cases
+from sim.studies.paper.claims import evaluate_claims
+from sim.studies.common.gravity_floor import gravity_reference_eci
+from sim.studies.paper.published import distance_to_paper, paper_tables
+from sim.studies.common.runs import RunResult
+
+__all__ = ["PaperResult", "run_record", "study_results", "projected_bytes", "RESULT_NAME"]
+
+RESULT_NAME = "results.json"
+#: Figures, animation and report page per reading, beside the trajectories (an allowance).
+_FIGURE_BYTES = 16_000_000
+
+
+@dataclass
+class PaperResult:
+    """A finished paper study: its ``spec``, the ``data`` of ``results.json``
+    (:func:`study_results`) and the wall time of its runs, ``seconds`` (s)."""
+
+    spec: object
+    data: dict
+    seconds: float
+
+    def as_json(self) -> dict:
+        """``results.json`` as it reads back (strict JSON: NaN as None, lists, string keys)."""
+        return plain(self.data)
+
+    def write(self, folder: Path) -> Path:
+        """Write ``results.json`` into ``folder`` (atomically); its path."""
+        path = Path(folder) / RESULT_NAME
+        write_json(path, self.data)
+        return path
+
+
+def projected_bytes(spec, n: int) -> int:
+    """What the study of ``spec`` writes on an ``n``-joint arm: every run's trajectory file
+    (:func:`sim.core.saved_runs.trajectory_bytes`), and the figures."""
+    from sim.engine.backends import saved_counts
+
+    samples, torques = saved_counts(0, spec.settings.steps, spec.save_every)
+    return spec.runs * trajectory_bytes(samples + 1, torques, n, not spec.hardware.is_ideal) + \
+        len(spec.variants) * _FIGURE_BYTES
+
+
+def run_record(result: RunResult, trajectory: str | None) -> dict:
+    """The ``runs[]`` entry of results.json for one run."""
+    return {"case": result.case, "controller": result.controller, "variant": result.variant,
+            "backend": result.backend, **result.metrics.record(), "trajectory": trajectory,
+            "error": result.error}
+
+
+def study_results(model, settings, variants, cases, controllers, records, backends, *,
+                  hardware=None, save_every: int = 1) -> dict:
+    """The whole ``results.json`` of a ``sim.compare`` run: config, runs, the paper's
+    tables, claims, distances to the paper and the gravity energy along the references.
+
+    The paper's tables, and distances to them, are given for the 2-link arm only.
+    """
+    import casadi as ca
+
+    two_links = model.n == 2
+    primary = variants[0]
+    scenarios = paper_cases(model.n, sine_start=primary.sine_start)
+    return {
+        "config": {"model": model.name, "joints": model.n,
+                   "parameters": dict(zip(model.parameter_names, model.p.tolist())),
+                   "cases": cases, "controllers": controllers,
+                   "variants": {v.name: v.description for v in variants},
+                   "dt": settings.dt, "duration": settings.duration, "steps": settings.steps,
+                   "divergence_bound": settings.divergence_bound,
+                   "integrator": "RK4 at the control step, zero-order hold on u",
+                   "hardware": {"source": "ideal" if hardware is None else hardware.source,
+                                **({} if hardware is None else hardware.as_dict())},
+                   "save_every": save_every,
+                   "backend": backends,
+                   "versions": {"casadi": ca.__version__, "numpy": np.__version__},
+                   "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
+                             "overshoot": "%", "undershoot": "%"}},
+        "runs": records,
+        "paper": paper_tables() if two_links else None,
+        "claims": [c for v in variants
+                   for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)],
+        "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
+                                                            horizon=settings.duration)
+                                  for v in variants}
+                            for ctl in controllers} if two_links else {},
+        "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
+                                                 for c in cases}},
+    }
+
+

@@ -1,0 +1,71 @@
+"""The paper study's settings (:class:`PaperSpec`), validated on construction."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sim.core.scenarios import CASE_NAMES
+from sim.engine.hardware import HardwareProfile
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import ENGINE_MODES
+from sim.studies.common.readings import resolve_variant
+
+__all__ = ["PaperSpec"]
+
+
+@dataclass(frozen=True)
+class PaperSpec:
+    """What ``armctl compare`` runs: every law of ``controllers`` on every case of ``cases``
+    under each reading of ``variants`` (the first is the primary one), on ``model``.
+
+    Attributes
+    ----------
+    model : str
+        A generated model's name or folder.
+    cases, controllers, variants : tuple of str
+        Case names (``"I"``...), registered laws, readings of the paper (names, or names
+        joined by ``+``).
+    dt, duration : float
+        Control and RK4 step, and horizon (s).
+    hardware : HardwareProfile
+        Actuator, friction, sampling and sensor effects (the ideal loop by default).
+    save_every : int
+        Keep every ``save_every``-th sample in the trajectory files (measures use every step).
+    mode : {"auto", "vm"}
+        The engine (:class:`sim.engine.simulator.Simulator`).
+    """
+
+    model: str = "arm2"
+    cases: tuple = CASE_NAMES
+    controllers: tuple = ("ismc", "oismc", "lqrt")
+    variants: tuple = ("paper",)
+    dt: float = 1e-4
+    duration: float = 10.0
+    hardware: HardwareProfile = HardwareProfile()
+    save_every: int = 1
+    mode: str = "auto"
+
+    def __post_init__(self):
+        for name in ("cases", "controllers", "variants"):
+            object.__setattr__(self, name, tuple(dict.fromkeys(getattr(self, name))))
+            if not getattr(self, name):
+                raise ValueError(f"PaperSpec {name} must not be empty")
+        bad = [c for c in self.cases if c not in CASE_NAMES]
+        if bad:
+            raise ValueError(f"PaperSpec cases {bad}: choose from {list(CASE_NAMES)}")
+        for v in self.variants:
+            resolve_variant(v)
+        if isinstance(self.save_every, bool) or not (isinstance(self.save_every, int)
+                                                     and self.save_every >= 1):
+            raise ValueError(f"PaperSpec save_every = {self.save_every!r} must be a whole number >= 1")
+        if self.mode not in ENGINE_MODES:
+            raise ValueError(f"PaperSpec mode = {self.mode!r}: choose from {list(ENGINE_MODES)}")
+        SimulationSettings(dt=self.dt, duration=self.duration)
+
+    @property
+    def settings(self) -> SimulationSettings:
+        return SimulationSettings(dt=self.dt, duration=self.duration)
+
+    @property
+    def runs(self) -> int:
+        """Runs of the study: readings x cases x laws."""
+        return len(self.variants) * len(self.cases) * len(self.controllers)
