@@ -81,10 +81,16 @@ def _section(results: dict, key: str, message: str, work) -> None:
 
 def run_benchmark(opts: Options) -> dict:
     """Run every section ``opts`` asks for; returns the results (JSON-ready)."""
-    from sim.engine.settings import SimulationSettings
-
-    from bench.targets import consequences, context, kernel, lanes, large_arms, whole_job
     from bench.study import load_study
+    from bench.targets import (
+        consequences,
+        context,
+        kernel,
+        lanes,
+        large_arms,
+        whole_job,
+    )
+    from sim.engine.settings import SimulationSettings
 
     tmp = Path(tempfile.mkdtemp(prefix="armctl-bench-"))
     cache = tmp / "cache"

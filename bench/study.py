@@ -52,7 +52,7 @@ class Study:
     """
 
     model: object
-    variant: object
+    reading: object
     controllers: dict
     laws: dict
     scenarios: dict
@@ -66,14 +66,14 @@ def load_study(model_name: str = "arm2", variant_name: str = "paper") -> Study:
     """Design the three controllers on the nominal model and lay out the nine runs."""
     from sim.core.model import load_model
     from sim.core.scenarios import paper_cases
+    from sim.studies.common.readings import resolve_reading
     from sim.studies.common.runs import design_controller
-    from sim.studies.common.readings import resolve_variant
 
     model = load_model(model_name)
-    variant = resolve_variant(variant_name)
-    controllers = {name: design_controller(name, model, variant) for name in CONTROLLERS}
+    reading = resolve_reading(variant_name)
+    controllers = {name: design_controller(name, model, reading) for name in CONTROLLERS}
     laws = {name: law_from_controller(ctl, model) for name, ctl in controllers.items()}
-    scenarios = paper_cases(model.n, sine_start=variant.sine_start)
+    scenarios = paper_cases(model.n, sine_start=reading.sine_start)
     runs = [Run(name, case, scenarios[case].x0, reference_input(scenarios[case]))
             for name in CONTROLLERS for case in CASES]
-    return Study(model, variant, controllers, laws, scenarios, runs)
+    return Study(model, reading, controllers, laws, scenarios, runs)

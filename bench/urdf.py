@@ -176,16 +176,16 @@ def per_call(folder: Path, model, urdf: Path, pin_binary: Path | None, work: Pat
 
 def closed_loop_ns(model, cache: Path) -> dict:
     """ns per RK4 step of the compiled closed loop (ISMC, Case I, 1 s at 0.1 ms), warm."""
+    from sim.core.scenarios import paper_cases
     from sim.engine.settings import SimulationSettings
     from sim.engine.simulator import Simulator
-    from sim.core.scenarios import paper_cases
+    from sim.studies.common.readings import resolve_reading
     from sim.studies.common.runs import design_controller
-    from sim.studies.common.readings import resolve_variant
 
     settings = SimulationSettings(dt=1e-4, duration=1.0)
     case = paper_cases(model.n)["I"]
     start = time.perf_counter()
-    sim = Simulator(model, design_controller("ismc", model, resolve_variant("paper")), settings,
+    sim = Simulator(model, design_controller("ismc", model, resolve_reading("paper")), settings,
                     cache=cache)
     build = time.perf_counter() - start
     best = float("inf")

@@ -5,10 +5,10 @@ Run it from any folder once armctl is installed (``pip install armctl``, or
 """
 import matplotlib.pyplot as plt
 
-from sim.engine import SimulationSettings, Simulator
 from sim.core.metrics import measure
 from sim.core.model import load_model
 from sim.core.scenarios import paper_cases
+from sim.engine import SimulationSettings, Simulator
 from sim.studies.common.runs import design_controller
 
 model = load_model("arm2")                       # the paper's 2-link arm (Table 3)

@@ -37,7 +37,7 @@ def _gif(path):
 def test_trajectory_file_says_which_model_it_ran_on(runs):
     run = read_trajectory(runs / "II_lqrt.npz")
     model = load_model("arm2")
-    assert (run.case, run.controller, run.variant, run.model) == ("II", "lqrt", "paper", "arm2")
+    assert (run.case, run.controller, run.reading, run.model) == ("II", "lqrt", "paper", "arm2")
     assert run.parameter_names == tuple(model.parameter_names)
     np.testing.assert_array_equal(run.p, model.p)
     q = run.q[123]

@@ -12,14 +12,22 @@ from bench.baselines.laws import law_from_controller
 from bench.readme import END, START, performance_section, update_readme
 from bench.report import evaluate_targets, format_report
 from bench.runner import Options, run_benchmark
-from bench.targets.large_arms import (NOT_MEASURED, large_arms_benchmark, measure_arm,
-                                     urdf_unavailable)
+from bench.targets.large_arms import (
+    NOT_MEASURED,
+    large_arms_benchmark,
+    measure_arm,
+    urdf_unavailable,
+)
+from sim.core.scenarios import paper_cases
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.studies.common.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.core.scenarios import paper_cases
+from sim.studies.common.perturbations import (
+    PerturbationSettings,
+    draw_samples,
+    noise_record,
+)
 from sim.studies.common.runs import design_controller
-from sim.engine.layout import reference_input
 
 REPO = Path(__file__).resolve().parent.parent
 VERDICTS = {"PASS", "FAIL", "INCONCLUSIVE", "NOT MEASURED", "MEASURED", "N/A (quick)"}

@@ -8,8 +8,16 @@ import copy
 import pytest
 
 from sim.studies.paper.claims import evaluate_claims
-from sim.studies.paper.criteria import (Figure, Item, at_least, energy_lower, printed_tolerance,
-                                        tracks_no_worse, verdict, within)
+from sim.studies.paper.criteria import (
+    Figure,
+    Item,
+    at_least,
+    energy_lower,
+    printed_tolerance,
+    tracks_no_worse,
+    verdict,
+    within,
+)
 from sim.studies.paper.published import paper_tables
 
 DT, T = 1e-4, 10.0

@@ -9,8 +9,8 @@ import sympy as sp
 
 from derive.arm import planar_arm
 from derive.jacobians import explicit_jacobians
-from derive.planar_kinematics import joint_points
 from derive.lagrange import derive_equations
+from derive.planar_kinematics import joint_points
 from sim.core.model import GENERATED_DIR
 from tests.conftest import SEEDS, random_state
 

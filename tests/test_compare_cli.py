@@ -94,7 +94,7 @@ def test_several_variants_are_ranked(tmp_path, capsys):
 @pytest.mark.parametrize("argv, needle", [
     (["--case", "IV"], "invalid choice: 'IV'"),
     (["--controller", "pid"], "invalid choice: 'pid'"),
-    (["--variant", "bogus"], "unknown variant 'bogus'; choose from"),
+    (["--variant", "bogus"], "unknown reading 'bogus'; choose from"),
     (["--dt", "0"], "--dt must be finite and > 0, got '0'"),
     (["--dt=-1e-4"], "--dt must be finite and > 0"),
     (["--duration", "0"], "--duration must be finite and > 0"),

@@ -9,13 +9,18 @@ from sim.controllers.base import ReferenceSample
 from sim.controllers.ismc import ISMCSettings, design_ismc
 from sim.controllers.lqrt import LQRTSettings, design_lqrt
 from sim.controllers.oismc import OISMCSettings, design_oismc
-from sim.engine.settings import SimulationSettings
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import paper_cases
-from sim.engine.simulator import Simulator
-from sim.core.trajectory import (RunStatus, SimulationDiverged, Trajectory, first_divergence,
-                                 run_status)
+from sim.core.trajectory import (
+    RunStatus,
+    SimulationDiverged,
+    Trajectory,
+    first_divergence,
+    run_status,
+)
 from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
 
 
 def _numpy_reference(model, controller, case, dt, steps, d=None):

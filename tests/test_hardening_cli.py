@@ -55,12 +55,12 @@ def _main(tool: str):
     ("robustness", ["--duration", "1e30", "--dt", "1e-12"], "argument --duration/--dt"),
     ("robustness", ["--percent", "nan"], "argument --percent: nan must be in [0, 100)"),
     ("robustness", ["--threads", "0"], "argument --threads: 0 must be from 1 to 1024"),
-    ("robustness", ["--variant", "bogus"], "argument --variant: unknown variant 'bogus'"),
+    ("robustness", ["--variant", "bogus"], "argument --variant: unknown reading 'bogus'"),
     ("robustness", ["--variant", "appendix-ii", "--model", "arm3"], "argument --variant: appendix-ii uses Appendix II"),
     ("tune", ["--popsize", "0"], "argument --popsize: --popsize must be a whole number from 1 to 1000"),
     ("tune", ["--samples", "-1"], "argument --samples: --samples must be a whole number from 0 to 1000000"),
     ("tune", ["--maxiter", "1.5"], "argument --maxiter: --maxiter must be a whole number from 1 to"),
-    ("tune", ["--variant", "x"], "argument --variant: unknown variant 'x'"),
+    ("tune", ["--variant", "x"], "argument --variant: unknown reading 'x'"),
     ("readings", ["--horizons", "1e300"], "argument --horizons/--dt"),
     ("compare", ["--save-every", "99999999999999999999999"],
      "argument --save-every: --save-every must be a whole number from 1 to 9007199254740992"),
@@ -139,7 +139,6 @@ def test_out_in_a_read_only_folder_is_refused_before_any_work(tool, argv, tmp_pa
 
 def test_animate_checks_its_file_before_drawing(tmp_path, capsys):
     from sim.cli.animate import main
-
     from sim.compare import main as compare
 
     assert compare([*SHORT, "--case", "I", "--controller", "ismc", "--out", str(tmp_path / "r")]) == 0
@@ -171,7 +170,6 @@ def test_derive_keeps_a_folder_of_the_users(tmp_path, capsys):
 
 def test_derive_checks_out_before_deriving(tmp_path, capsys, monkeypatch):
     import derive.codegen
-
     from derive.__main__ import main
 
     monkeypatch.setattr(derive.codegen, "planar_arm", _no_simulation)
@@ -185,7 +183,6 @@ def test_derive_rechecks_the_folder_when_it_swaps_and_removes_only_its_files(tmp
                                                                             monkeypatch):
     """A file added while the model was derived is never deleted: the swap is refused."""
     import derive.codegen
-
     from derive.__main__ import main
 
     out = tmp_path / "arm1"

@@ -13,15 +13,20 @@ import tracemalloc
 import numpy as np
 import pytest
 
+from sim.core.model import (
+    GENERATED_DIR,
+    ManifestError,
+    ModelNotGeneratedError,
+    StaleModelError,
+    load_model,
+)
+from sim.core.scenarios import paper_cases
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.core.model import (GENERATED_DIR, ManifestError, ModelNotGeneratedError, StaleModelError,
-                            load_model)
-from sim.core.scenarios import paper_cases
+from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller
-from sim.studies.common.readings import resolve_variant
 from tests.read_only import read_only
-from sim.engine.layout import reference_input
 
 CASE = paper_cases()["I"]
 
@@ -137,7 +142,7 @@ def test_model_names_and_paths_get_their_own_messages(tmp_path, monkeypatch):
 @pytest.fixture(scope="module")
 def ismc_sim(tmp_path_factory):
     model = load_model("arm2")
-    ctl = design_controller("ismc", model, resolve_variant("paper"))
+    ctl = design_controller("ismc", model, resolve_reading("paper"))
     return Simulator(model, ctl, SimulationSettings(dt=1e-3, duration=0.05),
                      cache=tmp_path_factory.mktemp("cache"))
 
@@ -164,7 +169,7 @@ def test_run_inputs_are_checked_and_named(ismc_sim, kwargs, needle):
 
 def test_exogenous_rows_must_be_finite(tmp_path):
     model = load_model("arm2")
-    ctl = design_controller("lqrt", model, resolve_variant("paper"))
+    ctl = design_controller("lqrt", model, resolve_reading("paper"))
     sim = Simulator(model, ctl, SimulationSettings(dt=1e-3, duration=0.02), exogenous=True,
                     cache=tmp_path)
     w = np.zeros((20, 6))
@@ -208,8 +213,8 @@ def test_a_read_only_cache_is_used_and_a_missing_entry_falls_back(tmp_path):
     model = load_model("arm2")
     cache = tmp_path / "cache"
     settings = SimulationSettings(dt=1e-3, duration=0.05)
-    ismc = design_controller("ismc", model, resolve_variant("paper"))
-    lqrt = design_controller("lqrt", model, resolve_variant("paper"))
+    ismc = design_controller("ismc", model, resolve_reading("paper"))
+    lqrt = design_controller("lqrt", model, resolve_reading("paper"))
     first = Simulator(model, ismc, settings, cache=cache).simulate(CASE.x0, reference_input(CASE))
     fresh = Simulator(model, lqrt, settings, cache=tmp_path / "other").simulate(
         CASE.x0, reference_input(CASE))
@@ -241,7 +246,7 @@ def test_a_library_that_does_not_load_is_removed_and_the_run_falls_back(tmp_path
 
     monkeypatch.setattr(cache_module.ctypes, "CDLL", failing)
     model = load_model("arm2")
-    ctl = design_controller("ismc", model, resolve_variant("paper"))
+    ctl = design_controller("ismc", model, resolve_reading("paper"))
     with pytest.warns(RuntimeWarning, match="could not load it: .*failed to map segment.*virtual "
                                             "machine") as notices:
         sim = Simulator(model, ctl, SimulationSettings(dt=1e-3, duration=0.05), cache=tmp_path)
@@ -269,7 +274,7 @@ def test_the_step_count_does_not_shape_the_compiled_library(tmp_path):
     """The library is the same for 50 steps and for 10**8: a long run needs no bigger code and
     no bigger allocation at load (the old failure was a 5.4 GB allocation at load)."""
     model = load_model("arm2")
-    ctl = design_controller("ismc", model, resolve_variant("paper"))
+    ctl = design_controller("ismc", model, resolve_reading("paper"))
     Simulator(model, ctl, SimulationSettings(dt=1e-7, duration=0.00001), cache=tmp_path)
     long = Simulator(model, ctl, SimulationSettings(dt=1e-7, duration=10.0), cache=tmp_path)
     assert long.cache_hit and len(list(tmp_path.glob("*.so"))) == 1
@@ -306,8 +311,8 @@ def test_a_huge_study_allocates_nothing_per_sample_up_front(tmp_path, monkeypatc
     and, interrupted, leaves nothing behind."""
     import shutil as shutil_module
 
-    from sim.studies.robustness.records import SampleRecords
     from sim.robustness import main
+    from sim.studies.robustness.records import SampleRecords
 
     usage = shutil_module.disk_usage(tmp_path)
     monkeypatch.setattr(shutil_module, "disk_usage", lambda p: usage._replace(free=10**15))
@@ -342,8 +347,8 @@ def test_a_study_that_cannot_fit_on_the_disk_is_refused_at_once(tmp_path, capsys
 
 
 def test_any_chunk_of_a_study_is_rebuilt_alone():
-    from sim.studies.robustness.spec import RobustnessSpec
     from sim.studies.robustness.run import evaluate_chunk, run_robustness
+    from sim.studies.robustness.spec import RobustnessSpec
 
     spec = RobustnessSpec(samples=10**9, seed=3, dt=1e-2, duration=0.1)
     far = evaluate_chunk(spec, ["II"], ["ismc"], range(10**9 - 2, 10**9))

@@ -5,16 +5,16 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from sim.core.scenarios import paper_cases
 from sim.engine.hardware import HardwareProfile, HardwareProfileError, load_profile
 from sim.engine.integrators import rk4_step
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.core.scenarios import paper_cases
+from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller
-from sim.studies.common.readings import resolve_variant
-from sim.engine.layout import reference_input
 
-PAPER = resolve_variant("paper")
+PAPER = resolve_reading("paper")
 
 
 def _run(model, name, profile, duration=0.5, case="I", dt=1e-3, **kw):

@@ -6,19 +6,25 @@ import math
 import numpy as np
 import pytest
 
+from sim.core.scenarios import STEP_HEIGHT, paper_cases
 from sim.engine.hardware import PROFILES_DIR, HardwareProfile, load_profile
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.studies.hardware import run as hardware_study
-from sim.studies.hardware.run import (DEFAULT_PROFILES, HardwareStudySpec, Sweeps, holding_torque,
-                                      run_hardware_study, sweep_conditions)
 from sim.hardware import main
-from sim.core.scenarios import STEP_HEIGHT, paper_cases
 from sim.studies.common.gravity_floor import gravity_holding_torque
+from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller
+from sim.studies.hardware import run as hardware_study
+from sim.studies.hardware.run import (
+    DEFAULT_PROFILES,
+    HardwareStudySpec,
+    Sweeps,
+    holding_torque,
+    run_hardware_study,
+    sweep_conditions,
+)
 from sim.studies.paper.run import run_study
-from sim.studies.common.readings import resolve_variant
-from sim.engine.layout import reference_input
 
 SHORT = ["--duration", "0.3", "--dt", "1e-3"]
 SMALL = ["--torque-factors", "1.5", "--periods", "2e-3", "--delays", "0", "1",
@@ -45,7 +51,7 @@ def test_every_shipped_profile_loads_and_runs_on_every_model(path, model):
     """Each profile fits arm2 and arm3 at the study's step, and a run under it completes."""
     profile = load_profile(path)
     profile.check(model.n, 1e-4)
-    lqrt = design_controller("lqrt", model, resolve_variant("paper"))
+    lqrt = design_controller("lqrt", model, resolve_reading("paper"))
     settings = SimulationSettings(dt=1e-3, duration=0.5)
     case = paper_cases(model.n)["I"]
     traj = Simulator(model, lqrt, settings, hardware=profile).simulate(case.x0, reference_input(case))
@@ -209,7 +215,7 @@ def test_the_ideal_condition_is_the_study_of_sim_compare(short_study, arm2):
     ideal, lab = data["conditions"][0], data["conditions"][1]
     for point, profile in ((ideal, None), (lab, load_profile(DEFAULT_PROFILES[0]))):
         reference = run_study(arm2, ["I", "II", "III"], ["ismc", "oismc", "lqrt"],
-                              resolve_variant("paper"), settings, hardware=profile)
+                              resolve_reading("paper"), settings, hardware=profile)
         ours = {(r["case"], r["controller"]): r for r in point["runs"] if r["variant"] == "paper"}
         for r in reference:
             assert ours[(r.case, r.controller)]["mse"] == r.mse, (point["label"], r.case, r.controller)
@@ -312,7 +318,7 @@ def test_lqrt_sampled_stability_limit_explains_its_divergence(arm2):
     from sim.controllers.design import augment_with_integrator
     from sim.core.linearisation import operating_point_model
 
-    K = np.asarray(design_controller("lqrt", arm2, resolve_variant("paper")).gains["K"])
+    K = np.asarray(design_controller("lqrt", arm2, resolve_reading("paper")).gains["K"])
     A, B = augment_with_integrator(operating_point_model(arm2, "exact"))
     assert max(abs(np.linalg.eigvals(A - B @ K))) == pytest.approx(400.8, abs=0.1)
 

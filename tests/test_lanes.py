@@ -6,15 +6,19 @@ import numpy as np
 import pytest
 
 from sim.controllers import names
+from sim.core.scenarios import paper_cases
 from sim.engine.batch import lockstep, run_batch
 from sim.engine.hardware import HardwareProfile
+from sim.engine.layout import reference_input
 from sim.engine.online_metrics import finalize
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.studies.common.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.core.scenarios import paper_cases
+from sim.studies.common.perturbations import (
+    PerturbationSettings,
+    draw_samples,
+    noise_record,
+)
 from sim.studies.common.runs import design_controller
-from sim.engine.layout import reference_input
 
 SETTINGS = SimulationSettings(dt=1e-3, duration=0.3)
 #: A sampled-data profile touching every hardware input: limit, friction, period, delay,

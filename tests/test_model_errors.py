@@ -4,7 +4,12 @@ import shutil
 
 import pytest
 
-from sim.core.model import GENERATED_DIR, ModelNotGeneratedError, StaleModelError, load_model
+from sim.core.model import (
+    GENERATED_DIR,
+    ModelNotGeneratedError,
+    StaleModelError,
+    load_model,
+)
 
 
 @pytest.mark.parametrize("name, value", [("m1", 0.0), ("l2", -0.5), ("g", math.nan),

@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 
 from sim.compare import main
-from sim.engine.settings import SimulationSettings
 from sim.core.model import load_model
 from sim.core.scenarios import paper_cases
-from sim.engine.simulator import Simulator
-from sim.studies.common.runs import design_controller
-from sim.studies.common.readings import resolve_variant
-from tests.conftest import SEEDS, appendix_i_numpy, random_state
 from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.studies.common.readings import resolve_reading
+from sim.studies.common.runs import design_controller
+from tests.conftest import SEEDS, appendix_i_numpy, random_state
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -33,7 +33,7 @@ def test_three_link_arm_with_massless_third_link_is_the_two_link_arm(seed):
 
 def test_generic_ismc_at_n2_is_the_papers_two_link_law_along_a_run(arm2, tmp_path):
     """Every held torque of a Case II run equals eq. (15) with Appendix I's M, V, G."""
-    ctl = design_controller("ismc", arm2, resolve_variant("paper"))
+    ctl = design_controller("ismc", arm2, resolve_reading("paper"))
     settings = SimulationSettings(duration=1.0)
     case = paper_cases()["II"]
     traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(case.x0, reference_input(case))

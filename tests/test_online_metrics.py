@@ -10,16 +10,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from sim.engine import simulator as simulator_module
-from sim.engine.settings import SimulationSettings
-from sim.engine.simulator import Simulator
 from sim.core.metrics import measure
 from sim.core.scenarios import LinkReference, paper_cases
-from sim.studies.common.runs import design_controller
-from sim.studies.common.readings import resolve_variant
+from sim.engine import simulator as simulator_module
 from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.studies.common.readings import resolve_reading
+from sim.studies.common.runs import design_controller
 
-PAPER = resolve_variant("paper")
+PAPER = resolve_reading("paper")
 SETTINGS = SimulationSettings(dt=1e-3, duration=2.0)
 
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.engine.backends import cache
 from sim.core.model import GENERATED_DIR
 from sim.core.outputs import atomic_path, atomic_write, file_mode, write_json
+from sim.engine.backends import cache
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -63,7 +63,7 @@ def test_derived_model_files_follow_the_umask(umask, tmp_path):
 
 
 def test_cache_entries_are_readable_by_all_under_022(umask, tmp_path, arm2):
-    from sim.engine import Simulator, SimulationSettings
+    from sim.engine import SimulationSettings, Simulator
     from sim.studies.common.runs import design_controller
 
     umask(0o022)

@@ -4,8 +4,13 @@ import math
 import numpy as np
 import pytest
 
-from sim.studies.paper.published import (RESOLUTION, distance_to_paper, paper_tables,
-                                         resolution_floors, resolved)
+from sim.studies.paper.published import (
+    RESOLUTION,
+    distance_to_paper,
+    paper_tables,
+    resolution_floors,
+    resolved,
+)
 
 DT, T = 1e-4, 10.0
 

@@ -6,22 +6,25 @@ import math
 import numpy as np
 import pytest
 
-from sim.engine.settings import SimulationSettings
-from sim.engine.simulator import Simulator
-from sim.core.trajectory import Trajectory, run_status
 from sim.core.metrics import measure, measure_horizons
 from sim.core.model import load_model
-from sim.readings import main
 from sim.core.scenarios import paper_cases
-from sim.studies.common.gravity_floor import gravity_reference_eci, gravity_reference_eci_at
-from sim.studies.paper.published import distance_to_paper
-from sim.studies.readings.run import load_convention, relevant_variants, search_readings
-from sim.studies.readings.spec import GRAVITY, SearchSettings
-from sim.studies.paper.result import run_record
-from sim.studies.common.runs import design_controller
-from sim.studies.paper.run import run_study
-from sim.studies.common.readings import resolve_variant
+from sim.core.trajectory import Trajectory, run_status
 from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.readings import main
+from sim.studies.common.gravity_floor import (
+    gravity_reference_eci,
+    gravity_reference_eci_at,
+)
+from sim.studies.common.readings import resolve_reading
+from sim.studies.common.runs import design_controller
+from sim.studies.paper.published import distance_to_paper
+from sim.studies.paper.result import run_record
+from sim.studies.paper.run import run_study
+from sim.studies.readings.run import load_convention, relevant_readings, search_readings
+from sim.studies.readings.spec import GRAVITY, SearchSettings
 
 DT = 1e-3
 
@@ -32,14 +35,14 @@ def prefix(traj: Trajectory, horizon: float, bound: float) -> Trajectory:
                       dt=traj.dt, status=run_status(traj.t[: k + 1], traj.x[: k + 1], bound))
 
 
-@pytest.mark.parametrize("controller, variant, horizons", [
+@pytest.mark.parametrize("controller, reading, horizons", [
     ("lqrt", "paper", (0.5, 1.0, 2.0)),
     ("ismc", "paper", (0.25, 2.0)),
     ("oismc", "oismc-eq9-sign", (0.02, 0.05, 0.1)),   # diverges at 0.0439 s (1 ms steps: later)
 ])
-def test_measure_horizons_equals_measure_of_each_prefix(arm2, controller, variant, horizons):
+def test_measure_horizons_equals_measure_of_each_prefix(arm2, controller, reading, horizons):
     settings = SimulationSettings(dt=DT, duration=2.0)
-    sim = Simulator(arm2, design_controller(controller, arm2, resolve_variant(variant)), settings,
+    sim = Simulator(arm2, design_controller(controller, arm2, resolve_reading(reading)), settings,
                     mode="vm")
     case = paper_cases()["I"]
     traj = sim.simulate(case.x0, reference_input(case))
@@ -57,7 +60,7 @@ def test_measure_horizons_equals_measure_of_each_prefix(arm2, controller, varian
 
 
 def test_measure_horizons_refuses_a_horizon_off_the_grid(arm2):
-    sim = Simulator(arm2, design_controller("lqrt", arm2, resolve_variant("paper")),
+    sim = Simulator(arm2, design_controller("lqrt", arm2, resolve_reading("paper")),
                     SimulationSettings(dt=DT, duration=1.0), mode="vm")
     case = paper_cases()["I"]
     traj = sim.simulate(case.x0, reference_input(case))
@@ -82,24 +85,24 @@ def test_conventions_load_their_models():
     assert free.name == "arm2" and free.p[free.parameter_names.index("g")] == 0.0
     np.testing.assert_array_equal(free.G([0.3, 0.4]), [0.0, 0.0])
     # the nominal terms of a law designed on it have no gravity either
-    ismc = design_controller("ismc", free, resolve_variant("paper"))
+    ismc = design_controller("ismc", free, resolve_reading("paper"))
     assert ismc._p[free.parameter_names.index("g")] == 0.0
 
 
 def test_relevant_variants(arm2):
-    variants = ("ismc-inertia", "ismc-zero-start", "sine-start-zero", "oismc-compensated", "appendix-ii")
-    assert relevant_variants("ismc", arm2, variants) == ("ismc-inertia", "ismc-zero-start", "sine-start-zero")
-    assert relevant_variants("oismc", arm2, variants) == ("sine-start-zero", "oismc-compensated", "appendix-ii")
-    assert relevant_variants("lqrt", arm2, variants) == ("sine-start-zero", "appendix-ii")
+    readings = ("ismc-inertia", "ismc-zero-start", "sine-start-zero", "oismc-compensated", "appendix-ii")
+    assert relevant_readings("ismc", arm2, readings) == ("ismc-inertia", "ismc-zero-start", "sine-start-zero")
+    assert relevant_readings("oismc", arm2, readings) == ("sine-start-zero", "oismc-compensated", "appendix-ii")
+    assert relevant_readings("lqrt", arm2, readings) == ("sine-start-zero", "appendix-ii")
     with pytest.warns(UserWarning, match="appendix-ii skipped"):
-        assert relevant_variants("lqrt", load_model("arm3"), variants) == ("sine-start-zero",)
+        assert relevant_readings("lqrt", load_model("arm3"), readings) == ("sine-start-zero",)
 
 
 @pytest.mark.parametrize("kwargs, needle", [
     ({"horizons": (0.5, 0.0005)}, "not a whole multiple of dt"),
     ({"horizons": ()}, "must not be empty"),
     ({"gravity": ("sideways",)}, "choose from"),
-    ({"variants": ("paper",)}, "choose from"),
+    ({"readings": ("paper",)}, "choose from"),
     ({"top": 0}, "top"),
 ])
 def test_search_settings_are_validated(kwargs, needle):
@@ -108,7 +111,7 @@ def test_search_settings_are_validated(kwargs, needle):
 
 
 SMALL = SearchSettings(horizons=(0.5, 1.0), dt=DT, controllers=("ismc", "lqrt"),
-                       variants=("ismc-inertia", "sine-start-zero", "appendix-ii"), top=3)
+                       readings=("ismc-inertia", "sine-start-zero", "appendix-ii"), top=3)
 
 
 @pytest.fixture(scope="module")
@@ -148,7 +151,7 @@ def test_search_as_printed_matches_the_study(small_search, arm2):
     settings = SimulationSettings(dt=DT, duration=1.0)
     for ctl in ("ismc", "lqrt"):
         records = [run_record(r, None) for r in run_study(arm2, ["I", "II", "III"], [ctl],
-                                                          resolve_variant("paper"), settings, mode="vm")]
+                                                          resolve_reading("paper"), settings, mode="vm")]
         want = distance_to_paper(records, ctl, "paper", dt=DT, horizon=1.0)
         got = next(r["distance"] for r in data["readings"] if r["controller"] == ctl and
                    r["gravity"] == "as-printed" and r["variant"] == "paper" and r["horizon"] == 1.0)

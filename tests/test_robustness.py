@@ -4,15 +4,19 @@ import json
 import numpy as np
 import pytest
 
-from sim.engine.settings import SimulationSettings
 from sim.core.model import load_model
 from sim.engine.layout import DISTURBANCE
-from sim.studies.common.perturbations import PerturbationSettings, draw_samples, noise_record
-from sim.studies.robustness.spec import RobustnessSpec
-from sim.studies.robustness.run import run_robustness, summarise_runs
+from sim.engine.settings import SimulationSettings
 from sim.robustness import main
+from sim.studies.common.perturbations import (
+    PerturbationSettings,
+    draw_samples,
+    noise_record,
+)
+from sim.studies.common.readings import resolve_reading
 from sim.studies.paper.run import run_study
-from sim.studies.common.readings import resolve_variant
+from sim.studies.robustness.run import run_robustness, summarise_runs
+from sim.studies.robustness.spec import RobustnessSpec
 
 SHORT = {"dt": 1e-3, "duration": 1.0}
 
@@ -22,7 +26,7 @@ def test_zero_perturbation_reproduces_the_nominal_study_exactly(lanes):
     """Bit for bit with exact lanes or no lanes; to rounding with vector math (4 ulp sin/cos)."""
     spec = RobustnessSpec(samples=2, perturbation=PerturbationSettings.none(), lanes=lanes, **SHORT)
     runs = run_robustness(spec, ["I", "II"], ["ismc", "lqrt"])
-    nominal = run_study(load_model("arm2"), ["I", "II"], ["ismc", "lqrt"], resolve_variant("paper"),
+    nominal = run_study(load_model("arm2"), ["I", "II"], ["ismc", "lqrt"], resolve_reading("paper"),
                         SimulationSettings(**SHORT))
     for r in nominal:
         for sample in runs[r.controller][r.case]:
@@ -86,7 +90,7 @@ def test_dask_cluster_gives_the_local_results():
 
 def test_diverged_samples_are_kept_and_counted():
     # an OISMC reading that diverges: every sample must be recorded as diverged
-    spec = RobustnessSpec(samples=3, variant="oismc-eq9-sign", **SHORT)
+    spec = RobustnessSpec(samples=3, reading="oismc-eq9-sign", **SHORT)
     runs = run_robustness(spec, ["I"], ["oismc"])
     assert len(runs["oismc"]["I"]) == 3
     assert all(s["diverged"] and s["diverged_at"] > 0 for s in runs["oismc"]["I"])

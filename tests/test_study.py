@@ -4,23 +4,23 @@ import math
 import numpy as np
 import pytest
 
-from sim.engine.settings import SimulationSettings
-from sim.engine.simulator import Simulator
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import paper_cases
+from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
 from sim.studies.common.gravity_floor import gravity_reference_eci
+from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller
 from sim.studies.paper.run import run_study
-from sim.studies.common.readings import resolve_variant
-from sim.engine.layout import reference_input
 
 
 def test_ismc_on_its_surface_follows_the_surface_ode(arm2):
     """With s(0) = 0 and M-scaled switching on the exact model, e obeys
     e'' + 13 e' + 13 e = 0 (eq. 12) up to the chattering band; closed form from e(0), e'(0) = 0."""
-    variant = resolve_variant("ismc-inertia+ismc-zero-start")
+    reading = resolve_reading("ismc-inertia+ismc-zero-start")
     settings = SimulationSettings(duration=3.0)
-    (run,) = run_study(arm2, ["I"], ["ismc"], variant, settings)
+    (run,) = run_study(arm2, ["I"], ["ismc"], reading, settings)
     l1, l2 = np.roots([1, 13, 13])
     e0 = 0.7854
     t = run.trajectory.t
@@ -33,8 +33,8 @@ def test_ismc_on_its_surface_follows_the_surface_ode(arm2):
 
 def test_runs_are_reproducible(arm2):
     settings = SimulationSettings(dt=1e-3, duration=0.5)
-    a = run_study(arm2, ["I"], ["lqrt"], resolve_variant("paper"), settings)[0]
-    b = run_study(arm2, ["I"], ["lqrt"], resolve_variant("paper"), settings)[0]
+    a = run_study(arm2, ["I"], ["lqrt"], resolve_reading("paper"), settings)[0]
+    b = run_study(arm2, ["I"], ["lqrt"], resolve_reading("paper"), settings)[0]
     np.testing.assert_array_equal(a.trajectory.x, b.trajectory.x)
     assert a.step.keys() == {"link1", "link2"}
 
@@ -54,7 +54,7 @@ def test_ismc_link_two_switching_drives_link_one_away_from_its_surface(arm2):
     delta / M11 = 4 rad/s^2 and reaches 0 only at 2.99 s."""
     np.testing.assert_allclose(np.linalg.inv(arm2.M([0.0, 0.0])), [[4.8, -12.0], [-12.0, 36.0]])
     case = paper_cases()["I"]
-    law = design_controller("ismc", arm2, resolve_variant("paper"))
+    law = design_controller("ismc", arm2, resolve_reading("paper"))
     traj = Simulator(arm2, law, SimulationSettings(duration=3.5), mode="vm").simulate(
         case.x0, reference_input(case))
     e = case.reference_angles(traj.t) - traj.q
@@ -70,6 +70,6 @@ def test_oismc_surface_poles(arm2):
     """On its surface OISMC's error follows A - B K_o of the design model, whatever the plant:
     eigenvalues -179, -3.03, -1.06, -1.00 (docs/interpretation.md, verdict)."""
     linear = operating_point_model(arm2)
-    K = design_controller("oismc", arm2, resolve_variant("paper")).gains["K_o"]
+    K = design_controller("oismc", arm2, resolve_reading("paper")).gains["K_o"]
     poles = np.sort(np.linalg.eigvals(linear.A - linear.B @ K).real)
     np.testing.assert_allclose(poles, [-179.247, -3.034, -1.059, -1.000], atol=2e-3)

@@ -2,14 +2,14 @@
 import numpy as np
 import pytest
 
-from sim.engine.settings import SimulationSettings
 from sim.core.model import load_model
+from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
+from sim.studies.common.readings import resolve_reading
 from sim.studies.tuning.optimiser import optimise
 from sim.studies.tuning.run import OISMCTuningProblem
 from sim.tune import main
-from sim.studies.common.readings import resolve_variant
-from sim.engine.layout import reference_input
 
 
 def test_optimiser_finds_constrained_quadratic_optimum():
@@ -38,8 +38,8 @@ def test_tuned_weights_keep_the_mse_constraint(tmp_path):
     """A short tune; its result re-simulated with baked gains keeps MSE <= ISMC's in every case."""
     settings = SimulationSettings(dt=1e-3, duration=1.0)
     model = load_model("arm2")
-    variant = resolve_variant("oismc-compensated")
-    problem = OISMCTuningProblem(model, variant, settings)
+    reading = resolve_reading("oismc-compensated")
+    problem = OISMCTuningProblem(model, reading, settings)
     result = optimise(problem.evaluate, problem.bounds, seed=0, maxiter=3, popsize=4, x0=problem.paper_x)
     assert result.x is not None
     tuned = problem.paper_oismc.with_gain_vector(problem.gains(result.x))

@@ -159,15 +159,14 @@ def run_batch_threads(duration: float, candidates: int, cache=None) -> dict:
     :func:`sim.engine.batch.run_batch` with 1 and with 2 threads: equal to the last bit?"""
     import numpy as np
 
+    from bench.agreement import metrics_vector
+    from sim.core.model import load_model
     from sim.engine.batch import run_batch
     from sim.engine.settings import SimulationSettings
+    from sim.studies.common.readings import resolve_reading
     from sim.studies.tuning.run import OISMCTuningProblem
-    from sim.core.model import load_model
-    from sim.studies.common.readings import resolve_variant
 
-    from bench.agreement import metrics_vector
-
-    problem = OISMCTuningProblem(load_model("arm2"), resolve_variant("paper"),
+    problem = OISMCTuningProblem(load_model("arm2"), resolve_reading("paper"),
                                  SimulationSettings(dt=1e-4, duration=duration))
     rng = np.random.default_rng(0)
     lows, highs = np.array(problem.bounds).T

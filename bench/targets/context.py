@@ -21,12 +21,11 @@ def context_benchmark(study: Study, horizons: dict[str, float], dt: float = 1e-4
                       cache=None) -> dict:
     """ns per step of each baseline over ``horizons[name]`` s per run, and its agreement
     (``max |q - q_engine|``) with the engine over that horizon."""
-    from sim.engine.settings import SimulationSettings
-    from sim.engine.simulator import Simulator
-
     from bench.baselines.numpy_loop import simulate_numpy
     from bench.baselines.python_control import simulate_python_control
     from bench.baselines.scipy_ivp import simulate_scipy
+    from sim.engine.settings import SimulationSettings
+    from sim.engine.simulator import Simulator
 
     def vm(law, x0, r, p, dt, steps, run=None):
         return vms[run.controller].simulate(x0, r).x, None

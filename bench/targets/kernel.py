@@ -21,8 +21,14 @@ from __future__ import annotations
 from contextlib import contextmanager
 
 from bench.agreement import compare_runs
-from bench.baselines.c_loop import (FLAG_SETS, MEASURE_GROUPS, STUDY, CLoop, Features,
-                                    gain_vector)
+from bench.baselines.c_loop import (
+    FLAG_SETS,
+    MEASURE_GROUPS,
+    STUDY,
+    CLoop,
+    Features,
+    gain_vector,
+)
 from bench.study import Study
 from bench.timing import interleaved, paired
 
@@ -50,9 +56,9 @@ def engine_without_measures(model, controller, settings, cache=None):
     """The study's compiled loop with the measures (and the divergence test) left out:
     the difference to the real one is what the measures cost per sample. Its runs report
     a completed status and no measures."""
-    from sim.engine.simulator import Simulator
-    from sim.core.trajectory import RunStatus
     from sim.core.metrics import RunMetrics
+    from sim.core.trajectory import RunStatus
+    from sim.engine.simulator import Simulator
 
     class Unmeasured(Simulator):
         def metrics_of(self, z, inputs, steps):

@@ -39,15 +39,15 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     """
     from dataclasses import replace
 
-    from sim.engine.backends.lanes import native_width
-    from sim.studies.common.perturbations import noise_record
-    from sim.engine.simulator import Simulator
-    from sim.studies.robustness.spec import RobustnessSpec
-    from sim.studies.robustness.run import evaluate_chunk
-    from sim.studies.robustness.samples import sample_of
     from sim.core.model import load_model
     from sim.core.scenarios import CASE_NAMES, paper_cases
+    from sim.engine.backends.lanes import native_width
+    from sim.engine.simulator import Simulator
+    from sim.studies.common.perturbations import noise_record
     from sim.studies.common.runs import design_controller
+    from sim.studies.robustness.run import evaluate_chunk
+    from sim.studies.robustness.samples import sample_of
+    from sim.studies.robustness.spec import RobustnessSpec
 
     width = native_width()
     count = width if samples is None else samples

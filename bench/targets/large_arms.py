@@ -64,11 +64,11 @@ def derive_urdf_arms(work: Path) -> dict[str, Path]:
 
 def measure_arm(folder: Path | None, name: str, duration: float, rounds: int, cache=None) -> dict:
     """ISMC on Case I of the model in ``folder`` (or the committed model ``name``)."""
+    from sim.core.model import load_model
+    from sim.core.scenarios import paper_cases
     from sim.engine.batch import lockstep
     from sim.engine.settings import SimulationSettings
     from sim.engine.simulator import Simulator
-    from sim.core.model import load_model
-    from sim.core.scenarios import paper_cases
     from sim.studies.common.runs import design_controller
 
     model = load_model(name) if folder is None else load_model(folder.name, root=folder.parent)

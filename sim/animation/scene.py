@@ -21,9 +21,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sim.core.checks import check_positive  # noqa: E402
 from sim.controllers import color  # noqa: E402
 from sim.controllers import title as controller_title  # noqa: E402
+from sim.core.checks import check_positive  # noqa: E402
 from sim.core.saved_runs import StoredRun  # noqa: E402
 
 __all__ = ["frame_times", "chain_at", "ArmScene", "PANEL_PX", "TITLE_PX", "DPI"]
@@ -119,7 +119,7 @@ class ArmScene:
             line = lambda **kw: ax.plot([], [], [], **kw)[0]  # noqa: E731
             note = ax.text2D(0.98, 0.02, "", transform=ax.transAxes, ha="right", fontsize=8)
         title = f"{controller_title(run.controller)}, case {run.case}"
-        ax.set_title(title if run.variant == "paper" else f"{title}\n[{run.variant}]", fontsize=10)
+        ax.set_title(title if run.reading == "paper" else f"{title}\n[{run.reading}]", fontsize=10)
         hue = color(run.controller)
         ghost = line(color="0.5", lw=6, alpha=0.3, solid_capstyle="round", label="reference")
         trail = line(color=hue, lw=0.8, alpha=0.5)

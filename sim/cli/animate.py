@@ -9,8 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from armctl.base.command import Parser
 from armctl.base.argtypes import positive_float
+from armctl.base.command import Parser
 from armctl.base.output_folder import check_output_file
 from sim.cli.progress import progress_bar
 

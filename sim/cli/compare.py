@@ -9,44 +9,32 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from armctl.base.argtypes import positive_int
 from armctl.base.command import Parser, one_line_warnings
-from sim.cli.options import (add_hardware, add_output_arguments, hardware_profile,
-                             settings_and_model, variants_or_exit)
-from armctl.base.argtypes import positive_float, positive_int
 from armctl.base.output_folder import OutputFolder, human_bytes
+from sim.cli.options import (
+    add_options,
+    add_output_arguments,
+    hardware_profile,
+    readings_or_exit,
+    settings_and_model,
+    typed_reading_flag,
+)
 from sim.cli.progress import frame_bar, progress_bar
-from sim.controllers import names
-from sim.core.scenarios import CASE_NAMES
-
-from sim.studies.common.readings import VARIANTS
 
 __all__ = ["main"]
 
 
 def _parser(prog: str) -> argparse.ArgumentParser:
-    controllers = names()
     parser = Parser(
         prog=prog,
         description="Reproduce the paper's ISMC / OISMC / LQRT comparison on the generated model.")
-    parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
-                        metavar="CASE", help=f"cases to run, from {list(CASE_NAMES)} (default all)")
-    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers,
-                        metavar="NAME", help=f"controllers, from {controllers} (default all)")
-    parser.add_argument("--variant", nargs="+", default=["paper"], metavar="NAME",
-                        help=f"readings of the paper, from {sorted(VARIANTS)}, joined with '+' "
-                             "to combine, or 'all' (default: paper)")
-    parser.add_argument("--model", default="arm2",
-                        help="generated model: a name under generated/ or a folder path (default arm2)")
-    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
-                        help="simulated time in s (default 10)")
-    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
-                        help="control step and RK4 step in s (default 1e-4)")
+    add_options(parser, "case", "controller", "readings", "model", "duration", "dt")
     add_output_arguments(parser, Path("results"), "figures")
     parser.add_argument("--save-every", type=positive_int("--save-every"), default=1,
                         metavar="N", help="keep every N-th sample in the trajectory files "
                                           "(default 1; the measures always use every step)")
-    add_hardware(parser)
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_options(parser, "hardware", "quiet")
     return parser
 
 
@@ -54,7 +42,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
     settings, model = settings_and_model(parser, args)
-    variants = variants_or_exit(parser, args.variant, model)
+    readings = readings_or_exit(parser, args.reading, model, typed_reading_flag(argv))
     if "points" not in model.functions:  # the trajectory files carry the kinematics
         parser.error(f"argument --model: {model.name} has no generated 'points' (its "
                      "kinematics); derive it again with this armctl")
@@ -63,7 +51,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     from sim.studies.paper.spec import PaperSpec
 
     spec = PaperSpec(model=args.model, cases=tuple(args.case), controllers=tuple(args.controller),
-                     variants=tuple(v.name for v in variants), dt=settings.dt,
+                     readings=tuple(v.name for v in readings), dt=settings.dt,
                      duration=settings.duration, hardware=profile, save_every=args.save_every,
                      mode="vm" if args.vm else "auto")
     projected = projected_bytes(spec, model.n)
@@ -88,7 +76,7 @@ def _run(args, out, model, spec, stop_point) -> int:
         bar.close()
     result.write(out)
     data = result.as_json()  # the page shows what the file holds
-    print(format_study(result.data, list(spec.variants), result.seconds))
+    print(format_study(result.data, list(spec.readings), result.seconds))
     lines = write_report(out, data, plots=not args.no_plots, frame_bar=frame_bar(args.quiet))
     print("\n" + "\n".join(line.replace(str(out), str(args.out)) for line in lines))
     return 0

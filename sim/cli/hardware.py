@@ -10,15 +10,14 @@ import argparse
 import math
 from pathlib import Path
 
-from armctl.base.argtypes import MAX_THREADS, positive_float
+from armctl.base.argtypes import MAX_THREADS
 from armctl.base.command import Parser, one_line_warnings
-from sim.cli.options import hardware_profile, settings_and_model
 from armctl.base.output_folder import OutputFolder
-from sim.core.checks import whole_multiple
+from sim.cli.options import add_options, hardware_profile, settings_and_model
 from sim.cli.progress import progress_bar
 from sim.controllers import names
+from sim.core.checks import whole_multiple
 from sim.engine.hardware import MAX_DELAY
-from sim.core.scenarios import CASE_NAMES
 
 __all__ = ["main"]
 
@@ -33,15 +32,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     controllers = names()
     sweeps, spec = Sweeps(), HardwareStudySpec(controllers=tuple(controllers))
     parser = Parser(prog=prog, description=DESCRIPTION)
-    parser.add_argument("--model", default="arm2", help="generated model folder (default arm2)")
-    parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
-                        metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")
-    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers,
-                        metavar="NAME", help=f"controllers, from {controllers} (default all)")
-    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
-                        help="simulated time in s (default 10)")
-    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
-                        help="plant step in s (default 1e-4)")
+    add_options(parser, "model", "case", "controller", "duration", "dt")
     parser.add_argument("--profiles", nargs="*", default=[str(p) for p in DEFAULT_PROFILES],
                         metavar="FILE", help="hardware profiles (TOML files, or the names of "
                                              "shipped ones) compared with the ideal loop; the "
@@ -72,10 +63,8 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         help="SIMD lanes equal to the scalar engine bit for bit (default), lanes "
                              "with vector math, or one run at a time")
     parser.add_argument("--threads", type=int, default=spec.threads, help="threads (default 2)")
-    parser.add_argument("--out", type=Path, default=Path("results/hardware"),
-                        help="output directory (default results/hardware)")
+    add_options(parser, "out", "quiet", out=Path("results/hardware"))
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 

@@ -4,8 +4,66 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["scheduler_address", "add_hardware", "hardware_profile", "load_model_or_exit",
-           "add_output_arguments", "settings_and_model", "check_settings", "variants_or_exit"]
+__all__ = ["add_options", "typed_reading_flag", "scheduler_address", "add_hardware", "hardware_profile", "load_model_or_exit",
+           "add_output_arguments", "settings_and_model", "check_settings", "readings_or_exit"]
+
+
+def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None = None,
+                model_help: str | None = None) -> None:
+    """Add the options every study shares, each with one help text and one default:
+
+    ``model`` (--model, default arm2), ``case`` (--case, all), ``controller`` (--controller,
+    every registered law), ``reading`` (--reading, one reading of the paper, default paper)
+    or ``readings`` (--reading, several; '+' combines, 'all' takes every one), ``duration``
+    (--duration, 10 s), ``dt`` (--dt, 1e-4 s), ``out`` (--out, default ``out``), ``hardware``
+    (--hardware, the ideal loop) and ``quiet`` (--quiet). ``--variant`` is the older name
+    of ``--reading`` and still accepted. ``model_help`` replaces the model's help text.
+    """
+    from armctl.base.argtypes import positive_float
+    from sim.controllers import names as controller_names
+    from sim.core.scenarios import CASE_NAMES
+    from sim.studies.common.readings import READINGS
+
+    unknown = set(names) - set(_OPTIONS)
+    if unknown:
+        raise ValueError(f"add_options: unknown options {sorted(unknown)}")
+    for name in names:
+        if name == "model":
+            parser.add_argument("--model", default="arm2", help=model_help or (
+                "generated model: a name under generated/ or a folder path (default arm2)"))
+        elif name == "case":
+            parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
+                                metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")
+        elif name == "controller":
+            laws = controller_names()
+            parser.add_argument("--controller", nargs="+", default=laws, choices=laws,
+                                metavar="NAME", help=f"controllers, from {laws} (default all)")
+        elif name == "reading":
+            parser.add_argument("--reading", "--variant", dest="reading", default="paper",
+                                metavar="NAME", help=f"reading of the paper, from "
+                                                     f"{sorted(READINGS)} (default paper)")
+        elif name == "readings":
+            parser.add_argument("--reading", "--variant", dest="reading", nargs="+",
+                                default=["paper"], metavar="NAME",
+                                help=f"readings of the paper, from {sorted(READINGS)}, joined "
+                                     "with '+' to combine, or 'all' (default: paper)")
+        elif name == "duration":
+            parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
+                                help="simulated time in s (default 10)")
+        elif name == "dt":
+            parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
+                                help="control step and RK4 step in s (default 1e-4)")
+        elif name == "out":
+            parser.add_argument("--out", type=Path, default=out,
+                                help=f"output directory (default {out}/)")
+        elif name == "hardware":
+            add_hardware(parser)
+        elif name == "quiet":
+            parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+_OPTIONS = ("model", "case", "controller", "reading", "readings", "duration", "dt", "out",
+            "hardware", "quiet")
 
 
 def scheduler_address(flag: str = "--scheduler"):
@@ -89,27 +147,37 @@ def load_model_or_exit(parser: argparse.ArgumentParser, name: str):
 
 def add_output_arguments(parser: argparse.ArgumentParser, out: Path, figures: str) -> None:
     """``--out DIR`` (default ``out``), ``--no-plots`` (skips ``figures``) and ``--vm``."""
-    parser.add_argument("--out", type=Path, default=out, help=f"output directory (default {out}/)")
+    add_options(parser, "out", out=out)
     parser.add_argument("--no-plots", action="store_true", help=f"skip the {figures}")
     parser.add_argument("--vm", action="store_true",
                         help="use the CasADi virtual machine instead of compiled C")
 
 
-def variants_or_exit(parser: argparse.ArgumentParser, names: list[str], model,
-                     flag: str = "--variant") -> list:
+def typed_reading_flag(argv) -> str:
+    """``--variant`` if the user typed that older name of ``--reading`` in ``argv`` (None:
+    the process's arguments), else ``--reading``: messages name the flag as it was typed."""
+    import sys
+
+    argv = sys.argv[1:] if argv is None else argv
+    return "--variant" if any(a == "--variant" or a.startswith("--variant=") for a in argv) \
+        else "--reading"
+
+
+def readings_or_exit(parser: argparse.ArgumentParser, names: list[str], model,
+                     flag: str = "--reading") -> list:
     """The readings ``names`` (each a name or names joined by '+'; ``["all"]`` for every
     one) resolved for ``model``; an unknown one, or Appendix II's linearisation on a model
     other than the paper's arm, exits 2 naming ``flag``."""
-    from sim.studies.common.readings import VARIANTS, resolve_variant
+    from sim.studies.common.readings import READINGS, resolve_reading
 
     if names == ["all"]:
-        names = list(VARIANTS)
+        names = list(READINGS)
     try:
-        variants = [resolve_variant(n) for n in dict.fromkeys(names)]
+        readings = [resolve_reading(n) for n in dict.fromkeys(names)]
     except ValueError as err:
         parser.error(f"argument {flag}: {err}")
-    for v in variants:
+    for v in readings:
         if v.linearisation == "appendix-ii" and "hand_AB" not in model.functions:
             parser.error(f"argument {flag}: {v.name} uses Appendix II, which exists only for "
                          f"the 2-link arm of the paper (arm2), not {model.name}")
-    return variants
+    return readings

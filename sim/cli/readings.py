@@ -11,44 +11,43 @@ import math
 import sys
 from pathlib import Path
 
-from armctl.base.command import Parser, one_line_warnings
-from sim.cli.options import add_output_arguments, check_settings
 from armctl.base.argtypes import positive_float
+from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder, human_bytes
+from sim.cli.options import add_options, add_output_arguments, check_settings
 from sim.cli.progress import progress_bar
-from sim.controllers import names
 from sim.core.model import ModelNotGeneratedError, StaleModelError
-from sim.studies.readings.spec import DEFAULT_HORIZONS, GRAVITY, SEARCH_VARIANTS, SearchSettings
-from sim.studies.common.readings import VARIANTS
+from sim.studies.common.readings import READINGS
+from sim.studies.readings.spec import (
+    DEFAULT_HORIZONS,
+    GRAVITY,
+    SEARCH_READINGS,
+    SearchSettings,
+)
 
 __all__ = ["main"]
 
 
 def _parser(prog: str) -> argparse.ArgumentParser:
-    controllers = names()
-    variants = sorted(set(VARIANTS) - {"paper"})
+    readings = sorted(set(READINGS) - {"paper"})
     parser = Parser(
         prog=prog,
         description="Score every combination of horizon, gravity convention and the paper's "
                     "ambiguous readings by its distance to the paper's tables.")
-    parser.add_argument("--model", default="arm2",
-                        help="generated model as printed (default arm2); the hanging and upright "
-                             "conventions use <model>_hanging and <model>_upright")
+    add_options(parser, "model", model_help="generated model as printed (default arm2); the "
+                "hanging and upright conventions use <model>_hanging and <model>_upright")
     parser.add_argument("--horizons", nargs="+", type=positive_float("--horizons"),
                         default=list(DEFAULT_HORIZONS), metavar="T",
                         help="horizons in s (default 10 15 ... 80); the longest is simulated")
-    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
-                        help="control step and RK4 step in s (default 1e-4)")
-    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers,
-                        metavar="NAME", help=f"controllers, from {controllers} (default all)")
+    add_options(parser, "dt", "controller")
     parser.add_argument("--gravity", nargs="+", default=list(GRAVITY), choices=list(GRAVITY),
                         metavar="NAME", help=f"gravity conventions, from {list(GRAVITY)} (default all)")
-    parser.add_argument("--variant", nargs="+", default=list(SEARCH_VARIANTS), choices=variants,
-                        metavar="NAME", help=f"readings to combine, from {variants} "
-                                             f"(default {' '.join(SEARCH_VARIANTS)})")
+    parser.add_argument("--reading", "--variant", dest="reading", nargs="+", default=list(SEARCH_READINGS), choices=readings,
+                        metavar="NAME", help=f"readings to combine, from {readings} "
+                                             f"(default {' '.join(SEARCH_READINGS)})")
     parser.add_argument("--top", type=int, default=10, help="closest readings shown per controller")
     add_output_arguments(parser, Path("results/readings"), "figure")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_options(parser, "quiet")
     return parser
 
 
@@ -61,7 +60,7 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
         settings = SearchSettings(horizons=tuple(sorted(set(args.horizons))), dt=args.dt,
                                   controllers=tuple(dict.fromkeys(args.controller)),
                                   gravity=tuple(dict.fromkeys(args.gravity)),
-                                  variants=tuple(dict.fromkeys(args.variant)), top=args.top,
+                                  readings=tuple(dict.fromkeys(args.reading)), top=args.top,
                                   model=args.model, mode="vm" if args.vm else "auto")
     except ValueError as err:
         parser.error(f"argument --horizons/--dt: {err}")

@@ -11,17 +11,21 @@ import math
 import os
 from pathlib import Path
 
-from armctl.base.argtypes import MAX_THREADS, SEED_MAX, positive_float, seed
+from armctl.base.argtypes import MAX_THREADS, SEED_MAX, seed
 from armctl.base.command import Parser, one_line_warnings
-from sim.cli.options import (add_hardware, check_settings, hardware_profile, load_model_or_exit,
-                             scheduler_address, variants_or_exit)
 from armctl.base.output_folder import OutputFolder, human_bytes
+from sim.cli.options import (
+    add_options,
+    check_settings,
+    hardware_profile,
+    load_model_or_exit,
+    readings_or_exit,
+    scheduler_address,
+    typed_reading_flag,
+)
 from sim.cli.progress import progress_bar
-from sim.controllers import names
 from sim.studies.common.perturbations import PerturbationSettings
-from sim.core.scenarios import CASE_NAMES
 from sim.studies.robustness.result import projected_bytes
-from sim.studies.common.readings import VARIANTS
 
 __all__ = ["main"]
 
@@ -30,25 +34,16 @@ DESCRIPTION = ("Monte Carlo robustness and chattering of the controllers: pertur
 
 
 def _parser(prog: str) -> argparse.ArgumentParser:
-    controllers = names()
     d = PerturbationSettings()
     parser = Parser(prog=prog, description=DESCRIPTION)
     parser.add_argument("--samples", type=int, default=1000, help="samples per controller and case (default 1000)")
     parser.add_argument("--seed", type=seed(), default=0,
                         help=f"seed of every draw, 0 .. {SEED_MAX} (default 0)")
-    parser.add_argument("--out", type=Path, default=Path("results/robustness"), help="output directory")
+    add_options(parser, "out", out=Path("results/robustness"))
     parser.add_argument("--scheduler", type=scheduler_address(), default=None, metavar="ADDR",
                         help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads); "
                              "see docs/guarantees.md")
-    parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES, metavar="CASE")
-    parser.add_argument("--controller", nargs="+", default=controllers, choices=controllers, metavar="NAME")
-    parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
-    parser.add_argument("--model", default="arm2",
-                        help="generated model: a name under generated/ or a folder path (default arm2)")
-    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
-                        help="simulated time in s (default 10)")
-    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
-                        help="control step in s (default 1e-4)")
+    add_options(parser, "case", "controller", "reading", "model", "duration", "dt")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
     parser.add_argument("--payload", type=float, default=d.payload, help="maximum tip payload in kg (default 1)")
     parser.add_argument("--sigma-q", type=float, default=d.sigma_q, help="angle noise sigma in rad (default 1e-3)")
@@ -64,9 +59,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--lanes", default="fast", choices=["fast", "exact", "off"],
                         help="SIMD lanes with vector math (default), lanes equal to the scalar "
                              "engine bit for bit, or one run at a time")
-    add_hardware(parser)
+    add_options(parser, "hardware")
     parser.add_argument("--no-plots", action="store_true")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_options(parser, "quiet")
     return parser
 
 
@@ -91,7 +86,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
         parser.error(f"argument --phi: every boundary layer must be finite and > 0, got {args.phi}")
     settings = check_settings(parser, args.dt, args.duration)
     model = load_model_or_exit(parser, args.model)
-    (variant,) = variants_or_exit(parser, [args.variant], model)
+    (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     from sim.studies.robustness.spec import DEFAULT_PHIS, RobustnessSpec
 
@@ -100,7 +95,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
         sine_torque=args.sine_torque, noise_torque=args.noise_torque,
         noise_cutoff_hz=args.noise_cutoff, sigma_q=args.sigma_q, sigma_dq=args.sigma_dq)
     spec = RobustnessSpec(model=_portable(args.model), lanes=args.lanes, hardware=hardware,
-                          variant=variant.name, dt=settings.dt, duration=settings.duration,
+                          reading=reading.name, dt=settings.dt, duration=settings.duration,
                           samples=args.samples, seed=args.seed, perturbation=perturbation,
                           cases=tuple(args.case), controllers=tuple(args.controller),
                           phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi))

@@ -8,13 +8,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-
-from armctl.base.argtypes import SEED_MAX, positive_float, positive_int, seed, whole_number
+from armctl.base.argtypes import SEED_MAX, positive_int, seed, whole_number
 from armctl.base.command import Parser, one_line_warnings
-from sim.cli.options import add_hardware, hardware_profile, settings_and_model, variants_or_exit
 from armctl.base.output_folder import OutputFolder
+from sim.cli.options import (
+    add_options,
+    hardware_profile,
+    readings_or_exit,
+    settings_and_model,
+    typed_reading_flag,
+)
 from sim.cli.progress import progress_bar
-from sim.studies.common.readings import VARIANTS
 
 __all__ = ["main"]
 
@@ -24,31 +28,25 @@ from sim.studies.tuning.spec import MAX_POPSIZE, MAX_SAMPLES, TuningSpec
 def main(argv=None, prog: str = "python -m sim.tune") -> int:
     parser = Parser(prog=prog, description="Tune OISMC's Q_o, R_o, delta_o for least energy at "
                                            "ISMC's MSE.")
-    parser.add_argument("--variant", default="paper", help=f"reading of the paper, from {sorted(VARIANTS)}")
-    parser.add_argument("--model", default="arm2",
-                        help="generated model: a name under generated/ or a folder path (default arm2)")
+    add_options(parser, "reading", "model")
     parser.add_argument("--seed", type=seed(), default=0,
                         help=f"optimiser and sampling seed, 0 .. {SEED_MAX} (default 0)")
     parser.add_argument("--maxiter", type=positive_int("--maxiter"), default=40,
                         help="generations (default 40)")
     parser.add_argument("--popsize", type=whole_number("--popsize", 1, MAX_POPSIZE), default=8,
                         help=f"population per dimension, 1 .. {MAX_POPSIZE} (default 8)")
-    parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,
-                        help="simulated time in s (default 10)")
-    parser.add_argument("--dt", type=positive_float("--dt"), default=1e-4,
-                        help="control step in s (default 1e-4)")
+    add_options(parser, "duration", "dt")
     parser.add_argument("--samples", type=whole_number("--samples", 0, MAX_SAMPLES), default=100,
                         help="perturbed plants for the robustness check (default 100, 0 to skip, "
                              f"at most {MAX_SAMPLES}: each one's results are held in memory)")
-    parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
+    add_options(parser, "out", out=Path("results/tune"))
     parser.add_argument("--no-plots", action="store_true")
-    add_hardware(parser)
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_options(parser, "hardware", "quiet")
     args = parser.parse_args(argv)
     settings, model = settings_and_model(parser, args)
-    (variant,) = variants_or_exit(parser, [args.variant], model)
+    (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
-    spec = TuningSpec(model=args.model, variant=variant.name, seed=args.seed,
+    spec = TuningSpec(model=args.model, reading=reading.name, seed=args.seed,
                       maxiter=args.maxiter, popsize=args.popsize, dt=settings.dt,
                       duration=settings.duration, samples=args.samples, hardware=hardware)
     folder = OutputFolder(parser, "--out", args.out, "sim.tune")

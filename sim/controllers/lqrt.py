@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sim.core.checks import check_positive
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.gains import GainsMixin
+from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
 __all__ = ["LQRTSettings", "LQRT", "design_lqrt", "SPEC"]

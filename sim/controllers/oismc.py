@@ -24,10 +24,10 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import lqr_gain, switching
 from sim.controllers.gains import GainsMixin
+from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
 __all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC", "ErrorSign", "Compensation"]

@@ -15,8 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.core.manifest import (ManifestError, ModelNotGeneratedError, StaleModelError,
-                               check_signature, read_manifest)
+from sim.core.manifest import (
+    ManifestError,
+    ModelNotGeneratedError,
+    StaleModelError,
+    check_signature,
+    read_manifest,
+)
 
 __all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
            "ManifestError", "GENERATED_DIR"]
@@ -293,8 +298,15 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
             f"{', '.join(there) or 'none'}); run `make derive`, or `python -m derive --urdf FILE "
             "--name NAME` for a URDF arm; a folder path needs a '/' (./NAME)")
     manifest = read_manifest(folder)
-    from armctl.base.npz import NpzError, read_npz  # on first load, so that tools that only
-    from armctl.base.tape import TAPE_KEYS, TapeError, function_from_tape  # parse arguments stay fast
+    from armctl.base.npz import (  # on first load, so that tools that only
+        NpzError,
+        read_npz,
+    )
+    from armctl.base.tape import (  # parse arguments stay fast
+        TAPE_KEYS,
+        TapeError,
+        function_from_tape,
+    )
 
     tapes_path = folder / manifest["tapes"]
     try:

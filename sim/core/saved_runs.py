@@ -40,20 +40,20 @@ __all__ = ["trajectory_name", "trajectory_about", "read_trajectory", "trajectory
            "StoredRun", "TrajectoryFile", "trajectory_bytes"]
 
 
-def trajectory_name(case: str, controller: str, variant: str) -> str:
-    """``trajectories/<case>_<ctl>[_<variant>].npz``, relative to the results folder."""
-    suffix = "" if variant == "paper" else f"_{variant}"
+def trajectory_name(case: str, controller: str, reading: str) -> str:
+    """``trajectories/<case>_<ctl>[_<reading>].npz``, relative to the results folder."""
+    suffix = "" if reading == "paper" else f"_{reading}"
     return f"trajectories/{case}_{controller}{suffix}.npz"
 
 
-def trajectory_about(case: str, controller: str, variant: str, model) -> dict:
+def trajectory_about(case: str, controller: str, reading: str, model) -> dict:
     """What a trajectory file says of its run: ``case``, ``controller``, ``variant``,
     ``model`` (its name), ``parameter_names`` and ``p`` (their values), and the model's
     generated forward kinematics ``points(q, p) -> (3, n+1)`` as its tape, the arrays
     ``points.ops``, ``points.consts``, ... of :mod:`armctl.base.tape` (numbers only, never
     code), so that the run can be drawn without the model's folder (:func:`read_trajectory`)."""
     tape = tape_of(model.functions["points"])
-    text = {"case": case, "controller": controller, "variant": variant, "model": model.name}
+    text = {"case": case, "controller": controller, "variant": reading, "model": model.name}
     return {"p": model.p, "parameter_names": np.array(model.parameter_names),
             **{f"points.{k}": tape[k] for k in TAPE_KEYS},
             **{k: np.str_(v) for k, v in text.items()}}
@@ -89,7 +89,7 @@ class StoredRun:
         The model's parameters, named by ``parameter_names``.
     points : casadi.Function
         ``points(q, p) -> P (3, n+1)``: the drawn chain in world coordinates (m).
-    case, controller, variant, model : str
+    case, controller, reading, model : str
         What ran.
     """
 
@@ -101,7 +101,7 @@ class StoredRun:
     points: ca.Function
     case: str
     controller: str
-    variant: str
+    reading: str
     model: str
 
 
@@ -141,7 +141,8 @@ def read_trajectory(path: Path) -> StoredRun:
     if points.size1_in(0) != q.shape[1] or points.size1_out(0) != 3:
         raise ValueError(f"{path}: 'points' takes {points.size1_in(0)} angles and gives "
                          f"{points.size1_out(0)} coordinates; the run has {q.shape[1]} joints")
-    text = {k: str(stored[k]) for k in ("case", "controller", "variant", "model")}
+    text = {k: str(stored[k]) for k in ("case", "controller", "model")}
+    text["reading"] = str(stored["variant"])  # the file's key for the reading
     return StoredRun(t=t, q=q, q_ref=q_ref, p=p, points=points,
                      parameter_names=tuple(str(s) for s in stored["parameter_names"]), **text)
 

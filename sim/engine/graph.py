@@ -35,9 +35,18 @@ import casadi as ca
 
 from sim.controllers.base import ReferenceSample
 from sim.engine.integrators import rk4_step
-from sim.engine.layout import (DISTURBANCE, METRIC_SETTINGS, REFERENCE, STEP_OUTPUTS,
-                               LoopOptions, RunLayout, accumulator_layout, exogenous_layout,
-                               hardware_layout, sampled_state_layout)
+from sim.engine.layout import (
+    DISTURBANCE,
+    METRIC_SETTINGS,
+    REFERENCE,
+    STEP_OUTPUTS,
+    LoopOptions,
+    RunLayout,
+    accumulator_layout,
+    exogenous_layout,
+    hardware_layout,
+    sampled_state_layout,
+)
 from sim.engine.online_metrics import initial_accumulators, update_sample, update_torque
 
 __all__ = ["reference_sample", "disturbance_torque", "joint_friction", "saturate",

@@ -41,9 +41,9 @@ import math
 import casadi as ca
 import numpy as np
 
-from sim.engine.layout import METRIC_SETTINGS, REFERENCE, accumulator_layout
-from sim.core.trajectory import RunStatus, divergence_reason
 from sim.core.metrics import RISE_LIMITS, SETTLING_BAND, RunMetrics, StepCharacteristics
+from sim.core.trajectory import RunStatus, divergence_reason
+from sim.engine.layout import METRIC_SETTINGS, REFERENCE, accumulator_layout
 
 __all__ = ["initial_accumulators", "update_sample", "update_torque", "finalize"]
 

@@ -17,6 +17,8 @@ from typing import Literal, get_args
 
 import numpy as np
 
+from sim.core.metrics import STEP_TAIL_S, RunMetrics
+from sim.core.trajectory import Trajectory
 from sim.engine.backends import saved_counts
 from sim.engine.backends.cache import find_compiler, load_or_build
 from sim.engine.backends.compiled import CompiledBackend
@@ -27,8 +29,6 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import RECORDED, RunLayout, hardware_layout, reference_input
 from sim.engine.online_metrics import finalize, metric_settings
 from sim.engine.settings import MAX_STEPS, SimulationSettings
-from sim.core.trajectory import Trajectory
-from sim.core.metrics import STEP_TAIL_S, RunMetrics
 
 __all__ = ["Simulator", "EngineMode", "ENGINE_MODES", "CHUNK_STEPS", "MAX_STEPS"]
 
@@ -81,9 +81,9 @@ class Simulator:
     >>> from sim.core.model import load_model
     >>> from sim.core.scenarios import paper_cases
     >>> from sim.studies.common.runs import design_controller
-    >>> from sim.studies.common.readings import resolve_variant
+    >>> from sim.studies.common.readings import resolve_reading
     >>> model = load_model("arm2")
-    >>> ismc = design_controller("ismc", model, resolve_variant("paper"))
+    >>> ismc = design_controller("ismc", model, resolve_reading("paper"))
     >>> sim = Simulator(model, ismc, SimulationSettings(dt=1e-3, duration=1.0))
     >>> case = paper_cases()["I"]
     >>> traj = sim.simulate(case.x0, reference_input(case))

@@ -4,9 +4,9 @@ import textwrap
 import numpy as np
 
 import sim.controllers as controllers
-from sim.engine.settings import SimulationSettings
 from sim.core.scenarios import paper_cases
 from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 
 PD = '''

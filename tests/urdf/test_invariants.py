@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from sim.engine.integrators import rk4_step
 from sim.core.model import load_model
+from sim.engine.integrators import rk4_step
 from tests.conftest import SEEDS, random_state
 from tests.urdf.conftest import frictionless, pinocchio_model, relative_error
 

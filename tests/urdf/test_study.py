@@ -6,9 +6,9 @@ import pytest
 
 from sim.cli import robustness, tune
 from sim.compare import main as compare
-from sim.studies.common.perturbations import PerturbationSettings, draw_samples
 from sim.core.linearisation import operating_point_model
 from sim.core.model import load_model
+from sim.studies.common.perturbations import PerturbationSettings, draw_samples
 
 SHORT = ["--duration", "0.2", "--dt", "1e-3"]
 

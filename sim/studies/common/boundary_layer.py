@@ -14,15 +14,15 @@ import dataclasses
 import numpy as np
 
 from sim.controllers import registry
+from sim.core.scenarios import paper_cases
 from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
-from sim.core.scenarios import paper_cases
-from sim.studies.common.tables import grid, num
+from sim.studies.common.readings import Reading
 from sim.studies.common.runs import design_controller
-from sim.studies.common.readings import Variant
-from sim.engine.layout import reference_input
+from sim.studies.common.tables import grid, num
 
 __all__ = ["phi_sweep", "format_sweep", "has_boundary_layer", "case_totals"]
 
@@ -48,19 +48,19 @@ def case_totals(metrics) -> dict:
                                             for m in metrics]))}
 
 
-def phi_sweep(model, variant: Variant, settings: SimulationSettings, cases, controllers,
+def phi_sweep(model, reading: Reading, settings: SimulationSettings, cases, controllers,
               phis, hardware: HardwareProfile | None = None, **batch) -> dict:
     """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant (with the
     hardware profile, if any); every ``phi`` of a controller runs in one batch
     (:func:`sim.engine.batch.run_batch`, given the keywords ``batch``: lanes, math, threads)."""
-    scenarios = [paper_cases(model.n, sine_start=variant.sine_start)[c] for c in cases]
+    scenarios = [paper_cases(model.n, sine_start=reading.sine_start)[c] for c in cases]
     out = {}
     for name in controllers:
-        plain = Simulator(model, design_controller(name, model, variant), settings,
+        plain = Simulator(model, design_controller(name, model, reading), settings,
                           hardware=hardware)
         sign = run_batch(plain, [plain.prepare(c.x0, reference_input(c)) for c in scenarios],
                          **batch)
-        layered = design_controller(name, model, variant, boundary_layer=1.0)
+        layered = design_controller(name, model, reading, boundary_layer=1.0)
         sim = Simulator(model, layered, settings, runtime_gains=True, hardware=hardware)
         thetas = [layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
                   for phi in phis]

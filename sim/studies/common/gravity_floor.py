@@ -20,12 +20,11 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from sim.core.scenarios import Scenario
 from sim.engine.backends.reduction import LaneReduction, Reduction
 from sim.engine.graph import reference_sample
-from sim.engine.layout import REFERENCE, Blocks
+from sim.engine.layout import REFERENCE, Blocks, reference_input
 from sim.engine.settings import SimulationSettings
-from sim.core.scenarios import Scenario
-from sim.engine.layout import reference_input
 
 __all__ = ["floor_state", "gravity_reference_eci", "gravity_reference_eci_at",
            "gravity_holding_torque"]

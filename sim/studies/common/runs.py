@@ -12,17 +12,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.controllers import registry
-from sim.core.trajectory import Trajectory
 from sim.core.linearisation import operating_point_model
 from sim.core.metrics import RunMetrics
-from sim.studies.common.readings import Variant, resolve_variant
+from sim.core.trajectory import Trajectory
+from sim.studies.common.readings import Reading, resolve_reading
 
 __all__ = ["RunResult", "design_controller", "controller_settings"]
 
 
 @dataclass(frozen=True)
 class RunResult:
-    """One (case, controller, variant) run and its measures.
+    """One (case, controller, reading) run and its measures.
 
     Attributes
     ----------
@@ -38,7 +38,7 @@ class RunResult:
 
     case: str
     controller: str
-    variant: str
+    reading: str
     backend: str
     trajectory: Trajectory
     q_ref: np.ndarray
@@ -73,37 +73,37 @@ class RunResult:
         return self.metrics.record()["step"]
 
 
-def design_controller(name: str, model, variant: Variant | None = None, **overrides):
+def design_controller(name: str, model, reading: Reading | None = None, **overrides):
     """Design controller ``name`` on ``model`` under a reading of the paper (default: the
     paper as written, ``resolve_variant("paper")``).
 
     The settings are the registered dataclass's defaults (the paper's values), then the
-    variant's overrides, then ``overrides``; the linear model is the variant's
+    reading's overrides, then ``overrides``; the linear model is the reading's
     linearisation at ``x = 0``.
 
     Examples
     --------
     >>> from sim.core.model import load_model
-    >>> from sim.studies.common.readings import resolve_variant
+    >>> from sim.studies.common.readings import resolve_reading
     >>> model = load_model("arm2")
-    >>> lqrt = design_controller("lqrt", model, resolve_variant("paper"))
+    >>> lqrt = design_controller("lqrt", model, resolve_reading("paper"))
     >>> lqrt.gains["K"].shape          # u = -K [x; x_e], eq. (22)
     (2, 6)
-    >>> design_controller("ismc", model, resolve_variant("paper"), delta=8.0).settings.delta
+    >>> design_controller("ismc", model, resolve_reading("paper"), delta=8.0).settings.delta
     8.0
     >>> design_controller("ismc", model).settings == design_controller(
-    ...     "ismc", model, resolve_variant("paper")).settings
+    ...     "ismc", model, resolve_reading("paper")).settings
     True
     """
-    variant = resolve_variant("paper") if variant is None else variant
-    settings = controller_settings(name, variant, **overrides)
-    linear = operating_point_model(model, variant.linearisation)
+    reading = resolve_reading("paper") if reading is None else reading
+    settings = controller_settings(name, reading, **overrides)
+    linear = operating_point_model(model, reading.linearisation)
     return registry()[name].design(settings, model, linear)
 
 
-def controller_settings(name: str, variant: Variant, **overrides):
-    """The settings dataclass of controller ``name`` under ``variant``: its defaults (the
-    paper's values), then the variant's overrides, then ``overrides``."""
-    return registry()[name].settings(**{**variant.settings_for(name), **overrides})
+def controller_settings(name: str, reading: Reading, **overrides):
+    """The settings dataclass of controller ``name`` under ``reading``: its defaults (the
+    paper's values), then the reading's overrides, then ``overrides``."""
+    return registry()[name].settings(**{**reading.settings_for(name), **overrides})
 
 

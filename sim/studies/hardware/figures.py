@@ -15,10 +15,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
 
-from sim.studies.hardware.report import MEASURES, law_title, laws, sweeps_in_order, verdicts
-from sim.studies.common.figures import write_phi_figure
 from sim.controllers import color
-from sim.studies.common.figures import save_figure
+from sim.studies.common.figures import save_figure, write_phi_figure
+from sim.studies.hardware.report import (
+    MEASURES,
+    law_title,
+    laws,
+    sweeps_in_order,
+    verdicts,
+)
 
 __all__ = ["write_hardware_figures"]
 

@@ -7,8 +7,8 @@ boundary-layer sweeps, notes and divergences.
 """
 from __future__ import annotations
 
-from sim.studies.common.boundary_layer import format_sweep
 from sim.controllers import title as controller_title
+from sim.studies.common.boundary_layer import format_sweep
 from sim.studies.common.tables import grid, num
 
 __all__ = ["format_hardware", "law_title", "laws", "sweeps_in_order", "VERDICT_MARK", "MEASURES",

@@ -41,24 +41,30 @@ import math
 from dataclasses import fields
 from pathlib import Path
 
+from sim.core.scenarios import paper_cases
 from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.studies.common.boundary_layer import case_totals, has_boundary_layer, phi_sweep
-from sim.studies.hardware.result import HardwareResult
-from sim.studies.hardware.spec import (BOUNDARY_LAYER, DEFAULT_PROFILES, FACTORS, Condition,
-                                       HardwareStudySpec, Sweeps)
-from sim.core.scenarios import paper_cases
-from sim.studies.paper.claims import evaluate_claims
 from sim.studies.common.gravity_floor import gravity_holding_torque
-from sim.studies.paper.result import run_record
+from sim.studies.common.readings import READINGS, Reading
 from sim.studies.common.runs import RunResult, design_controller
-from sim.studies.common.readings import VARIANTS, Variant
-from sim.engine.layout import reference_input
+from sim.studies.hardware.result import HardwareResult
+from sim.studies.hardware.spec import (
+    BOUNDARY_LAYER,
+    DEFAULT_PROFILES,
+    FACTORS,
+    Condition,
+    HardwareStudySpec,
+    Sweeps,
+)
+from sim.studies.paper.claims import evaluate_claims
+from sim.studies.paper.result import run_record
 
 __all__ = ["run", "Condition", "Sweeps", "HardwareStudySpec", "FACTORS", "DEFAULT_PROFILES",
-           "BOUNDARY_LAYER", "profile_name", "holding_torque", "sweep_conditions", "readings",
+           "BOUNDARY_LAYER", "profile_name", "holding_torque", "sweep_conditions", "law_readings",
            "run_hardware_study"]
 
 
@@ -143,13 +149,13 @@ def companions(lab: HardwareProfile, dt: float) -> dict:
             "friction": friction}
 
 
-def readings(controllers, boundary_layer: float) -> list[Variant]:
+def law_readings(controllers, boundary_layer: float) -> list[Reading]:
     """The paper's reading, and (for ``boundary_layer > 0``) the one where every law with a
     boundary layer uses ``sat(s / boundary_layer)``."""
-    out = [VARIANTS["paper"]]
+    out = [READINGS["paper"]]
     layered = [c for c in controllers if has_boundary_layer(c)]
     if boundary_layer > 0 and layered:
-        out.append(Variant(BOUNDARY_LAYER, f"sat(s/{boundary_layer:g}) instead of sign(s) in "
+        out.append(Reading(BOUNDARY_LAYER, f"sat(s/{boundary_layer:g}) instead of sign(s) in "
                            + ", ".join(layered) + " (chattering mitigation, not the paper)",
                            settings={c: {"boundary_layer": boundary_layer} for c in layered}))
     return out
@@ -157,7 +163,7 @@ def readings(controllers, boundary_layer: float) -> list[Variant]:
 
 # --- running ------------------------------------------------------------------------------
 
-def _changes(reading: Variant, controller: str) -> bool:
+def _changes(reading: Reading, controller: str) -> bool:
     """Whether ``controller`` under ``reading`` is a law of its own (the paper's reading is
     every law; another reading only those whose settings it changes)."""
     return reading.name == "paper" or bool(reading.settings_for(controller))
@@ -209,13 +215,13 @@ def _ranking(summary: dict) -> dict:
     return out
 
 
-def _evaluate(cond: Condition, per_reading: dict, cases, variants, backend: str,
+def _evaluate(cond: Condition, per_reading: dict, cases, readings, backend: str,
               settings: SimulationSettings) -> dict:
     """A condition's runs (``per_reading[reading][controller] = [RunMetrics per case]``) as
     records, sums, rankings, claims (judged at the runs' horizon and step) and divergence
     messages."""
     records, summary, errors = [], {}, []
-    for v in variants:
+    for v in readings:
         summary[v.name] = {}
         for ctl, metrics in per_reading[v.name].items():
             summary[v.name][ctl] = case_totals(metrics)
@@ -229,9 +235,9 @@ def _evaluate(cond: Condition, per_reading: dict, cases, variants, backend: str,
     return {"label": cond.label, "value": cond.value,
             "hardware": {"source": cond.profile.source, **cond.profile.as_dict()},
             "runs": records, "summary": summary,
-            "ranking": {v.name: _ranking(summary[v.name]) for v in variants},
+            "ranking": {v.name: _ranking(summary[v.name]) for v in readings},
             "claims": {v.name: evaluate_claims(records, v.name, horizon=settings.duration,
-                                               dt=settings.dt) for v in variants},
+                                               dt=settings.dt) for v in readings},
             "errors": errors}
 
 
@@ -281,12 +287,12 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     sweeps = sweep_conditions(spec.sweeps, tau["max"], spec.lab, settings.dt)
     everything = conditions + [c for points in sweeps.values() for c in points]
     delay_slots = max([c.profile.delay for c in everything] + [0])
-    variants = readings(spec.controllers, spec.boundary_layer)
+    readings = law_readings(spec.controllers, spec.boundary_layer)
     batch = spec.batch()
 
-    per_condition = [{v.name: {} for v in variants} for _ in everything]
+    per_condition = [{v.name: {} for v in readings} for _ in everything]
     runs, backends = 0, set()
-    for v in variants:
+    for v in readings:
         for ctl in spec.controllers:
             if not _changes(v, ctl):
                 for slot in per_condition:  # the reading does not touch this law
@@ -303,16 +309,16 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
                 progress(simulated)
 
     backend, words = ", ".join(sorted(backends)), companions(spec.lab, settings.dt)
-    evaluated = [_evaluate(c, slot, cases, variants, backend, settings)
+    evaluated = [_evaluate(c, slot, cases, readings, backend, settings)
                  for c, slot in zip(everything, per_condition)]
     by_condition = dict(zip(map(id, everything), evaluated))
     out = {"config": {**_config(model, settings, spec, runs), "backend": backend,
-                      "readings": [v.name for v in variants], "factors": list(sweeps)},
+                      "readings": [v.name for v in readings], "factors": list(sweeps)},
            "holding_torque": tau,
            "companions": words,
            "readings": {v.name: {"description": v.description,
                                  "controllers": [c for c in spec.controllers if _changes(v, c)]}
-                        for v in variants},
+                        for v in readings},
            "conditions": [by_condition[id(c)] for c in conditions],
            "sweeps": {factor: {"title": FACTORS[factor][0], "unit": FACTORS[factor][1],
                                "companion": words[factor],
@@ -322,7 +328,7 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     layered = [c for c in spec.controllers if has_boundary_layer(c)]
     if spec.phis and layered:
         under = [HardwareProfile()] + list(spec.profiles[:1])
-        out["phi_sweep"] = {profile_name(p): phi_sweep(model, VARIANTS["paper"], settings, cases,
+        out["phi_sweep"] = {profile_name(p): phi_sweep(model, READINGS["paper"], settings, cases,
                                                        layered, list(spec.phis), p, **batch)
                             for p in under}
     out["errors"] = [e for item in evaluated for e in item["errors"]]

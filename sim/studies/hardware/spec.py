@@ -8,11 +8,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.controllers import names
+from sim.core.checks import check_choice, check_nonnegative, check_positive
+from sim.core.scenarios import CASE_NAMES
 from sim.engine.hardware import PROFILES_DIR, HardwareProfile
 from sim.engine.settings import Lanes, SimulationSettings
-from sim.core.scenarios import CASE_NAMES
 
 __all__ = ["Condition", "Sweeps", "HardwareStudySpec", "FACTORS", "DEFAULT_PROFILES",
            "BOUNDARY_LAYER"]

@@ -21,8 +21,18 @@ from typing import Callable
 import numpy as np
 
 from sim.core.scenarios import CASE_NAMES as CASES
-from sim.studies.paper.criteria import (Figure, Item, all_of, at_least, at_most, energy_lower,
-                                        tracks_no_worse, undetermined, verdict, within)
+from sim.studies.paper.criteria import (
+    Figure,
+    Item,
+    all_of,
+    at_least,
+    at_most,
+    energy_lower,
+    tracks_no_worse,
+    undetermined,
+    verdict,
+    within,
+)
 from sim.studies.paper.published import paper_tables, resolved
 
 __all__ = ["Claim", "CLAIMS", "Evidence", "evaluate_claims", "claim_verdicts", "PAPER_DT"]
@@ -61,8 +71,8 @@ class Evidence:
     dt: float
 
     @classmethod
-    def of(cls, runs: list[dict], variant: str, horizon: float | None, dt: float) -> "Evidence":
-        chosen = {(r["case"], r["controller"]): r for r in runs if r["variant"] == variant}
+    def of(cls, runs: list[dict], reading: str, horizon: float | None, dt: float) -> "Evidence":
+        chosen = {(r["case"], r["controller"]): r for r in runs if r["variant"] == reading}
         sizes = [len(r["mse"]) for r in chosen.values() if r.get("mse")]
         links = tuple(f"link{i + 1}" for i in range(max(sizes, default=2)))
         return cls(chosen, links, horizon, dt)
@@ -361,7 +371,7 @@ def _judge(ev: Evidence) -> list[tuple[Claim, str, str, list[Item]]]:
 
 
 def _paper_runs() -> list[dict]:
-    """The paper's tables in the shape of results.json runs, as variant 'paper-tables'."""
+    """The paper's tables in the shape of results.json runs, as reading 'paper-tables'."""
     t = paper_tables()
     runs = []
     for case in CASES:
@@ -380,20 +390,20 @@ def _paper_judgement():
     return ev, _judge(ev)
 
 
-def claim_verdicts(runs: list[dict], variant: str, *, horizon: float, dt: float) -> dict[str, str]:
-    """``{claim id: verdict}`` on the runs of ``variant`` (no paper, no items: for sweeps)."""
-    return {c.id: v for c, v, _, _ in _judge(Evidence.of(runs, variant, horizon, dt))}
+def claim_verdicts(runs: list[dict], reading: str, *, horizon: float, dt: float) -> dict[str, str]:
+    """``{claim id: verdict}`` on the runs of ``reading`` (no paper, no items: for sweeps)."""
+    return {c.id: v for c, v, _, _ in _judge(Evidence.of(runs, reading, horizon, dt))}
 
 
-def evaluate_claims(runs: list[dict], variant: str, *, horizon: float, dt: float) -> list[dict]:
+def evaluate_claims(runs: list[dict], reading: str, *, horizon: float, dt: float) -> list[dict]:
     """Each claim with scope, criterion, our verdict, reason and items, and the same for the
     paper's own tables. ``horizon`` and ``dt`` (s) are those of the runs."""
-    ev = Evidence.of(runs, variant, horizon, dt)
+    ev = Evidence.of(runs, reading, horizon, dt)
     paper_ev, paper = _paper_judgement()
     out = []
     for (claim, v, reason, items), (_, pv, preason, pitems) in zip(_judge(ev), paper):
         out.append({
-            "id": claim.id, "variant": variant, "claim": claim.claim, "scope": claim.scope,
+            "id": claim.id, "variant": reading, "claim": claim.claim, "scope": claim.scope,
             "criterion": claim.criterion, "horizon": horizon,
             "verdict": v, "reason": reason, "numbers": {i.label: i.value for i in items},
             "items": [i.as_dict() for i in items],

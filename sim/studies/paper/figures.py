@@ -10,9 +10,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from armctl.base.npz import read_npz  # noqa: E402
+from sim.controllers import color  # noqa: E402
 from sim.controllers import title as controller_title  # noqa: E402
 from sim.core.saved_runs import trajectory_path  # noqa: E402
-from sim.controllers import color  # noqa: E402
 from sim.studies.common.figures import save_figure  # noqa: E402
 
 __all__ = ["write_figures", "FIGURES", "figure_caption"]
@@ -27,8 +27,8 @@ FIGURES = {
 }
 
 
-def _file(stem: str, variant: str) -> str:
-    return f"{stem}.png" if variant == "paper" else f"{stem}_{variant}.png"
+def _file(stem: str, reading: str) -> str:
+    return f"{stem}.png" if reading == "paper" else f"{stem}_{reading}.png"
 
 
 def figure_caption(name: str) -> str:
@@ -42,12 +42,12 @@ def figure_caption(name: str) -> str:
     return stem
 
 
-def _load(out: Path, results: dict, variant: str) -> dict:
+def _load(out: Path, results: dict, reading: str) -> dict:
     """The stored arrays of every run with a trajectory file (a run that diverged has one up
     to its divergence), with ``"error"`` holding its divergence message or None."""
     runs = {}
     for r in results["runs"]:
-        if r["variant"] == variant and r["trajectory"]:
+        if r["variant"] == reading and r["trajectory"]:
             runs[(r["case"], r["controller"])] = read_npz(trajectory_path(out, r["trajectory"]),
                                                           names=("t", "q", "q_ref", "u"))
             runs[(r["case"], r["controller"])]["error"] = r.get("error")
@@ -101,23 +101,23 @@ def _bars(ax, values: dict, groups: list[str], controllers: list[str], ylabel: s
     ax.legend(fontsize=8)
 
 
-def write_figures(out: Path, results: dict, variant: str) -> list[str]:
-    """Write fig5..fig9 PNGs into ``out`` for one variant (``fig5_..._<variant>.png`` for a
-    variant other than ``paper``); returns their file names."""
+def write_figures(out: Path, results: dict, reading: str) -> list[str]:
+    """Write fig5..fig9 PNGs into ``out`` for one reading (``fig5_..._<reading>.png`` for a
+    reading other than ``paper``); returns their file names."""
     out = Path(out)
     controllers = list(results["config"]["controllers"])
     cases = list(results["config"]["cases"])
-    runs = _load(out, results, variant)
+    runs = _load(out, results, reading)
     n = results["config"].get("joints") or (next(iter(runs.values()))["q"].shape[1] if runs else 1)
     written = []
-    tag = "" if variant == "paper" else f" [{variant}]"  # one set of files per reading
+    tag = "" if reading == "paper" else f" [{reading}]"  # one set of files per reading
 
     if "I" in cases:
         fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4), squeeze=False)
         for link in range(n):
             _response(axes[0, link], runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
         fig.tight_layout()
-        written.append(save_figure(fig, out / _file("fig5_case1_step_response", variant)))
+        written.append(save_figure(fig, out / _file("fig5_case1_step_response", reading)))
 
     tracking = [c for c in cases if c != "I"]
     if tracking:
@@ -126,15 +126,15 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             for link in range(n):
                 _response(axes[row, link], runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
         fig.tight_layout()
-        written.append(save_figure(fig, out / _file("fig6_tracking", variant)))
+        written.append(save_figure(fig, out / _file("fig6_tracking", reading)))
 
-    ok = [r for r in results["runs"] if r["variant"] == variant and not r["error"]]
+    ok = [r for r in results["runs"] if r["variant"] == reading and not r["error"]]
     groups = [f"{c} / L{i + 1}" for c in cases for i in range(n)]
     mse = {(f"{r['case']} / L{i + 1}", r["controller"]): v for r in ok for i, v in enumerate(r["mse"])}
     fig, ax = plt.subplots(figsize=(9, 4))
     _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
     fig.tight_layout()
-    written.append(save_figure(fig, out / _file("fig7_mse", variant)))
+    written.append(save_figure(fig, out / _file("fig7_mse", reading)))
 
     fig, axes = plt.subplots(len(cases), n, figsize=(5.5 * n, 3.2 * len(cases)), squeeze=False)
     for row, case in enumerate(cases):
@@ -151,14 +151,14 @@ def write_figures(out: Path, results: dict, variant: str) -> list[str]:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.tight_layout()
-    written.append(save_figure(fig, out / _file("fig8_control_inputs", variant)))
+    written.append(save_figure(fig, out / _file("fig8_control_inputs", reading)))
 
     eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
     fig, ax = plt.subplots(figsize=(7, 4))
     _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
     ax.set_xlabel("case")
     fig.tight_layout()
-    written.append(save_figure(fig, out / _file("fig9_eci", variant)))
+    written.append(save_figure(fig, out / _file("fig9_eci", reading)))
     return written
 
 

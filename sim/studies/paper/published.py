@@ -69,11 +69,11 @@ def paper_values(controller: str) -> dict:
     return _flatten(t["step"], t["mse"], t["eci"], controller)
 
 
-def reproduced_values(runs: list[dict], controller: str, variant: str) -> dict:
+def reproduced_values(runs: list[dict], controller: str, reading: str) -> dict:
     """The same keys as :func:`paper_values`, from ``results.json`` runs."""
     step, mse, eci = {}, {}, {}
     for r in runs:
-        if r["controller"] != controller or r["variant"] != variant or r.get("error"):
+        if r["controller"] != controller or r["variant"] != reading or r.get("error"):
             continue
         mse.setdefault(r["case"], {})[controller] = r["mse"]
         eci.setdefault(r["case"], {})[controller] = r["eci"]
@@ -82,7 +82,7 @@ def reproduced_values(runs: list[dict], controller: str, variant: str) -> dict:
     return _flatten(step, mse, eci, controller)
 
 
-def distance_to_paper(runs: list[dict], controller: str, variant: str, *, dt: float,
+def distance_to_paper(runs: list[dict], controller: str, reading: str, *, dt: float,
                       horizon: float) -> dict:
     """How far a reading is from the paper: the median of ``|log10(ours / paper)|`` over
     every value both report, per family (step, MSE, ECI) and overall.
@@ -102,7 +102,7 @@ def distance_to_paper(runs: list[dict], controller: str, variant: str, *, dt: fl
     """
     floors = resolution_floors(dt)
     paper = paper_values(controller)
-    ours = reproduced_values(runs, controller, variant)
+    ours = reproduced_values(runs, controller, reading)
     logs: dict[str, list[float]] = {"step": [], "mse": [], "eci": []}
     censored = 0
     for key, p in paper.items():

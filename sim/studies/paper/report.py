@@ -8,12 +8,8 @@ from __future__ import annotations
 
 import textwrap
 
-from sim.studies.common.tables import Cell
-from sim.studies.common.tables import Section
-from sim.studies.common.tables import Table
 from sim.controllers import title as controller_title
-from sim.studies.common.tables import grid
-from sim.studies.common.tables import num
+from sim.studies.common.tables import Cell, Section, Table, grid, num
 
 __all__ = ["table2", "appendix_iii", "appendix_iv", "gravity_floor", "format_table2",
            "format_appendix_iii", "format_appendix_iv", "format_claims", "format_closest",
@@ -36,8 +32,8 @@ def _suffix(results: dict) -> str:
     return "ours (paper)" if results["paper"] else "ours (the paper's arm has 2 links: no paper values)"
 
 
-def _runs(results: dict, variant: str) -> dict:
-    return {(r["case"], r["controller"]): r for r in results["runs"] if r["variant"] == variant}
+def _runs(results: dict, reading: str) -> dict:
+    return {(r["case"], r["controller"]): r for r in results["runs"] if r["variant"] == reading}
 
 
 def _ctl_order(results: dict) -> list[str]:
@@ -63,10 +59,10 @@ def _step_cells(ours: dict, ref: dict, show: bool) -> list[Cell]:
     return cells
 
 
-def table2(results: dict, variant: str) -> Section:
+def table2(results: dict, reading: str) -> Section:
     """Table 2 (a) link 1, (b) link 2, ... of Case I: ours (paper); "-" where the paper has
     none; an e_ss of a link that has not settled within the horizon is marked."""
-    runs, paper = _runs(results, variant), _paper(results)["step"]["I"]
+    runs, paper = _runs(results, reading), _paper(results)["step"]["I"]
     show = bool(results["paper"])
     tables, unsettled = [], False
     for i in range(_n_links(results)):
@@ -94,13 +90,13 @@ def table2(results: dict, variant: str) -> Section:
     return Section(None, tables)
 
 
-def format_table2(results: dict, variant: str) -> str:
-    section = table2(results, variant)
+def format_table2(results: dict, reading: str) -> str:
+    section = table2(results, reading)
     return section.text() if section.tables else "Table 2: Case I not run"
 
 
-def _per_case(results: dict, variant: str, key: str, title: str, total: bool) -> Section:
-    runs, paper = _runs(results, variant), _paper(results)[key]
+def _per_case(results: dict, reading: str, key: str, title: str, total: bool) -> Section:
+    runs, paper = _runs(results, reading), _paper(results)[key]
     show = bool(results["paper"])
     tables = []
     for case in results["config"]["cases"]:
@@ -126,21 +122,21 @@ def _per_case(results: dict, variant: str, key: str, title: str, total: bool) ->
     return Section(f"{title} - {_suffix(results)}", tables)
 
 
-def appendix_iii(results: dict, variant: str) -> Section:
-    return _per_case(results, variant, "mse", "Appendix III: MSE, eq. (33)", total=False)
+def appendix_iii(results: dict, reading: str) -> Section:
+    return _per_case(results, reading, "mse", "Appendix III: MSE, eq. (33)", total=False)
 
 
-def appendix_iv(results: dict, variant: str) -> Section:
-    return _per_case(results, variant, "eci", "Appendix IV: ECI = int u^2 dt (N^2 m^2 s)",
+def appendix_iv(results: dict, reading: str) -> Section:
+    return _per_case(results, reading, "eci", "Appendix IV: ECI = int u^2 dt (N^2 m^2 s)",
                      total=True)
 
 
-def format_appendix_iii(results: dict, variant: str) -> str:
-    return appendix_iii(results, variant).text()
+def format_appendix_iii(results: dict, reading: str) -> str:
+    return appendix_iii(results, reading).text()
 
 
-def format_appendix_iv(results: dict, variant: str) -> str:
-    return appendix_iv(results, variant).text()
+def format_appendix_iv(results: dict, reading: str) -> str:
+    return appendix_iv(results, reading).text()
 
 
 def _item_cell(item: dict) -> str:
@@ -190,9 +186,9 @@ def format_claims(claims: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def gravity_floor(results: dict, variant: str) -> Section | None:
+def gravity_floor(results: dict, reading: str) -> Section | None:
     """The energy gravity alone demands along each reference, beside the paper's ECI."""
-    floor = results.get("gravity_reference_eci", {}).get(variant)
+    floor = results.get("gravity_reference_eci", {}).get(reading)
     if not floor:
         return None
     with_paper = bool(results["paper"])
@@ -211,8 +207,8 @@ def gravity_floor(results: dict, variant: str) -> Section | None:
                                 "against gravity (N^2 m^2 s)", header, rows)])
 
 
-def format_gravity_floor(results: dict, variant: str) -> str:
-    section = gravity_floor(results, variant)
+def format_gravity_floor(results: dict, reading: str) -> str:
+    section = gravity_floor(results, reading)
     return "" if section is None else section.text()
 
 
@@ -246,10 +242,10 @@ def format_closest(closest: dict) -> str:
         shown = {k: v for k, v in per_variant.items() if k == "paper" or v != base}
         best = min((v for v in shown.values() if v["median_log10"]["all"] is not None),
                    key=lambda v: v["median_log10"]["all"], default=None)
-        for variant, d in shown.items():
+        for reading, d in shown.items():
             mark = "<- closest" if d is best else ""
-            rows.append([controller_title(ctl), variant, *distance_cells(d), mark])
-    header = ["Controller", "Variant", *DISTANCE_HEADER, ""]
+            rows.append([controller_title(ctl), reading, *distance_cells(d), mark])
+    header = ["Controller", "Reading", *DISTANCE_HEADER, ""]
     return (f"Distance to the paper's tables: {DISTANCE_NOTE}; readings without effect on a "
             "controller are omitted\n" + grid(header, rows))
 
@@ -259,18 +255,18 @@ def format_errors(results: dict) -> str:
     return "Diverged runs:\n" + "\n".join(f"  {e}" for e in errors) if errors else ""
 
 
-def format_study(results: dict, variants: list[str], seconds: float) -> str:
+def format_study(results: dict, readings: list[str], seconds: float) -> str:
     """Everything ``sim.compare`` prints for ``results``: the paper's tables for the first
     reading, the claims per reading, distances for several readings, divergences."""
-    primary = variants[0]
+    primary = readings[0]
     config = results["config"]
     sections = [f"armctl: {len(results['runs'])} runs on {config['model']}, dt = {config['dt']:g} s, "
                 f"{config['duration']:g} s, {config['backend']}, simulated in {seconds:.2f} s",
                 format_table2(results, primary), format_appendix_iii(results, primary),
                 format_appendix_iv(results, primary), format_gravity_floor(results, primary)]
-    for v in variants:
+    for v in readings:
         sections.append(format_claims([c for c in results["claims"] if c["variant"] == v]))
-    if len(variants) > 1 and results["closest_reading"]:
+    if len(readings) > 1 and results["closest_reading"]:
         sections.append(format_closest(results["closest_reading"]))
     sections.append(format_errors(results))
     return "\n\n".join(s for s in sections if s)

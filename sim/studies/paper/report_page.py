@@ -15,12 +15,12 @@ import html
 import re
 from pathlib import Path
 
+from sim.controllers import title as controller_title
 from sim.core.outputs import atomic_write
 from sim.studies.common.tables import Cell, Section, Table, num
 from sim.studies.paper.report import appendix_iii, appendix_iv, gravity_floor, table2
-from sim.controllers import title as controller_title
 
-__all__ = ["report_page", "write_report_page", "write_report", "variant_order", "PAGE_NAME",
+__all__ = ["report_page", "write_report_page", "write_report", "reading_order", "PAGE_NAME",
            "ANIMATED_CASE", "ANIMATION_FPS"]
 
 PAGE_NAME = "report.html"
@@ -112,7 +112,7 @@ def _verdict(text) -> str:
     return f'<span class="verdict {slug}">{_e(text)}</span>'
 
 
-def _claims(claims: list[dict], variant: str) -> str:
+def _claims(claims: list[dict], reading: str) -> str:
     rows = []
     for c in claims:
         extra = {k: v for k, v in c.items() if k not in _CLAIM_FIELDS}
@@ -122,13 +122,13 @@ def _claims(claims: list[dict], variant: str) -> str:
                     f"<td>{_verdict(c.get('verdict', '-'))}{_value(c.get('numbers', {}))}</td>"
                     f"<td>{_verdict(c.get('paper_verdict', '-'))}{_value(c.get('paper_numbers', {}))}</td></tr>")
     if not rows:
-        return f"<p>No claims for the reading <code>{_e(variant)}</code>.</p>"
-    return (f"<table><caption>Claims, reading <code>{_e(variant)}</code></caption><thead><tr>"
+        return f"<p>No claims for the reading <code>{_e(reading)}</code>.</p>"
+    return (f"<table><caption>Claims, reading <code>{_e(reading)}</code></caption><thead><tr>"
             "<th>Claim</th><th>Criterion</th><th>Our runs</th><th>The paper's own tables, same "
             f"criterion</th></tr></thead><tbody>{''.join(rows)}</tbody></table>")
 
 
-def _verdict_matrix(results: dict, variants: list[str]) -> str:
+def _verdict_matrix(results: dict, readings: list[str]) -> str:
     """Claim x reading -> verdict: what each reading changes."""
     verdicts: dict[str, dict[str, str]] = {}
     titles: dict[str, str] = {}
@@ -136,9 +136,9 @@ def _verdict_matrix(results: dict, variants: list[str]) -> str:
         key = c.get("id", c.get("claim"))
         titles.setdefault(key, c.get("claim", key))
         verdicts.setdefault(key, {})[c.get("variant")] = c.get("verdict", "-")
-    head = "".join(f"<th><code>{_e(v)}</code></th>" for v in variants)
+    head = "".join(f"<th><code>{_e(v)}</code></th>" for v in readings)
     body = "".join(f"<tr><td>{_e(titles[k])}</td>" + "".join(f"<td>{_verdict(per.get(v, '-'))}</td>"
-                                                            for v in variants) + "</tr>"
+                                                            for v in readings) + "</tr>"
                    for k, per in verdicts.items())
     return (f"<table><caption>Verdict of each claim under each reading</caption><thead><tr>"
             f"<th>Claim</th>{head}</tr></thead><tbody>{body}</tbody></table>")
@@ -148,7 +148,7 @@ def _distances(closest: dict) -> str:
     """``closest_reading`` as a table: one row per controller and reading, a column per field."""
     rows, columns = [], []
     for ctl, per_variant in closest.items():
-        for variant, d in per_variant.items():
+        for reading, d in per_variant.items():
             flat = {}
             for key, value in d.items():
                 if isinstance(value, dict):
@@ -156,7 +156,7 @@ def _distances(closest: dict) -> str:
                 else:
                     flat[key] = value
             columns.extend(k for k in flat if k not in columns)
-            rows.append((ctl, variant, flat))
+            rows.append((ctl, reading, flat))
     if not rows:
         return ""
     head = "".join(f"<th>{_e(c)}</th>" for c in columns)
@@ -178,7 +178,7 @@ def _config(config: dict) -> str:
                                            for k, v in shown.items() if v is not None) + "</dl>"
 
 
-def variant_order(results: dict) -> list[str]:
+def reading_order(results: dict) -> list[str]:
     """The readings in the order they were run (results.json stores ``config.variants`` with
     sorted keys; its runs keep the order): the first is the primary reading."""
     ran = list(dict.fromkeys(r["variant"] for r in results["runs"]))
@@ -191,8 +191,8 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
     animation)."""
     out = Path(out)
     config = results["config"]
-    variants = variant_order(results)
-    primary = variants[0]
+    readings = reading_order(results)
+    primary = readings[0]
     parts = [f"<h1>armctl: the paper's study on {_e(config.get('model'))}</h1>",
              '<nav><a href="#animation">Animation</a><a href="#tables">Tables</a>'
              '<a href="#claims">Claims</a><a href="#readings">Readings</a>'
@@ -220,19 +220,19 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
         parts.append("<h3>Diverged runs</h3><ul>" + "".join(f"<li>{_e(e)}</li>" for e in errors) + "</ul>")
 
     parts.append('<h2 id="claims">Claims of the paper</h2>')
-    for v in variants:
+    for v in readings:
         parts.append(_claims([c for c in results.get("claims", []) if c.get("variant") == v], v))
 
     parts.append('<h2 id="readings">Readings of the paper and their effect</h2>')
     parts.append("<table><caption>Readings run</caption><thead><tr><th>Reading</th><th>What it "
                  "changes</th></tr></thead><tbody>" + "".join(
                      f"<tr><td><code>{_e(v)}</code></td><td>{_e(config['variants'].get(v, ''))}</td></tr>"
-                     for v in variants) + "</tbody></table>")
-    if len(variants) > 1:
-        parts.append(_verdict_matrix(results, variants))
+                     for v in readings) + "</tbody></table>")
+    if len(readings) > 1:
+        parts.append(_verdict_matrix(results, readings))
         parts.append(_distances(results.get("closest_reading") or {}))
     else:
-        parts.append("<p>One reading was run; <code>--variant all</code> compares them.</p>")
+        parts.append("<p>One reading was run; <code>--reading all</code> compares them.</p>")
 
     parts.append('<h2 id="figures">Figures</h2>')
     if figures:
@@ -263,22 +263,22 @@ def write_report_page(out: Path, results: dict, figures: list[str], animation: s
     return path
 
 
-def _animation_name(variant: str) -> str:
-    return "arm_case1.gif" if variant == "paper" else f"arm_case1_{variant}.gif"
+def _animation_name(reading: str) -> str:
+    return "arm_case1.gif" if reading == "paper" else f"arm_case1_{reading}.gif"
 
 
-def _animate_case(out: Path, results: dict, variant: str, frame_bar=None) -> str | None:
-    """Every run of :data:`ANIMATED_CASE` under ``variant`` that has a trajectory file, side
+def _animate_case(out: Path, results: dict, reading: str, frame_bar=None) -> str | None:
+    """Every run of :data:`ANIMATED_CASE` under ``reading`` that has a trajectory file, side
     by side, into a GIF; its name (None if there is none)."""
     from sim.animation.writers import plan_animation, write_animation
     from sim.core.saved_runs import read_trajectory, trajectory_path
 
     files = [r["trajectory"] for r in results["runs"]
-             if r["case"] == ANIMATED_CASE and r["variant"] == variant and r.get("trajectory")]
+             if r["case"] == ANIMATED_CASE and r["variant"] == reading and r.get("trajectory")]
     if not files:
         return None
     runs = [read_trajectory(trajectory_path(out, f)) for f in files]
-    name = _animation_name(variant)
+    name = _animation_name(reading)
     plan = plan_animation(runs, out / name, ANIMATION_FPS)
     bar = None if frame_bar is None else frame_bar(plan.frames)
     try:
@@ -297,16 +297,16 @@ def write_report(out: Path, results: dict, plots: bool = True, frame_bar=None) -
     the animation's frames.
     """
     out = Path(out)
-    variants = variant_order(results)
+    readings = reading_order(results)
     lines, figures, animation = [], [], None
     if plots:
         from sim.studies.paper.figures import write_figures
 
-        for v in variants:
+        for v in readings:
             names = write_figures(out, results, v)
             figures.extend(names)
             lines.append(f"figures ({v}): " + ", ".join(names))
-        animation = _animate_case(out, results, variants[0], frame_bar)
+        animation = _animate_case(out, results, readings[0], frame_bar)
         if animation:
             lines.append(f"animation: {animation}")
     lines.append(f"report: {write_report_page(out, results, figures, animation)}")

@@ -10,12 +10,11 @@ import numpy as np
 
 from sim.core.outputs import plain, write_json
 from sim.core.saved_runs import trajectory_bytes
-
 from sim.core.scenarios import paper_cases
-from sim.studies.paper.claims import evaluate_claims
 from sim.studies.common.gravity_floor import gravity_reference_eci
-from sim.studies.paper.published import distance_to_paper, paper_tables
 from sim.studies.common.runs import RunResult
+from sim.studies.paper.claims import evaluate_claims
+from sim.studies.paper.published import distance_to_paper, paper_tables
 
 __all__ = ["PaperResult", "run_record", "study_results", "projected_bytes", "RESULT_NAME"]
 
@@ -51,17 +50,17 @@ def projected_bytes(spec, n: int) -> int:
 
     samples, torques = saved_counts(0, spec.settings.steps, spec.save_every)
     return spec.runs * trajectory_bytes(samples + 1, torques, n, not spec.hardware.is_ideal) + \
-        len(spec.variants) * _FIGURE_BYTES
+        len(spec.readings) * _FIGURE_BYTES
 
 
 def run_record(result: RunResult, trajectory: str | None) -> dict:
     """The ``runs[]`` entry of results.json for one run."""
-    return {"case": result.case, "controller": result.controller, "variant": result.variant,
+    return {"case": result.case, "controller": result.controller, "variant": result.reading,
             "backend": result.backend, **result.metrics.record(), "trajectory": trajectory,
             "error": result.error}
 
 
-def study_results(model, settings, variants, cases, controllers, records, backends, *,
+def study_results(model, settings, readings, cases, controllers, records, backends, *,
                   hardware=None, save_every: int = 1) -> dict:
     """The whole ``results.json`` of a ``sim.compare`` run: config, runs, the paper's
     tables, claims, distances to the paper and the gravity energy along the references.
@@ -71,13 +70,13 @@ def study_results(model, settings, variants, cases, controllers, records, backen
     import casadi as ca
 
     two_links = model.n == 2
-    primary = variants[0]
+    primary = readings[0]
     scenarios = paper_cases(model.n, sine_start=primary.sine_start)
     return {
         "config": {"model": model.name, "joints": model.n,
                    "parameters": dict(zip(model.parameter_names, model.p.tolist())),
                    "cases": cases, "controllers": controllers,
-                   "variants": {v.name: v.description for v in variants},
+                   "variants": {v.name: v.description for v in readings},
                    "dt": settings.dt, "duration": settings.duration, "steps": settings.steps,
                    "divergence_bound": settings.divergence_bound,
                    "integrator": "RK4 at the control step, zero-order hold on u",
@@ -90,11 +89,11 @@ def study_results(model, settings, variants, cases, controllers, records, backen
                              "overshoot": "%", "undershoot": "%"}},
         "runs": records,
         "paper": paper_tables() if two_links else None,
-        "claims": [c for v in variants
+        "claims": [c for v in readings
                    for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)],
         "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
                                                             horizon=settings.duration)
-                                  for v in variants}
+                                  for v in readings}
                             for ctl in controllers} if two_links else {},
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},

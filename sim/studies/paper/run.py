@@ -21,7 +21,7 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
-from sim.studies.common.readings import Variant, resolve_variant
+from sim.studies.common.readings import Reading, resolve_reading
 from sim.studies.common.runs import RunResult, design_controller
 from sim.studies.paper.result import PaperResult, run_record, study_results
 from sim.studies.paper.spec import PaperSpec
@@ -29,7 +29,7 @@ from sim.studies.paper.spec import PaperSpec
 __all__ = ["run", "run_study"]
 
 
-def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
+def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
               settings: SimulationSettings, *, mode: EngineMode = "auto",
               hardware: HardwareProfile | None = None, save_every: int = 1, sinks=None,
               threads: int = 2, progress=None) -> list[RunResult]:
@@ -50,11 +50,11 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
     progress : callable, optional
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     """
-    scenarios = paper_cases(model.n, sine_start=variant.sine_start)
+    scenarios = paper_cases(model.n, sine_start=reading.sine_start)
     chosen = [scenarios[c] for c in cases]
     results = []
     for name in controllers:
-        sim = Simulator(model, design_controller(name, model, variant), settings, mode=mode,
+        sim = Simulator(model, design_controller(name, model, reading), settings, mode=mode,
                         hardware=hardware)
 
         def one(scenario):
@@ -69,7 +69,7 @@ def run_study(model, cases: list[str], controllers: list[str], variant: Variant,
             trajectories = [one(s) for s in chosen]
         for scenario, traj in zip(chosen, trajectories):
             q_ref = scenario.reference_angles(traj.t) if len(traj.t) else np.empty((0, model.n))
-            results.append(RunResult(scenario.name, name, variant.name, sim.backend, traj, q_ref,
+            results.append(RunResult(scenario.name, name, reading.name, sim.backend, traj, q_ref,
                                      traj.metrics))
         if progress is not None:
             progress(len(chosen))
@@ -88,16 +88,16 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
     from sim.core.model import load_model
 
     model = load_model(spec.model) if model is None else model
-    readings = [resolve_variant(v) for v in spec.variants]
+    readings = [resolve_reading(v) for v in spec.readings]
     settings = spec.settings
     start = time.perf_counter()
     records, backends = [], set()
-    for variant in readings:
+    for reading in readings:
         files = {}
 
-        def sinks(scenario, controller, variant=variant):
-            name = trajectory_name(scenario.name, controller, variant.name)
-            about = trajectory_about(scenario.name, controller, variant.name, model)
+        def sinks(scenario, controller, reading=reading):
+            name = trajectory_name(scenario.name, controller, reading.name)
+            about = trajectory_about(scenario.name, controller, reading.name, model)
             file = TrajectoryFile(Path(out) / name, scenario, model.n,
                                   with_command=not spec.hardware.is_ideal, about=about)
             files[(scenario.name, controller)] = (name, file)
@@ -108,7 +108,7 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
                 file(*rows)
             return sink
 
-        for result in run_study(model, list(spec.cases), list(spec.controllers), variant,
+        for result in run_study(model, list(spec.cases), list(spec.controllers), reading,
                                 settings, mode=spec.mode, hardware=spec.hardware,
                                 save_every=spec.save_every, sinks=sinks, progress=progress):
             name, file = files.pop((result.case, result.controller))

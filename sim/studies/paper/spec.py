@@ -7,7 +7,7 @@ from sim.core.scenarios import CASE_NAMES
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import ENGINE_MODES
-from sim.studies.common.readings import resolve_variant
+from sim.studies.common.readings import resolve_reading
 
 __all__ = ["PaperSpec"]
 
@@ -15,13 +15,13 @@ __all__ = ["PaperSpec"]
 @dataclass(frozen=True)
 class PaperSpec:
     """What ``armctl compare`` runs: every law of ``controllers`` on every case of ``cases``
-    under each reading of ``variants`` (the first is the primary one), on ``model``.
+    under each reading of ``readings`` (the first is the primary one), on ``model``.
 
     Attributes
     ----------
     model : str
         A generated model's name or folder.
-    cases, controllers, variants : tuple of str
+    cases, controllers, readings : tuple of str
         Case names (``"I"``...), registered laws, readings of the paper (names, or names
         joined by ``+``).
     dt, duration : float
@@ -37,7 +37,7 @@ class PaperSpec:
     model: str = "arm2"
     cases: tuple = CASE_NAMES
     controllers: tuple = ("ismc", "oismc", "lqrt")
-    variants: tuple = ("paper",)
+    readings: tuple = ("paper",)
     dt: float = 1e-4
     duration: float = 10.0
     hardware: HardwareProfile = HardwareProfile()
@@ -45,15 +45,15 @@ class PaperSpec:
     mode: str = "auto"
 
     def __post_init__(self):
-        for name in ("cases", "controllers", "variants"):
+        for name in ("cases", "controllers", "readings"):
             object.__setattr__(self, name, tuple(dict.fromkeys(getattr(self, name))))
             if not getattr(self, name):
                 raise ValueError(f"PaperSpec {name} must not be empty")
         bad = [c for c in self.cases if c not in CASE_NAMES]
         if bad:
             raise ValueError(f"PaperSpec cases {bad}: choose from {list(CASE_NAMES)}")
-        for v in self.variants:
-            resolve_variant(v)
+        for v in self.readings:
+            resolve_reading(v)
         if isinstance(self.save_every, bool) or not (isinstance(self.save_every, int)
                                                      and self.save_every >= 1):
             raise ValueError(f"PaperSpec save_every = {self.save_every!r} must be a whole number >= 1")
@@ -68,4 +68,4 @@ class PaperSpec:
     @property
     def runs(self) -> int:
         """Runs of the study: readings x cases x laws."""
-        return len(self.variants) * len(self.cases) * len(self.controllers)
+        return len(self.readings) * len(self.cases) * len(self.controllers)

@@ -29,10 +29,10 @@ def write_search_figure(out: Path, data: dict) -> str:
             for r in data["readings"]:
                 if r["controller"] == ctl and r["gravity"] == g:
                     lines.setdefault(r["variant"], []).append((r["horizon"], r["distance"]["median_log10"]["all"]))
-            for k, (variant, points) in enumerate(sorted(lines.items())):
+            for k, (reading, points) in enumerate(sorted(lines.items())):
                 t, d = zip(*sorted(points))
                 ax.plot(t, [np.nan if v is None else v for v in d], marker=".", lw=1.0,
-                        ls="-" if k < 10 else "--", label=variant)
+                        ls="-" if k < 10 else "--", label=reading)
             ax.set(title=f"{controller_title(ctl)}, {g}", xlabel="horizon T (s)" if row == len(controllers) - 1 else None,
                    ylabel="median |log10(ours/paper)|" if col == 0 else None)
             ax.grid(alpha=0.3)

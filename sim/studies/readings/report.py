@@ -1,12 +1,10 @@
 """The readings study as text: every reading ranked by its distance to the paper."""
 from __future__ import annotations
-from sim.core.scenarios import CASE_NAMES as CASE_ORDER
-from sim.studies.paper.report import DISTANCE_HEADER
-from sim.studies.paper.report import DISTANCE_NOTE
+
 from sim.controllers import title as controller_title
-from sim.studies.paper.report import distance_cells
-from sim.studies.common.tables import grid
-from sim.studies.common.tables import num
+from sim.core.scenarios import CASE_NAMES as CASE_ORDER
+from sim.studies.common.tables import grid, num
+from sim.studies.paper.report import DISTANCE_HEADER, DISTANCE_NOTE, distance_cells
 
 __all__ = ["format_search", "format_search_spans", "format_search_energy", "format_search_floor",
            "write_figures"]
@@ -39,7 +37,7 @@ def format_search(data: dict) -> str:
     rows = [[cid, *[str(counts[v]) for v in counts]] for cid, counts in claims["verdicts"].items()]
     verdicts = list(next(iter(claims["verdicts"].values())))
     lines.append(f"\nClaims under every reading ({claims['readings']} readings: gravity x every "
-                 "subset of the variants x horizon)\n" + grid(["claim", *verdicts], rows))
+                 "subset of the readings x horizon)\n" + grid(["claim", *verdicts], rows))
     gravities = list(next(iter(claims["by_gravity"].values())))
     rows = [[cid, *[f"{per[g]['reproduced']}/{per[g]['partly reproduced']}" for g in gravities]]
             for cid, per in claims["by_gravity"].items()]

@@ -10,10 +10,10 @@ A reading combines
   models, ``<model>_hanging`` and ``<model>_upright``: G and the design point change),
   or ``g = 0`` (a plant parameter). Every controller is designed on, and its nominal
   terms evaluated with, the same model as the plant;
-- any subset of the variants in :data:`SEARCH_VARIANTS` (ISMC's M-scaling and zero
+- any subset of the readings in :data:`SEARCH_VARIANTS` (ISMC's M-scaling and zero
   start, the sine links' start, OISMC's compensation, Appendix II's A).
 
-For each controller only the variants that change it are combined: those that set its
+For each controller only the readings that change it are combined: those that set its
 settings or the sine start, and a linearisation under which its design has other gains
 (:func:`relevant_variants`). Every law runs with runtime gains, so readings that only
 change gains share one compiled loop; a reading that changes a law's structure is its
@@ -35,24 +35,29 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.engine.backends.cache import find_compiler
-from sim.engine.settings import SimulationSettings
-from sim.engine.simulator import EngineMode, Simulator
 from sim.core.metrics import measure_horizons
 from sim.core.model import load_model
 from sim.core.scenarios import CASE_NAMES, paper_cases
+from sim.engine.backends.cache import find_compiler
+from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import EngineMode, Simulator
+from sim.studies.common.gravity_floor import gravity_reference_eci_at
+from sim.studies.common.readings import READINGS, resolve_reading
+from sim.studies.common.runs import controller_settings, design_controller
 from sim.studies.paper.claims import claim_verdicts
 from sim.studies.paper.criteria import VERDICTS
-from sim.studies.common.gravity_floor import gravity_reference_eci_at
-from sim.studies.paper.published import (distance_to_paper, paper_tables, paper_values,
-                                         reproduced_values, resolved)
+from sim.studies.paper.published import (
+    distance_to_paper,
+    paper_tables,
+    paper_values,
+    reproduced_values,
+    resolved,
+)
 from sim.studies.readings.result import ReadingsResult
 from sim.studies.readings.spec import GRAVITY, Gravity, SearchSettings
-from sim.studies.common.runs import controller_settings, design_controller
-from sim.studies.common.readings import VARIANTS, resolve_variant
-from sim.engine.layout import reference_input
 
-__all__ = ["run", "load_convention", "relevant_variants", "search_readings", "WORKERS", "held_bytes"]
+__all__ = ["run", "load_convention", "relevant_readings", "search_readings", "WORKERS", "held_bytes"]
 
 #: Runs measured at once (threads); each holds its whole trajectory while it is measured.
 WORKERS = 2
@@ -78,16 +83,16 @@ def load_convention(base: str, gravity: Gravity):
     return model
 
 
-def relevant_variants(controller: str, model, variants) -> tuple[str, ...]:
-    """The variants among ``variants`` that change ``controller`` on ``model``: those that
+def relevant_readings(controller: str, model, readings) -> tuple[str, ...]:
+    """The readings among ``readings`` that change ``controller`` on ``model``: those that
     set its settings or move the sine start, and a linearisation under which its design
     has other gains. A linearisation the model lacks (Appendix II has two links) is skipped
     with a warning."""
-    paper = VARIANTS["paper"]
+    paper = READINGS["paper"]
     base = design_controller(controller, model, paper)
     out = []
-    for name in variants:
-        v = VARIANTS[name]
+    for name in readings:
+        v = READINGS[name]
         if v.settings_for(controller) or v.sine_start != paper.sine_start:
             out.append(name)
         elif v.linearisation != paper.linearisation:
@@ -102,7 +107,7 @@ def relevant_variants(controller: str, model, variants) -> tuple[str, ...]:
 
 
 def _combinations(names: tuple[str, ...]) -> list[str]:
-    """Every subset of ``names`` as a variant name ("paper" for the empty one), in order."""
+    """Every subset of ``names`` as a reading name ("paper" for the empty one), in order."""
     subsets = itertools.chain.from_iterable(itertools.combinations(names, k)
                                             for k in range(len(names) + 1))
     return ["+".join(s) or "paper" for s in subsets]
@@ -126,30 +131,30 @@ def _summary(metrics) -> dict:
 
 
 def _plan(models: dict, settings: SearchSettings, runtime_gains: bool):
-    """Jobs ``(gravity, controller, variant) -> {case: (group key, run position)}`` and the
+    """Jobs ``(gravity, controller, reading) -> {case: (group key, run position)}`` and the
     groups of runs that share a law (and, without ``runtime_gains``, its gains)."""
     groups: dict[tuple, _Group] = {}
     jobs: dict[tuple, dict] = {}
     relevant: dict[tuple, tuple] = {}
     for gname, model in models.items():
         for ctl in settings.controllers:
-            relevant[(gname, ctl)] = relevant_variants(ctl, model, settings.variants)
-            for vname in _combinations(relevant[(gname, ctl)]):
-                variant = resolve_variant(vname)
-                law = design_controller(ctl, model, variant)
+            relevant[(gname, ctl)] = relevant_readings(ctl, model, settings.readings)
+            for rname in _combinations(relevant[(gname, ctl)]):
+                reading = resolve_reading(rname)
+                law = design_controller(ctl, model, reading)
                 theta = law.gain_vector()
-                key = (gname, ctl, repr(controller_settings(ctl, variant)), variant.linearisation,
+                key = (gname, ctl, repr(controller_settings(ctl, reading)), reading.linearisation,
                        b"" if runtime_gains else theta.tobytes())
                 group = groups.setdefault(key, _Group(gname, law))
                 cases = {}
-                for case, scenario in paper_cases(model.n, sine_start=variant.sine_start).items():
+                for case, scenario in paper_cases(model.n, sine_start=reading.sine_start).items():
                     run_key = (theta.tobytes(), scenario.x0.tobytes(),
                                reference_input(scenario).tobytes())
                     if run_key not in group.index:
                         group.index[run_key] = len(group.scenarios)
                         group.scenarios.append((case, scenario, theta))
                     cases[case] = (key, group.index[run_key])
-                jobs[(gname, ctl, vname)] = cases
+                jobs[(gname, ctl, rname)] = cases
     return jobs, groups, relevant
 
 
@@ -186,20 +191,20 @@ def _simulate(models, groups, settings: SearchSettings, mode: EngineMode, runtim
 
 
 def _records(jobs, results, horizons) -> dict:
-    """``{(gravity, controller, variant, horizon): [run record per case]}``."""
+    """``{(gravity, controller, reading, horizon): [run record per case]}``."""
     out = {}
-    for (gname, ctl, vname), cases in jobs.items():
+    for (gname, ctl, rname), cases in jobs.items():
         for j, horizon in enumerate(horizons):
-            label = _label(gname, vname, horizon)
-            out[(gname, ctl, vname, horizon)] = [
+            label = _label(gname, rname, horizon)
+            out[(gname, ctl, rname, horizon)] = [
                 {"case": case, "controller": ctl, "variant": label, "gravity": gname,
-                 "reading": vname, "horizon": horizon, **results[where][j]}
+                 "reading": rname, "horizon": horizon, **results[where][j]}
                 for case, where in cases.items()]
     return out
 
 
-def _label(gravity: str, variant: str, horizon: float) -> str:
-    return f"{gravity}/{variant}@{horizon:g}s"
+def _label(gravity: str, reading: str, horizon: float) -> str:
+    return f"{gravity}/{reading}@{horizon:g}s"
 
 
 def _project(full: tuple[str, ...], relevant: tuple[str, ...]) -> str:
@@ -208,8 +213,8 @@ def _project(full: tuple[str, ...], relevant: tuple[str, ...]) -> str:
 
 def _claims_under_readings(records, relevant, settings: SearchSettings) -> dict:
     """The claims' verdicts under every full reading (gravity x horizon x every subset of
-    the variants), each controller's runs taken from its relevant part of the reading."""
-    union = tuple(v for v in settings.variants
+    the readings), each controller's runs taken from its relevant part of the reading."""
+    union = tuple(v for v in settings.readings
                   if any(v in r for r in relevant.values()))
     counts: dict = {}
     per_horizon: dict = {}
@@ -249,7 +254,7 @@ def _spans(records, controllers, dt: float) -> dict:
     """
     values: dict = {ctl: {} for ctl in controllers}
     undefined: dict = {ctl: {} for ctl in controllers}
-    for (gname, ctl, vname, horizon), runs in records.items():
+    for (gname, ctl, rname, horizon), runs in records.items():
         ours = reproduced_values(runs, ctl, runs[0]["variant"])
         for key in paper_values(ctl):
             v = ours.get(key)
@@ -300,7 +305,7 @@ def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMo
     Returns
     -------
     dict
-        ``config``; ``readings`` (controller, gravity, variant, horizon, distance), sorted;
+        ``config``; ``readings`` (controller, gravity, reading, horizon, distance), sorted;
         ``closest`` (the ``top`` closest per controller); ``claims`` (verdict counts under
         every full reading); ``gravity_reference_eci`` (per convention, case and horizon);
         ``spans`` (the range of each of the paper's values over every reading);
@@ -317,9 +322,9 @@ def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMo
     results, backends = _simulate(models, groups, settings, mode, runtime_gains, tick)
     records = _records(jobs, results, settings.horizons)
     readings = []
-    for (gname, ctl, vname, horizon), runs in records.items():
+    for (gname, ctl, rname, horizon), runs in records.items():
         d = distance_to_paper(runs, ctl, runs[0]["variant"], dt=settings.dt, horizon=horizon)
-        readings.append({"controller": ctl, "gravity": gname, "variant": vname,
+        readings.append({"controller": ctl, "gravity": gname, "variant": rname,
                          "horizon": horizon, "distance": d})
     order = {c: i for i, c in enumerate(settings.controllers)}
     readings.sort(key=lambda r: (order[r["controller"]], r["gravity"], r["variant"], r["horizon"]))
@@ -341,7 +346,7 @@ def search_readings(base_model: str, settings: SearchSettings, *, mode: EngineMo
                    "gravity_floor_dt": settings.dt,
                    "controllers": list(settings.controllers),
                    "gravity": {g: GRAVITY[g].description for g in settings.gravity},
-                   "variants": {v: VARIANTS[v].description for v in settings.variants},
+                   "variants": {v: READINGS[v].description for v in settings.readings},
                    "relevant_variants": {f"{g}/{c}": list(r) for (g, c), r in relevant.items()},
                    "runs_simulated": sum(len(g.scenarios) for g in groups.values()),
                    "laws": len(groups), "backend": backends},

@@ -1,4 +1,4 @@
-"""What the reading search combines: gravity conventions, variants, horizons (plain data).
+"""What the reading search combines: gravity conventions, readings, horizons (plain data).
 
 Kept apart from :mod:`sim.studies.readings.run` (the search) so that ``python -m sim.readings
 --help`` builds its options without importing the engine.
@@ -8,9 +8,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from sim.core.checks import check_positive, whole_multiple
-from sim.studies.common.readings import VARIANTS
+from sim.studies.common.readings import READINGS
 
-__all__ = ["Gravity", "GRAVITY", "SEARCH_VARIANTS", "DEFAULT_HORIZONS", "SearchSettings"]
+__all__ = ["Gravity", "GRAVITY", "SEARCH_READINGS", "DEFAULT_HORIZONS", "SearchSettings"]
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ GRAVITY: dict[str, Gravity] = {g.name: g for g in [
 ]}
 
 #: The paper's ambiguities the search combines (see docs/interpretation.md).
-SEARCH_VARIANTS = ("ismc-inertia", "ismc-zero-start", "sine-start-zero", "oismc-compensated",
+SEARCH_READINGS = ("ismc-inertia", "ismc-zero-start", "sine-start-zero", "oismc-compensated",
                    "appendix-ii")
 DEFAULT_HORIZONS = tuple(float(t) for t in range(10, 81, 5))
 
@@ -53,8 +53,8 @@ class SearchSettings:
     controllers : tuple of str
     gravity : tuple of str
         Keys of :data:`GRAVITY`.
-    variants : tuple of str
-        Keys of :data:`sim.studies.common.readings.VARIANTS` to combine.
+    readings : tuple of str
+        Keys of :data:`sim.studies.common.readings.READINGS` to combine.
     top : int
         How many closest readings per controller to keep.
     model : str
@@ -68,7 +68,7 @@ class SearchSettings:
     dt: float = 1e-4
     controllers: tuple = ("ismc", "oismc", "lqrt")
     gravity: tuple = tuple(GRAVITY)
-    variants: tuple = SEARCH_VARIANTS
+    readings: tuple = SEARCH_READINGS
     top: int = 10
     model: str = "arm2"
     mode: str = "auto"
@@ -85,10 +85,10 @@ class SearchSettings:
         for name in self.gravity:
             if name not in GRAVITY:
                 raise ValueError(f"SearchSettings.gravity = {name!r}; choose from {list(GRAVITY)}")
-        for name in self.variants:
-            if name not in VARIANTS or name == "paper":
-                raise ValueError(f"SearchSettings.variants = {name!r}; choose from "
-                                 f"{sorted(set(VARIANTS) - {'paper'})}")
+        for name in self.readings:
+            if name not in READINGS or name == "paper":
+                raise ValueError(f"SearchSettings.readings = {name!r}; choose from "
+                                 f"{sorted(set(READINGS) - {'paper'})}")
 
     @property
     def longest(self) -> float:

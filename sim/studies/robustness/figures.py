@@ -7,8 +7,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from sim.controllers import color
-from sim.studies.common.figures import save_figure
 from sim.controllers import title as controller_title
+from sim.studies.common.figures import save_figure
 
 __all__ = ["write_robustness_figure"]
 

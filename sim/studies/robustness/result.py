@@ -72,6 +72,7 @@ class RobustnessResult:
         """The content of ``robustness.json`` (its long lists streamed)."""
         spec = self.spec
         config = {k: v for k, v in asdict(spec).items() if k not in ("cases", "controllers", "phis")}
+        config["variant"] = config.pop("reading")  # the file's key for the reading
         data = {"config": {**config, "cases": list(spec.cases), "controllers": list(spec.controllers),
                            "scheduler": self.scheduler, "max_error_from_s": spec.duration / 2,
                            "units": UNITS},

@@ -29,17 +29,17 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.core.scenarios import paper_cases
 from sim.engine.batch import lockstep
+from sim.engine.layout import reference_input
 from sim.engine.simulator import Simulator
 from sim.studies.common.perturbations import NoiseStream
-from sim.studies.robustness.records import FIELDS, SampleRecords
-from sim.studies.robustness.samples import cached_model, sample_of
-from sim.studies.robustness.result import RobustnessResult
-from sim.studies.robustness.spec import RobustnessSpec
-from sim.core.scenarios import paper_cases
+from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller
-from sim.studies.common.readings import resolve_variant
-from sim.engine.layout import reference_input
+from sim.studies.robustness.records import FIELDS, SampleRecords
+from sim.studies.robustness.result import RobustnessResult
+from sim.studies.robustness.samples import cached_model, sample_of
+from sim.studies.robustness.spec import RobustnessSpec
 
 __all__ = ["SchedulerError", "connect", "evaluate_chunk", "chunks_of", "iter_robustness",
            "run_robustness", "quantity", "summary_row", "summarise_runs", "summarise_records"]
@@ -66,7 +66,7 @@ def connect(address: str, timeout: float = 10.0):
 @lru_cache(maxsize=16)
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     model = cached_model(spec.model)
-    ctl = design_controller(controller, model, resolve_variant(spec.variant))
+    ctl = design_controller(controller, model, resolve_reading(spec.reading))
     return Simulator(model, ctl, spec.settings, exogenous=True, disturbance=True,
                      hardware=spec.hardware)
 
@@ -91,7 +91,7 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
     drawn here from its index (so a worker needs nothing but ``spec`` and the indices).
     """
     model = cached_model(spec.model)
-    scenarios = paper_cases(model.n, sine_start=resolve_variant(spec.variant).sine_start)
+    scenarios = paper_cases(model.n, sine_start=resolve_reading(spec.reading).sine_start)
     sims = {ctl: _simulator(spec, ctl) for ctl in controllers}
     backends = {ctl: None if spec.lanes == "off" else sim.lanes(spec.lanes)
                 for ctl, sim in sims.items()}
@@ -288,7 +288,7 @@ def run(spec: RobustnessSpec, out: Path, *, scheduler=None, where: str = "local 
         sweep_controllers = [c for c in controllers if has_boundary_layer(c)]
         sweep = None
         if spec.phis and sweep_controllers:
-            sweep = phi_sweep(cached_model(spec.model), resolve_variant(spec.variant), spec.settings,
+            sweep = phi_sweep(cached_model(spec.model), resolve_reading(spec.reading), spec.settings,
                               cases, sweep_controllers, list(spec.phis), spec.hardware)
     except BaseException:
         records.close()

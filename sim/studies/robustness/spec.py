@@ -9,7 +9,7 @@ from sim.core.scenarios import CASE_NAMES
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import Lanes, SimulationSettings
 from sim.studies.common.perturbations import PerturbationSettings
-from sim.studies.common.readings import resolve_variant
+from sim.studies.common.readings import resolve_reading
 
 __all__ = ["RobustnessSpec", "DEFAULT_PHIS"]
 
@@ -30,7 +30,7 @@ class RobustnessSpec:
     """
 
     model: str = "arm2"
-    variant: str = "paper"
+    reading: str = "paper"
     dt: float = 1e-4
     duration: float = 10.0
     samples: int = 1000
@@ -54,7 +54,7 @@ class RobustnessSpec:
             raise ValueError(f"phis = {list(self.phis)}: every boundary layer must be finite and > 0")
         check_choice("RobustnessSpec", "lanes", self.lanes, Lanes)
         SimulationSettings(dt=self.dt, duration=self.duration)
-        resolve_variant(self.variant)
+        resolve_reading(self.reading)
 
     @property
     def settings(self) -> SimulationSettings:

@@ -66,7 +66,7 @@ class TuningResult:
     def as_json(self) -> dict:
         """The content of ``tune.json``."""
         s, n = self.spec, self.n
-        data = {"config": {"variant": s.variant, "seed": s.seed, "maxiter": s.maxiter,
+        data = {"config": {"variant": s.reading, "seed": s.seed, "maxiter": s.maxiter,
                            "popsize": s.popsize, "dt": s.dt, "duration": s.duration,
                            "objective": "sum over cases I-III of total ECI (N^2 m^2 s)",
                            "constraint": "MSE of OISMC <= MSE of ISMC for every case and link",

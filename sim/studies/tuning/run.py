@@ -22,17 +22,17 @@ from dataclasses import asdict
 import numpy as np
 
 from sim.controllers.design import lqr_gain
+from sim.core.linearisation import operating_point_model
+from sim.core.scenarios import CASE_NAMES, paper_cases
 from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.studies.common.perturbations import PerturbationSettings, draw_samples
-from sim.core.linearisation import operating_point_model
+from sim.studies.common.runs import design_controller
 from sim.studies.tuning.result import TuningResult
 from sim.studies.tuning.spec import TuningSpec
-from sim.core.scenarios import CASE_NAMES, paper_cases
-from sim.studies.common.runs import design_controller
-from sim.engine.layout import reference_input
 
 __all__ = ["run", "OISMCTuningProblem", "robustness_check", "tracking_cost", "tracking_costs"]
 
@@ -72,17 +72,17 @@ class OISMCTuningProblem:
     ``x = log10([diag Q_o (2n), diag R_o (n), delta_o (n)])``.
     """
 
-    def __init__(self, model, variant, settings: SimulationSettings, cases=CASE_NAMES,
+    def __init__(self, model, reading, settings: SimulationSettings, cases=CASE_NAMES,
                  hardware: HardwareProfile | None = None):
-        self.model, self.settings, self.variant = model, settings, variant
+        self.model, self.settings, self.reading = model, settings, reading
         self.n = model.n
-        scenarios = paper_cases(model.n, sine_start=variant.sine_start)
+        scenarios = paper_cases(model.n, sine_start=reading.sine_start)
         self.cases = [scenarios[c] for c in cases]
-        self.linear = operating_point_model(model, variant.linearisation)
-        self.paper_oismc = design_controller("oismc", model, variant)
+        self.linear = operating_point_model(model, reading.linearisation)
+        self.paper_oismc = design_controller("oismc", model, reading)
         self.simulator = Simulator(model, self.paper_oismc, settings, runtime_gains=True,
                                    hardware=hardware)
-        self.ismc_simulator = Simulator(model, design_controller("ismc", model, variant), settings,
+        self.ismc_simulator = Simulator(model, design_controller("ismc", model, reading), settings,
                                         hardware=hardware)
         mse, eci = tracking_cost(self.ismc_simulator, self.cases)
         self.ismc_mse, self.ismc_eci = mse[0], eci[0]
@@ -160,13 +160,13 @@ def run(spec: TuningSpec, *, model=None, progress=None) -> TuningResult:
     import time
 
     from sim.core.model import load_model
-    from sim.studies.common.readings import resolve_variant
+    from sim.studies.common.readings import resolve_reading
     from sim.studies.paper.claims import SAVING
     from sim.studies.tuning.optimiser import optimise
 
     start = time.perf_counter()
     model = load_model(spec.model) if model is None else model
-    problem = OISMCTuningProblem(model, resolve_variant(spec.variant), spec.settings,
+    problem = OISMCTuningProblem(model, resolve_reading(spec.reading), spec.settings,
                                  hardware=spec.hardware)
     found = optimise(problem.evaluate, problem.bounds, seed=spec.seed, maxiter=spec.maxiter,
                      popsize=spec.popsize, progress=progress, x0=problem.paper_x,

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
-from sim.studies.common.readings import resolve_variant
+from sim.studies.common.readings import resolve_reading
 
 __all__ = ["TuningSpec", "MAX_POPSIZE", "MAX_SAMPLES", "SEED_MAX"]
 
@@ -19,7 +19,7 @@ SEED_MAX = 2 ** 32 - 1
 
 @dataclass(frozen=True)
 class TuningSpec:
-    """What to tune and how hard: OISMC's weights on ``model`` under the reading ``variant``.
+    """What to tune and how hard: OISMC's weights on ``model`` under the reading ``reading``.
 
     ``maxiter`` generations of ``popsize`` candidates per dimension (SciPy's differential
     evolution, seeded by ``seed``), each run on every case for ``duration`` s at ``dt``;
@@ -27,7 +27,7 @@ class TuningSpec:
     """
 
     model: str = "arm2"
-    variant: str = "paper"
+    reading: str = "paper"
     seed: int = 0
     maxiter: int = 40
     popsize: int = 8
@@ -44,7 +44,7 @@ class TuningSpec:
                 raise ValueError(f"TuningSpec {name} = {value!r} must be a whole number from "
                                  f"{low} to {high}")
         SimulationSettings(dt=self.dt, duration=self.duration)
-        resolve_variant(self.variant)
+        resolve_reading(self.reading)
 
     @property
     def settings(self) -> SimulationSettings:
