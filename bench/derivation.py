@@ -67,8 +67,9 @@ def ours(n: int) -> float:
 
 
 def ours_in_process(n: int) -> float:
-    """Seconds for ``derive.codegen.write_model`` (derivation, Jacobians, CasADi, C, manifest)."""
-    from derive.codegen import write_model
+    """Seconds for ``derive.codegen.planar.write_model`` (derivation, Jacobians, CasADi, C,
+    manifest)."""
+    from derive.codegen.planar import write_model
 
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()

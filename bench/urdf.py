@@ -1,6 +1,6 @@
 """``python -m bench.urdf``: URDF arms, derived and run, against Pinocchio in C++.
 
-For the planar chains of n = 2..7 rods (:func:`derive.planar_urdf.planar_urdf`, the
+For the planar chains of n = 2..7 rods (:func:`derive.planar.urdf.planar_urdf`, the
 paper's arm at n = 2), UR5 (6 joints, to ``tool0``) and the Panda arm (7, to
 ``panda_link8``, fingers locked), all in one run:
 
@@ -61,7 +61,7 @@ def _pin_prefix() -> Path:
 def _planar(n: int, folder: Path) -> Path:
     """The n-rod planar URDF with revolute joints (Pinocchio gives a continuous joint two
     configuration coordinates, cos and sin, so its q would not be ours)."""
-    from derive.planar_urdf import planar_urdf
+    from derive.planar.urdf import planar_urdf
 
     text = planar_urdf(n).replace('type="continuous"', 'type="revolute"').replace(
         '<axis xyz="0 -1 0"/>',

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from derive.arm import DEFAULT_PARAMETERS, Q1_ZEROS
+from derive.planar.arm import DEFAULT_PARAMETERS, Q1_ZEROS
 
 REPO = Path(__file__).resolve().parent.parent
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
@@ -64,11 +64,11 @@ def checkout_models() -> Path | None:
 
 
 def _stage_bar(quiet: bool):
-    """``(report, close)``: a tqdm bar over the stages of ``derive.codegen.STAGES`` on stderr,
-    silent off a terminal."""
+    """``(report, close)``: a tqdm bar over the stages of ``derive.codegen.planar.STAGES`` on
+    stderr, silent off a terminal."""
     from tqdm import tqdm
 
-    from derive.codegen import STAGES
+    from derive.codegen.planar import STAGES
 
     bar = tqdm(total=len(STAGES), unit="stage", file=sys.stderr, leave=False,
                disable=quiet or not sys.stderr.isatty())
@@ -118,8 +118,8 @@ def _fail(parser: argparse.ArgumentParser, err: Exception) -> int:
 
 def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | None,
             quiet: bool) -> int:
-    from derive.artifacts import OutputFolderError, check_output_folder
-    from derive.codegen import write_model
+    from derive.codegen.artifacts import OutputFolderError, check_output_folder
+    from derive.codegen.planar import write_model
 
     suffix = "" if q1_zero == "horizontal" else f"_{q1_zero}"
     out = out if out is not None else models / f"arm{links}{suffix}"
@@ -137,9 +137,9 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
 
 
 def _urdf(parser, args, models: Path | None) -> int:
-    from derive.artifacts import OutputFolderError
-    from derive.serial_codegen import write_urdf_model
-    from derive.urdf import UrdfError, read_urdf
+    from derive.codegen.artifacts import OutputFolderError
+    from derive.codegen.chain import write_urdf_model
+    from derive.chain.urdf import UrdfError, read_urdf
 
     start = time.perf_counter()
     try:

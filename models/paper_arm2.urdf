@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- 2-link planar arm of uniform rods: derive/planar_urdf.py -->
+<!-- 2-link planar arm of uniform rods: derive/planar/urdf.py -->
 <robot name="paper_arm2">
   <link name="base"/>
   <joint name="joint1" type="continuous">

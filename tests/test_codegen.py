@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.arm import planar_arm
-from derive.jacobians import explicit_jacobians
-from derive.planar_kinematics import joint_points
-from derive.lagrange import derive_equations
+from derive.planar.arm import planar_arm
+from derive.planar.jacobians import explicit_jacobians
+from derive.planar.kinematics import joint_points
+from derive.planar.lagrange import derive_equations
 from sim.core.model import GENERATED_DIR
 from tests.conftest import SEEDS, random_state
 

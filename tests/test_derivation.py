@@ -2,9 +2,9 @@
 import pytest
 import sympy as sp
 
-from derive.arm import planar_arm
-from derive.lagrange import derive_equations
-from derive.paper_model import appendix_i
+from derive.planar.arm import planar_arm
+from derive.planar.lagrange import derive_equations
+from derive.planar.paper_model import appendix_i
 
 
 def test_derived_model_equals_appendix_i_symbolically():

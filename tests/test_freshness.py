@@ -3,7 +3,7 @@ import json
 
 import pytest
 
-from derive.codegen import source_sha256, write_model
+from derive.codegen.planar import source_sha256, write_model
 from sim.core.model import GENERATED_DIR
 
 # folder -> (links, where q1 = 0 points); the order of `make derive`

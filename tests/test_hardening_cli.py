@@ -170,11 +170,11 @@ def test_derive_keeps_a_folder_of_the_users(tmp_path, capsys):
 
 
 def test_derive_checks_out_before_deriving(tmp_path, capsys, monkeypatch):
-    import derive.codegen
+    import derive.codegen.planar
 
     from derive.__main__ import main
 
-    monkeypatch.setattr(derive.codegen, "planar_arm", _no_simulation)
+    monkeypatch.setattr(derive.codegen.planar, "planar_arm", _no_simulation)
     (tmp_path / "file").write_text("x")
     for out in (tmp_path / "file", Path("/proc/armctl/model")):
         assert main(["--links", "1", "--out", str(out)]) == 2
@@ -184,19 +184,19 @@ def test_derive_checks_out_before_deriving(tmp_path, capsys, monkeypatch):
 def test_derive_rechecks_the_folder_when_it_swaps_and_removes_only_its_files(tmp_path, capsys,
                                                                             monkeypatch):
     """A file added while the model was derived is never deleted: the swap is refused."""
-    import derive.codegen
+    import derive.codegen.planar
 
     from derive.__main__ import main
 
     out = tmp_path / "arm1"
     assert main(["--links", "1", "--out", str(out), "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    build = derive.codegen.build_functions
+    build = derive.codegen.planar.build_functions
 
     def build_and_meanwhile(*args, **kwargs):
         (out / "late.txt").write_text("written while deriving")
         return build(*args, **kwargs)
-    monkeypatch.setattr(derive.codegen, "build_functions", build_and_meanwhile)
+    monkeypatch.setattr(derive.codegen.planar, "build_functions", build_and_meanwhile)
     assert main(["--links", "1", "--out", str(out), "--quiet"]) == 2
     assert "late.txt" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.name != "late.txt"} == before

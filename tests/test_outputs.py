@@ -53,7 +53,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
 
 
 def test_derived_model_files_follow_the_umask(umask, tmp_path):
-    from derive.codegen import write_model
+    from derive.codegen.planar import write_model
 
     umask(0o022)
     write_model(2, tmp_path / "models" / "arm2")

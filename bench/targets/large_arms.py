@@ -2,8 +2,8 @@
 and 7-joint URDF arms, beside the 2-link arm.
 
 HOOK: the URDF arms come from ``python -m derive --urdf`` (another branch). Where that is
-not available (``derive`` has no ``urdf`` module, or the ``example-robot-data`` package with
-the UR5 and Panda descriptions is not installed), the target reports
+not available (``derive.chain`` has no ``urdf`` module, or the ``example-robot-data`` package
+with the UR5 and Panda descriptions is not installed), the target reports
 ``not measured: no URDF model`` with the reason, and only the committed models are measured;
 ``python -m bench --arm FOLDER`` adds any generated model folder. Each arm runs ISMC on its
 Case I (1 s at 0.1 ms, ``record=False``): one run in the scalar engine, and W runs in the
@@ -38,8 +38,8 @@ def _arms() -> tuple[Path, dict]:
 
 def urdf_unavailable() -> str | None:
     """Why URDF arms cannot be derived here, or None if they can."""
-    if importlib.util.find_spec("derive.urdf") is None:
-        return "python -m derive has no --urdf (derive/urdf.py is not in this tree)"
+    if importlib.util.find_spec("derive.chain.urdf") is None:
+        return "python -m derive has no --urdf (derive/chain/urdf.py is not in this tree)"
     try:
         folder, arms = _arms()
     except (PackageNotFoundError, ImportError):

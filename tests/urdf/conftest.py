@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 from bench.pinocchio_reference import REAL_ARMS, ROBOTS, frictionless, reduced_model, relative_error
-from derive.planar_urdf import planar_urdf
-from derive.serial_codegen import write_urdf_model
+from derive.codegen.chain import write_urdf_model
+from derive.planar.urdf import planar_urdf
 from sim.core.model import load_model
 
 MODELS = Path(__file__).resolve().parents[2] / "models"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bench.pinocchio_reference import ROBOTS, accuracy
-from derive.serial_codegen import write_urdf_model
+from derive.codegen.chain import write_urdf_model
 from sim.core.model import load_model
 
 #: name -> (URDF below ROBOTS, --base, --tip, joints)

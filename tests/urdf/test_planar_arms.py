@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.arm import planar_arm
-from derive.chain import ChainJoint, SerialChain
-from derive.frames import Inertial, Transform
-from derive.lagrange import derive_equations
-from derive.planar_urdf import planar_urdf
-from derive.serial_arm import serial_arm
-from derive.serial_dynamics import derive_serial
-from derive.urdf import Limit
+from derive.chain.arm import serial_arm
+from derive.chain.dynamics import derive_serial
+from derive.chain.extract import ChainJoint, SerialChain
+from derive.chain.frames import Inertial, Transform
+from derive.chain.urdf import Limit
+from derive.planar.arm import planar_arm
+from derive.planar.lagrange import derive_equations
+from derive.planar.urdf import planar_urdf
 from sim.core.model import load_model
 from tests.urdf.conftest import MODELS, relative_error
 
@@ -58,7 +58,7 @@ def test_urdf_route_equals_euler_lagrange(urdf_models, urdf_name, planar_name):
 
 
 def _symbolic_chain(arm) -> SerialChain:
-    """The planar arm of :mod:`derive.planar_urdf` with SymPy masses and lengths."""
+    """The planar arm of :mod:`derive.planar.urdf` with SymPy masses and lengths."""
     joints = []
     for i in range(arm.n):
         m, l = arm.m[i], arm.l[i]
@@ -79,7 +79,7 @@ def _symbolic_chain(arm) -> SerialChain:
 
 @pytest.mark.parametrize("n", [2, 3])
 def test_newton_euler_equals_euler_lagrange_symbolically(n):
-    """With symbolic masses and lengths: the Jacobian M is derive.lagrange's Hessian of T,
+    """With symbolic masses and lengths: the Jacobian M is derive.planar.lagrange's Hessian of T,
     Newton-Euler's V and G are its Christoffel V and dP/dq, and the closed-form C is
     the Christoffel C (for these arms), all exactly (simplify(difference) == 0)."""
     planar = planar_arm(n)

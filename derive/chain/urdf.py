@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from derive.frames import Inertial, Transform
+from derive.chain.frames import Inertial, Transform
 
 __all__ = ["UrdfError", "Joint", "Link", "Robot", "read_urdf", "parse_urdf", "JOINT_TYPES"]
 
@@ -64,7 +64,7 @@ class Link:
 
     ``problem`` says why the inertia is not physical (a tensor that is not positive
     definite), or is None. It is refused only for a link whose body moves with the chain
-    (:func:`derive.chain.extract_chain`): a link that stays with the fixed base never enters
+    (:func:`derive.chain.extract.extract_chain`): a link that stays with the fixed base never enters
     the dynamics, and real robots' files carry such links (e.g. Tiago's antennas)."""
 
     name: str

@@ -17,7 +17,7 @@ The geometric Jacobian of a point ``x`` of body ``i`` has, for ``j <= i``, the c
 
     dJv_j = dz_j x (x - p_j) + z_j x (v_x - v_j),  dJw_j = dz_j   (revolute),   dJv_j = dz_j (prismatic).
 
-Everything is named on a :class:`~derive.tape.Tape`, so each quantity is formed once.
+Everything is named on a :class:`~derive.chain.tape.Tape`, so each quantity is formed once.
 """
 from __future__ import annotations
 
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.serial_arm import SerialArm
-from derive.tape import ZERO3, Tape, add, const, cross, matmul, matvec, scale, sub, transpose
+from derive.chain.arm import SerialArm
+from derive.chain.tape import ZERO3, Tape, add, const, cross, matmul, matvec, scale, sub, transpose
 
 __all__ = ["Body", "Kinematics", "forward_kinematics", "Velocities", "velocities",
            "PointJacobian", "point_jacobian"]

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.serial_kinematics import Kinematics
-from derive.tape import ZERO3, add, cross, dot, matvec, scale, sub
+from derive.chain.kinematics import Kinematics
+from derive.chain.tape import ZERO3, add, cross, dot, matvec, scale, sub
 
 __all__ = ["inverse_dynamics"]
 

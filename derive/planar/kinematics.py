@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.arm import PlanarArm
+from derive.planar.arm import PlanarArm
 
 __all__ = ["absolute_angles", "joint_points"]
 

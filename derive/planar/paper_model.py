@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.arm import PlanarArm
+from derive.planar.arm import PlanarArm
 
 __all__ = ["appendix_i"]
 

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from derive.frames import Inertial, Transform, combine_inertials
-from derive.urdf import Joint, Limit, Robot, UrdfError
+from derive.chain.frames import Inertial, Transform, combine_inertials
+from derive.chain.urdf import Joint, Limit, Robot, UrdfError
 
 __all__ = ["ChainJoint", "SerialChain", "extract_chain", "MOVING_TYPES"]
 

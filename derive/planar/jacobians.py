@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.lagrange import EquationsOfMotion
+from derive.planar.lagrange import EquationsOfMotion
 
 __all__ = ["JacobianTerms", "jacobian_terms", "explicit_dynamics", "explicit_jacobians"]
 

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.arm import PlanarArm
-from derive.planar_kinematics import absolute_angles
+from derive.planar.arm import PlanarArm
+from derive.planar.kinematics import absolute_angles
 
 __all__ = ["EquationsOfMotion", "kinetic_energy", "potential_energy", "derive_equations"]
 

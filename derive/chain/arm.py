@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.arm import Parameter
-from derive.chain import SerialChain
+from derive.chain.extract import SerialChain
+from derive.planar.arm import Parameter
 
 __all__ = ["SerialArm", "serial_arm", "GRAVITY"]
 
@@ -30,7 +30,7 @@ GRAVITY = 9.81  # m/s^2
 
 @dataclass(frozen=True)
 class SerialArm:
-    """A :class:`~derive.chain.SerialChain` with its SymPy symbols.
+    """A :class:`~derive.chain.extract.SerialChain` with its SymPy symbols.
 
     Attributes
     ----------

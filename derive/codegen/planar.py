@@ -1,4 +1,5 @@
-"""Turn the symbolic model into CasADi Functions, C source and a manifest.
+"""Turn the symbolic model of a planar arm (:mod:`derive.planar`) into CasADi Functions,
+C source and a manifest.
 
 Every function takes the parameter vector ``p = [m1..mn, l1..ln, mp, g]`` as
 its last input; the manifest records its names, units and defaults.
@@ -29,13 +30,13 @@ from pathlib import Path
 
 import casadi as ca
 
-from derive.arm import PlanarArm, planar_arm
-from derive.artifacts import MANIFEST_NAME, source_sha256, write_folder
-from derive.hand_linearisation import hand_state_space, hand_symbols, printed_terms
-from derive.jacobians import jacobian_terms
-from derive.lagrange import derive_equations
-from derive.planar_kinematics import joint_points
-from derive.to_casadi import SympyToCasadi
+from derive.codegen.artifacts import MANIFEST_NAME, source_sha256, write_folder
+from derive.codegen.to_casadi import SympyToCasadi
+from derive.planar.arm import PlanarArm, planar_arm
+from derive.planar.hand_linearisation import hand_state_space, hand_symbols, printed_terms
+from derive.planar.jacobians import jacobian_terms
+from derive.planar.kinematics import joint_points
+from derive.planar.lagrange import derive_equations
 
 __all__ = ["build_functions", "write_model", "source_sha256", "MANIFEST_NAME", "STAGES"]
 
@@ -114,10 +115,10 @@ _Q1_ZERO_TEXT = {"horizontal": "horizontal", "hanging": "hanging (downward) vert
 
 def write_model(n: int, out_dir: Path, q1_zero: str = "horizontal", progress=_silent) -> dict:
     """Derive the ``n``-link arm, ``q1`` measured from ``q1_zero`` (see
-    :data:`derive.arm.Q1_ZEROS`), and write it into ``out_dir`` atomically.
+    :data:`derive.planar.arm.Q1_ZEROS`), and write it into ``out_dir`` atomically.
 
     Files are produced in a sibling temporary folder that replaces ``out_dir``
-    only when complete (:func:`derive.artifacts.write_folder`), so a failed run never
+    only when complete (:func:`derive.codegen.artifacts.write_folder`), so a failed run never
     leaves a half-written model. ``progress(stage)`` is told each of :data:`STAGES` as it
     starts. Returns the manifest.
     """

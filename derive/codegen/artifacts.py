@@ -36,7 +36,7 @@ __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_
 
 MANIFEST_NAME = "manifest.json"
 TAPES_NAME = "tapes.npz"
-DERIVE_DIR = Path(__file__).resolve().parent
+DERIVE_DIR = Path(__file__).resolve().parent.parent
 
 
 class OutputFolderError(ValueError):
@@ -44,10 +44,12 @@ class OutputFolderError(ValueError):
 
 
 def source_sha256(root: Path = DERIVE_DIR) -> str:
-    """SHA-256 over the derivation sources (``derive/*.py``, names and bytes, sorted)."""
+    """SHA-256 over the derivation sources (``derive/**/*.py``, paths relative to ``root``
+    and bytes, sorted)."""
     digest = hashlib.sha256()
-    for path in sorted(root.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes()
+                      + b"\0")
     return digest.hexdigest()
 
 

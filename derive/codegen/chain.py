@@ -1,7 +1,7 @@
 """CasADi Functions, C source and manifest of a serial chain read from a URDF.
 
-Same folder layout and function names as the planar arms (:mod:`derive.codegen`),
-with ``p = [s1..sn, mp, g, b1..bn, fc1..fcn]`` (:mod:`derive.serial_arm`):
+Same folder layout and function names as the planar arms (:mod:`derive.codegen.planar`),
+with ``p = [s1..sn, mp, g, b1..bn, fc1..fcn]`` (:mod:`derive.chain.arm`):
 
 =========  ==========  =========================================================
 function   inputs      outputs
@@ -26,7 +26,7 @@ points     q, p        P (3, n + 1): world coordinates (m) of each joint frame, 
 and CasADi's algorithmic differentiation forms ``dID/dx`` on the SymPy-derived
 graph (the same route as Pinocchio's ``computeABADerivatives``); ``M^-1`` stays a
 linear solve, one LDL^T factorisation of M shared by f, A and B
-(:mod:`derive.linear_solve`).
+(:mod:`derive.codegen.linear_solve`).
 """
 from __future__ import annotations
 
@@ -36,13 +36,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from derive.artifacts import check_output_folder, write_folder
-from derive.chain import SerialChain, extract_chain
-from derive.linear_solve import LDLT
-from derive.serial_arm import SerialArm, serial_arm
-from derive.serial_dynamics import SerialEquations, derive_serial
-from derive.to_casadi import SympyToCasadi
-from derive.urdf import UrdfError, read_urdf
+from derive.chain.arm import SerialArm, serial_arm
+from derive.chain.dynamics import SerialEquations, derive_serial
+from derive.chain.extract import SerialChain, extract_chain
+from derive.chain.urdf import UrdfError, read_urdf
+from derive.codegen.artifacts import check_output_folder, write_folder
+from derive.codegen.linear_solve import LDLT
+from derive.codegen.to_casadi import SympyToCasadi
 
 __all__ = ["build_serial_functions", "write_urdf_model", "manifest_fields"]
 
@@ -145,8 +145,8 @@ def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
     """Derive the chain ``base -> tip`` of ``urdf`` and write it into ``out_dir`` atomically,
     as the model ``name`` (default the folder's name).
 
-    Raises :class:`~derive.urdf.UrdfError` or
-    :class:`~derive.artifacts.OutputFolderError` before writing anything.
+    Raises :class:`~derive.chain.urdf.UrdfError` or
+    :class:`~derive.codegen.artifacts.OutputFolderError` before writing anything.
     """
     check_output_folder(out_dir)
     robot = read_urdf(urdf)

@@ -1,4 +1,4 @@
-"""The planar arm of uniform rods (:mod:`derive.arm`) written as a URDF.
+"""The planar arm of uniform rods (:mod:`derive.planar.arm`) written as a URDF.
 
 Rod ``i`` is link ``link<i>``: its frame sits at joint ``i``, the rod lies along its
 +x, centre of mass at ``l_i / 2``, inertia ``m_i l_i^2 / 12`` about y and z. The arm
@@ -12,20 +12,20 @@ thin-rod value ``m_i (l_i / 100)^2 / 2`` keeps the tensor positive definite.
 """
 from __future__ import annotations
 
-from derive.arm import DEFAULT_PARAMETERS
+from derive.planar.arm import DEFAULT_PARAMETERS
 
 __all__ = ["planar_urdf"]
 
 
 def planar_urdf(n: int = 2, values: dict | None = None, name: str | None = None) -> str:
     """URDF text of the ``n``-link planar arm at ``values`` (``m1..mn``, ``l1..ln``; default
-    :data:`derive.arm.DEFAULT_PARAMETERS`, or 1 kg and 0.5 m per rod beyond those)."""
+    :data:`derive.planar.arm.DEFAULT_PARAMETERS`, or 1 kg and 0.5 m per rod beyond those)."""
     values = dict(values if values is not None else DEFAULT_PARAMETERS.get(n, {}))
     m = [float(values.get(f"m{i}", 1.0)) for i in range(1, n + 1)]
     l = [float(values.get(f"l{i}", 0.5)) for i in range(1, n + 1)]
     name = name or ("paper_arm2" if n == 2 and values == DEFAULT_PARAMETERS[2] else f"planar{n}")
     lines = ['<?xml version="1.0"?>',
-             f"<!-- {n}-link planar arm of uniform rods: derive/planar_urdf.py -->",
+             f"<!-- {n}-link planar arm of uniform rods: derive/planar/urdf.py -->",
              f'<robot name="{name}">', '  <link name="base"/>']
     parent, offset = "base", 0.0
     for i in range(n):

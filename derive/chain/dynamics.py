@@ -15,7 +15,7 @@ derivative of M:
 Its ``C dq`` is the generalised inertia force at ``ddq = 0`` (Kane's form of the
 Lagrange equations) and ``dM/dt - 2C`` is skew: the body terms give
 ``dJ^T A J - J^T A dJ`` and ``-Jw^T ([w]x I + I [w]x) Jw``, both skew for symmetric
-``A`` and ``I``. V and G come from recursive Newton-Euler (:mod:`derive.newton_euler`),
+``A`` and ``I``. V and G come from recursive Newton-Euler (:mod:`derive.chain.newton_euler`),
 ``V = ID(q, dq, 0)|_{g=0}``, ``G = ID(q, 0, 0)``, which grows linearly in n; the
 potential energy is ``P = g (sum_i s_i m_i z_ci + mp z_tip)``. Friction is
 
@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.serial_kinematics import Kinematics, forward_kinematics, point_jacobian, velocities
-from derive.newton_euler import inverse_dynamics
-from derive.serial_arm import SerialArm
-from derive.tape import ZERO3, Tape, add, cross, dot, matvec, sub
+from derive.chain.arm import SerialArm
+from derive.chain.kinematics import Kinematics, forward_kinematics, point_jacobian, velocities
+from derive.chain.newton_euler import inverse_dynamics
+from derive.chain.tape import ZERO3, Tape, add, cross, dot, matvec, sub
 
 __all__ = ["SerialEquations", "derive_serial"]
 
