@@ -32,22 +32,44 @@ from armctl.base.output_folder import (leftover_name, name_problem, remove_lefto
                                        writable_parent)
 
 __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
-           "write_folder", "c_identifier"]
+           "source_files", "SOURCE_PACKAGES", "write_folder", "c_identifier"]
 
 MANIFEST_NAME = "manifest.json"
 TAPES_NAME = "tapes.npz"
 DERIVE_DIR = Path(__file__).resolve().parent.parent
+#: The sub-packages of ``derive`` that shape the generated files: the derivation pipelines and
+#: the code generation. :func:`source_sha256` hashes every module under them.
+SOURCE_PACKAGES = ("chain", "codegen", "planar")
 
 
 class OutputFolderError(ValueError):
     """The output folder exists and holds something other than a generated model."""
 
 
+def source_files(root: Path = DERIVE_DIR) -> list[Path]:
+    """The files :func:`source_sha256` hashes, in its order: every ``*.py`` file under
+    ``root/chain/``, ``root/codegen/`` and ``root/planar/`` (:data:`SOURCE_PACKAGES`), at any
+    depth, sorted by its path relative to ``root``."""
+    found = [path for package in SOURCE_PACKAGES for path in (root / package).rglob("*.py")]
+    return sorted(found, key=lambda path: path.relative_to(root).as_posix())
+
+
 def source_sha256(root: Path = DERIVE_DIR) -> str:
-    """SHA-256 over the derivation sources (``derive/**/*.py``, paths relative to ``root``
-    and bytes, sorted)."""
+    """SHA-256 over the sources that shape a generated model folder (the manifest's
+    ``source_sha256``).
+
+    Covered: the derivation and code-generation modules, i.e. every ``*.py`` file of the
+    sub-packages ``derive/planar/``, ``derive/chain/`` and ``derive/codegen/``, recursively
+    (:func:`source_files`). Not covered: the files directly in ``derive/``, which are
+    ``__init__.py`` (a docstring) and ``__main__.py`` (the command line: its options and their
+    validation shape no generated file), and anything outside ``derive/`` (such as
+    :mod:`armctl.base.tape`, which ``tests/test_freshness.py``'s regeneration covers).
+
+    Each file adds its path relative to ``root`` (``planar/arm.py``), a NUL byte, its bytes and
+    a NUL byte, in the order of :func:`source_files`; ``root`` is the ``derive/`` folder.
+    """
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
+    for path in source_files(root):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes()
                       + b"\0")
     return digest.hexdigest()
