@@ -20,7 +20,9 @@ def test_results_json_layout(short_run):
     data = json.loads((short_run / "results.json").read_text())
     assert set(data) >= {"config", "runs", "paper", "claims", "closest_reading"}
     assert data["config"]["dt"] == 1e-3 and data["config"]["duration"] == 0.5
-    assert len(data["runs"]) == 9
+    controllers = data["config"]["controllers"]  # by default the paper's laws, then any others
+    assert controllers[:3] == ["ismc", "oismc", "lqrt"]
+    assert len(data["runs"]) == 3 * len(controllers)  # one run per case and controller
     run = next(r for r in data["runs"] if r["case"] == "II" and r["controller"] == "ismc")
     assert run["variant"] == "paper" and run["trajectory"] == "trajectories/II_ismc.npz"
     assert len(run["mse"]) == 2 and len(run["eci"]) == 2

@@ -193,9 +193,11 @@ def test_results_layout(short_study):
     assert [p["label"] for p in data["sweeps"]["encoder"]["points"]] == ["exact", "12 bit"]
     assert data["config"]["readings"] == ["paper", "boundary-layer"]
     assert data["readings"]["boundary-layer"]["controllers"] == ["ismc", "oismc"]
+    controllers = data["config"]["controllers"]  # by default the paper's laws, then any others
+    assert controllers[:3] == ["ismc", "oismc", "lqrt"]
     for point in data["conditions"]:
-        assert len(point["runs"]) == 3 * 3 * 2  # cases x controllers x readings
-        assert set(point["summary"]["boundary-layer"]) == {"ismc", "oismc", "lqrt"}
+        assert len(point["runs"]) == 3 * len(controllers) * 2  # cases x controllers x readings
+        assert set(point["summary"]["boundary-layer"]) == set(controllers)
         assert len(point["claims"]["paper"]) >= 10
     assert set(data["phi_sweep"]) == {"ideal", "lab_2dof"}
 

@@ -3,8 +3,9 @@
 A new controller is one new file ``sim/controllers/<name>.py`` defining
 ``SPEC = ControllerSpec(name="<name>", ...)``; nothing else in the tree needs to change. The
 registry is the only list of controllers: names, titles, colours and order come from the
-specs. :func:`names` reads them without importing the modules (command-line help stays
-fast); :func:`registry` imports them.
+specs. :func:`names` (every law) and :func:`paper_names` (the paper's: ``SPEC.paper``) read
+them without importing the modules (command-line help stays fast); :func:`registry` imports
+them.
 """
 from __future__ import annotations
 
@@ -15,14 +16,15 @@ from pathlib import Path
 
 from sim.controllers.spec import ControllerSpec
 
-__all__ = ["registry", "names", "ControllerSpec"]
+__all__ = ["registry", "names", "paper_names", "ControllerSpec"]
 
 _DEFAULT_ORDER = 100
 
 
-def _declared(path: Path) -> tuple[str, int] | None:
-    """``(name, order)`` of a module's ``SPEC = ControllerSpec(...)``, read from its source;
-    None for a module without one, or whose name or order are not plain literals."""
+def _declared(path: Path) -> tuple[str, int, bool] | None:
+    """``(name, order, paper)`` of a module's ``SPEC = ControllerSpec(...)``, read from its
+    source; None for a module without one, or whose name, order or paper flag are not plain
+    literals."""
     try:
         tree = ast.parse(path.read_text())
     except (OSError, SyntaxError, ValueError):
@@ -40,25 +42,45 @@ def _declared(path: Path) -> tuple[str, int] | None:
         try:
             name = ast.literal_eval(fields["name"])
             order = ast.literal_eval(fields["order"]) if "order" in fields else _DEFAULT_ORDER
+            paper = ast.literal_eval(fields["paper"]) if "paper" in fields else False
         except (KeyError, ValueError):
             return None
-        return (name, order) if isinstance(name, str) and isinstance(order, int) else None
+        plain = isinstance(name, str) and isinstance(order, int) and isinstance(paper, bool)
+        return (name, order, paper) if plain else None
     return None
 
 
-def names() -> list[str]:
-    """The registered controllers' names in registry order, from the modules' source text
-    (a module whose SPEC is not written with literals is imported to read it)."""
+def _declarations() -> dict[str, tuple[int, bool]]:
+    """``{name: (order, paper)}`` of every registered controller, from the modules' source
+    text (a module whose SPEC is not written with literals is imported to read it)."""
     found = {}
     for info in pkgutil.iter_modules(__path__):
         path = Path(info.module_finder.path) / f"{info.name}.py"
         declared = _declared(path)
         if declared is None and "SPEC" in _text(path):
             spec = getattr(importlib.import_module(f"{__name__}.{info.name}"), "SPEC", None)
-            declared = (spec.name, spec.order) if isinstance(spec, ControllerSpec) else None
+            declared = ((spec.name, spec.order, spec.paper) if isinstance(spec, ControllerSpec)
+                        else None)
         if declared is not None:
-            found[declared[0]] = declared[1]
-    return sorted(found, key=lambda name: (found[name], name))
+            found[declared[0]] = declared[1:]
+    return found
+
+
+def _in_order(found: dict[str, tuple[int, bool]]) -> list[str]:
+    return sorted(found, key=lambda name: (found[name][0], name))
+
+
+def names() -> list[str]:
+    """The registered controllers' names in registry order (``(order, name)``), read without
+    importing the modules."""
+    return _in_order(_declarations())
+
+
+def paper_names() -> list[str]:
+    """The names of the paper's controllers (those whose ``SPEC.paper`` is true: ISMC, OISMC,
+    LQRT) in registry order, read like :func:`names`."""
+    found = _declarations()
+    return [name for name in _in_order(found) if found[name][1]]
 
 
 def _text(path: Path) -> str:

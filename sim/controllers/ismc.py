@@ -119,4 +119,4 @@ def design_ismc(settings: ISMCSettings, model, linear: LinearModel) -> ISMC:
 
 
 SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc,
-                      color="tab:blue", order=0)
+                      color="tab:blue", order=0, paper=True)

@@ -65,4 +65,4 @@ def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
 
 
 SPEC = ControllerSpec(name="lqrt", title="LQRT", settings=LQRTSettings, design=design_lqrt,
-                      color="tab:green", order=2)
+                      color="tab:green", order=2, paper=True)

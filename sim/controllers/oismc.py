@@ -127,4 +127,4 @@ def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
 
 
 SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc,
-                      color="tab:orange", order=1)
+                      color="tab:orange", order=1, paper=True)

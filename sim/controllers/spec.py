@@ -27,6 +27,10 @@ class ControllerSpec:
     order : int
         Position in listings; the paper's controllers come first (0, 1, 2), others after,
         alphabetically.
+    paper : bool
+        Whether the law is one of the paper's (ISMC, OISMC, LQRT): the laws of the study the
+        paper reports, as opposed to the baselines and extensions added beside them
+        (:func:`sim.controllers.paper_names`).
     """
 
     name: str
@@ -35,3 +39,4 @@ class ControllerSpec:
     design: Callable[..., Any]
     color: str | None = None
     order: int = 100
+    paper: bool = False

@@ -58,3 +58,27 @@ def test_new_file_is_a_new_controller(tmp_path, monkeypatch, arm2):
     sim = Simulator(arm2, ctl, SimulationSettings(duration=3.0), mode="vm")
     traj = sim.simulate(case.x0, case.reference_vector())
     np.testing.assert_allclose(traj.q[-1], [0.7854, 0.7854], atol=1e-3)
+
+
+def test_paper_names_are_the_paper_laws_and_the_baselines_follow():
+    """The paper's three laws carry ``paper=True``; the baselines come after them."""
+    specs = controllers.registry()
+    assert controllers.paper_names() == ["ismc", "oismc", "lqrt"]
+    assert controllers.paper_names() == [name for name, spec in specs.items() if spec.paper]
+    assert controllers.names() == list(specs)
+    assert controllers.names()[3:5] == ["computed_torque", "super_twisting"]
+    colours = [spec.color for spec in specs.values()]
+    assert None not in colours and len(set(colours)) == len(colours)
+
+
+def test_paper_names_read_the_flag_from_the_source(tmp_path, monkeypatch):
+    """A law that says ``paper=True`` in its SPEC is listed, one that says nothing is not,
+    and neither is imported to find out."""
+    for name, flag in (("pd", ""), ("pd_paper", ", paper=True")):
+        source = textwrap.dedent(PD).replace('"pd", "PD"', f'"{name}", "PD"')
+        source = source.replace("PD(st, model))", f"PD(st, model){flag})")
+        source = "raise ImportError('imported')\n" + source
+        (tmp_path / f"{name}.py").write_text(source)
+    monkeypatch.setattr(controllers, "__path__", [*controllers.__path__, str(tmp_path)])
+    assert controllers.paper_names() == ["ismc", "oismc", "lqrt", "pd_paper"]
+    assert {"pd", "pd_paper"} <= set(controllers.names())

@@ -59,7 +59,9 @@ def test_compare_runs_ismc_lqrt_oismc_on_ur5(urdf_models, tmp_path):
     assert compare(["--model", str(urdf_models / "ur5"), *SHORT, "--no-plots",
                     "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "results.json").read_text())
-    assert data["config"]["model"] == "ur5" and len(data["runs"]) == 9
+    controllers = data["config"]["controllers"]  # the paper's laws, and any others by default
+    assert data["config"]["model"] == "ur5" and controllers[:3] == ["ismc", "oismc", "lqrt"]
+    assert len(data["runs"]) == 3 * len(controllers)
     for run in data["runs"]:
         assert (run["mse"] is not None and len(run["mse"]) == 6) or run["error"]
 

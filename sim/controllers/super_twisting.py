@@ -1,0 +1,212 @@
+"""Super-twisting sliding mode control through the nominal inverse dynamics.
+
+With the tracking error ``e = q_r - q``, per joint the sliding variable
+
+    s = de/dt + Lambda e,
+
+and the nominal model's ``M(q)``, ``V(q, dq) = C(q, dq) dq`` and ``G(q)``
+(:mod:`sim.core.model`),
+
+    tau   = M(q) [ddq_r + Lambda de/dt + k1 |s|^(1/2) sign(s) + w] + V(q, dq) + G(q),
+    dw/dt = k2 sign(s),
+
+with ``w`` (n, rad/s^2) the law's own state, ``w(0) = 0``. The control is continuous: the
+discontinuity sits under the integral (Levant 1993). On a plant
+``M ddq + V + G = tau + tau_d``, with ``tau_d`` whatever the model lacks (a disturbance,
+friction, parameter error) and ``rho = M(q)^-1 tau_d`` (rad/s^2), the sliding variable obeys
+
+    ds/dt = -k1 |s|^(1/2) sign(s) + z,   dz/dt = -k2 sign(s) - d rho/dt,   z = -(w + rho),
+
+the super-twisting algorithm with a perturbation of rate ``|d rho/dt| <= L``. For gains
+large enough against ``L``, ``s`` and ``z`` reach 0 in finite time (Levant 1993; a strict
+quadratic Lyapunov function and a bound of that time in Moreno & Osorio 2012) and stay
+there: ``w = -rho`` cancels the perturbation and, on ``s = 0``, each error decays as
+``exp(-Lambda t)``. ``k2 > L`` is necessary (``w`` must outrun the perturbation); the
+gains here are Levant's (2003) choice for this algorithm (the first-order robust exact
+differentiator, lambda_1 = 1.5, lambda_0 = 1.1):
+
+    k1 = 1.5 sqrt(L),   k2 = 1.1 L,   L = sqrt(n) D / lambda_min,
+
+where ``D`` bounds each joint's disturbance rate, ``|d tau_d,i/dt| <= D``, and
+``lambda_min`` is the smallest eigenvalue of ``M(q)`` over the joint ranges, so that
+``|d rho_i/dt| <= ||M^-1|| ||d tau_d/dt|| <= sqrt(n) D / lambda_min``. The bound covers the
+disturbance's own rate, not the part ``(d M^-1/dt) tau_d`` from the inertia changing along
+the motion. The older closed-form sufficient condition ``k1^2 >= 4 L (k2 + L) / (k2 - L)``
+(Levant 1998) is more conservative than Levant's choice (with ``k2 = 1.1 L`` it asks for
+``k1 >= 9.2 sqrt(L)``); ``k1_factor`` raises ``k1`` to meet it.
+
+``lambda_min`` (and ``lambda_max``) come from sampling ``M`` over the box of joint ranges
+given by the model's joint limits (:class:`sim.core.model.JointLimits`); a joint whose
+limit, lower or upper, is missing (every joint of the planar arms) is taken over
+``[-pi, pi]`` (rad, or m for a prismatic joint), which for a revolute joint is every
+angle. The sample is the box's centre, its corners (when there are at most as many as the
+random points) and :data:`INERTIA_SAMPLES` points drawn uniformly with the fixed seed
+:data:`INERTIA_SEED`, so the design is reproducible; a sample can miss the true minimum
+between points, by little for the smooth ``M`` of an arm.
+
+The law knows nothing of an actuator's torque limit: while the torque saturates, ``s``
+stays away from 0 and ``w`` integrates on (windup), which a tight limit (a hardware
+profile's ``[actuator]``) turns into large overshoots.
+
+References: A. Levant, "Sliding order and sliding accuracy in sliding mode control",
+Int. J. Control 58(6), 1993; A. Levant, "Robust exact differentiation via sliding mode
+technique", Automatica 34(3), 1998; A. Levant, "Higher-order sliding modes,
+differentiation and output-feedback control", Int. J. Control 76(9-10), 2003;
+J. A. Moreno, M. Osorio, "Strict Lyapunov functions for the super-twisting algorithm",
+IEEE Trans. Automatic Control 57(4), 2012.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from sim.core.checks import check_positive
+from sim.controllers.base import ControllerSpec, ReferenceSample
+from sim.controllers.gains import GainsMixin
+from sim.core.linearisation import LinearModel
+
+__all__ = ["SuperTwistingSettings", "SuperTwisting", "design_super_twisting", "joint_ranges",
+           "inertia_bounds", "INERTIA_SAMPLES", "INERTIA_SEED", "SPEC"]
+
+#: Random joint configurations at which M(q) is evaluated (besides the box's centre, corners).
+INERTIA_SAMPLES = 4096
+#: Seed of those configurations.
+INERTIA_SEED = 0
+
+
+@dataclass(frozen=True)
+class SuperTwistingSettings:
+    """Surface slope and the disturbance bound the gains are designed for.
+
+    The default ``Lambda = 10 1/s`` is computed torque's bandwidth: on the surface each error
+    decays as ``exp(-10 t)`` (2 % in 0.4 s, near ISMC's alpha1 = 13 1/s). The default
+    ``D = 5 N m/s`` per joint is the largest rate of the robustness study's sinusoidal torque
+    disturbance (1 N m at 5 rad/s, :mod:`sim.extensions.perturbations`). Its steps have no
+    bounded rate, but a step only restarts the convergence: ``w`` then settles at the new
+    ``-rho``.
+
+    Attributes
+    ----------
+    bandwidth : float
+        Surface slope ``Lambda`` (1/s), > 0.
+    disturbance_rate : float
+        ``D``, bound of each joint's torque disturbance rate ``|d tau_d,i/dt|`` (N m/s, or
+        N/s for a prismatic joint), > 0.
+    k1_factor : float
+        ``k1 = k1_factor sqrt(L)``, > 0 (Levant 2003: 1.5).
+    k2_factor : float
+        ``k2 = k2_factor L``, > 1 (Levant 2003: 1.1; ``k2 > L`` is necessary).
+    """
+
+    bandwidth: float = 10.0
+    disturbance_rate: float = 5.0
+    k1_factor: float = 1.5
+    k2_factor: float = 1.1
+
+    def __post_init__(self):
+        check_positive("SuperTwistingSettings", bandwidth=self.bandwidth,
+                       disturbance_rate=self.disturbance_rate, k1_factor=self.k1_factor,
+                       k2_factor=self.k2_factor)
+        if self.k2_factor <= 1:
+            raise ValueError(f"SuperTwistingSettings.k2_factor = {self.k2_factor!r} must be > 1 "
+                             "(k2 > L is necessary)")
+
+
+def joint_ranges(model) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """``(lower, upper, assumed)``: each joint's position range from the model's limits, or
+    ``[-pi, pi]`` for a joint that lacks either limit; ``assumed`` lists those joints
+    (0-based)."""
+    limits = model.limits
+    lower, upper = np.array(limits.lower, dtype=float), np.array(limits.upper, dtype=float)
+    missing = ~(np.isfinite(lower) & np.isfinite(upper))
+    lower[missing], upper[missing] = -math.pi, math.pi
+    return lower, upper, np.flatnonzero(missing).tolist()
+
+
+def inertia_bounds(model, samples: int = INERTIA_SAMPLES,
+                   seed: int = INERTIA_SEED) -> tuple[float, float]:
+    """``(lambda_min, lambda_max)``: the extreme eigenvalues of ``M(q)`` (kg m^2) over the
+    sampled box of :func:`joint_ranges` (see the module docstring), at ``model.p``."""
+    lower, upper, _ = joint_ranges(model)
+    n = model.n
+    points = [(lower + upper) / 2]
+    if 2 ** n <= samples:
+        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * n, indexing="ij")).reshape(n, -1).T
+        points += list(lower + corners * (upper - lower))
+    points += list(np.random.default_rng(seed).uniform(lower, upper, (samples, n)))
+    Q = np.array(points).T
+    blocks = np.asarray(model.functions["M"].map(Q.shape[1])(Q, model.p))  # [M(q_1), M(q_2), ..]
+    eigenvalues = np.linalg.eigvalsh(blocks.reshape(n, Q.shape[1], n).transpose(1, 0, 2))
+    lo, hi = float(eigenvalues.min()), float(eigenvalues.max())
+    if not (math.isfinite(lo) and lo > 0):
+        raise ValueError(f"M(q) of {model.name} is not positive definite over the joint ranges "
+                         f"(smallest sampled eigenvalue {lo!r})")
+    return lo, hi
+
+
+class SuperTwisting(GainsMixin):
+    """Super-twisting law; states ``xi = w`` (n, rad/s^2); gains ``lam`` (1/s), ``k1``
+    (rad^1/2 s^-3/2) and ``k2`` (rad/s^3), (n, 1) each.
+
+    Attributes
+    ----------
+    inertia_range : tuple of float
+        ``(lambda_min, lambda_max)`` of M(q) over the joint ranges (kg m^2).
+    rate_bound : float
+        ``L`` (rad/s^3) the gains are designed for.
+    """
+
+    name = "super_twisting"
+
+    def __init__(self, settings: SuperTwistingSettings, model,
+                 inertia_range: tuple[float, float]):
+        self.settings = settings
+        self.n = model.n
+        self.n_states = model.n
+        self.inertia_range = inertia_range
+        self.rate_bound = math.sqrt(model.n) * settings.disturbance_rate / inertia_range[0]
+        column = np.ones((model.n, 1))
+        self.gains = {"lam": settings.bandwidth * column,
+                      "k1": settings.k1_factor * math.sqrt(self.rate_bound) * column,
+                      "k2": settings.k2_factor * self.rate_bound * column}
+        self._p = model.p
+        self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
+
+    def _errors(self, x, ref: ReferenceSample):
+        q, dq = x[: self.n], x[self.n:]
+        return ref.q - q, ref.dq - dq
+
+    def surface(self, x, ref: ReferenceSample):
+        """``s = de/dt + Lambda e`` (rad/s), shape (n, 1)."""
+        e, de = self._errors(x, ref)
+        return de + self.gain("lam") * e
+
+    def initial_state(self, x0, ref0: ReferenceSample):
+        return ca.DM.zeros(self.n)
+
+    def output(self, x, xi, ref: ReferenceSample):
+        q, dq = x[: self.n], x[self.n:]
+        _, de = self._errors(x, ref)
+        s = self.surface(x, ref)
+        twisting = self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s) + xi
+        acceleration = ref.ddq + self.gain("lam") * de + twisting
+        return (ca.mtimes(self._M(q, self._p), acceleration) + self._V(q, dq, self._p)
+                + self._G(q, self._p))
+
+    def integrand(self, x, xi, ref: ReferenceSample, u):
+        return self.gain("k2") * ca.sign(self.surface(x, ref))
+
+
+def design_super_twisting(settings: SuperTwistingSettings, model,
+                          linear: LinearModel) -> SuperTwisting:
+    """Gains from ``D`` and the sampled ``lambda_min`` of M (module docstring); ``linear`` is
+    accepted for the common signature."""
+    return SuperTwisting(settings, model, inertia_bounds(model))
+
+
+SPEC = ControllerSpec(name="super_twisting", title="Super-twisting",
+                      settings=SuperTwistingSettings, design=design_super_twisting,
+                      color="tab:brown", order=4)
