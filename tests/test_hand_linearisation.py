@@ -10,8 +10,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.planar.hand_linearisation import (corrected_terms, hand_state_space, hand_symbols,
-                                              printed_terms)
+from derive.planar.hand_linearisation import (
+    corrected_terms,
+    hand_state_space,
+    hand_symbols,
+    printed_terms,
+)
 
 TABLE_3 = {"m1": 1, "m2": 2, "l": sp.Rational(1, 2), "g": sp.Rational(981, 100)}
 

@@ -170,7 +170,6 @@ def test_derive_keeps_a_folder_of_the_users(tmp_path, capsys):
 
 def test_derive_checks_out_before_deriving(tmp_path, capsys, monkeypatch):
     import derive.codegen.planar
-
     from derive.__main__ import main
 
     monkeypatch.setattr(derive.codegen.planar, "planar_arm", _no_simulation)
@@ -184,7 +183,6 @@ def test_derive_rechecks_the_folder_when_it_swaps_and_removes_only_its_files(tmp
                                                                             monkeypatch):
     """A file added while the model was derived is never deleted: the swap is refused."""
     import derive.codegen.planar
-
     from derive.__main__ import main
 
     out = tmp_path / "arm1"

@@ -15,6 +15,7 @@ from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.options import (
     add_options,
     add_output_arguments,
+    controllers_of,
     hardware_profile,
     readings_or_exit,
     settings_and_model,
@@ -50,7 +51,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     from sim.studies.paper.result import projected_bytes
     from sim.studies.paper.spec import PaperSpec
 
-    spec = PaperSpec(model=args.model, cases=tuple(args.case), controllers=tuple(args.controller),
+    spec = PaperSpec(model=args.model, cases=tuple(args.case), controllers=controllers_of(args, model),
                      readings=tuple(v.name for v in readings), dt=settings.dt,
                      duration=settings.duration, hardware=profile, save_every=args.save_every,
                      mode="vm" if args.vm else "auto")

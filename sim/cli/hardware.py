@@ -13,7 +13,12 @@ from pathlib import Path
 from armctl.base.argtypes import MAX_THREADS
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder
-from sim.cli.options import add_options, hardware_profile, settings_and_model
+from sim.cli.options import (
+    add_options,
+    controllers_of,
+    hardware_profile,
+    settings_and_model,
+)
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.core.checks import whole_multiple
@@ -118,7 +123,7 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
                 for p in dict.fromkeys(args.profiles)]
     spec = HardwareStudySpec(
-        cases=tuple(dict.fromkeys(args.case)), controllers=tuple(dict.fromkeys(args.controller)),
+        cases=tuple(dict.fromkeys(args.case)), controllers=controllers_of(args, model),
         profiles=tuple(profiles), boundary_layer=args.boundary_layer, phis=tuple(args.phi),
         lanes=args.lanes, threads=args.threads, model=args.model, dt=settings.dt,
         duration=settings.duration,

@@ -4,8 +4,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["add_options", "typed_reading_flag", "scheduler_address", "add_hardware", "hardware_profile", "load_model_or_exit",
-           "add_output_arguments", "settings_and_model", "check_settings", "readings_or_exit"]
+__all__ = ["add_options", "controllers_of", "typed_reading_flag", "scheduler_address",
+           "add_hardware", "hardware_profile", "load_model_or_exit", "add_output_arguments",
+           "settings_and_model", "check_settings", "readings_or_exit"]
 
 
 def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None = None,
@@ -36,8 +37,9 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
                                 metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")
         elif name == "controller":
             laws = controller_names()
-            parser.add_argument("--controller", nargs="+", default=laws, choices=laws,
-                                metavar="NAME", help=f"controllers, from {laws} (default all)")
+            parser.add_argument("--controller", nargs="+", default=None, choices=laws,
+                                metavar="NAME", help=f"controllers, from {laws} (default: the "
+                                                     "paper's on its arm, all on any other)")
         elif name == "reading":
             parser.add_argument("--reading", "--variant", dest="reading", default="paper",
                                 metavar="NAME", help=f"reading of the paper, from "
@@ -151,6 +153,14 @@ def add_output_arguments(parser: argparse.ArgumentParser, out: Path, figures: st
     parser.add_argument("--no-plots", action="store_true", help=f"skip the {figures}")
     parser.add_argument("--vm", action="store_true",
                         help="use the CasADi virtual machine instead of compiled C")
+
+
+def controllers_of(args, model) -> tuple:
+    """``--controller`` as given, or the default laws of ``model``
+    (:func:`sim.controllers.default_names`), each once."""
+    from sim.controllers import default_names
+
+    return tuple(dict.fromkeys(args.controller or default_names(model)))
 
 
 def typed_reading_flag(argv) -> str:

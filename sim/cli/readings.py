@@ -16,6 +16,7 @@ from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.options import add_options, add_output_arguments, check_settings
 from sim.cli.progress import progress_bar
+from sim.controllers import paper_names
 from sim.core.model import ModelNotGeneratedError, StaleModelError
 from sim.studies.common.readings import READINGS
 from sim.studies.readings.spec import (
@@ -58,7 +59,7 @@ def main(argv=None, prog: str = "python -m sim.readings") -> int:
         parser.error(f"argument --top: must be >= 1, got {args.top}")
     try:
         settings = SearchSettings(horizons=tuple(sorted(set(args.horizons))), dt=args.dt,
-                                  controllers=tuple(dict.fromkeys(args.controller)),
+                                  controllers=tuple(dict.fromkeys(args.controller or paper_names())),
                                   gravity=tuple(dict.fromkeys(args.gravity)),
                                   readings=tuple(dict.fromkeys(args.reading)), top=args.top,
                                   model=args.model, mode="vm" if args.vm else "auto")

@@ -17,6 +17,7 @@ from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.options import (
     add_options,
     check_settings,
+    controllers_of,
     hardware_profile,
     load_model_or_exit,
     readings_or_exit,
@@ -97,7 +98,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     spec = RobustnessSpec(model=_portable(args.model), lanes=args.lanes, hardware=hardware,
                           reading=reading.name, dt=settings.dt, duration=settings.duration,
                           samples=args.samples, seed=args.seed, perturbation=perturbation,
-                          cases=tuple(args.case), controllers=tuple(args.controller),
+                          cases=tuple(args.case), controllers=controllers_of(args, model),
                           phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi))
     runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)

@@ -17,7 +17,8 @@ from pathlib import Path
 
 from sim.controllers.spec import ControllerSpec
 
-__all__ = ["registry", "names", "paper_names", "title", "color", "ControllerSpec"]
+__all__ = ["registry", "names", "paper_names", "default_names", "title", "color",
+           "ControllerSpec"]
 
 _DEFAULT_ORDER = 100
 
@@ -122,3 +123,10 @@ def color(controller: str) -> str:
         return spec.color
     slot = list(specs).index(controller) if spec is not None else sum(map(ord, controller))
     return _CYCLE[slot % len(_CYCLE)]
+
+
+def default_names(model) -> list[str]:
+    """The laws a study runs on ``model`` when none are named: the paper's
+    (:func:`paper_names`) on the paper's arm (:attr:`sim.core.model.Model.is_paper_arm`), so
+    that its study is the paper's, and every registered law on any other arm."""
+    return paper_names() if model.is_paper_arm else names()

@@ -63,9 +63,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sim.core.checks import check_positive
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
+from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
 __all__ = ["SuperTwistingSettings", "SuperTwisting", "design_super_twisting", "joint_ranges",

@@ -154,6 +154,13 @@ class Model:
         return list(self.manifest.get("joint_names", [f"joint{i}" for i in range(1, self.n + 1)]))
 
     @property
+    def is_paper_arm(self) -> bool:
+        """Whether this is the paper's 2-link arm (``arm2`` and its gravity conventions): the
+        one model with the paper's own linearisation (Appendix II, ``hand_AB``), on which the
+        studies default to the paper's laws, designs and tables."""
+        return "hand_AB" in self.functions
+
+    @property
     def limits(self) -> JointLimits:
         """Effort, velocity and position limits per joint (:class:`JointLimits`)."""
         return _limits(self.manifest, self.n)

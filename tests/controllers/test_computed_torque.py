@@ -2,9 +2,13 @@
 import numpy as np
 import pytest
 
-from sim.controllers.computed_torque import ComputedTorqueSettings, design_computed_torque
+from sim.controllers.computed_torque import (
+    ComputedTorqueSettings,
+    design_computed_torque,
+)
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import STEP_HEIGHT, paper_cases
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from tests.conftest import appendix_i_numpy, evaluate_law
@@ -48,7 +52,7 @@ def test_law_at_a_hand_computed_state(arm2):
 def _error_run(arm2, ctl, dt):
     case = paper_cases()["I"]  # both joints step to 0.7854 rad from rest at 0
     traj = Simulator(arm2, ctl, SimulationSettings(dt=dt, duration=1.0), mode="vm").simulate(
-        case.x0, case.reference_vector())
+        case.x0, reference_input(case))
     return traj.t, STEP_HEIGHT - traj.q
 
 
@@ -96,7 +100,7 @@ def test_engine_equals_an_independent_numpy_loop(arm2, tmp_path, case, dt, durat
     settings = SimulationSettings(dt=dt, duration=duration)
     scenario = paper_cases()[case]
     traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(scenario.x0,
-                                                                  scenario.reference_vector())
+                                                                  reference_input(scenario))
     assert traj.status.completed
     x, _ = closed_loop(arm2.p, _numpy_law(arm2.p, 12.0, 0.8), lambda x, xi, ref: np.zeros(0),
                        scenario.x0, np.zeros(0), scenario, dt, settings.steps)
@@ -110,8 +114,8 @@ def test_compiled_equals_virtual_machine(arm2, tmp_path):
     case = paper_cases()["III"]
     compiled = Simulator(arm2, ctl, settings, cache=tmp_path)
     assert compiled.backend == "compiled"
-    a = compiled.simulate(case.x0, case.reference_vector())
-    b = Simulator(arm2, ctl, settings, mode="vm").simulate(case.x0, case.reference_vector())
+    a = compiled.simulate(case.x0, reference_input(case))
+    b = Simulator(arm2, ctl, settings, mode="vm").simulate(case.x0, reference_input(case))
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-12)
 

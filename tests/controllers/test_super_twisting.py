@@ -6,11 +6,19 @@ import math
 import numpy as np
 import pytest
 
-from sim.controllers.computed_torque import ComputedTorqueSettings, design_computed_torque
-from sim.controllers.super_twisting import (SuperTwistingSettings, design_super_twisting,
-                                            inertia_bounds, joint_ranges)
+from sim.controllers.computed_torque import (
+    ComputedTorqueSettings,
+    design_computed_torque,
+)
+from sim.controllers.super_twisting import (
+    SuperTwistingSettings,
+    design_super_twisting,
+    inertia_bounds,
+    joint_ranges,
+)
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import STEP_HEIGHT, paper_cases
+from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from tests.conftest import appendix_i_numpy, evaluate_law
@@ -109,7 +117,7 @@ def _sliding(arm2, ctl, dt, duration=1.5, d=SINE):
     """Case I under the sine disturbance: times and s = de + Lambda e (rad/s)."""
     case = paper_cases()["I"]
     traj = Simulator(arm2, ctl, SimulationSettings(dt=dt, duration=duration), mode="vm",
-                     disturbance=True).simulate(case.x0, case.reference_vector(), d=d)
+                     disturbance=True).simulate(case.x0, reference_input(case), d=d)
     assert traj.status.completed
     return traj.t, -traj.dq + ctl.gains["lam"][0, 0] * (STEP_HEIGHT - traj.q)
 
@@ -146,12 +154,12 @@ def test_without_twisting_it_is_computed_torque_with_kp_zero(arm2):
     case = paper_cases()["II"]
     settings = SimulationSettings(dt=1e-3, duration=1.0)
     a, b = (Simulator(arm2, ctl, settings, mode="vm", disturbance=True).simulate(
-        case.x0, case.reference_vector(), d=SINE) for ctl in (plain, ct))
+        case.x0, reference_input(case), d=SINE) for ctl in (plain, ct))
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.u, b.u)
     np.testing.assert_array_equal(a.xi, np.zeros_like(a.xi))
     full = Simulator(arm2, st, settings, mode="vm", disturbance=True).simulate(
-        case.x0, case.reference_vector(), d=SINE)
+        case.x0, reference_input(case), d=SINE)
     assert np.abs(full.x - a.x).max() > 1e-2  # the twisting terms do act
 
 
@@ -184,7 +192,7 @@ def test_engine_equals_an_independent_numpy_loop_while_reaching(arm2, tmp_path, 
     settings = SimulationSettings(dt=dt, duration=duration)
     scenario = paper_cases()[case]
     traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(scenario.x0,
-                                                                  scenario.reference_vector())
+                                                                  reference_input(scenario))
     law, rate, surface = _numpy_law(arm2.p, lam, k1, k2)
     x, w = closed_loop(arm2.p, law, rate, scenario.x0, np.zeros(2), scenario, dt,
                        settings.steps)
@@ -201,8 +209,8 @@ def test_compiled_equals_virtual_machine(arm2, tmp_path):
     case = paper_cases()["III"]
     compiled = Simulator(arm2, ctl, settings, cache=tmp_path)
     assert compiled.backend == "compiled"
-    a = compiled.simulate(case.x0, case.reference_vector())
-    b = Simulator(arm2, ctl, settings, mode="vm").simulate(case.x0, case.reference_vector())
+    a = compiled.simulate(case.x0, reference_input(case))
+    b = Simulator(arm2, ctl, settings, mode="vm").simulate(case.x0, reference_input(case))
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.xi, b.xi, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-12)

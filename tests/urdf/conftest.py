@@ -10,7 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from bench.pinocchio_reference import REAL_ARMS, ROBOTS, frictionless, reduced_model, relative_error
+from bench.pinocchio_reference import (
+    REAL_ARMS,
+    ROBOTS,
+    frictionless,
+    reduced_model,
+    relative_error,
+)
 from derive.codegen.chain import write_urdf_model
 from derive.planar.urdf import planar_urdf
 from sim.core.model import load_model
