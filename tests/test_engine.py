@@ -400,3 +400,23 @@ def test_the_cache_key_covers_what_shapes_or_runs_the_library(monkeypatch):
     assert cache.cache_key(["step"], "/usr/bin/gcc") != base
     monkeypatch.setattr(cache, "engine_hash", lambda: "another engine")
     assert cache.cache_key(["step"], "/usr/bin/gcc") != base
+
+
+def test_a_run_names_its_signals(arm2):
+    """``traj["q1"]`` and ``traj.signal_names``, as python-control's time responses."""
+    from sim.core.scenarios import paper_cases as cases
+
+    ctl = design_ismc(ISMCSettings(), arm2, operating_point_model(arm2))
+    case = cases()["I"]
+    traj = Simulator(arm2, ctl, SimulationSettings(dt=1e-3, duration=0.05), mode="vm").simulate(
+        case.x0, case)
+    commanded = () if traj.u_cmd is None else ("u_cmd1", "u_cmd2")
+    assert traj.signal_names == ("t", "q1", "q2", "dq1", "dq2", "u1", "u2", "xi1", "xi2", "xi3",
+                                 "xi4", *commanded)
+    np.testing.assert_array_equal(traj["q2"], traj.q[:, 1])
+    np.testing.assert_array_equal(traj["dq1"], traj.dq[:, 0])
+    np.testing.assert_array_equal(traj["u2"], traj.u[:, 1])
+    np.testing.assert_array_equal(traj["t"], traj.t)
+    for bad in ("q3", "q0", "x1", "q", 1):
+        with pytest.raises(KeyError, match="no signal"):
+            traj[bad]

@@ -35,6 +35,7 @@ import numpy as np
 from armctl.base.npz import NpzError, read_npz
 from armctl.base.tape import TAPE_KEYS, TapeError, function_from_tape, tape_of
 from sim.core.outputs import atomic_path
+from sim.core.trajectory import NamedSignals
 
 __all__ = ["trajectory_name", "trajectory_about", "read_trajectory", "trajectory_path",
            "StoredRun", "TrajectoryFile", "trajectory_bytes"]
@@ -76,8 +77,9 @@ def trajectory_path(out: Path, name) -> Path:
 
 
 @dataclass(frozen=True)
-class StoredRun:
-    """A trajectory file read back: the run's angles and how to draw its arm.
+class StoredRun(NamedSignals):
+    """A trajectory file read back: the run's angles and how to draw its arm; its signals by
+    name are ``t``, ``q<i>`` and ``q_ref<i>`` (rad).
 
     Attributes
     ----------
@@ -103,6 +105,9 @@ class StoredRun:
     controller: str
     reading: str
     model: str
+
+    def _groups(self) -> dict:
+        return {"q": self.q, "q_ref": self.q_ref}
 
 
 def read_trajectory(path: Path) -> StoredRun:

@@ -1,12 +1,47 @@
-"""A simulated run and its status: completed, or diverged at a time for a reason."""
+"""A simulated run and its status: completed, or diverged at a time for a reason.
+
+The one run record is :class:`Trajectory` (what the engine returns). What is layered on it:
+:class:`sim.studies.common.runs.RunResult` adds what ran (case, law, reading, backend) and
+the reference; :class:`sim.core.saved_runs.StoredRun` is a trajectory file read back (the
+angles, the reference and the arm's kinematics); :class:`sim.core.metrics.RunMetrics` are a
+run's measures. Both run records name their signals as python-control's time responses do:
+``traj["q1"]`` (rad), ``traj["dq2"]`` (rad/s), ``traj["u1"]`` (N m), ``traj.signal_names``.
+"""
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = ["RunStatus", "Trajectory", "SimulationDiverged", "first_divergence", "run_status",
-           "divergence_reason"]
+           "divergence_reason", "NamedSignals"]
+
+_SIGNAL = re.compile(r"([a-z_]+?)([1-9][0-9]*)")
+
+
+class NamedSignals:
+    """Signals by name: ``"t"`` and ``<group><i>`` for the groups of :meth:`_groups`
+    (``i`` from 1, the joint or state index), e.g. ``traj["q1"]`` is ``traj.q[:, 0]``."""
+
+    def _groups(self) -> dict:
+        """``{group: (rows, count) array}`` of the record's per-joint signals."""
+        raise NotImplementedError
+
+    @property
+    def signal_names(self) -> tuple:
+        """``("t", "q1", ..., "qn", "dq1", ...)``: every signal :meth:`__getitem__` gives."""
+        return ("t",) + tuple(f"{g}{i + 1}" for g, a in self._groups().items()
+                              for i in range(a.shape[1]))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "t":
+            return self.t
+        match = _SIGNAL.fullmatch(name) if isinstance(name, str) else None
+        groups = self._groups()
+        if match and match.group(1) in groups and int(match.group(2)) <= groups[match.group(1)].shape[1]:
+            return groups[match.group(1)][:, int(match.group(2)) - 1]
+        raise KeyError(f"no signal {name!r}; there are {', '.join(self.signal_names)}")
 
 
 @dataclass(frozen=True)
@@ -45,8 +80,11 @@ class SimulationDiverged(RuntimeError):
 
 
 @dataclass(frozen=True)
-class Trajectory:
+class Trajectory(NamedSignals):
     """One simulated run.
+
+    Its signals by name (:class:`NamedSignals`): ``t``, ``q<i>``, ``dq<i>`` (N+1 samples),
+    ``u<i>`` (N), ``xi<i>`` (N+1) and, with a hardware profile, ``u_cmd<i>`` (N).
 
     Attributes
     ----------
@@ -84,6 +122,10 @@ class Trajectory:
     @property
     def n(self) -> int:
         return self.u.shape[1]
+
+    def _groups(self) -> dict:
+        groups = {"q": self.q, "dq": self.dq, "u": self.u, "xi": self.xi}
+        return groups if self.u_cmd is None else {**groups, "u_cmd": self.u_cmd}
 
     @property
     def q(self) -> np.ndarray:
