@@ -44,6 +44,8 @@ COMMANDS = {
     "readings": Command("sim.cli.readings", "score every reading of the paper x horizon x "
                                             "gravity convention against its tables",
                         "sim.readings", make=True),
+    "check": Command("sim.cli.check", "predict each law's closed-loop stability at the step and "
+                                      "sampling used, before any run"),
     "derive": Command("derive.__main__", "derive an arm with SymPy and generate its CasADi "
                                          "functions and C code (python -m derive)"),
     "animate": Command("sim.cli.animate", "draw the arm moving from trajectory files into a "

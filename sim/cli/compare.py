@@ -13,11 +13,13 @@ from armctl.base.argtypes import positive_int
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.options import (
+    add_force,
     add_options,
     add_output_arguments,
     controllers_of,
     hardware_profile,
     readings_or_exit,
+    refuse_unstable,
     settings_and_model,
     typed_reading_flag,
 )
@@ -36,6 +38,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         metavar="N", help="keep every N-th sample in the trajectory files "
                                           "(default 1; the measures always use every step)")
     add_options(parser, "hardware", "quiet")
+    add_force(parser)
     return parser
 
 
@@ -55,6 +58,8 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
                      readings=tuple(v.name for v in readings), dt=settings.dt,
                      duration=settings.duration, hardware=profile, save_every=args.save_every,
                      mode="vm" if args.vm else "auto")
+    for reading in readings:
+        refuse_unstable(parser, model, spec.controllers, reading, settings, profile, args.force)
     projected = projected_bytes(spec, model.n)
     folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected,
                           hint="keep fewer samples with --save-every, or simulate less")

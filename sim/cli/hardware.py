@@ -14,9 +14,11 @@ from armctl.base.argtypes import MAX_THREADS
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder
 from sim.cli.options import (
+    add_force,
     add_options,
     controllers_of,
     hardware_profile,
+    refuse_unstable,
     settings_and_model,
 )
 from sim.cli.progress import progress_bar
@@ -70,6 +72,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--threads", type=int, default=spec.threads, help="threads (default 2)")
     add_options(parser, "out", "quiet", out=Path("results/hardware"))
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    add_force(parser)
     return parser
 
 
@@ -130,6 +133,11 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
         sweeps=Sweeps(torque_factors=tuple(args.torque_factors), periods=tuple(args.periods),
                       delays=tuple(args.delays), encoder_bits=tuple(args.encoder_bits),
                       friction_factors=tuple(args.friction_factors)))
+    from sim.studies.common.readings import resolve_reading
+
+    for profile in [None, *profiles]:
+        refuse_unstable(parser, model, spec.controllers, resolve_reading("paper"), settings,
+                        profile, args.force)
     folder = OutputFolder(parser, "--out", args.out, "sim.hardware")
     with one_line_warnings(), folder as out:
         return _run(args, out, model, spec)

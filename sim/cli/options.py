@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["add_options", "controllers_of", "typed_reading_flag", "scheduler_address",
+__all__ = ["add_options", "add_force", "refuse_unstable", "controllers_of", "typed_reading_flag", "scheduler_address",
            "add_hardware", "hardware_profile", "load_model_or_exit", "add_output_arguments",
            "settings_and_model", "check_settings", "readings_or_exit"]
 
@@ -153,6 +153,25 @@ def add_output_arguments(parser: argparse.ArgumentParser, out: Path, figures: st
     parser.add_argument("--no-plots", action="store_true", help=f"skip the {figures}")
     parser.add_argument("--vm", action="store_true",
                         help="use the CasADi virtual machine instead of compiled C")
+
+
+def add_force(parser: argparse.ArgumentParser) -> None:
+    """``--force``: run laws the stability check says the step will make unstable."""
+    parser.add_argument("--force", action="store_true",
+                        help="run a law even if the stability check predicts that the step (or "
+                             "the sampled loop) makes it blow up")
+
+
+def refuse_unstable(parser, model, controllers, reading, settings, hardware, force: bool) -> None:
+    """Exit 2 with one line for the first law that the stability check
+    (:mod:`sim.engine.stability`) says will blow up numerically, unless ``force``."""
+    if force:
+        return
+    from sim.studies.common.preflight import check_laws
+
+    for report in check_laws(model, controllers, reading, settings, hardware):
+        if report.will_blow_up:
+            parser.error(f"argument --dt: {report.refusal(model.name)}")
 
 
 def controllers_of(args, model) -> tuple:

@@ -15,12 +15,14 @@ from armctl.base.argtypes import MAX_THREADS, SEED_MAX, seed
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.options import (
+    add_force,
     add_options,
     check_settings,
     controllers_of,
     hardware_profile,
     load_model_or_exit,
     readings_or_exit,
+    refuse_unstable,
     scheduler_address,
     typed_reading_flag,
 )
@@ -61,6 +63,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         help="SIMD lanes with vector math (default), lanes equal to the scalar "
                              "engine bit for bit, or one run at a time")
     add_options(parser, "hardware")
+    add_force(parser)
     parser.add_argument("--no-plots", action="store_true")
     add_options(parser, "quiet")
     return parser
@@ -100,6 +103,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
                           samples=args.samples, seed=args.seed, perturbation=perturbation,
                           cases=tuple(args.case), controllers=controllers_of(args, model),
                           phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi))
+    refuse_unstable(parser, model, spec.controllers, reading, settings, hardware, args.force)
     runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)
     client = _connect(parser, args.scheduler)

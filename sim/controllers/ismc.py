@@ -21,6 +21,11 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from sim.controllers.arm_design import (
+    BANDWIDTH,
+    DISTURBANCE_BOUND,
+    inverse_inertia_bounds,
+)
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import switching
 from sim.controllers.gains import GainsMixin
@@ -41,8 +46,9 @@ class ISMCSettings:
     ----------
     alpha1, alpha2 : float
         Sliding-surface gains (1/s and 1/s^2), > 0.
-    delta : float
-        Switching gain (N m, or rad/s^2 when scaled by M), > 0.
+    delta : float or tuple of float
+        Switching gain (N m, or rad/s^2 when scaled by M), > 0: one for every joint, or one
+        per joint.
     boundary_layer : float
         0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)``.
     surface : {"paper", "zero-start"}
@@ -59,7 +65,10 @@ class ISMCSettings:
     switching_scale: SwitchingScale = "identity"
 
     def __post_init__(self):
-        check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2, delta=self.delta)
+        deltas = self.delta if isinstance(self.delta, tuple) else (self.delta,)
+        check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2,
+                       **{f"delta[{i}]" if len(deltas) > 1 else "delta": d
+                          for i, d in enumerate(deltas)})
         check_nonnegative("ISMCSettings", boundary_layer=self.boundary_layer)
         check_choice("ISMCSettings", "surface", self.surface, Surface)
         check_choice("ISMCSettings", "switching_scale", self.switching_scale, SwitchingScale)
@@ -75,7 +84,7 @@ class ISMC(GainsMixin):
         self.n = model.n
         column = np.ones((model.n, 1))
         self.gains = {"alpha1": settings.alpha1 * column, "alpha2": settings.alpha2 * column,
-                      "delta": settings.delta * column}
+                      "delta": _per_joint(settings.delta, model.n)}
         if settings.boundary_layer > 0:
             self.gains["phi"] = settings.boundary_layer * column
         self.n_states = 2 * model.n
@@ -113,10 +122,33 @@ class ISMC(GainsMixin):
         return ca.vertcat(e, ca.DM.zeros(self.n))
 
 
+def _per_joint(value, n: int) -> np.ndarray:
+    """A gain for every joint, or one per joint, as an (n, 1) column."""
+    values = np.asarray(value, dtype=float).ravel()
+    if values.size not in (1, n):
+        raise ValueError(f"ISMCSettings.delta holds {values.size} gains for {n} joints")
+    return (values * np.ones(n)).reshape(n, 1)
+
+
 def design_ismc(settings: ISMCSettings, model, linear: LinearModel) -> ISMC:
     """ISMC needs no linear design; ``linear`` is accepted for the common signature."""
     return ISMC(settings, model)
 
 
+#: ``delta`` of the per-arm design over the acceleration bound it must dominate
+SWITCHING_MARGIN = 1.2
+
+
+def arm_design(model) -> dict:
+    """On an arm other than the paper's: the surface from the bandwidth ``omega``
+    (``alpha1 = 2 omega``, ``alpha2 = omega^2``: the nominal error's double pole at
+    ``-omega``), the switching scaled by ``M(q)``, and per joint
+    ``delta_i = 1.2 D max_q sum_j |M(q)^-1_ij|`` (rad/s^2), which dominates the acceleration
+    a torque disturbance ``|d_j| <= D`` gives joint ``i`` (:mod:`sim.controllers.arm_design`)."""
+    bound = inverse_inertia_bounds(model) * DISTURBANCE_BOUND
+    return {"alpha1": 2 * BANDWIDTH, "alpha2": BANDWIDTH ** 2, "switching_scale": "inertia",
+            "delta": tuple(float(d) for d in SWITCHING_MARGIN * bound)}
+
+
 SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc,
-                      color="tab:blue", order=0, paper=True)
+                      arm_design=arm_design, color="tab:blue", order=0, paper=True)

@@ -8,32 +8,71 @@ On the linear model (7)-(8), augmented with ``x_e = int_0^t (r - C x) dt``,
 with ``Q = I6`` and ``R = 0.01 I2`` (eq. 31). As printed, the feedback acts on
 the state ``x`` itself, not on ``x - x_r``, and there is no gravity feedforward:
 the integral states alone carry the load, which is why LQRT is slow.
+
+On another arm the design is stated in its own terms (:mod:`sim.controllers.arm_design`):
+``weights="bandwidth"`` puts the closed loop's poles near ``-bandwidth`` whatever the
+inertia, ``weights="limits"`` takes Bryson's rule from the URDF's limits, and
+``about="operating-point"`` acts about the design pose ``x* = [q*, 0]`` with the
+nominal gravity as feedforward, designed on the plant that feedforward leaves
+(:func:`~sim.controllers.arm_design.gravity_compensated`):
+
+    u = G(q) - K [x - x*; x_e]
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
 import numpy as np
 
+from sim.controllers.arm_design import (
+    BANDWIDTH,
+    bandwidth_weights,
+    gravity_compensated,
+    limit_weights,
+)
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.gains import GainsMixin
-from sim.core.checks import check_positive
+from sim.core.checks import check_choice, check_positive
 from sim.core.linearisation import LinearModel
 
 __all__ = ["LQRTSettings", "LQRT", "design_lqrt", "SPEC"]
 
 
+Weights = Literal["uniform", "bandwidth", "limits"]
+About = Literal["origin", "operating-point"]
+
+
 @dataclass(frozen=True)
 class LQRTSettings:
-    """LQRT weights ``Q = q_weight I_{3n}``, ``R = r_weight I_n`` (eq. 31)."""
+    """LQRT weights: ``Q = q_weight I_{3n}``, ``R = r_weight I_n`` (eq. 31, ``"uniform"``),
+    or the arm's bandwidth or limit weights; the point the law acts about.
+
+    Attributes
+    ----------
+    q_weight, r_weight : float
+        The uniform weights (eq. 31), > 0.
+    weights : {"uniform", "bandwidth", "limits"}
+    bandwidth : float
+        rad/s, > 0: the triple pole of each joint's loop with ``weights="bandwidth"``.
+    about : {"origin", "operating-point"}
+        ``u = -K [x; x_e]`` as printed, or ``u = G(q) - K [x - x*; x_e]``.
+    """
 
     q_weight: float = 1.0
     r_weight: float = 0.01
+    weights: Weights = "uniform"
+    bandwidth: float = BANDWIDTH
+    about: About = "origin"
 
     def __post_init__(self):
-        check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight)
+        check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight,
+                       bandwidth=self.bandwidth)
+        check_choice("LQRTSettings", "weights", self.weights, Weights)
+        check_choice("LQRTSettings", "about", self.about, About)
 
 
 class LQRT(GainsMixin):
@@ -41,16 +80,21 @@ class LQRT(GainsMixin):
 
     name = "lqrt"
 
-    def __init__(self, gain: np.ndarray, n: int):
+    def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None):
         self.gains = {"K": np.asarray(gain, dtype=float)}
         self.n = n
         self.n_states = n
+        self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
+        self._G, self._p = (None, None) if model is None else (model.functions["G"], model.p)
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 
     def output(self, x, xi, ref: ReferenceSample):
-        return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
+        if self._x_op is None:
+            return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
+        return self._G(x[: self.n], self._p) - ca.mtimes(self.gain("K"),
+                                                        ca.vertcat(x - self._x_op, xi))
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return ref.q - x[: self.n]
@@ -58,11 +102,26 @@ class LQRT(GainsMixin):
 
 def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
     """Gain from ``control.lqr`` on the augmented model (eqs. 20-22)."""
+    if settings.about == "operating-point":
+        linear = dataclasses.replace(linear, A=gravity_compensated(model, linear))
     A_aug, B_aug = augment_with_integrator(linear)
-    Q = settings.q_weight * np.eye(A_aug.shape[0])
-    R = settings.r_weight * np.eye(linear.n)
-    return LQRT(lqr_gain(A_aug, B_aug, Q, R), linear.n)
+    if settings.weights == "bandwidth":
+        Q, R = bandwidth_weights(model, linear.q_op, settings.bandwidth, integral=True)
+    elif settings.weights == "limits":
+        Q, R = limit_weights(model, integral=True)
+    else:
+        Q = settings.q_weight * np.eye(A_aug.shape[0])
+        R = settings.r_weight * np.eye(linear.n)
+    gain = lqr_gain(A_aug, B_aug, Q, R)
+    if settings.about == "origin":
+        return LQRT(gain, linear.n)
+    return LQRT(gain, linear.n, np.concatenate([linear.q_op, np.zeros(linear.n)]), model)
+
+
+def arm_design(model) -> dict:
+    """On an arm other than the paper's: bandwidth weights about the design pose."""
+    return {"weights": "bandwidth", "about": "operating-point"}
 
 
 SPEC = ControllerSpec(name="lqrt", title="LQRT", settings=LQRTSettings, design=design_lqrt,
-                      color="tab:green", order=2, paper=True)
+                      arm_design=arm_design, color="tab:green", order=2, paper=True)

@@ -15,15 +15,29 @@ definite in the usual sense, so that ``u_o = -K_o e``. Eq. (9) defines
 (``error_sign="state-minus-reference"``); ``"reference-minus-state"`` is the
 literal eq. (9) and diverges. As printed there is no gravity or Coriolis term;
 ``compensation="gravity-coriolis"`` adds ``V(q, dq) + G(q)`` of the nominal model.
+
+On another arm (:mod:`sim.controllers.arm_design`) ``weights="bandwidth"`` puts the poles of
+``A - B K_o`` near ``-bandwidth`` whatever the inertia, ``weights="limits"`` takes Bryson's
+rule, and the per-arm design adds the nominal ``V + G`` and sizes ``delta_o`` to the stated
+torque disturbance: with ``F B = I``, ``ds/dt = -delta_o sign(s) + F B d``, so
+``delta_o > D`` dominates a disturbance ``|d_i| <= D`` (N m).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 
+from sim.controllers.arm_design import (
+    BANDWIDTH,
+    DISTURBANCE_BOUND,
+    bandwidth_weights,
+    gravity_compensated,
+    limit_weights,
+)
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import lqr_gain, switching
 from sim.controllers.gains import GainsMixin
@@ -34,6 +48,7 @@ __all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC", "ErrorSign", "Compe
 
 ErrorSign = Literal["state-minus-reference", "reference-minus-state"]
 Compensation = Literal["none", "gravity-coriolis"]
+Weights = Literal["uniform", "bandwidth", "limits"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +65,10 @@ class OISMCSettings:
         0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)``.
     error_sign : {"state-minus-reference", "reference-minus-state"}
     compensation : {"none", "gravity-coriolis"}
+    weights : {"uniform", "bandwidth", "limits"}
+        ``Q_o = q_weight I``, ``R_o = r_weight I`` (eq. 32), or the arm's weights.
+    bandwidth : float
+        rad/s, > 0: the double pole of each joint's loop with ``weights="bandwidth"``.
     """
 
     q_weight: float = 1.0
@@ -58,10 +77,13 @@ class OISMCSettings:
     boundary_layer: float = 0.0
     error_sign: ErrorSign = "state-minus-reference"
     compensation: Compensation = "none"
+    weights: Weights = "uniform"
+    bandwidth: float = BANDWIDTH
 
     def __post_init__(self):
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
-                       delta=self.delta)
+                       delta=self.delta, bandwidth=self.bandwidth)
+        check_choice("OISMCSettings", "weights", self.weights, Weights)
         check_nonnegative("OISMCSettings", boundary_layer=self.boundary_layer)
         check_choice("OISMCSettings", "error_sign", self.error_sign, ErrorSign)
         check_choice("OISMCSettings", "compensation", self.compensation, Compensation)
@@ -120,11 +142,31 @@ class OISMC(GainsMixin):
 
 
 def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
-    """LQR gain ``K_o`` on (A, B) with ``Q_o``, ``R_o`` from ``control.lqr`` (eqs. 26-28)."""
-    Q = settings.q_weight * np.eye(linear.A.shape[0])
-    R = settings.r_weight * np.eye(linear.n)
+    """LQR gain ``K_o`` on (A, B) with ``Q_o``, ``R_o`` from ``control.lqr`` (eqs. 26-28);
+    with ``compensation="gravity-coriolis"`` (A, B) are the compensated plant's
+    (:func:`~sim.controllers.arm_design.gravity_compensated`), in the law's surface too."""
+    if settings.compensation == "gravity-coriolis":  # the plant the law then acts on
+        linear = dataclasses.replace(linear, A=gravity_compensated(model, linear))
+    if settings.weights == "bandwidth":
+        Q, R = bandwidth_weights(model, linear.q_op, settings.bandwidth, integral=False)
+    elif settings.weights == "limits":
+        Q, R = limit_weights(model, integral=False)
+    else:
+        Q = settings.q_weight * np.eye(linear.A.shape[0])
+        R = settings.r_weight * np.eye(linear.n)
     return OISMC(settings, model, linear, lqr_gain(linear.A, linear.B, Q, R))
 
 
+#: ``delta_o`` of the per-arm design over the disturbance bound it must dominate
+SWITCHING_MARGIN = 1.2
+
+
+def arm_design(model) -> dict:
+    """On an arm other than the paper's: bandwidth weights, the nominal ``V + G``, and
+    ``delta_o = 1.2 D`` for the stated disturbance bound ``D``."""
+    return {"weights": "bandwidth", "compensation": "gravity-coriolis",
+            "delta": SWITCHING_MARGIN * DISTURBANCE_BOUND}
+
+
 SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc,
-                      color="tab:orange", order=1, paper=True)
+                      arm_design=arm_design, color="tab:orange", order=1, paper=True)

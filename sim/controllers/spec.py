@@ -27,6 +27,10 @@ class ControllerSpec:
     order : int
         Position in listings; the paper's controllers come first (0, 1, 2), others after,
         alphabetically.
+    arm_design : callable, optional
+        ``arm_design(model) -> dict``: the settings (overrides of the defaults) of the law's
+        design for an arm other than the paper's (:mod:`sim.controllers.arm_design`); None
+        when the defaults already fit any arm.
     paper : bool
         Whether the law is one of the paper's (ISMC, OISMC, LQRT): the laws of the study the
         paper reports, as opposed to the baselines and extensions added beside them
@@ -40,3 +44,4 @@ class ControllerSpec:
     color: str | None = None
     order: int = 100
     paper: bool = False
+    arm_design: Callable[..., dict] | None = None

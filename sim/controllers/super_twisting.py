@@ -63,19 +63,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from sim.controllers.arm_design import inertia_bounds
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
-__all__ = ["SuperTwistingSettings", "SuperTwisting", "design_super_twisting", "joint_ranges",
-           "inertia_bounds", "INERTIA_SAMPLES", "INERTIA_SEED", "SPEC"]
-
-#: Random joint configurations at which M(q) is evaluated (besides the box's centre, corners).
-INERTIA_SAMPLES = 4096
-#: Seed of those configurations.
-INERTIA_SEED = 0
-
+__all__ = ["SuperTwistingSettings", "SuperTwisting", "design_super_twisting", "SPEC"]
 
 @dataclass(frozen=True)
 class SuperTwistingSettings:
@@ -113,38 +107,6 @@ class SuperTwistingSettings:
         if self.k2_factor <= 1:
             raise ValueError(f"SuperTwistingSettings.k2_factor = {self.k2_factor!r} must be > 1 "
                              "(k2 > L is necessary)")
-
-
-def joint_ranges(model) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """``(lower, upper, assumed)``: each joint's position range from the model's limits, or
-    ``[-pi, pi]`` for a joint that lacks either limit; ``assumed`` lists those joints
-    (0-based)."""
-    limits = model.limits
-    lower, upper = np.array(limits.lower, dtype=float), np.array(limits.upper, dtype=float)
-    missing = ~(np.isfinite(lower) & np.isfinite(upper))
-    lower[missing], upper[missing] = -math.pi, math.pi
-    return lower, upper, np.flatnonzero(missing).tolist()
-
-
-def inertia_bounds(model, samples: int = INERTIA_SAMPLES,
-                   seed: int = INERTIA_SEED) -> tuple[float, float]:
-    """``(lambda_min, lambda_max)``: the extreme eigenvalues of ``M(q)`` (kg m^2) over the
-    sampled box of :func:`joint_ranges` (see the module docstring), at ``model.p``."""
-    lower, upper, _ = joint_ranges(model)
-    n = model.n
-    points = [(lower + upper) / 2]
-    if 2 ** n <= samples:
-        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * n, indexing="ij")).reshape(n, -1).T
-        points += list(lower + corners * (upper - lower))
-    points += list(np.random.default_rng(seed).uniform(lower, upper, (samples, n)))
-    Q = np.array(points).T
-    blocks = np.asarray(model.functions["M"].map(Q.shape[1])(Q, model.p))  # [M(q_1), M(q_2), ..]
-    eigenvalues = np.linalg.eigvalsh(blocks.reshape(n, Q.shape[1], n).transpose(1, 0, 2))
-    lo, hi = float(eigenvalues.min()), float(eigenvalues.max())
-    if not (math.isfinite(lo) and lo > 0):
-        raise ValueError(f"M(q) of {model.name} is not positive definite over the joint ranges "
-                         f"(smallest sampled eigenvalue {lo!r})")
-    return lo, hi
 
 
 class SuperTwisting(GainsMixin):
@@ -187,14 +149,19 @@ class SuperTwisting(GainsMixin):
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 
-    def output(self, x, xi, ref: ReferenceSample):
+    def output(self, x, xi, ref: ReferenceSample, switching: bool = True):
         q, dq = x[: self.n], x[self.n:]
         _, de = self._errors(x, ref)
         s = self.surface(x, ref)
-        twisting = self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s) + xi
+        twisting = self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s) + xi if switching else xi
         acceleration = ref.ddq + self.gain("lam") * de + twisting
         return (ca.mtimes(self._M(q, self._p), acceleration) + self._V(q, dq, self._p)
                 + self._G(q, self._p))
+
+    def linear_output(self, x, xi, ref: ReferenceSample):
+        """The law without ``k1 |s|^(1/2) sign(s)``, which has no derivative on the surface:
+        what :mod:`sim.engine.stability` linearises."""
+        return self.output(x, xi, ref, switching=False)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return self.gain("k2") * ca.sign(self.surface(x, ref))

@@ -41,6 +41,8 @@ class LinearModel:
     D : ndarray (n, n)
     source : str
         Where A and B come from, e.g. ``"exact Jacobian at x = 0"``.
+    q : ndarray (n,), optional
+        The operating point's joint positions ``q*`` (rad or m; None: 0).
     """
 
     A: np.ndarray
@@ -48,6 +50,12 @@ class LinearModel:
     C: np.ndarray
     D: np.ndarray
     source: str
+    q: np.ndarray | None = None
+
+    @property
+    def q_op(self) -> np.ndarray:
+        """``q*`` (n,), zeros when none was given."""
+        return np.zeros(self.n) if self.q is None else np.asarray(self.q, dtype=float)
 
     @property
     def n(self) -> int:
@@ -75,4 +83,5 @@ def operating_point_model(model, source: Linearisation = "exact", q=None) -> Lin
     else:
         raise ValueError(f"linearisation {source!r}; choose from {list(LINEARISATIONS)}")
     C = np.hstack([np.eye(n), np.zeros((n, n))])
-    return LinearModel(A=A, B=B, C=C, D=np.zeros((n, n)), source=text)
+    q_star = None if source != "exact" or q is None else q_op
+    return LinearModel(A=A, B=B, C=C, D=np.zeros((n, n)), source=text, q=q_star)

@@ -1,4 +1,5 @@
-"""The paper's three cases: joint references and initial states (Section 4).
+"""The cases a study runs: joint references and initial states (the paper's Section 4, or
+their analogues fitted to an arm's limits).
 
 A link reference is ``q_r(t) = offset + amplitude sin(omega t + phase)`` (rad),
 so that a step of height ``h`` applied at ``t = 0`` is ``offset = h``,
@@ -10,6 +11,14 @@ so that a step of height ``h`` applied at ``t = 0`` is ``offset = h``,
 
 Links with the dynamic (sine) input start at ``sine_start`` rad (pi/2, the
 paper's "starting position for the dynamic input"), the others at 0; all at rest.
+
+On an arm other than the paper's (:func:`cases_for`) the same three cases are fitted to
+its limits (:func:`arm_cases`): every joint starts at rest at the design pose ``q*``, the
+centre of its range (0 where it has no limits), a gravity-loaded pose; a step is
+``min(0.7854, RANGE_FRACTION x range)`` up from ``q*``; a sine is ``q* + A sin(t)`` with
+``A = min(0.7854, RANGE_FRACTION x range, velocity limit / 2 / (1 rad/s))``, starting on
+its reference. Every reference then stays inside the joint's position limits and its rate
+below half the velocity limit (prismatic joints alike, in m and m/s).
 """
 from __future__ import annotations
 
@@ -18,9 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LinkReference", "Scenario", "paper_cases", "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE"]
+__all__ = ["LinkReference", "Scenario", "paper_cases", "arm_cases", "cases_for", "design_pose",
+           "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE", "RANGE_FRACTION"]
 
 STEP_HEIGHT = 0.7854  # rad, paper Section 4
+#: The largest share of a joint's range a default step or sine amplitude takes
+RANGE_FRACTION = 0.25
 SINE_AMPLITUDE = 0.7854  # rad
 CASE_NAMES = ("I", "II", "III")
 
@@ -107,3 +119,42 @@ def paper_cases(n: int = 2, sine_start: float = math.pi / 2, sine_phase: float =
         q0 = tuple(0.0 if is_step else sine_start for is_step in steps)
         cases[name] = Scenario(name=name, description=text, references=refs, q0=q0)
     return cases
+
+
+def design_pose(model) -> np.ndarray:
+    """``q*`` (n,): the centre of each joint's position range, 0 where a limit is missing."""
+    limits = model.limits
+    lower, upper = np.array(limits.lower, dtype=float), np.array(limits.upper, dtype=float)
+    centre = (lower + upper) / 2
+    return np.where(np.isfinite(centre), centre, 0.0)
+
+
+def arm_cases(model) -> dict[str, Scenario]:
+    """Cases I-III fitted to ``model``'s limits (module docstring)."""
+    n, limits = model.n, model.limits
+    span = np.array(limits.upper, dtype=float) - np.array(limits.lower, dtype=float)
+    velocity = np.array(limits.velocity, dtype=float)
+    q0 = design_pose(model)
+    height = np.minimum(STEP_HEIGHT, np.where(np.isfinite(span), RANGE_FRACTION * span, STEP_HEIGHT))
+    amplitude = np.minimum(height, np.where(np.isfinite(velocity), velocity / 2, SINE_AMPLITUDE))
+    layouts = {
+        "I": ([True] * n, "every joint steps up from the design pose"),
+        "II": ([True] + [False] * (n - 1), "joint 1 steps, the others follow a sine about the "
+                                           "design pose"),
+        "III": ([False] * (n - 1) + [True], f"joint {n} steps, the others follow a sine about "
+                                            "the design pose"),
+    }
+    cases = {}
+    for name, (steps, text) in layouts.items():
+        refs = tuple(LinkReference(offset=float(q0[i] + height[i])) if is_step else
+                     LinkReference(offset=float(q0[i]), amplitude=float(amplitude[i]))
+                     for i, is_step in enumerate(steps))
+        cases[name] = Scenario(name=name, description=text, references=refs,
+                               q0=tuple(float(v) for v in q0))
+    return cases
+
+
+def cases_for(model, sine_start: float = math.pi / 2) -> dict[str, Scenario]:
+    """The paper's cases on the paper's arm (:attr:`~sim.core.model.Model.is_paper_arm`),
+    with the reading's ``sine_start``; their analogues fitted to the limits on any other."""
+    return paper_cases(model.n, sine_start=sine_start) if model.is_paper_arm else arm_cases(model)

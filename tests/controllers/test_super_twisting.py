@@ -6,16 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from sim.controllers.arm_design import inertia_bounds, joint_ranges
 from sim.controllers.computed_torque import (
     ComputedTorqueSettings,
     design_computed_torque,
 )
-from sim.controllers.super_twisting import (
-    SuperTwistingSettings,
-    design_super_twisting,
-    inertia_bounds,
-    joint_ranges,
-)
+from sim.controllers.super_twisting import SuperTwistingSettings, design_super_twisting
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import STEP_HEIGHT, paper_cases
 from sim.engine.layout import reference_input

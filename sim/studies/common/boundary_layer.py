@@ -14,7 +14,7 @@ import dataclasses
 import numpy as np
 
 from sim.controllers import registry
-from sim.core.scenarios import paper_cases
+from sim.core.scenarios import cases_for
 from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import reference_input
@@ -53,7 +53,7 @@ def phi_sweep(model, reading: Reading, settings: SimulationSettings, cases, cont
     """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant (with the
     hardware profile, if any); every ``phi`` of a controller runs in one batch
     (:func:`sim.engine.batch.run_batch`, given the keywords ``batch``: lanes, math, threads)."""
-    scenarios = [paper_cases(model.n, sine_start=reading.sine_start)[c] for c in cases]
+    scenarios = [cases_for(model, sine_start=reading.sine_start)[c] for c in cases]
     out = {}
     for name in controllers:
         plain = Simulator(model, design_controller(name, model, reading), settings,

@@ -9,11 +9,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 from sim.core.checks import check_choice
 from sim.core.linearisation import Linearisation
 
 __all__ = ["Reading", "READINGS", "resolve_reading"]
+
+
+#: Whose designs the laws take: the paper's on its arm and per-arm elsewhere, or the paper's.
+Design = Literal["auto", "paper"]
 
 
 @dataclass(frozen=True)
@@ -30,6 +35,10 @@ class Reading:
         Design model of LQRT and OISMC.
     sine_start : float
         Initial angle (rad) of the links that follow the sine.
+    design : {"auto", "paper"}
+        ``"auto"``: the paper's designs on the paper's arm and each law's per-arm design
+        (``SPEC.arm_design``, :mod:`sim.controllers.arm_design`) on any other; ``"paper"``:
+        the paper's gains and weights as printed on every arm.
     """
 
     name: str
@@ -37,9 +46,11 @@ class Reading:
     settings: dict = field(default_factory=dict)
     linearisation: Linearisation = "exact"
     sine_start: float = math.pi / 2
+    design: Design = "auto"
 
     def __post_init__(self):
         check_choice("Reading", "linearisation", self.linearisation, Linearisation)
+        check_choice("Reading", "design", self.design, Design)
         if not math.isfinite(self.sine_start):
             raise ValueError(f"Reading.sine_start = {self.sine_start!r} must be finite")
 
@@ -67,6 +78,8 @@ READINGS: dict[str, Reading] = {v.name: v for v in [
             settings={"ismc": {"boundary_layer": 0.01}}),
     Reading("oismc-boundary-layer", "OISMC with sat(s/0.01) instead of sign(s) (chattering mitigation)",
             settings={"oismc": {"boundary_layer": 0.01}}),
+    Reading("paper-gains", "the paper's gains and weights as printed on any arm (on an arm other "
+            "than the paper's the default is each law's per-arm design)", design="paper"),
 ]}
 
 
@@ -83,9 +96,11 @@ def resolve_reading(name: str) -> Reading:
     if len(parts) == 1:
         return READINGS[name]
     settings: dict = {}
-    linearisation, sine_start = "exact", math.pi / 2
+    linearisation, sine_start, design = "exact", math.pi / 2, "auto"
     for part in parts:
         v = READINGS[part]
+        if v.design != "auto":
+            design = v.design
         for ctl, overrides in v.settings.items():
             settings.setdefault(ctl, {}).update(overrides)
         if v.linearisation != "exact":
@@ -93,4 +108,4 @@ def resolve_reading(name: str) -> Reading:
         if v.sine_start != math.pi / 2:
             sine_start = v.sine_start
     return Reading(name, "; ".join(READINGS[p].description for p in parts), settings,
-                   linearisation, sine_start)
+                   linearisation, sine_start, design)

@@ -14,10 +14,11 @@ import numpy as np
 from sim.controllers import registry
 from sim.core.linearisation import operating_point_model
 from sim.core.metrics import RunMetrics
+from sim.core.scenarios import design_pose
 from sim.core.trajectory import Trajectory
 from sim.studies.common.readings import Reading, resolve_reading
 
-__all__ = ["RunResult", "design_controller", "controller_settings"]
+__all__ = ["RunResult", "design_controller", "controller_settings", "per_arm"]
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,12 @@ def design_controller(name: str, model, reading: Reading | None = None, **overri
     """Design controller ``name`` on ``model`` under a reading of the paper (default: the
     paper as written, ``resolve_variant("paper")``).
 
-    The settings are the registered dataclass's defaults (the paper's values), then the
-    reading's overrides, then ``overrides``; the linear model is the reading's
-    linearisation at ``x = 0``.
+    The settings are the registered dataclass's defaults (the paper's values), then, on an
+    arm other than the paper's (:attr:`sim.core.model.Model.is_paper_arm`) unless the
+    reading's ``design`` is ``"paper"``, the law's per-arm design (``SPEC.arm_design``), then
+    the reading's overrides, then ``overrides``; the linear model is the reading's
+    linearisation at ``x = 0`` for the paper's designs and at the arm's design pose
+    (:func:`sim.controllers.arm_design.design_pose`) for the per-arm ones.
 
     Examples
     --------
@@ -96,14 +100,24 @@ def design_controller(name: str, model, reading: Reading | None = None, **overri
     True
     """
     reading = resolve_reading("paper") if reading is None else reading
-    settings = controller_settings(name, reading, **overrides)
-    linear = operating_point_model(model, reading.linearisation)
+    arm = per_arm(model, reading)
+    settings = controller_settings(name, reading, model if arm else None, **overrides)
+    q = design_pose(model) if arm else None
+    linear = operating_point_model(model, reading.linearisation, q=q)
     return registry()[name].design(settings, model, linear)
 
 
-def controller_settings(name: str, reading: Reading, **overrides):
+def per_arm(model, reading: Reading) -> bool:
+    """Whether the laws take their per-arm designs on ``model`` under ``reading``."""
+    return reading.design == "auto" and not model.is_paper_arm
+
+
+def controller_settings(name: str, reading: Reading, model=None, **overrides):
     """The settings dataclass of controller ``name`` under ``reading``: its defaults (the
-    paper's values), then the reading's overrides, then ``overrides``."""
-    return registry()[name].settings(**{**reading.settings_for(name), **overrides})
+    paper's values), then its per-arm design for ``model`` (if a model is given), then the
+    reading's overrides, then ``overrides``."""
+    spec = registry()[name]
+    arm = spec.arm_design(model) if model is not None and spec.arm_design else {}
+    return spec.settings(**{**arm, **reading.settings_for(name), **overrides})
 
 

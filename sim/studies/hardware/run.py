@@ -41,7 +41,7 @@ import math
 from dataclasses import fields
 from pathlib import Path
 
-from sim.core.scenarios import paper_cases
+from sim.core.scenarios import cases_for
 from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import reference_input
@@ -78,7 +78,7 @@ def profile_name(profile: HardwareProfile) -> str:
 def holding_torque(model, cases, settings: SimulationSettings) -> dict:
     """The gravity-holding torque: ``{"per_case": {case: [N m per joint]}, "max": [...]}``,
     the largest ``|G_i(q_r(t_k))|`` along each case's reference and over all of them."""
-    scenarios = paper_cases(model.n)
+    scenarios = cases_for(model)
     per_case = {c: gravity_holding_torque(model, scenarios[c], settings) for c in cases}
     return {"per_case": per_case,
             "max": [max(per_case[c][i] for c in cases) for i in range(model.n)]}
@@ -278,7 +278,7 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     ``errors`` (one line per diverged run: controller, case, time and condition).
     """
     cases = list(spec.cases)
-    scenarios = [paper_cases(model.n)[c] for c in cases]
+    scenarios = [cases_for(model)[c] for c in cases]
     tau = holding_torque(model, cases, settings)
     for prof in spec.profiles:
         prof.check(model.n, settings.dt)

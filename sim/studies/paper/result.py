@@ -10,7 +10,7 @@ import numpy as np
 
 from sim.core.outputs import plain, write_json
 from sim.core.saved_runs import trajectory_bytes
-from sim.core.scenarios import paper_cases
+from sim.core.scenarios import cases_for
 from sim.studies.common.gravity_floor import gravity_reference_eci
 from sim.studies.common.runs import RunResult
 from sim.studies.paper.claims import evaluate_claims
@@ -71,7 +71,7 @@ def study_results(model, settings, readings, cases, controllers, records, backen
 
     two_links = model.n == 2
     primary = readings[0]
-    scenarios = paper_cases(model.n, sine_start=primary.sine_start)
+    scenarios = cases_for(model, sine_start=primary.sine_start)
     return {
         "config": {"model": model.name, "joints": model.n,
                    "parameters": dict(zip(model.parameter_names, model.p.tolist())),

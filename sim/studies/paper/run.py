@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.core.saved_runs import TrajectoryFile, trajectory_about, trajectory_name
-from sim.core.scenarios import paper_cases
+from sim.core.scenarios import cases_for
 from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
@@ -50,7 +50,7 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
     progress : callable, optional
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     """
-    scenarios = paper_cases(model.n, sine_start=reading.sine_start)
+    scenarios = cases_for(model, sine_start=reading.sine_start)
     chosen = [scenarios[c] for c in cases]
     results = []
     for name in controllers:

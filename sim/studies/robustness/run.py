@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.core.scenarios import paper_cases
+from sim.core.scenarios import cases_for
 from sim.engine.batch import lockstep
 from sim.engine.layout import reference_input
 from sim.engine.simulator import Simulator
@@ -91,7 +91,7 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
     drawn here from its index (so a worker needs nothing but ``spec`` and the indices).
     """
     model = cached_model(spec.model)
-    scenarios = paper_cases(model.n, sine_start=resolve_reading(spec.reading).sine_start)
+    scenarios = cases_for(model, sine_start=resolve_reading(spec.reading).sine_start)
     sims = {ctl: _simulator(spec, ctl) for ctl in controllers}
     backends = {ctl: None if spec.lanes == "off" else sim.lanes(spec.lanes)
                 for ctl, sim in sims.items()}

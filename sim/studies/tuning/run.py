@@ -23,7 +23,7 @@ import numpy as np
 
 from sim.controllers.design import lqr_gain
 from sim.core.linearisation import operating_point_model
-from sim.core.scenarios import CASE_NAMES, paper_cases
+from sim.core.scenarios import CASE_NAMES, cases_for
 from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import reference_input
@@ -76,7 +76,7 @@ class OISMCTuningProblem:
                  hardware: HardwareProfile | None = None):
         self.model, self.settings, self.reading = model, settings, reading
         self.n = model.n
-        scenarios = paper_cases(model.n, sine_start=reading.sine_start)
+        scenarios = cases_for(model, sine_start=reading.sine_start)
         self.cases = [scenarios[c] for c in cases]
         self.linear = operating_point_model(model, reading.linearisation)
         self.paper_oismc = design_controller("oismc", model, reading)

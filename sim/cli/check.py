@@ -1,0 +1,38 @@
+"""``armctl check``: the stability of every law's closed loop, predicted before any run.
+
+For each law (designed as the studies design it) on the model: the continuous closed-loop
+poles about the design pose, the largest ``|lambda| dt`` against RK4's limit, the spectral
+radius of the engine's step (or of the sampled loop, with a hardware profile's period and
+delay), and the largest stable step; see :mod:`sim.engine.stability` for what it does not
+cover. Exits 0 when no law would blow up, 1 when one would (the studies then refuse it).
+"""
+from __future__ import annotations
+
+from armctl.base.command import Parser, one_line_warnings
+from sim.cli.options import (
+    add_options,
+    controllers_of,
+    hardware_profile,
+    readings_or_exit,
+    settings_and_model,
+    typed_reading_flag,
+)
+
+__all__ = ["main"]
+
+
+def main(argv=None, prog: str = "armctl check") -> int:
+    parser = Parser(prog=prog, description="Predict, for every law on the model, whether its "
+                                           "closed loop is stable at the step and sampling used.")
+    add_options(parser, "model", "controller", "reading", "dt", "hardware")
+    args = parser.parse_args(argv)
+    args.duration = max(1.0, args.dt)
+    settings, model = settings_and_model(parser, args)
+    (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
+    profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    from sim.studies.common.preflight import check_laws, format_checks
+
+    with one_line_warnings():
+        reports = check_laws(model, controllers_of(args, model), reading, settings, profile)
+    print(format_checks(reports, model.name))
+    return 1 if any(r.will_blow_up for r in reports) else 0

@@ -1,0 +1,146 @@
+"""Designs in the arm's own terms: joint ranges, inertia bounds, bandwidth and limit weights.
+
+A law's default design on an arm other than the paper's (its ``SPEC.arm_design``) is stated
+through these, so that it fits the arm whatever its size:
+
+- the **design pose** ``q*``: the centre of each joint's range (0 where a joint has no
+  limits), where the linear design model is taken and the default scenarios start;
+- **bandwidth weights** for LQR-type laws: with ``tau = M(q*) v`` the arm is, about ``q*``,
+  ``n`` double integrators in the acceleration ``v``; weighting ``v`` (``R = M(q*)^-2``) and
+  the state by powers of a bandwidth ``omega`` puts the closed-loop poles near ``-omega``
+  for every joint, whatever its inertia:
+
+      state [q, dq]:        Q = diag(omega^4 I, 2 omega^2 I)        (double pole at -omega)
+      state [q, dq, x_e]:   Q = diag(3 omega^4 I, 3 omega^2 I, omega^6 I)   (triple pole)
+
+- **limit weights** (Bryson's rule): ``Q`` the inverse squares of the largest acceptable
+  excursion of each state, ``R`` of each joint's effort limit, from the URDF's position,
+  velocity and effort limits with the fallbacks :data:`FALLBACKS` where a limit is missing;
+- **inertia bounds** of ``M(q)`` over the joint ranges (sampled: the box's centre, corners and
+  :data:`INERTIA_SAMPLES` seeded random points), which scale switching gains to the stated
+  torque-disturbance bound.
+
+Where a joint has no position limit its range is taken as ``[-pi, pi]`` (rad) for sampling
+and its design pose as 0.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["joint_ranges", "inertia_bounds", "inverse_inertia_bounds", "gravity_compensated",
+           "bandwidth_weights", "limit_weights", "INERTIA_SAMPLES", "INERTIA_SEED",
+           "FALLBACKS", "DISTURBANCE_BOUND", "BANDWIDTH"]
+
+#: The torque disturbance (N m per joint) switching gains are designed to dominate by
+#: default: the robustness study's step (2 N m) plus sine (1 N m) bounds.
+DISTURBANCE_BOUND = 3.0
+#: The closed-loop bandwidth (rad/s) of the per-arm designs by default (computed torque's).
+BANDWIDTH = 10.0
+#: Bryson's rule where a URDF gives no limit: half a range (rad), a velocity (rad/s), an
+#: effort (N m), and the time over which the integral of the error is weighed (s).
+FALLBACKS = {"half_range": math.pi, "velocity": 2.0, "effort": 10.0, "integral_time": 1.0}
+
+
+#: Random joint configurations at which M(q) is evaluated (besides the box's centre, corners).
+INERTIA_SAMPLES = 4096
+
+
+#: Seed of those configurations.
+INERTIA_SEED = 0
+
+
+def joint_ranges(model) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """``(lower, upper, assumed)``: each joint's position range from the model's limits, or
+    ``[-pi, pi]`` for a joint that lacks either limit; ``assumed`` lists those joints
+    (0-based)."""
+    limits = model.limits
+    lower, upper = np.array(limits.lower, dtype=float), np.array(limits.upper, dtype=float)
+    missing = ~(np.isfinite(lower) & np.isfinite(upper))
+    lower[missing], upper[missing] = -math.pi, math.pi
+    return lower, upper, np.flatnonzero(missing).tolist()
+
+
+def inertia_bounds(model, samples: int = INERTIA_SAMPLES,
+                   seed: int = INERTIA_SEED) -> tuple[float, float]:
+    """``(lambda_min, lambda_max)``: the extreme eigenvalues of ``M(q)`` (kg m^2) over the
+    sampled configurations (module docstring), at ``model.p``."""
+    Q = _sampled_configurations(model, samples, seed)
+    n = model.n
+    blocks = np.asarray(model.functions["M"].map(Q.shape[1])(Q, model.p))  # [M(q_1), M(q_2), ..]
+    eigenvalues = np.linalg.eigvalsh(blocks.reshape(n, Q.shape[1], n).transpose(1, 0, 2))
+    lo, hi = float(eigenvalues.min()), float(eigenvalues.max())
+    if not (math.isfinite(lo) and lo > 0):
+        raise ValueError(f"M(q) of {model.name} is not positive definite over the joint ranges "
+                         f"(smallest sampled eigenvalue {lo!r})")
+    return lo, hi
+
+
+def _sampled_configurations(model, samples: int = INERTIA_SAMPLES,
+                            seed: int = INERTIA_SEED) -> np.ndarray:
+    """(n, K) joint configurations: the box of :func:`joint_ranges`' centre, its corners
+    (when there are at most ``samples`` of them) and ``samples`` seeded uniform points."""
+    lower, upper, _ = joint_ranges(model)
+    n = model.n
+    points = [(lower + upper) / 2]
+    if 2 ** n <= samples:
+        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * n, indexing="ij")).reshape(n, -1).T
+        points += list(lower + corners * (upper - lower))
+    points += list(np.random.default_rng(seed).uniform(lower, upper, (samples, n)))
+    return np.array(points).T
+
+
+def inverse_inertia_bounds(model, samples: int = INERTIA_SAMPLES,
+                           seed: int = INERTIA_SEED) -> np.ndarray:
+    """(n,) the largest row sums ``max_q sum_j |M(q)^-1_ij|`` (1/(kg m^2)) over the sampled
+    configurations: a torque disturbance bounded by ``D`` per joint moves joint ``i``'s
+    acceleration by at most ``D`` times entry ``i``."""
+    Q = _sampled_configurations(model, samples, seed)
+    n = model.n
+    blocks = np.asarray(model.functions["M"].map(Q.shape[1])(Q, model.p))
+    inverses = np.linalg.inv(blocks.reshape(n, Q.shape[1], n).transpose(1, 0, 2))
+    return np.abs(inverses).sum(axis=2).max(axis=0)
+
+
+def gravity_compensated(model, linear) -> np.ndarray:
+    """``A`` of the arm under the feedforward ``G(q)`` (and ``V``): ``A + B [dG/dq, 0]`` at
+    the operating point, the plant a law that cancels gravity acts on (the gravity stiffness
+    ``-M^-1 dG/dq`` removed; 0 at ``q* = 0`` for the planar arms, where ``dG/dq`` vanishes)."""
+    import casadi as ca
+
+    n = model.n
+    q = ca.SX.sym("q", n)
+    dG = np.asarray(ca.Function("dG", [q], [ca.jacobian(model.functions["G"](q, model.p), q)])(
+        linear.q_op), dtype=float)
+    return linear.A + linear.B @ np.hstack([dG, np.zeros((n, n))])
+
+
+def bandwidth_weights(model, q, omega: float, integral: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(Q, R)`` of the bandwidth design about ``q`` (module docstring): ``R = M(q)^-2``
+    and ``Q`` for the state ``[q, dq]`` or, with ``integral``, ``[q, dq, x_e]``."""
+    n = model.n
+    R = np.diag(1 / np.diag(model.M(q)) ** 2)
+    eye = np.eye(n)
+    if integral:
+        Q = np.diag(np.concatenate([3 * omega ** 4 * np.ones(n), 3 * omega ** 2 * np.ones(n),
+                                    omega ** 6 * np.ones(n)]))
+    else:
+        Q = np.diag(np.concatenate([omega ** 4 * np.ones(n), 2 * omega ** 2 * np.ones(n)]))
+    return Q, R if n else eye
+
+
+def limit_weights(model, integral: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(Q, R)`` by Bryson's rule from the URDF's limits (module docstring)."""
+    limits = model.limits
+    lower, upper = np.array(limits.lower, dtype=float), np.array(limits.upper, dtype=float)
+    half = (upper - lower) / 2
+    half = np.where(np.isfinite(half) & (half > 0), half, FALLBACKS["half_range"])
+    velocity = np.array(limits.velocity, dtype=float)
+    velocity = np.where(np.isfinite(velocity) & (velocity > 0), velocity, FALLBACKS["velocity"])
+    effort = np.array(limits.effort, dtype=float)
+    effort = np.where(np.isfinite(effort) & (effort > 0), effort, FALLBACKS["effort"])
+    diagonal = [1 / half ** 2, 1 / velocity ** 2]
+    if integral:
+        diagonal.append(1 / (half * FALLBACKS["integral_time"]) ** 2)
+    return np.diag(np.concatenate(diagonal)), np.diag(1 / effort ** 2)

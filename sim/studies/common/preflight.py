@@ -1,0 +1,54 @@
+"""The stability check of every law a study will run, before anything compiles.
+
+Each law is designed as the study designs it (:func:`~sim.studies.common.runs.design_controller`)
+and checked about its design point (the arm's design pose for a per-arm design, 0 for the
+paper's) by :func:`sim.engine.stability.check_stability`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sim.core.scenarios import design_pose
+from sim.engine.hardware import HardwareProfile
+from sim.engine.settings import SimulationSettings
+from sim.engine.stability import StabilityReport, check_stability
+from sim.studies.common.readings import Reading
+from sim.studies.common.runs import design_controller, per_arm
+
+__all__ = ["check_laws", "format_checks"]
+
+
+def check_laws(model, controllers, reading: Reading, settings: SimulationSettings,
+               hardware: HardwareProfile | None = None) -> list[StabilityReport]:
+    """One :class:`~sim.engine.stability.StabilityReport` per law of ``controllers``."""
+    q = design_pose(model) if per_arm(model, reading) else np.zeros(model.n)
+    return [check_stability(model, design_controller(c, model, reading), settings, hardware, q=q)
+            for c in controllers]
+
+
+def _verdict(r: StabilityReport) -> str:
+    if r.will_blow_up:
+        return "REFUSED: the step makes it unstable"
+    if not r.continuous_stable:
+        return "unstable in continuous time (the design)"
+    return "stable"
+
+
+def format_checks(reports: list[StabilityReport], model: str) -> str:
+    """The reports as a table: each law's fastest pole, |lambda| dt, the step's (or the
+    sampled loop's) spectral radius, the largest stable step and the verdict."""
+    from sim.studies.common.tables import grid
+
+    rows = [[r.controller, f"{r.fastest:.4g}", f"{r.poles.real.max():.3g}" if r.poles.size else "-",
+             f"{r.fastest * r.dt:.3g}", f"{r.step_radius:.6f}",
+             f"{r.largest_stable_dt:.3g}", _verdict(r)] for r in reports]
+    header = ["law", "fastest |lambda| (1/s)", "max Re (1/s)", "|lambda| dt", "radius",
+              "largest stable dt (s)", "verdict"]
+    first = reports[0] if reports else None
+    where = "" if first is None else (
+        f" at dt = {first.dt:g} s" + (f", sampled at {first.period:g} s" if first.period else "")
+        + (f", delay {first.delay}" if first.delay else ""))
+    notes = sorted({f"{r.controller}: {n}" for r in reports for n in r.notes})
+    text = f"Stability of the closed loops on {model}{where} (linearised at the design pose)\n"
+    text += grid(header, rows)
+    return text + ("\n" + "\n".join(notes) if notes else "")
