@@ -55,7 +55,7 @@ def test_compare_through_armctl(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, needle", [
     (["bogus"], "argument COMMAND: invalid choice: 'bogus' (choose from 'compare', 'robustness'"),
-    ([], "a COMMAND is required: compare, robustness, tune, hardware, readings, derive, animate, "
+    ([], "a COMMAND is required: compare, robustness, tune, hardware, readings, check, derive, animate, "
                                    "report"),
     (["compare", "--dt", "0"], "armctl compare: error: argument --dt: --dt must be finite and > 0"),
 ])

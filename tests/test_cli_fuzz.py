@@ -101,7 +101,7 @@ SWEEPS = ["--profiles", "lab_2dof", "--torque-factors", "2", "--periods", "0.002
 
 #: command -> (module, defaults drawn options override, options, tokens always last)
 COMMANDS = {
-    "compare": ("sim.cli.compare", SHORT_RUN, [
+    "compare": ("sim.cli.compare", [*SHORT_RUN, "--force"], [
         *SHORT, CASES, CONTROLLERS, MODEL, HARDWARE,
         opt("--variant", _some(["paper", "ismc-inertia", "appendix-ii", "oismc-eq9-sign", "all"], 2),
             _one(*WORDS, "paper+", "+")),
@@ -117,7 +117,7 @@ COMMANDS = {
         opt("--top", _one("1", "3"), _one(*NOT_WHOLE, "0")),
         opt("--model", _one("arm2"), _one("arm3", "nosuch", "./nosuch", "afile", "")),
         _out("readings-out")], [*QUIET, "--vm"]),
-    "robustness": ("sim.cli.robustness", [*SHORT_RUN, "--samples", "1"], [
+    "robustness": ("sim.cli.robustness", [*SHORT_RUN, "--force", "--samples", "1"], [
         opt("--samples", _one("1", "2"), _one(*NOT_WHOLE, "0", "10000000000000")),
         SEED, *SHORT, CASES, CONTROLLERS, VARIANT1, MODEL, HARDWARE,
         opt("--scheduler", None, _one("bogus", "tcp://127.0.0.1:0", "tcp://:8786",

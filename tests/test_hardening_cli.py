@@ -321,7 +321,7 @@ def test_plots_of_a_study_where_every_run_diverged(tmp_path, capsys):
 
     from sim.compare import main
 
-    assert main(["--dt", "0.05", "--case", "I", "--controller", "lqrt", "--quiet", "--out",
+    assert main(["--dt", "0.05", "--force", "--case", "I", "--controller", "lqrt", "--quiet", "--out",
                  str(tmp_path / "res")]) == 0
     data = json.loads((tmp_path / "res" / "results.json").read_text())
     assert data["runs"][0]["error"] and "lqrt diverged in case I" in capsys.readouterr().out

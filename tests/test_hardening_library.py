@@ -326,7 +326,7 @@ def test_a_huge_study_allocates_nothing_per_sample_up_front(tmp_path, monkeypatc
     tracemalloc.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            main(["--samples", "100000000", "--duration", "0.02", "--dt", "0.01", "--case", "I",
+            main(["--samples", "100000000", "--duration", "0.02", "--dt", "0.01", "--force", "--case", "I",
                   "--controller", "lqrt", "--no-plots", "--quiet", "--out", str(tmp_path / "o")])
         peak = tracemalloc.get_traced_memory()[1]
     finally:
@@ -363,6 +363,6 @@ def test_progress_is_shown_on_a_terminal(tmp_path, monkeypatch, capsys):
     from sim.robustness import main
 
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
-    assert main(["--samples", "2", "--duration", "0.02", "--dt", "0.01", "--case", "I",
+    assert main(["--samples", "2", "--duration", "0.02", "--dt", "0.01", "--force", "--case", "I",
                  "--controller", "lqrt", "--no-plots", "--phi", "--out", str(tmp_path / "o")]) == 0
     assert "runs" in capsys.readouterr().err

@@ -24,7 +24,7 @@ __all__ = ["main"]
 def main(argv=None, prog: str = "armctl check") -> int:
     parser = Parser(prog=prog, description="Predict, for every law on the model, whether its "
                                            "closed loop is stable at the step and sampling used.")
-    add_options(parser, "model", "controller", "reading", "dt", "hardware")
+    add_options(parser, "model", "controller", "reading", "dt", "hardware", "quiet")
     args = parser.parse_args(argv)
     args.duration = max(1.0, args.dt)
     settings, model = settings_and_model(parser, args)

@@ -135,9 +135,9 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
                       friction_factors=tuple(args.friction_factors)))
     from sim.studies.common.readings import resolve_reading
 
-    for profile in [None, *profiles]:
-        refuse_unstable(parser, model, spec.controllers, resolve_reading("paper"), settings,
-                        profile, args.force)
+    # the ideal loop only: the sweeps vary the sampling on purpose, and report what it does
+    refuse_unstable(parser, model, spec.controllers, resolve_reading("paper"), settings, None,
+                    args.force)
     folder = OutputFolder(parser, "--out", args.out, "sim.hardware")
     with one_line_warnings(), folder as out:
         return _run(args, out, model, spec)

@@ -85,7 +85,7 @@ class LQRT(GainsMixin):
         self.n = n
         self.n_states = n
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
-        self._G, self._p = (None, None) if model is None else (model.functions["G"], model.p)
+        self._gravity = None if model is None else (model.functions["G"], model.p)
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
@@ -93,8 +93,8 @@ class LQRT(GainsMixin):
     def output(self, x, xi, ref: ReferenceSample):
         if self._x_op is None:
             return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
-        return self._G(x[: self.n], self._p) - ca.mtimes(self.gain("K"),
-                                                        ca.vertcat(x - self._x_op, xi))
+        G, p = self._gravity
+        return G(x[: self.n], p) - ca.mtimes(self.gain("K"), ca.vertcat(x - self._x_op, xi))
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return ref.q - x[: self.n]

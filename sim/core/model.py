@@ -155,10 +155,11 @@ class Model:
 
     @property
     def is_paper_arm(self) -> bool:
-        """Whether this is the paper's 2-link arm (``arm2`` and its gravity conventions): the
-        one model with the paper's own linearisation (Appendix II, ``hand_AB``), on which the
-        studies default to the paper's laws, designs and tables."""
-        return "hand_AB" in self.functions
+        """Whether this is one of the paper's planar arms (``arm2``, its gravity conventions,
+        and the n-link ``arm3``: the planar pipeline's models, whose manifests say where
+        ``q1 = 0`` lies), on which the studies default to the paper's laws, designs and
+        cases; a URDF arm takes the per-arm ones."""
+        return "q1_zero" in self.manifest
 
     @property
     def limits(self) -> JointLimits:

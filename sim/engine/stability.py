@@ -31,7 +31,10 @@ defines ``linear_output`` is linearised through it, without them, and entries of
 are still not differentiable are left out; the report says so), saturation, friction and quantisation, and a
 sampled law's own integrator states are integrated with the plant rather than once per
 period. A loop that is unstable in continuous time is reported, not refused: that is the
-design's doing (a reading that diverges on purpose), not the step's.
+design's doing (a reading that diverges on purpose), not the step's. A sampled loop
+predicted unstable is reported too, not refused: torque limits often bound what the linear
+loop would amplify (docs/hardware.md shows LQRT at a 10 ms period diverging, and slower
+sampling degrading the others without divergence).
 """
 from __future__ import annotations
 
@@ -101,8 +104,15 @@ class StabilityReport:
 
     @property
     def will_blow_up(self) -> bool:
-        """A continuous-time stable loop that the step (or sampling) makes unstable."""
-        return self.continuous_stable and not self.numerically_stable
+        """A continuous-time stable loop that the integration step makes unstable (a law
+        computed at every step): the run is refused. A sampled loop's instability is only
+        reported (:attr:`sampling_unstable`): saturation often bounds it."""
+        return self.period is None and self.continuous_stable and not self.numerically_stable
+
+    @property
+    def sampling_unstable(self) -> bool:
+        """A continuous-time stable loop whose sampling (period and delay) makes it unstable."""
+        return self.period is not None and self.continuous_stable and not self.numerically_stable
 
     def refusal(self, model: str) -> str:
         """One line: the law, the fastest mode, the largest stable step and ways out."""

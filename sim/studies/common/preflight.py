@@ -29,6 +29,8 @@ def check_laws(model, controllers, reading: Reading, settings: SimulationSetting
 def _verdict(r: StabilityReport) -> str:
     if r.will_blow_up:
         return "REFUSED: the step makes it unstable"
+    if r.sampling_unstable:
+        return "unstable as sampled (reported)"
     if not r.continuous_stable:
         return "unstable in continuous time (the design)"
     return "stable"
