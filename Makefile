@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 # The study commands, from the one list of commands (armctl/commands.py, plain Python)
 STUDIES := $(shell $(PYTHON) armctl/commands.py make-targets)
 
-.PHONY: help setup derive test $(STUDIES) bench clean
+.PHONY: help setup derive test $(STUDIES) bench any-arm clean
 
 help:
 	@echo "make setup | derive | test | bench | clean, and one target per study:"
@@ -38,6 +38,10 @@ bench: $(STAMP)
 	$(PY) -m bench
 	$(PY) -m bench.cli_startup
 	$(PY) -m bench.urdf
+
+# every law on real arms of example-robot-data (about 10 minutes): docs/any-arm.md
+any-arm: $(STAMP)
+	$(PY) -m bench.any_arm
 
 clean:
 	rm -rf results .pytest_cache .cache build dist

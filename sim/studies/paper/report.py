@@ -157,7 +157,7 @@ def format_claims(claims: list[dict]) -> str:
     if not claims:
         return "No claims"
     horizon = claims[0].get("horizon")
-    lines = [f"Claims of the paper (second edition) - variant {claims[0]['variant']}"
+    lines = [f"Claims of the paper (second edition) - reading {claims[0]['variant']}"
              + (f", {horizon:g} s" if horizon else ""),
              "Each item holds, fails or is undetermined; a margin is > 0 on the side where it "
              "holds; [*] has a note.\nVerdict: reproduced (all hold), partly reproduced (some "
@@ -264,8 +264,11 @@ def format_study(results: dict, readings: list[str], seconds: float) -> str:
                 f"{config['duration']:g} s, {config['backend']}, simulated in {seconds:.2f} s",
                 format_table2(results, primary), format_appendix_iii(results, primary),
                 format_appendix_iv(results, primary), format_gravity_floor(results, primary)]
-    for v in readings:
-        sections.append(format_claims([c for c in results["claims"] if c["variant"] == v]))
+    if "claims_not_evaluated" in results:
+        sections.append(f"Claims of the paper: not judged: {results['claims_not_evaluated']}")
+    else:
+        for v in readings:
+            sections.append(format_claims([c for c in results["claims"] if c["variant"] == v]))
     if len(readings) > 1 and results["closest_reading"]:
         sections.append(format_closest(results["closest_reading"]))
     sections.append(format_errors(results))

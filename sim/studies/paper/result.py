@@ -19,6 +19,10 @@ from sim.studies.paper.published import distance_to_paper, paper_tables
 __all__ = ["PaperResult", "run_record", "study_results", "projected_bytes", "RESULT_NAME"]
 
 RESULT_NAME = "results.json"
+#: Why the paper's claims are not judged on another arm (results.json, the printed study)
+CLAIMS_ELSEWHERE = ("the paper's claims are about its 2-link arm under its gains, so they are "
+                    "judged on the paper's planar arms only; on this arm the tables compare the "
+                    "laws")
 #: Figures, animation and report page per reading, beside the trajectories (an allowance).
 _FIGURE_BYTES = 16_000_000
 
@@ -90,11 +94,13 @@ def study_results(model, settings, readings, cases, controllers, records, backen
         "runs": records,
         "paper": paper_tables() if two_links else None,
         "claims": [c for v in readings
-                   for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)],
+                   for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)]
+        if model.is_paper_arm else [],
         "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
                                                             horizon=settings.duration)
                                   for v in readings}
                             for ctl in controllers} if two_links else {},
+        **({} if model.is_paper_arm else {"claims_not_evaluated": CLAIMS_ELSEWHERE}),
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},
     }
