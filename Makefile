@@ -7,10 +7,11 @@ STAMP  := $(VENV)/.installed
 # The study commands, from the one list of commands (armctl/commands.py, plain Python)
 STUDIES := $(shell $(PYTHON) armctl/commands.py make-targets)
 
-.PHONY: help setup derive test $(STUDIES) bench clean
+.PHONY: help setup derive test docs-check $(STUDIES) bench clean
 
 help:
-	@echo "make setup | derive | test | bench | clean, and one target per study:"
+	@echo "make setup | derive | test | docs-check | bench | clean, and one target per study"
+	@echo "(ARGS=\"...\" passes options to it: make compare ARGS=\"--duration 40\"):"
 	@$(PYTHON) armctl/commands.py help
 
 setup: $(STAMP)
@@ -30,9 +31,15 @@ derive: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-# make compare, make robustness, ...: `python -m armctl NAME` with its defaults
+# The code in README.md and docs/*.md: the doc tests, then every shell block run as shown
+# in a copy of the tree (tests/doc_blocks.py says how a block is marked)
+docs-check: $(STAMP)
+	$(PY) -m pytest -q -p no:cacheprovider tests/test_docs.py tests/test_contributing.py tests/test_examples.py
+	$(PY) -m tests.doc_blocks
+
+# make compare, make robustness, ...: `python -m armctl NAME` with its defaults, or ARGS
 $(STUDIES): $(STAMP)
-	$(PY) -m armctl $@
+	$(PY) -m armctl $@ $(ARGS)
 
 bench: $(STAMP)
 	$(PY) -m bench

@@ -1,4 +1,4 @@
-"""``python -m bench``: measure every target of issue 14, write results and the README table."""
+"""``python -m bench``: measure every target of issue 14, write results and docs/performance.md."""
 from __future__ import annotations
 
 import argparse
@@ -23,11 +23,11 @@ def _parser() -> argparse.ArgumentParser:
                     "sample, start-up, batches in SIMD lanes against scalar C, sim.robustness "
                     "and sim.tune at their defaults (and with other threads and a Dask "
                     "scheduler), large arms. Prints PASS/FAIL per target, writes "
-                    "bench/results.json, bench/last_run.txt and the README's performance "
-                    "section.")
+                    "bench/results.json, bench/last_run.txt and the generated section of "
+                    "docs/performance.md.")
     parser.add_argument("--quick", action="store_true",
                         help="smoke run of every section on short horizons (about 2 minutes); "
-                             "writes to bench/quick/ and leaves the README alone")
+                             "writes to bench/quick/ and leaves docs/performance.md alone")
     parser.add_argument("--skip-long", action="store_true",
                         help="leave out the sim.robustness and sim.tune runs")
     parser.add_argument("--arm", action="append", default=[], metavar="FOLDER",
@@ -35,8 +35,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=None,
                         help="folder for results.json and last_run.txt (default bench/, or "
                              "bench/quick/ with --quick)")
-    parser.add_argument("--no-readme", action="store_true",
-                        help="do not rewrite the README's performance section")
+    parser.add_argument("--no-page", "--no-readme", dest="no_page", action="store_true",
+                        help="do not rewrite docs/performance.md (--no-readme: its older name)")
     return parser
 
 
@@ -47,7 +47,7 @@ def main(argv=None) -> int:
         if not (Path(folder) / "manifest.json").is_file():
             _parser().error(f"argument --arm: {folder} is not a generated model folder "
                             "(no manifest.json)")
-    from bench.readme import update_readme
+    from bench.performance_page import update_page
     from bench.report import evaluate_targets, format_report, write_json, write_text
     from bench.runner import options_for, run_benchmark
     from bench.timing import machine_info
@@ -67,9 +67,9 @@ def main(argv=None) -> int:
     write_json(results, out / "results.json")
     write_text(out / "last_run.txt", report + "\n")
     written = [str(out / "results.json"), str(out / "last_run.txt")]
-    if not (args.quick or args.no_readme or args.out):
-        update_readme(results)
-        written.append("README.md (performance section)")
+    if not (args.quick or args.no_page or args.out):
+        update_page(results)
+        written.append("docs/performance.md (its generated section)")
     print(f"\nbenchmark wall time {results['benchmark_wall_s']:.0f} s; wrote {', '.join(written)}")
     return 0
 

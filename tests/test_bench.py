@@ -1,6 +1,6 @@
 """The benchmark's own claims and code paths, on tiny sizes (no timing is asserted): the
 hand-written C reproduces the engine bit for bit, the large-arm hook says when it measured
-nothing, and a tiny run fills every target and the README's generated section."""
+nothing, and a tiny run fills every target and the generated section of docs/performance.md."""
 from dataclasses import replace
 from pathlib import Path
 
@@ -9,7 +9,7 @@ import pytest
 from bench.agreement import compare_runs
 from bench.baselines.c_loop import ROBUSTNESS, STUDY, CLoop
 from bench.baselines.laws import law_from_controller
-from bench.readme import END, START, performance_section, update_readme
+from bench.performance_page import END, PAGE, START, performance_section, update_page
 from bench.report import evaluate_targets, format_report
 from bench.runner import Options, run_benchmark
 from bench.targets.large_arms import (
@@ -67,7 +67,7 @@ def test_large_arm_hook_reports_what_it_measured(tmp_path):
     assert row["joints"] == 3
 
 
-def test_a_tiny_run_fills_every_target_and_the_readme(tmp_path, monkeypatch):
+def test_a_tiny_run_fills_every_target_and_the_performance_page(tmp_path, monkeypatch):
     import bench.targets.large_arms as large_arms
 
     # the URDF derivation is the hook test's; here it would only repeat a minute of SymPy
@@ -93,10 +93,28 @@ def test_a_tiny_run_fills_every_target_and_the_readme(tmp_path, monkeypatch):
     assert results["kernel"]["agreement"]["bitwise"] == 9
     assert "Targets (issue 14)" in format_report(results)
 
-    readme = tmp_path / "README.md"
-    readme.write_text(f"# title\n\nbefore\n{START}\nold\n{END}\nafter\n")
-    update_readme(results, readme)
-    text = readme.read_text()
+    page = tmp_path / "performance.md"
+    page.write_text(f"# title\n\nbefore\n{START}\nold\n{END}\nafter\n")
+    update_page(results, page)
+    text = page.read_text()
     assert text.startswith("# title\n\nbefore\n") and text.endswith(f"{END}\nafter\n")
     assert "old" not in text and performance_section(results) in text
     assert "| target (issue 14) | measured | target | verdict |" in text
+
+
+def test_the_performance_page_holds_the_generated_section():
+    """``python -m bench`` rewrites docs/performance.md between its markers: both are there,
+    once each, in order, and the section holds the lines bench/results.json gives (in any
+    order: results.json is written with sorted keys, so rows a live run lists in its own
+    order come back sorted)."""
+    import json
+
+    text = PAGE.read_text()
+    assert PAGE == REPO / "docs" / "performance.md"
+    assert text.count(START) == 1 and text.count(END) == 1 and text.index(START) < text.index(END)
+    results = json.loads((REPO / "bench" / "results.json").read_text())
+    section = text.split(START, 1)[1].split(END, 1)[0]
+    assert sorted(section.strip().splitlines()) == \
+        sorted(performance_section(results).strip().splitlines())
+    readme = (REPO / "README.md").read_text()
+    assert START not in readme and END not in readme, "the README links to the page instead"

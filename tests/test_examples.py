@@ -1,6 +1,5 @@
 """Every script in examples/ runs as a user would run it: from an empty folder."""
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -27,9 +26,13 @@ def test_example_runs(script, tmp_path):
 
 
 def test_readme_shows_the_tutorial_as_it_is():
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    section = readme.split("## Install it and use it as a tool", 1)[1].split("\n## ", 1)[0]
-    (block,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    """README.md's block marked ``<!-- check: excerpt examples/tutorial.py -->`` holds
+    lines of the tutorial, as they are (tests/doc_blocks.py)."""
+    from tests.doc_blocks import ROOT, blocks
+
+    shown = [b for b in blocks(ROOT / "README.md")
+             if b.kind == "excerpt" and b.argument == "examples/tutorial.py"]
+    assert len(shown) == 1, "the README shows the tutorial once"
     tutorial = (EXAMPLES[0].parent / "tutorial.py").read_text().splitlines()
-    for line in block.splitlines():
+    for line in shown[0].text.splitlines():
         assert line in tutorial, line

@@ -84,7 +84,7 @@ class SuperTwistingSettings:
     The default ``Lambda = 10 1/s`` is computed torque's bandwidth: on the surface each error
     decays as ``exp(-10 t)`` (2 % in 0.4 s, near ISMC's alpha1 = 13 1/s). The default
     ``D = 5 N m/s`` per joint is the largest rate of the robustness study's sinusoidal torque
-    disturbance (1 N m at 5 rad/s, :mod:`sim.extensions.perturbations`). Its steps have no
+    disturbance (1 N m at 5 rad/s, :mod:`sim.studies.common.perturbations`). Its steps have no
     bounded rate, but a step only restarts the convergence: ``w`` then settles at the new
     ``-rho``.
 

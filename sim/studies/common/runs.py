@@ -75,7 +75,7 @@ class RunResult:
 
 def design_controller(name: str, model, reading: Reading | None = None, **overrides):
     """Design controller ``name`` on ``model`` under a reading of the paper (default: the
-    paper as written, ``resolve_variant("paper")``).
+    paper as written, ``resolve_reading("paper")``).
 
     The settings are the registered dataclass's defaults (the paper's values), then the
     reading's overrides, then ``overrides``; the linear model is the reading's
