@@ -76,7 +76,7 @@ class RunResult:
 
 def design_controller(name: str, model, reading: Reading | None = None, **overrides):
     """Design controller ``name`` on ``model`` under a reading of the paper (default: the
-    paper as written, ``resolve_variant("paper")``).
+    paper as written, ``resolve_reading("paper")``).
 
     The settings are the registered dataclass's defaults (the paper's values), then, on an
     arm other than the paper's (:attr:`sim.core.model.Model.is_paper_arm`) unless the
