@@ -48,8 +48,11 @@ def test_three_profiles_are_shipped():
 
 @pytest.mark.parametrize("path", PROFILES, ids=lambda p: p.stem)
 def test_every_shipped_profile_loads_and_runs_on_every_model(path, model):
-    """Each profile fits arm2 and arm3 at the study's step, and a run under it completes."""
+    """Each profile fits arm2 and arm3 at the study's step, and a run under it completes (a
+    profile that takes the drives' limits from the model is for arms that state them)."""
     profile = load_profile(path)
+    if profile.torque_limit == "model" and not np.isfinite(model.limits.effort).any():
+        pytest.skip(f"{path.name} takes the drives' limits from the model; {model.name} has none")
     profile.check(model.n, 1e-4)
     lqrt = design_controller("lqrt", model, resolve_reading("paper"))
     settings = SimulationSettings(dt=1e-3, duration=0.5)
@@ -63,7 +66,9 @@ def test_every_shipped_profile_loads_and_runs_on_every_model(path, model):
     else:
         assert not np.array_equal(traj.u, ideal.u), "the profile changed nothing"
         if profile.torque_limit is not None:
-            assert np.all(np.abs(traj.u) <= profile.torque_limit)
+            limit = (model.limits.effort if profile.torque_limit == "model"
+                     else profile.torque_limit)
+            assert np.all(np.abs(traj.u) <= limit)
 
 
 def test_every_profile_entry_is_documented():

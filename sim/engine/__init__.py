@@ -10,7 +10,8 @@
   its drivers, the on-disk cache, and the virtual-machine fallback;
 - :mod:`~sim.engine.simulator`: runs and batches of runs, in chunks;
 - :mod:`~sim.engine.batch`: many runs of one loop in lockstep, in SIMD lanes;
-- :mod:`~sim.core.trajectory`: a run and its status.
+- :mod:`~sim.engine.stability`: the closed loop's stability, predicted before a run;
+- the run record a simulation returns, :class:`sim.core.trajectory.Trajectory`.
 
 ``from sim.engine import Simulator, SimulationSettings`` works; the heavy modules are
 imported on first use, so that importing the settings alone stays cheap.
@@ -21,11 +22,12 @@ import importlib
 
 __all__ = ["SimulationSettings", "Simulator", "Trajectory", "RunStatus", "SimulationDiverged"]
 
-_HOME = {"SimulationSettings": "settings", "Simulator": "simulator", "Trajectory": "trajectory",
-         "RunStatus": "trajectory", "SimulationDiverged": "trajectory"}
+_HOME = {"SimulationSettings": "sim.engine.settings", "Simulator": "sim.engine.simulator",
+         "Trajectory": "sim.core.trajectory", "RunStatus": "sim.core.trajectory",
+         "SimulationDiverged": "sim.core.trajectory"}
 
 
 def __getattr__(name: str):
     if name in _HOME:
-        return getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+        return getattr(importlib.import_module(_HOME[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
