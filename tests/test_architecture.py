@@ -184,8 +184,13 @@ def test_every_study_has_the_same_parts(study):
             assert any(_decorated_frozen(c) for c in classes), \
                 f"sim/studies/{study.name}/spec.py defines no frozen dataclass"
         if part == "result":
-            assert any(_is_dataclass(c) and any(isinstance(f, ast.FunctionDef) and f.name == "write"
-                                                for f in c.body) for c in classes), \
+            import dataclasses
+            import importlib
+
+            module = importlib.import_module(f"sim.studies.{study.name}.result")
+            assert any(dataclasses.is_dataclass(c) and callable(getattr(c, "write", None))
+                       and c.__module__ == module.__name__ for c in vars(module).values()
+                       if isinstance(c, type)), \
                 f"sim/studies/{study.name}/result.py defines no dataclass with write()"
 
 

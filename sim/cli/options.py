@@ -167,11 +167,10 @@ def refuse_unstable(parser, model, controllers, reading, settings, hardware, for
     (:mod:`sim.engine.stability`) says will blow up numerically, unless ``force``."""
     if force:
         return
-    from sim.studies.common.preflight import check_laws
-
     import warnings
 
     from armctl.base.command import one_line_warnings
+    from sim.studies.common.preflight import check_laws
 
     with one_line_warnings():
         reports = check_laws(model, controllers, reading, settings, hardware)

@@ -8,10 +8,9 @@ per diverged run); see :func:`sim.studies.hardware.run.run_hardware_study`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
+from typing import ClassVar
 
-from sim.core.outputs import plain, write_json
-from sim.studies.hardware.spec import HardwareStudySpec
+from sim.studies.common.study_data import StudyData
 
 __all__ = ["HardwareResult", "RESULT_NAME"]
 
@@ -19,20 +18,8 @@ RESULT_NAME = "hardware.json"
 
 
 @dataclass
-class HardwareResult:
+class HardwareResult(StudyData):
     """A finished hardware study: its ``spec``, the ``data`` of ``hardware.json`` and the
     wall time ``seconds`` (s)."""
 
-    spec: HardwareStudySpec
-    data: dict
-    seconds: float
-
-    def as_json(self) -> dict:
-        """``hardware.json`` as it reads back (strict JSON: NaN as None, lists, string keys)."""
-        return plain(self.data)
-
-    def write(self, folder: Path) -> Path:
-        """Write ``hardware.json`` into ``folder`` (atomically); its path."""
-        path = Path(folder) / RESULT_NAME
-        write_json(path, self.data)
-        return path
+    file_name: ClassVar[str] = RESULT_NAME

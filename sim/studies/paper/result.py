@@ -4,15 +4,15 @@ distances to the paper, the gravity floor), beside the saved runs of
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from sim.core.outputs import plain, write_json
 from sim.core.saved_runs import trajectory_bytes
 from sim.core.scenarios import cases_for
 from sim.studies.common.gravity_floor import gravity_reference_eci
 from sim.studies.common.runs import RunResult
+from sim.studies.common.study_data import StudyData
 from sim.studies.paper.claims import evaluate_claims
 from sim.studies.paper.published import distance_to_paper, paper_tables
 
@@ -28,23 +28,11 @@ _FIGURE_BYTES = 16_000_000
 
 
 @dataclass
-class PaperResult:
+class PaperResult(StudyData):
     """A finished paper study: its ``spec``, the ``data`` of ``results.json``
     (:func:`study_results`) and the wall time of its runs, ``seconds`` (s)."""
 
-    spec: object
-    data: dict
-    seconds: float
-
-    def as_json(self) -> dict:
-        """``results.json`` as it reads back (strict JSON: NaN as None, lists, string keys)."""
-        return plain(self.data)
-
-    def write(self, folder: Path) -> Path:
-        """Write ``results.json`` into ``folder`` (atomically); its path."""
-        path = Path(folder) / RESULT_NAME
-        write_json(path, self.data)
-        return path
+    file_name: ClassVar[str] = RESULT_NAME
 
 
 def projected_bytes(spec, n: int) -> int:
