@@ -1,8 +1,9 @@
 """``python -m sim.compare``: the paper's study on the generated model, with verdicts.
 
-Runs ISMC, OISMC and LQRT on Cases I-III, prints Table 2, Appendix III and IV
-(ours beside the paper's), the claims table and, for several readings, their
-distance to the paper; writes ``results.json``, trajectories and figures.
+Runs the laws (the paper's three on its arms, every registered law on any other, each
+checked for stability first) on Cases I-III, prints Table 2, Appendix III and IV (ours
+beside the paper's), the claims table and, for several readings, their distance to the
+paper; writes ``results.json``, trajectories, figures and ``report.html``.
 """
 from __future__ import annotations
 

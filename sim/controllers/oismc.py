@@ -67,6 +67,10 @@ class OISMCSettings:
     compensation : {"none", "gravity-coriolis"}
     weights : {"uniform", "bandwidth", "limits"}
         ``Q_o = q_weight I``, ``R_o = r_weight I`` (eq. 32), or the arm's weights.
+    compensated_design : bool
+        With the compensation, design (and integrate the surface) on the plant it leaves
+        (:func:`~sim.controllers.arm_design.gravity_compensated`) rather than on the
+        linearisation as given (the per-arm design does; the paper's readings do not).
     bandwidth : float
         rad/s, > 0: the double pole of each joint's loop with ``weights="bandwidth"``.
     """
@@ -79,6 +83,7 @@ class OISMCSettings:
     compensation: Compensation = "none"
     weights: Weights = "uniform"
     bandwidth: float = BANDWIDTH
+    compensated_design: bool = False
 
     def __post_init__(self):
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
@@ -143,9 +148,9 @@ class OISMC(GainsMixin):
 
 def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
     """LQR gain ``K_o`` on (A, B) with ``Q_o``, ``R_o`` from ``control.lqr`` (eqs. 26-28);
-    with ``compensation="gravity-coriolis"`` (A, B) are the compensated plant's
+    with ``compensated_design`` (and the compensation) A is the compensated plant's
     (:func:`~sim.controllers.arm_design.gravity_compensated`), in the law's surface too."""
-    if settings.compensation == "gravity-coriolis":  # the plant the law then acts on
+    if settings.compensation == "gravity-coriolis" and settings.compensated_design:
         linear = dataclasses.replace(linear, A=gravity_compensated(model, linear))
     if settings.weights == "bandwidth":
         Q, R = bandwidth_weights(model, linear.q_op, settings.bandwidth, integral=False)
@@ -164,7 +169,7 @@ SWITCHING_MARGIN = 1.2
 def arm_design(model) -> dict:
     """On an arm other than the paper's: bandwidth weights, the nominal ``V + G``, and
     ``delta_o = 1.2 D`` for the stated disturbance bound ``D``."""
-    return {"weights": "bandwidth", "compensation": "gravity-coriolis",
+    return {"weights": "bandwidth", "compensation": "gravity-coriolis", "compensated_design": True,
             "delta": SWITCHING_MARGIN * DISTURBANCE_BOUND}
 
 
