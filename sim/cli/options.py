@@ -206,12 +206,12 @@ def typed_reading_flag(argv) -> str:
 def readings_or_exit(parser: argparse.ArgumentParser, names: list[str], model,
                      flag: str = "--reading") -> list:
     """The readings ``names`` (each a name or names joined by '+'; ``["all"]`` for every
-    one) resolved for ``model``; an unknown one, or Appendix II's linearisation on a model
+    one, less ``paper-gains`` where it is the paper's own) resolved for ``model``; an unknown one, or Appendix II's linearisation on a model
     other than the paper's arm, exits 2 naming ``flag``."""
     from sim.studies.common.readings import READINGS, resolve_reading
 
-    if names == ["all"]:
-        names = list(READINGS)
+    if names == ["all"]:  # paper-gains is the paper's reading itself on the paper's arms
+        names = [r for r, v in READINGS.items() if not (v.design == "paper" and model.is_paper_arm)]
     try:
         readings = [resolve_reading(n) for n in dict.fromkeys(names)]
     except ValueError as err:
