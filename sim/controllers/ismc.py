@@ -105,17 +105,24 @@ class ISMC(GainsMixin):
         s0 = de + self.gain("alpha1") * e if self.settings.surface == "zero-start" else 0 * e
         return ca.vertcat(0 * e, s0)
 
-    def output(self, x, xi, ref: ReferenceSample):
+    def output(self, x, xi, ref: ReferenceSample, switching_terms: bool = True):
         st = self.settings
         q, dq = x[: self.n], x[self.n:]
         e, de = self._errors(x, ref)
         M = self._M(q, self._p)
         a1, a2 = self.gain("alpha1"), self.gain("alpha2")
         u_eq = ca.mtimes(M, ref.ddq + a1 * de + a2 * e) + self._V(q, dq, self._p) + self._G(q, self._p)
+        if not switching_terms:
+            return u_eq
         sw = self.gain("delta") * switching(self.surface(x, xi, ref), self.optional_gain("phi"))
         if st.switching_scale == "inertia":
             sw = ca.mtimes(M, sw)
         return u_eq + sw
+
+    def linear_output(self, x, xi, ref: ReferenceSample):
+        """``u_eq`` alone: what :mod:`sim.engine.stability` linearises (``sign(s)`` has no
+        derivative, and ``sat(s / phi)``'s ``1/phi`` is a gain only inside the layer)."""
+        return self.output(x, xi, ref, switching_terms=False)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         e, _ = self._errors(x, ref)

@@ -131,14 +131,21 @@ class OISMC(GainsMixin):
         Fe0 = ca.mtimes(ca.DM(self.F), self.error(x0, ref0))
         return ca.vertcat(ca.DM.zeros(self.n), Fe0)
 
-    def output(self, x, xi, ref: ReferenceSample):
+    def output(self, x, xi, ref: ReferenceSample, switching_terms: bool = True):
         st = self.settings
-        u = self.nominal(self.error(x, ref)) \
-            - self.gain("delta") * switching(self.surface(x, xi, ref), self.optional_gain("phi"))
+        u = self.nominal(self.error(x, ref))
+        if switching_terms:
+            u = u - self.gain("delta") * switching(self.surface(x, xi, ref),
+                                                   self.optional_gain("phi"))
         if st.compensation == "gravity-coriolis":
             q, dq = x[: self.n], x[self.n:]
             u = u + self._V(q, dq, self._p) + self._G(q, self._p)
         return u
+
+    def linear_output(self, x, xi, ref: ReferenceSample):
+        """The law without ``delta_o sign(s)`` (or ``sat(s / phi)``): what
+        :mod:`sim.engine.stability` linearises."""
+        return self.output(x, xi, ref, switching_terms=False)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         e = self.error(x, ref)
