@@ -117,3 +117,23 @@ def test_every_law_completes_on_a_real_arm_with_its_defaults(urdf_models, tmp_pa
     assert results["config"]["controllers"] == names()
     assert [r["error"] for r in results["runs"]] == [None] * 15
     assert results["claims"] == [] and "claims_not_evaluated" in results
+
+
+def test_figures_of_a_six_joint_arm_are_a_grid(urdf_models, tmp_path):
+    """Joints wrap onto rows of at most four panels (not one row of six), and every PNG of
+    the study is drawn."""
+    from PIL import Image
+
+    from sim.compare import main
+    from sim.studies.paper.figures import PANEL_COLUMNS
+
+    out = tmp_path / "r"
+    assert main(["--model", str(urdf_models / "ur5"), "--duration", "0.2", "--dt", "1e-3",
+                 "--controller", "computed_torque", "lqrt", "--quiet", "--out", str(out)]) == 0
+    dpi, inch = 110, 5.5  # save_figure's dpi; a panel's width (in)
+    width, height = Image.open(out / "fig8_control_inputs.png").size
+    step_width, step_height = Image.open(out / "fig5_case1_step_response.png").size
+    assert PANEL_COLUMNS == 4 and width == step_width == round(4 * inch * dpi)  # not 6 panels
+    assert step_height == round(2 * 4 * dpi)  # six joints: two rows of 4 in
+    assert height == round(3 * 2 * 3.2 * dpi)  # three cases, two rows each
+    assert (out / "report.html").is_file() and (out / "arm_case1.gif").is_file()

@@ -76,6 +76,7 @@ def _response(ax, runs, case, link, controllers, title):
             ref_drawn = True
         ax.plot(d["t"], d["q"][:, link], color=color(ctl), lw=1.2, label=_label(ctl, d))
         _mark_divergence(ax, d, d["q"][:, link], color(ctl))
+    _clip_to_completed(ax, [runs[(case, c)] for c in controllers if (case, c) in runs], link, "q")
     ax.set(title=title, xlabel="time t (s)", ylabel=f"q{link + 1} (rad)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -101,6 +102,35 @@ def _bars(ax, values: dict, groups: list[str], controllers: list[str], ylabel: s
     ax.legend(fontsize=8)
 
 
+#: Most panels of one group (a case) in a row: more joints wrap onto further rows
+PANEL_COLUMNS = 4
+
+
+def _grid(groups: int, n: int, height: float):
+    """``(fig, at)``: a figure of ``groups`` x ``n`` panels, ``at(group, link)`` giving the
+    panel; up to :data:`PANEL_COLUMNS` joints a group is one row (the paper's layout), more
+    wrap onto ``ceil(n / PANEL_COLUMNS)`` rows, and the panels left over are hidden."""
+    cols = n if n <= PANEL_COLUMNS else PANEL_COLUMNS
+    per_group = -(-n // cols)
+    fig, axes = plt.subplots(groups * per_group, cols, figsize=(5.5 * cols, height * groups * per_group),
+                             squeeze=False)
+    for k in range(n, per_group * cols):
+        for g in range(groups):
+            axes[g * per_group + k // cols, k % cols].set_visible(False)
+    return fig, lambda group, link: axes[group * per_group + link // cols, link % cols]
+
+
+def _clip_to_completed(ax, runs: list[dict], link: int, key: str) -> None:
+    """Where a run diverged, the panel's y range is the completed runs' (10 % margin), so one
+    diverged spike does not flatten the others; the diverged run's end is marked x."""
+    done = [d[key][:, link] for d in runs if not d.get("error") and len(d[key])]
+    if len(done) == len(runs) or not done:
+        return
+    lo, hi = min(float(v.min()) for v in done), max(float(v.max()) for v in done)
+    pad = 0.1 * (hi - lo) or 0.1 * max(abs(hi), 1.0)
+    ax.set_ylim(lo - pad, hi + pad)
+
+
 def write_figures(out: Path, results: dict, reading: str) -> list[str]:
     """Write fig5..fig9 PNGs into ``out`` for one reading (``fig5_..._<reading>.png`` for a
     reading other than ``paper``); returns their file names."""
@@ -113,18 +143,18 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
     tag = "" if reading == "paper" else f" [{reading}]"  # one set of files per reading
 
     if "I" in cases:
-        fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4), squeeze=False)
+        fig, at = _grid(1, n, 4)
         for link in range(n):
-            _response(axes[0, link], runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
+            _response(at(0, link), runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
         fig.tight_layout()
         written.append(save_figure(fig, out / _file("fig5_case1_step_response", reading)))
 
     tracking = [c for c in cases if c != "I"]
     if tracking:
-        fig, axes = plt.subplots(len(tracking), n, figsize=(5.5 * n, 3.6 * len(tracking)), squeeze=False)
+        fig, at = _grid(len(tracking), n, 3.6)
         for row, case in enumerate(tracking):
             for link in range(n):
-                _response(axes[row, link], runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
+                _response(at(row, link), runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
         fig.tight_layout()
         written.append(save_figure(fig, out / _file("fig6_tracking", reading)))
 
@@ -136,16 +166,18 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
     fig.tight_layout()
     written.append(save_figure(fig, out / _file("fig7_mse", reading)))
 
-    fig, axes = plt.subplots(len(cases), n, figsize=(5.5 * n, 3.2 * len(cases)), squeeze=False)
+    fig, at = _grid(len(cases), n, 3.2)
     for row, case in enumerate(cases):
         for link in range(n):
-            ax = axes[row, link]
+            ax = at(row, link)
             for ctl in controllers:
                 d = runs.get((case, ctl))
                 if d is not None:
                     ax.plot(d["t"][: len(d["u"])], d["u"][:, link], color=color(ctl), lw=0.6,
                             label=_label(ctl, d))
                     _mark_divergence(ax, d, d["u"][:, link], color(ctl))
+            _clip_to_completed(ax, [runs[(case, c)] for c in controllers if (case, c) in runs],
+                               link, "u")
             ax.set(title=f"Case {case}: torque of joint {link + 1}{tag}", xlabel="time t (s)",
                    ylabel=f"tau{link + 1} (N m)")
             ax.grid(alpha=0.3)
