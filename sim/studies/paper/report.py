@@ -95,7 +95,35 @@ def format_table2(results: dict, reading: str) -> str:
     return section.text() if section.tables else "Table 2: Case I not run"
 
 
+#: More joints than this, without the paper's values beside ours: joints as rows, laws as
+#: columns, so that a table fits 100 columns for any arm
+JOINT_COLUMNS = 2
+
+
+def _per_case_by_joint(results: dict, reading: str, key: str, title: str, total: bool) -> Section:
+    """:func:`_per_case` with a row per joint (and a total row) and a column per law."""
+    runs, n = _runs(results, reading), _n_links(results)
+    unit = "N^2 m^2 s" if key == "eci" else "rad^2"
+    tables = []
+    for case in results["config"]["cases"]:
+        laws = [ctl for ctl in _ctl_order(results) if (case, ctl) in runs]
+        if not laws:
+            continue
+        column = {ctl: (["diverged"] * (n + total) if runs[(case, ctl)]["error"] else
+                        [num(v) for v in runs[(case, ctl)][key]]
+                        + ([num(runs[(case, ctl)]["eci_total"])] if total else []))
+                  for ctl in laws}
+        rows = [[f"joint {i + 1}", *[column[ctl][i] for ctl in laws]] for i in range(n)]
+        if total:
+            rows.append(["total", *[column[ctl][n] for ctl in laws]])
+        tables.append(Table(f"Case {case} ({key.upper()}, {unit}):",
+                            ["", *[controller_title(ctl) for ctl in laws]], rows))
+    return Section(f"{title} - {_suffix(results)}", tables)
+
+
 def _per_case(results: dict, reading: str, key: str, title: str, total: bool) -> Section:
+    if _n_links(results) > JOINT_COLUMNS and not results["paper"]:
+        return _per_case_by_joint(results, reading, key, title, total)
     runs, paper = _runs(results, reading), _paper(results)[key]
     show = bool(results["paper"])
     tables = []
