@@ -11,10 +11,11 @@ from __future__ import annotations
 from armctl.base.command import Parser, one_line_warnings
 from sim.cli.options import (
     add_options,
+    check_settings,
     controllers_of,
     hardware_profile,
+    load_model_or_exit,
     readings_or_exit,
-    settings_and_model,
     typed_reading_flag,
 )
 
@@ -26,8 +27,8 @@ def main(argv=None, prog: str = "armctl check") -> int:
                                            "closed loop is stable at the step and sampling used.")
     add_options(parser, "model", "controller", "reading", "dt", "hardware", "quiet")
     args = parser.parse_args(argv)
-    args.duration = max(1.0, args.dt)
-    settings, model = settings_and_model(parser, args)
+    settings = check_settings(parser, args.dt, args.dt, "--dt")  # the check needs no horizon
+    model = load_model_or_exit(parser, args.model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
     from sim.studies.common.preflight import check_laws, format_checks

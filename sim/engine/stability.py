@@ -160,8 +160,7 @@ def _linear_loop(model, controller, q_star) -> tuple[np.ndarray, np.ndarray, np.
     law = (smooth or controller.output)(x, xi, ref)
     jac = ca.Function("loop", [x, xi, u], [ca.jacobian(rate, z), ca.jacobian(rate, u),
                                            ca.jacobian(law, z)])
-    with np.errstate(all="ignore"):
-        A_p, B_p, K = (np.asarray(m, dtype=float) for m in jac(x_star, xi0, model.G(q_star)))
+    A_p, B_p, K = (np.asarray(m, dtype=float) for m in jac(x_star, xi0, model.G(q_star)))
     return _finite(A_p, "the plant's Jacobian", notes), _finite(B_p, "B", notes), \
         _finite(K, "the law's gain", notes), notes
 
@@ -202,36 +201,25 @@ def _radius(A_p, B_p, K, dt: float, steps: int = 1, delay: int = 0) -> float:
     return float(np.abs(values).max()) if np.all(np.isfinite(values)) else math.inf
 
 
-def _largest_stable(radius_at, dt: float) -> float:
-    """The largest step ``h`` with ``radius_at(h) <= 1 + TOLERANCE`` near ``dt`` (bisection
-    between a stable and an unstable step; inf if none up to 1e4 dt is unstable)."""
-    good, bad = None, None
-    h = dt
-    if radius_at(h) <= 1 + TOLERANCE:
-        good = h
-        while bad is None and h < 1e4 * dt:
-            h *= 2
-            if radius_at(h) <= 1 + TOLERANCE:
-                good = h
-            else:
-                bad = h
-        if bad is None:
+def _largest_stable(radius_at, start: float) -> float:
+    """The largest step ``h`` with ``radius_at(h) <= 1 + TOLERANCE``: from ``start``, double
+    while stable (inf if still stable at 1e4 ``start``) or halve while not (0 if still not at
+    1e-12 ``start``), then bisect between the last stable and unstable steps."""
+    def stable(h: float) -> bool:
+        return radius_at(h) <= 1 + TOLERANCE
+
+    good, bad = (start, None) if stable(start) else (None, start)
+    while bad is None:
+        if good > 1e4 * start:
             return math.inf
-    else:
-        bad = h
-        while good is None and h > dt * 1e-8:
-            h /= 2
-            if radius_at(h) <= 1 + TOLERANCE:
-                good = h
-            else:
-                bad = h
-        if good is None:
+        good, bad = (2 * good, None) if stable(2 * good) else (good, 2 * good)
+    while good is None:
+        if bad < 1e-12 * start:
             return 0.0
-    for _ in range(40):
+        good, bad = (bad / 2, bad) if stable(bad / 2) else (None, bad / 2)
+    while bad / good > 1.001:
         mid = math.sqrt(good * bad)
-        good, bad = (mid, bad) if radius_at(mid) <= 1 + TOLERANCE else (good, mid)
-        if bad / good < 1.001:
-            break
+        good, bad = (mid, bad) if stable(mid) else (good, mid)
     return good
 
 
@@ -239,30 +227,23 @@ def check_stability(model, controller, settings: SimulationSettings,
                     hardware: HardwareProfile | None = None, q=None) -> StabilityReport:
     """:class:`StabilityReport` of ``controller`` on ``model`` at ``settings.dt`` (and the
     profile's control period and delay, if any) about ``q`` (default 0, rad or m)."""
-    with np.errstate(all="ignore"):  # a step too large overflows: it is then unstable
-        return _check(model, controller, settings, hardware, q)
-
-
-def _check(model, controller, settings, hardware, q) -> StabilityReport:
     hardware = HardwareProfile() if hardware is None else hardware
     q_star = np.zeros(model.n) if q is None else np.asarray(q, dtype=float)
-    A_p, B_p, K, notes = _linear_loop(model, controller, q_star)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"):  # a step too large overflows: it is then unstable
+        A_p, B_p, K, notes = _linear_loop(model, controller, q_star)
         poles = np.linalg.eigvals(A_p + B_p @ K)
-    dt = settings.dt
-    period = hardware.period if getattr(hardware, "period", None) else None
-    delay = int(getattr(hardware, "delay", 0) or 0)
-    if period is not None and period > dt * (1 + 1e-9):
-        steps = max(1, round(period / dt))
+        dt, delay = settings.dt, int(hardware.delay or 0)
+        sampled = hardware.period is not None and hardware.period > dt * (1 + 1e-9)
+        period = hardware.period if sampled else None
+        steps = max(1, round(period / dt)) if sampled else 1
 
-        def radius_at(h):
+        def radius_at(h: float) -> float:
             return _radius(A_p, B_p, K, h, steps, delay)
-    else:
-        period = None
 
-        def radius_at(h):
-            return _radius(A_p, B_p, K, h, 1, delay)
-    return StabilityReport(controller=getattr(controller, "name", type(controller).__name__),
-                           poles=poles, dt=dt, step_radius=radius_at(dt), period=period,
-                           delay=delay, largest_stable_dt=_largest_stable(radius_at, dt),
-                           notes=tuple(notes))
+        # the search starts near RK4's limit for the fastest pole, whatever dt is
+        fastest = float(np.abs(poles).max()) if poles.size else 0.0
+        start = RK4_REAL_LIMIT / fastest if fastest > 0 else dt
+        return StabilityReport(controller=getattr(controller, "name", type(controller).__name__),
+                               poles=poles, dt=dt, step_radius=radius_at(dt), period=period,
+                               delay=delay, largest_stable_dt=_largest_stable(radius_at, start),
+                               notes=tuple(notes))
