@@ -168,6 +168,8 @@ def function_from_tape(name: str, tape: dict, names_in: list, names_out: list,
         return work[i]
 
     for k, (op, i0, i1, i2) in enumerate(ops.tolist()):
+        if op != _OUTPUT and not 0 <= i0 < MAX_INSTRUCTIONS:
+            raise TapeError(f"{where}: instruction {k} writes work entry {i0}, out of range")
         if op == _CONST:
             work[i0] = ca.SX(float(consts[k]))
         elif op == _INPUT:
@@ -187,8 +189,6 @@ def function_from_tape(name: str, tape: dict, names_in: list, names_out: list,
         else:
             raise TapeError(f"{where}: instruction {k} has op {op}, which is not an elementary "
                             "operation (no calls, externals or plugins can be stored)")
-        if op != _OUTPUT and not 0 <= i0 < MAX_INSTRUCTIONS:
-            raise TapeError(f"{where}: instruction {k} writes work entry {i0}, out of range")
     results = []
     for s, nz in zip(outs_sp, outputs):
         value = ca.SX(s)

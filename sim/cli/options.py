@@ -173,12 +173,10 @@ def refuse_unstable(parser, model, controllers, reading, settings, hardware, for
     from sim.studies.common.preflight import check_laws
 
     with one_line_warnings():
-        reports = check_laws(model, controllers, reading, settings, hardware)
-    for report in reports:
-        if report.will_blow_up:
-            parser.error(f"argument --dt: {report.refusal(model.name)}")
-        if report.sampling_unstable:
-            with one_line_warnings():
+        for report in check_laws(model, controllers, reading, settings, hardware):
+            if report.will_blow_up:
+                parser.error(f"argument --dt: {report.refusal(model.name)}")
+            if report.sampling_unstable:
                 warnings.warn(f"{report.controller} on {model.name}: the stability check "
                               f"predicts the loop sampled at {report.period:g} s (delay "
                               f"{report.delay}) is unstable (radius {report.step_radius:.4g}); "

@@ -5,13 +5,18 @@ through these, so that it fits the arm whatever its size:
 
 - the **design pose** ``q*``: the centre of each joint's range (0 where a joint has no
   limits), where the linear design model is taken and the default scenarios start;
-- **bandwidth weights** for LQR-type laws: with ``tau = M(q*) v`` the arm is, about ``q*``,
-  ``n`` double integrators in the acceleration ``v``; weighting ``v`` (``R = M(q*)^-2``) and
-  the state by powers of a bandwidth ``omega`` puts the closed-loop poles near ``-omega``
-  for every joint, whatever its inertia:
+- **bandwidth weights** for LQR-type laws: with ``tau_i = M_ii(q*) v_i`` each joint is,
+  about ``q*`` and without its coupling, a double integrator in the acceleration ``v_i``;
+  weighting ``v`` (``R = diag(M(q*))^-2``) and the state by powers of a bandwidth ``omega``
+  puts each joint's poles near ``-omega`` whatever its inertia:
 
       state [q, dq]:        Q = diag(omega^4 I, 2 omega^2 I)        (double pole at -omega)
       state [q, dq, x_e]:   Q = diag(3 omega^4 I, 3 omega^2 I, omega^6 I)   (triple pole)
+
+  Only the diagonal of M is weighted: with the full ``R = M(q*)^-2`` the gains lean on the
+  coupling of joints whose axes are nearly parallel at ``q*`` (Panda's 1 and 3), and
+  ``armctl compare --model <panda> --duration 3 --controller oismc lqrt`` overshot by 288 %
+  and 387 % on joint 1, against 1.2 % and 1.0 % with the diagonal;
 
 - **limit weights** (Bryson's rule): ``Q`` the inverse squares of the largest acceptable
   excursion of each state, ``R`` of each joint's effort limit, from the URDF's position,
@@ -117,17 +122,16 @@ def gravity_compensated(model, linear) -> np.ndarray:
 
 
 def bandwidth_weights(model, q, omega: float, integral: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``(Q, R)`` of the bandwidth design about ``q`` (module docstring): ``R = M(q)^-2``
-    and ``Q`` for the state ``[q, dq]`` or, with ``integral``, ``[q, dq, x_e]``."""
+    """``(Q, R)`` of the bandwidth design about ``q`` (module docstring): ``R =
+    diag(M(q))^-2`` and ``Q`` for the state ``[q, dq]`` or, with ``integral``, ``[q, dq, x_e]``."""
     n = model.n
     R = np.diag(1 / np.diag(model.M(q)) ** 2)
-    eye = np.eye(n)
     if integral:
         Q = np.diag(np.concatenate([3 * omega ** 4 * np.ones(n), 3 * omega ** 2 * np.ones(n),
                                     omega ** 6 * np.ones(n)]))
     else:
         Q = np.diag(np.concatenate([omega ** 4 * np.ones(n), 2 * omega ** 2 * np.ones(n)]))
-    return Q, R if n else eye
+    return Q, R
 
 
 def limit_weights(model, integral: bool) -> tuple[np.ndarray, np.ndarray]:

@@ -125,8 +125,10 @@ def design_pose(model) -> np.ndarray:
     """``q*`` (n,): the centre of each joint's position range, 0 where a limit is missing."""
     limits = model.limits
     lower, upper = np.array(limits.lower, dtype=float), np.array(limits.upper, dtype=float)
+    centre = np.zeros(model.n)
     bounded = np.isfinite(lower) & np.isfinite(upper)
-    return np.where(bounded, (np.where(bounded, lower, 0) + np.where(bounded, upper, 0)) / 2, 0.0)
+    centre[bounded] = (lower[bounded] + upper[bounded]) / 2
+    return centre
 
 
 def arm_cases(model) -> dict[str, Scenario]:
