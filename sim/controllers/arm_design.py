@@ -23,7 +23,15 @@ through these, so that it fits the arm whatever its size:
   velocity and effort limits with the fallbacks :data:`FALLBACKS` where a limit is missing;
 - **inertia bounds** of ``M(q)`` over the joint ranges (sampled: the box's centre, corners and
   :data:`INERTIA_SAMPLES` seeded random points), which scale switching gains to the stated
-  torque-disturbance bound.
+  torque-disturbance bound;
+- the **loop timing** (:class:`LoopTiming`): how often the law is evaluated and how late its
+  torque acts. A switching term ``delta sign(s)`` evaluated every ``T`` seconds moves ``s`` by
+  about ``delta T / m`` per period (``m`` the joint's smallest inertia) whatever its sign
+  requests; where that band is wide the per-arm designs make the switching linear inside a
+  boundary layer ``phi``, whose gain ``g = delta / (m phi)`` (1/s) the sampled loop holds:
+  with the torque acting ``lag`` after the measurement, ``s_(k+1) = s_k - g T s_(k-d)``
+  is stable for ``g (T + lag) < 1`` (``d = lag / T``), and :func:`boundary_layer` takes half
+  that, ``phi = 2 (T + lag) delta / m``.
 
 Where a joint has no position limit its range is taken as ``[-pi, pi]`` (rad) for sampling
 and its design pose as 0.
@@ -31,10 +39,11 @@ and its design pose as 0.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["joint_ranges", "inertia_bounds", "inverse_inertia_bounds", "gravity_compensated",
+__all__ = ["LoopTiming", "boundary_layer", "smallest_diagonal_inertia", "joint_ranges", "inertia_bounds", "inverse_inertia_bounds", "gravity_compensated",
            "bandwidth_weights", "limit_weights", "INERTIA_SAMPLES", "INERTIA_SEED",
            "FALLBACKS", "DISTURBANCE_BOUND", "BANDWIDTH"]
 
@@ -54,6 +63,58 @@ INERTIA_SAMPLES = 4096
 
 #: Seed of those configurations.
 INERTIA_SEED = 0
+
+
+@dataclass(frozen=True)
+class LoopTiming:
+    """When a law acts: evaluated every ``period`` s (a sampled controller's period, or the
+    engine's step ``dt`` for the continuous law), its torque applied ``lag`` s after the
+    measurement it was computed from (the delay line plus the rate filter's time constant).
+
+    Attributes
+    ----------
+    period : float
+        s, > 0.
+    lag : float
+        s, >= 0.
+    sampled : bool
+        Whether the law runs as a sampled-data controller (a hardware profile's), for which
+        the LQR-type per-arm designs solve the discrete Riccati equation at ``period``.
+    """
+
+    period: float
+    lag: float = 0.0
+    sampled: bool = False
+
+    @property
+    def riccati_period(self) -> float:
+        """The period of the discrete Riccati design: ``period`` if sampled, else 0
+        (the continuous Riccati equation)."""
+        return self.period if self.sampled else 0.0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ValueError(f"LoopTiming.period = {self.period!r} s must be finite and > 0")
+        if not (math.isfinite(self.lag) and self.lag >= 0):
+            raise ValueError(f"LoopTiming.lag = {self.lag!r} s must be finite and >= 0")
+
+
+def boundary_layer(timing: LoopTiming, gain: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+    """``phi_i = 2 (T + lag) delta_i / m_i`` per joint (module docstring): the layer inside
+    which the switching's linear gain ``delta_i / (m_i phi_i)`` is half what a loop sampled
+    every ``T`` and acting ``lag`` late holds; ``gain`` is ``delta`` in N m and ``inertia``
+    ``m`` in kg m^2 (or, for a switching already in acceleration units, 1)."""
+    return 2.0 * (timing.period + timing.lag) * np.asarray(gain, float) / np.asarray(inertia, float)
+
+
+def smallest_diagonal_inertia(model, samples: int = INERTIA_SAMPLES,
+                              seed: int = INERTIA_SEED) -> np.ndarray:
+    """(n,) ``min_q M_ii(q)`` (kg m^2) over the sampled configurations: each joint's smallest
+    own inertia, the one that a torque accelerates most."""
+    Q = _sampled_configurations(model, samples, seed)
+    n = model.n
+    blocks = np.asarray(model.functions["M"].map(Q.shape[1])(Q, model.p)).reshape(n, Q.shape[1], n)
+    return np.einsum("iki->ki", blocks).min(axis=0)
 
 
 def joint_ranges(model) -> tuple[np.ndarray, np.ndarray, list[int]]:
@@ -109,16 +170,21 @@ def inverse_inertia_bounds(model, samples: int = INERTIA_SAMPLES,
 
 
 def gravity_compensated(model, linear) -> np.ndarray:
-    """``A`` of the arm under the feedforward ``G(q)`` (and ``V``): ``A + B [dG/dq, 0]`` at
-    the operating point, the plant a law that cancels gravity acts on (the gravity stiffness
-    ``-M^-1 dG/dq`` removed; 0 at ``q* = 0`` for the planar arms, where ``dG/dq`` vanishes)."""
+    """``A`` of the arm under the feedforward ``G(q) + F(dq)`` (and ``V``): ``A + B [dG/dq,
+    dF/d(dq)]`` at the operating point, the plant a law that cancels gravity and the model's
+    own joint friction acts on (the gravity stiffness ``-M^-1 dG/dq`` and the viscous damping
+    ``-M^-1 b`` removed; ``dG/dq`` is 0 at ``q* = 0`` for the planar arms, which have no
+    friction terms; the Coulomb term ``fc sign(dq)`` has no derivative away from 0)."""
     import casadi as ca
 
     n = model.n
-    q = ca.SX.sym("q", n)
-    dG = np.asarray(ca.Function("dG", [q], [ca.jacobian(model.functions["G"](q, model.p), q)])(
-        linear.q_op), dtype=float)
-    return linear.A + linear.B @ np.hstack([dG, np.zeros((n, n))])
+    q, dq = ca.SX.sym("q", n), ca.SX.sym("dq", n)
+    dG = ca.jacobian(model.functions["G"](q, model.p), q)
+    friction = model.functions.get("friction")
+    dF = ca.jacobian(friction(dq, model.p), dq) if friction is not None else ca.SX(n, n)
+    stiffness = ca.Function("stiffness", [q, dq], [ca.horzcat(dG, dF)])
+    K = np.asarray(stiffness(linear.q_op, np.zeros(n)), dtype=float)
+    return linear.A + linear.B @ K
 
 
 def bandwidth_weights(model, q, omega: float, integral: bool) -> tuple[np.ndarray, np.ndarray]:

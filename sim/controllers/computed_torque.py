@@ -4,17 +4,18 @@ With the tracking error ``e = q_r - q`` and the nominal model's inertia ``M(q)``
 and centripetal torque ``V(q, dq) = C(q, dq) dq`` and gravity torque ``G(q)``
 (:mod:`sim.core.model`),
 
-    tau = M(q) [ddq_r + K_d de/dt + K_p e] + V(q, dq) + G(q).
+    tau = M(q) [ddq_r + K_d de/dt + K_p e] + V(q, dq) + G(q) + F(dq),
 
-On a plant equal to the model, ``M(q) ddq + V + G = tau``, this cancels the dynamics: each
+with ``F`` the model's own joint friction where it has one (:mod:`sim.controllers.nominal`).
+On a plant equal to the model, ``M(q) ddq + V + G + F = tau``, this cancels the dynamics: each
 joint's error obeys the same decoupled linear equation
 
     d2e/dt2 + K_d de/dt + K_p e = 0,   K_p = wn^2,  K_d = 2 zeta wn,
 
 with poles ``-zeta wn +- wn sqrt(zeta^2 - 1)``. For ``zeta = 1`` and a constant reference
 from rest, ``e(t) = e(0) (1 + wn t) exp(-wn t)``: no overshoot, 2 % settling at about
-``5.8 / wn``. The law has no states of its own. Joint friction (a URDF model's, or a
-hardware profile's) is not compensated: like any torque ``tau_d`` the model lacks, it is a
+``5.8 / wn``. The law has no states of its own. A hardware profile's friction is not the
+model's and is not compensated: like any torque ``tau_d`` the model lacks, it is a
 disturbance, and a constant one leaves a steady error of size ``|M^-1 tau_d| / K_p`` (no
 integral action).
 
@@ -31,6 +32,7 @@ import numpy as np
 
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
+from sim.controllers.nominal import NominalDynamics
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
@@ -78,8 +80,7 @@ class ComputedTorque(GainsMixin):
         wn, zeta = settings.bandwidth, settings.damping
         column = np.ones((model.n, 1))
         self.gains = {"kp": wn ** 2 * column, "kd": 2.0 * zeta * wn * column}
-        self._p = model.p
-        self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
+        self._nominal = NominalDynamics(model)
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(0)
@@ -88,8 +89,7 @@ class ComputedTorque(GainsMixin):
         q, dq = x[: self.n], x[self.n:]
         e, de = ref.q - q, ref.dq - dq
         acceleration = ref.ddq + self.gain("kd") * de + self.gain("kp") * e
-        return (ca.mtimes(self._M(q, self._p), acceleration) + self._V(q, dq, self._p)
-                + self._G(q, self._p))
+        return self._nominal.inverse_dynamics(q, dq, acceleration)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return ca.DM.zeros(0)

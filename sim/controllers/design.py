@@ -9,7 +9,7 @@ import numpy as np
 from sim.core.linearisation import LinearModel
 from sim.core.user_cache import remembered
 
-__all__ = ["augment_with_integrator", "lqr_gain", "switching"]
+__all__ = ["augment_with_integrator", "lqr_gain", "zero_order_hold", "switching"]
 
 
 def augment_with_integrator(linear: LinearModel) -> tuple[np.ndarray, np.ndarray]:
@@ -20,9 +20,17 @@ def augment_with_integrator(linear: LinearModel) -> tuple[np.ndarray, np.ndarray
     return A_aug, B_aug
 
 
-def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
+             period: float = 0.0) -> np.ndarray:
     """State-feedback gain ``K = R^-1 B^T P`` of ``u = -K x`` with ``P`` from the CARE
     ``A^T P + P A - P B R^-1 B^T P + Q = 0`` (eqs. 21, 28), via ``control.lqr``.
+
+    With a ``period`` ``T > 0``, the gain of the law sampled every ``T`` with its torque held
+    (zero-order hold) instead: on ``x_(k+1) = A_d x_k + B_d u_k`` with
+    ``[[A_d, B_d], [0, I]] = expm([[A, B], [0, 0]] T)``, the DARE's gain
+    ``K = (R T + B_d^T P B_d)^-1 B_d^T P A_d`` for the weights ``Q T`` and ``R T``
+    (``control.dlqr``; the weights scaled by ``T`` so that the cost approximates the
+    continuous one and the gain tends to the CARE's as ``T -> 0``).
 
     python-control (with the SciPy and matplotlib it imports, seconds on this machine) is
     loaded only when a gain is designed for the first time: the gain is remembered in the
@@ -34,10 +42,27 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.n
     def design():
         import control
 
-        K, _, _ = control.lqr(*arrays)
+        if period <= 0:
+            K, _, _ = control.lqr(*arrays)
+            return np.asarray(K, dtype=float)
+        A_d, B_d = zero_order_hold(arrays[0], arrays[1], period)
+        K, _, _ = control.dlqr(A_d, B_d, arrays[2] * period, arrays[3] * period)
         return np.asarray(K, dtype=float)
 
-    return remembered("lqr", [*arrays, version("control")], design)
+    key = [*arrays, version("control")] + ([np.array([period])] if period > 0 else [])
+    return remembered("lqr", key, design)
+
+
+def zero_order_hold(A: np.ndarray, B: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(A_d, B_d)`` of ``dx/dt = A x + B u`` with ``u`` held over ``period``:
+    ``[[A_d, B_d], [0, I]] = expm([[A, B], [0, 0]] period)`` (SciPy's ``expm``)."""
+    from scipy.linalg import expm
+
+    n_x, n_u = B.shape
+    block = np.zeros((n_x + n_u, n_x + n_u))
+    block[:n_x, :n_x], block[:n_x, n_x:] = A, B
+    E = expm(block * period)
+    return E[:n_x, :n_x], E[:n_x, n_x:]
 
 
 def switching(s, phi=None):

@@ -6,7 +6,8 @@ With the tracking error ``e = q_r - q`` (eq. 9) and diagonal gains,
     u_eq  = M(q) [ddq_r + alpha1 de/dt + alpha2 e] + V(q, dq) + G(q)      (eq. 14)
     u     = u_eq + S delta sign(s)                                       (eq. 15)
 
-where the model terms are evaluated at the nominal parameters. As printed,
+where the model terms are evaluated at the nominal parameters (with the model's own joint
+friction ``F(dq)`` added to ``u_eq`` where it has one, :mod:`sim.controllers.nominal`). As printed,
 ``s_0 = 0`` (so ``s(0) = alpha1 e(0) != 0`` after a step) and ``S = I``; the
 Lyapunov proof (eqs. 17-18) cancels ``M^-1`` against the switching term, which
 holds only for ``S = M(q)``. Both readings are settings here
@@ -24,11 +25,14 @@ import numpy as np
 from sim.controllers.arm_design import (
     BANDWIDTH,
     DISTURBANCE_BOUND,
-    inverse_inertia_bounds,
+    LoopTiming,
+    boundary_layer,
+    smallest_diagonal_inertia,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import switching
 from sim.controllers.gains import GainsMixin
+from sim.controllers.nominal import NominalDynamics
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -49,8 +53,9 @@ class ISMCSettings:
     delta : float or tuple of float
         Switching gain (N m, or rad/s^2 when scaled by M), > 0: one for every joint, or one
         per joint.
-    boundary_layer : float
-        0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)``.
+    boundary_layer : float or tuple of float
+        0 for ``sign(s)``; ``phi > 0`` (rad/s) replaces it by ``sat(s / phi)``: one for every
+        joint, or one per joint.
     surface : {"paper", "zero-start"}
         ``"zero-start"`` subtracts ``s(0)`` so the motion starts on the surface.
     switching_scale : {"identity", "inertia"}
@@ -59,8 +64,8 @@ class ISMCSettings:
 
     alpha1: float = 13.0
     alpha2: float = 13.0
-    delta: float = 5.0
-    boundary_layer: float = 0.0
+    delta: float | tuple = 5.0
+    boundary_layer: float | tuple = 0.0
     surface: Surface = "paper"
     switching_scale: SwitchingScale = "identity"
 
@@ -69,7 +74,14 @@ class ISMCSettings:
         check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2,
                        **{f"delta[{i}]" if len(deltas) > 1 else "delta": d
                           for i, d in enumerate(deltas)})
-        check_nonnegative("ISMCSettings", boundary_layer=self.boundary_layer)
+        layers = self.boundary_layer if isinstance(self.boundary_layer, tuple) else (
+            self.boundary_layer,)
+        check_nonnegative("ISMCSettings", **{
+            f"boundary_layer[{i}]" if len(layers) > 1 else "boundary_layer": b
+            for i, b in enumerate(layers)})
+        if len(set(layers)) > 1 and 0 in layers:
+            raise ValueError("ISMCSettings.boundary_layer: either every joint has a layer or "
+                             f"none has, got {layers}")
         check_choice("ISMCSettings", "surface", self.surface, Surface)
         check_choice("ISMCSettings", "switching_scale", self.switching_scale, SwitchingScale)
 
@@ -84,12 +96,12 @@ class ISMC(GainsMixin):
         self.n = model.n
         column = np.ones((model.n, 1))
         self.gains = {"alpha1": settings.alpha1 * column, "alpha2": settings.alpha2 * column,
-                      "delta": _per_joint(settings.delta, model.n)}
-        if settings.boundary_layer > 0:
-            self.gains["phi"] = settings.boundary_layer * column
+                      "delta": _per_joint(settings.delta, model.n, "delta")}
+        phi = _per_joint(settings.boundary_layer, model.n, "boundary_layer")
+        if (phi > 0).all():
+            self.gains["phi"] = phi
         self.n_states = 2 * model.n
-        self._p = model.p
-        self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
+        self._nominal = NominalDynamics(model)
 
     def _errors(self, x, ref: ReferenceSample):
         q, dq = x[: self.n], x[self.n:]
@@ -109,9 +121,9 @@ class ISMC(GainsMixin):
         st = self.settings
         q, dq = x[: self.n], x[self.n:]
         e, de = self._errors(x, ref)
-        M = self._M(q, self._p)
+        M = self._nominal.inertia(q)
         a1, a2 = self.gain("alpha1"), self.gain("alpha2")
-        u_eq = ca.mtimes(M, ref.ddq + a1 * de + a2 * e) + self._V(q, dq, self._p) + self._G(q, self._p)
+        u_eq = self._nominal.inverse_dynamics(q, dq, ref.ddq + a1 * de + a2 * e, M)
         if not switching_terms:
             return u_eq
         sw = self.gain("delta") * switching(self.surface(x, xi, ref), self.optional_gain("phi"))
@@ -119,21 +131,31 @@ class ISMC(GainsMixin):
             sw = ca.mtimes(M, sw)
         return u_eq + sw
 
+    @property
+    def linearisation_note(self) -> str:
+        """What :meth:`linear_output` leaves out, as the stability check reports it."""
+        if "phi" in self.gains:
+            return "linearised inside its boundary layer (sat(s/phi) as s/phi)"
+        return "linearised without its switching terms (linear_output)"
+
     def linear_output(self, x, xi, ref: ReferenceSample):
-        """``u_eq`` alone: what :mod:`sim.engine.stability` linearises (``sign(s)`` has no
-        derivative, and ``sat(s / phi)``'s ``1/phi`` is a gain only inside the layer)."""
-        return self.output(x, xi, ref, switching_terms=False)
+        """What :mod:`sim.engine.stability` linearises: ``u_eq`` alone for ``sign(s)``, which
+        has no derivative; with a boundary layer, ``u_eq + S (delta / phi) s``, the law inside
+        the layer (where the loop rests once it slides)."""
+        if "phi" not in self.gains:
+            return self.output(x, xi, ref, switching_terms=False)
+        return self.output(x, xi, ref)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         e, _ = self._errors(x, ref)
         return ca.vertcat(e, ca.DM.zeros(self.n))
 
 
-def _per_joint(value, n: int) -> np.ndarray:
+def _per_joint(value, n: int, name: str) -> np.ndarray:
     """A gain for every joint, or one per joint, as an (n, 1) column."""
     values = np.asarray(value, dtype=float).ravel()
     if values.size not in (1, n):
-        raise ValueError(f"ISMCSettings.delta holds {values.size} gains for {n} joints")
+        raise ValueError(f"ISMCSettings.{name} holds {values.size} gains for {n} joints")
     return (values * np.ones(n)).reshape(n, 1)
 
 
@@ -142,19 +164,30 @@ def design_ismc(settings: ISMCSettings, model, linear: LinearModel) -> ISMC:
     return ISMC(settings, model)
 
 
-#: ``delta`` of the per-arm design over the acceleration bound it must dominate
+#: ``delta`` of the per-arm design over the torque disturbance bound it must dominate
 SWITCHING_MARGIN = 1.2
 
 
-def arm_design(model) -> dict:
+def arm_design(model, timing: LoopTiming) -> dict:
     """On an arm other than the paper's: the surface from the bandwidth ``omega``
     (``alpha1 = 2 omega``, ``alpha2 = omega^2``: the nominal error's double pole at
-    ``-omega``), the switching scaled by ``M(q)``, and per joint
-    ``delta_i = 1.2 D max_q sum_j |M(q)^-1_ij|`` (rad/s^2), which dominates the acceleration
-    a torque disturbance ``|d_j| <= D`` gives joint ``i`` (:mod:`sim.controllers.arm_design`)."""
-    bound = inverse_inertia_bounds(model) * DISTURBANCE_BOUND
-    return {"alpha1": 2 * BANDWIDTH, "alpha2": BANDWIDTH ** 2, "switching_scale": "inertia",
-            "delta": tuple(float(d) for d in SWITCHING_MARGIN * bound)}
+    ``-omega``), a switching torque ``delta = 1.2 D`` per joint (N m) that dominates a torque
+    disturbance ``|d_i| <= D`` (:data:`~sim.controllers.arm_design.DISTURBANCE_BOUND`), and,
+    for the law's timing, the boundary layer
+    :func:`~sim.controllers.arm_design.boundary_layer` on each joint's smallest inertia.
+
+    With ``S = I`` and ``V = s^T M s / 2``, ``dV/dt = s^T (d - delta sign(s)) + s^T Mdot s / 2``
+    (model terms cancelled by ``u_eq``): ``delta_i > D`` makes ``V`` decrease wherever the
+    inertia's own change ``s^T Mdot s / 2`` is smaller than ``(delta - D) |s|_1``, i.e. near
+    the surface. ``S = M(q)`` with ``delta_i`` in rad/s^2 instead needs ``delta_i >= D max_q
+    sum_j |M^-1_ij|``, whose torque ``M delta`` reached 350 N m on Panda's first joint (its
+    drive gives 87): that design chattered the drives into saturation under the lab profile.
+    """
+    delta = SWITCHING_MARGIN * DISTURBANCE_BOUND * np.ones(model.n)
+    phi = boundary_layer(timing, delta, smallest_diagonal_inertia(model))
+    return {"alpha1": 2 * BANDWIDTH, "alpha2": BANDWIDTH ** 2, "switching_scale": "identity",
+            "delta": tuple(float(d) for d in delta),
+            "boundary_layer": tuple(float(f) for f in phi)}
 
 
 SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc,

@@ -13,10 +13,21 @@ On another arm the design is stated in its own terms (:mod:`sim.controllers.arm_
 ``weights="bandwidth"`` puts the closed loop's poles near ``-bandwidth`` whatever the
 inertia, ``weights="limits"`` takes Bryson's rule from the URDF's limits, and
 ``about="operating-point"`` acts about the design pose ``x* = [q*, 0]`` with the
-nominal gravity as feedforward, designed on the plant that feedforward leaves
+nominal gravity (and the model's own joint friction ``F``, :mod:`sim.controllers.nominal`) as
+feedforward, designed on the plant that feedforward leaves
 (:func:`~sim.controllers.arm_design.gravity_compensated`):
 
-    u = G(q) - K [x - x*; x_e]
+    u = G(q) + F(dq) - K [x - x*; x_e]
+
+and ``about="reference"`` (the per-arm default) feeds back the state error instead, the
+usual servo form of LQR with integral action, with the same feedforward and design:
+
+    u = G(q) + F(dq) - K [x - x_r; x_e],   x_r = [q_r; dq_r]
+
+It differs from the operating-point form only while the reference moves away from
+``q*``: a joint that follows a sine is then driven by its error rather than pulled back to
+``q*`` and left to the integral (which, on UR5's case III, kept the stepped joint from
+settling within 10 s).
 """
 from __future__ import annotations
 
@@ -29,6 +40,7 @@ import numpy as np
 
 from sim.controllers.arm_design import (
     BANDWIDTH,
+    LoopTiming,
     bandwidth_weights,
     gravity_compensated,
     limit_weights,
@@ -36,14 +48,15 @@ from sim.controllers.arm_design import (
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.gains import GainsMixin
-from sim.core.checks import check_choice, check_positive
+from sim.controllers.nominal import NominalDynamics
+from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
 __all__ = ["LQRTSettings", "LQRT", "design_lqrt", "SPEC"]
 
 
 Weights = Literal["uniform", "bandwidth", "limits"]
-About = Literal["origin", "operating-point"]
+About = Literal["origin", "operating-point", "reference"]
 
 
 @dataclass(frozen=True)
@@ -59,7 +72,7 @@ class LQRTSettings:
     bandwidth : float
         rad/s, > 0: the triple pole of each joint's loop with ``weights="bandwidth"``.
     about : {"origin", "operating-point"}
-        ``u = -K [x; x_e]`` as printed, or ``u = G(q) - K [x - x*; x_e]``.
+        ``u = -K [x; x_e]`` as printed, or ``u = G(q) + F(dq) - K [x - x*; x_e]``.
     """
 
     q_weight: float = 1.0
@@ -67,10 +80,12 @@ class LQRTSettings:
     weights: Weights = "uniform"
     bandwidth: float = BANDWIDTH
     about: About = "origin"
+    period: float = 0.0
 
     def __post_init__(self):
         check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        bandwidth=self.bandwidth)
+        check_nonnegative("LQRTSettings", period=self.period)
         check_choice("LQRTSettings", "weights", self.weights, Weights)
         check_choice("LQRTSettings", "about", self.about, About)
 
@@ -80,12 +95,13 @@ class LQRT(GainsMixin):
 
     name = "lqrt"
 
-    def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None):
+    def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None, about: About = "origin"):
         self.gains = {"K": np.asarray(gain, dtype=float)}
         self.n = n
         self.n_states = n
+        self.about = about
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
-        self._gravity = None if model is None else (model.functions["G"], model.p)
+        self._nominal = None if model is None else NominalDynamics(model)
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
@@ -93,8 +109,9 @@ class LQRT(GainsMixin):
     def output(self, x, xi, ref: ReferenceSample):
         if self._x_op is None:
             return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
-        G, p = self._gravity
-        return G(x[: self.n], p) - ca.mtimes(self.gain("K"), ca.vertcat(x - self._x_op, xi))
+        feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[self.n:])
+        about = ref.x if self.about == "reference" else self._x_op
+        return feedforward - ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return ref.q - x[: self.n]
@@ -102,7 +119,7 @@ class LQRT(GainsMixin):
 
 def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
     """Gain from ``control.lqr`` on the augmented model (eqs. 20-22)."""
-    if settings.about == "operating-point":
+    if settings.about != "origin":
         linear = dataclasses.replace(linear, A=gravity_compensated(model, linear))
     A_aug, B_aug = augment_with_integrator(linear)
     if settings.weights == "bandwidth":
@@ -112,15 +129,18 @@ def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
     else:
         Q = settings.q_weight * np.eye(A_aug.shape[0])
         R = settings.r_weight * np.eye(linear.n)
-    gain = lqr_gain(A_aug, B_aug, Q, R)
+    gain = lqr_gain(A_aug, B_aug, Q, R, settings.period)
     if settings.about == "origin":
         return LQRT(gain, linear.n)
-    return LQRT(gain, linear.n, np.concatenate([linear.q_op, np.zeros(linear.n)]), model)
+    return LQRT(gain, linear.n, np.concatenate([linear.q_op, np.zeros(linear.n)]), model,
+                settings.about)
 
 
-def arm_design(model) -> dict:
-    """On an arm other than the paper's: bandwidth weights about the design pose."""
-    return {"weights": "bandwidth", "about": "operating-point"}
+def arm_design(model, timing: LoopTiming) -> dict:
+    """On an arm other than the paper's: bandwidth weights, designed about the design pose,
+    acting on the state error (``about="reference"``), with the discrete Riccati equation at
+    the control period of a sampled law (``timing.riccati_period``)."""
+    return {"weights": "bandwidth", "about": "reference", "period": timing.riccati_period}
 
 
 SPEC = ControllerSpec(name="lqrt", title="LQRT", settings=LQRTSettings, design=design_lqrt,

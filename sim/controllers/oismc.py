@@ -14,7 +14,8 @@ definite in the usual sense, so that ``u_o = -K_o e``. Eq. (9) defines
 (30) uses ``de/dt = A e + B u``, i.e. ``e = x - x_r``, which is the default here
 (``error_sign="state-minus-reference"``); ``"reference-minus-state"`` is the
 literal eq. (9) and diverges. As printed there is no gravity or Coriolis term;
-``compensation="gravity-coriolis"`` adds ``V(q, dq) + G(q)`` of the nominal model.
+``compensation="gravity-coriolis"`` adds ``V(q, dq) + G(q)`` of the nominal model (and its
+joint friction ``F(dq)`` where it has one, :mod:`sim.controllers.nominal`).
 
 On another arm (:mod:`sim.controllers.arm_design`) ``weights="bandwidth"`` puts the poles of
 ``A - B K_o`` near ``-bandwidth`` whatever the inertia, ``weights="limits"`` takes Bryson's
@@ -34,13 +35,16 @@ import numpy as np
 from sim.controllers.arm_design import (
     BANDWIDTH,
     DISTURBANCE_BOUND,
+    LoopTiming,
     bandwidth_weights,
+    boundary_layer,
     gravity_compensated,
     limit_weights,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import lqr_gain, switching
 from sim.controllers.gains import GainsMixin
+from sim.controllers.nominal import NominalDynamics
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -73,6 +77,11 @@ class OISMCSettings:
         linearisation as given (the per-arm design does; the paper's readings do not).
     bandwidth : float
         rad/s, > 0: the double pole of each joint's loop with ``weights="bandwidth"``.
+    period : float
+        s, >= 0: 0 designs ``K_o`` with the continuous Riccati equation (eq. 28); ``T > 0``
+        with the discrete one for the law sampled every ``T``
+        (:func:`~sim.controllers.design.lqr_gain`), as the per-arm design does under a
+        sampled hardware profile.
     """
 
     q_weight: float = 1.0
@@ -84,12 +93,13 @@ class OISMCSettings:
     weights: Weights = "uniform"
     bandwidth: float = BANDWIDTH
     compensated_design: bool = False
+    period: float = 0.0
 
     def __post_init__(self):
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        delta=self.delta, bandwidth=self.bandwidth)
         check_choice("OISMCSettings", "weights", self.weights, Weights)
-        check_nonnegative("OISMCSettings", boundary_layer=self.boundary_layer)
+        check_nonnegative("OISMCSettings", boundary_layer=self.boundary_layer, period=self.period)
         check_choice("OISMCSettings", "error_sign", self.error_sign, ErrorSign)
         check_choice("OISMCSettings", "compensation", self.compensation, Compensation)
 
@@ -110,8 +120,7 @@ class OISMC(GainsMixin):
             self.gains["phi"] = settings.boundary_layer * np.ones((model.n, 1))
         self.F = np.linalg.solve(linear.B.T @ linear.B, linear.B.T)
         self._A, self._B = linear.A, linear.B
-        self._p = model.p
-        self._V, self._G = model.functions["V"], model.functions["G"]
+        self._nominal = NominalDynamics(model)
 
     def error(self, x, ref: ReferenceSample):
         """``e`` of eqs. (24)-(25), shape (2n, 1)."""
@@ -139,13 +148,21 @@ class OISMC(GainsMixin):
                                                    self.optional_gain("phi"))
         if st.compensation == "gravity-coriolis":
             q, dq = x[: self.n], x[self.n:]
-            u = u + self._V(q, dq, self._p) + self._G(q, self._p)
+            u = self._nominal.with_friction(u + self._nominal.coriolis(q, dq)
+                                            + self._nominal.gravity(q), dq)
         return u
 
+    @property
+    def linearisation_note(self) -> str:
+        """What :meth:`linear_output` leaves out, as the stability check reports it."""
+        if "phi" in self.gains:
+            return "linearised inside its boundary layer (sat(s/phi) as s/phi)"
+        return "linearised without its switching terms (linear_output)"
+
     def linear_output(self, x, xi, ref: ReferenceSample):
-        """The law without ``delta_o sign(s)`` (or ``sat(s / phi)``): what
-        :mod:`sim.engine.stability` linearises."""
-        return self.output(x, xi, ref, switching_terms=False)
+        """What :mod:`sim.engine.stability` linearises: the law without ``delta_o sign(s)``,
+        which has no derivative, or with a boundary layer the law inside it."""
+        return self.output(x, xi, ref, switching_terms="phi" in self.gains)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         e = self.error(x, ref)
@@ -166,18 +183,24 @@ def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
     else:
         Q = settings.q_weight * np.eye(linear.A.shape[0])
         R = settings.r_weight * np.eye(linear.n)
-    return OISMC(settings, model, linear, lqr_gain(linear.A, linear.B, Q, R))
+    return OISMC(settings, model, linear, lqr_gain(linear.A, linear.B, Q, R, settings.period))
 
 
 #: ``delta_o`` of the per-arm design over the disturbance bound it must dominate
 SWITCHING_MARGIN = 1.2
 
 
-def arm_design(model) -> dict:
-    """On an arm other than the paper's: bandwidth weights, the nominal ``V + G``, and
-    ``delta_o = 1.2 D`` for the stated disturbance bound ``D``."""
+def arm_design(model, timing: LoopTiming) -> dict:
+    """On an arm other than the paper's: bandwidth weights, the nominal ``V + G`` (and
+    ``F``), ``delta_o = 1.2 D`` for the stated disturbance bound ``D``, and the boundary layer
+    the law's timing holds, with the discrete Riccati equation at the control period of a
+    sampled law (:func:`~sim.controllers.arm_design.boundary_layer`; with
+    ``F B = I``, ``ds/dt = -delta_o sat(s / phi)`` has the gain ``delta_o / phi`` whatever the
+    inertia)."""
+    delta = SWITCHING_MARGIN * DISTURBANCE_BOUND
     return {"weights": "bandwidth", "compensation": "gravity-coriolis", "compensated_design": True,
-            "delta": SWITCHING_MARGIN * DISTURBANCE_BOUND}
+            "delta": delta, "boundary_layer": float(boundary_layer(timing, delta, 1.0)),
+            "period": timing.riccati_period}
 
 
 SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc,

@@ -28,9 +28,10 @@ class ControllerSpec:
         Position in listings; the paper's controllers come first (0, 1, 2), others after,
         alphabetically.
     arm_design : callable, optional
-        ``arm_design(model) -> dict``: the settings (overrides of the defaults) of the law's
-        design for an arm other than the paper's (:mod:`sim.controllers.arm_design`); None
-        when the defaults already fit any arm.
+        ``arm_design(model, timing) -> dict``: the settings (overrides of the defaults) of the
+        law's design for an arm other than the paper's, for a law evaluated with ``timing``
+        (a :class:`sim.controllers.arm_design.LoopTiming`); None when the defaults already fit
+        any arm.
     paper : bool
         Whether the law is one of the paper's (ISMC, OISMC, LQRT): the laws of the study the
         paper reports, as opposed to the baselines and extensions added beside them

@@ -7,12 +7,13 @@ With the tracking error ``e = q_r - q``, per joint the sliding variable
 and the nominal model's ``M(q)``, ``V(q, dq) = C(q, dq) dq`` and ``G(q)``
 (:mod:`sim.core.model`),
 
-    tau   = M(q) [ddq_r + Lambda de/dt + k1 |s|^(1/2) sign(s) + w] + V(q, dq) + G(q),
+    tau   = M(q) [ddq_r + Lambda de/dt + k1 |s|^(1/2) sign(s) + w] + V(q, dq) + G(q) + F(dq),
     dw/dt = k2 sign(s),
 
-with ``w`` (n, rad/s^2) the law's own state, ``w(0) = 0``. The control is continuous: the
+with ``w`` (n, rad/s^2) the law's own state, ``w(0) = 0``, and ``F`` the model's own joint
+friction where it has one (:mod:`sim.controllers.nominal`). The control is continuous: the
 discontinuity sits under the integral (Levant 1993). On a plant
-``M ddq + V + G = tau + tau_d``, with ``tau_d`` whatever the model lacks (a disturbance,
+``M ddq + V + G + F = tau + tau_d``, with ``tau_d`` whatever the model lacks (a disturbance,
 friction, parameter error) and ``rho = M(q)^-1 tau_d`` (rad/s^2), the sliding variable obeys
 
     ds/dt = -k1 |s|^(1/2) sign(s) + z,   dz/dt = -k2 sign(s) - d rho/dt,   z = -(w + rho),
@@ -25,17 +26,19 @@ there: ``w = -rho`` cancels the perturbation and, on ``s = 0``, each error decay
 gains here are Levant's (2003) choice for this algorithm (the first-order robust exact
 differentiator, lambda_1 = 1.5, lambda_0 = 1.1):
 
-    k1 = 1.5 sqrt(L),   k2 = 1.1 L,   L = sqrt(n) D / lambda_min,
+    k1_i = 1.5 sqrt(L_i),   k2_i = 1.1 L_i,   L_i = D max_q sum_j |M(q)^-1_ij|,
 
-where ``D`` bounds each joint's disturbance rate, ``|d tau_d,i/dt| <= D``, and
-``lambda_min`` is the smallest eigenvalue of ``M(q)`` over the joint ranges, so that
-``|d rho_i/dt| <= ||M^-1|| ||d tau_d/dt|| <= sqrt(n) D / lambda_min``. The bound covers the
+per joint ``i``, where ``D`` bounds each joint's disturbance rate, ``|d tau_d,j/dt| <= D``, so
+that ``|d rho_i/dt| <= sum_j |M^-1_ij| |d tau_d,j/dt| <= L_i``. The bound covers the
 disturbance's own rate, not the part ``(d M^-1/dt) tau_d`` from the inertia changing along
-the motion. The older closed-form sufficient condition ``k1^2 >= 4 L (k2 + L) / (k2 - L)``
+the motion. (A bound common to all joints, ``sqrt(n) D / lambda_min(M)``, is never smaller
+than any ``L_i`` and is far larger for the heavy joints of an arm whose wrist is light:
+on Panda 3,000 against ``L_1 = 336`` rad/s^3; there the heavy joints' larger gains saturated
+the drives under the 1 kHz lab profile until the run diverged.) The older closed-form sufficient condition ``k1^2 >= 4 L (k2 + L) / (k2 - L)``
 (Levant 1998) is more conservative than Levant's choice (with ``k2 = 1.1 L`` it asks for
 ``k1 >= 9.2 sqrt(L)``); ``k1_factor`` raises ``k1`` to meet it.
 
-``lambda_min`` (and ``lambda_max``) come from sampling ``M`` over the box of joint ranges
+The row sums (and ``lambda_min``, ``lambda_max`` of ``M``, reported) come from sampling ``M`` over the box of joint ranges
 given by the model's joint limits (:class:`sim.core.model.JointLimits`); a joint whose
 limit, lower or upper, is missing (every joint of the planar arms) is taken over
 ``[-pi, pi]`` (rad, or m for a prismatic joint), which for a revolute joint is every
@@ -57,15 +60,15 @@ IEEE Trans. Automatic Control 57(4), 2012.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from sim.controllers.arm_design import inertia_bounds
+from sim.controllers.arm_design import inertia_bounds, inverse_inertia_bounds
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
+from sim.controllers.nominal import NominalDynamics
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
@@ -117,25 +120,24 @@ class SuperTwisting(GainsMixin):
     ----------
     inertia_range : tuple of float
         ``(lambda_min, lambda_max)`` of M(q) over the joint ranges (kg m^2).
-    rate_bound : float
-        ``L`` (rad/s^3) the gains are designed for.
+    rate_bound : ndarray
+        ``L_i`` (rad/s^3, shape (n,)) the gains of each joint are designed for.
     """
 
     name = "super_twisting"
 
     def __init__(self, settings: SuperTwistingSettings, model,
-                 inertia_range: tuple[float, float]):
+                 inertia_range: tuple[float, float], inverse_row_sums: np.ndarray):
         self.settings = settings
         self.n = model.n
         self.n_states = model.n
         self.inertia_range = inertia_range
-        self.rate_bound = math.sqrt(model.n) * settings.disturbance_rate / inertia_range[0]
-        column = np.ones((model.n, 1))
-        self.gains = {"lam": settings.bandwidth * column,
-                      "k1": settings.k1_factor * math.sqrt(self.rate_bound) * column,
-                      "k2": settings.k2_factor * self.rate_bound * column}
-        self._p = model.p
-        self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
+        self.rate_bound = settings.disturbance_rate * np.asarray(inverse_row_sums, dtype=float)
+        L = self.rate_bound.reshape(model.n, 1)
+        self.gains = {"lam": settings.bandwidth * np.ones((model.n, 1)),
+                      "k1": settings.k1_factor * np.sqrt(L),
+                      "k2": settings.k2_factor * L}
+        self._nominal = NominalDynamics(model)
 
     def _errors(self, x, ref: ReferenceSample):
         q, dq = x[: self.n], x[self.n:]
@@ -155,8 +157,7 @@ class SuperTwisting(GainsMixin):
         s = self.surface(x, ref)
         twisting = self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s) + xi if switching else xi
         acceleration = ref.ddq + self.gain("lam") * de + twisting
-        return (ca.mtimes(self._M(q, self._p), acceleration) + self._V(q, dq, self._p)
-                + self._G(q, self._p))
+        return self._nominal.inverse_dynamics(q, dq, acceleration)
 
     def linear_output(self, x, xi, ref: ReferenceSample):
         """The law without ``k1 |s|^(1/2) sign(s)``, which has no derivative on the surface:
@@ -169,9 +170,9 @@ class SuperTwisting(GainsMixin):
 
 def design_super_twisting(settings: SuperTwistingSettings, model,
                           linear: LinearModel) -> SuperTwisting:
-    """Gains from ``D`` and the sampled ``lambda_min`` of M (module docstring); ``linear`` is
-    accepted for the common signature."""
-    return SuperTwisting(settings, model, inertia_bounds(model))
+    """Gains from ``D`` and the sampled row sums of ``M^-1`` (module docstring); ``linear``
+    is accepted for the common signature."""
+    return SuperTwisting(settings, model, inertia_bounds(model), inverse_inertia_bounds(model))
 
 
 SPEC = ControllerSpec(name="super_twisting", title="Super-twisting",

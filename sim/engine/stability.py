@@ -156,7 +156,8 @@ def _linear_loop(model, controller, q_star) -> tuple[np.ndarray, np.ndarray, np.
                       controller.integrand(x, xi, ref, u) if controller.n_states else ca.SX(0, 1))
     smooth = getattr(controller, "linear_output", None)  # a law's part with derivatives
     if smooth is not None:
-        notes.append("linearised without its switching terms (linear_output)")
+        notes.append(getattr(controller, "linearisation_note",
+                             "linearised without its switching terms (linear_output)"))
     law = (smooth or controller.output)(x, xi, ref)
     jac = ca.Function("loop", [x, xi, u], [ca.jacobian(rate, z), ca.jacobian(rate, u),
                                            ca.jacobian(law, z)])

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.controllers.arm_design import inertia_bounds, joint_ranges
+from sim.controllers.arm_design import inertia_bounds, inverse_inertia_bounds, joint_ranges
 from sim.controllers.computed_torque import (
     ComputedTorqueSettings,
     design_computed_torque,
@@ -78,24 +78,28 @@ def test_inertia_bounds_are_seeded(model):
 
 
 def test_gains_from_the_disturbance_bound(model):
-    """L = sqrt(n) D / lambda_min(M), k1 = 1.5 sqrt(L), k2 = 1.1 L, Lambda = bandwidth."""
+    """L_i = D max_q sum_j |M^-1_ij| (never above sqrt(n) D / lambda_min(M)),
+    k1 = 1.5 sqrt(L), k2 = 1.1 L, Lambda = bandwidth."""
     ctl = _design(model, bandwidth=6.0, disturbance_rate=3.0)
     lo, _ = inertia_bounds(model)
-    L = math.sqrt(model.n) * 3.0 / lo
-    assert ctl.rate_bound == pytest.approx(L, rel=1e-14)
+    L = 3.0 * inverse_inertia_bounds(model)
+    np.testing.assert_allclose(ctl.rate_bound, L, rtol=1e-14)
+    assert np.all(L <= math.sqrt(model.n) * 3.0 / lo * (1 + 1e-12))
     column = np.ones((model.n, 1))
+    L = L.reshape(-1, 1)
     np.testing.assert_array_equal(ctl.gains["lam"], 6.0 * column)
-    np.testing.assert_allclose(ctl.gains["k1"], 1.5 * math.sqrt(L) * column, rtol=1e-14)
-    np.testing.assert_allclose(ctl.gains["k2"], 1.1 * L * column, rtol=1e-14)
+    np.testing.assert_allclose(ctl.gains["k1"], 1.5 * np.sqrt(L), rtol=1e-14)
+    np.testing.assert_allclose(ctl.gains["k2"], 1.1 * L, rtol=1e-14)
     faster = _design(model, bandwidth=6.0, disturbance_rate=3.0, k1_factor=9.2, k2_factor=1.5)
-    np.testing.assert_allclose(faster.gains["k1"], 9.2 * math.sqrt(L) * column, rtol=1e-14)
-    np.testing.assert_allclose(faster.gains["k2"], 1.5 * L * column, rtol=1e-14)
+    np.testing.assert_allclose(faster.gains["k1"], 9.2 * np.sqrt(L), rtol=1e-14)
+    np.testing.assert_allclose(faster.gains["k2"], 1.5 * L, rtol=1e-14)
     assert ctl.n_states == model.n
 
 
 def test_law_at_a_hand_computed_state(arm2):
     ctl = _design(arm2, bandwidth=6.0, disturbance_rate=3.0)
-    lam, k1, k2 = (ctl.gains[k][0, 0] for k in ("lam", "k1", "k2"))
+    lam, k1, k2 = (ctl.gains[k].ravel() for k in ("lam", "k1", "k2"))
+    assert k1[0] != k1[1]  # per joint
     w = np.array([0.4, -1.5])
     u, dxi, xi0 = evaluate_law(ctl, X, w, Q_R, DQ_R, DDQ_R)
     q, dq = X[:2], X[2:]
@@ -120,20 +124,21 @@ def _sliding(arm2, ctl, dt, duration=1.5, d=SINE):
 
 def test_reaches_a_second_order_sliding_band_in_finite_time_and_stays(arm2):
     """With a disturbance within the design bound (|d tau/dt| <= D), s reaches the band of a
-    sampled 2-sliding mode, |s| <= (k2 + L) dt^2 (Levant: O(dt^2); 0.72 (k2 + L) dt^2
-    measured), before 0.5 s (0.32 s measured, from s(0) = 7.9 rad/s) and stays in it; the
+    sampled 2-sliding mode, |s_i| <= (k2_i + L_i) dt^2 (Levant: O(dt^2); 0.72 (k2 + L) dt^2
+    measured), before 0.75 s (0.52 s and 0.35 s measured for links 1 and 2, from
+    s(0) = 7.9 rad/s, with the per-joint gains L = [84, 240] rad/s^3) and stays in it; the
     band shrinks with dt^2, where a first-order sliding mode's shrinks with dt. Without the
     twisting terms (k1 = k2 = 0) the same disturbance keeps s at about 1 rad/s or more."""
     ctl = _design(arm2)
-    L, k2 = ctl.rate_bound, ctl.gains["k2"][0, 0]
+    L, k2 = ctl.rate_bound, ctl.gains["k2"].ravel()
     late = {}
     for dt in (2e-4, 1e-4):
         t, s = _sliding(arm2, ctl, dt)
         band = (k2 + L) * dt ** 2
-        assert np.abs(s[0]).min() > 1e5 * band
-        late[dt] = np.abs(s[t >= 0.5]).max()
-        assert late[dt] <= band, (dt, late[dt] / band)
-    assert 3.5 <= late[2e-4] / late[1e-4] <= 4.5
+        assert np.all(np.abs(s[0]) > 1e5 * band)
+        late[dt] = np.abs(s[t >= 0.75]).max(axis=0)
+        assert np.all(late[dt] <= band), (dt, late[dt] / band)
+    assert 3.5 <= late[2e-4].max() / late[1e-4].max() <= 4.5
     column = np.zeros((2, 1))
     t, s = _sliding(arm2, ctl.with_gains(k1=column, k2=column), 1e-4)
     assert np.abs(s[t >= 0.5]).max(axis=0).min() > 1.0
@@ -184,7 +189,7 @@ def test_engine_equals_an_independent_numpy_loop_while_reaching(arm2, tmp_path, 
     (its first crossing is at 0.12 s; sign(s) flipping in the sliding mode would amplify
     rounding)."""
     ctl = _design(arm2)
-    lam, k1, k2 = (ctl.gains[k][0, 0] for k in ("lam", "k1", "k2"))
+    lam, k1, k2 = (ctl.gains[k].ravel() for k in ("lam", "k1", "k2"))
     settings = SimulationSettings(dt=dt, duration=duration)
     scenario = paper_cases()[case]
     traj = Simulator(arm2, ctl, settings, cache=tmp_path).simulate(scenario.x0,

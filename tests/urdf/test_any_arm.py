@@ -34,7 +34,7 @@ def test_the_paper_arm_keeps_the_paper_and_other_arms_get_every_law(arm2, ur5):
     assert not per_arm(arm2, PAPER) and per_arm(ur5, PAPER)
     assert not per_arm(ur5, resolve_reading("paper-gains"))
     assert controller_settings("lqrt", PAPER, ur5).weights == "bandwidth"
-    assert controller_settings("ismc", PAPER, ur5).switching_scale == "inertia"
+    assert controller_settings("ismc", PAPER, ur5).switching_scale == "identity"
     assert controller_settings("lqrt", PAPER).weights == "uniform"
     paper_gain = design_controller("lqrt", arm2).gains["K"]
     assert np.array_equal(design_controller("lqrt", arm2, resolve_reading("paper-gains")).gains["K"],

@@ -13,7 +13,7 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.stability import StabilityReport, check_stability
 from sim.studies.common.readings import Reading
-from sim.studies.common.runs import design_controller, per_arm
+from sim.studies.common.runs import design_controller, loop_timing, per_arm
 
 __all__ = ["check_laws", "format_checks"]
 
@@ -22,8 +22,9 @@ def check_laws(model, controllers, reading: Reading, settings: SimulationSetting
                hardware: HardwareProfile | None = None) -> list[StabilityReport]:
     """One :class:`~sim.engine.stability.StabilityReport` per law of ``controllers``."""
     q = design_pose(model) if per_arm(model, reading) else np.zeros(model.n)
-    return [check_stability(model, design_controller(c, model, reading), settings, hardware, q=q)
-            for c in controllers]
+    timing = loop_timing(settings, hardware)
+    return [check_stability(model, design_controller(c, model, reading, timing), settings, hardware,
+                            q=q) for c in controllers]
 
 
 def _verdict(r: StabilityReport) -> str:

@@ -7,18 +7,22 @@ labels and measures (a diverging run keeps its status: controller, case and time
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from sim.controllers import registry
+from sim.controllers.arm_design import LoopTiming
 from sim.core.linearisation import operating_point_model
 from sim.core.metrics import RunMetrics
 from sim.core.scenarios import design_pose
 from sim.core.trajectory import Trajectory
+from sim.engine.hardware import HardwareProfile
+from sim.engine.settings import SimulationSettings
 from sim.studies.common.readings import Reading, resolve_reading
 
-__all__ = ["RunResult", "design_controller", "controller_settings", "per_arm"]
+__all__ = ["RunResult", "design_controller", "controller_settings", "per_arm", "loop_timing"]
 
 
 @dataclass(frozen=True)
@@ -74,9 +78,27 @@ class RunResult:
         return self.metrics.record()["step"]
 
 
-def design_controller(name: str, model, reading: Reading | None = None, **overrides):
+def loop_timing(settings: SimulationSettings | None = None,
+                hardware: HardwareProfile | None = None) -> LoopTiming:
+    """When the law acts in a run with these settings (default: the study's) and this
+    hardware profile (default: the ideal loop): a sampled law every control period (the
+    profile's ``period``, else every step), its torque ``delay`` periods late plus the rate
+    filter's time constant ``1 / (2 pi f_c)``; the continuous law every step ``dt``, at once."""
+    settings = SimulationSettings() if settings is None else settings
+    if hardware is None or not hardware.sampled:
+        return LoopTiming(period=settings.dt)
+    period = hardware.period if hardware.period is not None else settings.dt
+    lag = hardware.delay * period
+    if hardware.rate_filter_hz:
+        lag += 1.0 / (2 * math.pi * hardware.rate_filter_hz)
+    return LoopTiming(period=period, lag=lag, sampled=True)
+
+
+def design_controller(name: str, model, reading: Reading | None = None,
+                      timing: LoopTiming | None = None, **overrides):
     """Design controller ``name`` on ``model`` under a reading of the paper (default: the
-    paper as written, ``resolve_reading("paper")``).
+    paper as written, ``resolve_reading("paper")``), for a law that acts with ``timing``
+    (default: :func:`loop_timing` of the study's settings in the ideal loop).
 
     The settings are the registered dataclass's defaults (the paper's values), then, on an
     arm other than the paper's (:attr:`sim.core.model.Model.is_paper_arm`) unless the
@@ -101,7 +123,7 @@ def design_controller(name: str, model, reading: Reading | None = None, **overri
     """
     reading = resolve_reading("paper") if reading is None else reading
     arm = per_arm(model, reading)
-    settings = controller_settings(name, reading, model if arm else None, **overrides)
+    settings = controller_settings(name, reading, model if arm else None, timing, **overrides)
     q = design_pose(model) if arm else None
     linear = operating_point_model(model, reading.linearisation, q=q)
     return registry()[name].design(settings, model, linear)
@@ -112,12 +134,15 @@ def per_arm(model, reading: Reading) -> bool:
     return reading.design == "auto" and not model.is_paper_arm
 
 
-def controller_settings(name: str, reading: Reading, model=None, **overrides):
+def controller_settings(name: str, reading: Reading, model=None,
+                        timing: LoopTiming | None = None, **overrides):
     """The settings dataclass of controller ``name`` under ``reading``: its defaults (the
-    paper's values), then its per-arm design for ``model`` (if a model is given), then the
-    reading's overrides, then ``overrides``."""
+    paper's values), then its per-arm design for ``model`` and ``timing`` (if a model is
+    given; default timing :func:`loop_timing`), then the reading's overrides, then
+    ``overrides``."""
     spec = registry()[name]
-    arm = spec.arm_design(model) if model is not None and spec.arm_design else {}
+    timing = loop_timing() if timing is None else timing
+    arm = spec.arm_design(model, timing) if model is not None and spec.arm_design else {}
     return spec.settings(**{**arm, **reading.settings_for(name), **overrides})
 
 

@@ -50,7 +50,7 @@ from sim.engine.simulator import Simulator
 from sim.studies.common.boundary_layer import case_totals, has_boundary_layer, phi_sweep
 from sim.studies.common.gravity_floor import gravity_holding_torque
 from sim.studies.common.readings import READINGS, Reading
-from sim.studies.common.runs import RunResult, design_controller
+from sim.studies.common.runs import RunResult, design_controller, loop_timing
 from sim.studies.hardware.result import HardwareResult
 from sim.studies.hardware.spec import (
     BOUNDARY_LAYER,
@@ -298,7 +298,7 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
                 for slot in per_condition:  # the reading does not touch this law
                     slot[v.name][ctl] = slot["paper"][ctl]
                 continue
-            metrics, simulated, used = _run_law(design_controller(ctl, model, v), model,
+            metrics, simulated, used = _run_law(design_controller(ctl, model, v, loop_timing(settings)), model,
                                                 settings, everything, scenarios, delay_slots,
                                                 batch)
             backends |= used

@@ -22,7 +22,7 @@ from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
 from sim.studies.common.readings import Reading, resolve_reading
-from sim.studies.common.runs import RunResult, design_controller
+from sim.studies.common.runs import RunResult, design_controller, loop_timing
 from sim.studies.paper.result import PaperResult, run_record, study_results
 from sim.studies.paper.spec import PaperSpec
 
@@ -51,10 +51,11 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     """
     scenarios = cases_for(model, sine_start=reading.sine_start)
+    timing = loop_timing(settings, hardware)
     chosen = [scenarios[c] for c in cases]
     results = []
     for name in controllers:
-        sim = Simulator(model, design_controller(name, model, reading), settings, mode=mode,
+        sim = Simulator(model, design_controller(name, model, reading, timing), settings, mode=mode,
                         hardware=hardware)
 
         def one(scenario):

@@ -35,7 +35,7 @@ from sim.engine.layout import reference_input
 from sim.engine.simulator import Simulator
 from sim.studies.common.perturbations import NoiseStream
 from sim.studies.common.readings import resolve_reading
-from sim.studies.common.runs import design_controller
+from sim.studies.common.runs import design_controller, loop_timing
 from sim.studies.robustness.records import FIELDS, SampleRecords
 from sim.studies.robustness.result import RobustnessResult
 from sim.studies.robustness.samples import cached_model, sample_of
@@ -66,7 +66,8 @@ def connect(address: str, timeout: float = 10.0):
 @lru_cache(maxsize=16)
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     model = cached_model(spec.model)
-    ctl = design_controller(controller, model, resolve_reading(spec.reading))
+    ctl = design_controller(controller, model, resolve_reading(spec.reading),
+                            loop_timing(spec.settings, spec.hardware))
     return Simulator(model, ctl, spec.settings, exogenous=True, disturbance=True,
                      hardware=spec.hardware)
 

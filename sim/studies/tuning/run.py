@@ -30,7 +30,7 @@ from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.studies.common.perturbations import PerturbationSettings, draw_samples
-from sim.studies.common.runs import design_controller
+from sim.studies.common.runs import design_controller, loop_timing
 from sim.studies.tuning.result import TuningResult
 from sim.studies.tuning.spec import TuningSpec
 
@@ -79,10 +79,12 @@ class OISMCTuningProblem:
         scenarios = cases_for(model, sine_start=reading.sine_start)
         self.cases = [scenarios[c] for c in cases]
         self.linear = operating_point_model(model, reading.linearisation)
-        self.paper_oismc = design_controller("oismc", model, reading)
+        timing = loop_timing(settings, hardware)
+        self.paper_oismc = design_controller("oismc", model, reading, timing)
         self.simulator = Simulator(model, self.paper_oismc, settings, runtime_gains=True,
                                    hardware=hardware)
-        self.ismc_simulator = Simulator(model, design_controller("ismc", model, reading), settings,
+        self.ismc_simulator = Simulator(model, design_controller("ismc", model, reading, timing),
+                                        settings,
                                         hardware=hardware)
         mse, eci = tracking_cost(self.ismc_simulator, self.cases)
         self.ismc_mse, self.ismc_eci = mse[0], eci[0]

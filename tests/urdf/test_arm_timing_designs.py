@@ -1,0 +1,154 @@
+"""Per-arm designs for the loop the law runs in (issue 20): the boundary layer a sampled
+switching law holds, the discrete Riccati gain at the control period, the model's own
+friction in the model-based laws, per-joint super-twisting gains.
+
+Each rule is tested where it can fail: the designed law is stable as sampled, and the same
+law without the rule (a thinner layer, the continuous Riccati gain) is not.
+"""
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from sim.controllers.arm_design import (
+    DISTURBANCE_BOUND,
+    LoopTiming,
+    boundary_layer,
+    inverse_inertia_bounds,
+    smallest_diagonal_inertia,
+)
+from sim.controllers.base import ReferenceSample
+from sim.controllers.design import lqr_gain, zero_order_hold
+from sim.controllers.nominal import NominalDynamics
+from sim.core.model import load_model
+from sim.core.scenarios import design_pose
+from sim.engine.hardware import load_profile, profile_path
+from sim.engine.settings import SimulationSettings
+from sim.engine.stability import check_stability
+from sim.studies.common.readings import resolve_reading
+from sim.studies.common.runs import controller_settings, design_controller, loop_timing
+
+PAPER = resolve_reading("paper")
+SETTINGS = SimulationSettings(dt=1e-4, duration=1.0)
+
+
+@pytest.fixture(scope="module")
+def lab():
+    return load_profile(profile_path("lab_any_arm"))
+
+
+@pytest.fixture(scope="module")
+def panda(urdf_models):
+    return load_model(urdf_models / "panda")
+
+
+def test_loop_timing_of_the_ideal_loop_and_of_a_sampled_profile(lab):
+    assert loop_timing(SETTINGS) == LoopTiming(period=1e-4)
+    timing = loop_timing(SETTINGS, lab)
+    assert timing.sampled and timing.period == 1e-3
+    assert timing.lag == pytest.approx(1e-3 + 1 / (2 * math.pi * 200.0), rel=1e-15)
+    assert timing.riccati_period == 1e-3 and LoopTiming(1e-4).riccati_period == 0.0
+    for bad in ({"period": 0.0}, {"period": math.nan}, {"period": 1e-3, "lag": -1e-3}):
+        with pytest.raises(ValueError, match="LoopTiming"):
+            LoopTiming(**bad)
+
+
+def test_smallest_diagonal_inertia_bounds_the_sampled_diagonal(panda):
+    m = smallest_diagonal_inertia(panda)
+    assert m.shape == (panda.n,) and np.all(m > 0)
+    rng = np.random.default_rng(3)
+    lower, upper = np.array(panda.limits.lower), np.array(panda.limits.upper)
+    for q in rng.uniform(lower, upper, (50, panda.n)):
+        assert np.all(np.diag(panda.M(q)) >= m * (1 - 1e-2))
+    assert np.all(m <= np.diag(panda.M(design_pose(panda))) + 1e-15)
+
+
+def test_ismc_per_arm_switching_is_a_torque_with_the_layer_its_timing_holds(panda, lab):
+    timing = loop_timing(SETTINGS, lab)
+    st = controller_settings("ismc", PAPER, panda, timing)
+    delta = 1.2 * DISTURBANCE_BOUND
+    assert st.switching_scale == "identity" and st.delta == (delta,) * panda.n
+    expected = 2 * (timing.period + timing.lag) * delta / smallest_diagonal_inertia(panda)
+    np.testing.assert_allclose(st.boundary_layer, expected, rtol=1e-15)
+    np.testing.assert_allclose(boundary_layer(timing, [delta], [2.0]),
+                               [2 * (timing.period + timing.lag) * delta / 2.0], rtol=1e-15)
+    # the ideal loop's layer is the one its step dt holds: ten times thinner per period
+    ideal = controller_settings("ismc", PAPER, panda, loop_timing(SETTINGS))
+    np.testing.assert_allclose(ideal.boundary_layer, 2 * 1e-4 * delta / smallest_diagonal_inertia(panda),
+                               rtol=1e-15)
+
+
+@pytest.mark.parametrize("law", ["ismc", "oismc"])
+def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(panda, lab, law):
+    timing = loop_timing(SETTINGS, lab)
+    q = design_pose(panda)
+    designed = design_controller(law, panda, PAPER, timing)
+    report = check_stability(panda, designed, SETTINGS, lab, q=q)
+    assert report.numerically_stable, report.step_radius
+    assert "boundary layer" in " ".join(report.notes)
+    layer = controller_settings(law, PAPER, panda, timing).boundary_layer
+    thinner = tuple(np.asarray(layer, float).ravel() / 8) if isinstance(layer, tuple) else layer / 8
+    thin = design_controller(law, panda, PAPER, timing, boundary_layer=thinner)
+    assert not check_stability(panda, thin, SETTINGS, lab, q=q).numerically_stable
+
+
+def test_zero_order_hold_and_the_discrete_gain_tend_to_the_continuous_ones():
+    A = np.array([[0.0, 1.0], [-4.0, -0.5]])
+    B = np.array([[0.0], [2.0]])
+    T = 1e-3
+    A_d, B_d = zero_order_hold(A, B, T)
+    # closed form of the ZOH for this A: A_d = expm(A T), B_d = A^-1 (A_d - I) B
+    from scipy.linalg import expm
+
+    np.testing.assert_allclose(A_d, expm(A * T), rtol=1e-13)
+    np.testing.assert_allclose(B_d, np.linalg.solve(A, (A_d - np.eye(2)) @ B), rtol=1e-9)
+    Q, R = np.diag([10.0, 1.0]), np.array([[0.1]])
+    K_c = lqr_gain(A, B, Q, R)
+    errors = [np.abs(lqr_gain(A, B, Q, R, period) - K_c).max() / np.abs(K_c).max()
+              for period in (1e-2, 1e-3, 1e-4)]
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 1e-3, errors
+
+
+@pytest.mark.parametrize("law", ["lqrt", "oismc"])
+def test_the_discrete_riccati_gain_holds_the_sampled_loop_the_continuous_one_does_not(panda, lab,
+                                                                                      law):
+    timing = loop_timing(SETTINGS, lab)
+    q = design_pose(panda)
+    assert controller_settings(law, PAPER, panda, timing).period == 1e-3
+    discrete = design_controller(law, panda, PAPER, timing)
+    continuous = design_controller(law, panda, PAPER, timing, period=0.0)
+    assert check_stability(panda, discrete, SETTINGS, lab, q=q).numerically_stable
+    assert not check_stability(panda, continuous, SETTINGS, lab, q=q).numerically_stable
+
+
+def test_the_model_based_laws_cancel_the_models_own_friction(panda):
+    """Panda's URDF damping (b = 0.003 N m s) is in the nominal torques; a planar arm, with no
+    friction terms, gets exactly M a + V + G."""
+    nominal = NominalDynamics(panda)
+    rng = np.random.default_rng(5)
+    q, dq, a = (rng.normal(size=panda.n) for _ in range(3))
+    tau = np.asarray(ca.evalf(nominal.inverse_dynamics(ca.DM(q), ca.DM(dq), ca.DM(a)))).ravel()
+    expected = panda.M(q) @ a + panda.V(q, dq) + panda.G(q) + panda.friction(dq)
+    np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12)
+    assert np.abs(panda.friction(dq)).max() > 1e-4  # the term is there to be checked
+    ct = design_controller("computed_torque", panda)
+    ref = ReferenceSample(q=ca.DM(q), dq=ca.DM(dq), ddq=ca.DM(a))
+    u = np.asarray(ca.evalf(ct.output(ca.DM(np.r_[q, dq]), ca.DM.zeros(0), ref))).ravel()
+    np.testing.assert_allclose(u, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_a_model_without_friction_gets_no_friction_term(arm2):
+    assert NominalDynamics(arm2).friction(ca.SX.sym("dq", 2)) is None
+
+
+def test_super_twisting_gains_per_joint_from_the_inverse_inertia_rows(panda):
+    ctl = design_controller("super_twisting", panda)
+    D = ctl.settings.disturbance_rate
+    L = D * inverse_inertia_bounds(panda)
+    np.testing.assert_allclose(ctl.rate_bound, L, rtol=1e-15)
+    np.testing.assert_allclose(ctl.gains["k1"].ravel(), 1.5 * np.sqrt(L), rtol=1e-15)
+    np.testing.assert_allclose(ctl.gains["k2"].ravel(), 1.1 * L, rtol=1e-15)
+    lo, _ = ctl.inertia_range
+    assert np.all(L <= math.sqrt(panda.n) * D / lo * (1 + 1e-12))  # never above the common bound
+    assert L.min() < 0.2 * math.sqrt(panda.n) * D / lo
