@@ -131,20 +131,12 @@ class ISMC(GainsMixin):
             sw = ca.mtimes(M, sw)
         return u_eq + sw
 
-    @property
-    def linearisation_note(self) -> str:
-        """What :meth:`linear_output` leaves out, as the stability check reports it."""
-        if "phi" in self.gains:
-            return "linearised inside its boundary layer (sat(s/phi) as s/phi)"
-        return "linearised without its switching terms (linear_output)"
-
-    def linear_output(self, x, xi, ref: ReferenceSample):
-        """What :mod:`sim.engine.stability` linearises: ``u_eq`` alone for ``sign(s)``, which
-        has no derivative; with a boundary layer, ``u_eq + S (delta / phi) s``, the law inside
-        the layer (where the loop rests once it slides)."""
-        if "phi" not in self.gains:
-            return self.output(x, xi, ref, switching_terms=False)
-        return self.output(x, xi, ref)
+    def linear_output(self, x, xi, ref: ReferenceSample, inside_layer: bool = False):
+        """What :mod:`sim.engine.stability` linearises: ``u_eq`` alone, since ``sign(s)`` has no
+        derivative and ``sat(s / phi)`` is bounded (it cannot make a run blow up, only chatter);
+        with ``inside_layer`` (and a boundary layer) ``u_eq + S (delta / phi) s``, the law
+        inside the layer, whose stability says whether the loop can rest there as sampled."""
+        return self.output(x, xi, ref, switching_terms=inside_layer and "phi" in self.gains)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         e, _ = self._errors(x, ref)

@@ -152,17 +152,12 @@ class OISMC(GainsMixin):
                                             + self._nominal.gravity(q), dq)
         return u
 
-    @property
-    def linearisation_note(self) -> str:
-        """What :meth:`linear_output` leaves out, as the stability check reports it."""
-        if "phi" in self.gains:
-            return "linearised inside its boundary layer (sat(s/phi) as s/phi)"
-        return "linearised without its switching terms (linear_output)"
-
-    def linear_output(self, x, xi, ref: ReferenceSample):
+    def linear_output(self, x, xi, ref: ReferenceSample, inside_layer: bool = False):
         """What :mod:`sim.engine.stability` linearises: the law without ``delta_o sign(s)``,
-        which has no derivative, or with a boundary layer the law inside it."""
-        return self.output(x, xi, ref, switching_terms="phi" in self.gains)
+        which has no derivative (and whose ``sat(s / phi)`` is bounded: it cannot make a run
+        blow up, only chatter); with ``inside_layer`` (and a boundary layer) the law inside
+        the layer, whose stability says whether the loop can rest there as sampled."""
+        return self.output(x, xi, ref, switching_terms=inside_layer and "phi" in self.gains)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         e = self.error(x, ref)

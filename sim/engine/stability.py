@@ -141,7 +141,8 @@ def _finite(matrix: np.ndarray, what: str, notes: list) -> np.ndarray:
     return np.where(bad, 0.0, matrix)
 
 
-def _linear_loop(model, controller, q_star) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
+def _linear_loop(model, controller, q_star, inside_layer: bool = False
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
     """``(A_p, B_p, K)`` at the operating point (module docstring) and the notes."""
     n, notes = model.n, []
     x, u = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n)
@@ -155,10 +156,13 @@ def _linear_loop(model, controller, q_star) -> tuple[np.ndarray, np.ndarray, np.
     rate = ca.vertcat(model.functions["f"](x, u, model.p),
                       controller.integrand(x, xi, ref, u) if controller.n_states else ca.SX(0, 1))
     smooth = getattr(controller, "linear_output", None)  # a law's part with derivatives
+    layered = inside_layer and "phi" in getattr(controller, "gains", {})
     if smooth is not None:
-        notes.append(getattr(controller, "linearisation_note",
-                             "linearised without its switching terms (linear_output)"))
-    law = (smooth or controller.output)(x, xi, ref)
+        notes.append("linearised inside its boundary layer (sat(s/phi) as s/phi)" if layered
+                     else "linearised without its switching terms (linear_output)")
+        law = smooth(x, xi, ref, inside_layer=True) if layered else smooth(x, xi, ref)
+    else:
+        law = controller.output(x, xi, ref)
     jac = ca.Function("loop", [x, xi, u], [ca.jacobian(rate, z), ca.jacobian(rate, u),
                                            ca.jacobian(law, z)])
     A_p, B_p, K = (np.asarray(m, dtype=float) for m in jac(x_star, xi0, model.G(q_star)))
@@ -225,13 +229,18 @@ def _largest_stable(radius_at, start: float) -> float:
 
 
 def check_stability(model, controller, settings: SimulationSettings,
-                    hardware: HardwareProfile | None = None, q=None) -> StabilityReport:
+                    hardware: HardwareProfile | None = None, q=None,
+                    inside_layer: bool = False) -> StabilityReport:
     """:class:`StabilityReport` of ``controller`` on ``model`` at ``settings.dt`` (and the
-    profile's control period and delay, if any) about ``q`` (default 0, rad or m)."""
+    profile's control period and delay, if any) about ``q`` (default 0, rad or m).
+
+    ``inside_layer`` linearises a law with a boundary layer inside it (``sat(s / phi)`` as
+    ``s / phi``): whether the loop can rest in the layer, rather than whether a run blows up
+    (a bounded switching term cannot make it, the default check leaves it out)."""
     hardware = HardwareProfile() if hardware is None else hardware
     q_star = np.zeros(model.n) if q is None else np.asarray(q, dtype=float)
     with np.errstate(all="ignore"):  # a step too large overflows: it is then unstable
-        A_p, B_p, K, notes = _linear_loop(model, controller, q_star)
+        A_p, B_p, K, notes = _linear_loop(model, controller, q_star, inside_layer)
         poles = np.linalg.eigvals(A_p + B_p @ K)
         dt, delay = settings.dt, int(hardware.delay or 0)
         sampled = hardware.period is not None and hardware.period > dt * (1 + 1e-9)

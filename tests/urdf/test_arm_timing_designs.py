@@ -84,13 +84,15 @@ def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(pand
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     designed = design_controller(law, panda, PAPER, timing)
-    report = check_stability(panda, designed, SETTINGS, lab, q=q)
+    report = check_stability(panda, designed, SETTINGS, lab, q=q, inside_layer=True)
     assert report.numerically_stable, report.step_radius
     assert "boundary layer" in " ".join(report.notes)
     layer = controller_settings(law, PAPER, panda, timing).boundary_layer
     thinner = tuple(np.asarray(layer, float).ravel() / 8) if isinstance(layer, tuple) else layer / 8
     thin = design_controller(law, panda, PAPER, timing, boundary_layer=thinner)
-    assert not check_stability(panda, thin, SETTINGS, lab, q=q).numerically_stable
+    assert not check_stability(panda, thin, SETTINGS, lab, q=q, inside_layer=True).numerically_stable
+    # a bounded switching term is not what the default check judges
+    assert check_stability(panda, thin, SETTINGS, lab, q=q).numerically_stable
 
 
 def test_zero_order_hold_and_the_discrete_gain_tend_to_the_continuous_ones():
