@@ -38,7 +38,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--save-every", type=positive_int("--save-every"), default=1,
                         metavar="N", help="keep every N-th sample in the trajectory files "
                                           "(default 1; the measures always use every step)")
-    add_options(parser, "hardware", "quiet")
+    add_options(parser, "hardware", "feedforward", "quiet")
     add_force(parser)
     return parser
 
@@ -58,9 +58,10 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     spec = PaperSpec(model=args.model, cases=tuple(args.case), controllers=controllers_of(args, model),
                      readings=tuple(v.name for v in readings), dt=settings.dt,
                      duration=settings.duration, hardware=profile, save_every=args.save_every,
-                     mode="vm" if args.vm else "auto")
+                     mode="vm" if args.vm else "auto", feedforward=args.feedforward)
     for reading in readings:
-        refuse_unstable(parser, model, spec.controllers, reading, settings, profile, args.force)
+        refuse_unstable(parser, model, spec.controllers, reading, settings, profile, args.force,
+                        spec.feedforward)
     projected = projected_bytes(spec, model.n)
     folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected,
                           hint="keep fewer samples with --save-every, or simulate less")

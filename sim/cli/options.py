@@ -17,7 +17,8 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
     every registered law), ``reading`` (--reading, one reading of the paper, default paper)
     or ``readings`` (--reading, several; '+' combines, 'all' takes every one), ``duration``
     (--duration, 10 s), ``dt`` (--dt, 1e-4 s), ``out`` (--out, default ``out``), ``hardware``
-    (--hardware, the ideal loop) and ``quiet`` (--quiet). ``--variant`` is the older name
+    (--hardware, the ideal loop), ``feedforward`` (--feedforward, as designed) and ``quiet``
+    (--quiet). ``--variant`` is the older name
     of ``--reading`` and still accepted. ``model_help`` replaces the model's help text.
     """
     from armctl.base.argtypes import positive_float
@@ -62,10 +63,19 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
             add_hardware(parser)
         elif name == "quiet":
             parser.add_argument("--quiet", action="store_true", help="no progress bar")
+        elif name == "feedforward":
+            from sim.controllers.feedforward import FEEDFORWARDS
+
+            parser.add_argument("--feedforward", choices=FEEDFORWARDS, default="as-designed",
+                                help="give every law the same nominal-model feedforward, for a "
+                                     "comparison of the feedback laws alone: 'gravity' adds "
+                                     "G(q) + F(dq) to the laws without them, "
+                                     "'inverse-dynamics' the reference's M ddq_r + V + G + F "
+                                     "terms each law lacks (default: as-designed)")
 
 
 _OPTIONS = ("model", "case", "controller", "reading", "readings", "duration", "dt", "out",
-            "hardware", "quiet")
+            "hardware", "quiet", "feedforward")
 
 
 def scheduler_address(flag: str = "--scheduler"):
@@ -162,7 +172,8 @@ def add_force(parser: argparse.ArgumentParser) -> None:
                              "the sampled loop) makes it blow up")
 
 
-def refuse_unstable(parser, model, controllers, reading, settings, hardware, force: bool) -> None:
+def refuse_unstable(parser, model, controllers, reading, settings, hardware, force: bool,
+                    feedforward: str = "as-designed") -> None:
     """Exit 2 with one line for the first law that the stability check
     (:mod:`sim.engine.stability`) says will blow up numerically, unless ``force``."""
     if force:
@@ -173,7 +184,7 @@ def refuse_unstable(parser, model, controllers, reading, settings, hardware, for
     from sim.studies.common.preflight import check_laws
 
     with one_line_warnings():
-        for report in check_laws(model, controllers, reading, settings, hardware):
+        for report in check_laws(model, controllers, reading, settings, hardware, feedforward):
             if report.will_blow_up:
                 parser.error(f"argument --dt: {report.refusal(model.name)}")
             if report.sampling_unstable:

@@ -72,6 +72,8 @@ class ComputedTorque(GainsMixin):
     (n, 1) each."""
 
     name = "computed_torque"
+    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`)
+    model_terms = frozenset({"M", "V", "G", "F"})
     n_states = 0
 
     def __init__(self, settings: ComputedTorqueSettings, model):

@@ -90,6 +90,8 @@ class ISMC(GainsMixin):
     """ISMC law; states ``xi = [int e dt (n), s_0 (n)]``; gains ``alpha1, alpha2, delta`` (n, 1)."""
 
     name = "ismc"
+    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`)
+    model_terms = frozenset({"M", "V", "G", "F"})
 
     def __init__(self, settings: ISMCSettings, model):
         self.settings = settings

@@ -103,6 +103,12 @@ class LQRT(GainsMixin):
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
         self._nominal = None if model is None else NominalDynamics(model)
 
+    @property
+    def model_terms(self) -> frozenset:
+        """The nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`):
+        ``G + F`` about the operating point or the reference, none as printed."""
+        return frozenset() if self._x_op is None else frozenset({"G", "F"})
+
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 

@@ -122,6 +122,13 @@ class OISMC(GainsMixin):
         self._A, self._B = linear.A, linear.B
         self._nominal = NominalDynamics(model)
 
+    @property
+    def model_terms(self) -> frozenset:
+        """The nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`):
+        ``V + G + F`` with the compensation, none as printed."""
+        return (frozenset({"V", "G", "F"}) if self.settings.compensation == "gravity-coriolis"
+                else frozenset())
+
     def error(self, x, ref: ReferenceSample):
         """``e`` of eqs. (24)-(25), shape (2n, 1)."""
         if self.settings.error_sign == "state-minus-reference":

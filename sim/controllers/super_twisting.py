@@ -125,6 +125,8 @@ class SuperTwisting(GainsMixin):
     """
 
     name = "super_twisting"
+    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`)
+    model_terms = frozenset({"M", "V", "G", "F"})
 
     def __init__(self, settings: SuperTwistingSettings, model,
                  inertia_range: tuple[float, float], inverse_row_sums: np.ndarray):

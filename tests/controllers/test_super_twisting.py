@@ -6,7 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from sim.controllers.arm_design import inertia_bounds, inverse_inertia_bounds, joint_ranges
+from sim.controllers.arm_design import (
+    inertia_bounds,
+    inverse_inertia_bounds,
+    joint_ranges,
+)
 from sim.controllers.computed_torque import (
     ComputedTorqueSettings,
     design_computed_torque,

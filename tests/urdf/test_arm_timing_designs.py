@@ -154,3 +154,26 @@ def test_super_twisting_gains_per_joint_from_the_inverse_inertia_rows(panda):
     lo, _ = ctl.inertia_range
     assert np.all(L <= math.sqrt(panda.n) * D / lo * (1 + 1e-12))  # never above the common bound
     assert L.min() < 0.2 * math.sqrt(panda.n) * D / lo
+
+
+def _point(n, n_xi, seed=11):
+    rng = np.random.default_rng(seed)
+    x, xi = rng.normal(size=2 * n), rng.normal(size=n_xi)
+    ref = ReferenceSample(*(ca.DM(rng.normal(size=n)) for _ in range(3)))
+    return x, xi, ref
+
+
+def _evaluate(ctl, x, xi, ref):
+    return np.asarray(ca.evalf(ctl.output(ca.DM(x), ca.DM(xi), ref))).ravel()
+
+
+def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_terms(panda):
+    lqrt = design_controller("lqrt", panda)  # per arm: G(q) + F(dq) of its own
+    assert lqrt.model_terms == {"G", "F"}
+    fed = design_controller("lqrt", panda, feedforward="inverse-dynamics")
+    assert fed.missing == {"M", "V"}
+    x, xi, ref = _point(panda.n, lqrt.n_states)
+    q_r, dq_r, ddq_r = (np.asarray(v).ravel() for v in (ref.q, ref.dq, ref.ddq))
+    np.testing.assert_allclose(_evaluate(fed, x, xi, ref),
+                               _evaluate(lqrt, x, xi, ref) + panda.M(q_r) @ ddq_r
+                               + panda.V(q_r, dq_r), rtol=1e-11, atol=1e-11)

@@ -19,12 +19,14 @@ __all__ = ["check_laws", "format_checks"]
 
 
 def check_laws(model, controllers, reading: Reading, settings: SimulationSettings,
-               hardware: HardwareProfile | None = None) -> list[StabilityReport]:
-    """One :class:`~sim.engine.stability.StabilityReport` per law of ``controllers``."""
+               hardware: HardwareProfile | None = None,
+               feedforward: str = "as-designed") -> list[StabilityReport]:
+    """One :class:`~sim.engine.stability.StabilityReport` per law of ``controllers``, each
+    designed for the loop the study runs (its timing and ``feedforward``)."""
     q = design_pose(model) if per_arm(model, reading) else np.zeros(model.n)
     timing = loop_timing(settings, hardware)
-    return [check_stability(model, design_controller(c, model, reading, timing), settings, hardware,
-                            q=q) for c in controllers]
+    return [check_stability(model, design_controller(c, model, reading, timing, feedforward),
+                            settings, hardware, q=q) for c in controllers]
 
 
 def _verdict(r: StabilityReport) -> str:

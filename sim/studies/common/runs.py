@@ -95,10 +95,13 @@ def loop_timing(settings: SimulationSettings | None = None,
 
 
 def design_controller(name: str, model, reading: Reading | None = None,
-                      timing: LoopTiming | None = None, **overrides):
+                      timing: LoopTiming | None = None, feedforward: str = "as-designed",
+                      **overrides):
     """Design controller ``name`` on ``model`` under a reading of the paper (default: the
     paper as written, ``resolve_reading("paper")``), for a law that acts with ``timing``
-    (default: :func:`loop_timing` of the study's settings in the ideal loop).
+    (default: :func:`loop_timing` of the study's settings in the ideal loop), with the
+    nominal-model ``feedforward`` it lacks added
+    (:func:`sim.controllers.feedforward.with_feedforward`; default none).
 
     The settings are the registered dataclass's defaults (the paper's values), then, on an
     arm other than the paper's (:attr:`sim.core.model.Model.is_paper_arm`) unless the
@@ -126,7 +129,12 @@ def design_controller(name: str, model, reading: Reading | None = None,
     settings = controller_settings(name, reading, model if arm else None, timing, **overrides)
     q = design_pose(model) if arm else None
     linear = operating_point_model(model, reading.linearisation, q=q)
-    return registry()[name].design(settings, model, linear)
+    designed = registry()[name].design(settings, model, linear)
+    if feedforward == "as-designed":
+        return designed
+    from sim.controllers.feedforward import with_feedforward
+
+    return with_feedforward(designed, feedforward, model)
 
 
 def per_arm(model, reading: Reading) -> bool:

@@ -23,6 +23,10 @@ RESULT_NAME = "results.json"
 CLAIMS_ELSEWHERE = ("the paper's claims are about its 2-link arm under its gains, so they are "
                     "judged on the paper's planar arms only; on this arm the tables compare the "
                     "laws")
+#: Why the claims are not judged when the laws get a feedforward the paper's do not have
+CLAIMS_FEEDFORWARD = ("the paper's claims are about its laws as written; with the feedforward "
+                      "'{}' every law carries model terms the paper's do not, so the tables "
+                      "compare the feedback laws and the claims are not judged")
 #: Figures, animation and report page per reading, beside the trajectories (an allowance).
 _FIGURE_BYTES = 16_000_000
 
@@ -53,7 +57,7 @@ def run_record(result: RunResult, trajectory: str | None) -> dict:
 
 
 def study_results(model, settings, readings, cases, controllers, records, backends, *,
-                  hardware=None, save_every: int = 1) -> dict:
+                  hardware=None, save_every: int = 1, feedforward: str = "as-designed") -> dict:
     """The whole ``results.json`` of a ``sim.compare`` run: config, runs, the paper's
     tables, claims, distances to the paper and the gravity energy along the references.
 
@@ -64,6 +68,9 @@ def study_results(model, settings, readings, cases, controllers, records, backen
     two_links = model.n == 2
     primary = readings[0]
     scenarios = cases_for(model, sine_start=primary.sine_start)
+    judged = model.is_paper_arm and feedforward == "as-designed"
+    not_judged = (CLAIMS_ELSEWHERE if not model.is_paper_arm else
+                  None if judged else CLAIMS_FEEDFORWARD.format(feedforward))
     return {
         "config": {"model": model.name, "joints": model.n,
                    "parameters": dict(zip(model.parameter_names, model.p.tolist())),
@@ -75,6 +82,7 @@ def study_results(model, settings, readings, cases, controllers, records, backen
                    "hardware": {"source": "ideal" if hardware is None else hardware.source,
                                 **({} if hardware is None else hardware.as_dict())},
                    "save_every": save_every,
+                   **({} if feedforward == "as-designed" else {"feedforward": feedforward}),
                    "backend": backends,
                    "versions": {"casadi": ca.__version__, "numpy": np.__version__},
                    "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
@@ -83,12 +91,12 @@ def study_results(model, settings, readings, cases, controllers, records, backen
         "paper": paper_tables() if two_links else None,
         "claims": [c for v in readings
                    for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)]
-        if model.is_paper_arm else [],
+        if judged else [],
         "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
                                                             horizon=settings.duration)
                                   for v in readings}
                             for ctl in controllers} if two_links else {},
-        **({} if model.is_paper_arm else {"claims_not_evaluated": CLAIMS_ELSEWHERE}),
+        **({} if judged else {"claims_not_evaluated": not_judged}),
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},
     }

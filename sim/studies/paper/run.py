@@ -32,7 +32,8 @@ __all__ = ["run", "run_study"]
 def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
               settings: SimulationSettings, *, mode: EngineMode = "auto",
               hardware: HardwareProfile | None = None, save_every: int = 1, sinks=None,
-              threads: int = 2, progress=None) -> list[RunResult]:
+              threads: int = 2, progress=None, feedforward: str = "as-designed"
+              ) -> list[RunResult]:
     """All requested runs, in the order controllers x cases.
 
     Parameters
@@ -49,13 +50,16 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
         The cases of one controller run on this many threads.
     progress : callable, optional
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
+    feedforward : str
+        The nominal-model feedforward every law gets (:mod:`sim.controllers.feedforward`).
     """
     scenarios = cases_for(model, sine_start=reading.sine_start)
     timing = loop_timing(settings, hardware)
     chosen = [scenarios[c] for c in cases]
     results = []
     for name in controllers:
-        sim = Simulator(model, design_controller(name, model, reading, timing), settings, mode=mode,
+        sim = Simulator(model, design_controller(name, model, reading, timing, feedforward), settings,
+                        mode=mode,
                         hardware=hardware)
 
         def one(scenario):
@@ -111,7 +115,8 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
 
         for result in run_study(model, list(spec.cases), list(spec.controllers), reading,
                                 settings, mode=spec.mode, hardware=spec.hardware,
-                                save_every=spec.save_every, sinks=sinks, progress=progress):
+                                save_every=spec.save_every, sinks=sinks, progress=progress,
+                                feedforward=spec.feedforward):
             name, file = files.pop((result.case, result.controller))
             file.close()  # a run that diverged keeps its samples up to the divergence
             records.append(run_record(result, name))
@@ -119,5 +124,5 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
     seconds = time.perf_counter() - start
     data = study_results(model, settings, readings, list(spec.cases), list(spec.controllers),
                          records, sorted(backends), hardware=spec.hardware,
-                         save_every=spec.save_every)
+                         save_every=spec.save_every, feedforward=spec.feedforward)
     return PaperResult(spec=spec, data=data, seconds=seconds)

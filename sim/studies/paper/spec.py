@@ -32,6 +32,8 @@ class PaperSpec:
         Keep every ``save_every``-th sample in the trajectory files (measures use every step).
     mode : {"auto", "vm"}
         The engine (:class:`sim.engine.simulator.Simulator`).
+    feedforward : {"as-designed", "gravity", "inverse-dynamics"}
+        The nominal-model feedforward every law gets (:mod:`sim.controllers.feedforward`).
     """
 
     model: str = "arm2"
@@ -43,6 +45,7 @@ class PaperSpec:
     hardware: HardwareProfile = HardwareProfile()
     save_every: int = 1
     mode: str = "auto"
+    feedforward: str = "as-designed"
 
     def __post_init__(self):
         for name in ("cases", "controllers", "readings"):
@@ -57,6 +60,11 @@ class PaperSpec:
         if isinstance(self.save_every, bool) or not (isinstance(self.save_every, int)
                                                      and self.save_every >= 1):
             raise ValueError(f"PaperSpec save_every = {self.save_every!r} must be a whole number >= 1")
+        from sim.controllers.feedforward import FEEDFORWARDS
+
+        if self.feedforward not in FEEDFORWARDS:
+            raise ValueError(f"PaperSpec feedforward = {self.feedforward!r}: choose from "
+                             f"{list(FEEDFORWARDS)}")
         if self.mode not in ENGINE_MODES:
             raise ValueError(f"PaperSpec mode = {self.mode!r}: choose from {list(ENGINE_MODES)}")
         SimulationSettings(dt=self.dt, duration=self.duration)

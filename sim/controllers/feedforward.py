@@ -1,0 +1,114 @@
+"""The same model-based feedforward for every law: a comparison of the feedback laws alone.
+
+The laws differ in how much of the nominal model they carry (:mod:`sim.controllers.nominal`):
+ISMC, computed torque and super-twisting the whole inverse dynamics ``M a + V + G + F`` at the
+measured state; the per-arm LQRT ``G + F``; OISMC with its compensation ``V + G + F``; the
+paper's LQRT and OISMC nothing. A law reports what it carries as :attr:`model_terms`, a subset
+of ``{"M", "V", "G", "F"}``. :class:`WithFeedforward` adds what it lacks of a chosen set:
+
+- ``"gravity"``: ``G(q) + F(dq)`` at the measured state (the static load and the model's joint
+  friction), for the laws that lack them;
+- ``"inverse-dynamics"``: the reference's inverse dynamics, each term the law lacks of
+
+      tau_ff = M(q_r) ddq_r + V(q_r, dq_r) + G(q_r) + F(dq_r),
+
+  so that every law's torque holds all four terms, from its own model (measured state) where it
+  has them, else from the reference (the textbook feedforward of a tracking controller).
+
+The designs are not changed: a gain designed without the term stays as designed, so the added
+term acts on top of it. With ``"as-designed"`` (the default) nothing is added.
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+import casadi as ca
+
+from sim.controllers.base import ReferenceSample
+from sim.controllers.nominal import NominalDynamics
+
+__all__ = ["Feedforward", "FEEDFORWARDS", "WithFeedforward", "with_feedforward"]
+
+Feedforward = Literal["as-designed", "gravity", "inverse-dynamics"]
+FEEDFORWARDS = ("as-designed", "gravity", "inverse-dynamics")
+_WANTED = {"as-designed": frozenset(), "gravity": frozenset({"G", "F"}),
+           "inverse-dynamics": frozenset({"M", "V", "G", "F"})}
+
+
+def with_feedforward(controller, kind: str, model):
+    """``controller`` itself when it lacks nothing of ``kind``'s terms, else wrapped in
+    :class:`WithFeedforward`."""
+    if kind not in _WANTED:
+        raise ValueError(f"feedforward {kind!r}: choose from {list(FEEDFORWARDS)}")
+    missing = _WANTED[kind] - frozenset(getattr(controller, "model_terms", frozenset()))
+    return WithFeedforward(controller, kind, missing, model) if missing else controller
+
+
+class WithFeedforward:
+    """``controller`` with the torque of the model terms ``missing`` added (module docstring);
+    everything else (states, gains, settings) is the controller's."""
+
+    def __init__(self, controller, kind: str, missing: frozenset, model):
+        self.inner, self.kind, self.missing = controller, kind, frozenset(missing)
+        self._nominal = NominalDynamics(model)
+        self.model_terms = frozenset(getattr(controller, "model_terms", frozenset())) | self.missing
+        if hasattr(controller, "linear_output"):  # only where the law has one
+            self.linear_output = self._linear_output
+
+    def __getattr__(self, name):  # name, n_states, gains, settings, gain_vector, surface ...
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def _rewrap(self, inner):
+        return WithFeedforward(inner, self.kind, self.missing, _Model(self._nominal))
+
+    def with_symbolic_gains(self):
+        twin, theta = self.inner.with_symbolic_gains()
+        return self._rewrap(twin), theta
+
+    def with_gains(self, **updates):
+        return self._rewrap(self.inner.with_gains(**updates))
+
+    def with_gain_vector(self, theta):
+        return self._rewrap(self.inner.with_gain_vector(theta))
+
+    def feedforward(self, x, ref: ReferenceSample):
+        """The added torque (n, 1), N m."""
+        nominal, n = self._nominal, self._nominal.n
+        if self.kind == "gravity":
+            q, dq = x[:n], x[n:]
+        else:
+            q, dq = ref.q, ref.dq
+        tau = ca.DM.zeros(n)
+        if "M" in self.missing:
+            tau = tau + ca.mtimes(nominal.inertia(q), ref.ddq)
+        if "V" in self.missing:
+            tau = tau + nominal.coriolis(q, dq)
+        if "G" in self.missing:
+            tau = tau + nominal.gravity(q)
+        if "F" in self.missing:
+            tau = nominal.with_friction(tau, dq)
+        return tau
+
+    def initial_state(self, x0, ref0: ReferenceSample):
+        return self.inner.initial_state(x0, ref0)
+
+    def output(self, x, xi, ref: ReferenceSample):
+        return self.inner.output(x, xi, ref) + self.feedforward(x, ref)
+
+    def _linear_output(self, x, xi, ref: ReferenceSample, **options):
+        return self.inner.linear_output(x, xi, ref, **options) + self.feedforward(x, ref)
+
+    def integrand(self, x, xi, ref: ReferenceSample, u):
+        return self.inner.integrand(x, xi, ref, u)
+
+
+class _Model:
+    """What :class:`NominalDynamics` reads of a model, rebuilt from one (for copies)."""
+
+    def __init__(self, nominal: NominalDynamics):
+        self.n, self.p = nominal.n, nominal.p
+        self.functions = {"M": nominal._M, "V": nominal._V, "G": nominal._G}
+        if nominal._F is not None:
+            self.functions["friction"] = nominal._F
