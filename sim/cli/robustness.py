@@ -62,7 +62,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--lanes", default="fast", choices=["fast", "exact", "off"],
                         help="SIMD lanes with vector math (default), lanes equal to the scalar "
                              "engine bit for bit, or one run at a time")
-    add_options(parser, "hardware")
+    add_options(parser, "hardware", "feedforward")
     add_force(parser)
     parser.add_argument("--no-plots", action="store_true")
     add_options(parser, "quiet")
@@ -102,8 +102,10 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
                           reading=reading.name, dt=settings.dt, duration=settings.duration,
                           samples=args.samples, seed=args.seed, perturbation=perturbation,
                           cases=tuple(args.case), controllers=controllers_of(args, model),
-                          phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi))
-    refuse_unstable(parser, model, spec.controllers, reading, settings, hardware, args.force)
+                          phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi),
+                          feedforward=args.feedforward)
+    refuse_unstable(parser, model, spec.controllers, reading, settings, hardware, args.force,
+                    spec.feedforward)
     runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)
     client = _connect(parser, args.scheduler)

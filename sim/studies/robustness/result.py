@@ -73,6 +73,8 @@ class RobustnessResult:
         spec = self.spec
         config = {k: v for k, v in asdict(spec).items() if k not in ("cases", "controllers", "phis")}
         config["variant"] = config.pop("reading")  # the file's key for the reading
+        if config["feedforward"] == "as-designed":  # the files of before keep their shape
+            del config["feedforward"]
         data = {"config": {**config, "cases": list(spec.cases), "controllers": list(spec.controllers),
                            "scheduler": self.scheduler, "max_error_from_s": spec.duration / 2,
                            "units": UNITS},

@@ -67,7 +67,7 @@ def connect(address: str, timeout: float = 10.0):
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     model = cached_model(spec.model)
     ctl = design_controller(controller, model, resolve_reading(spec.reading),
-                            loop_timing(spec.settings, spec.hardware))
+                            loop_timing(spec.settings, spec.hardware), spec.feedforward)
     return Simulator(model, ctl, spec.settings, exogenous=True, disturbance=True,
                      hardware=spec.hardware)
 

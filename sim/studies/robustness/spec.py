@@ -25,7 +25,8 @@ class RobustnessSpec:
     ``cases`` and ``controllers`` are what runs (``controllers`` empty: every registered law);
     ``phis`` the boundary layers of the sweep (``sat(s / phi)``, empty to skip it).
 
-    ``lanes`` chooses the engine: ``"fast"`` SIMD lanes with vector math (the default),
+    ``feedforward`` is the nominal-model feedforward every law gets
+    (:mod:`sim.controllers.feedforward`). ``lanes`` chooses the engine: ``"fast"`` SIMD lanes with vector math (the default),
     ``"exact"`` lanes that equal the scalar engine bit for bit, ``"off"`` one run at a time.
     """
 
@@ -41,6 +42,7 @@ class RobustnessSpec:
     cases: tuple = CASE_NAMES
     controllers: tuple = ()
     phis: tuple = DEFAULT_PHIS
+    feedforward: str = "as-designed"
 
     def __post_init__(self):
         if self.samples < 1:
@@ -53,6 +55,11 @@ class RobustnessSpec:
         if any(not (math.isfinite(v) and v > 0) for v in self.phis):
             raise ValueError(f"phis = {list(self.phis)}: every boundary layer must be finite and > 0")
         check_choice("RobustnessSpec", "lanes", self.lanes, Lanes)
+        from sim.controllers.feedforward import FEEDFORWARDS
+
+        if self.feedforward not in FEEDFORWARDS:
+            raise ValueError(f"RobustnessSpec feedforward = {self.feedforward!r}: choose from "
+                             f"{list(FEEDFORWARDS)}")
         SimulationSettings(dt=self.dt, duration=self.duration)
         resolve_reading(self.reading)
 
