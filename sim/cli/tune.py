@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from armctl.base.argtypes import SEED_MAX, positive_int, seed, whole_number
+from armctl.base.argtypes import SEED_MAX, number, positive_int, seed, whole_number
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder
 from sim.cli.options import (
@@ -27,8 +27,19 @@ from sim.studies.tuning.spec import MAX_POPSIZE, MAX_SAMPLES, TuningSpec
 
 def main(argv=None, prog: str = "python -m sim.tune") -> int:
     parser = Parser(prog=prog, description="Tune OISMC's Q_o, R_o, delta_o for least energy at "
-                                           "ISMC's MSE.")
+                                           "ISMC's MSE, or with --controller any law's design "
+                                           "for least energy at its default design's MSE.")
     add_options(parser, "reading", "model")
+    from sim.controllers import names
+
+    parser.add_argument("--controller", choices=names(), default=None, metavar="NAME",
+                        help=f"tune this law's design parameters (from {names()}) at its default "
+                             "design's MSE (default: OISMC's weights at ISMC's MSE, the "
+                             "paper's question)")
+    parser.add_argument("--mse-tolerance", type=number("--mse-tolerance", 0.0, 10.0), default=0.05,
+                        metavar="F",
+                        help="with --controller: how much above its default design's MSE the "
+                             "tuned design may track, as a fraction (default 0.05)")
     parser.add_argument("--seed", type=seed(), default=0,
                         help=f"optimiser and sampling seed, 0 .. {SEED_MAX} (default 0)")
     parser.add_argument("--maxiter", type=positive_int("--maxiter"), default=40,
@@ -48,7 +59,8 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     spec = TuningSpec(model=args.model, reading=reading.name, seed=args.seed,
                       maxiter=args.maxiter, popsize=args.popsize, dt=settings.dt,
-                      duration=settings.duration, samples=args.samples, hardware=hardware)
+                      duration=settings.duration, samples=args.samples, hardware=hardware,
+                      controller=args.controller, mse_tolerance=args.mse_tolerance)
     folder = OutputFolder(parser, "--out", args.out, "sim.tune")
     with one_line_warnings(), folder as out:
         return _run(args, out, model, spec)

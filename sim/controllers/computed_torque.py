@@ -104,6 +104,11 @@ def design_computed_torque(settings: ComputedTorqueSettings, model,
     return ComputedTorque(settings, model)
 
 
+def tunable(settings: ComputedTorqueSettings) -> dict:
+    """The error's natural frequency and damping, each within a factor of about 3 and 2."""
+    return {"bandwidth": (-0.5, 0.5), "damping": (-0.3, 0.3)}
+
+
 SPEC = ControllerSpec(name="computed_torque", title="Computed torque",
                       settings=ComputedTorqueSettings, design=design_computed_torque,
-                      color="tab:purple", order=3)
+                      tunable=tunable, color="tab:purple", order=3)

@@ -184,5 +184,11 @@ def arm_design(model, timing: LoopTiming) -> dict:
             "boundary_layer": tuple(float(f) for f in phi)}
 
 
+def tunable(settings: ISMCSettings) -> dict:
+    """The surface's slopes and the switching gain (all joints' together)."""
+    return {"alpha1": (-0.5, 0.5), "alpha2": (-1.0, 1.0), "delta": (-1.0, 1.0)}
+
+
 SPEC = ControllerSpec(name="ismc", title="ISMC", settings=ISMCSettings, design=design_ismc,
-                      arm_design=arm_design, color="tab:blue", order=0, paper=True)
+                      tunable=tunable, arm_design=arm_design, color="tab:blue", order=0,
+                      paper=True)

@@ -149,5 +149,14 @@ def arm_design(model, timing: LoopTiming) -> dict:
     return {"weights": "bandwidth", "about": "reference", "period": timing.riccati_period}
 
 
+def tunable(settings: LQRTSettings) -> dict:
+    """The weights that shape the design: the uniform ``Q`` and ``R`` (eq. 31) within a
+    factor of 100, or the bandwidth of the arm's weights within a factor of about 3."""
+    if settings.weights == "uniform":
+        return {"q_weight": (-2.0, 2.0), "r_weight": (-2.0, 2.0)}
+    return {"bandwidth": (-0.5, 0.5)} if settings.weights == "bandwidth" else {}
+
+
 SPEC = ControllerSpec(name="lqrt", title="LQRT", settings=LQRTSettings, design=design_lqrt,
-                      arm_design=arm_design, color="tab:green", order=2, paper=True)
+                      tunable=tunable, arm_design=arm_design, color="tab:green", order=2,
+                      paper=True)

@@ -205,5 +205,13 @@ def arm_design(model, timing: LoopTiming) -> dict:
             "period": timing.riccati_period}
 
 
+def tunable(settings: OISMCSettings) -> dict:
+    """The uniform weights (eq. 32) or the arm's bandwidth, and the switching gain."""
+    if settings.weights == "uniform":
+        return {"q_weight": (-2.0, 2.0), "r_weight": (-2.0, 2.0), "delta": (-1.0, 1.0)}
+    return {"bandwidth": (-0.5, 0.5), "delta": (-1.0, 1.0)}
+
+
 SPEC = ControllerSpec(name="oismc", title="OISMC", settings=OISMCSettings, design=design_oismc,
-                      arm_design=arm_design, color="tab:orange", order=1, paper=True)
+                      tunable=tunable, arm_design=arm_design, color="tab:orange", order=1,
+                      paper=True)

@@ -32,6 +32,10 @@ class ControllerSpec:
         law's design for an arm other than the paper's, for a law evaluated with ``timing``
         (a :class:`sim.controllers.arm_design.LoopTiming`); None when the defaults already fit
         any arm.
+    tunable : callable, optional
+        ``tunable(settings) -> {field: (low, high)}``: the settings fields ``armctl tune
+        --controller NAME`` may scale, each by a factor ``10^x`` with ``low <= x <= high``
+        (:mod:`sim.studies.tuning.law_problem`); None for a law with nothing to tune.
     paper : bool
         Whether the law is one of the paper's (ISMC, OISMC, LQRT): the laws of the study the
         paper reports, as opposed to the baselines and extensions added beside them
@@ -46,3 +50,4 @@ class ControllerSpec:
     order: int = 100
     paper: bool = False
     arm_design: Callable[..., dict] | None = None
+    tunable: Callable[..., dict] | None = None

@@ -177,6 +177,12 @@ def design_super_twisting(settings: SuperTwistingSettings, model,
     return SuperTwisting(settings, model, inertia_bounds(model), inverse_inertia_bounds(model))
 
 
+def tunable(settings: SuperTwistingSettings) -> dict:
+    """The surface slope within a factor of about 3, the disturbance rate the gains are
+    designed for within a factor of 10."""
+    return {"bandwidth": (-0.5, 0.5), "disturbance_rate": (-1.0, 1.0)}
+
+
 SPEC = ControllerSpec(name="super_twisting", title="Super-twisting",
                       settings=SuperTwistingSettings, design=design_super_twisting,
-                      color="tab:brown", order=4)
+                      tunable=tunable, color="tab:brown", order=4)

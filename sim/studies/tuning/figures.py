@@ -6,7 +6,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from sim.controllers import color
+from sim.controllers import color, title
 from sim.studies.common.figures import save_figure
 
 __all__ = ["write_tune_figure"]
@@ -20,8 +20,21 @@ def write_tune_figure(out: Path, tune: dict) -> str:
     best = [h["best_feasible_objective"] if h["best_feasible_objective"] is not None else np.nan
             for h in history]
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(gens, best, "o-", color=color("oismc"), label="best feasible OISMC")
+    law = tune["config"].get("controller")
     nominal = tune.get("nominal")
+    if law is not None:
+        ax.plot(gens, best, "o-", color=color(law), label=f"best feasible {title(law)}")
+        if nominal:
+            ax.axhline(nominal[f"{law}_default"]["eci_total"], color="gray", ls=":",
+                       label=f"{title(law)}, default design")
+        ax.set_yscale("log")
+        ax.set(xlabel="generation", ylabel="sum of total ECI over cases (N^2 m^2 s)",
+               title=f"Tuning {title(law)}: energy at its default design's MSE")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        return save_figure(fig, out / "fig_tune_convergence.png")
+    ax.plot(gens, best, "o-", color=color("oismc"), label="best feasible OISMC")
     if nominal:
         ax.axhline(nominal["ismc"]["eci_total"], color=color("ismc"), ls="--", label="ISMC")
         ax.axhline(nominal["oismc_paper"]["eci_total"], color="gray", ls=":",

@@ -46,6 +46,9 @@ class TuningResult:
         The check on perturbed plants (:func:`sim.studies.tuning.run.robustness_check`).
     seconds : float
         Wall time (s).
+    search : dict or None
+        With ``spec.controller``: the tunable fields and the log10 range of each one's factor;
+        ``weights`` then holds the tuned fields, ``nominal`` the default and tuned designs.
     """
 
     spec: TuningSpec
@@ -58,6 +61,7 @@ class TuningResult:
     saving_percent: dict | None = None
     robustness: dict | None = None
     seconds: float = field(default=0.0)
+    search: dict | None = None
 
     @property
     def feasible(self) -> bool:
@@ -66,11 +70,18 @@ class TuningResult:
     def as_json(self) -> dict:
         """The content of ``tune.json``."""
         s, n = self.spec, self.n
-        data = {"config": {"variant": s.reading, "seed": s.seed, "maxiter": s.maxiter,
-                           "popsize": s.popsize, "dt": s.dt, "duration": s.duration,
-                           "objective": "sum over cases I-III of total ECI (N^2 m^2 s)",
-                           "constraint": "MSE of OISMC <= MSE of ISMC for every case and link",
-                           "search": f"log10 of diag Q_o ({2 * n}), diag R_o ({n}), delta_o ({n})"},
+        config = {"variant": s.reading, "seed": s.seed, "maxiter": s.maxiter,
+                  "popsize": s.popsize, "dt": s.dt, "duration": s.duration,
+                  "objective": "sum over cases I-III of total ECI (N^2 m^2 s)",
+                  "constraint": "MSE of OISMC <= MSE of ISMC for every case and link",
+                  "search": f"log10 of diag Q_o ({2 * n}), diag R_o ({n}), delta_o ({n})"}
+        if s.controller is not None:
+            config.update(controller=s.controller,
+                          constraint=f"MSE of the tuned {s.controller}, summed over the "
+                                     f"joints, <= (1 + {s.mse_tolerance:g}) x that of its "
+                                     "default design, in every case",
+                          search={k: {"log10_factor": list(v)} for k, v in self.search.items()})
+        data = {"config": config,
                 "evaluations": self.evaluations, "history": self.history,
                 "feasible": self.feasible}
         if self.feasible:

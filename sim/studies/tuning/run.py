@@ -1,4 +1,6 @@
-"""Tune OISMC's weights for least energy at ISMC's accuracy (``python -m sim.tune``).
+"""Tune OISMC's weights for least energy at ISMC's accuracy (``python -m sim.tune``), or
+with ``--controller NAME`` any law's design at its own default accuracy
+(:mod:`sim.studies.tuning.law_problem`).
 
 The paper ends by saying that OISMC's energy "can be further reduced by applying
 optimization algorithms in tuning the weighting matrices". This does it. The problem is
@@ -34,7 +36,8 @@ from sim.studies.common.runs import design_controller, loop_timing
 from sim.studies.tuning.result import TuningResult
 from sim.studies.tuning.spec import TuningSpec
 
-__all__ = ["run", "OISMCTuningProblem", "robustness_check", "tracking_cost", "tracking_costs"]
+__all__ = ["run", "OISMCTuningProblem", "robustness_check", "law_robustness_check",
+           "tracking_cost", "tracking_costs"]
 
 
 def tracking_costs(simulator: Simulator, scenarios, thetas=(None,), plants=None):
@@ -168,6 +171,8 @@ def run(spec: TuningSpec, *, model=None, progress=None) -> TuningResult:
 
     start = time.perf_counter()
     model = load_model(spec.model) if model is None else model
+    if spec.controller is not None:
+        return _run_law(spec, model, progress, start)
     problem = OISMCTuningProblem(model, resolve_reading(spec.reading), spec.settings,
                                  hardware=spec.hardware)
     found = optimise(problem.evaluate, problem.bounds, seed=spec.seed, maxiter=spec.maxiter,
@@ -188,3 +193,54 @@ def run(spec: TuningSpec, *, model=None, progress=None) -> TuningResult:
             result.robustness = robustness_check(problem, found.x, spec.samples, spec.seed)
     result.seconds = time.perf_counter() - start
     return result
+
+
+def _run_law(spec: TuningSpec, model, progress, start: float) -> TuningResult:
+    """:func:`run` for ``spec.controller`` (:class:`~sim.studies.tuning.law_problem.LawTuningProblem`)."""
+    import time
+
+    from sim.studies.common.readings import resolve_reading
+    from sim.studies.tuning.law_problem import LawTuningProblem
+    from sim.studies.tuning.optimiser import optimise
+
+    problem = LawTuningProblem(model, resolve_reading(spec.reading), spec.settings,
+                               spec.controller, hardware=spec.hardware,
+                               tolerance=spec.mse_tolerance)
+    found = optimise(problem.evaluate, problem.bounds, seed=spec.seed, maxiter=spec.maxiter,
+                     popsize=spec.popsize, progress=progress, x0=problem.paper_x,
+                     evaluate_many=problem.evaluate_many)
+    result = TuningResult(spec=spec, n=model.n, evaluations=found.evaluations,
+                          history=found.history, search=dict(problem.fields))
+    if found.x is not None:
+        result.weights = problem.weights(found.x)
+        result.gains = problem.gains(found.x).tolist()
+        nominal = result.nominal = problem.report(found.x)
+        default, tuned = (nominal[label]["eci_total"] for label in problem.labels())
+        result.saving_percent = {"vs_default": 100 * (1 - tuned / default)}
+        if spec.samples:
+            result.robustness = law_robustness_check(problem, found.x, spec.samples, spec.seed)
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def law_robustness_check(problem, x, samples: int, seed: int, percent: float = 20.0,
+                         payload: float = 1.0) -> dict:
+    """The default and the tuned design of a law on the same perturbed plants (as
+    :func:`robustness_check`): medians, and how often the tuned design keeps its MSE summed
+    over the joints within the default design's on that plant (every case)."""
+    plants = PerturbationSettings(**{**asdict(PerturbationSettings.none()), "percent": percent,
+                                     "payload": payload})
+    P = np.array([s.p for s in draw_samples(problem.model, plants, samples, seed)])
+    default_label, tuned_label = problem.labels()
+    results = {"samples": samples, "seed": seed, "percent": percent, "payload_kg": payload}
+    m0, e0 = tracking_cost(problem.simulator, problem.cases, problem.default.gain_vector(),
+                           plants=P)
+    m1, e1 = tracking_cost(problem.simulator, problem.cases, problem.gains(x), plants=P)
+    results[default_label] = {"median_eci_total": float(np.median(e0.sum(axis=(1, 2))))}
+    results[tuned_label] = {
+        "median_eci_total": float(np.median(e1.sum(axis=(1, 2)))),
+        "fraction_mse_within_default": float(np.all(m1.sum(axis=2) <= m0.sum(axis=2),
+                                                    axis=1).mean()),
+        "median_eci_saving_vs_default_percent":
+            float(np.median(100 * (1 - e1.sum(axis=(1, 2)) / e0.sum(axis=(1, 2)))))}
+    return results

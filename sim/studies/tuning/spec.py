@@ -19,7 +19,10 @@ SEED_MAX = 2 ** 32 - 1
 
 @dataclass(frozen=True)
 class TuningSpec:
-    """What to tune and how hard: OISMC's weights on ``model`` under the reading ``reading``.
+    """What to tune and how hard: OISMC's weights at ISMC's MSE on ``model`` under the reading
+    ``reading`` (the paper's question, ``controller`` None), or the design of the law
+    ``controller`` at its default design's MSE, within ``mse_tolerance`` (a fraction)
+    (:mod:`sim.studies.tuning.law_problem`).
 
     ``maxiter`` generations of ``popsize`` candidates per dimension (SciPy's differential
     evolution, seeded by ``seed``), each run on every case for ``duration`` s at ``dt``;
@@ -35,6 +38,8 @@ class TuningSpec:
     duration: float = 10.0
     samples: int = 100
     hardware: HardwareProfile = HardwareProfile()
+    controller: str | None = None
+    mse_tolerance: float = 0.05
 
     def __post_init__(self):
         for name, low, high in (("seed", 0, SEED_MAX), ("maxiter", 1, 2 ** 53),
@@ -45,6 +50,15 @@ class TuningSpec:
                                  f"{low} to {high}")
         SimulationSettings(dt=self.dt, duration=self.duration)
         resolve_reading(self.reading)
+        if not (isinstance(self.mse_tolerance, (int, float)) and 0 <= self.mse_tolerance <= 10):
+            raise ValueError(f"TuningSpec mse_tolerance = {self.mse_tolerance!r} must be a "
+                             "number from 0 to 10")
+        if self.controller is not None:
+            from sim.controllers import names
+
+            if self.controller not in names():
+                raise ValueError(f"TuningSpec controller = {self.controller!r}: choose from "
+                                 f"{names()}")
 
     @property
     def settings(self) -> SimulationSettings:
