@@ -86,7 +86,7 @@ def test_conventions_load_their_models():
     np.testing.assert_array_equal(free.G([0.3, 0.4]), [0.0, 0.0])
     # the nominal terms of a law designed on it have no gravity either
     ismc = design_controller("ismc", free, resolve_reading("paper"))
-    assert ismc._p[free.parameter_names.index("g")] == 0.0
+    assert ismc._nominal.p[free.parameter_names.index("g")] == 0.0
 
 
 def test_relevant_variants(arm2):

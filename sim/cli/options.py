@@ -64,7 +64,7 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
         elif name == "quiet":
             parser.add_argument("--quiet", action="store_true", help="no progress bar")
         elif name == "feedforward":
-            from sim.controllers.feedforward import FEEDFORWARDS
+            from sim.controllers.spec import FEEDFORWARDS
 
             parser.add_argument("--feedforward", choices=FEEDFORWARDS, default="as-designed",
                                 help="give every law the same nominal-model feedforward, for a "

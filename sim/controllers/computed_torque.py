@@ -6,7 +6,7 @@ and centripetal torque ``V(q, dq) = C(q, dq) dq`` and gravity torque ``G(q)``
 
     tau = M(q) [ddq_r + K_d de/dt + K_p e] + V(q, dq) + G(q) + F(dq),
 
-with ``F`` the model's own joint friction where it has one (:mod:`sim.controllers.nominal`).
+with ``F`` the model's own joint friction where it has one (:mod:`sim.controllers.model_terms`).
 On a plant equal to the model, ``M(q) ddq + V + G + F = tau``, this cancels the dynamics: each
 joint's error obeys the same decoupled linear equation
 
@@ -32,7 +32,7 @@ import numpy as np
 
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
-from sim.controllers.nominal import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
@@ -72,7 +72,7 @@ class ComputedTorque(GainsMixin):
     (n, 1) each."""
 
     name = "computed_torque"
-    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`)
+    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`)
     model_terms = frozenset({"M", "V", "G", "F"})
     n_states = 0
 

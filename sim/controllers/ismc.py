@@ -7,7 +7,7 @@ With the tracking error ``e = q_r - q`` (eq. 9) and diagonal gains,
     u     = u_eq + S delta sign(s)                                       (eq. 15)
 
 where the model terms are evaluated at the nominal parameters (with the model's own joint
-friction ``F(dq)`` added to ``u_eq`` where it has one, :mod:`sim.controllers.nominal`). As printed,
+friction ``F(dq)`` added to ``u_eq`` where it has one, :mod:`sim.controllers.model_terms`). As printed,
 ``s_0 = 0`` (so ``s(0) = alpha1 e(0) != 0`` after a step) and ``S = I``; the
 Lyapunov proof (eqs. 17-18) cancels ``M^-1`` against the switching term, which
 holds only for ``S = M(q)``. Both readings are settings here
@@ -32,7 +32,7 @@ from sim.controllers.arm_design import (
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import switching
 from sim.controllers.gains import GainsMixin
-from sim.controllers.nominal import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -90,7 +90,7 @@ class ISMC(GainsMixin):
     """ISMC law; states ``xi = [int e dt (n), s_0 (n)]``; gains ``alpha1, alpha2, delta`` (n, 1)."""
 
     name = "ismc"
-    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`)
+    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`)
     model_terms = frozenset({"M", "V", "G", "F"})
 
     def __init__(self, settings: ISMCSettings, model):

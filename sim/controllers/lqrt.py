@@ -13,7 +13,7 @@ On another arm the design is stated in its own terms (:mod:`sim.controllers.arm_
 ``weights="bandwidth"`` puts the closed loop's poles near ``-bandwidth`` whatever the
 inertia, ``weights="limits"`` takes Bryson's rule from the URDF's limits, and
 ``about="operating-point"`` acts about the design pose ``x* = [q*, 0]`` with the
-nominal gravity (and the model's own joint friction ``F``, :mod:`sim.controllers.nominal`) as
+nominal gravity (and the model's own joint friction ``F``, :mod:`sim.controllers.model_terms`) as
 feedforward, designed on the plant that feedforward leaves
 (:func:`~sim.controllers.arm_design.gravity_compensated`):
 
@@ -48,7 +48,7 @@ from sim.controllers.arm_design import (
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.gains import GainsMixin
-from sim.controllers.nominal import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -105,7 +105,7 @@ class LQRT(GainsMixin):
 
     @property
     def model_terms(self) -> frozenset:
-        """The nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`):
+        """The nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`):
         ``G + F`` about the operating point or the reference, none as printed."""
         return frozenset() if self._x_op is None else frozenset({"G", "F"})
 

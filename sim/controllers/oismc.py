@@ -15,7 +15,7 @@ definite in the usual sense, so that ``u_o = -K_o e``. Eq. (9) defines
 (``error_sign="state-minus-reference"``); ``"reference-minus-state"`` is the
 literal eq. (9) and diverges. As printed there is no gravity or Coriolis term;
 ``compensation="gravity-coriolis"`` adds ``V(q, dq) + G(q)`` of the nominal model (and its
-joint friction ``F(dq)`` where it has one, :mod:`sim.controllers.nominal`).
+joint friction ``F(dq)`` where it has one, :mod:`sim.controllers.model_terms`).
 
 On another arm (:mod:`sim.controllers.arm_design`) ``weights="bandwidth"`` puts the poles of
 ``A - B K_o`` near ``-bandwidth`` whatever the inertia, ``weights="limits"`` takes Bryson's
@@ -44,7 +44,7 @@ from sim.controllers.arm_design import (
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import lqr_gain, switching
 from sim.controllers.gains import GainsMixin
-from sim.controllers.nominal import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -124,7 +124,7 @@ class OISMC(GainsMixin):
 
     @property
     def model_terms(self) -> frozenset:
-        """The nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`):
+        """The nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`):
         ``V + G + F`` with the compensation, none as printed."""
         return (frozenset({"V", "G", "F"}) if self.settings.compensation == "gravity-coriolis"
                 else frozenset())

@@ -4,7 +4,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
-__all__ = ["ControllerSpec"]
+__all__ = ["ControllerSpec", "FEEDFORWARDS"]
+
+#: The nominal-model feedforwards a study can give every law
+#: (:mod:`sim.controllers.model_terms`); read without CasADi, for command-line help.
+FEEDFORWARDS = ("as-designed", "gravity", "inverse-dynamics")
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ and the nominal model's ``M(q)``, ``V(q, dq) = C(q, dq) dq`` and ``G(q)``
     dw/dt = k2 sign(s),
 
 with ``w`` (n, rad/s^2) the law's own state, ``w(0) = 0``, and ``F`` the model's own joint
-friction where it has one (:mod:`sim.controllers.nominal`). The control is continuous: the
+friction where it has one (:mod:`sim.controllers.model_terms`). The control is continuous: the
 discontinuity sits under the integral (Levant 1993). On a plant
 ``M ddq + V + G + F = tau + tau_d``, with ``tau_d`` whatever the model lacks (a disturbance,
 friction, parameter error) and ``rho = M(q)^-1 tau_d`` (rad/s^2), the sliding variable obeys
@@ -68,7 +68,7 @@ import numpy as np
 from sim.controllers.arm_design import inertia_bounds, inverse_inertia_bounds
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
-from sim.controllers.nominal import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
@@ -125,7 +125,7 @@ class SuperTwisting(GainsMixin):
     """
 
     name = "super_twisting"
-    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.feedforward`)
+    #: the nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`)
     model_terms = frozenset({"M", "V", "G", "F"})
 
     def __init__(self, settings: SuperTwistingSettings, model,

@@ -1,10 +1,10 @@
-"""The fair-comparison feedforward (sim.controllers.feedforward): what each law lacks, added."""
+"""The fair-comparison feedforward (sim.controllers.model_terms): what each law lacks, added."""
 import casadi as ca
 import numpy as np
 import pytest
 
 from sim.controllers.base import ReferenceSample
-from sim.controllers.feedforward import WithFeedforward, with_feedforward
+from sim.controllers.model_terms import WithFeedforward, with_feedforward
 from sim.studies.common.runs import design_controller
 
 RNG = np.random.default_rng(11)

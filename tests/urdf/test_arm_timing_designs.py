@@ -20,7 +20,7 @@ from sim.controllers.arm_design import (
 )
 from sim.controllers.base import ReferenceSample
 from sim.controllers.design import lqr_gain, zero_order_hold
-from sim.controllers.nominal import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics
 from sim.core.model import load_model
 from sim.core.scenarios import design_pose
 from sim.engine.hardware import load_profile, profile_path

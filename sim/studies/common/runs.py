@@ -101,7 +101,7 @@ def design_controller(name: str, model, reading: Reading | None = None,
     paper as written, ``resolve_reading("paper")``), for a law that acts with ``timing``
     (default: :func:`loop_timing` of the study's settings in the ideal loop), with the
     nominal-model ``feedforward`` it lacks added
-    (:func:`sim.controllers.feedforward.with_feedforward`; default none).
+    (:func:`sim.controllers.model_terms.with_feedforward`; default none).
 
     The settings are the registered dataclass's defaults (the paper's values), then, on an
     arm other than the paper's (:attr:`sim.core.model.Model.is_paper_arm`) unless the
@@ -132,7 +132,7 @@ def design_controller(name: str, model, reading: Reading | None = None,
     designed = registry()[name].design(settings, model, linear)
     if feedforward == "as-designed":
         return designed
-    from sim.controllers.feedforward import with_feedforward
+    from sim.controllers.model_terms import with_feedforward
 
     return with_feedforward(designed, feedforward, model)
 

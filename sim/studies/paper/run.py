@@ -51,7 +51,7 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
     progress : callable, optional
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     feedforward : str
-        The nominal-model feedforward every law gets (:mod:`sim.controllers.feedforward`).
+        The nominal-model feedforward every law gets (:mod:`sim.controllers.model_terms`).
     """
     scenarios = cases_for(model, sine_start=reading.sine_start)
     timing = loop_timing(settings, hardware)

@@ -33,7 +33,7 @@ class PaperSpec:
     mode : {"auto", "vm"}
         The engine (:class:`sim.engine.simulator.Simulator`).
     feedforward : {"as-designed", "gravity", "inverse-dynamics"}
-        The nominal-model feedforward every law gets (:mod:`sim.controllers.feedforward`).
+        The nominal-model feedforward every law gets (:mod:`sim.controllers.model_terms`).
     """
 
     model: str = "arm2"
@@ -60,7 +60,7 @@ class PaperSpec:
         if isinstance(self.save_every, bool) or not (isinstance(self.save_every, int)
                                                      and self.save_every >= 1):
             raise ValueError(f"PaperSpec save_every = {self.save_every!r} must be a whole number >= 1")
-        from sim.controllers.feedforward import FEEDFORWARDS
+        from sim.controllers.spec import FEEDFORWARDS
 
         if self.feedforward not in FEEDFORWARDS:
             raise ValueError(f"PaperSpec feedforward = {self.feedforward!r}: choose from "

@@ -26,7 +26,7 @@ class RobustnessSpec:
     ``phis`` the boundary layers of the sweep (``sat(s / phi)``, empty to skip it).
 
     ``feedforward`` is the nominal-model feedforward every law gets
-    (:mod:`sim.controllers.feedforward`). ``lanes`` chooses the engine: ``"fast"`` SIMD lanes with vector math (the default),
+    (:mod:`sim.controllers.model_terms`). ``lanes`` chooses the engine: ``"fast"`` SIMD lanes with vector math (the default),
     ``"exact"`` lanes that equal the scalar engine bit for bit, ``"off"`` one run at a time.
     """
 
@@ -55,7 +55,7 @@ class RobustnessSpec:
         if any(not (math.isfinite(v) and v > 0) for v in self.phis):
             raise ValueError(f"phis = {list(self.phis)}: every boundary layer must be finite and > 0")
         check_choice("RobustnessSpec", "lanes", self.lanes, Lanes)
-        from sim.controllers.feedforward import FEEDFORWARDS
+        from sim.controllers.spec import FEEDFORWARDS
 
         if self.feedforward not in FEEDFORWARDS:
             raise ValueError(f"RobustnessSpec feedforward = {self.feedforward!r}: choose from "

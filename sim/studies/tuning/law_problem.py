@@ -34,6 +34,7 @@ from sim.studies.common.runs import (
     loop_timing,
     per_arm,
 )
+from sim.studies.tuning.costs import tracking_cost, tracking_costs
 
 __all__ = ["LawTuningProblem", "tunable_fields"]
 
@@ -67,8 +68,6 @@ class LawTuningProblem:
         self.simulator = Simulator(model, self.default, settings, runtime_gains=True,
                                    hardware=hardware)
         self.paper_x = np.zeros(len(self.fields))
-        from sim.studies.tuning.run import tracking_cost
-
         mse, eci = tracking_cost(self.simulator, self.cases)
         self.default_mse, self.default_eci = mse[0], eci[0]
 
@@ -107,8 +106,6 @@ class LawTuningProblem:
     def evaluate_many(self, X) -> list[tuple[float, np.ndarray]]:
         """``(sum of total ECI, sum_i MSE / ((1 + tol) sum_i MSE_default) - 1 per case)`` for
         every row."""
-        from sim.studies.tuning.run import tracking_costs
-
         thetas = [self.gains(x) for x in X]
         ok = [t for t in thetas if t is not None]
         infeasible = (np.inf, np.full(len(self.cases), np.inf))
@@ -130,8 +127,6 @@ class LawTuningProblem:
 
     def report(self, x) -> dict:
         """MSE and ECI per case of the default and the tuned design."""
-        from sim.studies.tuning.run import tracking_cost
-
         out = {}
         for label, theta in zip(self.labels(), (self.default.gain_vector(), self.gains(x))):
             m, e = tracking_cost(self.simulator, self.cases, theta)

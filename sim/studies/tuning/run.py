@@ -26,47 +26,17 @@ import numpy as np
 from sim.controllers.design import lqr_gain
 from sim.core.linearisation import operating_point_model
 from sim.core.scenarios import CASE_NAMES, cases_for
-from sim.engine.batch import run_batch
 from sim.engine.hardware import HardwareProfile
-from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.studies.common.perturbations import PerturbationSettings, draw_samples
 from sim.studies.common.runs import design_controller, loop_timing
+from sim.studies.tuning.costs import tracking_cost, tracking_costs
 from sim.studies.tuning.result import TuningResult
 from sim.studies.tuning.spec import TuningSpec
 
 __all__ = ["run", "OISMCTuningProblem", "robustness_check", "law_robustness_check",
            "tracking_cost", "tracking_costs"]
-
-
-def tracking_costs(simulator: Simulator, scenarios, thetas=(None,), plants=None):
-    """MSE (rad^2) and ECI (N^2 m^2 s) of every scenario, per link, for every gain vector
-    and plant.
-
-    Returns two arrays of shape (gains, plants, cases, n) (plants = 1 without ``plants``);
-    a run that diverged counts as inf. ``thetas`` are runtime gain vectors (None: the
-    simulator's own gains), ``plants`` (P, n_p) plant parameters. The runs go through
-    :func:`sim.engine.batch.run_batch` (SIMD lanes where available).
-    """
-    plant_rows = [None] if plants is None else [np.asarray(p, dtype=float) for p in plants]
-    runs = [simulator.prepare(sc.x0, reference_input(sc), p=p, theta=theta)
-            for theta in thetas for p in plant_rows for sc in scenarios]
-    metrics = run_batch(simulator, runs)
-    n = simulator.model.n
-
-    def values(m, key):
-        return getattr(m, key) if m.completed else np.full(n, np.inf)
-
-    shape = (len(thetas), len(plant_rows), len(scenarios), n)
-    return (np.array([values(m, "mse") for m in metrics]).reshape(shape),
-            np.array([values(m, "eci") for m in metrics]).reshape(shape))
-
-
-def tracking_cost(simulator: Simulator, scenarios, theta=None, plants=None):
-    """:func:`tracking_costs` for one gain vector: arrays of shape (plants, cases, n)."""
-    mse, eci = tracking_costs(simulator, scenarios, [theta], plants)
-    return mse[0], eci[0]
 
 
 class OISMCTuningProblem:
