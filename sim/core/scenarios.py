@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.core.references import JointReference
+
 __all__ = ["LinkReference", "Scenario", "paper_cases", "arm_cases", "cases_for", "design_pose",
            "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE", "RANGE_FRACTION"]
 
@@ -64,14 +66,30 @@ class LinkReference:
             return np.full(t.shape, self.offset)
         return self.offset + self.amplitude * np.sin(self.omega * t + self.phase)
 
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q_r, dq_r, ddq_r)`` at the times ``t`` (s), each of shape ``t.shape``:
+        ``a w cos(w t + phi)`` and ``-a w^2 sin(w t + phi)`` are the rates (0 for a step)."""
+        t = np.asarray(t, dtype=float)
+        if self.amplitude == 0.0:
+            return np.full(t.shape, self.offset), np.zeros(t.shape), np.zeros(t.shape)
+        angle = self.omega * t + self.phase
+        return (self.offset + self.amplitude * np.sin(angle),
+                self.amplitude * self.omega * np.cos(angle),
+                -self.amplitude * self.omega**2 * np.sin(angle))
+
 
 @dataclass(frozen=True)
 class Scenario:
-    """One case: a reference per link and the initial state ``x0 = [q0, dq0]``."""
+    """One case: a reference per link and the initial state ``x0 = [q0, dq0]``.
+
+    ``references`` holds a :class:`~sim.core.references.JointReference` per joint: a sine or
+    step :class:`LinkReference`, which the engine evaluates itself, or a reference given as
+    samples (:class:`~sim.core.references.ViaPoints`, :class:`~sim.core.references.Recorded`),
+    which it takes from its reference stream (:attr:`streamed`)."""
 
     name: str
     description: str
-    references: tuple[LinkReference, ...]
+    references: tuple[JointReference, ...]
     q0: tuple[float, ...]
 
     @property
@@ -88,11 +106,25 @@ class Scenario:
         """0-based indices of the links whose reference is a step of non-zero height (a
         constant reference equal to the start angle holds the link: it has no rise, settling
         or overshoot to measure)."""
-        return [i for i, r in enumerate(self.references) if r.is_step and r.offset != self.q0[i]]
+        return [i for i, r in enumerate(self.references)
+                if isinstance(r, LinkReference) and r.is_step and r.offset != self.q0[i]]
+
+    @property
+    def streamed(self) -> bool:
+        """Whether a reference is not a :class:`LinkReference` (via points, a recording):
+        the engine then needs the reference stream, :meth:`sample` at its times."""
+        return not all(isinstance(r, LinkReference) for r in self.references)
 
     def reference_angles(self, t) -> np.ndarray:
         """``q_r`` at the times ``t`` (N,), shape (N, n), rad."""
         return np.column_stack([r.evaluate(t) for r in self.references])
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q_r, dq_r, ddq_r)`` at the times ``t`` (N,), each of shape (N, n) (rad, rad/s,
+        rad/s^2; m for a prismatic joint)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        columns = [r.sample(t) for r in self.references]
+        return tuple(np.column_stack([c[k] for c in columns]) for k in range(3))
 
 
 def paper_cases(n: int = 2, sine_start: float = math.pi / 2, sine_phase: float = 0.0,
