@@ -77,7 +77,7 @@ def _check_times(owner: str, name: str, times: np.ndarray, least: int) -> None:
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0))
         raise ValueError(f"{owner}.{name} must be strictly increasing: {name}[{k + 1}] = "
-                         f"{times[k + 1]!r} s follows {times[k]!r} s")
+                         f"{float(times[k + 1])!r} s follows {float(times[k])!r} s")
 
 
 @dataclass(frozen=True)
@@ -154,7 +154,7 @@ class Recorded:
         for name, values in (("t", t), ("q", q)):
             if not np.all(np.isfinite(values)):
                 i = int(np.argmax(~np.isfinite(values)))
-                raise ValueError(f"Recorded.{name}[{i}] = {values[i]!r} must be finite")
+                raise ValueError(f"Recorded.{name}[{i}] = {float(values[i])!r} must be finite")
         _check_times("Recorded", "t", t, MIN_RECORDED)
         t.setflags(write=False)
         q.setflags(write=False)
