@@ -518,5 +518,5 @@ def _npz_arrays(file: Path, n: int):
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
-        fail(f"t[{k}] = {t[k]!r} s does not increase (t[{k - 1}] = {t[k - 1]!r} s)")
+        fail(f"t[{k}] = {float(t[k])!r} s does not increase (t[{k - 1}] = {float(t[k - 1])!r} s)")
     return t, q
