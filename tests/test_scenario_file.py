@@ -135,7 +135,8 @@ def test_an_npz_recording_reads_like_the_csv(tmp_path, arm2):
     with open(tmp_path / "r.npz", "wb") as f:
         write_npz(f, {"t": data["t"], "q": np.column_stack([data["q_joint1"], data["q_joint2"]])})
     (tmp_path / "r.csv").write_bytes((EXAMPLES / "arm2_recorded.csv").read_bytes())
-    text = 'duration = 10.0\n[[case]]\nname = "a"\n[case.defaults]\nkind = "recorded"\nfile = "{}"\n'
+    text = ('duration = 10.0\n[[case]]\nname = "a"\n[case.defaults]\nkind = "recorded"\n'
+            'file = "{}"\n')
     from_npz = load_scenarios(_write(tmp_path, text.format("r.npz"), "n.toml"), arm2)
     from_csv = load_scenarios(_write(tmp_path, text.format("r.csv"), "c.toml"), arm2)
     ts = np.linspace(0, 10, 333)

@@ -299,8 +299,10 @@ class _Reader:
                 self.fail(f"{key}.{k}", f"missing; kind {kind!r} needs {', '.join(required)}")
         start = _number(self.path, f"{key}.start", spec["start"]) if "start" in spec else None
         unit = self.units[i]
-        num = lambda k, default: (_number(self.path, f"{key}.{k}", spec[k]) if k in spec  # noqa: E731
-                                  else default)
+
+        def num(k: str, default: float) -> float:
+            return _number(self.path, f"{key}.{k}", spec[k]) if k in spec else default
+
         if kind == "step":
             ref = LinkReference(offset=num("target", 0.0))
             text = f"step to {ref.offset:g} {unit}"
