@@ -223,8 +223,7 @@ REFUSALS = {
     "zero frequency": (_joint1('kind = "sine"\namplitude = 0.1\nfrequency = 0'),
                        "case[1].joints.joint1.frequency: 0.0 rad/s must be > 0"),
     "joint not a table": ('[[case]]\nname = "a"\njoints = {joint1 = 1}\n',
-                          "case[1].joints.joint1: 1 is int; give a table, "
-                          "[case[1].joints.joint1]"),
+                          "case[1].joints.joint1: 1 is an integer; give a table"),
     "duplicate case name": (BASE + BASE,
                             "case[2].name: 'a' names an earlier case too; give each case its "
                             "own name"),

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
-from scipy.interpolate import CubicSpline, make_interp_spline
 
 __all__ = ["JointReference", "ViaPoints", "Recorded", "SHAPES", "MIN_RECORDED", "TIME_SLACK"]
 
@@ -104,6 +103,8 @@ class ViaPoints:
         if times[0] < 0:
             raise ValueError(f"ViaPoints.times[0] = {times[0]!r} s must be >= 0")
         if self.shape == "quintic":
+            from scipy.interpolate import make_interp_spline  # only when needed
+
             ends = [(1, 0.0), (2, 0.0)]
             spline = make_interp_spline(times, positions, k=5, bc_type=(ends, ends))
             object.__setattr__(self, "_spline", spline)
@@ -160,6 +161,8 @@ class Recorded:
         q.setflags(write=False)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "q", q)
+        from scipy.interpolate import CubicSpline  # only when needed
+
         object.__setattr__(self, "_spline", CubicSpline(t, q, bc_type="not-a-knot"))
 
     @property

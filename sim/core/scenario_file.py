@@ -36,7 +36,7 @@ defaults to its reference at ``t = 0``; a ``hold`` without a start holds the des
   ``q_<joint name>`` unless ``column`` says otherwise; blank lines are skipped) or an NPZ
   of plain arrays ``t`` (N,) and ``q`` (N, n), joints in the model's order, read through
   :func:`armctl.base.npz.read_npz` (no pickles). Its path is relative to the TOML file's
-  folder; it is the only other file read. Each file is at most :data:`MAX_BYTES` bytes
+  folder (an absolute path is taken as it is); it is the only other file read. Each file is at most :data:`MAX_BYTES` bytes
   (the NPZ's arrays likewise, uncompressed). It must cover ``[0, duration]``.
 
 Checked before any simulation, each failure raising :class:`ScenarioFileError` with one line
@@ -176,8 +176,8 @@ def _parse(path: Path) -> dict:
 
 
 def _type_name(value) -> str:
-    return {bool: "a boolean", str: "a string", list: "an array", dict: "a table"}.get(
-        type(value), type(value).__name__)
+    return {bool: "a boolean", str: "a string", list: "an array", dict: "a table",
+            int: "an integer", float: "a float"}.get(type(value), type(value).__name__)
 
 
 def _number(path, key: str, value) -> float:
@@ -213,7 +213,7 @@ def _string(path, key: str, value) -> str:
 
 def _table(path, key: str, value) -> dict:
     if not isinstance(value, dict):
-        _fail(path, key, f"{value!r} is {_type_name(value)}; give a table, [{key}]")
+        _fail(path, key, f"{value!r} is {_type_name(value)}; give a table")
     return value
 
 
@@ -406,7 +406,7 @@ class _Reader:
                 self.fail(f"{key}.start" if i in given and "start" in given[i][1] else key,
                           f"case {scenario.name!r}, joint {joint}: the start {start:g} {unit} "
                           f"is outside the position limits {bounds}")
-            t = _check_times(ref, self.horizon)
+            t = _limit_times(ref, self.horizon)
             q, dq, _ = ref.sample(t)
             outside = (q < lower[i]) | (q > upper[i])
             fast = np.abs(dq) > velocity[i]
@@ -422,7 +422,7 @@ class _Reader:
                                f"the velocity limit {velocity[i]:g} {unit}/s")
 
 
-def _check_times(ref, horizon: float | None) -> np.ndarray:
+def _limit_times(ref, horizon: float | None) -> np.ndarray:
     """The sorted times (s) at which ``ref`` is checked against the limits."""
     extra: list = [0.0]
     if isinstance(ref, LinkReference):
