@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -130,6 +131,15 @@ def test_the_shipped_examples_load_and_the_recording_is_what_its_file_says(arm2)
     assert recorded.cases["replay-one"].step_links == [1]
 
 
+def test_cases_of_every_kind_survive_pickling(arm2):
+    """A study may send its cases to other processes (Dask): the splines travel with them."""
+    t = np.linspace(0, 10, 101)
+    for name in ("arm2_points.toml", "arm2_recorded.toml"):
+        for case in load_scenarios(EXAMPLES / name, arm2).cases.values():
+            for a, b in zip(case.sample(t), pickle.loads(pickle.dumps(case)).sample(t)):
+                np.testing.assert_array_equal(a, b)
+
+
 def test_an_npz_recording_reads_like_the_csv(tmp_path, arm2):
     data = np.genfromtxt(EXAMPLES / "arm2_recorded.csv", delimiter=",", names=True)
     with open(tmp_path / "r.npz", "wb") as f:
@@ -235,6 +245,9 @@ REFUSALS = {
     "negative duration": ("duration = -1\n" + BASE, "duration: -1.0 s must be > 0"),
     "dt beyond the duration": ("duration = 1\ndt = 2\n" + BASE,
                                "dt: 2.0 s is longer than the duration 1.0 s"),
+    "dt not dividing the duration": ("duration = 1\ndt = 0.3\n" + BASE,
+                                     "dt: 0.3 s does not divide the duration 1.0 s into whole "
+                                     "steps"),
     "not a recording file": (_joint1('kind = "recorded"\nfile = "r.txt"'),
                              "case[1].joints.joint1.file: 'r.txt': a recording is a .csv or an "
                              ".npz file"),

@@ -41,7 +41,8 @@ defaults to its reference at ``t = 0``; a ``hold`` without a start holds the des
 
 Checked before any simulation, each failure raising :class:`ScenarioFileError` with one line
 ``"<file>: <key path as written>: <reason>"`` (``"<csv file>, line <N>: <reason>"`` for a
-CSV; ``case[1]`` is the first ``[[case]]``): unknown keys (the allowed ones listed), unknown
+CSV; ``case[1]`` is the first ``[[case]]``): a ``dt`` that does not divide the
+``duration`` into whole steps, unknown keys (the allowed ones listed), unknown
 kinds, missing or unknown joints, wrong types, numbers that are not finite or are beyond
 :data:`MAX_MAGNITUDE`, via-point times that do not increase, lengths that differ, a CSV with
 an empty field, NaN, a non-number, ``t`` not increasing, fewer than four rows or a missing
@@ -69,6 +70,7 @@ from pathlib import Path
 import numpy as np
 
 from armctl.base.npz import NpzError, read_npz
+from sim.core.checks import whole_multiple
 from sim.core.references import MIN_RECORDED, SHAPES, TIME_SLACK, Recorded, ViaPoints
 from sim.core.scenarios import LinkReference, Scenario, design_pose
 
@@ -128,8 +130,13 @@ def load_scenarios(path, model, duration: float | None = None) -> ScenarioFile:
     if unknown:
         _fail(path, unknown[0], f"unknown key; a scenario file takes {', '.join(TOP_KEYS)}")
     own = {k: _positive(path, k, data[k]) for k in ("duration", "dt") if k in data}
-    if "dt" in own and "duration" in own and own["dt"] > own["duration"]:
-        _fail(path, "dt", f"{own['dt']!r} s is longer than the duration {own['duration']!r} s")
+    if "dt" in own and "duration" in own:
+        if own["dt"] > own["duration"]:
+            _fail(path, "dt", f"{own['dt']!r} s is longer than the duration "
+                              f"{own['duration']!r} s")
+        if whole_multiple(own["duration"], own["dt"]) is None:
+            _fail(path, "dt", f"{own['dt']!r} s does not divide the duration "
+                              f"{own['duration']!r} s into whole steps")
     horizon = own.get("duration", duration)
     cases = data.get("case")
     if cases is None:
