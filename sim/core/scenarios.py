@@ -3,7 +3,10 @@ their analogues fitted to an arm's limits).
 
 A link reference is ``q_r(t) = offset + amplitude sin(omega t + phase)`` (rad),
 so that a step of height ``h`` applied at ``t = 0`` is ``offset = h``,
-``amplitude = 0``; its derivatives are analytic. For the arm of ``n`` links:
+``amplitude = 0``; its derivatives are analytic. A case may also hold references given as
+samples (:mod:`sim.core.references`: via points, recordings), read from a scenario file
+(:mod:`sim.core.scenario_file`); every kind answers ``sample(t) -> (q_r, dq_r, ddq_r)``.
+For the arm of ``n`` links:
 
 - Case I: every link steps to 0.7854 rad.
 - Case II: link 1 steps, links 2..n follow 0.7854 sin(t).
