@@ -145,8 +145,9 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
     p, r, d = sym["p"], sym["r"], sym["d"]
     hw = hardware_layout(n).split(sym["hw"])
     m = METRIC_SETTINGS.split(sym["m"])
+    w = (exogenous_layout(n, options.exogenous, options.reference_stream).split(sym["w"])
+         if "w" in sym else {})
     if options.exogenous:
-        w = exogenous_layout(n).split(sym["w"])
         noise, torque_noise = ca.vertcat(w["noise_q"], w["noise_dq"]), w["torque"]
     else:
         noise, torque_noise = 0, 0
@@ -179,14 +180,23 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
         dx = f(xs, torque, p)
         if options.sampled:
             return dx
-        ref = ref_k if tau == 0 else reference_sample(r, t + tau, n)
-        return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], ref, u_cmd))
+        return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], reference_at(tau), u_cmd))
+
+    def reference_at(tau):
+        """The reference at ``t_k + tau`` (``tau`` = 0, dt/2 or dt, RK4's stages)."""
+        if tau == 0:
+            return ref_k
+        if options.reference_stream:
+            return _unpack_reference(w["ref_half"] if tau < dt else w["ref_next"], n)
+        return reference_sample(r, t + tau, n)
 
     stepped = rk4_step(rhs, state, u, dt)
     x_next = stepped[:n_x]
     if not options.sampled:
         xi_next = stepped[n_x:]
-    ref_next = reference_sample(r, (k + 1) * dt, n)  # sample k+1's, and the next step's law's
+    # sample k+1's, and the next step's law's
+    ref_next = (_unpack_reference(w["ref_next"], n) if options.reference_stream
+                else reference_sample(r, (k + 1) * dt, n))
     acc = accumulator_layout(n).split(z["acc"])
     acc = update_torque(acc, k, u, u_last)
     acc = update_sample(acc, k + 1, x_next, ref_next.q, r, m, dt, n)
@@ -253,7 +263,8 @@ def build_init(model, controller, dt: float, options: LoopOptions = LoopOptions(
     x0, r = sym["x0"], sym["r"]
     hw = hardware_layout(n).split(sym["hw"])
     m = METRIC_SETTINGS.split(sym["m"])
-    ref0 = reference_sample(r, 0.0, n)
+    ref0 = (_unpack_reference(sym["r0"], n) if options.reference_stream
+            else reference_sample(r, 0.0, n))
     parts = {"k": ca.DM(0), "x": x0, "u_last": ca.DM.zeros(n), "ref": _pack_reference(ref0)}
     if options.sampled:
         q_meas = _measure_angles(x0[:n], hw)

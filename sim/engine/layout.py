@@ -17,7 +17,10 @@ Blocks (field-major: each name owns one contiguous slice):
   at ``t_k``, ``ref = [q_r, dq_r, ddq_r]`` (n each; rad, rad/s, rad/s^2), computed once by
   the step before (where it measured sample k) and read by the law;
 - ``w``, one control step's exogenous sample, ``[noise_q, noise_dq, torque]`` (n each; rad,
-  rad/s, N m);
+  rad/s, N m), and, for a loop built with ``LoopOptions.reference_stream``, the reference at
+  the step's RK4 stage times ``[ref_half, ref_next]`` (:func:`exogenous_layout`);
+- ``r0``, with the reference stream only: the reference sample at ``t = 0``,
+  ``[q_r, dq_r, ddq_r]`` (n each), from which ``init`` starts;
 - ``hw``, the hardware inputs (:func:`hardware_layout`), ``m``, the metric settings
   (:data:`METRIC_SETTINGS`).
 
@@ -32,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["PerLink", "Blocks", "Port", "LoopOptions", "RunLayout", "REFERENCE", "reference_input",
+           "reference_flags",
            "DISTURBANCE",
            "METRIC_SETTINGS", "sample_layout", "exogenous_layout", "hardware_layout",
            "accumulator_layout", "STEP_OUTPUTS", "RECORDED"]
@@ -139,6 +143,11 @@ class LoopOptions:
         The torque limit and the joint friction of ``hw`` act (without them the applied
         torque is the command and the joints are frictionless, and the simulator refuses
         ``hw`` that sets either).
+    reference_stream : bool
+        The references arrive as samples with ``w`` (at ``t_k + dt/2`` and ``t_k + dt``) and
+        ``r0`` (at 0), so that any reference (via points, a recording) can be run, instead of
+        the sines and steps ``r`` describes; ``r`` then only tells the measures which joints
+        step and to what (:func:`reference_flags`).
     """
 
     runtime_gains: bool = False
@@ -147,6 +156,7 @@ class LoopOptions:
     delay_slots: int = 0
     disturbance: bool = False
     plant_effects: bool = False
+    reference_stream: bool = False
 
     def __post_init__(self):
         if self.delay_slots < 0 or (self.delay_slots and not self.sampled):
@@ -154,9 +164,25 @@ class LoopOptions:
                              "and must be >= 0")
 
 
-def exogenous_layout(n: int) -> Blocks:
-    """``w = [noise_q (n), noise_dq (n), torque (n)]`` per control step."""
-    return Blocks.of(noise_q=n, noise_dq=n, torque=n)
+def exogenous_layout(n: int, exogenous: bool = True, reference_stream: bool = False) -> Blocks:
+    """``w`` per step: ``[noise_q (n), noise_dq (n), torque (n)]`` with ``exogenous``, then
+    with ``reference_stream`` the reference samples ``ref_half`` at ``t_k + dt/2`` and
+    ``ref_next`` at ``t_k + dt``, each ``[q_r, dq_r, ddq_r]`` (3n; rad, rad/s, rad/s^2)."""
+    sizes = {"noise_q": n, "noise_dq": n, "torque": n} if exogenous else {}
+    if reference_stream:
+        sizes.update(ref_half=3 * n, ref_next=3 * n)
+    return Blocks.of(**sizes)
+
+
+def reference_flags(steps: dict[int, float], n: int) -> np.ndarray:
+    """``r`` (:data:`REFERENCE`) of a loop whose references are streamed: for each joint ``i``
+    in ``steps`` a constant reference at ``steps[i]`` (a step, which the measures
+    characterise), for every other joint a placeholder that is not a step (amplitude 1,
+    never evaluated)."""
+    records = [{"offset": steps[i], "amplitude": 0.0, "omega": 0.0, "phase": 0.0} if i in steps
+               else {"offset": 0.0, "amplitude": 1.0, "omega": 0.0, "phase": 0.0}
+               for i in range(n)]
+    return REFERENCE.pack(records)
 
 
 def hardware_layout(n: int) -> Blocks:
@@ -243,9 +269,12 @@ class RunLayout:
                       "not nan"),
                  Port("m", METRIC_SETTINGS.size, False, "metric settings, METRIC_SETTINGS",
                       "not nan")]
-        if options.exogenous:
-            ports.append(Port("w", exogenous_layout(n).size, True,
-                              "per-step [noise_q, noise_dq, torque] (rad, rad/s, N m)"))
+        if options.reference_stream:
+            ports.append(Port("r0", 3 * n, False, "reference at t = 0, [q_r, dq_r, ddq_r] "
+                              "(rad, rad/s, rad/s^2)"))
+        if options.exogenous or options.reference_stream:
+            w = exogenous_layout(n, options.exogenous, options.reference_stream)
+            ports.append(Port("w", w.size, True, "per-step " + ", ".join(w.names)))
         return cls(n, options, sample_layout(n, n_xi, options), tuple(ports))
 
     @property
@@ -263,7 +292,7 @@ class RunLayout:
     @property
     def init_inputs(self) -> tuple[str, ...]:
         """Input names of ``init``."""
-        return ("x0", "r", "theta", "hw", "m")
+        return ("x0", "r", "theta", "hw", "m") + (("r0",) if self.options.reference_stream else ())
 
     @property
     def constants(self) -> tuple[str, ...]:

@@ -10,6 +10,7 @@ loop (:mod:`sim.engine.online_metrics`), and a trajectory is kept only if asked 
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -26,7 +27,13 @@ from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver
 from sim.engine.backends.vm import VMBackend
 from sim.engine.graph import build_init, build_step, run_layout
 from sim.engine.hardware import HardwareProfile
-from sim.engine.layout import RECORDED, RunLayout, hardware_layout, reference_input
+from sim.engine.layout import (
+    RECORDED,
+    RunLayout,
+    hardware_layout,
+    reference_flags,
+    reference_input,
+)
 from sim.engine.online_metrics import finalize, metric_settings
 from sim.engine.settings import MAX_STEPS, SimulationSettings
 
@@ -66,6 +73,10 @@ class Simulator:
     hardware : sim.engine.hardware.HardwareProfile, optional
         Actuator, friction, sampling and sensor effects (default: the ideal loop). Its
         numbers are runtime inputs (``hw`` of :meth:`simulate` overrides them per run).
+    reference_stream : bool
+        Take the references as samples per step (:meth:`stream`), so that a scenario of any
+        reference kind runs (``Scenario.streamed``: via points, recordings); default: the
+        sines and steps of ``r``, evaluated inside the loop.
 
     Attributes
     ----------
@@ -96,13 +107,15 @@ class Simulator:
     def __init__(self, model, controller, settings: SimulationSettings, *,
                  mode: EngineMode = "auto", cache: Path | None = None, runtime_gains: bool = False,
                  exogenous: bool = False, disturbance: bool = False,
-                 hardware: HardwareProfile | None = None):
+                 hardware: HardwareProfile | None = None, reference_stream: bool = False):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {list(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
         self.hardware = HardwareProfile() if hardware is None else hardware
         self.hardware.check(model.n, settings.dt)
-        self.options = self.hardware.options(runtime_gains, exogenous, disturbance)
+        self.options = dataclasses.replace(self.hardware.options(runtime_gains, exogenous,
+                                                                 disturbance),
+                                           reference_stream=reference_stream)
         self.runtime_gains, self.exogenous = runtime_gains, exogenous
         self.layout: RunLayout = run_layout(model, controller, self.options)
         self.step = build_step(model, controller, settings.dt, self.options)
@@ -155,9 +168,20 @@ class Simulator:
         m = metric_settings(st.duration, st.dt, st.steps, st.divergence_bound, STEP_TAIL_S,
                             max_error_from)
         p = self.model.p if p is None else self.model.checked_parameters(p)
-        if hasattr(r, "references"):  # a Scenario: the engine adapts it to its input
+        extra = {}
+        if self.options.reference_stream:
+            if not hasattr(r, "references"):
+                raise ValueError("r must be a Scenario for a Simulator built with "
+                                 "reference_stream=True (its references are sampled per step)")
+            extra["r0"] = np.concatenate([v[0] for v in r.sample(np.zeros(1))])
+            r = reference_flags({i: ref.offset for i, ref in enumerate(r.references)
+                                 if getattr(ref, "is_step", False)}, self.model.n)
+        elif hasattr(r, "references"):  # a Scenario: the engine adapts it to its input
+            if getattr(r, "streamed", False):
+                raise ValueError(f"scenario {r.name!r} has references that are not sines or "
+                                 "steps: it needs a Simulator built with reference_stream=True")
             r = reference_input(r)
-        values = {"x0": x0, "p": p, "r": r,
+        values = {"x0": x0, "p": p, "r": r, **extra,
                   "d": np.zeros(self.layout.port("d").rows) if d is None else d,
                   "theta": theta, "hw": hw, "m": m}
         checked = self.layout.checked(values)
@@ -208,10 +232,33 @@ class Simulator:
             self._lanes[key] = backend
         return self._lanes[key]
 
+    def stream(self, scenario, w=None):
+        """The per-step input ``rows(start, count)`` of a run of ``scenario``: with
+        ``reference_stream``, its reference sampled at ``t_k + dt/2`` and ``t_k + dt`` for
+        ``k = start .. start + count - 1`` (:func:`~sim.engine.layout.exogenous_layout`), after
+        the rows of ``w`` (``exogenous``: an array (N, 3n) or ``w(start, count)``, zeros if
+        None); without it, ``w`` itself. One chunk at a time, so that memory stays bounded
+        for any horizon."""
+        if not self.options.reference_stream:
+            return w
+        dt, n = self.settings.dt, self.model.n
+
+        def rows(start: int, count: int) -> np.ndarray:
+            k = start + np.arange(count)
+            parts = []
+            if self.exogenous:
+                chunk = (np.zeros((count, 3 * n)) if w is None else
+                         w(start, count) if callable(w) else w[start: start + count])
+                parts.append(np.asarray(chunk, dtype=float).reshape(count, 3 * n))
+            for times in (k * dt + dt / 2, (k + 1) * dt):
+                parts.extend(scenario.sample(times))
+            return np.hstack(parts)
+        return rows
+
     def _w_chunk(self, w, start: int, count: int):
         """Rows ``start .. start + count`` of ``w`` (an array or ``w(start, count)``), or None."""
-        rows = self.layout.port("w").rows if self.exogenous else 0
-        if not self.exogenous:
+        rows = self.layout.port("w").rows if "w" in self.layout.names else 0
+        if not rows:
             if w is not None:
                 raise ValueError("w needs a Simulator built with exogenous=True")
             return None
@@ -221,11 +268,11 @@ class Simulator:
         chunk = np.ascontiguousarray(chunk, dtype=float)
         if chunk.shape != (count, rows):
             raise ValueError(f"w must give shape ({count}, {rows}) for steps {start}.."
-                             f"{start + count - 1} (steps, [noise_q, noise_dq, torque]), "
+                             f"{start + count - 1} (steps, {self.layout.port('w').meaning}), "
                              f"got {chunk.shape}")
         if not np.isfinite(chunk).all():
             row = int(np.flatnonzero(~np.isfinite(chunk).all(axis=1))[0])
-            raise ValueError(f"w (per-step [noise_q, noise_dq, torque]) must be finite: step "
+            raise ValueError(f"w ({self.layout.port('w').meaning}) must be finite: step "
                              f"{start + row} is {chunk[row].tolist()}")
         return chunk
 
@@ -285,7 +332,8 @@ class Simulator:
         if not (isinstance(save_every, int) and save_every >= 1):
             raise ValueError(f"save_every = {save_every!r} must be a whole number >= 1")
         inputs = self._inputs(x0, r, p, d, theta, hw, max_error_from)
-        return self.run(inputs, w, save_every=save_every, record=record, sink=sink)
+        return self.run(inputs, self.stream(r, w), save_every=save_every, record=record,
+                        sink=sink)
 
     def run(self, inputs: dict, w=None, *, save_every: int = 1, record: bool = True,
             sink=None) -> Trajectory:
