@@ -17,6 +17,7 @@ from sim.cli.options import (
     add_force,
     add_options,
     add_output_arguments,
+    cases_or_exit,
     controllers_of,
     hardware_profile,
     readings_or_exit,
@@ -33,7 +34,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser = Parser(
         prog=prog,
         description="Reproduce the paper's ISMC / OISMC / LQRT comparison on the generated model.")
-    add_options(parser, "case", "controller", "readings", "model", "duration", "dt")
+    add_options(parser, "case", "scenario", "controller", "readings", "model", "duration", "dt")
     add_output_arguments(parser, Path("results"), "figures")
     parser.add_argument("--save-every", type=positive_int("--save-every"), default=1,
                         metavar="N", help="keep every N-th sample in the trajectory files "
@@ -47,6 +48,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
     settings, model = settings_and_model(parser, args)
+    settings, scenarios, cases = cases_or_exit(parser, args, argv, model)
     readings = readings_or_exit(parser, args.reading, model, typed_reading_flag(argv))
     if "points" not in model.functions:  # the trajectory files carry the kinematics
         parser.error(f"argument --model: {model.name} has no generated 'points' (its "
@@ -55,10 +57,11 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     from sim.studies.paper.result import projected_bytes
     from sim.studies.paper.spec import PaperSpec
 
-    spec = PaperSpec(model=args.model, cases=tuple(args.case), controllers=controllers_of(args, model),
+    spec = PaperSpec(model=args.model, cases=tuple(cases), controllers=controllers_of(args, model),
                      readings=tuple(v.name for v in readings), dt=settings.dt,
                      duration=settings.duration, hardware=profile, save_every=args.save_every,
-                     mode="vm" if args.vm else "auto", feedforward=args.feedforward)
+                     mode="vm" if args.vm else "auto", feedforward=args.feedforward,
+                     scenario_file=None if args.scenario is None else str(args.scenario))
     for reading in readings:
         refuse_unstable(parser, model, spec.controllers, reading, settings, profile, args.force,
                         spec.feedforward)

@@ -16,6 +16,7 @@ from armctl.base.output_folder import OutputFolder
 from sim.cli.options import (
     add_force,
     add_options,
+    cases_or_exit,
     controllers_of,
     hardware_profile,
     refuse_unstable,
@@ -39,7 +40,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     controllers = names()
     sweeps, spec = Sweeps(), HardwareStudySpec(controllers=tuple(controllers))
     parser = Parser(prog=prog, description=DESCRIPTION)
-    add_options(parser, "model", "case", "controller", "duration", "dt")
+    add_options(parser, "model", "case", "scenario", "controller", "duration", "dt")
     parser.add_argument("--profiles", nargs="*", default=[str(p) for p in DEFAULT_PROFILES],
                         metavar="FILE", help="hardware profiles (TOML files, or the names of "
                                              "shipped ones) compared with the ideal loop; the "
@@ -119,20 +120,23 @@ def _check_values(parser, args) -> None:
 def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
+    settings, model = settings_and_model(parser, args)
+    settings, _, cases = cases_or_exit(parser, args, argv, model)
+    args.dt, args.duration = settings.dt, settings.duration  # a scenario file's, if it sets them
     _check_values(parser, args)
     from sim.studies.hardware.spec import HardwareStudySpec, Sweeps
 
-    settings, model = settings_and_model(parser, args)
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
                 for p in dict.fromkeys(args.profiles)]
     spec = HardwareStudySpec(
-        cases=tuple(dict.fromkeys(args.case)), controllers=controllers_of(args, model),
+        cases=tuple(cases), controllers=controllers_of(args, model),
         profiles=tuple(profiles), boundary_layer=args.boundary_layer, phis=tuple(args.phi),
         lanes=args.lanes, threads=args.threads, model=args.model, dt=settings.dt,
         duration=settings.duration,
         sweeps=Sweeps(torque_factors=tuple(args.torque_factors), periods=tuple(args.periods),
                       delays=tuple(args.delays), encoder_bits=tuple(args.encoder_bits),
-                      friction_factors=tuple(args.friction_factors)))
+                      friction_factors=tuple(args.friction_factors)),
+        scenario_file=None if args.scenario is None else str(args.scenario))
     from sim.studies.common.readings import resolve_reading
 
     # the ideal loop only: the sweeps vary the sampling on purpose, and report what it does

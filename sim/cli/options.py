@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["add_options", "add_force", "refuse_unstable", "controllers_of", "typed_reading_flag", "scheduler_address",
+__all__ = ["add_options", "cases_or_exit", "add_force", "refuse_unstable", "controllers_of", "typed_reading_flag", "scheduler_address",
            "add_hardware", "hardware_profile", "load_model_or_exit", "add_output_arguments",
            "settings_and_model", "check_settings", "readings_or_exit"]
 
@@ -13,7 +13,8 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
                 model_help: str | None = None) -> None:
     """Add the options every study shares, each with one help text and one default:
 
-    ``model`` (--model, default arm2), ``case`` (--case, all), ``controller`` (--controller,
+    ``model`` (--model, default arm2), ``case`` (--case, all; resolve it with
+    :func:`cases_or_exit`), ``scenario`` (--scenario FILE), ``controller`` (--controller,
     every registered law), ``reading`` (--reading, one reading of the paper, default paper)
     or ``readings`` (--reading, several; '+' combines, 'all' takes every one), ``duration``
     (--duration, 10 s), ``dt`` (--dt, 1e-4 s), ``out`` (--out, default ``out``), ``hardware``
@@ -34,8 +35,16 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
             parser.add_argument("--model", default="arm2", help=model_help or (
                 "generated model: a name under generated/ or a folder path (default arm2)"))
         elif name == "case":
-            parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
-                                metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")
+            parser.add_argument("--case", nargs="+", default=None, metavar="CASE",
+                                help=f"cases, from {list(CASE_NAMES)} or a --scenario file's "
+                                     "(default all)")
+        elif name == "scenario":
+            parser.add_argument("--scenario", type=Path, default=None, metavar="FILE",
+                                help="a scenario file (TOML: a start and a reference per joint "
+                                     "for each [[case]]: step, sine, hold, via points or a "
+                                     "recording; see docs/usage.md) whose cases replace the "
+                                     "default ones; its duration and dt apply unless "
+                                     "--duration or --dt is given")
         elif name == "controller":
             laws = controller_names()
             parser.add_argument("--controller", nargs="+", default=None, choices=laws,
@@ -75,7 +84,51 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
 
 
 _OPTIONS = ("model", "case", "controller", "reading", "readings", "duration", "dt", "out",
-            "hardware", "quiet", "feedforward")
+            "hardware", "quiet", "feedforward", "scenario")
+
+
+def _typed(argv, flag: str) -> bool:
+    """Whether ``flag`` was typed in ``argv`` (None: the process's arguments): as ``--flag V``,
+    ``--flag=V`` or an abbreviation argparse accepts (``--dur`` for ``--duration``)."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else list(argv)
+    keys = [a.split("=", 1)[0] for a in args if a.startswith("--")]
+    return any(k == flag or (len(k) >= 4 and flag.startswith(k)) for k in keys)
+
+
+def cases_or_exit(parser: argparse.ArgumentParser, args, argv, model):
+    """``(settings, scenarios, cases)`` of a study: the settings from ``--dt`` and
+    ``--duration`` (a ``--scenario`` file's own where those flags were not typed), the cases
+    ``{name: Scenario}`` (the file's, or None for the default ones) and the chosen case names
+    (``--case``, default all); a bad file or an unknown case exits 2 with one line."""
+    from sim.core.scenarios import CASE_NAMES
+
+    scenario = getattr(args, "scenario", None)
+    dt, duration = args.dt, args.duration
+    scenarios = None
+    if scenario is not None:
+        from sim.core.scenario_file import ScenarioFileError, load_scenarios
+
+        typed_duration = _typed(argv, "--duration")
+        try:
+            read = load_scenarios(scenario, model, duration=duration if typed_duration else None)
+        except ScenarioFileError as err:
+            parser.error(f"argument --scenario: {err}")
+        except OSError as err:
+            parser.error(f"argument --scenario: {scenario}: {err.strerror or err}")
+        if read.duration is not None and not typed_duration:
+            duration = read.duration
+        if read.dt is not None and not _typed(argv, "--dt"):
+            dt = read.dt
+        scenarios = read.cases
+    names = list(scenarios) if scenarios is not None else list(CASE_NAMES)
+    chosen = names if args.case is None else list(dict.fromkeys(args.case))
+    bad = [c for c in chosen if c not in names]
+    if bad:
+        allowed = ", ".join(repr(c) for c in names)
+        parser.error(f"argument --case: invalid choice: {bad[0]!r} (choose from {allowed})")
+    return check_settings(parser, dt, duration), scenarios, chosen
 
 
 def scheduler_address(flag: str = "--scheduler"):

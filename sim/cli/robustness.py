@@ -17,7 +17,7 @@ from armctl.base.output_folder import OutputFolder, human_bytes
 from sim.cli.options import (
     add_force,
     add_options,
-    check_settings,
+    cases_or_exit,
     controllers_of,
     hardware_profile,
     load_model_or_exit,
@@ -46,7 +46,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--scheduler", type=scheduler_address(), default=None, metavar="ADDR",
                         help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads); "
                              "see docs/guarantees.md")
-    add_options(parser, "case", "controller", "reading", "model", "duration", "dt")
+    add_options(parser, "case", "scenario", "controller", "reading", "model", "duration", "dt")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
     parser.add_argument("--payload", type=float, default=d.payload, help="maximum tip payload in kg (default 1)")
     parser.add_argument("--sigma-q", type=float, default=d.sigma_q, help="angle noise sigma in rad (default 1e-3)")
@@ -88,8 +88,8 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
             parser.error(f"argument {name}: {value!r} must be {allowed}")
     if args.phi is not None and any(not (math.isfinite(v) and v > 0) for v in args.phi):
         parser.error(f"argument --phi: every boundary layer must be finite and > 0, got {args.phi}")
-    settings = check_settings(parser, args.dt, args.duration)
     model = load_model_or_exit(parser, args.model)
+    settings, scenarios, cases = cases_or_exit(parser, args, argv, model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     from sim.studies.robustness.spec import DEFAULT_PHIS, RobustnessSpec
@@ -101,9 +101,10 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     spec = RobustnessSpec(model=_portable(args.model), lanes=args.lanes, hardware=hardware,
                           reading=reading.name, dt=settings.dt, duration=settings.duration,
                           samples=args.samples, seed=args.seed, perturbation=perturbation,
-                          cases=tuple(args.case), controllers=controllers_of(args, model),
+                          cases=tuple(cases), controllers=controllers_of(args, model),
                           phis=DEFAULT_PHIS if args.phi is None else tuple(args.phi),
-                          feedforward=args.feedforward)
+                          feedforward=args.feedforward,
+                          scenario_file=None if args.scenario is None else str(args.scenario))
     refuse_unstable(parser, model, spec.controllers, reading, settings, hardware, args.force,
                     spec.feedforward)
     runs = len(spec.cases) * len(spec.controllers)

@@ -13,6 +13,7 @@ from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder
 from sim.cli.options import (
     add_options,
+    cases_or_exit,
     hardware_profile,
     readings_or_exit,
     settings_and_model,
@@ -46,7 +47,7 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
                         help="generations (default 40)")
     parser.add_argument("--popsize", type=whole_number("--popsize", 1, MAX_POPSIZE), default=8,
                         help=f"population per dimension, 1 .. {MAX_POPSIZE} (default 8)")
-    add_options(parser, "duration", "dt")
+    add_options(parser, "scenario", "duration", "dt")
     parser.add_argument("--samples", type=whole_number("--samples", 0, MAX_SAMPLES), default=100,
                         help="perturbed plants for the robustness check (default 100, 0 to skip, "
                              f"at most {MAX_SAMPLES}: each one's results are held in memory)")
@@ -55,12 +56,15 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
     add_options(parser, "hardware", "quiet")
     args = parser.parse_args(argv)
     settings, model = settings_and_model(parser, args)
+    args.case = None
+    settings, _, _ = cases_or_exit(parser, args, argv, model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
     spec = TuningSpec(model=args.model, reading=reading.name, seed=args.seed,
                       maxiter=args.maxiter, popsize=args.popsize, dt=settings.dt,
                       duration=settings.duration, samples=args.samples, hardware=hardware,
-                      controller=args.controller, mse_tolerance=args.mse_tolerance)
+                      controller=args.controller, mse_tolerance=args.mse_tolerance,
+                      scenario_file=None if args.scenario is None else str(args.scenario))
     folder = OutputFolder(parser, "--out", args.out, "sim.tune")
     with one_line_warnings(), folder as out:
         return _run(args, out, model, spec)

@@ -17,13 +17,15 @@ from sim.engine.simulator import CHUNK_STEPS, Simulator
 __all__ = ["run_batch", "lockstep"]
 
 
-def lockstep(groups: list, w=None) -> list[list]:
+def lockstep(groups: list, w=None, per_group: bool = False) -> list[list]:
     """Run lane groups to the end of the horizon in lockstep, chunk by chunk.
 
     ``groups`` holds ``(simulator, lanes backend, [prepared inputs per run])``, all with the
     same horizon; ``w(start, count)``, if given, returns one array of per-step rows per lane
     for the chunk, shared by every group (the same exogenous input drives lane ``l`` of each
-    group). Returns each group's run metrics, in order.
+    group), or with ``per_group`` ``w(g, start, count)`` those of group ``g`` (each group's
+    own references streamed after a shared noise). Returns each group's run metrics, in
+    order.
     """
     steps = groups[0][0].settings.steps
     states = [backend.start([sim.initial_state(i) for i in inputs], inputs)
@@ -34,9 +36,11 @@ def lockstep(groups: list, w=None) -> list[list]:
         live = [(g, st) for g, st in zip(groups, states) if st.taken == done]
         if not live:  # every lane of every group has diverged
             break
-        rows = None if w is None else w(done, count)
-        for (_, backend, _), state in live:
-            backend.advance(state, count, rows)
+        shared = None if w is None or per_group else w(done, count)
+        for g, ((_, backend, _), state) in enumerate(zip(groups, states)):
+            if state.taken != done:
+                continue
+            backend.advance(state, count, w(g, done, count) if per_group else shared)
         done += count
     return [[sim.metrics_of(backend.lane(state, l), inputs, min(state.taken, steps))
              for l, inputs in enumerate(runs)]

@@ -49,25 +49,35 @@ def case_totals(metrics) -> dict:
 
 
 def phi_sweep(model, reading: Reading, settings: SimulationSettings, cases, controllers,
-              phis, hardware: HardwareProfile | None = None, **batch) -> dict:
+              phis, hardware: HardwareProfile | None = None, scenarios: dict | None = None,
+              **batch) -> dict:
     """``{controller: [{"phi": 0 or phi, ...measures}, ...]}`` on the nominal plant (with the
     hardware profile, if any); every ``phi`` of a controller runs in one batch
-    (:func:`sim.engine.batch.run_batch`, given the keywords ``batch``: lanes, math, threads)."""
-    scenarios = [cases_for(model, sine_start=reading.sine_start)[c] for c in cases]
+    (:func:`sim.engine.batch.run_batch`, given the keywords ``batch``: lanes, math, threads).
+    The ``cases`` are taken from ``scenarios`` (default: the study's default cases)."""
+    every = cases_for(model, sine_start=reading.sine_start) if scenarios is None else scenarios
+    chosen = [every[c] for c in cases]
+    stream = any(getattr(c, "streamed", False) for c in chosen)
+
+    def reference(c):
+        return c if stream else reference_input(c)
+
     out = {}
     for name in controllers:
         plain = Simulator(model, design_controller(name, model, reading), settings,
-                          hardware=hardware)
-        sign = run_batch(plain, [plain.prepare(c.x0, reference_input(c)) for c in scenarios],
-                         **batch)
+                          hardware=hardware, reference_stream=stream)
+        sign = run_batch(plain, [plain.prepare(c.x0, reference(c)) for c in chosen],
+                         [plain.stream(c) for c in chosen] if stream else None, **batch)
         layered = design_controller(name, model, reading, boundary_layer=1.0)
-        sim = Simulator(model, layered, settings, runtime_gains=True, hardware=hardware)
+        sim = Simulator(model, layered, settings, runtime_gains=True, hardware=hardware,
+                        reference_stream=stream)
         thetas = [layered.with_gains(phi=phi * np.ones_like(layered.gains["phi"])).gain_vector()
                   for phi in phis]
-        runs = [sim.prepare(c.x0, reference_input(c), theta=theta)
-                for theta in thetas for c in scenarios]
-        metrics = run_batch(sim, runs, **batch)
-        per_phi = [metrics[i: i + len(scenarios)] for i in range(0, len(metrics), len(scenarios))]
+        runs = [sim.prepare(c.x0, reference(c), theta=theta)
+                for theta in thetas for c in chosen]
+        metrics = run_batch(sim, runs, [sim.stream(c) for _ in thetas for c in chosen]
+                            if stream else None, **batch)
+        per_phi = [metrics[i: i + len(chosen)] for i in range(0, len(metrics), len(chosen))]
         out[name] = [{"phi": 0.0, **case_totals(sign)}] + [{"phi": float(phi), **case_totals(ms)}
                                                     for phi, ms in zip(phis, per_phi)]
     return out

@@ -6,7 +6,9 @@ Along the reference ``q_r(t)``, summed and maximised over the control instants
     ECI_G = sum_k G(q_r(t_k))^2 dt           (N^2 m^2 s; the energy of holding the reference)
     tau_G = max_k |G(q_r(t_k))|              (N m; the torque that holds it anywhere along it)
 
-both in one compiled loop. With a C compiler the samples go through the SIMD lanes
+both in one compiled loop (for a scenario the engine streams, ``Scenario.streamed``: via
+points, recordings, the reference is sampled in NumPy a chunk at a time and ``G`` mapped
+over the chunk instead). With a C compiler the samples go through the SIMD lanes
 (:class:`~sim.engine.backends.reduction.LaneReduction`): lane ``l`` of ``W`` takes the
 instants ``k = l, l + W, ...`` and the lanes are added at the end, a few nanoseconds per
 sample; without one, :class:`~sim.engine.backends.reduction.Reduction` runs the instants in
@@ -69,9 +71,31 @@ def _floor_lanes(model_functions_G: ca.Function, n: int, n_p: int, dt: float) ->
     return LaneReduction(step, "gravity_floor", width=width)
 
 
+#: Instants per chunk of a sampled reference
+_CHUNK = 1 << 14
+
+
+def _along_samples(model, scenario: Scenario, dt: float, ends) -> list[dict]:
+    """:func:`_along_reference` for a streamed scenario: ``q_r`` sampled in chunks of
+    :data:`_CHUNK` instants, ``G`` mapped over each."""
+    n, G = model.n, model.functions["G"]
+    energy, peak, done, at = np.zeros(n), np.zeros(n), 0, {}
+    for end in sorted(set(ends)):
+        while done < end:
+            count = min(_CHUNK, end - done)
+            q = scenario.reference_angles((done + np.arange(count)) * dt)
+            g = np.asarray(G.map(count)(q.T, model.p), dtype=float)
+            energy, peak = energy + (g * g).sum(axis=1), np.maximum(peak, np.abs(g).max(axis=1))
+            done += count
+        at[end] = {"k": np.array([end]), "energy": energy.copy(), "peak": peak.copy()}
+    return [at[end] for end in ends]
+
+
 def _along_reference(model, scenario: Scenario, dt: float, ends) -> list[dict]:
     """:func:`floor_state` (split by block) along ``scenario``'s reference after each of
     ``ends`` instants (one pass along the longest)."""
+    if getattr(scenario, "streamed", False):
+        return _along_samples(model, scenario, dt, ends)
     n, r = model.n, reference_input(scenario)
     blocks = floor_state(n)
     lanes = _floor_lanes(model.functions["G"], n, model.p.size, dt)

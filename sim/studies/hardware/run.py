@@ -48,6 +48,7 @@ from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
 from sim.studies.common.boundary_layer import case_totals, has_boundary_layer, phi_sweep
+from sim.studies.common.cases import needs_stream, study_cases
 from sim.studies.common.gravity_floor import gravity_holding_torque
 from sim.studies.common.readings import READINGS, Reading
 from sim.studies.common.runs import RunResult, design_controller, loop_timing
@@ -75,10 +76,11 @@ def profile_name(profile: HardwareProfile) -> str:
 
 # --- the conditions -------------------------------------------------------------------------
 
-def holding_torque(model, cases, settings: SimulationSettings) -> dict:
+def holding_torque(model, cases, settings: SimulationSettings, scenarios=None) -> dict:
     """The gravity-holding torque: ``{"per_case": {case: [N m per joint]}, "max": [...]}``,
-    the largest ``|G_i(q_r(t_k))|`` along each case's reference and over all of them."""
-    scenarios = cases_for(model)
+    the largest ``|G_i(q_r(t_k))|`` along each case's reference and over all of them
+    (the cases from ``scenarios``, default the study's default ones)."""
+    scenarios = cases_for(model) if scenarios is None else scenarios
     per_case = {c: gravity_holding_torque(model, scenarios[c], settings) for c in cases}
     return {"per_case": per_case,
             "max": [max(per_case[c][i] for c in cases) for i in range(model.n)]}
@@ -196,10 +198,12 @@ def _run_law(controller, model, settings, conditions, scenarios, delay_slots: in
         # plant effects compiled in (an unlimited drive): every condition's hw is honoured
         structure = (HardwareProfile(period=dt, delay=delay_slots, torque_limit=math.inf)
                      if sampled else HardwareProfile(torque_limit=math.inf))
-        sim = Simulator(model, controller, settings, hardware=structure)
-        runs = [sim.prepare(sc.x0, reference_input(sc), hw=unique[k]) for k in keys
-                for sc in scenarios]
-        metrics = run_batch(sim, runs, **batch)
+        stream = needs_stream(scenarios)
+        sim = Simulator(model, controller, settings, hardware=structure, reference_stream=stream)
+        runs = [sim.prepare(sc.x0, sc if stream else reference_input(sc), hw=unique[k])
+                for k in keys for sc in scenarios]
+        streams = [sim.stream(sc) for _ in keys for sc in scenarios] if stream else None
+        metrics = run_batch(sim, runs, streams, **batch)
         backends.add(_backend(sim, batch))
         for j, k in enumerate(keys):
             results[k] = metrics[j * len(scenarios): (j + 1) * len(scenarios)]
@@ -278,8 +282,9 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     ``errors`` (one line per diverged run: controller, case, time and condition).
     """
     cases = list(spec.cases)
-    scenarios = [cases_for(model)[c] for c in cases]
-    tau = holding_torque(model, cases, settings)
+    every = study_cases(model, scenario_file=spec.scenario_file, duration=settings.duration)
+    scenarios = [every[c] for c in cases]
+    tau = holding_torque(model, cases, settings, every)
     for prof in spec.profiles:
         prof.check(model.n, settings.dt)
     conditions = [Condition("profile", "ideal", None, HardwareProfile())]
@@ -329,7 +334,8 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     if spec.phis and layered:
         under = [HardwareProfile()] + list(spec.profiles[:1])
         out["phi_sweep"] = {profile_name(p): phi_sweep(model, READINGS["paper"], settings, cases,
-                                                       layered, list(spec.phis), p, **batch)
+                                                       layered, list(spec.phis), p,
+                                                       scenarios=every, **batch)
                             for p in under}
     out["errors"] = [e for item in evaluated for e in item["errors"]]
     return out

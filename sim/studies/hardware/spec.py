@@ -119,6 +119,8 @@ class HardwareStudySpec:
         SIMD lanes equal to the scalar engine bit for bit, lanes with vector math, or one
         run at a time.
     threads : int
+    scenario_file : str, optional
+        A scenario file whose cases replace the default ones (``cases`` names some of them).
     """
 
     cases: tuple = CASE_NAMES
@@ -132,9 +134,10 @@ class HardwareStudySpec:
     phis: tuple = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
     lanes: Lanes = "exact"
     threads: int = 2
+    scenario_file: str | None = None
 
     def __post_init__(self):
-        unknown = [c for c in self.cases if c not in CASE_NAMES]
+        unknown = [c for c in self.cases if c not in CASE_NAMES] if self.scenario_file is None else []
         if unknown or not self.cases:
             raise ValueError(f"HardwareStudySpec.cases = {self.cases!r}; choose from {list(CASE_NAMES)}")
         known = names()

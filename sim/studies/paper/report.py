@@ -92,7 +92,11 @@ def table2(results: dict, reading: str) -> Section:
 
 def format_table2(results: dict, reading: str) -> str:
     section = table2(results, reading)
-    return section.text() if section.tables else "Table 2: Case I not run"
+    if section.tables:
+        return section.text()
+    source = results["config"].get("scenario_file")
+    return (f"Table 2 (the step responses of Case I): no Case I among the cases of {source}"
+            if source else "Table 2: Case I not run")
 
 
 #: More joints than this, without the paper's values beside ours: joints as rows, laws as

@@ -27,6 +27,9 @@ CLAIMS_ELSEWHERE = ("the paper's claims are about its 2-link arm under its gains
 CLAIMS_FEEDFORWARD = ("the paper's claims are about its laws as written; with the feedforward "
                       "'{}' every law carries model terms the paper's do not, so the tables "
                       "compare the feedback laws and the claims are not judged")
+#: Why the claims are not judged on a scenario file's cases
+CLAIMS_SCENARIO = ("the paper's claims are about its Cases I-III; these cases come from the "
+                   "scenario file {}, so the claims are not judged")
 #: Figures, animation and report page per reading, beside the trajectories (an allowance).
 _FIGURE_BYTES = 16_000_000
 
@@ -57,7 +60,8 @@ def run_record(result: RunResult, trajectory: str | None) -> dict:
 
 
 def study_results(model, settings, readings, cases, controllers, records, backends, *,
-                  hardware=None, save_every: int = 1, feedforward: str = "as-designed") -> dict:
+                  hardware=None, save_every: int = 1, feedforward: str = "as-designed",
+                  scenarios: dict | None = None, scenario_file: str | None = None) -> dict:
     """The whole ``results.json`` of a ``sim.compare`` run: config, runs, the paper's
     tables, claims, distances to the paper and the gravity energy along the references.
 
@@ -67,9 +71,11 @@ def study_results(model, settings, readings, cases, controllers, records, backen
 
     two_links = model.n == 2
     primary = readings[0]
-    scenarios = cases_for(model, sine_start=primary.sine_start)
-    judged = model.is_paper_arm and feedforward == "as-designed"
+    if scenarios is None:
+        scenarios = cases_for(model, sine_start=primary.sine_start)
+    judged = model.is_paper_arm and feedforward == "as-designed" and scenario_file is None
     not_judged = (CLAIMS_ELSEWHERE if not model.is_paper_arm else
+                  CLAIMS_SCENARIO.format(scenario_file) if scenario_file is not None else
                   None if judged else CLAIMS_FEEDFORWARD.format(feedforward))
     return {
         "config": {"model": model.name, "joints": model.n,
@@ -83,19 +89,22 @@ def study_results(model, settings, readings, cases, controllers, records, backen
                                 **({} if hardware is None else hardware.as_dict())},
                    "save_every": save_every,
                    **({} if feedforward == "as-designed" else {"feedforward": feedforward}),
+                   **({} if scenario_file is None else {
+                       "scenario_file": str(scenario_file),
+                       "case_descriptions": {c: scenarios[c].description for c in cases}}),
                    "backend": backends,
                    "versions": {"casadi": ca.__version__, "numpy": np.__version__},
                    "units": {"time": "s", "angle": "rad", "mse": "rad^2", "eci": "N^2 m^2 s",
                              "overshoot": "%", "undershoot": "%"}},
         "runs": records,
-        "paper": paper_tables() if two_links else None,
+        "paper": paper_tables() if two_links and scenario_file is None else None,
         "claims": [c for v in readings
                    for c in evaluate_claims(records, v.name, horizon=settings.duration, dt=settings.dt)]
         if judged else [],
         "closest_reading": {ctl: {v.name: distance_to_paper(records, ctl, v.name, dt=settings.dt,
                                                             horizon=settings.duration)
                                   for v in readings}
-                            for ctl in controllers} if two_links else {},
+                            for ctl in controllers} if two_links and scenario_file is None else {},
         **({} if judged else {"claims_not_evaluated": not_judged}),
         "gravity_reference_eci": {primary.name: {c: gravity_reference_eci(model, scenarios[c], settings)
                                                  for c in cases}},

@@ -21,6 +21,7 @@ from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import EngineMode, Simulator
+from sim.studies.common.cases import needs_stream, study_cases
 from sim.studies.common.readings import Reading, resolve_reading
 from sim.studies.common.runs import RunResult, design_controller, loop_timing
 from sim.studies.paper.result import PaperResult, run_record, study_results
@@ -32,8 +33,8 @@ __all__ = ["run", "run_study"]
 def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
               settings: SimulationSettings, *, mode: EngineMode = "auto",
               hardware: HardwareProfile | None = None, save_every: int = 1, sinks=None,
-              threads: int = 2, progress=None, feedforward: str = "as-designed"
-              ) -> list[RunResult]:
+              threads: int = 2, progress=None, feedforward: str = "as-designed",
+              scenarios: dict | None = None) -> list[RunResult]:
     """All requested runs, in the order controllers x cases.
 
     Parameters
@@ -52,19 +53,24 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     feedforward : str
         The nominal-model feedforward every law gets (:mod:`sim.controllers.model_terms`).
+    scenarios : dict, optional
+        ``{name: Scenario}`` the ``cases`` are taken from (default: the paper's, or their
+        analogues fitted to the arm, :func:`~sim.core.scenarios.cases_for`).
     """
-    scenarios = cases_for(model, sine_start=reading.sine_start)
+    if scenarios is None:
+        scenarios = cases_for(model, sine_start=reading.sine_start)
     timing = loop_timing(settings, hardware)
     chosen = [scenarios[c] for c in cases]
+    stream = needs_stream(chosen)
     results = []
     for name in controllers:
         sim = Simulator(model, design_controller(name, model, reading, timing, feedforward), settings,
-                        mode=mode,
-                        hardware=hardware)
+                        mode=mode, hardware=hardware, reference_stream=stream)
 
         def one(scenario):
             sink = None if sinks is None else sinks(scenario, name)
-            return sim.simulate(scenario.x0, reference_input(scenario), save_every=save_every,
+            return sim.simulate(scenario.x0, scenario if stream else reference_input(scenario),
+                                save_every=save_every,
                                 sink=sink)
 
         if threads > 1 and len(chosen) > 1:
@@ -95,6 +101,8 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
     model = load_model(spec.model) if model is None else model
     readings = [resolve_reading(v) for v in spec.readings]
     settings = spec.settings
+    scenarios = (None if spec.scenario_file is None else
+                 study_cases(model, scenario_file=spec.scenario_file, duration=spec.duration))
     start = time.perf_counter()
     records, backends = [], set()
     for reading in readings:
@@ -116,7 +124,7 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
         for result in run_study(model, list(spec.cases), list(spec.controllers), reading,
                                 settings, mode=spec.mode, hardware=spec.hardware,
                                 save_every=spec.save_every, sinks=sinks, progress=progress,
-                                feedforward=spec.feedforward):
+                                feedforward=spec.feedforward, scenarios=scenarios):
             name, file = files.pop((result.case, result.controller))
             file.close()  # a run that diverged keeps its samples up to the divergence
             records.append(run_record(result, name))
@@ -124,5 +132,6 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
     seconds = time.perf_counter() - start
     data = study_results(model, settings, readings, list(spec.cases), list(spec.controllers),
                          records, sorted(backends), hardware=spec.hardware,
-                         save_every=spec.save_every, feedforward=spec.feedforward)
+                         save_every=spec.save_every, feedforward=spec.feedforward,
+                         scenarios=scenarios, scenario_file=spec.scenario_file)
     return PaperResult(spec=spec, data=data, seconds=seconds)

@@ -34,6 +34,9 @@ class PaperSpec:
         The engine (:class:`sim.engine.simulator.Simulator`).
     feedforward : {"as-designed", "gravity", "inverse-dynamics"}
         The nominal-model feedforward every law gets (:mod:`sim.controllers.model_terms`).
+    scenario_file : str, optional
+        A scenario file (:mod:`sim.core.scenario_file`) whose cases replace the paper's;
+        ``cases`` then names some of its cases.
     """
 
     model: str = "arm2"
@@ -46,6 +49,7 @@ class PaperSpec:
     save_every: int = 1
     mode: str = "auto"
     feedforward: str = "as-designed"
+    scenario_file: str | None = None
 
     def __post_init__(self):
         for name in ("cases", "controllers", "readings"):
@@ -53,7 +57,7 @@ class PaperSpec:
             if not getattr(self, name):
                 raise ValueError(f"PaperSpec {name} must not be empty")
         bad = [c for c in self.cases if c not in CASE_NAMES]
-        if bad:
+        if bad and self.scenario_file is None:
             raise ValueError(f"PaperSpec cases {bad}: choose from {list(CASE_NAMES)}")
         for v in self.readings:
             resolve_reading(v)

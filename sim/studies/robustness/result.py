@@ -75,6 +75,8 @@ class RobustnessResult:
         config["variant"] = config.pop("reading")  # the file's key for the reading
         if config["feedforward"] == "as-designed":  # the files of before keep their shape
             del config["feedforward"]
+        if config["scenario_file"] is None:
+            del config["scenario_file"]
         data = {"config": {**config, "cases": list(spec.cases), "controllers": list(spec.controllers),
                            "scheduler": self.scheduler, "max_error_from_s": spec.duration / 2,
                            "units": UNITS},

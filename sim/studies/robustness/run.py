@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.core.scenarios import cases_for
 from sim.engine.batch import lockstep
 from sim.engine.layout import reference_input
 from sim.engine.simulator import Simulator
+from sim.studies.common.cases import needs_stream, study_cases
 from sim.studies.common.perturbations import NoiseStream
 from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller, loop_timing
@@ -64,12 +64,21 @@ def connect(address: str, timeout: float = 10.0):
 
 
 @lru_cache(maxsize=16)
+def _scenarios(spec: RobustnessSpec) -> dict:
+    """The study's cases by name (the default ones, or its scenario file's)."""
+    return study_cases(cached_model(spec.model), resolve_reading(spec.reading).sine_start,
+                       spec.scenario_file, spec.duration)
+
+
+@lru_cache(maxsize=16)
 def _simulator(spec: RobustnessSpec, controller: str) -> Simulator:
     model = cached_model(spec.model)
     ctl = design_controller(controller, model, resolve_reading(spec.reading),
                             loop_timing(spec.settings, spec.hardware), spec.feedforward)
+    scenarios = _scenarios(spec)
     return Simulator(model, ctl, spec.settings, exogenous=True, disturbance=True,
-                     hardware=spec.hardware)
+                     hardware=spec.hardware,
+                     reference_stream=needs_stream(scenarios[c] for c in spec.cases))
 
 
 def _summary(m) -> dict:
@@ -92,8 +101,9 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
     drawn here from its index (so a worker needs nothing but ``spec`` and the indices).
     """
     model = cached_model(spec.model)
-    scenarios = cases_for(model, sine_start=resolve_reading(spec.reading).sine_start)
+    scenarios = _scenarios(spec)
     sims = {ctl: _simulator(spec, ctl) for ctl in controllers}
+    streamed = needs_stream(scenarios[c] for c in spec.cases)
     backends = {ctl: None if spec.lanes == "off" else sim.lanes(spec.lanes)
                 for ctl, sim in sims.items()}
     dt, n = spec.settings.dt, model.n
@@ -101,7 +111,8 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
 
     def inputs(sim, case, sample):
         sc = scenarios[case]
-        return sim.prepare(sc.x0, reference_input(sc), p=sample.p, d=sample.d)
+        return sim.prepare(sc.x0, sc if streamed else reference_input(sc), p=sample.p,
+                           d=sample.d)
 
     def stream(sample):
         return NoiseStream(spec.perturbation, sample.noise_seed, n, dt)
@@ -109,14 +120,27 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
     def block(members: list[int]) -> dict:
         chosen = [sample_of(spec, i) for i in members]
         if any(b is None for b in backends.values()):  # no compiler: one run at a time
-            return {(ctl, case): [_summary(sim.run(inputs(sim, case, s), stream(s),
+            return {(ctl, case): [_summary(sim.run(inputs(sim, case, s),
+                                                   sim.stream(scenarios[case], stream(s)),
                                                    record=False).metrics) for s in chosen]
                     for ctl, sim in sims.items() for case in cases}
         streams = [stream(s) for s in chosen]
-        groups = [(sims[ctl], backends[ctl], [inputs(sims[ctl], case, s) for s in chosen])
-                  for ctl in controllers for case in cases]
-        metrics = lockstep(groups, lambda start, count: [st(start, count) for st in streams])
         keys = [(ctl, case) for ctl in controllers for case in cases]
+        groups = [(sims[ctl], backends[ctl], [inputs(sims[ctl], case, s) for s in chosen])
+                  for ctl, case in keys]
+        if streamed:  # each case's reference after the sample's noise, drawn once per chunk
+            noise = {}
+
+            def rows(g, start, count):
+                if noise.get("start") != start:
+                    noise.update(start=start, rows=[st(start, count) for st in streams])
+                sim, scenario = sims[keys[g][0]], scenarios[keys[g][1]]
+                return [sim.stream(scenario, lambda s, c, w=w: w)(start, count)
+                        for w in noise["rows"]]
+
+            metrics = lockstep(groups, rows, per_group=True)
+        else:
+            metrics = lockstep(groups, lambda start, count: [st(start, count) for st in streams])
         return {key: [_summary(m) for m in ms] for key, ms in zip(keys, metrics)}
 
     width = next(iter(backends.values())).width if all(backends.values()) else 1
@@ -290,7 +314,8 @@ def run(spec: RobustnessSpec, out: Path, *, scheduler=None, where: str = "local 
         sweep = None
         if spec.phis and sweep_controllers:
             sweep = phi_sweep(cached_model(spec.model), resolve_reading(spec.reading), spec.settings,
-                              cases, sweep_controllers, list(spec.phis), spec.hardware)
+                              cases, sweep_controllers, list(spec.phis), spec.hardware,
+                              scenarios=_scenarios(spec))
     except BaseException:
         records.close()
         raise

@@ -25,7 +25,8 @@ class RobustnessSpec:
     ``cases`` and ``controllers`` are what runs (``controllers`` empty: every registered law);
     ``phis`` the boundary layers of the sweep (``sat(s / phi)``, empty to skip it).
 
-    ``feedforward`` is the nominal-model feedforward every law gets
+    ``scenario_file`` replaces the default cases by a scenario file's (``cases`` then names
+    some of its cases). ``feedforward`` is the nominal-model feedforward every law gets
     (:mod:`sim.controllers.model_terms`). ``lanes`` chooses the engine: ``"fast"`` SIMD lanes with vector math (the default),
     ``"exact"`` lanes that equal the scalar engine bit for bit, ``"off"`` one run at a time.
     """
@@ -43,13 +44,14 @@ class RobustnessSpec:
     controllers: tuple = ()
     phis: tuple = DEFAULT_PHIS
     feedforward: str = "as-designed"
+    scenario_file: str | None = None
 
     def __post_init__(self):
         if self.samples < 1:
             raise ValueError(f"samples = {self.samples!r} must be >= 1")
         for name in ("cases", "controllers", "phis"):
             object.__setattr__(self, name, tuple(dict.fromkeys(getattr(self, name))))
-        bad = [c for c in self.cases if c not in CASE_NAMES]
+        bad = [c for c in self.cases if c not in CASE_NAMES] if self.scenario_file is None else []
         if bad or not self.cases:
             raise ValueError(f"cases = {list(self.cases)} must be some of {list(CASE_NAMES)}")
         if any(not (math.isfinite(v) and v > 0) for v in self.phis):

@@ -20,9 +20,12 @@ def tracking_costs(simulator: Simulator, scenarios, thetas=(None,), plants=None)
     :func:`sim.engine.batch.run_batch` (SIMD lanes where available).
     """
     plant_rows = [None] if plants is None else [np.asarray(p, dtype=float) for p in plants]
-    runs = [simulator.prepare(sc.x0, reference_input(sc), p=p, theta=theta)
+    stream = simulator.options.reference_stream  # via points, recordings: sampled per step
+    runs = [simulator.prepare(sc.x0, sc if stream else reference_input(sc), p=p, theta=theta)
             for theta in thetas for p in plant_rows for sc in scenarios]
-    metrics = run_batch(simulator, runs)
+    streams = ([simulator.stream(sc) for _ in thetas for _ in plant_rows for sc in scenarios]
+               if stream else None)
+    metrics = run_batch(simulator, runs, streams)
     n = simulator.model.n
 
     def values(m, key):

@@ -28,6 +28,7 @@ from sim.core.scenarios import cases_for
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
+from sim.studies.common.cases import needs_stream
 from sim.studies.common.runs import (
     controller_settings,
     design_controller,
@@ -51,11 +52,13 @@ class LawTuningProblem:
     for log10 factors ``x`` of its tunable fields (module docstring)."""
 
     def __init__(self, model, reading, settings: SimulationSettings, controller: str,
-                 cases=None, hardware: HardwareProfile | None = None, tolerance: float = 0.05):
+                 cases=None, hardware: HardwareProfile | None = None, tolerance: float = 0.05,
+                 scenarios: dict | None = None):
         self.model, self.settings, self.reading, self.name = model, settings, reading, controller
         self.tolerance = tolerance
         self.n = model.n
-        scenarios = cases_for(model, sine_start=reading.sine_start)
+        if scenarios is None:
+            scenarios = cases_for(model, sine_start=reading.sine_start)
         self.cases = [scenarios[c] for c in (cases or list(scenarios))]
         self.timing = loop_timing(settings, hardware)
         self.default_settings = controller_settings(controller, reading,
@@ -66,7 +69,7 @@ class LawTuningProblem:
             raise ValueError(f"controller {controller!r} declares no tunable design parameters")
         self.default = design_controller(controller, model, reading, self.timing)
         self.simulator = Simulator(model, self.default, settings, runtime_gains=True,
-                                   hardware=hardware)
+                                   hardware=hardware, reference_stream=needs_stream(self.cases))
         self.paper_x = np.zeros(len(self.fields))
         mse, eci = tracking_cost(self.simulator, self.cases)
         self.default_mse, self.default_eci = mse[0], eci[0]

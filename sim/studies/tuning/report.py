@@ -11,6 +11,12 @@ from sim.studies.tuning.result import TuningResult
 __all__ = ["format_tuning", "write_figures"]
 
 
+def _case_labels(result: TuningResult, count: int) -> list[str]:
+    """Cases I-III, or a scenario file's cases by number (``tune.json`` keeps them in order)."""
+    return list(CASE_NAMES) if result.spec.scenario_file is None else [
+        str(i + 1) for i in range(count)]
+
+
 def format_tuning(result: TuningResult) -> str:
     """The tuned weights, each law's total ECI and MSE per case, the energy saved, and the
     check on perturbed plants."""
@@ -27,7 +33,7 @@ def format_tuning(result: TuningResult) -> str:
         r = result.nominal[label]
         lines.append(f"{label:12s} total ECI {r['eci_total']:10.2f}   MSE per case ({links}): "
                      + "  ".join(f"{c}: " + ", ".join(f"{v:.3g}" for v in m)
-                                 for c, m in zip(CASE_NAMES, r["mse"])))
+                                 for c, m in zip(_case_labels(result, len(r["mse"])), r["mse"])))
     saving = result.saving_percent
     lines.append(f"energy saved: {saving['vs_paper_oismc']:.1f} % against the paper's OISMC, "
                  f"{saving['vs_ismc']:.1f} % against ISMC (the paper reports "

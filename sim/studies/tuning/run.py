@@ -25,10 +25,11 @@ import numpy as np
 
 from sim.controllers.design import lqr_gain
 from sim.core.linearisation import operating_point_model
-from sim.core.scenarios import CASE_NAMES, cases_for
+from sim.core.scenarios import cases_for
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
+from sim.studies.common.cases import needs_stream, study_cases
 from sim.studies.common.perturbations import PerturbationSettings, draw_samples
 from sim.studies.common.runs import design_controller, loop_timing
 from sim.studies.tuning.costs import tracking_cost, tracking_costs
@@ -45,20 +46,21 @@ class OISMCTuningProblem:
     ``x = log10([diag Q_o (2n), diag R_o (n), delta_o (n)])``.
     """
 
-    def __init__(self, model, reading, settings: SimulationSettings, cases=CASE_NAMES,
-                 hardware: HardwareProfile | None = None):
+    def __init__(self, model, reading, settings: SimulationSettings, cases=None,
+                 hardware: HardwareProfile | None = None, scenarios: dict | None = None):
         self.model, self.settings, self.reading = model, settings, reading
         self.n = model.n
-        scenarios = cases_for(model, sine_start=reading.sine_start)
-        self.cases = [scenarios[c] for c in cases]
+        if scenarios is None:
+            scenarios = cases_for(model, sine_start=reading.sine_start)
+        self.cases = [scenarios[c] for c in (list(scenarios) if cases is None else cases)]
+        stream = needs_stream(self.cases)
         self.linear = operating_point_model(model, reading.linearisation)
         timing = loop_timing(settings, hardware)
         self.paper_oismc = design_controller("oismc", model, reading, timing)
         self.simulator = Simulator(model, self.paper_oismc, settings, runtime_gains=True,
-                                   hardware=hardware)
+                                   hardware=hardware, reference_stream=stream)
         self.ismc_simulator = Simulator(model, design_controller("ismc", model, reading, timing),
-                                        settings,
-                                        hardware=hardware)
+                                        settings, hardware=hardware, reference_stream=stream)
         mse, eci = tracking_cost(self.ismc_simulator, self.cases)
         self.ismc_mse, self.ismc_eci = mse[0], eci[0]
         st = self.paper_oismc.settings
@@ -144,7 +146,7 @@ def run(spec: TuningSpec, *, model=None, progress=None) -> TuningResult:
     if spec.controller is not None:
         return _run_law(spec, model, progress, start)
     problem = OISMCTuningProblem(model, resolve_reading(spec.reading), spec.settings,
-                                 hardware=spec.hardware)
+                                 hardware=spec.hardware, scenarios=_scenarios(spec, model))
     found = optimise(problem.evaluate, problem.bounds, seed=spec.seed, maxiter=spec.maxiter,
                      popsize=spec.popsize, progress=progress, x0=problem.paper_x,
                      evaluate_many=problem.evaluate_many)
@@ -165,6 +167,13 @@ def run(spec: TuningSpec, *, model=None, progress=None) -> TuningResult:
     return result
 
 
+def _scenarios(spec: TuningSpec, model) -> dict | None:
+    """The scenario file's cases, or None for the default ones."""
+    if spec.scenario_file is None:
+        return None
+    return study_cases(model, scenario_file=spec.scenario_file, duration=spec.duration)
+
+
 def _run_law(spec: TuningSpec, model, progress, start: float) -> TuningResult:
     """:func:`run` for ``spec.controller`` (:class:`~sim.studies.tuning.law_problem.LawTuningProblem`)."""
     import time
@@ -175,7 +184,7 @@ def _run_law(spec: TuningSpec, model, progress, start: float) -> TuningResult:
 
     problem = LawTuningProblem(model, resolve_reading(spec.reading), spec.settings,
                                spec.controller, hardware=spec.hardware,
-                               tolerance=spec.mse_tolerance)
+                               tolerance=spec.mse_tolerance, scenarios=_scenarios(spec, model))
     found = optimise(problem.evaluate, problem.bounds, seed=spec.seed, maxiter=spec.maxiter,
                      popsize=spec.popsize, progress=progress, x0=problem.paper_x,
                      evaluate_many=problem.evaluate_many)

@@ -22,7 +22,8 @@ class TuningSpec:
     """What to tune and how hard: OISMC's weights at ISMC's MSE on ``model`` under the reading
     ``reading`` (the paper's question, ``controller`` None), or the design of the law
     ``controller`` at its default design's MSE, within ``mse_tolerance`` (a fraction)
-    (:mod:`sim.studies.tuning.law_problem`).
+    (:mod:`sim.studies.tuning.law_problem`). ``scenario_file`` replaces the default cases by
+    a scenario file's.
 
     ``maxiter`` generations of ``popsize`` candidates per dimension (SciPy's differential
     evolution, seeded by ``seed``), each run on every case for ``duration`` s at ``dt``;
@@ -40,6 +41,7 @@ class TuningSpec:
     hardware: HardwareProfile = HardwareProfile()
     controller: str | None = None
     mse_tolerance: float = 0.05
+    scenario_file: str | None = None
 
     def __post_init__(self):
         for name, low, high in (("seed", 0, SEED_MAX), ("maxiter", 1, 2 ** 53),
