@@ -6,7 +6,16 @@ fitted to the limits, 10 s at 1e-4 s) in the ideal loop and under ``profiles/lab
 (the drives' own effort limits, a 1 kHz loop with one period of delay, a 14-bit encoder),
 and tabulate per law: completed runs, the MSE and ECI summed over joints and cases, the
 torque's total variation per second (chattering), and the slowest settling of a stepped
-joint. Takes about 10 minutes on 2 cores; ``--arms`` and ``--duration`` cut it down.
+joint. Takes about 15 minutes on 2 cores; ``--arms`` and ``--duration`` cut it down.
+
+The designs (each law's ``SPEC.arm_design``, :mod:`sim.controllers.arm_design`): every
+law cancels the model's own gravity and joint friction where it uses the model; ISMC and
+OISMC switch with ``delta = 1.2 x 3 N m`` inside a boundary layer sized to the loop's timing
+(the step, or the profile's period plus its delay and rate filter); LQRT and OISMC take
+bandwidth weights (10 rad/s) about the design pose, with the discrete Riccati equation at the
+profile's period when the law is sampled; LQRT acts on the state error; super-twisting's
+gains are per joint from the rows of ``M^-1``; computed torque places each joint's error at
+10 rad/s, critically damped.
 """
 from __future__ import annotations
 
@@ -23,6 +32,8 @@ ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "any-arm.md"
 #: name -> (URDF below example-robot-data's robots/, --tip)
 ARMS = {"ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
+        "ur10": ("ur_description/urdf/ur10_robot.urdf", "tool0"),
+        "ur3": ("ur_description/urdf/ur3_robot.urdf", "tool0"),
         "panda": ("panda_description/urdf/panda.urdf", "panda_link8"),
         "panda_finger": ("panda_description/urdf/panda.urdf", "panda_leftfinger"),
         "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
@@ -81,13 +92,43 @@ def _table(summary: dict) -> list[str]:
     return lines
 
 
+def _verdict(summary: dict | None, law: str) -> str:
+    """One cell of the summary: completed and settled, how many joints did not settle, or
+    which cases diverged."""
+    if summary is None:
+        return "refused"
+    r = summary.get(law)
+    if r is None:
+        return "-"
+    if r["diverged"]:
+        return "diverged: " + ", ".join(c.replace("case ", "") for c in r["diverged"])
+    return f"{r['unsettled']} unsettled" if r["unsettled"] else "ok"
+
+
+def _overview(rows: dict) -> list[str]:
+    """Per arm and law: the ideal loop's verdict / the lab profile's."""
+    laws = sorted({law for per in rows.values() for s in per if s for law in s},
+                  key=lambda name: list(_law_order()).index(name) if name in _law_order() else 99)
+    lines = ["| arm | " + " | ".join(laws) + " |", "|---|" + "---|" * len(laws)]
+    for arm, (ideal, lab) in rows.items():
+        lines.append(f"| {arm} | " + " | ".join(f"{_verdict(ideal, law)} / {_verdict(lab, law)}"
+                                                 for law in laws) + " |")
+    return lines
+
+
+def _law_order() -> list[str]:
+    from sim.controllers import names
+
+    return names()
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.any_arm", description=__doc__)
     parser.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
     parser.add_argument("--duration", default="10")
     parser.add_argument("--out", type=Path, default=DOC)
     args = parser.parse_args(argv)
-    sections = []
+    sections, overview = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for arm in args.arms:
             urdf, tip = ARMS[arm]
@@ -100,6 +141,7 @@ def main(argv=None) -> int:
             check = _run(["-m", "armctl", "check", "--model", str(folder)])
             parts = [f"## {arm}", "", "`armctl check` (the prediction):", "", "```",
                      check.stdout.strip(), "```", ""]
+            verdicts = []
             for label, extra in (("ideal loop", []), (f"`--hardware {PROFILE}`",
                                                       ["--hardware", PROFILE])):
                 out = Path(tmp) / f"{arm}-{len(extra)}"
@@ -107,11 +149,15 @@ def main(argv=None) -> int:
                             args.duration, "--no-plots", "--quiet", "--out", str(out), *extra])
                 if run.returncode:
                     parts += [f"{label}: refused or failed: {run.stderr.strip()[-400:]}", ""]
+                    verdicts.append(None)
                     continue
                 results = json.loads((out / "results.json").read_text())
+                summary = _summary(results, out)
+                verdicts.append(summary)
                 parts += [f"{label} ({results['config']['joints']} joints, "
                           f"{len(results['runs'])} runs, {args.duration} s):", "",
-                          *_table(_summary(results, out)), ""]
+                          *_table(summary), ""]
+            overview[arm] = tuple(verdicts)
             sections.append("\n".join(parts))
             print(f"{arm}: done", file=sys.stderr)
     header = (Path(__file__).read_text().split('"""')[1].strip())
@@ -119,7 +165,11 @@ def main(argv=None) -> int:
             "Written by `python -m bench.any_arm` (`make any-arm`); do not edit by hand. "
             + header.split("\n", 1)[1].strip() + "\n\n"
             "What the check does not cover (large motions, switching terms, saturation): "
-            "`sim/engine/stability.py`.\n\n" + "\n".join(sections))
+            "`sim/engine/stability.py`.\n\n"
+            "## Overview\n\nPer arm and law, the ideal loop / the lab profile: `ok` (every run "
+            "completed, every stepped joint settled to 2 % within the horizon), how many "
+            "stepped joints did not settle, or the cases that diverged.\n\n"
+            + "\n".join(_overview(overview)) + "\n\n" + "\n".join(sections))
     args.out.write_text(text)
     print(f"wrote {args.out}")
     return 0
