@@ -92,3 +92,24 @@ def test_html_animation_plays_offline(browser, study, tmp_path):
     assert _not_blank(shot)
     page.close()
     assert requests == [out.as_uri()]
+
+
+def _section_heights(page) -> dict:
+    """Each ``<h2 id>`` section's height in px: from its heading to the next one's."""
+    return dict(page.evaluate("""(() => { const h = [...document.querySelectorAll('h2[id]')];
+        return h.map((e, i) => [e.id, (i + 1 < h.length ? h[i + 1].offsetTop
+                                       : document.body.scrollHeight) - e.offsetTop]); })()"""))
+
+
+def test_report_at_1400_px_is_no_taller_than_its_figures_and_tables_need(browser, study):
+    """Issue 24: the claims' raw fields took about 14,000 of the page's 23,650 px at 1400 px;
+    a row per claim with its items folded keeps the page within what the figures and tables
+    need (twice the animation, tables and figures sections; old: 4.1 times)."""
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.goto((study / "report.html").as_uri(), wait_until="load")
+    heights = _section_heights(page)
+    total = page.evaluate("document.documentElement.scrollHeight")
+    page.close()
+    claims = json.loads((study / "results.json").read_text())["claims"]
+    assert heights["claims"] <= 250 * len(claims), heights
+    assert total <= 2 * (heights["animation"] + heights["tables"] + heights["figures"]), heights

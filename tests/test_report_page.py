@@ -49,12 +49,31 @@ def test_claims_render_from_their_fields_and_tolerate_new_ones(tables_only):
     results = copy.deepcopy(_results(tables_only))
     claim = results["claims"][0]
     claim.update(verdict="partly reproduced", scope="cases I-III, both links",
-                 numbers={"I": {"link1": 0.25, "link2": [1, 2]}, "margin %": -3.0})
-    del results["claims"][1]["paper_numbers"]
+                 reviewer={"I": {"link1": 0.25, "link2": [1, 2]}, "margin %": -3.0})
+    del results["claims"][1]["paper_items"]
     page = report_page(tables_only, results, [], None)
     assert '<span class="verdict partly-reproduced">partly reproduced</span>' in page
-    assert "<b>scope</b>: cases I-III, both links" in page
-    assert "link1 0.25; link2 1, 2" in page and "<b>margin %</b>: -3" in page
+    assert "Scope: cases I-III, both links" in page
+    # a field the page does not know is shown as it is, under the items
+    assert "<b>reviewer</b>" in page and "link1 0.25; link2 1, 2" in page and "<b>margin %</b>: -3" in page
+
+
+def test_claims_are_a_table_of_verdicts_with_the_items_folded(tables_only):
+    """Issue 24: the claims printed their raw fields (items, paper_items, context, ...) as
+    bullets, 14,000 of the page's 23,650 px; now a row per claim, the items under a summary."""
+    results = _results(tables_only)
+    page = report_page(tables_only, results, [], None)
+    section = page[page.index('id="claims"'):page.index('id="readings"')]
+    claims = [c for c in results["claims"] if c["variant"] == "paper"]
+    first = section.split("</details>")[0]
+    assert section.count('<table class="claims">') == 2  # one per reading
+    assert first.count("<details>") == 1 and re.search(r"<summary>\d+ items?: ", first)
+    for raw in ("<b>items</b>", "<b>paper_items</b>", "<b>context</b>", "bound:", "label:",
+                "status:", "<b>reason</b>", "<b>horizon</b>"):
+        assert raw not in section, raw
+    ours = claims[0]["items"][0]
+    assert f"<td>{ours['label']}</td>" in section
+    assert section.count("<details>") == len(results["claims"])
 
 
 def test_report_rebuilds_page_figures_and_animation(tables_only, tmp_path, capsys):

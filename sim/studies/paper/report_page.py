@@ -5,8 +5,11 @@ The page holds Table 2 and Appendices III-IV with the paper's value beside each 
 the energy gravity alone demands, the claims with their criteria and verdicts, the
 readings run and their effect, the figures and the Case I animation embedded as data
 URIs, and relative links to ``results.json`` and the trajectory files. It loads nothing
-from any server. Claims and distances are rendered from whatever fields ``results.json``
-gives them, so new fields show up without a change here.
+from any server. The claims are a table, a row per claim (claim and scope, criterion, our
+verdict, the paper's), with each claim's items, ours beside the paper's, folded under a
+summary that counts them; a claim field the page does not know is shown as it is under
+them, and distances are rendered from whatever fields ``results.json`` gives them, so new
+fields show up without a change here.
 """
 from __future__ import annotations
 
@@ -27,8 +30,11 @@ PAGE_NAME = "report.html"
 #: The case the report animates, and its frames per second of playback
 ANIMATED_CASE, ANIMATION_FPS = "I", 20.0
 _MIME = {".png": "image/png", ".gif": "image/gif"}
-_CLAIM_FIELDS = ("id", "variant", "claim", "criterion", "verdict", "numbers", "paper_verdict",
-                 "paper_numbers")
+#: The fields of a claim (:func:`sim.studies.paper.claims.evaluate_claims`) this page lays
+#: out; any other is shown as it is, under the claim's items
+_CLAIM_FIELDS = ("id", "variant", "claim", "scope", "criterion", "horizon", "verdict", "reason",
+                 "numbers", "items", "context", "paper_verdict", "paper_reason", "paper_numbers",
+                 "paper_items", "paper_context")
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 75em; padding: 0 1em;
        color: #222; line-height: 1.4; }
@@ -47,6 +53,11 @@ td.num { font-variant-numeric: tabular-nums; white-space: nowrap; }
 .verdict.not-reproduced { background: #f6cccc; color: #7a1111; }
 .verdict.not-evaluable { background: #e4e4e4; color: #555; }
 ul.numbers { margin: 0; padding-left: 1.1em; }
+table.claims { table-layout: fixed; width: 100%; } table.claims .verdict { white-space: normal; }
+table.claims > tbody > tr > td:nth-child(2) { font-size: 0.9em; color: #444; }
+.scope, .reason { color: #555; font-size: 0.88em; margin-top: 0.2em; }
+details summary { cursor: pointer; color: #345; font-size: 0.9em; margin-top: 0.3em; }
+details table { font-size: 0.95em; margin: 0.3em 0; } ul.notes { font-size: 0.88em; color: #555; }
 figure { margin: 1em 0 2em; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { color: #555; font-size: 0.92em; }
 dl.config { display: grid; grid-template-columns: max-content auto; gap: 0.1em 1em; }
@@ -112,20 +123,80 @@ def _verdict(text) -> str:
     return f'<span class="verdict {slug}">{_e(text)}</span>'
 
 
+def _item(item: dict | None) -> str:
+    """One item as a cell: ``value status (margin)``, a note as a tooltip and a mark."""
+    if item is None:
+        return "<td>-</td>"
+    value = "-" if item.get("value") is None else \
+        f"{item.get('bound') or ''} {num(item['value'], 3)}".strip()
+    margin = item.get("margin")
+    margin = "" if margin is None or item.get("status") == "undetermined" else f" ({margin:+.3g})"
+    note = item.get("note") or ""
+    mark = f' <span class="note" title="{_e(note)}">*</span>' if note else ""
+    return f'<td class="num">{_e(value)} {_e(item.get("status", ""))}{_e(margin)}{mark}</td>'
+
+
+def _notes(items: list[dict], who: str) -> str:
+    notes: dict[str, list[str]] = {}
+    for i in items:
+        if i.get("note"):
+            notes.setdefault(i["note"], []).append(str(i.get("label")))
+    return "".join(f"<li>* {_e(who)}, {_e(', '.join(labels))}: {_e(note)}</li>"
+                   for note, labels in notes.items())
+
+
+def _items(c: dict) -> str:
+    """The claim's items, ours beside the paper's, their notes, its context and any field this
+    page does not know, folded under a summary that counts them."""
+    ours, paper = c.get("items") or [], c.get("paper_items") or []
+    by_label = {i.get("label"): i for i in paper}
+    labels = [i.get("label") for i in ours] + [k for k in by_label if k not in
+                                                {i.get("label") for i in ours}]
+    mine = {i.get("label"): i for i in ours}
+    counts = [f"{n} {s}" for s in ("holds", "fails", "undetermined")
+              if (n := sum(i.get("status") == s for i in ours))]
+    summary = f"{len(ours)} item{'s' if len(ours) != 1 else ''}" + (
+        f": {', '.join(counts)}" if counts else "")
+    rows = "".join(f"<tr><td>{_e(label)}</td>{_item(mine.get(label))}{_item(by_label.get(label))}</tr>"
+                   for label in labels)
+    table = (f"<table><caption>Items of {_e(c.get('id', '?'))}</caption><thead><tr><th>Item</th>"
+             "<th>Ours</th><th>Paper's tables</th></tr></thead>"
+             f"<tbody>{rows}</tbody></table>") if rows else ""
+    notes = _notes(ours, "ours") + _notes(paper, "paper")
+    notes = f'<ul class="notes">{notes}</ul>' if notes else ""
+    context = "".join(f"<p><b>Outside the scope ({who})</b>: {_value(ctx, True)}</p>"
+                      for who, ctx in (("ours", c.get("context")), ("paper", c.get("paper_context")))
+                      if ctx)
+    why = "".join(f"<p><b>Not evaluable ({who})</b>: {_e(c[k])}</p>"
+                  for who, k in (("ours", "reason"), ("paper", "paper_reason")) if c.get(k))
+    extra = "".join(f"<p><b>{_e(k)}</b>: {_value(v)}</p>" for k, v in c.items()
+                    if k not in _CLAIM_FIELDS or k.endswith("numbers") and v and not ours)
+    if not (table or notes or why or context or extra):
+        return ""
+    return f"<details><summary>{_e(summary)}</summary>{table}{notes}{why}{context}{extra}</details>"
+
+
 def _claims(claims: list[dict], reading: str) -> str:
+    """One row per claim: the claim and its scope, the criterion, our verdict and the paper's
+    own (with the reason when not evaluable), and the items folded beneath."""
     rows = []
     for c in claims:
-        extra = {k: v for k, v in c.items() if k not in _CLAIM_FIELDS}
-        more = "".join(f"<div><b>{_e(k)}</b>: {_value(v)}</div>" for k, v in extra.items())
-        rows.append(f"<tr><td>{_e(c.get('claim', c.get('id', '?')))}{more}</td>"
-                    f"<td>{_e(c.get('criterion', '-'))}</td>"
-                    f"<td>{_verdict(c.get('verdict', '-'))}{_value(c.get('numbers', {}))}</td>"
-                    f"<td>{_verdict(c.get('paper_verdict', '-'))}{_value(c.get('paper_numbers', {}))}</td></tr>")
+        reasons = ['<div class="reason">why: under the items</div>' if c.get(k) else ""
+                   for k in ("reason", "paper_reason")]
+        scope = f'<div class="scope">Scope: {_e(c["scope"])}</div>' if c.get("scope") else ""
+        rows.append(f"<tr><td><b>{_e(c.get('id', '?'))}</b>: {_e(c.get('claim', '-'))}{scope}"
+                    f"{_items(c)}</td><td>{_e(c.get('criterion', '-'))}</td>"
+                    f"<td>{_verdict(c.get('verdict', '-'))}{reasons[0]}</td>"
+                    f"<td>{_verdict(c.get('paper_verdict', '-'))}{reasons[1]}</td></tr>")
     if not rows:
         return f"<p>No claims for the reading <code>{_e(reading)}</code>.</p>"
-    return (f"<table><caption>Claims, reading <code>{_e(reading)}</code></caption><thead><tr>"
-            "<th>Claim</th><th>Criterion</th><th>Our runs</th><th>The paper's own tables, same "
-            f"criterion</th></tr></thead><tbody>{''.join(rows)}</tbody></table>")
+    horizon = claims[0].get("horizon")
+    at = f", {horizon:g} s" if isinstance(horizon, (int, float)) else ""
+    return (f"<table class=\"claims\"><caption>Claims, reading <code>{_e(reading)}</code>{_e(at)}"
+            "</caption><colgroup><col style=\"width: 38%\"><col style=\"width: 34%\"><col "
+            "style=\"width: 14%\"><col style=\"width: 14%\"></colgroup>"
+            "<thead><tr><th>Claim (items beneath)</th><th>Criterion</th><th>Our runs</th>"
+            f"<th>The paper's own tables</th></tr></thead><tbody>{''.join(rows)}</tbody></table>")
 
 
 def _verdict_matrix(results: dict, readings: list[str]) -> str:
