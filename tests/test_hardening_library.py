@@ -130,8 +130,9 @@ def test_model_names_and_paths_get_their_own_messages(tmp_path, monkeypatch):
     (tmp_path / "sub").mkdir()
     monkeypatch.chdir(tmp_path / "sub")
     assert load_model("../mine").n == 2
-    with pytest.raises(ModelNotGeneratedError, match=r"no generated model named 'mine' in .*"
-                                                     r"\(there: arm2, .*a folder path needs a '/'"):
+    with pytest.raises(ModelNotGeneratedError, match=r"no generated model named 'mine' in .* or the "
+                                                     r"current folder \(the committed ones: arm2, "
+                                                     r".*`armctl derive --urdf FILE --out DIR`"):
         load_model("mine")
     with pytest.raises(ModelNotGeneratedError, match=r"no generated model at \.\./nosuch"):
         load_model("../nosuch")

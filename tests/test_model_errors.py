@@ -29,6 +29,28 @@ def test_missing_generated_says_run_make_derive(tmp_path):
         load_model("arm2", root=tmp_path)
 
 
+def test_a_model_folder_in_the_current_folder_is_found_by_its_name(tmp_path, monkeypatch):
+    """Issue 24: `armctl derive ... --out mymodel; armctl compare --model mymodel` said "no
+    generated model named 'mymodel'" (only ./mymodel worked); the hints named `make derive`
+    and `python -m derive --name`, which an installed armctl user cannot follow."""
+    monkeypatch.chdir(tmp_path)
+    shutil.copytree(GENERATED_DIR / "arm2", tmp_path / "mymodel")
+    assert load_model("mymodel").n == 2
+    assert load_model("arm3").n == 3  # a committed name still comes first
+    with pytest.raises(ModelNotGeneratedError) as err:
+        load_model("nosuch")
+    assert "`armctl derive --urdf FILE --out DIR`" in str(err.value)
+    assert "--name NAME" not in str(err.value) and "python -m derive" not in str(err.value)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ModelNotGeneratedError, match=r"`armctl derive --urdf FILE --out empty`"):
+        load_model("./empty")
+    target = tmp_path / "mymodel" / "G.casadi"
+    target.write_bytes(target.read_bytes() + b"\n")
+    with pytest.raises(StaleModelError, match=r"derive the model again \(`armctl derive \.\.\. "
+                                              r"--out mymodel`"):
+        load_model("mymodel")
+
+
 def test_stale_file_is_named(tmp_path):
     shutil.copytree(GENERATED_DIR / "arm2", tmp_path / "arm2")
     target = tmp_path / "arm2" / "G.casadi"

@@ -31,7 +31,8 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
     for name in names:
         if name == "model":
             parser.add_argument("--model", default="arm2", help=model_help or (
-                "generated model: a name under generated/ or a folder path (default arm2)"))
+                "generated model: a committed name (arm2, arm3, ...), a model folder in the current "
+                "folder, or a folder path (default arm2)"))
         elif name == "case":
             parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
                                 metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")

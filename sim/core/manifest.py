@@ -84,8 +84,7 @@ class _Checker:
         self.path = path
 
     def fail(self, problem: str):
-        raise ManifestError(f"{self.path}: {problem}; derive the model again "
-                            "(`make derive`, or `python -m derive`)")
+        raise ManifestError(f"{self.path}: {problem}; {_again(self.path.parent)}")
 
     def fields(self, record, schema: dict, where: str, optional: dict | None = None) -> None:
         if not isinstance(record, dict):
@@ -153,7 +152,7 @@ def _check_listing(check: _Checker, folder: Path, manifest: dict) -> None:
             check.fail(f"files lists {name!r}, which is not a file name of the folder")
         if not (folder / name).is_file():
             raise ModelNotGeneratedError(f"{folder / name} is missing (listed by "
-                                         f"{check.path}); run `make derive`")
+                                         f"{check.path}); {_again(folder)}")
     extra = sorted(p.name for p in folder.iterdir() if p.name not in files
                    and p.name != MANIFEST_NAME)
     if extra:
@@ -161,12 +160,18 @@ def _check_listing(check: _Checker, folder: Path, manifest: dict) -> None:
                    + (f" (and {len(extra) - 1} more)" if len(extra) > 1 else ""))
 
 
+def _again(folder: Path) -> str:
+    """How to derive ``folder`` again, in words that work for an installed armctl."""
+    return (f"derive the model again (`armctl derive ... --out {folder}` with the options that "
+            "made it; `make derive` for the committed models in a checkout)")
+
+
 def _check_hashes(folder: Path, manifest: dict, path: Path) -> None:
     for name, expected in sorted(manifest["files"].items()):
         actual = hashlib.sha256((folder / name).read_bytes()).hexdigest()
         if actual != expected:
             raise StaleModelError(f"{folder / name} does not match {path} (sha256 "
-                                  f"{actual[:12]} != {expected[:12]}); run `make derive`")
+                                  f"{actual[:12]} != {expected[:12]}); {_again(folder)}")
 
 
 def read_manifest(folder: Path) -> dict:
@@ -186,8 +191,9 @@ def read_manifest(folder: Path) -> dict:
     path = folder / MANIFEST_NAME
     if not path.is_file():
         raise ModelNotGeneratedError(
-            f"no generated model at {folder} (missing {MANIFEST_NAME}); run `make derive`, or "
-            "`python -m derive --urdf FILE --name NAME` for a URDF arm")
+            f"no generated model at {folder} (missing {MANIFEST_NAME}); derive one there with "
+            f"`armctl derive --urdf FILE --out {folder}` (or `armctl derive --links N --out "
+            f"{folder}`)")
     check = _Checker(path)
     try:
         manifest = json.loads(path.read_text(encoding="utf-8"))

@@ -252,10 +252,22 @@ def _is_path(name, root) -> bool:
 
 
 def _folder(name, root) -> Path:
-    """A name under ``root`` (default ``generated/``), or a path to a generated folder."""
+    """A name under ``root`` (default ``generated/``), or a path to a generated folder; a bare
+    name that is no model under the default root but a model folder in the current folder is
+    that folder (``armctl derive --out mymodel`` then ``--model mymodel``)."""
     if _is_path(name, root):
         return Path(name)
-    return Path(root if root is not None else GENERATED_DIR) / str(name)
+    folder = Path(root if root is not None else GENERATED_DIR) / str(name)
+    here = Path(str(name))
+    if root is None and not (folder / "manifest.json").is_file() and (here / "manifest.json").is_file():
+        return here
+    return folder
+
+
+#: How to make a model folder, in words that work for an installed armctl
+DERIVE_HINT = ("derive one with `armctl derive --urdf FILE --out DIR` (or `armctl derive --links N "
+               "--out DIR`) and give `--model DIR`; `make derive` rebuilds the committed models in "
+               "a checkout")
 
 
 def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
@@ -267,7 +279,9 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
         A model under ``root``: ``"arm2"`` (the paper's arm), ``"arm3"``, ``"arm2_hanging"``
         and ``"arm2_upright"`` (q1 from the downward or upward vertical), or a name given to
         ``python -m derive --urdf FILE --name NAME``; or the path of a generated folder
-        (anything holding a ``/``, or a :class:`~pathlib.Path`).
+        (anything holding a ``/``, or a :class:`~pathlib.Path`). A bare name that is no
+        model under the default root but a model folder in the current folder is that
+        folder.
     params : mapping or array_like, optional
         Parameter overrides by name, or a full vector in manifest order. Every
         parameter must be finite and positive; those the manifest marks ``allow_zero``
@@ -301,10 +315,10 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
     if not (folder / "manifest.json").is_file() and not _is_path(name, root):
         base = Path(root if root is not None else GENERATED_DIR)
         there = sorted(p.parent.name for p in base.glob("*/manifest.json")) if base.is_dir() else []
+        where = f"{base}" + (" or the current folder" if root is None else "")
         raise ModelNotGeneratedError(
-            f"no generated model named {str(name)!r} in {base} (there: "
-            f"{', '.join(there) or 'none'}); run `make derive`, or `python -m derive --urdf FILE "
-            "--name NAME` for a URDF arm; a folder path needs a '/' (./NAME)")
+            f"no generated model named {str(name)!r} in {where} (the committed ones: "
+            f"{', '.join(there) or 'none'}); {DERIVE_HINT}")
     manifest = read_manifest(folder)
     from armctl.base.npz import (  # on first load, so that tools that only
         NpzError,
