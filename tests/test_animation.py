@@ -162,7 +162,7 @@ def test_frame_budget_is_checked_before_drawing(runs):
     (["old.npz"], "missing ['p', 'parameter_names', 'case'"),
     (["I_ismc.npz", "--fps", "0"], "--fps must be finite and > 0, got '0'"),
     (["I_ismc.npz", "--speed", "-1"], "--speed must be finite and > 0"),
-    (["I_ismc.npz", "--out", "arm.avi"], "argument --out arm.avi: the file must end in one of"),
+    (["I_ismc.npz", "--out", "arm.avi"], "argument --out arm.avi: the file must end in .gif, .mp4 or .html"),
     (["I_ismc.npz", "--speed", "1e-6"], "argument --fps/--speed: 10000001 frames"),
     (["I_ismc.npz", "--out", "arm.mp4", "no-ffmpeg"], "an MP4 needs ffmpeg: pip install 'armctl[mp4]'"),
 ])

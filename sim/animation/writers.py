@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from armctl.base.words import listing
 from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_count, frame_times
 from sim.core.checks import check_positive
 from sim.core.outputs import atomic_path
@@ -78,7 +79,7 @@ def plan_animation(runs: list[StoredRun], path: Path, fps: float = 20.0, speed: 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
-        raise ValueError(f"--out {path}: the file must end in one of {list(FORMATS)}")
+        raise ValueError(f"--out {path}: the file must end in {listing(FORMATS)}")
     if suffix == ".mp4" and find_ffmpeg() is None:
         raise ValueError(f"--out {path}: an MP4 needs ffmpeg: pip install 'armctl[mp4]' "
                          "(imageio-ffmpeg ships one)")

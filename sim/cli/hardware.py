@@ -13,6 +13,7 @@ from pathlib import Path
 from armctl.base.argtypes import MAX_THREADS
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder
+from armctl.base.words import plural
 from sim.cli.options import (
     add_force,
     add_options,
@@ -158,6 +159,6 @@ def _run(args, out: Path, model, spec) -> int:
     print(format_hardware(data))
     if not args.no_plots:
         print("\nfigures: " + ", ".join(write_hardware_figures(out, data)))
-    print(f"\n{data['config']['runs']} runs in {result.seconds:.1f} s; results: "
+    print(f"\n{plural(data['config']['runs'], 'run')} in {result.seconds:.1f} s; results: "
           f"{args.out / 'hardware.json'}")
     return 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from armctl.base.words import listing
+
 __all__ = ["add_options", "add_force", "refuse_unstable", "controllers_of", "typed_reading_flag", "scheduler_address",
            "add_hardware", "hardware_profile", "load_model_or_exit", "add_output_arguments",
            "settings_and_model", "check_settings", "readings_or_exit"]
@@ -35,20 +37,20 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
                 "folder, or a folder path (default arm2)"))
         elif name == "case":
             parser.add_argument("--case", nargs="+", default=list(CASE_NAMES), choices=CASE_NAMES,
-                                metavar="CASE", help=f"cases, from {list(CASE_NAMES)} (default all)")
+                                metavar="CASE", help=f"cases to run, from {listing(CASE_NAMES, 'and')} (default all)")
         elif name == "controller":
             laws = controller_names()
             parser.add_argument("--controller", nargs="+", default=None, choices=laws,
-                                metavar="NAME", help=f"controllers, from {laws} (default: the "
+                                metavar="NAME", help=f"controllers to run, from {listing(laws, 'and')} (default: the "
                                                      "paper's on its arm, all on any other)")
         elif name == "reading":
             parser.add_argument("--reading", "--variant", dest="reading", default="paper",
                                 metavar="NAME", help=f"reading of the paper, from "
-                                                     f"{sorted(READINGS)} (default paper)")
+                                                     f"{listing(sorted(READINGS))} (default paper)")
         elif name == "readings":
             parser.add_argument("--reading", "--variant", dest="reading", nargs="+",
                                 default=["paper"], metavar="NAME",
-                                help=f"readings of the paper, from {sorted(READINGS)}, joined "
+                                help=f"readings of the paper, from {listing(sorted(READINGS), 'and')}, joined "
                                      "with '+' to combine, or 'all' (default: paper)")
         elif name == "duration":
             parser.add_argument("--duration", type=positive_float("--duration"), default=10.0,

@@ -14,6 +14,7 @@ from pathlib import Path
 from armctl.base.argtypes import positive_float
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder, human_bytes
+from armctl.base.words import listing
 from sim.cli.options import add_options, add_output_arguments, check_settings
 from sim.cli.progress import progress_bar
 from sim.controllers import paper_names
@@ -42,9 +43,10 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         help="horizons in s (default 10 15 ... 80); the longest is simulated")
     add_options(parser, "dt", "controller")
     parser.add_argument("--gravity", nargs="+", default=list(GRAVITY), choices=list(GRAVITY),
-                        metavar="NAME", help=f"gravity conventions, from {list(GRAVITY)} (default all)")
+                        metavar="NAME",
+                        help=f"gravity conventions, from {listing(GRAVITY, 'and')} (default all)")
     parser.add_argument("--reading", "--variant", dest="reading", nargs="+", default=list(SEARCH_READINGS), choices=readings,
-                        metavar="NAME", help=f"readings to combine, from {readings} "
+                        metavar="NAME", help=f"readings to combine, from {listing(readings, 'and')} "
                                              f"(default {' '.join(SEARCH_READINGS)})")
     parser.add_argument("--top", type=int, default=10, help="closest readings shown per controller")
     add_output_arguments(parser, Path("results/readings"), "figure")

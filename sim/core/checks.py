@@ -5,6 +5,8 @@ import math
 import numbers
 from typing import get_args
 
+from armctl.base.words import listing
+
 __all__ = ["check_positive", "check_nonnegative", "check_choice", "choices_of", "whole_multiple",
            "is_number"]
 
@@ -50,4 +52,4 @@ def check_choice(owner: str, name: str, value: str, literal) -> None:
     """Raise ValueError unless ``value`` is one of the ``Literal[...]`` type's values."""
     choices = choices_of(literal)
     if value not in choices:
-        raise ValueError(f"{owner}.{name} = {value!r}; choose from {list(choices)}")
+        raise ValueError(f"{owner}.{name} = {value!r}; choose from {listing(choices)}")

@@ -18,6 +18,7 @@ from typing import Literal
 
 import numpy as np
 
+from armctl.base.words import listing
 from sim.core.checks import choices_of
 
 __all__ = ["LinearModel", "operating_point_model", "Linearisation", "LINEARISATIONS"]
@@ -81,7 +82,7 @@ def operating_point_model(model, source: Linearisation = "exact", q=None) -> Lin
         A, B = (np.asarray(m) for m in model.functions["hand_AB"](model.p))
         text = "Appendix II as printed (hand linearisation)"
     else:
-        raise ValueError(f"linearisation {source!r}; choose from {list(LINEARISATIONS)}")
+        raise ValueError(f"linearisation {source!r}; choose from {listing(LINEARISATIONS)}")
     C = np.hstack([np.eye(n), np.zeros((n, n))])
     q_star = None if source != "exact" or q is None else q_op
     return LinearModel(A=A, B=B, C=C, D=np.zeros((n, n)), source=text, q=q_star)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armctl.base.words import listing
 from sim.core.manifest import (
     ManifestError,
     ModelNotGeneratedError,
@@ -50,7 +51,8 @@ def _parameter_vector(manifest: dict, params, what: str = "parameter vector") ->
     elif isinstance(params, Mapping):
         unknown = sorted(set(params) - set(names))
         if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; choose from {names}")
+            raise ValueError(f"unknown parameter(s) {listing(unknown, 'and')}; choose from "
+                             f"{listing(names)}")
         values.update({k: float(v) for k, v in params.items()})
     else:
         arr = np.asarray(params, dtype=float).ravel()

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armctl.base.words import listing
 from sim.core.checks import whole_multiple
 from sim.engine.layout import LoopOptions, hardware_layout
 
@@ -297,13 +298,13 @@ def load_profile(path: Path | str) -> HardwareProfile:
     for section, table in data.items():
         if section not in KEYS:
             raise HardwareProfileError(f"{path}: unknown section [{section}]; choose from "
-                                       f"{['[' + s + ']' for s in KEYS]}")
+                                       f"{listing('[' + s + ']' for s in KEYS)}")
         if not isinstance(table, dict):
             raise HardwareProfileError(f"{path}: {section} must be a [{section}] table")
         for key, value in table.items():
             if key not in KEYS[section]:
                 raise HardwareProfileError(f"{path}: unknown key {section}.{key}; [{section}] "
-                                           f"takes {list(KEYS[section])}")
+                                           f"takes {listing(KEYS[section], 'and')}")
             values[key] = _per_joint(path, section, key, value) if key in _PER_JOINT else value
     return HardwareProfile(**values, source=str(path))
 

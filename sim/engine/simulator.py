@@ -17,6 +17,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
+from armctl.base.words import listing
 from sim.core.metrics import STEP_TAIL_S, RunMetrics
 from sim.core.trajectory import Trajectory
 from sim.engine.backends import saved_counts
@@ -98,7 +99,7 @@ class Simulator:
                  exogenous: bool = False, disturbance: bool = False,
                  hardware: HardwareProfile | None = None):
         if mode not in ENGINE_MODES:
-            raise ValueError(f"mode {mode!r}; choose from {list(ENGINE_MODES)}")
+            raise ValueError(f"mode {mode!r}; choose from {listing(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
         self.hardware = HardwareProfile() if hardware is None else hardware
         self.hardware.check(model.n, settings.dt)

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
+from armctl.base.words import listing
 from sim.core.checks import check_choice
 from sim.core.linearisation import Linearisation
 
@@ -91,7 +92,7 @@ def resolve_reading(name: str) -> Reading:
     parts = name.split("+")
     for part in parts:
         if part not in READINGS:
-            raise ValueError(f"unknown reading {part!r}; choose from {sorted(READINGS)} "
+            raise ValueError(f"unknown reading {part!r}; choose from {listing(sorted(READINGS))} "
                              "(or join them with '+')")
     if len(parts) == 1:
         return READINGS[name]

@@ -7,7 +7,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["num", "grid", "Cell", "Table", "Section"]
+__all__ = ["num", "column_nums", "NOISE_RTOL", "grid", "Cell", "Table", "Section"]
+
+#: A value below this fraction of its column's largest magnitude is rounding noise, shown as 0
+NOISE_RTOL = 1e-9
 
 
 def num(value, digits: int = 4) -> str:
@@ -16,6 +19,20 @@ def num(value, digits: int = 4) -> str:
     if value != 0 and (abs(value) < 1e-3 or abs(value) >= 1e5):
         return f"{value:.3g}"
     return f"{value:.{digits}g}"
+
+
+def column_nums(values, digits: int = 4, rtol: float = NOISE_RTOL, scale: float | None = None
+                ) -> list[str]:
+    """A column's values as :func:`num` text; one whose magnitude is at most ``rtol`` times
+    ``scale`` is rounding noise and shown as ``0`` (``|v| <= rtol scale``). ``scale`` is by
+    default the column's largest magnitude; a table of one unit passes its own.
+
+    >>> column_nums([3.25e-09, 94.75, 94.75]), column_nums([2e-3, 5e-3]), column_nums([None, 0.0])
+    (['0', '94.75', '94.75'], ['0.002', '0.005'], ['-', '0'])
+    """
+    if scale is None:
+        scale = max((abs(v) for v in values if v is not None), default=0.0)
+    return [num(0.0 if v is not None and abs(v) <= rtol * scale else v, digits) for v in values]
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ boundary-layer sweeps, notes and divergences.
 """
 from __future__ import annotations
 
+from armctl.base.words import plural
 from sim.controllers import title as controller_title
 from sim.studies.common.boundary_layer import format_sweep
 from sim.studies.common.tables import grid, num
@@ -129,7 +130,7 @@ def format_hardware(results: dict) -> str:
                        for c in config["cases"])
     sections = [f"armctl hardware study: {config['model']}, dt = {config['dt']:g} s, "
                 f"{config['duration']:g} s, cases {', '.join(config['cases'])}, "
-                f"{config['runs']} runs ({config['lanes']} lanes)",
+                f"{plural(config['runs'], 'run')} ({config['lanes']} lanes)",
                 f"Gravity-holding torque max |G(q_r(t))| per joint (N m): {torque}; "
                 f"over the cases: {', '.join(num(v, 4) for v in tau['max'])}"]
     for _, sweep in sweeps_in_order(results):

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from armctl.base.words import listing
 from sim.controllers import names
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.scenarios import CASE_NAMES
@@ -136,7 +137,7 @@ class HardwareStudySpec:
     def __post_init__(self):
         unknown = [c for c in self.cases if c not in CASE_NAMES]
         if unknown or not self.cases:
-            raise ValueError(f"HardwareStudySpec.cases = {self.cases!r}; choose from {list(CASE_NAMES)}")
+            raise ValueError(f"HardwareStudySpec.cases = {self.cases!r}; choose from {listing(CASE_NAMES)}")
         known = names()
         if not self.controllers or any(c not in known for c in self.controllers):
             raise ValueError(f"HardwareStudySpec.controllers = {self.controllers!r}; choose from "

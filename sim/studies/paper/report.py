@@ -8,8 +8,17 @@ from __future__ import annotations
 
 import textwrap
 
+from armctl.base.words import listing, plural
 from sim.controllers import title as controller_title
-from sim.studies.common.tables import Cell, Section, Table, grid, num
+from sim.studies.common.tables import (
+    NOISE_RTOL,
+    Cell,
+    Section,
+    Table,
+    column_nums,
+    grid,
+    num,
+)
 
 __all__ = ["table2", "appendix_iii", "appendix_iv", "gravity_floor", "format_table2",
            "format_appendix_iii", "format_appendix_iv", "format_claims", "format_closest",
@@ -220,9 +229,13 @@ def gravity_floor(results: dict, reading: str) -> Section | None:
     if not floor:
         return None
     with_paper = bool(results["paper"])
+    cases = list(floor)
+    scale = max(abs(v) for values in floor.values() for v in values)  # one unit for the table
+    columns = [column_nums([floor[c][j] for c in cases], scale=scale)
+               for j in range(len(floor[cases[0]]))]
     rows = []
-    for case, values in floor.items():
-        row = [case, *[num(v) for v in values]]
+    for k, (case, values) in enumerate(floor.items()):
+        row = [case, *[col[k] for col in columns]]
         if with_paper:
             paper = results["paper"]["eci"][case]
             low = [controller_title(c) for c, eci in paper.items() if any(p < v for p, v in zip(eci, values))]
@@ -232,7 +245,8 @@ def gravity_floor(results: dict, reading: str) -> Section | None:
     if with_paper:
         header.append("paper ECI below it on some link")
     return Section(None, [Table("int G(q_r(t))^2 dt: energy of the torque that holds the reference "
-                                "against gravity (N^2 m^2 s)", header, rows)])
+                                "against gravity (N^2 m^2 s)", header, rows,
+                                f"0: below {NOISE_RTOL:g} of the table's largest (rounding noise)")])
 
 
 def format_gravity_floor(results: dict, reading: str) -> str:
@@ -288,8 +302,10 @@ def format_study(results: dict, readings: list[str], seconds: float) -> str:
     reading, the claims per reading, distances for several readings, divergences."""
     primary = readings[0]
     config = results["config"]
-    sections = [f"armctl: {len(results['runs'])} runs on {config['model']}, dt = {config['dt']:g} s, "
-                f"{config['duration']:g} s, {config['backend']}, simulated in {seconds:.2f} s",
+    backend = config["backend"]
+    backend = listing(backend, "and") if isinstance(backend, list) else backend
+    sections = [f"armctl: {plural(len(results['runs']), 'run')} on {config['model']}, dt = "
+                f"{config['dt']:g} s, {config['duration']:g} s, {backend}, simulated in {seconds:.2f} s",
                 format_table2(results, primary), format_appendix_iii(results, primary),
                 format_appendix_iv(results, primary), format_gravity_floor(results, primary)]
     if "claims_not_evaluated" in results:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from armctl.base.words import listing
 from sim.core.scenarios import CASE_NAMES
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
@@ -51,14 +52,14 @@ class PaperSpec:
                 raise ValueError(f"PaperSpec {name} must not be empty")
         bad = [c for c in self.cases if c not in CASE_NAMES]
         if bad:
-            raise ValueError(f"PaperSpec cases {bad}: choose from {list(CASE_NAMES)}")
+            raise ValueError(f"PaperSpec cases {bad}: choose from {listing(CASE_NAMES)}")
         for v in self.readings:
             resolve_reading(v)
         if isinstance(self.save_every, bool) or not (isinstance(self.save_every, int)
                                                      and self.save_every >= 1):
             raise ValueError(f"PaperSpec save_every = {self.save_every!r} must be a whole number >= 1")
         if self.mode not in ENGINE_MODES:
-            raise ValueError(f"PaperSpec mode = {self.mode!r}: choose from {list(ENGINE_MODES)}")
+            raise ValueError(f"PaperSpec mode = {self.mode!r}: choose from {listing(ENGINE_MODES)}")
         SimulationSettings(dt=self.dt, duration=self.duration)
 
     @property

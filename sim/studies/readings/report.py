@@ -1,9 +1,10 @@
 """The readings study as text: every reading ranked by its distance to the paper."""
 from __future__ import annotations
 
+from armctl.base.words import plural
 from sim.controllers import title as controller_title
 from sim.core.scenarios import CASE_NAMES as CASE_ORDER
-from sim.studies.common.tables import grid, num
+from sim.studies.common.tables import NOISE_RTOL, column_nums, grid, num
 from sim.studies.paper.report import DISTANCE_HEADER, DISTANCE_NOTE, distance_cells
 
 __all__ = ["format_search", "format_search_spans", "format_search_energy", "format_search_floor",
@@ -21,7 +22,7 @@ def format_search(data: dict) -> str:
     config = data["config"]
     horizons = config["horizons"]
     lines = [f"Reading search on {config['model']}: {len(data['readings'])} (controller, reading) "
-             f"pairs from {config['runs_simulated']} runs of {max(horizons):g} s, dt = "
+             f"pairs from {plural(config['runs_simulated'], 'run')} of {max(horizons):g} s, dt = "
              f"{config['dt']:g} s, horizons {', '.join(f'{h:g}' for h in horizons)} s",
              f"Distance: {DISTANCE_NOTE}"]
     header = ["rank", "gravity", "reading", "T (s)", *DISTANCE_HEADER]
@@ -88,14 +89,18 @@ def format_search_floor(data: dict) -> str:
     at the shortest and the longest horizon, and its growth per second between them."""
     horizons = data["config"]["horizons"]
     first, last = f"{min(horizons):g}", f"{max(horizons):g}"
-    rows = []
+    keys, values = [], []
     for gravity, per_case in data["gravity_reference_eci"].items():
         for case, by_t in per_case.items():
             a, b = sum(by_t[first]), sum(by_t[last])
             slope = (b - a) / (max(horizons) - min(horizons)) if max(horizons) > min(horizons) else None
-            rows.append([gravity, case, num(a), num(b), num(slope)])
+            keys.append([gravity, case])
+            values.append([a, b, slope])
+    columns = [column_nums(col) for col in zip(*values)]
+    rows = [[*key, *cells] for key, cells in zip(keys, zip(*columns))]
     return (f"Gravity floor int G(q_r(t))^2 dt, summed over the joints (N^2 m^2 s; grid "
-            f"{data['config']['gravity_floor_dt']:g} s)\n"
+            f"{data['config']['gravity_floor_dt']:g} s; 0: below {NOISE_RTOL:g} of the column's "
+            "largest, rounding noise)\n"
             + grid(["gravity", "case", f"T = {first} s", f"T = {last} s", "per s"], rows))
 
 

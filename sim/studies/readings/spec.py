@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from armctl.base.words import listing
 from sim.core.checks import check_positive, whole_multiple
 from sim.studies.common.readings import READINGS
 
@@ -84,11 +85,11 @@ class SearchSettings:
                                  f"dt = {self.dt:g} s")
         for name in self.gravity:
             if name not in GRAVITY:
-                raise ValueError(f"SearchSettings.gravity = {name!r}; choose from {list(GRAVITY)}")
+                raise ValueError(f"SearchSettings.gravity = {name!r}; choose from {listing(GRAVITY)}")
         for name in self.readings:
             if name not in READINGS or name == "paper":
                 raise ValueError(f"SearchSettings.readings = {name!r}; choose from "
-                                 f"{sorted(set(READINGS) - {'paper'})}")
+                                 f"{listing(sorted(set(READINGS) - {'paper'}))}")
 
     @property
     def longest(self) -> float:
