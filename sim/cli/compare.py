@@ -61,7 +61,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
                      mode="vm" if args.vm else "auto")
     for reading in readings:
         refuse_unstable(parser, model, spec.controllers, reading, settings, profile, args.force)
-    projected = projected_bytes(spec, model.n)
+    projected = projected_bytes(spec, model.n, plots=not args.no_plots)
     folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected,
                           hint="keep fewer samples with --save-every, or simulate less")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")

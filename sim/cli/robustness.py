@@ -107,7 +107,8 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)
     client = _connect(parser, args.scheduler)
-    projected = projected_bytes(spec.samples, model.n, len(model.p), runs)
+    projected = projected_bytes(spec.samples, model.n, len(model.p), runs,
+                                plots=not args.no_plots, sweep=bool(spec.phis))
     folder = OutputFolder(parser, "--out", args.out, "sim.robustness", projected,
                           hint="fewer --samples")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")

@@ -23,8 +23,12 @@ RESULT_NAME = "results.json"
 CLAIMS_ELSEWHERE = ("the paper's claims are about its 2-link arm under its gains, so they are "
                     "judged on the paper's planar arms only; on this arm the tables compare the "
                     "laws")
-#: Figures, animation and report page per reading, beside the trajectories (an allowance).
-_FIGURE_BYTES = 16_000_000
+#: What the drawings take (measured on arm2 and on 5-7 joint arms, issue 24): the five
+#: figures of one reading, a fixed part and a part per joint (its panels); a frame of the
+#: Case I animation per controller drawn in it; a JSON and page allowance.
+_FIGURE_BYTES, _FIGURE_BYTES_PER_JOINT = 200_000, 150_000
+_FRAME_BYTES, _FRAMES_PER_S = 1_000, 20.0
+_PAGE_BYTES = 150_000
 
 
 @dataclass
@@ -35,14 +39,23 @@ class PaperResult(StudyData):
     file_name: ClassVar[str] = RESULT_NAME
 
 
-def projected_bytes(spec, n: int) -> int:
+def projected_bytes(spec, n: int, plots: bool = True) -> int:
     """What the study of ``spec`` writes on an ``n``-joint arm: every run's trajectory file
-    (:func:`sim.core.saved_runs.trajectory_bytes`), and the figures."""
+    (:func:`sim.core.saved_runs.trajectory_bytes`), results.json and report.html, and with
+    ``plots`` the figures of every reading and the Case I animation, which the page embeds
+    once more in base64 (4/3 of their bytes). A run that diverges writes less."""
     from sim.engine.backends import saved_counts
 
     samples, torques = saved_counts(0, spec.settings.steps, spec.save_every)
-    return spec.runs * trajectory_bytes(samples + 1, torques, n, not spec.hardware.is_ideal) + \
-        len(spec.readings) * _FIGURE_BYTES
+    total = spec.runs * trajectory_bytes(samples + 1, torques, n, not spec.hardware.is_ideal) + \
+        _PAGE_BYTES
+    if plots:
+        drawn = len(spec.readings) * (_FIGURE_BYTES + n * _FIGURE_BYTES_PER_JOINT)
+        if "I" in spec.cases:
+            frames = int(spec.settings.duration * _FRAMES_PER_S) + 1
+            drawn += frames * len(spec.controllers) * _FRAME_BYTES
+        total += drawn + drawn * 4 // 3
+    return total
 
 
 def run_record(result: RunResult, trajectory: str | None) -> dict:

@@ -29,16 +29,21 @@ UNITS = {"mse": "rad^2", "eci": "N^2 m^2 s", "max_error": "rad", "tv_rate": "N m
 #: Upper bounds of the text robustness.json spends on one number (a float's repr, a comma,
 #: a line break and the indentation) and on one key ("sign_change_rate": [ and its line).
 _NUMBER_BYTES, _KEY_BYTES = 40, 32
-_FIGURE_BYTES = 4_000_000  # the two figures (an allowance)
+#: The figures (an allowance, measured with the default laws and cases, issue 24): the box
+#: plots, a fixed part and a part per joint (their panels), and the boundary-layer sweep's
+_BOX_BYTES, _BOX_BYTES_PER_JOINT, _SWEEP_BYTES = 40_000, 20_000, 90_000
 
 
-def projected_bytes(samples: int, n: int, n_parameters: int, runs: int) -> int:
+def projected_bytes(samples: int, n: int, n_parameters: int, runs: int, plots: bool = True,
+                    sweep: bool = True) -> int:
     """What the study writes at most for ``samples`` samples of ``runs`` runs each on an
     ``n``-joint model: the per-sample records (scratch, removed at the end), robustness.json
-    (every sample's inputs and every run's record) and the figures."""
+    (every sample's inputs and every run's record) and, with ``plots``, the figures (the
+    boundary-layer sweep's with ``sweep``)."""
     run_json = len(FIELDS) * (_KEY_BYTES + n * _NUMBER_BYTES) + 2 * _KEY_BYTES
     sample_json = (n_parameters + 4 * n + 2) * _NUMBER_BYTES + 4 * _KEY_BYTES
-    return samples * (runs * (record_bytes(n) + run_json) + sample_json) + _FIGURE_BYTES
+    figures = _BOX_BYTES + n * _BOX_BYTES_PER_JOINT + (_SWEEP_BYTES if sweep else 0) if plots else 0
+    return samples * (runs * (record_bytes(n) + run_json) + sample_json) + figures
 
 
 @dataclass
