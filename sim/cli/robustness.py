@@ -9,11 +9,13 @@ import argparse
 import contextlib
 import math
 import os
+import time
 from pathlib import Path
 
 from armctl.base.argtypes import MAX_THREADS, SEED_MAX, seed
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder, human_bytes
+from armctl.base.words import plural
 from sim.cli.options import (
     add_force,
     add_options,
@@ -45,7 +47,8 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     add_options(parser, "out", out=Path("results/robustness"))
     parser.add_argument("--scheduler", type=scheduler_address(), default=None, metavar="ADDR",
                         help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads); "
-                             "see docs/guarantees.md")
+                             "its workers need the same armctl and a C compiler (else the "
+                             "slower VM) and reach the model at the same path")
     add_options(parser, "case", "controller", "reading", "model", "duration", "dt")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
     parser.add_argument("--payload", type=float, default=d.payload, help="maximum tip payload in kg (default 1)")
@@ -64,12 +67,14 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                              "engine bit for bit, or one run at a time")
     add_options(parser, "hardware")
     add_force(parser)
-    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--no-plots", action="store_true",
+                        help="skip the box plots and the boundary-layer figure")
     add_options(parser, "quiet")
     return parser
 
 
 def main(argv=None, prog: str = "python -m sim.robustness") -> int:
+    started = time.monotonic()
     parser = _parser(prog)
     args = parser.parse_args(argv)
     checks = {"--samples": (args.samples, args.samples >= 1, ">= 1"),
@@ -115,7 +120,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     with one_line_warnings(), folder as out, contextlib.ExitStack() as stack:
         if client is not None:
             stack.enter_context(client)
-        return _run(args, spec, out, client)
+        return _run(args, spec, out, client, started)
 
 
 def _check_memory(parser, samples: int, n: int) -> None:
@@ -135,7 +140,11 @@ def _check_memory(parser, samples: int, n: int) -> None:
 def _portable(model: str) -> str:
     """A model name as given, a model folder as an absolute path: the spec travels to
     threads and Dask workers, whose working folder may differ."""
-    return str(Path(model).resolve()) if "/" in model or model.startswith(".") else model
+    from sim.core.model import GENERATED_DIR
+
+    here = not (GENERATED_DIR / model / "manifest.json").is_file() and \
+        (Path(model) / "manifest.json").is_file()  # a model folder found in the current folder
+    return str(Path(model).resolve()) if "/" in model or model.startswith(".") or here else model
 
 
 def _connect(parser, address: str | None):
@@ -151,7 +160,7 @@ def _connect(parser, address: str | None):
         parser.error(f"argument --scheduler: {err}")
 
 
-def _run(args, spec, out, client) -> int:
+def _run(args, spec, out, client, started: float) -> int:
     from sim.studies.common.boundary_layer import format_sweep
     from sim.studies.robustness.report import format_table, write_figures
     from sim.studies.robustness.run import run
@@ -172,5 +181,7 @@ def _run(args, spec, out, client) -> int:
             print("figures: " + ", ".join(write_figures(out, result)))
     finally:
         result.close()
-    print(f"\n{total} runs in {result.seconds:.1f} s; results: {args.out / 'robustness.json'}")
+    print(f"\n{plural(total, 'run')}, {time.monotonic() - started:.1f} s in all (the samples "
+          f"{result.seconds:.1f} s; the rest compiling, the sweep, the tables and figures); "
+          f"results: {args.out / 'robustness.json'}")
     return 0

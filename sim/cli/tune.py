@@ -40,7 +40,7 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
                         help="perturbed plants for the robustness check (default 100, 0 to skip, "
                              f"at most {MAX_SAMPLES}: each one's results are held in memory)")
     add_options(parser, "out", out=Path("results/tune"))
-    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_options(parser, "hardware", "quiet")
     args = parser.parse_args(argv)
     settings, model = settings_and_model(parser, args)

@@ -28,7 +28,7 @@ def write_phi_figure(out: Path, sweep: dict, file: str = "fig_boundary_layer_swe
     """MSE, ECI and chattering against the boundary-layer width phi, into ``out / file``."""
     out = Path(out)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    keys = [("mse_sum", "MSE, cases and links summed (rad^2)"), ("eci_sum", "ECI, cases summed (N^2 m^2 s)"),
+    keys = [("mse_sum", "MSE, cases and joints summed (rad^2)"), ("eci_sum", "ECI, cases summed (N^2 m^2 s)"),
             ("tv_rate", "TV(u) per second (N m/s)")]
     for ax, (key, label) in zip(axes, keys):
         for name, rows in sweep.items():

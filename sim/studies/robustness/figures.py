@@ -14,7 +14,7 @@ __all__ = ["write_robustness_figure"]
 
 
 def write_robustness_figure(out: Path, data: dict, values=None) -> str:
-    """Box plots per case and controller of MSE (links summed), ECI, max error, TV(u)/s.
+    """Box plots per case and controller of MSE (joints summed), ECI, max error, TV(u)/s.
 
     ``values(controller, case, key)`` gives the completed samples' quantity ``key``
     (:func:`sim.studies.robustness.run.quantity`); by default they come from
@@ -33,7 +33,7 @@ def write_robustness_figure(out: Path, data: dict, values=None) -> str:
             ok = [s for s in runs[ctl][case] if not s["diverged"]]
             return quantity(lambda name: np.array([s[name] for s in ok], dtype=float), key) \
                 if ok else np.empty(0)
-    panels = [("MSE, links summed (rad^2)", "mse_sum"), ("ECI, total (N^2 m^2 s)", "eci_total"),
+    panels = [("MSE, joints summed (rad^2)", "mse_sum"), ("ECI, total (N^2 m^2 s)", "eci_total"),
               ("max |e| after T/2 (rad)", "max_error"), ("TV(u) per second (N m/s)", "tv_rate")]
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     width = 0.8 / len(controllers)
