@@ -182,3 +182,59 @@ def test_bad_input_exits_2_with_one_line(runs, tmp_path, monkeypatch, capsys, ar
     err = capsys.readouterr().err.strip().splitlines()
     assert needle in err[-1] and err[-1].startswith("python -m sim.animate: error: ")
     assert not list(tmp_path.glob("arm.*"))
+
+
+def _diverged_pair(folder):
+    """A complete spatial run beside one that diverged at 0.0008 s (issue 24's Kinova)."""
+    _spatial_run(folder / "whole.npz")
+    whole = dict(np.load(folder / "whole.npz"))
+    early = {**whole, "t": whole["t"][:2] * 0.0008 / whole["t"][1], "q": whole["q"][:2],
+             "dq": whole["dq"][:2], "q_ref": whole["q_ref"][:2], "u": whole["u"][:1],
+             "controller": np.str_("lqrt"), "diverged_at": np.float64(0.0008)}
+    np.savez(folder / "early.npz", **early)
+    return folder / "whole.npz", folder / "early.npz"
+
+
+def test_a_diverged_run_says_when_to_the_digits_it_needs(tmp_path):
+    """Issue 24: "run ended at 0.00 s" for a run that diverged at 0.0008 s, printed over the
+    y ticks of a 3-D panel whose z label was cut off."""
+    from sim.animation.scene import end_note
+
+    whole, early = map(read_trajectory, _diverged_pair(tmp_path))
+    assert early.diverged_at == 0.0008 and whole.diverged_at is None
+    assert end_note(early) == "diverged at 0.0008 s"
+    assert end_note(whole) == "run ended at 1.00 s"
+    scene = ArmScene([whole, early], frame_times(1.0, 10, 1))
+    try:
+        scene.frame(5)
+        renderer = scene.fig.canvas.get_renderer()
+        note = scene.panels[1].ended
+        assert note.get_text() == "diverged at 0.0008 s"
+        box = note.get_window_extent(renderer)
+        figure = scene.fig.bbox
+        for ax in scene.fig.axes:
+            for label in [*ax.get_yticklabels(), *ax.get_xticklabels(), *ax.get_zticklabels()]:
+                if label.get_text():
+                    assert not box.overlaps(label.get_window_extent(renderer)), label.get_text()
+            z = ax.zaxis.label.get_window_extent(renderer)  # the z label inside the figure
+            assert figure.x0 <= z.x0 and z.x1 <= figure.x1, (z, figure)
+    finally:
+        scene.close()
+
+
+def test_animate_says_on_stderr_that_a_run_diverged(tmp_path, capsys):
+    whole, early = _diverged_pair(tmp_path)
+    assert main([str(whole), str(early), "--out", str(tmp_path / "arm.gif"), "--fps", "10",
+                 "--quiet"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["armctl: LQRT case I diverged at 0.0008 s: drawn up to there, then held"]
+
+
+def test_a_study_s_diverged_run_file_says_when(tmp_path):
+    out = tmp_path / "div"
+    assert compare(["--dt", "0.01", "--duration", "0.5", "--case", "I", "--controller", "lqrt",
+                    "ismc", "--no-plots", "--quiet", "--force", "--out", str(out)]) == 0
+    lqrt, ismc = (read_trajectory(out / "trajectories" / f"I_{c}.npz") for c in ("lqrt", "ismc"))
+    assert lqrt.diverged_at == pytest.approx(lqrt.t[-1]) and ismc.diverged_at is None
+    with np.load(out / "trajectories" / "I_ismc.npz") as f:
+        assert "diverged_at" not in f.files  # a completed run's file is as before

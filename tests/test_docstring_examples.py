@@ -4,7 +4,7 @@ import importlib
 
 import pytest
 
-MODULES = ["armctl.base.words", "sim.studies.common.tables", "sim.core.model", "sim.engine.simulator", "sim.studies.common.runs", "sim.studies.paper.criteria"]
+MODULES = ["armctl.base.words", "sim.studies.common.tables", "sim.animation.scene", "sim.core.model", "sim.engine.simulator", "sim.studies.common.runs", "sim.studies.paper.criteria"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -26,12 +26,31 @@ from sim.controllers import title as controller_title  # noqa: E402
 from sim.core.checks import check_positive  # noqa: E402
 from sim.core.saved_runs import StoredRun  # noqa: E402
 
-__all__ = ["frame_times", "chain_at", "ArmScene", "PANEL_PX", "TITLE_PX", "DPI"]
+__all__ = ["frame_times", "chain_at", "ArmScene", "PANEL_PX", "TITLE_PX", "DPI", "seconds",
+           "end_note"]
 
 PANEL_PX = 320  # square panel, pixels: a multiple of 16, as video encoders prefer
 TITLE_PX = 32  # band above the panels for the time readout (352 = 22 x 16 in all)
 DPI = 80
 _PLANAR_TOL = 1e-12  # m: a chain whose every z is below this is drawn in the x-y plane
+
+
+def seconds(t: float) -> str:
+    """A time to the digits it needs: three significant ones below 1 s (``0.0008``,
+    ``0.0439``), hundredths above (``1.27``, ``47.60``).
+
+    >>> seconds(0.0008), seconds(0.04387), seconds(1.2651), seconds(0.0)
+    ('0.0008', '0.0439', '1.27', '0')
+    """
+    return f"{t:.3g}" if abs(t) < 1 else f"{t:.2f}"
+
+
+def end_note(run: StoredRun) -> str:
+    """What a panel says once ``run`` has ended before the others: when it diverged, or
+    ended (a shorter run, or a file that does not say)."""
+    if run.diverged_at is not None:
+        return f"diverged at {seconds(run.diverged_at)} s"
+    return f"run ended at {seconds(float(run.t[-1]))} s"
 
 
 def frame_count(horizon: float, fps: float, speed: float) -> float:
@@ -100,7 +119,9 @@ class ArmScene:
 
     def _panel(self, i: int, run: StoredRun, limits: np.ndarray) -> _Panel:
         width, height = 1 / len(self.runs), PANEL_PX / (PANEL_PX + TITLE_PX)
-        rect = [(i + 0.17) * width, 0.13 * height, 0.78 * width, 0.74 * height]
+        # a 3-D box needs room on the right for its z label, a planar one on the left for y
+        left, span = (0.17, 0.78) if self.planar else (0.04, 0.80)
+        rect = [(i + left) * width, 0.13 * height, span * width, 0.74 * height]
         if self.planar:
             ax = self.fig.add_axes(rect)
             ax.set(xlim=limits[0], ylim=limits[1], xlabel="x (m)", ylabel="y (m)")
@@ -108,7 +129,6 @@ class ArmScene:
             ax.grid(alpha=0.3)
             ax.plot([0], [0], "ks", ms=7, zorder=5)
             line = lambda **kw: ax.plot([], [], **kw)[0]  # noqa: E731
-            note = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", fontsize=8)
         else:
             ax = self.fig.add_axes(rect, projection="3d", proj_type="ortho")
             ax.set(xlim=limits[0], ylim=limits[1], zlim=limits[2], xlabel="x (m)",
@@ -117,7 +137,11 @@ class ArmScene:
             ax.view_init(elev=25, azim=-55)
             ax.plot([0], [0], [0], "ks", ms=7)
             line = lambda **kw: ax.plot([], [], [], **kw)[0]  # noqa: E731
-            note = ax.text2D(0.98, 0.02, "", transform=ax.transAxes, ha="right", fontsize=8)
+        # at the top of the panel, inside the plot and over no ticks, planar or 3-D
+        note = ax.text2D if not self.planar else ax.text
+        note = note(0.98, 0.97, "", transform=ax.transAxes, ha="right", va="top", fontsize=8,
+                    color="#a01010", fontweight="bold", zorder=10,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})
         title = f"{controller_title(run.controller)}, case {run.case}"
         ax.set_title(title if run.reading == "paper" else f"{title}\n[{run.reading}]", fontsize=10)
         hue = color(run.controller)
@@ -159,7 +183,7 @@ class ArmScene:
             self._set(panel.ghost, ghost[k])
             self._set(panel.trail, arm[: k + 1, :, -1].T)
             done = t > run.t[-1] + 1e-9
-            panel.ended.set_text(f"run ended at {run.t[-1]:.2f} s" if done else "")
+            panel.ended.set_text(end_note(run) if done else "")
         canvas.restore_region(self._still)
         for artist in self._moving():
             self.fig.draw_artist(artist)

@@ -15,6 +15,7 @@ import html
 import io
 import json
 import string
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +23,15 @@ import numpy as np
 from PIL import Image
 
 from armctl.base.words import listing
-from sim.animation.scene import PANEL_PX, TITLE_PX, ArmScene, frame_count, frame_times
+from sim.animation.scene import (
+    PANEL_PX,
+    TITLE_PX,
+    ArmScene,
+    frame_count,
+    frame_times,
+    seconds,
+)
+from sim.controllers import title as controller_title
 from sim.core.checks import check_positive
 from sim.core.outputs import atomic_path
 from sim.core.saved_runs import StoredRun
@@ -101,6 +110,11 @@ def plan_animation(runs: list[StoredRun], path: Path, fps: float = 20.0, speed: 
         raise ValueError(f"--fps/--speed: {count:.0f} frames of {size[0]}x{size[1]} px exceed the "
                          f"{limit} a {suffix[1:].upper()} file holds in memory; raise --speed, lower "
                          "--fps or write an .mp4")
+    for run in runs:
+        if run.diverged_at is not None:
+            warnings.warn(f"{controller_title(run.controller)} case {run.case} diverged at "
+                          f"{seconds(run.diverged_at)} s: drawn up to there, then held",
+                          stacklevel=2)
     return AnimationPlan(path, frame_times(horizon, played, speed), played, speed, size)
 
 

@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 
 from armctl.base.argtypes import positive_float
-from armctl.base.command import Parser
+from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import check_output_file
 from sim.cli.progress import progress_bar
 
@@ -48,7 +48,8 @@ def main(argv=None, prog: str = "python -m sim.animate") -> int:
     try:
         from sim.animation.writers import plan_animation
 
-        plan = plan_animation(runs, args.out, args.fps, args.speed)  # checked before drawing
+        with one_line_warnings():  # a run that diverged is said on stderr
+            plan = plan_animation(runs, args.out, args.fps, args.speed)  # checked before drawing
     except ValueError as err:
         parser.error(f"argument {err}")
     check_output_file(parser, "--out", args.out)

@@ -9,6 +9,8 @@ Layout of a results folder's ``trajectories/<case>_<ctl>[_<reading>].npz`` (the 
     case, controller, variant, model           what ran (text)
     p, parameter_names                         the model's parameters
     points.*                                   the model's forward kinematics as a tape
+    diverged_at ()                             a run that diverged: when (s); absent when
+                                               it completed
 
 Long runs stream to disk while they are simulated: a :class:`TrajectoryFile` is a sink of
 :meth:`sim.engine.simulator.Simulator.simulate` that appends every chunk of kept samples to
@@ -93,6 +95,8 @@ class StoredRun(NamedSignals):
         ``points(q, p) -> P (3, n+1)``: the drawn chain in world coordinates (m).
     case, controller, reading, model : str
         What ran.
+    diverged_at : float or None
+        When the run diverged (s), None if it completed (or an older file does not say).
     """
 
     t: np.ndarray
@@ -105,6 +109,7 @@ class StoredRun(NamedSignals):
     controller: str
     reading: str
     model: str
+    diverged_at: float | None = None
 
     def _groups(self) -> dict:
         return {"q": self.q, "q_ref": self.q_ref}
@@ -148,7 +153,13 @@ def read_trajectory(path: Path) -> StoredRun:
                          f"{points.size1_out(0)} coordinates; the run has {q.shape[1]} joints")
     text = {k: str(stored[k]) for k in ("case", "controller", "model")}
     text["reading"] = str(stored["variant"])  # the file's key for the reading
-    return StoredRun(t=t, q=q, q_ref=q_ref, p=p, points=points,
+    diverged_at = None
+    if "diverged_at" in stored:
+        at = stored["diverged_at"]
+        if at.dtype.kind != "f" or at.size != 1 or not np.isfinite(at).all():
+            raise ValueError(f"{path}: 'diverged_at' must be one finite number of seconds")
+        diverged_at = float(at.ravel()[0])
+    return StoredRun(t=t, q=q, q_ref=q_ref, p=p, points=points, diverged_at=diverged_at,
                      parameter_names=tuple(str(s) for s in stored["parameter_names"]), **text)
 
 
@@ -191,8 +202,11 @@ class TrajectoryFile:
         if "u_cmd" in self._files:
             self._append("u_cmd", u_cmd)
 
-    def close(self) -> Path:
-        """Write the ``.npz`` into place (atomically) and remove the temporary folder."""
+    def close(self, diverged_at: float | None = None) -> Path:
+        """Write the ``.npz`` into place (atomically) and remove the temporary folder; a run
+        that diverged says when (``diverged_at``, s), one that completed writes nothing more."""
+        if diverged_at is not None:
+            self.about = {**self.about, "diverged_at": np.float64(diverged_at)}
         for handle in self._files.values():
             handle.close()
         with atomic_path(self.path) as target, \

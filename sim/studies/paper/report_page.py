@@ -16,6 +16,7 @@ from __future__ import annotations
 import base64
 import html
 import re
+import warnings
 from pathlib import Path
 
 from sim.controllers import title as controller_title
@@ -350,7 +351,9 @@ def _animate_case(out: Path, results: dict, reading: str, frame_bar=None) -> str
         return None
     runs = [read_trajectory(trajectory_path(out, f)) for f in files]
     name = _animation_name(reading)
-    plan = plan_animation(runs, out / name, ANIMATION_FPS)
+    with warnings.catch_warnings():  # the study names its diverged runs already
+        warnings.simplefilter("ignore")
+        plan = plan_animation(runs, out / name, ANIMATION_FPS)
     bar = None if frame_bar is None else frame_bar(plan.frames)
     try:
         write_animation(runs, plan, progress=None if bar is None else bar.update)

@@ -112,7 +112,8 @@ def run(spec: PaperSpec, out: Path, *, model=None, progress=None, stop_point=Non
                                 settings, mode=spec.mode, hardware=spec.hardware,
                                 save_every=spec.save_every, sinks=sinks, progress=progress):
             name, file = files.pop((result.case, result.controller))
-            file.close()  # a run that diverged keeps its samples up to the divergence
+            # a run that diverged keeps its samples up to the divergence, and says when
+            file.close(None if result.completed else result.metrics.status.diverged_at)
             records.append(run_record(result, name))
             backends.add(result.backend)
     seconds = time.perf_counter() - start
