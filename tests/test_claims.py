@@ -91,6 +91,8 @@ def test_verdict_from_items(statuses, expected):
     v, reason = verdict(items)
     assert v == expected
     assert (reason != "") == (expected == "not evaluable")
+    inside = [Item("a", 86.0, "holds", inside_tolerance=True), Item("b", 95.0, "holds")]
+    assert verdict(inside)[0] == "partly reproduced" and "tolerance decides" in verdict(inside)[1]
 
 
 def test_tracking_comparable_boundary_is_ten_percent():
@@ -139,7 +141,9 @@ def set_mse_reduction(runs, ctl, case, link, percent):
     run_of(runs, case, ctl)["mse"][link] = lqrt * (1 - percent / 100)
 
 
-@pytest.mark.parametrize("percent, expected", [(95.0, "reproduced"), (85.0, "reproduced"),
+@pytest.mark.parametrize("percent, expected", [(95.0, "reproduced"), (90.0, "reproduced"),
+                                               (89.9, "partly reproduced"),
+                                               (85.0, "partly reproduced"),
                                                (84.9, "partly reproduced")])
 def test_mse_reduction(percent, expected):
     runs = paper_like_runs()
@@ -151,6 +155,38 @@ def test_mse_reduction(percent, expected):
         assert "tolerance" in item(claim, "II/link1")["note"]
 
 
+def test_a_claim_met_only_inside_the_printed_tolerance_is_partly_reproduced():
+    """Issue 24: mse-ismc was "reproduced" at 85.9 % and 86.0 % against "approximately 90 %"
+    only because 90 is printed to the nearest 10; every item holding, some only inside the
+    tolerance, is now partly reproduced, and the reason says the tolerance decides it."""
+    runs = paper_like_runs()
+    set_mse_reduction(runs, "ismc", "I", 0, 85.9)
+    set_mse_reduction(runs, "ismc", "III", 0, 86.0)
+    claim = judge(runs, "mse-ismc")
+    assert claim["verdict"] == "partly reproduced"
+    assert all(i["status"] == "holds" for i in claim["items"])
+    assert claim["reason"].startswith("the printed tolerance decides it: I/link1, III/link1 hold")
+    inside = [i["label"] for i in claim["items"] if i.get("inside_tolerance")]
+    assert inside == ["I/link1", "III/link1"]
+    assert all("inside_tolerance" not in i for i in claim["paper_items"])  # only where set
+    assert claim["paper_verdict"] == "reproduced" and claim["paper_reason"] == ""
+
+
+def test_a_link_that_does_not_rise_has_no_overshoot_to_credit():
+    """Issue 24: overshoot-oismc was partly reproduced on the strength of a 0 % overshoot of
+    a link 1 that never rises (and undershoots 116 %)."""
+    runs = paper_like_runs()
+    step = run_of(runs, "I", "oismc")["step"]["link1"]
+    step.update(rise_time=None, settling_time=None, overshoot=0.0, undershoot=116.3)
+    claim = judge(runs, "overshoot-oismc")
+    assert claim["verdict"] == "not reproduced"
+    for label in ("link1 overshoot lower", "link1 overshoot cut (pp)"):
+        assert item(claim, label)["status"] == "fails"
+        assert "does not rise has no overshoot" in item(claim, label)["note"]
+    step.update(undershoot=0.0)  # the undershoot alone holds: partly
+    assert judge(runs, "overshoot-oismc")["verdict"] == "partly reproduced"
+
+
 def set_times(runs, ctl, link, rise, settle):
     step = run_of(runs, "I", ctl)["step"][link]
     step["rise_time"], step["settling_time"] = rise, settle
@@ -158,7 +194,7 @@ def set_times(runs, ctl, link, rise, settle):
 
 @pytest.mark.parametrize("ismc, lqrt, expected", [
     ((0.1, 0.5), (2.0, 10.0), "reproduced"),           # 95 % both
-    ((0.3, 1.5), (2.0, 10.0), "reproduced"),           # 85 % both: the boundary
+    ((0.3, 1.5), (2.0, 10.0), "partly reproduced"),    # 85 % both: the tolerance decides
     ((0.31, 1.5), (2.0, 10.0), "partly reproduced"),   # t_r 84.5 %
     ((1.0, 5.0), (2.0, 10.0), "not reproduced"),
     ((0.1, 1.0), (2.0, None), "reproduced"),           # LQRT unsettled in 10 s: >= 90 %
@@ -241,7 +277,8 @@ def set_ess(runs, ctl, link, value, settled=True):
     step["settling_time"] = 5.0 if settled else None
 
 
-@pytest.mark.parametrize("excess_mrad, expected", [(0.3, "reproduced"), (0.45, "reproduced"),
+@pytest.mark.parametrize("excess_mrad, expected", [(0.3, "reproduced"),
+                                                   (0.45, "partly reproduced"),  # tolerance only
                                                    (0.46, "partly reproduced")])
 def test_accuracy_excess(excess_mrad, expected):
     runs = paper_like_runs()

@@ -2,7 +2,8 @@
 
 Each claim gives its scope as the paper words it, and a criterion with the
 tolerance its wording gets (:mod:`sim.studies.paper.criteria`: "approximately X" is X to
-the precision it is printed with). It is checked item by item (per case, link or
+the precision it is printed with; a claim met only inside that tolerance is partly
+reproduced). It is checked item by item (per case, link or
 quantity) on the runs of one reading, and by the same criterion on the paper's own
 tables. Quantities are compared at their resolution floors
 (:func:`sim.studies.paper.published.resolution_floors`). A step time that is undefined within
@@ -159,8 +160,15 @@ def _lower(label: str, mine: float, lqrt: float, quantity: str, dt: float) -> It
 
 def _overshoot_item(ev: Evidence, ctl: str, key: str, cut: Figure | None) -> Item:
     """Link 1's ``key`` below LQRT's (``cut`` None), or LQRT's minus ours within ``cut``
-    (a difference, so of the raw values: floors matter only for ratios and ties)."""
+    (a difference, so of the raw values: floors matter only for ratios and ties). A link
+    that never reaches 90 % of the step has no overshoot: its 0 % is no reduction, and
+    both overshoot items fail."""
     mine, lqrt = ev.step(ctl, _SCOPE_LINK)[key], ev.step("lqrt", _SCOPE_LINK)[key]
+    label = f"{_SCOPE_LINK} {key} " + ("lower" if cut is None else "cut (pp)")
+    if key == "overshoot" and ev.step(ctl, _SCOPE_LINK)["rise_time"] is None:
+        return Item(label, lqrt - mine, "fails",
+                    note=f"{_NAMES[ctl]}'s {_SCOPE_LINK} does not reach 90 % of the step "
+                         f"{ev.within()}: a link that does not rise has no overshoot to credit")
     if cut is None:
         return _lower(f"{_SCOPE_LINK} {key} lower", mine, lqrt, key, ev.dt)
     return within(f"{_SCOPE_LINK} {key} cut (pp)", lqrt - mine, cut)
@@ -289,7 +297,8 @@ def _mse_claim(ctl: str) -> Claim:
         "studies\" (Sec. 4.2; Fig. 7, Appendix III)",
         "Cases I-III, every link (Appendix III)",
         f"1 - MSE_{name} / MSE_LQRT >= {NINETY.low:g} % for each case and link "
-        f"(\"approximately more than 90 %\": {NINETY})",
+        f"(\"approximately more than 90 %\": {NINETY}); met only inside that tolerance "
+        "(below 90 %) on some item, the claim is partly reproduced: the tolerance decides it",
         lambda ev: _mse_items(ev, ctl))
 
 
@@ -316,7 +325,8 @@ def _overshoot_claim(ctl: str) -> Claim:
         "31.22 - 0 = 31.22 percentage points); other links are shown, not judged",
         f"os and us below LQRT's (or both at the {resolved(0.0, 'overshoot', 1.0):g} % floor), and "
         f"the cuts os_LQRT - os_{name} within {OVERSHOOT_CUT} and us_LQRT - us_{name} within "
-        f"{UNDERSHOOT_CUT}",
+        f"{UNDERSHOOT_CUT}. A link 1 that does not reach 90 % of the step has no overshoot to "
+        "credit: its overshoot items fail",
         lambda ev: _overshoot_items(ev, ctl), lambda ev: _overshoot_context(ev, ctl))
 
 

@@ -5,15 +5,18 @@ A claim is checked item by item (one case, link or quantity each). An item
 undefined within the horizon, the steady-state error of an LQRT run that has not
 settled, tracking that is not comparable). The claim's verdict follows from its items:
 
-- ``reproduced``: every item holds;
-- ``partly reproduced``: some items hold and some fail;
+- ``reproduced``: every item holds, each outside the printed tolerance;
+- ``partly reproduced``: some items hold and some fail, or every item holds but some only
+  inside the printed tolerance (the tolerance decides it, and the reason says so);
 - ``not reproduced``: some fail and none holds;
 - ``not evaluable``: none fails, and some are undetermined (the reasons are given).
 
 "Approximately X" and "almost X" are met by the values that round to X at the
 precision the paper prints X with, i.e. X +- half a unit of its last significant
 digit (:func:`printed_tolerance`): "90" (to the nearest 10) +- 5, "31" +- 0.5,
-"3.6" +- 0.05. An item met only inside that tolerance says so.
+"3.6" +- 0.05. An item met only inside that tolerance says so (``inside_tolerance``), and a
+claim that holds only through such items is partly reproduced, not reproduced: "approximately
+90 %" printed to the nearest 10 would otherwise credit 85 % as 90 %.
 
 Energy is compared only where the controllers track comparably
 (:func:`energy_lower`): energy saved by not tracking is no saving.
@@ -106,6 +109,8 @@ class Item:
         Whether ``value`` is only a bound on the true value (e.g. censored at the horizon).
     note : str
         Why it is undetermined, or what qualifies it (e.g. met within the tolerance only).
+    inside_tolerance : bool
+        It holds only inside the printed figure's tolerance (short of the figure itself).
     """
 
     label: str
@@ -114,9 +119,14 @@ class Item:
     margin: float | None = None
     bound: str = ""
     note: str = ""
+    inside_tolerance: bool = False
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """Its fields; ``inside_tolerance`` only when set (results.json as before otherwise)."""
+        record = asdict(self)
+        if not self.inside_tolerance:
+            del record["inside_tolerance"]
+        return record
 
 
 def undetermined(label: str, note: str, value: float | None = None, bound: str = "") -> Item:
@@ -140,7 +150,7 @@ def at_least(label: str, value: float | None, threshold: float, *, nominal: floa
     if _meets(margin, threshold):
         qualifier = _inside_tolerance(value, nominal, holds_above=True)
         return Item(label, value, "holds", margin, ">=" if lower_bound else "",
-                    "; ".join(t for t in (note, qualifier) if t))
+                    "; ".join(t for t in (note, qualifier) if t), inside_tolerance=bool(qualifier))
     if lower_bound:
         return undetermined(label, note, value, ">=")
     return Item(label, value, "fails", margin, note=note)
@@ -167,7 +177,7 @@ def within(label: str, value: float | None, low: Figure, high: Figure | None = N
     if is_range and ok and not low.value <= value <= high.value:
         qualifier = "met only within the tolerance of the printed range"
     return Item(label, value, "holds" if ok else "fails", margin,
-                note="; ".join(t for t in (note, qualifier) if t))
+                note="; ".join(t for t in (note, qualifier) if t), inside_tolerance=bool(qualifier))
 
 
 def all_of(label: str, items: list[Item], value: float | None = None) -> Item:
@@ -180,12 +190,17 @@ def all_of(label: str, items: list[Item], value: float | None = None) -> Item:
 
 def verdict(items: list[Item]) -> tuple[Verdict, str]:
     """The claim's verdict from its items (module docstring), and the reason when it is not
-    evaluable (the undetermined items' notes)."""
+    evaluable (the undetermined items' notes) or when the printed tolerance decides it."""
     statuses = [i.status for i in items]
     held, failed = statuses.count("holds"), statuses.count("fails")
     if failed:
         return ("partly reproduced" if held else "not reproduced"), ""
     if held == len(items) and items:
+        inside = [i.label for i in items if i.inside_tolerance]
+        if inside:
+            return "partly reproduced", (
+                f"the printed tolerance decides it: {', '.join(inside)} hold only inside it, "
+                "short of the printed figure; every other item holds outright")
         return "reproduced", ""
     open_items = [f"{i.label}: {i.note}" for i in items if i.status == "undetermined"]
     return "not evaluable", "; ".join(open_items) or "nothing to check"

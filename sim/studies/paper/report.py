@@ -205,6 +205,9 @@ def format_claims(claims: list[dict]) -> str:
                      f"{c['paper_verdict']}")
         lines += _wrapped("claim:", c["claim"]) + _wrapped("scope:", c["scope"])
         lines += _wrapped("criterion:", c["criterion"])
+        for who, key in (("ours", "reason"), ("paper", "paper_reason")):
+            if c.get(key):
+                lines += _wrapped("why:", f"({who}) {c[key]}")
         paper = {i["label"]: i for i in c["paper_items"]}
         rows = [[i["label"], _item_cell(i), _item_cell(paper[i["label"]]) if i["label"] in paper else "-"]
                 for i in c["items"]]

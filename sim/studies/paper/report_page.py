@@ -168,7 +168,7 @@ def _items(c: dict) -> str:
     context = "".join(f"<p><b>Outside the scope ({who})</b>: {_value(ctx, True)}</p>"
                       for who, ctx in (("ours", c.get("context")), ("paper", c.get("paper_context")))
                       if ctx)
-    why = "".join(f"<p><b>Not evaluable ({who})</b>: {_e(c[k])}</p>"
+    why = "".join(f"<p><b>Why ({who})</b>: {_e(c[k])}</p>"
                   for who, k in (("ours", "reason"), ("paper", "paper_reason")) if c.get(k))
     extra = "".join(f"<p><b>{_e(k)}</b>: {_value(v)}</p>" for k, v in c.items()
                     if k not in _CLAIM_FIELDS or k.endswith("numbers") and v and not ours)
