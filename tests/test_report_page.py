@@ -109,3 +109,21 @@ def test_missing_trajectory_exits_2_with_one_line(tables_only, tmp_path, capsys)
     assert report([str(tmp_path), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "I_ismc.npz" in err[0]
+
+
+def test_the_compensated_oismc_s_verdicts_are_beside_the_claims(tables_only):
+    """Issue 24: verdicts that hinge on OISMC's missing gravity term are shown beside the
+    compensated OISMC's when that reading ran, and the page says how to run it otherwise."""
+    results = _results(tables_only)
+    page = report_page(tables_only, results, [], None)
+    assert "armctl compare --reading paper oismc-compensated</code>" in page
+    assert "OISMC compensated (" not in page
+    results = copy.deepcopy(results)
+    for c in results["claims"]:
+        if c["variant"] == "ismc-inertia":
+            c["variant"], c["verdict"] = "oismc-compensated", "not evaluable"
+    page = report_page(tables_only, results, [], None)
+    first = page.split('<table class="claims">')[1]  # the primary reading's claims
+    assert "<th>OISMC compensated (<code>oismc-compensated</code>)</th>" in first
+    assert first.count('<span class="verdict not-evaluable">not evaluable</span>') >= 10
+    assert "armctl compare --reading paper oismc-compensated</code>" not in page

@@ -177,9 +177,15 @@ def _items(c: dict) -> str:
     return f"<details><summary>{_e(summary)}</summary>{table}{notes}{why}{context}{extra}</details>"
 
 
-def _claims(claims: list[dict], reading: str) -> str:
+#: The reading whose verdicts the claims table shows beside the primary reading's, when run:
+#: OISMC with the gravity and Coriolis terms it leaves out as written
+COMPENSATED = "oismc-compensated"
+
+
+def _claims(claims: list[dict], reading: str, beside: dict | None = None) -> str:
     """One row per claim: the claim and its scope, the criterion, our verdict and the paper's
-    own (with the reason when not evaluable), and the items folded beneath."""
+    own (with the reason when not evaluable), and the items folded beneath; ``beside``
+    (claim id -> verdict) adds the :data:`COMPENSATED` reading's verdicts in a column."""
     rows = []
     for c in claims:
         reasons = ['<div class="reason">why: under the items</div>' if c.get(k) else ""
@@ -188,16 +194,20 @@ def _claims(claims: list[dict], reading: str) -> str:
         rows.append(f"<tr><td><b>{_e(c.get('id', '?'))}</b>: {_e(c.get('claim', '-'))}{scope}"
                     f"{_items(c)}</td><td>{_e(c.get('criterion', '-'))}</td>"
                     f"<td>{_verdict(c.get('verdict', '-'))}{reasons[0]}</td>"
-                    f"<td>{_verdict(c.get('paper_verdict', '-'))}{reasons[1]}</td></tr>")
+                    + (f"<td>{_verdict(beside.get(c.get('id'), '-'))}</td>" if beside else "")
+                    + f"<td>{_verdict(c.get('paper_verdict', '-'))}{reasons[1]}</td></tr>")
     if not rows:
         return f"<p>No claims for the reading <code>{_e(reading)}</code>.</p>"
     horizon = claims[0].get("horizon")
     at = f", {horizon:g} s" if isinstance(horizon, (int, float)) else ""
+    widths = (38, 34, 14, 14) if not beside else (34, 30, 12, 12, 12)
+    cols = "".join(f'<col style="width: {w}%">' for w in widths)
+    extra = f"<th>OISMC compensated (<code>{COMPENSATED}</code>)</th>" if beside else ""
     return (f"<table class=\"claims\"><caption>Claims, reading <code>{_e(reading)}</code>{_e(at)}"
-            "</caption><colgroup><col style=\"width: 38%\"><col style=\"width: 34%\"><col "
-            "style=\"width: 14%\"><col style=\"width: 14%\"></colgroup>"
+            f"</caption><colgroup>{cols}</colgroup>"
             "<thead><tr><th>Claim (items beneath)</th><th>Criterion</th><th>Our runs</th>"
-            f"<th>The paper's own tables</th></tr></thead><tbody>{''.join(rows)}</tbody></table>")
+            f"{extra}<th>The paper's own tables</th></tr></thead><tbody>{''.join(rows)}</tbody>"
+            "</table>")
 
 
 def _verdict_matrix(results: dict, readings: list[str]) -> str:
@@ -292,8 +302,15 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
         parts.append("<h3>Diverged runs</h3><ul>" + "".join(f"<li>{_e(e)}</li>" for e in errors) + "</ul>")
 
     parts.append('<h2 id="claims">Claims of the paper</h2>')
+    claims = results.get("claims", [])
+    compensated = {c.get("id"): c.get("verdict") for c in claims if c.get("variant") == COMPENSATED}
+    if claims and not compensated and results.get("paper"):
+        parts.append("<p>OISMC as written leaves out gravity, and some of its verdicts hinge on "
+                     f"that: <code>armctl compare --reading {_e(primary)} {COMPENSATED}</code> "
+                     "shows the compensated OISMC's verdicts beside these.</p>")
     for v in readings:
-        parts.append(_claims([c for c in results.get("claims", []) if c.get("variant") == v], v))
+        parts.append(_claims([c for c in claims if c.get("variant") == v], v,
+                             compensated if v == primary and v != COMPENSATED else None))
 
     parts.append('<h2 id="readings">Readings of the paper and their effect</h2>')
     parts.append("<table><caption>Readings run</caption><thead><tr><th>Reading</th><th>What it "
