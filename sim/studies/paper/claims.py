@@ -15,6 +15,7 @@ track comparably. The verdict is ``reproduced``, ``partly reproduced``,
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Callable
@@ -164,14 +165,16 @@ def _overshoot_item(ev: Evidence, ctl: str, key: str, cut: Figure | None) -> Ite
     that never reaches 90 % of the step has no overshoot: its 0 % is no reduction, and
     both overshoot items fail."""
     mine, lqrt = ev.step(ctl, _SCOPE_LINK)[key], ev.step("lqrt", _SCOPE_LINK)[key]
-    label = f"{_SCOPE_LINK} {key} " + ("lower" if cut is None else "cut (pp)")
-    if key == "overshoot" and ev.step(ctl, _SCOPE_LINK)["rise_time"] is None:
-        return Item(label, lqrt - mine, "fails",
-                    note=f"{_NAMES[ctl]}'s {_SCOPE_LINK} does not reach 90 % of the step "
-                         f"{ev.within()}: a link that does not rise has no overshoot to credit")
     if cut is None:
-        return _lower(f"{_SCOPE_LINK} {key} lower", mine, lqrt, key, ev.dt)
-    return within(f"{_SCOPE_LINK} {key} cut (pp)", lqrt - mine, cut)
+        item = _lower(f"{_SCOPE_LINK} {key} lower", mine, lqrt, key, ev.dt)
+    else:
+        item = within(f"{_SCOPE_LINK} {key} cut (pp)", lqrt - mine, cut)
+    if key == "overshoot" and ev.step(ctl, _SCOPE_LINK)["rise_time"] is None:
+        return dataclasses.replace(
+            item, status="fails", inside_tolerance=False,
+            note=f"{_NAMES[ctl]}'s {_SCOPE_LINK} does not reach 90 % of the step {ev.within()}: "
+                 "a link that does not rise has no overshoot to credit")
+    return item
 
 
 def _overshoot_items(ev: Evidence, ctl: str) -> list[Item]:
