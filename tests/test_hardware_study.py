@@ -157,7 +157,7 @@ def test_every_structure_compiles_once_per_law(arm2, monkeypatch):
 
     class Counting(Simulator):
         def __init__(self, model, controller, *args, **kw):
-            built.append((id(controller), kw["hardware"].sampled))
+            built.append((controller, kw["hardware"].sampled))  # held: ids are not reused
             super().__init__(model, controller, *args, **kw)
 
     monkeypatch.setattr(hardware_study, "Simulator", Counting)
@@ -168,7 +168,7 @@ def test_every_structure_compiles_once_per_law(arm2, monkeypatch):
                                            friction_factors=(1.0,)))
     results = run_hardware_study(arm2, SimulationSettings(dt=1e-3, duration=0.2), spec)
     # ISMC, LQRT and ISMC with a boundary layer (LQRT has none), each continuous and sampled
-    assert len(set(built)) == len(built) == 6
+    assert len({(id(c), sampled) for c, sampled in built}) == len(built) == 6
     conditions = len(results["conditions"]) + sum(len(s["points"]) for s in results["sweeps"].values())
     assert conditions == 3 + 3 + 2 + 2 + 3 + 1
 
@@ -203,12 +203,14 @@ def test_results_layout(short_study):
     assert set(data["sweeps"]) == set(data["config"]["factors"])
     assert [p["label"] for p in data["sweeps"]["torque_limit"]["points"]] == ["none", "1.5x"]
     assert [p["label"] for p in data["sweeps"]["encoder"]["points"]] == ["exact", "12 bit"]
-    assert data["config"]["readings"] == ["paper", "boundary-layer"]
+    # the compensated OISMC runs too on the paper's arm (issue 24): only OISMC again
+    assert data["config"]["readings"] == ["paper", "boundary-layer", "oismc-compensated"]
     assert data["readings"]["boundary-layer"]["controllers"] == ["ismc", "oismc"]
+    assert data["readings"]["oismc-compensated"]["controllers"] == ["oismc"]
     controllers = data["config"]["controllers"]  # by default the paper's laws, then any others
     assert controllers[:3] == ["ismc", "oismc", "lqrt"]
     for point in data["conditions"]:
-        assert len(point["runs"]) == 3 * len(controllers) * 2  # cases x controllers x readings
+        assert len(point["runs"]) == 3 * len(controllers) * 3  # cases x controllers x readings
         assert set(point["summary"]["boundary-layer"]) == set(controllers)
         assert len(point["claims"]["paper"]) >= 10
     assert set(data["phi_sweep"]) == {"ideal", "lab_2dof"}

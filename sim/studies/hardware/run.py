@@ -149,15 +149,23 @@ def companions(lab: HardwareProfile, dt: float) -> dict:
             "friction": friction}
 
 
-def law_readings(controllers, boundary_layer: float) -> list[Reading]:
-    """The paper's reading, and (for ``boundary_layer > 0``) the one where every law with a
-    boundary layer uses ``sat(s / boundary_layer)``."""
+#: The reading that gives OISMC the gravity and Coriolis terms it leaves out as written
+COMPENSATED = "oismc-compensated"
+
+
+def law_readings(controllers, boundary_layer: float, paper_arm: bool = True) -> list[Reading]:
+    """The paper's reading, (for ``boundary_layer > 0``) the one where every law with a
+    boundary layer uses ``sat(s / boundary_layer)``, and on the paper's arm (where OISMC
+    runs as written, without gravity) :data:`COMPENSATED`, since several verdicts hinge on
+    that missing term. Only the laws a reading changes run again under it."""
     out = [READINGS["paper"]]
     layered = [c for c in controllers if has_boundary_layer(c)]
     if boundary_layer > 0 and layered:
         out.append(Reading(BOUNDARY_LAYER, f"sat(s/{boundary_layer:g}) instead of sign(s) in "
                            + ", ".join(layered) + " (chattering mitigation, not the paper)",
                            settings={c: {"boundary_layer": boundary_layer} for c in layered}))
+    if paper_arm and any(READINGS[COMPENSATED].settings_for(c) for c in controllers):
+        out.append(READINGS[COMPENSATED])
     return out
 
 
@@ -287,7 +295,7 @@ def run_hardware_study(model, settings: SimulationSettings, spec: HardwareStudyS
     sweeps = sweep_conditions(spec.sweeps, tau["max"], spec.lab, settings.dt)
     everything = conditions + [c for points in sweeps.values() for c in points]
     delay_slots = max([c.profile.delay for c in everything] + [0])
-    readings = law_readings(spec.controllers, spec.boundary_layer)
+    readings = law_readings(spec.controllers, spec.boundary_layer, model.is_paper_arm)
     batch = spec.batch()
 
     per_condition = [{v.name: {} for v in readings} for _ in everything]
