@@ -292,6 +292,11 @@ def test_another_model_runs_and_a_weak_drive_is_noted(tmp_path, capsys):
     (["--duration", "0"], "argument --duration"),
     (["--dt", "abc"], "argument --dt"),
     (["--model", "arm9"], "argument --model"),
+    # issue 24: the default profiles' 1 ms period does not suit a 20 ms step; the line named
+    # --profiles, which the user did not type
+    (["--dt", "0.02"], "argument --dt: the default profile lab_2dof samples its controller "
+                       "every 0.001 s, and does not suit --dt 0.02 s"),
+    (["--dt", "0.02", "--profiles", "lab_2dof"], "argument --profiles: "),
 ])
 def test_bad_input_exits_2_with_one_line_before_running(argv, needle, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:

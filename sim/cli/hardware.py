@@ -117,6 +117,30 @@ def _check_values(parser, args) -> None:
             parser.error(f"argument --periods: {p!r} s must not exceed --duration {args.duration!r} s")
 
 
+def _check_default_profiles(parser, argv, n: int, dt: float) -> None:
+    """A default profile (``--profiles`` not typed) that the step does not suit exits 2 naming
+    the flag that was typed, ``--dt``, and the profile, not ``--profiles``."""
+    import sys
+
+    from sim.engine.hardware import HardwareProfileError, load_profile
+    from sim.studies.hardware.spec import DEFAULT_PROFILES
+
+    typed = sys.argv[1:] if argv is None else argv
+    if any(a == "--profiles" or a.startswith("--profiles=") for a in typed):
+        return
+    for path in DEFAULT_PROFILES:
+        profile = load_profile(path)
+        try:
+            profile.check(n, dt)
+        except HardwareProfileError as err:
+            period = (f"samples its controller every {profile.period:g} s, and " if
+                      profile.period is not None else "")
+            parser.error(f"argument --dt: the default profile {path.stem} {period}does not suit "
+                         f"--dt {dt:g} s ({str(err).split(': ', 1)[-1]}); give a --dt that "
+                         "suits it, or choose the profiles with --profiles (none: the ideal "
+                         "loop only)")
+
+
 def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
@@ -124,6 +148,7 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     from sim.studies.hardware.spec import HardwareStudySpec, Sweeps
 
     settings, model = settings_and_model(parser, args)
+    _check_default_profiles(parser, argv, model.n, settings.dt)
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
                 for p in dict.fromkeys(args.profiles)]
     spec = HardwareStudySpec(
