@@ -192,6 +192,12 @@ def test_profile_file_round_trip(tmp_path):
     ("[sensor]\nencoder_counts = 1000.5\n", "sensor.encoder_counts = 1000.5"),
     ("[sensor]\nrate_filter_hz = 0\n", "sensor.rate_filter_hz = 0"),
     ("[sensor\n", "not a valid TOML file"),
+    ("[actuator]\ntorque_limit = 5.0\nmax_velocity = 0\n", "actuator.max_velocity"),
+    ("[actuator]\nmax_velocity = 6.0\n", "actuator.max_velocity needs actuator.torque_limit"),
+    ("[actuator]\ngear_ratio = -100\n", "actuator.gear_ratio"),
+    ("[sensor]\nencoder_side = \"shaft\"\n", "sensor.encoder_side = 'shaft' must be 'joint' or"),
+    ("[sensor]\nencoder_counts = 4096\nencoder_side = \"motor\"\n",
+     "encoder_side = 'motor' needs actuator.gear_ratio"),
 ])
 def test_bad_profiles_name_the_key(tmp_path, text, needle):
     path = tmp_path / "bad.toml"
@@ -286,3 +292,52 @@ def test_torque_limit_model_takes_the_urdf_effort_limits(tmp_path):
     path.write_text('[actuator]\ntorque_limit = "urdf"\n')
     with pytest.raises(HardwareProfileError, match="or 'model'"):
         load_profile(path)
+
+
+# --- the motor's own limits (issue 24) -------------------------------------------------------
+
+def test_the_new_keys_change_nothing_when_absent_or_neutral(arm2, tmp_path):
+    """A gear ratio alone, a joint-side encoder and an infinite no-load speed are the profile
+    without them, bit for bit (lab_2dof's own keys, with and without them)."""
+    lab = load_profile("lab_2dof")
+    base = _run(arm2, "ismc", lab, cache=tmp_path)
+    fields = {f: getattr(lab, f) for f in ("torque_limit", "viscous", "coulomb", "period",
+                                           "delay", "encoder_counts", "rate_filter_hz")}
+    same = HardwareProfile(**fields, gear_ratio=100.0, encoder_side="joint", max_velocity=math.inf)
+    again = _run(arm2, "ismc", same, cache=tmp_path)
+    np.testing.assert_array_equal(again.x, base.x)
+    np.testing.assert_array_equal(again.u, base.u)
+    assert HardwareProfile(gear_ratio=100.0).is_ideal
+    assert lab.as_dict() == load_profile("lab_2dof").as_dict()  # no new key written
+
+
+def test_a_motor_side_encoder_reads_the_joint_through_the_gear(tmp_path):
+    """14 bits on the motor shaft through a 100:1 gear: 2 pi / (16384 * 100) at the joint, about
+    20.6 bits, where the same encoder on the joint reads 2 pi / 16384."""
+    counts, ratio = 16384, 100.0
+    for side, h in (("joint", 2 * math.pi / counts), ("motor", 2 * math.pi / (counts * ratio))):
+        profile = HardwareProfile(encoder_counts=counts, encoder_side=side, gear_ratio=ratio)
+        sim = Simulator(_double_integrator(), Echo(), SimulationSettings(dt=1e-3, duration=1.0),
+                        hardware=profile, cache=tmp_path)
+        measured = sim.simulate([0.3, 0.5], [0, 0, 1, 0]).u_cmd[:, 0]
+        np.testing.assert_allclose(h * np.round(measured / h), measured, rtol=0, atol=1e-15)
+        assert np.abs(measured - sim.simulate([0.3, 0.5], [0, 0, 1, 0]).q[:-1, 0]).max() <= h / 2 + 1e-15
+    assert math.log2(counts * ratio) == pytest.approx(20.64, abs=0.01)
+
+
+def test_the_drive_gives_less_torque_the_faster_it_turns(arm2, tmp_path):
+    """max_velocity: tau_avail = tau_max (1 - |dq| / w0) in the direction of motion, tau_max
+    against it; every applied torque within the curve at the step's starting speed."""
+    limit, w0 = (30.0, 15.0), (2.0, 3.0)
+    traj = _run(arm2, "ismc", HardwareProfile(torque_limit=limit, max_velocity=w0), cache=tmp_path)
+    dq, u, cmd = traj.dq[:-1], traj.u, traj.u_cmd
+    tau, w = np.array(limit), np.array(w0)
+    driving = tau * np.maximum(0.0, 1 - np.abs(dq) / w)
+    high = np.where(dq > 0, driving, tau)
+    low = np.where(dq < 0, driving, tau)
+    np.testing.assert_allclose(u, np.clip(cmd, -low, high), rtol=0, atol=1e-12)
+    motoring = (np.sign(u) == np.sign(dq)) & (dq != 0)
+    assert np.any(motoring & (np.abs(u) < tau - 1e-9) & (np.abs(cmd) > np.abs(u))), \
+        "the speed limit never cut a torque below the plain limit"
+    plain = _run(arm2, "ismc", HardwareProfile(torque_limit=limit), cache=tmp_path)
+    assert not np.array_equal(plain.x, traj.x)

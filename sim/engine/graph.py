@@ -91,6 +91,23 @@ def saturate(u, limit):
     return ca.fmin(ca.fmax(u, -limit), limit)
 
 
+def drive_limit(u, dq, hw: dict):
+    """The drive's torque at joint speed ``dq``: the linear motor curve
+
+        tau_avail = tau_max max(0, 1 - |dq| / w_0)   in the direction of motion,
+        tau_max                                      against it (braking),
+
+    with ``tau_max = torque_limit`` and ``w_0 = max_velocity`` (the no-load speed at the
+    joint), and ``u`` clipped to ``[-tau_lo, tau_hi]``. With ``w_0 = inf`` both bounds are
+    ``tau_max`` exactly and this is :func:`saturate`."""
+    limit, speed = hw["torque_limit"], ca.fabs(dq)
+    share = 1 - speed / hw["max_velocity"]
+    driving = ca.if_else(share > 0, limit * share, 0)  # no inf * 0 for an unlimited drive
+    high = ca.if_else(dq > 0, driving, limit)
+    low = ca.if_else(dq < 0, driving, limit)
+    return ca.fmin(ca.fmax(u, -low), high)
+
+
 def symbolic_gains(controller, runtime_gains: bool):
     """``(controller, theta)``: with ``runtime_gains`` a copy that reads its gains from
     the symbol ``theta`` (see :class:`sim.controllers.gains.GainsMixin`), else the
@@ -165,7 +182,7 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
         state = x
     else:
         u_cmd = law.output(x + noise, xi, ref_k)
-        u = saturate(u_cmd, hw["torque_limit"]) if options.plant_effects else u_cmd
+        u = drive_limit(u_cmd, x[n:], hw) if options.plant_effects else u_cmd
         state = ca.vertcat(x, xi)
 
     # terms the loop's structure leaves out are exactly zero, not computed as zero
@@ -225,7 +242,7 @@ def _sampled_law(law, x, xi, u_last, noise, hold: dict, hw: dict, ref_k, k, dt: 
     slots, line = options.delay_slots, hold["delay_line"]
     applied = _delayed(command, line, hw["delay"], slots, n)
     if options.plant_effects:
-        applied = saturate(applied, hw["torque_limit"])
+        applied = drive_limit(applied, x[n:], hw)
 
     def choose(new, old):
         return ca.if_else(sample_now, new, old)

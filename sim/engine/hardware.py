@@ -6,6 +6,9 @@ paper's study)::
     [actuator]
     torque_limit = [20.0, 10.0]    # N m per joint: the applied |u| is clipped to it (inf: none;
                                    # "model": the model's effort limits, e.g. a URDF's)
+    max_velocity = [6.0, 6.0]      # rad/s per joint: the drive's no-load speed at the joint;
+                                   # its torque falls linearly to 0 there (the DC-motor curve)
+    gear_ratio = 100               # motor turns per joint turn (for a motor-side encoder)
     [plant]
     viscous = [0.05, 0.02]         # N m s/rad per joint, added to the model's own friction
     coulomb = [0.2, 0.1]           # N m per joint
@@ -14,6 +17,8 @@ paper's study)::
     delay = 1                      # control periods between the measurement and the torque
     [sensor]
     encoder_counts = 16384         # per revolution: measured angles quantised to 2 pi/counts
+    encoder_side = "joint"         # "motor": on the motor shaft, 2 pi/(counts gear_ratio) at
+                                   # the joint
     rate_filter_hz = 200           # rates from the measured angles: difference + low-pass
 
 Per-joint values are lists with one number per joint (a single number means every joint).
@@ -21,14 +26,21 @@ On a prismatic joint (a URDF arm's, position in m) the actuator and friction val
 N s/m and N, and the encoder, whose counts are per revolution, does not apply: its position
 is read exactly (:meth:`HardwareProfile.inputs`).
 
-What the engine does with it (``sim.engine.graph``). The plant is integrated by RK4 at the
-step ``dt`` with the applied torque held over each step and the joint friction
+What the engine does with it (``sim.engine.graph``). The drive applies the commanded torque
+clipped to what it can give at the joint's speed ``dq`` (at the start of the step):
+``tau_max (1 - |dq| / w_0)``, at least 0, in the direction of motion and ``tau_max``
+against it, with ``tau_max = torque_limit`` and ``w_0 = max_velocity``. That is the linear
+torque-speed curve of a DC motor at its supply voltage ``V`` (no-load speed
+``w_0 = V / (k_e N)`` at the joint, stall torque ``N k_t V / R``), cut at the current limit;
+without ``max_velocity`` it is the plain clip to ``torque_limit``. The plant is integrated by
+RK4 at the step ``dt`` with the applied torque held over each step and the joint friction
 ``tau_f = b dq + c sign(dq)`` (``sign(0) = 0``) subtracted inside every RK4 stage. With a
 ``[controller]`` or ``[sensor]`` key the law becomes a sampled-data controller: at the
 control instants ``t_j = j P`` (``P = period``) it reads the measurement
 
     q_m = h round((q + n_q) / h)                 (h = 2 pi / encoder_counts per revolute
-                                                  joint; exact without it)
+                                                  joint, 2 pi / (encoder_counts gear_ratio)
+                                                  for a motor-side encoder; exact without it)
     v_j = a v_{j-1} + (1 - a) (q_m,j - q_m,j-1) / P,   a = exp(-2 pi f_c P)
                                                  (exact dq + n_dq without a rate filter)
 
@@ -38,7 +50,9 @@ period, ``xi_{j+1} = xi_j + P integrand(y_j, xi_j, ref(t_j), u_cmd,j)``, and the
 a profile (or with only ``[actuator]``/``[plant]`` keys) the law is the continuous one of the
 study, evaluated at every step with its states integrated by the plant's RK4.
 
-Every number is a runtime input of the compiled loop (``hw`` of
+Absent, the new keys ``max_velocity``, ``gear_ratio`` and ``encoder_side`` change nothing:
+the loop computes the same numbers, bit for bit. Every number is a runtime input of the
+compiled loop (``hw`` of
 :func:`~sim.engine.layout.hardware_layout`), so sweeps over limits, delays, periods or
 resolutions never recompile; only the choice continuous/sampled and the capacity of the
 delay line are structural.
@@ -60,9 +74,12 @@ __all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "profile_p
            "PROFILES_DIR", "shipped_profiles"]
 
 #: The profile's sections and keys.
-KEYS = {"actuator": ("torque_limit",), "plant": ("viscous", "coulomb"),
-        "controller": ("period", "delay"), "sensor": ("encoder_counts", "rate_filter_hz")}
-_PER_JOINT = ("torque_limit", "viscous", "coulomb")
+KEYS = {"actuator": ("torque_limit", "max_velocity", "gear_ratio"), "plant": ("viscous", "coulomb"),
+        "controller": ("period", "delay"),
+        "sensor": ("encoder_counts", "encoder_side", "rate_filter_hz")}
+_PER_JOINT = ("torque_limit", "viscous", "coulomb", "max_velocity", "gear_ratio")
+#: Where an encoder may sit: on the joint (the output), or on the motor shaft before the gear
+ENCODER_SIDES = ("joint", "motor")
 #: ``torque_limit = "model"``: the model's own effort limits.
 MODEL_LIMIT = "model"
 #: Smallest delay line a sampled controller is compiled with (periods); a longer delay compiles
@@ -124,6 +141,13 @@ class HardwareProfile:
         Encoder counts per revolution, >= 1.
     rate_filter_hz : float, optional
         Cut-off of the first-order rate filter, Hz, > 0.
+    max_velocity : float or tuple of float, optional
+        The drive's no-load speed at each joint, rad/s, > 0 (inf: none): its torque falls
+        linearly from ``torque_limit`` at rest to 0 there, in the direction of motion.
+    gear_ratio : float or tuple of float, optional
+        Motor turns per joint turn, > 0; what a motor-side encoder's counts are divided by.
+    encoder_side : {"joint", "motor"}, optional
+        Where the encoder sits (absent: the joint). ``"motor"`` needs ``gear_ratio``.
     source : str
         Where the profile came from (a path, or ``"ideal"``).
     """
@@ -135,19 +159,29 @@ class HardwareProfile:
     delay: int = 0
     encoder_counts: int | None = None
     rate_filter_hz: float | None = None
+    max_velocity: tuple | None = None
+    gear_ratio: tuple | None = None
+    encoder_side: str | None = None
     source: str = "ideal"
 
     def __post_init__(self):
         where = self.source
+        positive = lambda v: (isinstance(v, (int, float)) and not isinstance(v, bool)  # noqa: E731
+                              and v > 0 and v == v)
         for name, allowed in (("torque_limit", f"numbers > 0 (inf: no limit), or {MODEL_LIMIT!r}"),
-                              ("viscous", "finite numbers >= 0"), ("coulomb", "finite numbers >= 0")):
+                              ("viscous", "finite numbers >= 0"), ("coulomb", "finite numbers >= 0"),
+                              ("max_velocity", "numbers of rad/s > 0 (inf: no limit)"),
+                              ("gear_ratio", "finite numbers > 0")):
             values = getattr(self, name)
             if values is None or (name == "torque_limit" and values == MODEL_LIMIT):
                 continue
             for v in (values if isinstance(values, tuple) else (values,)):
-                limit = name == "torque_limit"
-                ok = (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-                      and v == v) if limit else (_number(v) and v >= 0)
+                if name in ("torque_limit", "max_velocity"):
+                    ok = positive(v)
+                elif name == "gear_ratio":
+                    ok = positive(v) and _number(v)
+                else:
+                    ok = _number(v) and v >= 0
                 if not ok:
                     raise HardwareProfileError(f"{where}: {_key(name)} = {values!r} must hold "
                                                f"{allowed}, one per joint")
@@ -165,21 +199,35 @@ class HardwareProfile:
                                                     and self.rate_filter_hz > 0):
             raise HardwareProfileError(f"{where}: sensor.rate_filter_hz = {self.rate_filter_hz!r} "
                                        "must be a finite number > 0")
+        if self.encoder_side is not None and self.encoder_side not in ENCODER_SIDES:
+            raise HardwareProfileError(f"{where}: sensor.encoder_side = {self.encoder_side!r} "
+                                       f"must be {listing(repr(s) for s in ENCODER_SIDES)}")
+        if self.max_velocity is not None and self.torque_limit is None:
+            raise HardwareProfileError(f"{where}: actuator.max_velocity needs "
+                                       "actuator.torque_limit (the torque at rest, which falls "
+                                       "to 0 at max_velocity)")
+        if self.encoder_side == "motor" and self.gear_ratio is None:
+            raise HardwareProfileError(f"{where}: sensor.encoder_side = 'motor' needs "
+                                       "actuator.gear_ratio (motor turns per joint turn)")
 
     @property
-    def sampled(self) -> bool:
+    def sampled(self) -> bool:  # the encoder's side or gear alone change no measurement
         """Whether the law runs as a sampled-data controller (any controller or sensor key)."""
         return (self.period is not None or self.delay > 0 or self.encoder_counts is not None
                 or self.rate_filter_hz is not None)
 
     @property
     def is_ideal(self) -> bool:
-        return all(getattr(self, f.name) in (None, 0) for f in fields(self) if f.name != "source")
+        """Whether no key acts on the loop (a gear ratio or an encoder side alone does not)."""
+        return all(getattr(self, f.name) in (None, 0) for f in fields(self)
+                   if f.name not in ("source", "gear_ratio", "encoder_side"))
 
     @property
     def acts_on_plant(self) -> bool:
-        """Whether a torque limit or joint friction is set (``LoopOptions.plant_effects``)."""
-        return any(getattr(self, name) is not None for name in _PER_JOINT)
+        """Whether a torque limit, a speed limit or joint friction is set
+        (``LoopOptions.plant_effects``)."""
+        return any(getattr(self, name) is not None for name in _PER_JOINT
+                   if name != "gear_ratio")
 
     def options(self, runtime_gains: bool = False, exogenous: bool = False,
                 disturbance: bool = False) -> LoopOptions:
@@ -241,7 +289,11 @@ class HardwareProfile:
         step = 0.0 if self.encoder_counts is None else 2 * math.pi / self.encoder_counts
         revolute = np.ones(n) if position_units is None else \
             np.array([u == "rad" for u in position_units], dtype=float)
+        if self.encoder_side == "motor":  # counts on the motor shaft, N of its turns per joint turn
+            step = step / np.broadcast_to(np.asarray(self.gear_ratio, dtype=float), (n,))
         hw[layout.slice("resolution")] = step * revolute
+        hw[layout.slice("max_velocity")] = (math.inf if self.max_velocity is None
+                                            else self.max_velocity)
         hw[layout.slice("rate_alpha")] = (-1.0 if self.rate_filter_hz is None
                                           else math.exp(-2 * math.pi * self.rate_filter_hz
                                                         * steps * dt))

@@ -163,9 +163,10 @@ def hardware_layout(n: int) -> Blocks:
     """``hw``: ``torque_limit`` (n, N m; inf for none), ``viscous`` (n, N m s/rad), ``coulomb``
     (n, N m), and for a sampled controller ``period_steps`` (control period in steps),
     ``delay`` (periods), ``resolution`` (n, encoder step per joint, rad; 0 for exact
-    positions) and ``rate_alpha`` (pole of the rate filter per period; -1 for exact rates)."""
+    positions) and ``rate_alpha`` (pole of the rate filter per period; -1 for exact rates);
+    last ``max_velocity`` (n, the drive's no-load speed at the joint, rad/s; inf for none)."""
     return Blocks.of(torque_limit=n, viscous=n, coulomb=n, period_steps=1, delay=1,
-                     resolution=n, rate_alpha=1)
+                     resolution=n, rate_alpha=1, max_velocity=n)
 
 
 def sampled_state_layout(n: int, delay_slots: int) -> Blocks:

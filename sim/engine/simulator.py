@@ -387,7 +387,8 @@ def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
     parts = hardware_layout(n).split(hw)
     if not options.plant_effects:
         given = [name for name in ("viscous", "coulomb") if parts[name].any()]
-        given += ["torque_limit"] if np.isfinite(parts["torque_limit"]).any() else []
+        given += [name for name in ("torque_limit", "max_velocity")
+                  if np.isfinite(parts[name]).any()]
         if given:
             raise ValueError(f"hw sets {given}, which only a loop with plant effects honours; "
                              "build the Simulator with a profile that has an [actuator] or "
