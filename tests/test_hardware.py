@@ -341,3 +341,34 @@ def test_the_drive_gives_less_torque_the_faster_it_turns(arm2, tmp_path):
         "the speed limit never cut a torque below the plain limit"
     plain = _run(arm2, "ismc", HardwareProfile(torque_limit=limit), cache=tmp_path)
     assert not np.array_equal(plain.x, traj.x)
+
+
+def test_armature_adds_the_rotors_inertia_to_the_plant_alone(arm2, tmp_path):
+    """[actuator] armature: the plant's accelerations are those of M(q) + diag(J_a) with
+    M ddq = u - V - G, replayed independently from the model's M, V and G; the law's own
+    model is the arm's (it does not know the rotors); absent, the run is bit for bit the same."""
+    armature = (0.1, 0.05)
+    traj = _run(arm2, "ismc", HardwareProfile(armature=armature), duration=0.3, cache=tmp_path)
+    M, V, G = (arm2.functions[k] for k in ("M", "V", "G"))
+    xs, us = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+
+    def rhs(_t, x, u):
+        q, dq = x[:2], x[2:]
+        ddq = ca.solve(M(q, arm2.p) + ca.diag(ca.DM(armature)), u - V(q, dq, arm2.p) - G(q, arm2.p))
+        return ca.vertcat(dq, ddq)
+
+    step = ca.Function("step", [xs, us], [rk4_step(rhs, xs, us, 1e-3)])
+    x, replay = traj.x[0], [traj.x[0]]
+    for u in traj.u:
+        x = np.asarray(step(x, u)).ravel()
+        replay.append(x)
+    np.testing.assert_allclose(np.array(replay)[:, :2], traj.q, rtol=0, atol=1e-9)
+    plain = _run(arm2, "ismc", None, duration=0.3, cache=tmp_path)
+    assert np.abs(plain.q - traj.q).max() > 1e-3  # the rotors slow the arm
+    zero = _run(arm2, "ismc", HardwareProfile(), duration=0.3, cache=tmp_path)
+    np.testing.assert_array_equal(zero.x, plain.x)
+    with pytest.raises(ValueError, match="armature"):
+        ctl = design_controller("ismc", arm2, PAPER)
+        sim = Simulator(arm2, ctl, SimulationSettings(dt=1e-3, duration=0.1), cache=tmp_path)
+        sc = paper_cases(2)["I"]
+        sim.simulate(sc.x0, reference_input(sc), hw=HardwareProfile(armature=armature).inputs(2, 1e-3))

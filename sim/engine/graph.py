@@ -194,6 +194,10 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
         if options.plant_effects:
             torque = torque - joint_friction(xs[n:], hw)
         dx = f(xs, torque, p)
+        if options.armature:  # M ddq_f = tau - h, so (M + diag(J_a)) ddq = M ddq_f
+            inertia = model.functions["M"](xs[:n], p)
+            ddq = ca.solve(inertia + ca.diag(hw["armature"]), ca.mtimes(inertia, dx[n:]))
+            dx = ca.vertcat(dx[:n], ddq)
         if options.sampled:
             return dx
         ref = ref_k if tau == 0 else reference_sample(r, t + tau, n)

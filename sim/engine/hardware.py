@@ -9,6 +9,8 @@ paper's study)::
     max_velocity = [6.0, 6.0]      # rad/s per joint: the drive's no-load speed at the joint;
                                    # its torque falls linearly to 0 there (the DC-motor curve)
     gear_ratio = 100               # motor turns per joint turn (for a motor-side encoder)
+    armature = [0.1, 0.1]          # kg m^2 per joint: the rotor's inertia through the gear,
+                                   # N^2 J_m, added to the diagonal of the plant's M(q)
     [plant]
     viscous = [0.05, 0.02]         # N m s/rad per joint, added to the model's own friction
     coulomb = [0.2, 0.1]           # N m per joint
@@ -50,7 +52,13 @@ period, ``xi_{j+1} = xi_j + P integrand(y_j, xi_j, ref(t_j), u_cmd,j)``, and the
 a profile (or with only ``[actuator]``/``[plant]`` keys) the law is the continuous one of the
 study, evaluated at every step with its states integrated by the plant's RK4.
 
-Absent, the new keys ``max_velocity``, ``gear_ratio`` and ``encoder_side`` change nothing:
+With ``armature`` the plant's joint accelerations are those of ``M(q) + diag(J_a)``: the
+model's ``f`` gives ``ddq_f`` with ``M ddq_f = tau - h``, and the plant uses
+``(M + diag(J_a)) ddq = M ddq_f``. The laws do not know it: their nominal model is the model
+folder's, without the rotors (a law's design sees the arm alone).
+
+Absent, the new keys ``max_velocity``, ``gear_ratio``, ``encoder_side`` and ``armature``
+change nothing:
 the loop computes the same numbers, bit for bit. Every number is a runtime input of the
 compiled loop (``hw`` of
 :func:`~sim.engine.layout.hardware_layout`), so sweeps over limits, delays, periods or
@@ -74,10 +82,11 @@ __all__ = ["HardwareProfile", "HardwareProfileError", "load_profile", "profile_p
            "PROFILES_DIR", "shipped_profiles"]
 
 #: The profile's sections and keys.
-KEYS = {"actuator": ("torque_limit", "max_velocity", "gear_ratio"), "plant": ("viscous", "coulomb"),
+KEYS = {"actuator": ("torque_limit", "max_velocity", "gear_ratio", "armature"),
+        "plant": ("viscous", "coulomb"),
         "controller": ("period", "delay"),
         "sensor": ("encoder_counts", "encoder_side", "rate_filter_hz")}
-_PER_JOINT = ("torque_limit", "viscous", "coulomb", "max_velocity", "gear_ratio")
+_PER_JOINT = ("torque_limit", "viscous", "coulomb", "max_velocity", "gear_ratio", "armature")
 #: Where an encoder may sit: on the joint (the output), or on the motor shaft before the gear
 ENCODER_SIDES = ("joint", "motor")
 #: ``torque_limit = "model"``: the model's own effort limits.
@@ -148,6 +157,9 @@ class HardwareProfile:
         Motor turns per joint turn, > 0; what a motor-side encoder's counts are divided by.
     encoder_side : {"joint", "motor"}, optional
         Where the encoder sits (absent: the joint). ``"motor"`` needs ``gear_ratio``.
+    armature : float or tuple of float, optional
+        The rotor's inertia reflected to each joint, ``N^2 J_m``, kg m^2, >= 0: added to the
+        diagonal of the plant's M(q); the laws do not know it.
     source : str
         Where the profile came from (a path, or ``"ideal"``).
     """
@@ -162,6 +174,7 @@ class HardwareProfile:
     max_velocity: tuple | None = None
     gear_ratio: tuple | None = None
     encoder_side: str | None = None
+    armature: tuple | None = None
     source: str = "ideal"
 
     def __post_init__(self):
@@ -171,7 +184,8 @@ class HardwareProfile:
         for name, allowed in (("torque_limit", f"numbers > 0 (inf: no limit), or {MODEL_LIMIT!r}"),
                               ("viscous", "finite numbers >= 0"), ("coulomb", "finite numbers >= 0"),
                               ("max_velocity", "numbers of rad/s > 0 (inf: no limit)"),
-                              ("gear_ratio", "finite numbers > 0")):
+                              ("gear_ratio", "finite numbers > 0"),
+                              ("armature", "finite numbers of kg m^2 >= 0")):
             values = getattr(self, name)
             if values is None or (name == "torque_limit" and values == MODEL_LIMIT):
                 continue
@@ -227,7 +241,7 @@ class HardwareProfile:
         """Whether a torque limit, a speed limit or joint friction is set
         (``LoopOptions.plant_effects``)."""
         return any(getattr(self, name) is not None for name in _PER_JOINT
-                   if name != "gear_ratio")
+                   if name not in ("gear_ratio", "armature"))
 
     def options(self, runtime_gains: bool = False, exogenous: bool = False,
                 disturbance: bool = False) -> LoopOptions:
@@ -236,7 +250,8 @@ class HardwareProfile:
         slots = max(MIN_DELAY_SLOTS, self.delay) if self.sampled else 0
         return LoopOptions(runtime_gains=runtime_gains, exogenous=exogenous,
                            sampled=self.sampled, delay_slots=slots, disturbance=disturbance,
-                           plant_effects=self.acts_on_plant)
+                           plant_effects=self.acts_on_plant,
+                           armature=self.armature is not None)
 
     def check(self, n: int, dt: float) -> None:
         """Raise :class:`HardwareProfileError` unless the profile fits ``n`` joints and step ``dt``."""
@@ -294,6 +309,7 @@ class HardwareProfile:
         hw[layout.slice("resolution")] = step * revolute
         hw[layout.slice("max_velocity")] = (math.inf if self.max_velocity is None
                                             else self.max_velocity)
+        hw[layout.slice("armature")] = 0.0 if self.armature is None else self.armature
         hw[layout.slice("rate_alpha")] = (-1.0 if self.rate_filter_hz is None
                                           else math.exp(-2 * math.pi * self.rate_filter_hz
                                                         * steps * dt))

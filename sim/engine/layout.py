@@ -139,6 +139,10 @@ class LoopOptions:
         The torque limit and the joint friction of ``hw`` act (without them the applied
         torque is the command and the joints are frictionless, and the simulator refuses
         ``hw`` that sets either).
+    armature : bool
+        The rotors' reflected inertia ``hw["armature"]`` is added to the diagonal of the
+        plant's M(q) (without it the plant is the model's, and the simulator refuses ``hw``
+        that sets one).
     """
 
     runtime_gains: bool = False
@@ -147,6 +151,7 @@ class LoopOptions:
     delay_slots: int = 0
     disturbance: bool = False
     plant_effects: bool = False
+    armature: bool = False
 
     def __post_init__(self):
         if self.delay_slots < 0 or (self.delay_slots and not self.sampled):
@@ -164,9 +169,10 @@ def hardware_layout(n: int) -> Blocks:
     (n, N m), and for a sampled controller ``period_steps`` (control period in steps),
     ``delay`` (periods), ``resolution`` (n, encoder step per joint, rad; 0 for exact
     positions) and ``rate_alpha`` (pole of the rate filter per period; -1 for exact rates);
-    last ``max_velocity`` (n, the drive's no-load speed at the joint, rad/s; inf for none)."""
+    last ``max_velocity`` (n, the drive's no-load speed at the joint, rad/s; inf for none)
+    and ``armature`` (n, the rotor's inertia reflected to the joint, kg m^2)."""
     return Blocks.of(torque_limit=n, viscous=n, coulomb=n, period_steps=1, delay=1,
-                     resolution=n, rate_alpha=1, max_velocity=n)
+                     resolution=n, rate_alpha=1, max_velocity=n, armature=n)
 
 
 def sampled_state_layout(n: int, delay_slots: int) -> Blocks:

@@ -393,6 +393,9 @@ def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
             raise ValueError(f"hw sets {given}, which only a loop with plant effects honours; "
                              "build the Simulator with a profile that has an [actuator] or "
                              "[plant] key")
+    if not options.armature and parts["armature"].any():
+        raise ValueError("hw sets armature, which only a loop built for it honours; build the "
+                         "Simulator with a profile that has actuator.armature")
     delay, steps = float(parts["delay"][0]), float(parts["period_steps"][0])
     if options.sampled:
         if not (delay == int(delay) and 0 <= delay <= options.delay_slots):

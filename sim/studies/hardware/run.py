@@ -202,8 +202,10 @@ def _run_law(controller, model, settings, conditions, scenarios, delay_slots: in
         if not keys:
             continue
         # plant effects compiled in (an unlimited drive): every condition's hw is honoured
-        structure = (HardwareProfile(period=dt, delay=delay_slots, torque_limit=math.inf)
-                     if sampled else HardwareProfile(torque_limit=math.inf))
+        armature = 0.0 if any(c.profile.armature is not None for c in conditions) else None
+        structure = (HardwareProfile(period=dt, delay=delay_slots, torque_limit=math.inf,
+                                     armature=armature)
+                     if sampled else HardwareProfile(torque_limit=math.inf, armature=armature))
         sim = Simulator(model, controller, settings, hardware=structure)
         runs = [sim.prepare(sc.x0, reference_input(sc), hw=unique[k]) for k in keys
                 for sc in scenarios]
