@@ -83,6 +83,7 @@ def test_progress_lines_come_every_so_often_when_stderr_is_no_terminal():
     bar.close()
     assert out.getvalue().splitlines() == ["armctl: 72 of 180 runs (40 %), 16 s",
                                            "armctl: 144 of 180 runs (80 %), 32 s"]
+    assert bar.n == 180  # what tqdm's bar counts, which the commands read (tune)
     quick = io.StringIO()
     bar = ProgressLines(None, "run", stream=quick, clock=iter([0.0, 1.0]).__next__)
     bar.update(1)

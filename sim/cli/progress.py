@@ -22,18 +22,18 @@ class ProgressLines:
                  every: float = EVERY, stream=None, clock=time.monotonic):
         self.total, self.unit, self.description = total, unit.rstrip("s"), description
         self.every, self.stream, self.clock = every, stream or sys.stderr, clock
-        self.done, self.start, self.postfix = 0, clock(), ""
+        self.n, self.start, self.postfix = 0, clock(), ""  # n: done so far, as tqdm's
         self.last = self.start
 
     def update(self, k: int = 1) -> None:
-        self.done += k
+        self.n += k
         now = self.clock()
         if now - self.last >= self.every:
             self.last = now
             what = f"{self.description}: " if self.description else ""
-            count = (f"{self.done} of {plural(self.total, self.unit)} "
-                     f"({100 * self.done / self.total:.0f} %)" if self.total else
-                     plural(self.done, self.unit))
+            count = (f"{self.n} of {plural(self.total, self.unit)} "
+                     f"({100 * self.n / self.total:.0f} %)" if self.total else
+                     plural(self.n, self.unit))
             more = f"; {self.postfix}" if self.postfix else ""
             print(f"armctl: {what}{count}, {now - self.start:.0f} s{more}", file=self.stream,
                   flush=True)
