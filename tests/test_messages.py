@@ -32,6 +32,7 @@ def test_rounding_noise_in_the_gravity_floor_is_0(one_run):
     link 1's (one unit for the whole table)."""
     lines = one_run.splitlines()
     start = next(i for i, s in enumerate(lines) if s.startswith("int G(q_r(t))^2 dt"))
+    assert lines[start + 1].split()[:5] == ["Case", "Joint", "1", "Joint", "2"]  # G is per joint
     row = lines[start + 3].split()
     assert row[:3] == ["I", "37.59", "0"], row
     assert "0: below 1e-09 of the table's largest" in "\n".join(lines[start:start + 6])

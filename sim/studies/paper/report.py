@@ -244,7 +244,7 @@ def gravity_floor(results: dict, reading: str) -> Section | None:
             low = [controller_title(c) for c, eci in paper.items() if any(p < v for p, v in zip(eci, values))]
             row.append(", ".join(low) or "none")
         rows.append(row)
-    header = ["Case", *[f"Link {i + 1}" for i in range(len(next(iter(floor.values()))))]]
+    header = ["Case", *[f"Joint {i + 1}" for i in range(len(next(iter(floor.values()))))]]
     if with_paper:
         header.append("paper ECI below it on some link")
     return Section(None, [Table("int G(q_r(t))^2 dt: energy of the torque that holds the reference "

@@ -20,7 +20,7 @@ def format_tuning(result: TuningResult) -> str:
     lines = [f"weights: Q_o = {np.round(w['Q_o'], 4).tolist()}, "
              f"R_o = {np.round(w['R_o'], 5).tolist()}, "
              f"delta_o = {np.round(w['delta_o'], 4).tolist()}"]
-    links = ", ".join(f"link {i + 1}" for i in range(result.n))
+    links = ", ".join(f"joint {i + 1}" for i in range(result.n))
     for label in ("ismc", "oismc_paper", "oismc_tuned"):
         r = result.nominal[label]
         lines.append(f"{label:12s} total ECI {r['eci_total']:10.2f}   MSE per case ({links}): "
