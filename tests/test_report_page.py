@@ -73,7 +73,10 @@ def test_claims_are_a_table_of_verdicts_with_the_items_folded(tables_only):
         assert raw not in section, raw
     ours = claims[0]["items"][0]
     assert f"<td>{ours['label']}</td>" in section
-    assert section.count("<details>") == len(results["claims"])
+    assert section.count("<details>") == len(results["claims"])  # one per claim's items
+    # a reading other than the first is folded whole, its verdicts counted in the summary
+    assert section.count('<details class="reading"><summary>Claims, reading <code>'
+                         'ismc-inertia</code>: ') == 1
 
 
 def test_report_rebuilds_page_figures_and_animation(tables_only, tmp_path, capsys):

@@ -309,8 +309,14 @@ def report_page(out: Path, results: dict, figures: list[str], animation: str | N
                      f"that: <code>armctl compare --reading {_e(primary)} {COMPENSATED}</code> "
                      "shows the compensated OISMC's verdicts beside these.</p>")
     for v in readings:
-        parts.append(_claims([c for c in claims if c.get("variant") == v], v,
-                             compensated if v == primary and v != COMPENSATED else None))
+        table = _claims([c for c in claims if c.get("variant") == v], v,
+                        compensated if v == primary and v != COMPENSATED else None)
+        if v != primary:  # the verdict matrix below gives them all; each table on demand
+            mine = [c.get("verdict", "-") for c in claims if c.get("variant") == v]
+            counts = ", ".join(f"{mine.count(k)} {k}" for k in dict.fromkeys(mine))
+            table = (f'<details class="reading"><summary>Claims, reading <code>{_e(v)}</code>: '
+                     f"{_e(counts or 'none')}</summary>{table}</details>")
+        parts.append(table)
 
     parts.append('<h2 id="readings">Readings of the paper and their effect</h2>')
     parts.append("<table><caption>Readings run</caption><thead><tr><th>Reading</th><th>What it "
