@@ -65,7 +65,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
     for reading in readings:
         refuse_unstable(parser, model, spec.controllers, reading, settings, profile, args.force,
                         spec.feedforward)
-    projected = projected_bytes(spec, model.n)
+    projected = projected_bytes(spec, model.n, plots=not args.no_plots)
     folder = OutputFolder(parser, "--out", args.out, "sim.compare", projected,
                           hint="keep fewer samples with --save-every, or simulate less")
     print(f"armctl: writing about {human_bytes(projected)} into {args.out}")

@@ -148,6 +148,10 @@ class LoopOptions:
         ``r0`` (at 0), so that any reference (via points, a recording) can be run, instead of
         the sines and steps ``r`` describes; ``r`` then only tells the measures which joints
         step and to what (:func:`reference_flags`).
+    armature : bool
+        The rotors' reflected inertia ``hw["armature"]`` is added to the diagonal of the
+        plant's M(q) (without it the plant is the model's, and the simulator refuses ``hw``
+        that sets one).
     """
 
     runtime_gains: bool = False
@@ -157,6 +161,7 @@ class LoopOptions:
     disturbance: bool = False
     plant_effects: bool = False
     reference_stream: bool = False
+    armature: bool = False
 
     def __post_init__(self):
         if self.delay_slots < 0 or (self.delay_slots and not self.sampled):
@@ -189,9 +194,11 @@ def hardware_layout(n: int) -> Blocks:
     """``hw``: ``torque_limit`` (n, N m; inf for none), ``viscous`` (n, N m s/rad), ``coulomb``
     (n, N m), and for a sampled controller ``period_steps`` (control period in steps),
     ``delay`` (periods), ``resolution`` (n, encoder step per joint, rad; 0 for exact
-    positions) and ``rate_alpha`` (pole of the rate filter per period; -1 for exact rates)."""
+    positions) and ``rate_alpha`` (pole of the rate filter per period; -1 for exact rates);
+    last ``max_velocity`` (n, the drive's no-load speed at the joint, rad/s; inf for none)
+    and ``armature`` (n, the rotor's inertia reflected to the joint, kg m^2)."""
     return Blocks.of(torque_limit=n, viscous=n, coulomb=n, period_steps=1, delay=1,
-                     resolution=n, rate_alpha=1)
+                     resolution=n, rate_alpha=1, max_velocity=n, armature=n)
 
 
 def sampled_state_layout(n: int, delay_slots: int) -> Blocks:

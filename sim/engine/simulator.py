@@ -18,6 +18,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
+from armctl.base.words import listing
 from sim.core.metrics import STEP_TAIL_S, RunMetrics
 from sim.core.trajectory import Trajectory
 from sim.engine.backends import saved_counts
@@ -109,7 +110,7 @@ class Simulator:
                  exogenous: bool = False, disturbance: bool = False,
                  hardware: HardwareProfile | None = None, reference_stream: bool = False):
         if mode not in ENGINE_MODES:
-            raise ValueError(f"mode {mode!r}; choose from {list(ENGINE_MODES)}")
+            raise ValueError(f"mode {mode!r}; choose from {listing(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
         self.hardware = HardwareProfile() if hardware is None else hardware
         self.hardware.check(model.n, settings.dt)
@@ -434,11 +435,15 @@ def _check_hardware_inputs(hw: np.ndarray, options, n: int) -> None:
     parts = hardware_layout(n).split(hw)
     if not options.plant_effects:
         given = [name for name in ("viscous", "coulomb") if parts[name].any()]
-        given += ["torque_limit"] if np.isfinite(parts["torque_limit"]).any() else []
+        given += [name for name in ("torque_limit", "max_velocity")
+                  if np.isfinite(parts[name]).any()]
         if given:
             raise ValueError(f"hw sets {given}, which only a loop with plant effects honours; "
                              "build the Simulator with a profile that has an [actuator] or "
                              "[plant] key")
+    if not options.armature and parts["armature"].any():
+        raise ValueError("hw sets armature, which only a loop built for it honours; build the "
+                         "Simulator with a profile that has actuator.armature")
     delay, steps = float(parts["delay"][0]), float(parts["period_steps"][0])
     if options.sampled:
         if not (delay == int(delay) and 0 <= delay <= options.delay_slots):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from armctl.base.words import listing
 from sim.core.scenarios import CASE_NAMES
 from sim.engine.hardware import HardwareProfile
 from sim.engine.settings import SimulationSettings
@@ -58,7 +59,7 @@ class PaperSpec:
                 raise ValueError(f"PaperSpec {name} must not be empty")
         bad = [c for c in self.cases if c not in CASE_NAMES]
         if bad and self.scenario_file is None:
-            raise ValueError(f"PaperSpec cases {bad}: choose from {list(CASE_NAMES)}")
+            raise ValueError(f"PaperSpec cases {bad}: choose from {listing(CASE_NAMES)}")
         for v in self.readings:
             resolve_reading(v)
         if isinstance(self.save_every, bool) or not (isinstance(self.save_every, int)
@@ -70,7 +71,7 @@ class PaperSpec:
             raise ValueError(f"PaperSpec feedforward = {self.feedforward!r}: choose from "
                              f"{list(FEEDFORWARDS)}")
         if self.mode not in ENGINE_MODES:
-            raise ValueError(f"PaperSpec mode = {self.mode!r}: choose from {list(ENGINE_MODES)}")
+            raise ValueError(f"PaperSpec mode = {self.mode!r}: choose from {listing(ENGINE_MODES)}")
         SimulationSettings(dt=self.dt, duration=self.duration)
 
     @property
