@@ -15,7 +15,7 @@ from sim.engine.stability import StabilityReport, check_stability
 from sim.studies.common.readings import Reading
 from sim.studies.common.runs import design_controller, loop_timing, per_arm
 
-__all__ = ["check_laws", "format_checks"]
+__all__ = ["check_laws", "format_checks", "law_designs", "format_designs"]
 
 
 def check_laws(model, controllers, reading: Reading, settings: SimulationSettings,
@@ -57,3 +57,45 @@ def format_checks(reports: list[StabilityReport], model: str) -> str:
     text = f"Stability of the closed loops on {model}{where} (linearised at the design pose)\n"
     text += grid(header, rows)
     return text + ("\n" + "\n".join(notes) if notes else "")
+
+
+def law_designs(model, controllers, reading: Reading, settings: SimulationSettings,
+                hardware: HardwareProfile | None = None) -> dict[str, dict]:
+    """``{law: {field: value}}``: the settings each law's design takes on ``model`` for the
+    loop the study runs, where they differ from the law's defaults (the paper's values); on
+    the paper's arm under its own readings, only what the reading changes."""
+    import dataclasses
+
+    from sim.controllers import registry
+    from sim.studies.common.runs import controller_settings
+
+    timing = loop_timing(settings, hardware)
+    out = {}
+    for name in controllers:
+        chosen = controller_settings(name, reading, model if per_arm(model, reading) else None,
+                                     timing)
+        default = registry()[name].settings()
+        out[name] = {f.name: _plain(getattr(chosen, f.name)) for f in dataclasses.fields(chosen)
+                     if getattr(chosen, f.name) != getattr(default, f.name)}
+    return out
+
+
+def _plain(value):
+    """A settings value as JSON holds it (a tuple as a list)."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _short(value) -> str:
+    if isinstance(value, list):
+        shown = ", ".join(f"{v:.4g}" for v in value[:4])
+        return f"[{shown}{', ...' if len(value) > 4 else ''}]"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def format_designs(designs: dict[str, dict]) -> str:
+    """One line per law: ``law: field = value, ...`` (its defaults, if nothing differs)."""
+    lines = ["Designs (the settings that differ from each law's defaults, the paper's values):"]
+    for name, fields in designs.items():
+        text = ", ".join(f"{k} = {_short(v)}" for k, v in fields.items()) or "its defaults"
+        lines.append(f"  {name}: {text}")
+    return "\n".join(lines)

@@ -82,6 +82,8 @@ def study_results(model, settings, readings, cases, controllers, records, backen
     """
     import casadi as ca
 
+    from sim.studies.common.preflight import law_designs
+
     two_links = model.n == 2
     primary = readings[0]
     if scenarios is None:
@@ -102,6 +104,8 @@ def study_results(model, settings, readings, cases, controllers, records, backen
                                 **({} if hardware is None else hardware.as_dict())},
                    "save_every": save_every,
                    **({} if feedforward == "as-designed" else {"feedforward": feedforward}),
+                   **({} if model.is_paper_arm else {"designs": law_designs(
+                       model, controllers, primary, settings, hardware)}),
                    **({} if scenario_file is None else {
                        "scenario_file": str(scenario_file),
                        "case_descriptions": {c: scenarios[c].description for c in cases}}),
