@@ -75,15 +75,21 @@ def test_a_failed_run_leaves_the_earlier_results(tmp_path):
 
 
 def test_leftovers_of_a_killed_run_are_cleaned(tmp_path):
+    from armctl.base.leftovers import lock_folder, release
+
     out = tmp_path / "out"
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True).stdout.strip()
     stale = tmp_path / f".out.tmp-{dead}-0000"
     stale.mkdir()
     (stale / "trajectory.raw").write_text("partial")
-    live = tmp_path / f".out.tmp-{os.getpid()}-1111"  # a run in progress is left alone
+    live = tmp_path / f".out.tmp-{os.getpid()}-1111"  # a run in progress (its lock held)
     live.mkdir()
-    OutputFolder(Parser(prog="t"), "--out", out, "t")
+    lock = lock_folder(live)
+    try:
+        OutputFolder(Parser(prog="t"), "--out", out, "t")
+    finally:
+        release(lock)
     assert not stale.exists() and live.exists()
 
 

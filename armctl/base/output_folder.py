@@ -1,38 +1,51 @@
 """A command's ``--out`` folder: checked before any work, filled aside, swapped in whole.
 
 :class:`OutputFolder` refuses, before anything runs, an ``--out`` that names a file, that
-holds files armctl did not write (a folder armctl wrote carries the marker
-:data:`MARKER`), whose parent cannot be created or written, or whose disk has no room for
-the projected outputs; the marker lists what armctl wrote, so a file added to its folder
-is refused too, never replaced. The command then writes into a sibling temporary folder
-``.<name>.tmp-<pid>-<random>``; only when it succeeds does that folder replace ``--out``
-(two renames), so an interrupted run leaves the previous results untouched and its own
-partial results unmistakably named. Temporary folders left by processes that no longer
-run (``.tmp-`` and ``.old-``, named with their process id) are removed when the next
-command starts there. While the block runs, SIGTERM and SIGINT (``timeout``, ``kill``,
-Ctrl-C) end the command with one line and exit status 128 + the signal's number, after
-removing the temporary folder; only SIGKILL (which no process can catch) leaves one
-behind, for the next run to clean.
+holds anything armctl cannot prove it wrote (:func:`armctl.base.ownership.foreign_entry`: the
+marker :data:`MARKER` holds a signed list of the files armctl wrote, with their SHA-256), that
+is the current folder or holds it, that lies inside a generated model's folder, whose parent
+cannot be created or written, or whose disk has no room for the projected outputs. The
+command then writes into a locked sibling temporary folder ``.<name>.tmp-<pid>-<random>``
+(:mod:`armctl.base.leftovers`); only when it succeeds does that folder replace ``--out`` (two
+renames). At the swap the old folder is checked again, after it is renamed aside: if it
+gained or changed anything meanwhile, it is put back as it was, and the results are kept
+in ``<name>.<date>-<time>`` beside it, with one line (exit status 1). An interrupted run
+leaves the previous results untouched and its own partial results unmistakably named;
+temporary folders no process holds any more are removed when the next command starts there.
+While the block runs, SIGTERM and SIGINT (``timeout``, ``kill``, Ctrl-C) end the command
+with one line and exit status 128 + the signal's number, after removing the temporary
+folder; only SIGKILL (which no process can catch) leaves one behind, for the next run to
+clean.
 """
 from __future__ import annotations
 
 import contextlib
 import os
-import secrets
 import shutil
 import signal
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
+
+from armctl.base.leftovers import (
+    leftover_name,
+    lock_folder,
+    make_temporary,
+    release,
+    remove_leftovers,
+)
+from armctl.base.ownership import MARKER, foreign_entry, write_marker
 
 __all__ = ["OutputFolder", "MARKER", "human_bytes", "check_output_file", "check_writable",
            "name_problem", "Interrupted", "leftover_name", "remove_leftovers",
-           "signals_end_the_block", "signals_held", "writable_parent"]
+           "signals_end_the_block", "signals_held", "writable_parent", "SwapRefused",
+           "placement_problem"]
 
-#: File that marks a folder as armctl's output (its text names the tool that wrote it).
-MARKER = ".armctl-output"
 _MARGIN = 1.10  # room asked for beyond the projected size
+#: The file that marks a generated model's folder (:mod:`derive.codegen.artifacts`).
+_MODEL_MANIFEST = "manifest.json"
 
 
 def human_bytes(count: float) -> str:
@@ -50,24 +63,6 @@ def _writable(folder: Path) -> bool:
     except OSError:
         return False
     return True
-
-
-def _foreign(folder: Path) -> str | None:
-    """The first entry of ``folder`` armctl did not write, or None: anything, without the
-    :data:`MARKER`; else an entry its list (the lines after the tool's name) does not hold
-    (a marker without a list, as older versions wrote, vouches for the whole folder)."""
-    try:
-        entries = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*"))
-        marker = folder / MARKER
-        listed = marker.read_text(errors="replace").splitlines()[1:] if marker.is_file() else None
-    except OSError as err:
-        return f"entries it cannot read ({err.strerror or err})"
-    if listed is None:
-        return entries[0] if entries else None
-    if not listed:
-        return None
-    known = set(listed) | {MARKER}
-    return next((e for e in entries if e not in known), None)
 
 
 def _existing_ancestor(path: Path) -> Path | None:
@@ -101,16 +96,6 @@ def check_output_file(parser, flag: str, path: Path) -> None:
     if path.is_dir():
         parser.error(f"argument {flag}: {path} is a folder; name a file")
     check_writable(parser, flag, path.absolute().parent)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 class Interrupted(SystemExit):
@@ -152,28 +137,6 @@ def name_problem(path: Path) -> str | None:
     return None
 
 
-def leftover_name(path: Path, kind: str) -> Path:
-    """A fresh sibling name ``.<name>.<kind>-<pid>-<random>`` of ``path`` (``kind``: ``tmp``
-    for results being written, ``old`` for replaced ones being removed)."""
-    path = Path(path).absolute()
-    return path.parent / f".{path.name}.{kind}-{os.getpid()}-{secrets.token_hex(4)}"
-
-
-def remove_leftovers(path: Path) -> None:
-    """Remove the siblings :func:`leftover_name` gave ``path`` in processes that no longer run."""
-    path = Path(path).absolute()
-    if not path.parent.is_dir():
-        return
-    for kind in ("tmp", "old"):
-        for stale in path.parent.glob(f".{path.name}.{kind}-*"):
-            try:
-                pid = int(stale.name.rsplit(f".{kind}-", 1)[1].split("-")[0])
-            except (IndexError, ValueError):
-                continue
-            if not _alive(pid):
-                shutil.rmtree(stale, ignore_errors=True)
-
-
 @contextlib.contextmanager
 def signals_end_the_block(noted=None):
     """Within the block (in the main thread), SIGTERM and SIGINT raise :class:`Interrupted`,
@@ -205,6 +168,51 @@ def signals_held():
         signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
+def _model_folder_above(path: Path) -> Path | None:
+    """The nearest folder at or above ``path`` holding a generated model (a
+    ``manifest.json`` beside a ``tapes.npz``), or None."""
+    for candidate in (path, *path.parents):
+        if (candidate / _MODEL_MANIFEST).is_file() and (candidate / "tapes.npz").is_file():
+            return candidate
+    return None
+
+
+def placement_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be an output folder wherever it is: it is the current folder or
+    holds it (the swap would pull the folder from under the shell), or it lies inside a
+    generated model's folder (which would then no longer load); or None."""
+    resolved = Path(path).resolve()
+    cwd = Path.cwd().resolve()
+    if resolved == cwd or resolved in cwd.parents:
+        where = "the current folder" if resolved == cwd else "a folder holding the current one"
+        return (f"{path} is {where}; name a new folder, e.g. {path}/results (the results "
+                "replace the whole folder)")
+    model = _model_folder_above(resolved.parent)
+    if model is not None:
+        return (f"{path} lies inside the generated model folder {model} (the model would no "
+                "longer load); choose a folder outside it")
+    return None
+
+
+class SwapRefused(SystemExit):
+    """``--out`` changed while the command ran: it is left as it was, the results are kept
+    beside it (exit status 1)."""
+
+    def __init__(self):
+        super().__init__(1)
+
+
+def _aside(path: Path) -> Path:
+    """A new sibling ``<name>.<date>-<time>[-k]`` of ``path`` for results that cannot go there."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    candidate = path.parent / f"{path.name}.{stamp}"
+    count = 1
+    while candidate.exists():
+        count += 1
+        candidate = path.parent / f"{path.name}.{stamp}-{count}"
+    return candidate
+
+
 class OutputFolder:
     """The output folder ``path`` of ``tool``; ``parser.error`` reports what is wrong with it.
 
@@ -219,6 +227,7 @@ class OutputFolder:
         self._check(parser, flag)
         self._clean_leftovers()
         self.temporary: Path | None = None
+        self._lock: int | None = None
 
     def _check(self, parser, flag: str) -> None:
         path = self.path
@@ -227,12 +236,14 @@ class OutputFolder:
             parser.error(f"argument {flag}: cannot create {path}: {problem}")
         if path.exists() and not path.is_dir():
             parser.error(f"argument {flag}: {path} is a file, not a folder")
+        problem = placement_problem(path)
+        if problem:
+            parser.error(f"argument {flag}: {problem}")
         if path.is_dir():
-            foreign = _foreign(path)
+            foreign = foreign_entry(path)
             if foreign:
-                parser.error(f"argument {flag}: {path} holds {foreign}, which armctl did not "
-                             "write; choose an empty or new folder (armctl replaces only its "
-                             "own results)")
+                parser.error(f"argument {flag}: {path} holds {foreign}; choose an empty or "
+                             "new folder (armctl replaces only its own results)")
         parent = path.absolute().parent
         existing = _existing_ancestor(parent)
         if existing is None or not _writable(existing):
@@ -254,9 +265,7 @@ class OutputFolder:
         self._signals = signals_end_the_block(self._noted)
         self._signals.__enter__()
         try:
-            self.temporary = leftover_name(self.path, "tmp")
-            self.temporary.mkdir()  # mode 0o777 less the umask, like any new folder
-            (self.temporary / MARKER).write_text(f"{self.tool}\n")
+            self.temporary, self._lock = make_temporary(self.path)
         except BaseException:
             self._signals.__exit__(None, None, None)
             raise
@@ -275,6 +284,7 @@ class OutputFolder:
         try:
             return self._finish(kind, value)
         finally:
+            release(self._lock)
             self._signals.__exit__(None, None, None)
 
     def _finish(self, kind, value) -> bool:
@@ -284,15 +294,34 @@ class OutputFolder:
                 print(f"armctl: interrupted by {signal.Signals(value.signum).name}; "
                       f"{self.path} is as it was before this run", file=sys.stderr)
             return False
-        written = sorted(p.relative_to(self.temporary).as_posix()
-                         for p in self.temporary.rglob("*") if p.name != MARKER)
-        (self.temporary / MARKER).write_text("\n".join([self.tool, *written]) + "\n")
-        old = None
+        write_marker(self.temporary, self.tool)
         with signals_held():  # the swap is not cut short
-            if self.path.exists():
-                old = leftover_name(self.path, "old")
-                os.rename(self.path, old)
+            old, old_lock = self._set_aside()
+            foreign = foreign_entry(old) if old is not None else None
+            if foreign is not None:
+                os.rename(old, self.path)  # as it was
+                release(old_lock)
+                aside = _aside(self.path)
+                os.rename(self.temporary, aside)
+                print(f"armctl: {self.path} changed during the run (it holds {foreign}), so it "
+                      f"is left as it was; this run's results are in {aside}", file=sys.stderr)
+                raise SwapRefused()
             os.rename(self.temporary, self.path)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+            release(old_lock)
         return False
+
+    def _set_aside(self) -> tuple[Path | None, int | None]:
+        """Rename the existing ``--out`` (locked, so no cleaner takes it) to an ``.old-``
+        sibling, where nothing can be added to it by its name any more."""
+        if not self.path.exists():
+            return None, None
+        lock = lock_folder(self.path, wait=True)
+        old = leftover_name(self.path, "old")
+        try:
+            os.rename(self.path, old)
+        except BaseException:
+            release(lock)
+            raise
+        return old, lock

@@ -9,8 +9,10 @@ The folder is built in a sibling temporary folder ``.<name>.tmp-<pid>-<random>``
 in by renames when complete, so a failed or interrupted run leaves either the old model or
 the new one, never a partial or mixed folder (a killed run's temporary folder is removed by
 the next one). An existing ``out_dir`` is replaced only if it holds a generated model and
-nothing else (:func:`check_output_folder`, before the derivation and again at the swap);
-nothing else is ever removed. The folder helpers are :mod:`armctl.base.output_folder`'s, which
+nothing else (:func:`check_output_folder`, before the derivation and again at the swap, once
+the old folder is renamed aside): its manifest must be a generated model's and record the
+SHA-256 of every other file in it, so a foreign ``manifest.json`` or a changed file is never
+taken for ours; nothing else is ever removed. The folder helpers are :mod:`armctl.base.output_folder`'s, which
 the study's ``--out`` folders use too.
 """
 from __future__ import annotations
@@ -25,11 +27,16 @@ from pathlib import Path
 import casadi as ca
 import sympy as sp
 
+from armctl.base.leftovers import leftover_name, lock_folder, make_temporary, release
 from armctl.base.npz import write_npz
+from armctl.base.output_folder import (
+    name_problem,
+    placement_problem,
+    remove_leftovers,
+    signals_held,
+    writable_parent,
+)
 from armctl.base.tape import TAPE_KEYS, tape_of
-
-from armctl.base.output_folder import (leftover_name, name_problem, remove_leftovers, signals_held,
-                                       writable_parent)
 
 __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
            "source_files", "SOURCE_PACKAGES", "write_folder", "c_identifier"]
@@ -76,33 +83,59 @@ def source_sha256(root: Path = DERIVE_DIR) -> str:
 
 
 def check_output_folder(out_dir: Path) -> None:
-    """Refuse an ``out_dir`` that is a file, a folder with files its manifest does not list,
-    or one that cannot be created or written (checked before any derivation)."""
+    """Refuse an ``out_dir`` that is a file, the current folder (or holds it), inside a model
+    folder, one that cannot be created or written, or a folder holding anything its generated
+    model's manifest does not vouch for (checked before any derivation)."""
     out_dir = Path(out_dir)
     problem = name_problem(out_dir)
     if problem:
         raise OutputFolderError(f"--out {out_dir}: cannot create it: {problem}")
+    problem = placement_problem(out_dir)
+    if problem:
+        raise OutputFolderError(f"--out {problem}")
     if not writable_parent(out_dir):
         raise OutputFolderError(f"--out {out_dir}: cannot create it: no writable folder holds it")
     if not out_dir.exists():
         return
     if not out_dir.is_dir():
         raise OutputFolderError(f"--out {out_dir}: exists and is not a folder")
-    present = sorted(p.name for p in out_dir.iterdir())
-    if not present:
-        return
-    manifest = out_dir / MANIFEST_NAME
-    try:
-        listed = set(json.loads(manifest.read_text())["files"]) | {MANIFEST_NAME}
-    except (OSError, ValueError, KeyError, TypeError):
-        raise OutputFolderError(f"--out {out_dir}: holds {out_dir / present[0]} and no readable "
-                                f"{MANIFEST_NAME} of a generated model; choose an empty or new "
-                                "folder") from None
-    foreign = [name for name in present if name not in listed
-               or not (out_dir / name).is_file()]
+    foreign = _not_ours(out_dir)
     if foreign:
-        raise OutputFolderError(f"--out {out_dir}: holds {out_dir / foreign[0]}, which is not "
-                                "part of its generated model; choose another folder")
+        raise OutputFolderError(f"--out {out_dir}: holds {foreign}; choose an empty or new "
+                                "folder (derive replaces only a model it wrote)")
+
+
+_MODEL_KEYS = ("model", "files", "functions", "source_sha256", "tapes")
+
+
+def _not_ours(folder: Path) -> str | None:
+    """What in ``folder`` its manifest does not prove derive wrote, as a phrase, or None:
+    the manifest must be a generated model's (:data:`_MODEL_KEYS`, ``files`` mapping names to
+    SHA-256), and every other entry a listed file with that SHA-256."""
+    from armctl.base.bounded import BoundedReadError, read_json
+
+    present = sorted(folder.iterdir())
+    if not present:
+        return None
+    manifest = folder / MANIFEST_NAME
+    no_manifest = (f"{present[0]} and no {MANIFEST_NAME} of a generated model (with the SHA-256 "
+                   "of every file)")
+    try:
+        record = read_json(manifest) if manifest.is_file() else None
+    except (OSError, BoundedReadError):
+        record = None
+    if not (isinstance(record, dict) and all(key in record for key in _MODEL_KEYS)
+            and isinstance(record["files"], dict)):
+        return no_manifest
+    files = record["files"]
+    for entry in present:
+        if entry.name == MANIFEST_NAME:
+            continue
+        if entry.name not in files or entry.is_symlink() or not entry.is_file():
+            return f"{entry}, which is not part of its generated model"
+        if not isinstance(files[entry.name], str) or _sha256(entry) != files[entry.name]:
+            return f"{entry}, which has changed since derive wrote it"
+    return None
 
 
 def _signature(fun: ca.Function) -> dict:
@@ -138,8 +171,7 @@ def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None 
     source = f"{c_identifier(name)}.c"
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     remove_leftovers(out_dir)
-    tmp = leftover_name(out_dir, "tmp")
-    tmp.mkdir()
+    tmp, lock = make_temporary(out_dir)
     try:
         files = {}
         for key, fun in functions.items():
@@ -174,22 +206,36 @@ def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None 
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        release(lock)
     return manifest
 
 
 def _swap_in(tmp: Path, out_dir: Path) -> None:
     """Replace ``out_dir`` by ``tmp`` with renames only (the old folder is kept until the
-    new one is in place), after checking it again: files may have been added since."""
+    new one is in place). The old folder is checked again once renamed aside (locked, so no
+    cleaner takes it, and where nothing can be added by its name): if it gained or changed
+    a file since the first check, it is put back as it was and the swap is refused."""
     with signals_held():
         check_output_folder(out_dir)
         if not out_dir.exists():
             tmp.rename(out_dir)
             return
-        old = leftover_name(out_dir, "old")
-        out_dir.rename(old)
+        old_lock = lock_folder(out_dir, wait=True)
         try:
-            tmp.rename(out_dir)
-        except BaseException:
-            old.rename(out_dir)
-            raise
-    shutil.rmtree(old)  # only the generated files its manifest listed (checked above)
+            old = leftover_name(out_dir, "old")
+            out_dir.rename(old)
+            foreign = _not_ours(old)
+            if foreign:
+                old.rename(out_dir)
+                raise OutputFolderError(f"--out {out_dir}: changed while deriving (it holds "
+                                        f"{foreign.replace(str(old), str(out_dir))}), so it is "
+                                        "left as it was; derive again into another folder")
+            try:
+                tmp.rename(out_dir)
+            except BaseException:
+                old.rename(out_dir)
+                raise
+            shutil.rmtree(old)  # only the generated files its manifest vouched for
+        finally:
+            release(old_lock)

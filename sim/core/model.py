@@ -305,6 +305,54 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
             f"no generated model named {str(name)!r} in {base} (there: "
             f"{', '.join(there) or 'none'}); run `make derive`, or `python -m derive --urdf FILE "
             "--name NAME` for a URDF arm; a folder path needs a '/' (./NAME)")
+    return _load_consistent(folder, params)
+
+
+#: Attempts, and seconds between them, at reading a folder that a derive is replacing.
+_ATTEMPTS, _PAUSE = 50, 0.02
+
+
+def _identity(folder: Path) -> tuple | None:
+    """The folder's (device, inode, change time), which a derive's swap changes (the time too,
+    as a removed folder's inode may be reused at once); None while it is absent."""
+    try:
+        info = folder.stat()
+    except OSError:
+        return None
+    return info.st_dev, info.st_ino, info.st_ctime_ns
+
+
+def _being_replaced(folder: Path) -> bool:
+    """Whether a derive is swapping ``folder`` (its ``.old-`` or ``.tmp-`` sibling is there)."""
+    folder = folder.absolute()
+    return any(folder.parent.glob(f".{folder.name}.old-*")) or \
+        any(folder.parent.glob(f".{folder.name}.tmp-*"))
+
+
+def _load_consistent(folder: Path, params) -> "Model":
+    """:func:`_load` of one version of ``folder``: a read that a derive's swap cut short, or
+    that saw the folder replaced meanwhile, is tried again (the swap takes milliseconds)."""
+    import time
+
+    for attempt in range(_ATTEMPTS):
+        before = _identity(folder)
+        try:
+            model = _load(folder)
+        except (OSError, ManifestError, StaleModelError):
+            changed = _identity(folder) != before or _being_replaced(folder)
+            if not changed or attempt == _ATTEMPTS - 1:
+                raise  # the folder did not change (or never settled): the problem is real
+        else:
+            if _identity(folder) == before:
+                return Model(name=model.name, n=model.n, p=_parameter_vector(model.manifest, params),
+                             functions=model.functions, manifest=model.manifest)
+        time.sleep(_PAUSE)
+    raise ModelNotGeneratedError(f"{folder} was replaced {_ATTEMPTS} times while it was being "
+                                 "read (a derive writing it?); load it once the derive has ended")
+
+
+def _load(folder: Path) -> "Model":
+    """The model of ``folder`` at its default parameters, checked whole (:func:`load_model`)."""
     manifest = read_manifest(folder)
     from armctl.base.npz import (  # on first load, so that tools that only
         NpzError,
@@ -331,5 +379,5 @@ def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
         except TapeError as err:
             raise ManifestError(f"{err}; derive the model again") from None
         check_signature(folder / "manifest.json", key, functions[key], spec)
-    return Model(name=manifest["model"], n=manifest["links"],
-                 p=_parameter_vector(manifest, params), functions=functions, manifest=manifest)
+    return Model(name=manifest["model"], n=manifest["links"], p=_parameter_vector(manifest, None),
+                 functions=functions, manifest=manifest)
