@@ -52,6 +52,14 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default in a source checkout: generated/<name>; "
                              "required for an installed armctl)")
+    parser.add_argument("--strict", action="store_true",
+                        help="with --urdf: refuse what is otherwise warned of (an element or "
+                             "attribute URDF does not define, a moving joint without <limit>, a "
+                             "moving link without <inertial>)")
+    parser.add_argument("--force", action="store_true",
+                        help="with --urdf: accept masses, inertias, lengths and axes beyond the "
+                             "ranges of real arms (10^4 kg, 10^4 kg m^2, 100 m, axis length "
+                             "10^-3 to 10^3)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -87,6 +95,9 @@ def main(argv=None, prog: str = "python -m derive") -> int:
         for flag in ("base", "tip", "name"):
             if getattr(args, flag) is not None:
                 parser.error(f"argument --{flag}: only with --urdf")
+        for flag in ("strict", "force"):
+            if getattr(args, flag):
+                parser.error(f"argument --{flag}: only with --urdf")
     else:
         for flag in ("links", "q1_zero"):
             if getattr(args, flag) is not None:
@@ -101,9 +112,10 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.out is None and models is None:
         parser.error("argument --out: required outside a source checkout (the installed models "
                      "are read-only), e.g. --out models/arm2")
+    from armctl.base.command import one_line_warnings
     from armctl.base.output_folder import signals_end_the_block
 
-    with signals_end_the_block():  # SIGTERM, Ctrl-C: the temporary folder is removed
+    with signals_end_the_block(), one_line_warnings():  # SIGTERM, Ctrl-C: the temporary folder is removed
         if args.urdf is None:
             return _planar(parser, args.links if args.links is not None else 2,
                            args.q1_zero or "horizontal", args.out, models, args.quiet)
@@ -137,20 +149,21 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
 
 
 def _urdf(parser, args, models: Path | None) -> int:
+    from derive.chain.urdf import UrdfError, read_urdf
     from derive.codegen.artifacts import OutputFolderError
     from derive.codegen.chain import write_urdf_model
-    from derive.chain.urdf import UrdfError, read_urdf
 
     start = time.perf_counter()
     try:
         name = args.name
         if name is None and args.out is None:
-            name = read_urdf(args.urdf).name
+            name = read_urdf(args.urdf, force=args.force).name
             if not NAME.fullmatch(name):
                 raise UrdfError(f"{args.urdf}: robot name {name!r} is not a folder name; "
                                 "give --name")
         out = args.out if args.out is not None else models / name
-        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name)
+        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name,
+                                    strict=args.strict, force=args.force)
     except (UrdfError, OutputFolderError) as err:
         return _fail(parser, err)
     _report(manifest, out, time.perf_counter() - start)

@@ -1,7 +1,11 @@
 """Pick a serial chain out of a URDF tree and merge everything rigid into its bodies.
 
 The chain runs from ``base`` (default: the tree's root link) down to ``tip``
-(default: the tree's only leaf; a tree with several leaves must be given ``--tip``).
+(default: the end of the tree's only line of moving joints). A leaf reached only through
+fixed joints (a tool frame beside the gripper's joint) is no branch: it is merged into the
+body it hangs from, as Pinocchio does. Only where two subtrees each hold a moving joint
+does the tree branch, and then ``--tip`` must say which way. Below the last moving joint,
+the tip is the one leaf there, or, with several fixed leaves, the last moving joint's link.
 Its moving joints are the revolute, continuous and prismatic joints on that path,
 in order; ``q_i`` is joint ``i``'s URDF position (rad or m, 0 at the URDF's zero
 configuration).
@@ -76,6 +80,7 @@ class SerialChain:
     joints: tuple
     tip_frame: Transform
     locked: tuple
+    notes: tuple = ()
 
     @property
     def n(self) -> int:
@@ -116,15 +121,27 @@ def _below(link: str, children: dict) -> list[str]:
     return out
 
 
+def _moves(link: str, children: dict) -> bool:
+    """Whether the subtree under ``link`` holds a moving joint."""
+    return any(joint.type in MOVING_TYPES for here in _below(link, children)
+               for joint in children[here])
+
+
 def _default_tip(robot: Robot, base: str, children: dict) -> str:
-    leaves = [link for link in _below(base, children) if not children[link]]
-    if len(leaves) == 1:
-        return leaves[0]
     here = base
-    while len(children[here]) == 1:
-        here = children[here][0].child
-    raise UrdfError(f"{robot.source}: the tree branches at link {here!r} into the leaves "
-                    f"{', '.join(leaves)}; choose the chain's end with --tip")
+    while True:
+        moving = [j for j in children[here] if j.type in MOVING_TYPES or _moves(j.child, children)]
+        if len(moving) > 1:
+            leaves = [link for j in moving for link in _below(j.child, children)
+                      if not children[link]]
+            raise UrdfError(f"{robot.source}: the tree branches at link {here!r} into the "
+                            f"leaves {', '.join(leaves)} (each beyond a moving joint); choose "
+                            "the chain's end with --tip")
+        if not moving:
+            break
+        here = moving[0].child
+    leaves = [link for link in _below(here, children) if not children[link]]
+    return leaves[0] if len(leaves) == 1 else here
 
 
 def _rigid(start: str, skip: Joint | None, children: dict) -> dict[str, Transform]:
@@ -188,8 +205,12 @@ def extract_chain(robot: Robot, base: str | None = None, tip: str | None = None)
         world = joint.origin @ world
         here = joint.parent
     previous = world @ _rigid(base, moving[0], children)[moving[0].parent]
-    joints = []
+    joints, notes = [], []
     for k, joint in enumerate(moving):
+        child = robot.links[joint.child]
+        if not child.has_inertial:
+            notes.append(f"line {child.line}: link {child.name!r}, which joint {joint.name!r} "
+                         "moves, has no <inertial>: it adds no mass (a misspelt tag?)")
         after = moving[k + 1] if k + 1 < len(moving) else None
         frames = _rigid(joint.child, after, children)
         for name in frames:  # these links move with the chain: their inertia must be physical
@@ -205,4 +226,4 @@ def extract_chain(robot: Robot, base: str | None = None, tip: str | None = None)
     on_chain = {j.name for j in moving}
     locked = tuple(j.name for j in robot.joints if j.type != "fixed" and j.name not in on_chain)
     return SerialChain(robot=robot.name, base=base, tip=tip, joints=tuple(joints),
-                       tip_frame=previous, locked=locked)
+                       tip_frame=previous, locked=locked, notes=tuple(notes))

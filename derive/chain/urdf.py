@@ -6,18 +6,26 @@ Only what the dynamics need is read: each ``<link>``'s ``<inertial>`` and each
 ``<mimic>``. Visual, collision, transmission and gazebo elements are ignored.
 
 Every error is a :class:`UrdfError` with one line that names the file and the
-element (``joint 'elbow' <origin xyz>``) and what was wrong.
+element (``joint 'elbow' <origin xyz>``) and what was wrong. The file is read with a size
+limit (:data:`armctl.base.bounded.MAX_URDF`) and parsed with line numbers
+(:mod:`derive.chain.markup`). What is dubious rather than wrong becomes a note of
+:attr:`Robot.notes`, with its line: an element or attribute URDF does not define, a moving
+joint without ``<limit>``. Numbers are checked for what they mean: effort and velocity
+limits >= 0, inertias physical, masses, inertias, lengths and axes within
+:data:`derive.chain.physical.RANGES` unless ``force``.
 """
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from armctl.base.bounded import MAX_URDF, BoundedReadError, read_text
 from derive.chain.frames import Inertial, Transform
+from derive.chain.markup import MarkupError, parse_xml, unknown_markup
+from derive.chain.physical import inertia_problem, out_of_range
 
 __all__ = ["UrdfError", "Joint", "Link", "Robot", "read_urdf", "parse_urdf", "JOINT_TYPES"]
 
@@ -56,6 +64,7 @@ class Joint:
     damping: float
     friction: float
     mimic: str | None
+    line: int | None = None
 
 
 @dataclass(frozen=True)
@@ -70,16 +79,20 @@ class Link:
     name: str
     inertial: Inertial
     problem: str | None = None
+    has_inertial: bool = True
+    line: int | None = None
 
 
 @dataclass(frozen=True)
 class Robot:
-    """A parsed URDF: links by name, joints in file order."""
+    """A parsed URDF: links by name, joints in file order; ``notes`` says what is dubious
+    (each with its line), for the caller to warn of, or refuse with ``--strict``."""
 
     name: str
     source: str
     links: dict
     joints: tuple
+    notes: tuple = ()
 
 
 def _numbers(text: str | None, count: int, where: str, default: str) -> np.ndarray:
@@ -100,81 +113,111 @@ def _number(element, attribute: str, where: str, default: float | None = None) -
     return float(_numbers(text, 1, f"{where} {attribute}", "")[0])
 
 
-def _origin(element, where: str) -> Transform:
-    origin = element.find("origin")
-    if origin is None:
-        return Transform.identity()
-    return Transform.from_origin(_numbers(origin.get("xyz"), 3, f"{where} <origin xyz>", "0 0 0"),
-                                 _numbers(origin.get("rpy"), 3, f"{where} <origin rpy>", "0 0 0"))
+class _Reader:
+    """Reads elements of one file: ``force`` lifts the physical ranges."""
 
+    def __init__(self, source: str, lines: dict, force: bool):
+        self.source, self.lines, self.force = source, lines, force
+        self.notes: list[str] = []
 
-def _inertial(link, where: str) -> tuple[Inertial, str | None]:
-    """The link's inertial and, for a tensor that is not positive definite, the problem."""
-    element = link.find("inertial")
-    if element is None:
-        return Inertial.zero(), None
-    mass_el = element.find("mass")
-    if mass_el is None or mass_el.get("value") is None:
-        raise UrdfError(f"{where} <inertial>: missing <mass value>")
-    mass = _number(mass_el, "value", f"{where} <mass>")
-    inertia = element.find("inertia")
-    names = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-    if inertia is None:
-        raise UrdfError(f"{where} <inertial>: missing <inertia>")
-    xx, xy, xz, yy, yz, zz = (_number(inertia, k, f"{where} <inertia>", 0.0) for k in names)
-    I_frame = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-    if mass < 0:
-        raise UrdfError(f"{where} <mass value>: {mass!r} kg is negative")
-    if mass == 0:
-        if np.any(I_frame):
-            raise UrdfError(f"{where} <inertial>: zero mass with a non-zero <inertia>")
-        return Inertial.zero(), None
-    eig = np.linalg.eigvalsh(I_frame)
-    problem = None
-    if eig.min() <= 0 and np.any(I_frame):  # an all-zero tensor is a point mass
-        problem = (f"{where} <inertia>: not positive definite (eigenvalues "
-                   f"{', '.join(f'{v:.6g}' for v in eig)} kg m^2)")
-    T = _origin(element, f"{where} <inertial>")
-    return Inertial(mass, T.p, T.R @ I_frame @ T.R.T), problem
+    def ranged(self, quantity: str, values, where: str):
+        problem = None if self.force else out_of_range(quantity, values)
+        if problem:
+            raise UrdfError(f"{where}: {problem}")
+        return values
 
+    def origin(self, element, where: str) -> Transform:
+        origin = element.find("origin")
+        if origin is None:
+            return Transform.identity()
+        xyz = _numbers(origin.get("xyz"), 3, f"{where} <origin xyz>", "0 0 0")
+        self.ranged("length", xyz, f"{where} <origin xyz>")
+        return Transform.from_origin(xyz, _numbers(origin.get("rpy"), 3, f"{where} <origin rpy>",
+                                                   "0 0 0"))
 
-def _joint(element, where: str, links: dict) -> Joint:
-    name = element.get("name")
-    kind = element.get("type")
-    if kind not in JOINT_TYPES:
-        raise UrdfError(f"{where} type: {kind!r} is not a URDF joint type {list(JOINT_TYPES)}")
-    ends = {}
-    for end in ("parent", "child"):
-        tag = element.find(end)
-        link = tag.get("link") if tag is not None else None
-        if link is None:
-            raise UrdfError(f"{where}: missing <{end} link>")
-        if link not in links:
-            raise UrdfError(f"{where} <{end} link>: no link named {link!r}")
-        ends[end] = link
-    axis = _numbers(element.find("axis").get("xyz") if element.find("axis") is not None else None,
-                    3, f"{where} <axis xyz>", "1 0 0")
-    norm = float(np.linalg.norm(axis))
-    if kind in ("revolute", "continuous", "prismatic") and norm == 0:
-        raise UrdfError(f"{where} <axis xyz>: the axis must not be zero")
-    limit_el = element.find("limit")
-    lw = f"{where} <limit>"
-    limit = Limit(effort=_number(limit_el, "effort", lw), velocity=_number(limit_el, "velocity", lw),
-                  lower=None if kind == "continuous" else _number(limit_el, "lower", lw),
-                  upper=None if kind == "continuous" else _number(limit_el, "upper", lw))
-    if limit.lower is not None and limit.upper is not None and limit.lower > limit.upper:
-        raise UrdfError(f"{lw}: lower {limit.lower!r} > upper {limit.upper!r}")
-    dyn = element.find("dynamics")
-    damping = _number(dyn, "damping", f"{where} <dynamics>", 0.0)
-    friction = _number(dyn, "friction", f"{where} <dynamics>", 0.0)
-    for key, value in (("damping", damping), ("friction", friction)):
-        if value < 0:
-            raise UrdfError(f"{where} <dynamics {key}>: {value!r} is negative")
-    mimic = element.find("mimic")
-    return Joint(name=name, type=kind, parent=ends["parent"], child=ends["child"],
-                 origin=_origin(element, where), axis=axis / norm if norm else axis, limit=limit,
-                 damping=damping, friction=friction,
-                 mimic=None if mimic is None else mimic.get("joint", ""))
+    def inertial(self, link, where: str) -> tuple[Inertial, str | None]:
+        """The link's inertial and, for a tensor that is not physical, the problem."""
+        element = link.find("inertial")
+        if element is None:
+            return Inertial.zero(), None
+        mass_el = element.find("mass")
+        if mass_el is None or mass_el.get("value") is None:
+            raise UrdfError(f"{where} <inertial>: missing <mass value>")
+        mass = _number(mass_el, "value", f"{where} <mass>")
+        inertia = element.find("inertia")
+        names = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        if inertia is None:
+            raise UrdfError(f"{where} <inertial>: missing <inertia>")
+        xx, xy, xz, yy, yz, zz = (_number(inertia, k, f"{where} <inertia>", 0.0) for k in names)
+        I_frame = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        if mass < 0:
+            raise UrdfError(f"{where} <mass value>: {mass!r} kg is negative")
+        self.ranged("mass", mass, f"{where} <mass value>")
+        self.ranged("inertia", I_frame, f"{where} <inertia>")
+        if mass == 0:
+            if np.any(I_frame):
+                raise UrdfError(f"{where} <inertial>: zero mass with a non-zero <inertia>")
+            return Inertial.zero(), None
+        problem = inertia_problem(I_frame)
+        if problem:
+            problem = f"{where} <inertia>: not a physical inertia: {problem}"
+        T = self.origin(element, f"{where} <inertial>")
+        return Inertial(mass, T.p, T.R @ I_frame @ T.R.T), problem
+
+    def joint(self, element, where: str, links: dict) -> Joint:
+        name = element.get("name")
+        kind = element.get("type")
+        if kind not in JOINT_TYPES:
+            raise UrdfError(f"{where} type: {kind!r} is not a URDF joint type {list(JOINT_TYPES)}")
+        ends = {}
+        for end in ("parent", "child"):
+            tag = element.find(end)
+            link = tag.get("link") if tag is not None else None
+            if link is None:
+                raise UrdfError(f"{where}: missing <{end} link>")
+            if link not in links:
+                raise UrdfError(f"{where} <{end} link>: no link named {link!r}")
+            ends[end] = link
+        axis_el = element.find("axis")
+        axis = _numbers(axis_el.get("xyz") if axis_el is not None else None,
+                        3, f"{where} <axis xyz>", "1 0 0")
+        largest = float(np.max(np.abs(axis)))
+        moving = kind in ("revolute", "continuous", "prismatic")
+        if moving and largest == 0:
+            raise UrdfError(f"{where} <axis xyz>: the axis must not be zero")
+        if moving:
+            self.ranged("axis", axis, f"{where} <axis xyz>")
+        if largest:  # scaled first: no overflow or underflow for any finite axis
+            axis = axis / largest
+            axis = axis / float(np.linalg.norm(axis))
+        limit_el = element.find("limit")
+        lw = f"{where} <limit>"
+        limit = Limit(effort=_number(limit_el, "effort", lw),
+                      velocity=_number(limit_el, "velocity", lw),
+                      lower=None if kind == "continuous" else _number(limit_el, "lower", lw),
+                      upper=None if kind == "continuous" else _number(limit_el, "upper", lw))
+        for key in ("effort", "velocity"):
+            value = getattr(limit, key)
+            if value is not None and value < 0:
+                raise UrdfError(f"{lw[:-1]} {key}>: {value!r} is negative; a limit is a "
+                                "magnitude (|u| or |dq| at most this), give it >= 0")
+        if limit.lower is not None and limit.upper is not None and limit.lower > limit.upper:
+            raise UrdfError(f"{lw}: lower {limit.lower!r} > upper {limit.upper!r}")
+        line = self.lines.get(element)
+        if kind in ("revolute", "prismatic") and limit_el is None:
+            self.notes.append(f"line {line}: joint {name!r} is {kind} without <limit>, which "
+                              "URDF requires; assumed: no effort, velocity or position limit")
+        dyn = element.find("dynamics")
+        damping = _number(dyn, "damping", f"{where} <dynamics>", 0.0)
+        friction = _number(dyn, "friction", f"{where} <dynamics>", 0.0)
+        for key, value in (("damping", damping), ("friction", friction)):
+            if value < 0:
+                raise UrdfError(f"{where} <dynamics {key}>: {value!r} is negative")
+        mimic = element.find("mimic")
+        return Joint(name=name, type=kind, parent=ends["parent"], child=ends["child"],
+                     origin=self.origin(element, where), axis=axis, limit=limit,
+                     damping=damping, friction=friction,
+                     mimic=None if mimic is None else mimic.get("joint", ""), line=line)
 
 
 def _named(root, tag: str, source: str):
@@ -190,32 +233,39 @@ def _named(root, tag: str, source: str):
         yield name, element
 
 
-def parse_urdf(text: str, source: str = "<string>") -> Robot:
-    """Parse URDF ``text``; ``source`` names it in error messages."""
+def parse_urdf(text: str, source: str = "<string>", force: bool = False) -> Robot:
+    """Parse URDF ``text``; ``source`` names it in error messages; ``force`` accepts values
+    beyond the physical ranges (:mod:`derive.chain.physical`)."""
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as err:
-        raise UrdfError(f"{source}: malformed XML ({err})") from None
+        root, lines = parse_xml(text, source)
+    except MarkupError as err:
+        raise UrdfError(str(err)) from None
     if root.tag != "robot":
         raise UrdfError(f"{source}: the root element is <{root.tag}>, not <robot>")
+    reader = _Reader(source, lines, force)
     links = {}
     for name, element in _named(root, "link", source):
-        links[name] = Link(name, *_inertial(element, f"{source}: link {name!r}"))
-    joints = [_joint(element, f"{source}: joint {name!r}", links)
+        links[name] = Link(name, *reader.inertial(element, f"{source}: link {name!r}"),
+                           has_inertial=element.find("inertial") is not None,
+                           line=lines.get(element))
+    joints = [reader.joint(element, f"{source}: joint {name!r}", links)
               for name, element in _named(root, "joint", source)]
     if not links:
         raise UrdfError(f"{source}: no <link> elements")
     return Robot(name=root.get("name") or "robot", source=source, links=links,
-                 joints=tuple(joints))
+                 joints=tuple(joints), notes=(*unknown_markup(root, lines), *reader.notes))
 
 
-def read_urdf(path) -> Robot:
-    """Read and parse the URDF file at ``path``."""
+def read_urdf(path, force: bool = False) -> Robot:
+    """Read (at most :data:`~armctl.base.bounded.MAX_URDF` bytes) and parse the URDF file at
+    ``path``."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text(path, MAX_URDF)
     except FileNotFoundError:
         raise UrdfError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as err:
+    except BoundedReadError as err:
+        raise UrdfError(str(err)) from None
+    except OSError as err:
         raise UrdfError(f"{path}: cannot read ({err.__class__.__name__}: {err})") from None
-    return parse_urdf(text, str(path))
+    return parse_urdf(text, str(path), force=force)

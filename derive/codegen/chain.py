@@ -36,6 +36,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from armctl.base.bounded import MAX_URDF, read_bytes
 from derive.chain.arm import SerialArm, serial_arm
 from derive.chain.dynamics import SerialEquations, derive_serial
 from derive.chain.extract import SerialChain, extract_chain
@@ -92,17 +93,39 @@ def build_serial_functions(arm: SerialArm, eqs: SerialEquations) -> dict[str, ca
     }
 
 
+#: Seeded joint positions (besides q = 0) at which M(q) must be positive definite.
+_SPD_SAMPLES, _SPD_SEED = 16, 0
+
+
 def _check_mass_matrix(chain: SerialChain, functions: dict, p_default: np.ndarray,
                        source: str) -> None:
-    """Refuse a chain whose M(0) is singular: some joint moves no mass or inertia."""
+    """Refuse a chain whose M(0) is singular (some joint moves no mass or inertia), or whose
+    M(q) is not positive definite at q = 0 and at :data:`_SPD_SAMPLES` seeded q in [-pi, pi]
+    (a semidefinite link inertia, such as a rod's, is fine as long as M stays definite)."""
     M = np.asarray(functions["M"](np.zeros(chain.n), p_default))
     for i, joint in enumerate(chain.joints):
         if not M[i, i] > 0:
             raise UrdfError(f"{source}: joint {joint.name!r} moves no mass or inertia "
                             f"(links {', '.join(joint.links)}); the mass matrix is singular")
-    if np.linalg.eigvalsh(M).min() <= 0:
-        raise UrdfError(f"{source}: the mass matrix at q = 0 is not positive definite "
-                        f"(eigenvalues {np.linalg.eigvalsh(M)})")
+    rng = np.random.default_rng(_SPD_SEED)
+    for q in [np.zeros(chain.n), *rng.uniform(-np.pi, np.pi, (_SPD_SAMPLES, chain.n))]:
+        M = np.asarray(functions["M"](q, p_default))
+        smallest = np.linalg.eigvalsh(M).min()
+        if not smallest > 0:
+            where = "q = 0" if not q.any() else f"q = [{', '.join(f'{v:.3g}' for v in q)}]"
+            raise UrdfError(f"{source}: the mass matrix at {where} is not positive definite "
+                            f"(smallest eigenvalue {smallest:.3g})")
+
+
+def _noted(notes, source: str, strict: bool) -> None:
+    """Warn of each note (one line each), or, with ``strict``, refuse the first."""
+    import warnings
+
+    if strict and notes:
+        raise UrdfError(f"{source}: {notes[0]} (--strict)"
+                        + (f"; and {len(notes) - 1} more" if len(notes) > 1 else ""))
+    for note in notes:
+        warnings.warn(f"{source}: {note}", stacklevel=3)
 
 
 def _limit(value):
@@ -141,20 +164,27 @@ def manifest_fields(chain: SerialChain, arm: SerialArm, urdf_name: str, urdf_sha
 
 
 def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
-                     tip: str | None = None, name: str | None = None) -> dict:
+                     tip: str | None = None, name: str | None = None, strict: bool = False,
+                     force: bool = False) -> dict:
     """Derive the chain ``base -> tip`` of ``urdf`` and write it into ``out_dir`` atomically,
     as the model ``name`` (default the folder's name).
+
+    What the URDF reading notes (unknown elements or attributes, a moving joint without
+    ``<limit>``, a moving link without ``<inertial>``, each with its line) is warned of, one
+    ``warnings.warn`` each; ``strict`` refuses it instead. ``force`` accepts masses,
+    inertias, lengths and axes beyond :data:`derive.chain.physical.RANGES`.
 
     Raises :class:`~derive.chain.urdf.UrdfError` or
     :class:`~derive.codegen.artifacts.OutputFolderError` before writing anything.
     """
     check_output_folder(out_dir)
-    robot = read_urdf(urdf)
+    robot = read_urdf(urdf, force=force)
     chain = extract_chain(robot, base=base, tip=tip)
+    _noted([*robot.notes, *chain.notes], robot.source, strict)
     arm = serial_arm(chain)
     functions = build_serial_functions(arm, derive_serial(arm))
     defaults = np.array([par.default for par in arm.parameters])
     _check_mass_matrix(chain, functions, defaults, robot.source)
-    sha = hashlib.sha256(Path(urdf).read_bytes()).hexdigest()
+    sha = hashlib.sha256(read_bytes(Path(urdf), MAX_URDF)).hexdigest()
     return write_folder(out_dir, functions, manifest_fields(chain, arm, Path(urdf).name, sha),
                         name=name)

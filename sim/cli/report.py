@@ -6,10 +6,10 @@ with the same :func:`sim.studies.paper.report_page.write_report`.
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
+from armctl.base.bounded import BoundedReadError, read_json
 from armctl.base.command import Parser
 from armctl.base.output_folder import check_writable
 from sim.cli.progress import frame_bar
@@ -28,13 +28,16 @@ def main(argv=None, prog: str = "python -m sim.report") -> int:
     args = parser.parse_args(argv)
     source = args.dir / "results.json"
     try:
-        results = json.loads(source.read_text())
-    except (OSError, ValueError) as err:
-        parser.error(f"argument DIR: cannot read {source} ({err})")
-    if not (isinstance(results, dict) and "runs" in results
-            and "variants" in results.get("config", {})):
+        results = read_json(source)
+    except OSError as err:
+        parser.error(f"argument DIR: cannot read {source} ({err.strerror or err})")
+    except BoundedReadError as err:  # too large, too deep, not JSON
+        parser.error(f"argument DIR: cannot read {err}")
+    if not (isinstance(results, dict) and isinstance(results.get("runs"), list)
+            and results["runs"] and isinstance(results.get("config"), dict)
+            and "variants" in results["config"]):
         parser.error(f"argument DIR: {source} is not the results.json of compare "
-                     "(no runs or config.variants)")
+                     "(no runs, or no config.variants)")
     check_writable(parser, "DIR", args.dir)
     try:
         from sim.studies.paper.report_page import write_report
@@ -44,7 +47,10 @@ def main(argv=None, prog: str = "python -m sim.report") -> int:
     except KeyError as err:  # a results.json of another version, or edited
         print(f"error: {source} has no {err} where the report needs one", file=sys.stderr)
         return 2
-    except (OSError, ValueError, TypeError) as err:  # or a trajectory file it names
+    except (IndexError, AttributeError, TypeError) as err:  # a retyped or emptied field
+        print(f"error: {source} is not the results.json of compare ({err})", file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as err:  # or a trajectory file it names
         print(f"error: {err}", file=sys.stderr)
         return 2
     print("\n".join(lines))

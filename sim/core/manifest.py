@@ -24,10 +24,12 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["MANIFEST_NAME", "REQUIRED", "OPTIONAL", "REQUIRED_FUNCTIONS", "ManifestError",
+__all__ = ["MANIFEST_NAME", "MAX_MANIFEST", "REQUIRED", "OPTIONAL", "REQUIRED_FUNCTIONS", "ManifestError",
            "ModelNotGeneratedError", "StaleModelError", "read_manifest", "check_signature"]
 
 MANIFEST_NAME = "manifest.json"
+#: Largest manifest read (bytes): a 50-joint chain's is about 100 kB.
+MAX_MANIFEST = 16 << 20
 
 
 class ModelNotGeneratedError(FileNotFoundError):
@@ -188,13 +190,15 @@ def read_manifest(folder: Path) -> dict:
         raise ModelNotGeneratedError(
             f"no generated model at {folder} (missing {MANIFEST_NAME}); run `make derive`, or "
             "`python -m derive --urdf FILE --name NAME` for a URDF arm")
+    from armctl.base.bounded import MAX_DEPTH, BoundedReadError, read_json
+
     check = _Checker(path)
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
+        manifest = read_json(path, limit=MAX_MANIFEST, depth=MAX_DEPTH)
     except OSError as err:
         check.fail(f"cannot be read ({err.strerror or err})")
-    except ValueError as err:  # JSONDecodeError, UnicodeDecodeError
-        check.fail(f"is not valid JSON ({err})")
+    except BoundedReadError as err:  # too large, too deep, not UTF-8 or not JSON
+        check.fail(str(err).removeprefix(f"{path}: "))
     _check_schema(check, manifest)
     _check_listing(check, folder, manifest)
     _check_hashes(folder, manifest, path)

@@ -284,14 +284,18 @@ def load_profile(path: Path | str) -> HardwareProfile:
         The file is missing or not TOML, or a section, key or value is not allowed; the
         message names the file and the key as written.
     """
+    from armctl.base.bounded import BoundedReadError, read_toml
+
     path = profile_path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = read_toml(path)
+    except BoundedReadError as err:
+        raise HardwareProfileError(f"{err} (a hardware profile)") from None
     except OSError as err:
         raise HardwareProfileError(f"{path}: cannot read the hardware profile "
                                    f"({err.strerror or err}); give a TOML file or a shipped "
                                    f"profile: {', '.join(shipped_profiles())}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+    except (tomllib.TOMLDecodeError, ValueError) as err:  # ValueError: a 5,000-digit number
         raise HardwareProfileError(f"{path}: not a valid TOML file ({err})") from None
     values: dict = {}
     for section, table in data.items():

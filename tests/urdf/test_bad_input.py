@@ -29,8 +29,10 @@ GOOD = """<robot name="two">
 </robot>
 """
 
-BRANCH = """  <joint name="j3" type="fixed"><parent link="l1"/><child link="camera"/></joint>
-  <link name="camera"/>
+BRANCH = """  <joint name="j3" type="revolute"><parent link="l1"/><child link="camera"/>
+    <axis xyz="0 0 1"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>
+  <link name="camera"><inertial><mass value="0.1"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
 </robot>"""
 
 CASES = {
@@ -38,7 +40,7 @@ CASES = {
     "negative mass": (GOOD.replace('value="0.5"', 'value="-0.5"'), [], "link 'l2' <mass value>"),
     "zero mass, inertia": (GOOD.replace('value="0.5"', 'value="0"'), [], "link 'l2' <inertial>: zero mass"),
     "indefinite inertia": (GOOD.replace('ixx="0.01" ixy="0"', 'ixx="0.01" ixy="0.5"', 1), [],
-                           "link 'l1' <inertia>: not positive definite"),
+                           "link 'l1' <inertia>: not a physical inertia: a negative principal moment"),
     "floating on chain": (GOOD.replace('name="j2" type="revolute"', 'name="j2" type="floating"'),
                           [], "joint 'j2' on the chain is floating"),
     "planar on chain": (GOOD.replace('name="j2" type="revolute"', 'name="j2" type="planar"'),
@@ -57,7 +59,8 @@ CASES = {
     "tip not below base": (GOOD, ["--base", "l2", "--tip", "l1"], "--tip: link 'l1' is not below"),
     "no moving joint": (GOOD, ["--base", "l2"], "no revolute, continuous or prismatic joint"),
     "branching": (GOOD.replace("</robot>", BRANCH), [],
-                  "branches at link 'l1' into the leaves l2, camera; choose the chain's end with --tip"),
+                  "branches at link 'l1' into the leaves l2, camera (each beyond a moving joint); choose "
+                  "the chain's end with --tip"),
     "massless moving body": (GOOD.replace('value="0.5"', 'value="0"').replace(
         '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>\n  </link>\n</robot>',
         '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n  </link>\n</robot>'),

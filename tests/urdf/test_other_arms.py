@@ -23,6 +23,10 @@ OTHERS = {
     # a prismatic torso and 7 arm joints; the base carries antenna links whose inertia is
     # not positive definite, which is allowed: they never move with the chain
     "tiago": ("tiago_description/robots/tiago_no_hand.urdf", None, "arm_tool_link", 8),
+    # a tool frame on a fixed joint beside the jaw's joint: a leaf, not a branch (#24)
+    "so101": ("so_arm_description/urdf/so101.urdf", None, None, 6),
+    # a slender link whose inertia has a zero principal moment: semidefinite, physical (#24)
+    "finger_edu": ("finger_edu_description/robots/finger_edu.urdf", None, None, 3),
 }
 
 
