@@ -24,6 +24,7 @@ from sim.cli.options import (
     settings_and_model,
     typed_reading_flag,
 )
+from sim.cli.profile_fit import refuse_idle_profile
 from sim.cli.progress import frame_bar, progress_bar
 
 __all__ = ["main"]
@@ -52,6 +53,7 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
         parser.error(f"argument --model: {model.name} has no generated 'points' (its "
                      "kinematics); derive it again with this armctl")
     profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    refuse_idle_profile(parser, "--hardware", profile, settings)
     from sim.studies.paper.result import projected_bytes
     from sim.studies.paper.spec import PaperSpec
 

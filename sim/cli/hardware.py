@@ -21,6 +21,7 @@ from sim.cli.options import (
     refuse_unstable,
     settings_and_model,
 )
+from sim.cli.profile_fit import refuse_idle_profile
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.core.checks import whole_multiple
@@ -125,6 +126,8 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     settings, model = settings_and_model(parser, args)
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
                 for p in dict.fromkeys(args.profiles)]
+    for profile in profiles:
+        refuse_idle_profile(parser, "--profiles", profile, settings)
     spec = HardwareStudySpec(
         cases=tuple(dict.fromkeys(args.case)), controllers=controllers_of(args, model),
         profiles=tuple(profiles), boundary_layer=args.boundary_layer, phis=tuple(args.phi),

@@ -26,6 +26,7 @@ from sim.cli.options import (
     scheduler_address,
     typed_reading_flag,
 )
+from sim.cli.profile_fit import refuse_idle_profile
 from sim.cli.progress import progress_bar
 from sim.studies.common.perturbations import PerturbationSettings
 from sim.studies.robustness.result import projected_bytes
@@ -92,6 +93,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     model = load_model_or_exit(parser, args.model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    refuse_idle_profile(parser, "--hardware", hardware, settings)
     from sim.studies.robustness.spec import DEFAULT_PHIS, RobustnessSpec
 
     perturbation = PerturbationSettings(

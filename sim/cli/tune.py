@@ -18,6 +18,7 @@ from sim.cli.options import (
     settings_and_model,
     typed_reading_flag,
 )
+from sim.cli.profile_fit import refuse_idle_profile
 from sim.cli.progress import progress_bar
 
 __all__ = ["main"]
@@ -46,6 +47,7 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
     settings, model = settings_and_model(parser, args)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    refuse_idle_profile(parser, "--hardware", hardware, settings)
     spec = TuningSpec(model=args.model, reading=reading.name, seed=args.seed,
                       maxiter=args.maxiter, popsize=args.popsize, dt=settings.dt,
                       duration=settings.duration, samples=args.samples, hardware=hardware)

@@ -202,6 +202,22 @@ class HardwareProfile:
                 raise HardwareProfileError(f"{self.source}: controller.period = {self.period!r} s "
                                            f"must be a whole multiple of the step dt = {dt!r} s")
 
+    def check_run(self, duration: float, dt: float) -> None:
+        """Raise :class:`HardwareProfileError` unless the profile leaves the run of
+        ``duration`` s at step ``dt`` something to do: a control period no longer than the
+        run, and a delay that lets the first torque arrive before it ends (the drive applies
+        nothing before ``delay`` periods have passed)."""
+        period = dt if self.period is None else self.period
+        if self.period is not None and self.period > duration:
+            raise HardwareProfileError(f"{self.source}: controller.period = {self.period!r} s is "
+                                       f"longer than the run ({duration!r} s); the law would "
+                                       "never be sampled again")
+        if self.delay and self.delay * period >= duration:
+            raise HardwareProfileError(
+                f"{self.source}: controller.delay = {self.delay} periods of {period!r} s "
+                f"= {self.delay * period:.6g} s; the run lasts {duration!r} s, so no torque "
+                "would reach the arm (give a delay shorter than the run)")
+
     def period_steps(self, dt: float) -> int:
         """The control period in steps (1 without a ``period``)."""
         return 1 if self.period is None else int(round(self.period / dt))
@@ -297,6 +313,7 @@ def load_profile(path: Path | str) -> HardwareProfile:
                                    f"profile: {', '.join(shipped_profiles())}") from None
     except (tomllib.TOMLDecodeError, ValueError) as err:  # ValueError: a 5,000-digit number
         raise HardwareProfileError(f"{path}: not a valid TOML file ({err})") from None
+    _check_integers(path, data)
     values: dict = {}
     for section, table in data.items():
         if section not in KEYS:
@@ -310,6 +327,23 @@ def load_profile(path: Path | str) -> HardwareProfile:
                                            f"takes {list(KEYS[section])}")
             values[key] = _per_joint(path, section, key, value) if key in _PER_JOINT else value
     return HardwareProfile(**values, source=str(path))
+
+
+#: Largest integer a profile may hold (every value becomes a float, exact up to 2**53).
+MAX_INTEGER = 2**53
+
+
+def _check_integers(path: Path, data: dict) -> None:
+    """Refuse an integer beyond :data:`MAX_INTEGER` anywhere in the profile, naming its key
+    (a float cannot hold it, and ``float(10**400)`` overflows)."""
+    for section, table in data.items():
+        entries = table.items() if isinstance(table, dict) else [("", table)]
+        for key, value in entries:
+            for v in (value if isinstance(value, list) else [value]):
+                if isinstance(v, int) and not isinstance(v, bool) and abs(v) > MAX_INTEGER:
+                    digits = len(str(abs(v)))
+                    raise HardwareProfileError(f"{path}: {section}.{key} holds a {digits}-digit "
+                                               f"integer; at most 2**53 = {MAX_INTEGER}")
 
 
 def _per_joint(path, section, key, value):
