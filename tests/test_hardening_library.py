@@ -198,7 +198,8 @@ def _compare_in(cache, tmp_path, name):
 
 
 def test_an_unusable_cache_gives_one_notice_and_the_same_results(tmp_path):
-    _, good = _compare_in(tmp_path / "good", tmp_path, "good")
+    _, good = _compare_in(tmp_path / "good-cache", tmp_path, "good")  # not in --out: the swap
+    # would keep the results aside (the cache's files appear in --out while the run writes)
     (tmp_path / "a-file").write_text("x")
     for where, name in [("/proc/armctl-cache", "proc"), (tmp_path / "a-file", "file"),
                         (tmp_path / "a-file" / "below", "below")]:

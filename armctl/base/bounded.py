@@ -87,10 +87,10 @@ def _parsed(parse, text: str, path: Path, depth: int):
 def read_json(path: Path, limit: int = MAX_JSON, depth: int = MAX_DEPTH):
     """The JSON value of ``path``, within ``limit`` bytes and ``depth`` levels; invalid JSON
     is a :class:`BoundedReadError` too."""
-    text = read_text(path, limit)
     try:
+        text = read_bytes(path, limit).decode("utf-8")
         return _parsed(json.loads, text, path, depth)
-    except json.JSONDecodeError as err:
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:  # JSON is UTF-8
         raise BoundedReadError(f"{path}: not valid JSON ({err})") from None
 
 

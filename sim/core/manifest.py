@@ -198,7 +198,7 @@ def read_manifest(folder: Path) -> dict:
     except OSError as err:
         check.fail(f"cannot be read ({err.strerror or err})")
     except BoundedReadError as err:  # too large, too deep, not UTF-8 or not JSON
-        check.fail(str(err).removeprefix(f"{path}: "))
+        check.fail("is " + str(err).removeprefix(f"{path}: "))
     _check_schema(check, manifest)
     _check_listing(check, folder, manifest)
     _check_hashes(folder, manifest, path)
