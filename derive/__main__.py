@@ -128,6 +128,17 @@ def _fail(parser: argparse.ArgumentParser, err: Exception) -> int:
     return 2
 
 
+def _full(parser: argparse.ArgumentParser, err: OSError, out: Path) -> int:
+    """One line for a full disk under ``--out`` (its temporary folder is gone); status 1."""
+    from armctl.base.disk import full_message, is_full
+
+    if not is_full(err):
+        raise err
+    print(f"{parser.prog}: error: {full_message(err, out)}; {out} is as it was",
+          file=sys.stderr)
+    return 1
+
+
 def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | None,
             quiet: bool) -> int:
     from derive.codegen.artifacts import OutputFolderError, check_output_folder
@@ -142,6 +153,8 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
         manifest = write_model(links, out, q1_zero, progress=report)
     except OutputFolderError as err:
         return _fail(parser, err)
+    except OSError as err:
+        return _full(parser, err, out)
     finally:
         close()
     _report(manifest, out, time.perf_counter() - start)
@@ -154,6 +167,7 @@ def _urdf(parser, args, models: Path | None) -> int:
     from derive.codegen.chain import write_urdf_model
 
     start = time.perf_counter()
+    out = args.out
     try:
         name = args.name
         if name is None and args.out is None:
@@ -166,6 +180,8 @@ def _urdf(parser, args, models: Path | None) -> int:
                                     strict=args.strict, force=args.force)
     except (UrdfError, OutputFolderError) as err:
         return _fail(parser, err)
+    except OSError as err:
+        return _full(parser, err, out)
     _report(manifest, out, time.perf_counter() - start)
     return 0
 

@@ -29,6 +29,7 @@ import threading
 import time
 from pathlib import Path
 
+from armctl.base.disk import DiskFull, full_message, human_bytes, is_full
 from armctl.base.leftovers import (
     leftover_name,
     lock_folder,
@@ -46,13 +47,6 @@ __all__ = ["OutputFolder", "MARKER", "human_bytes", "check_output_file", "check_
 _MARGIN = 1.10  # room asked for beyond the projected size
 #: The file that marks a generated model's folder (:mod:`derive.codegen.artifacts`).
 _MODEL_MANIFEST = "manifest.json"
-
-
-def human_bytes(count: float) -> str:
-    for unit in ("B", "kB", "MB", "GB", "TB"):
-        if count < 1000 or unit == "TB":
-            return f"{count:.0f} {unit}" if unit == "B" else f"{count:.1f} {unit}"
-        count /= 1000
 
 
 def _writable(folder: Path) -> bool:
@@ -293,8 +287,16 @@ class OutputFolder:
             if isinstance(value, Interrupted):
                 print(f"armctl: interrupted by {signal.Signals(value.signum).name}; "
                       f"{self.path} is as it was before this run", file=sys.stderr)
+            if is_full(value):
+                self._full(value)
             return False
-        write_marker(self.temporary, self.tool)
+        try:
+            write_marker(self.temporary, self.tool)
+        except OSError as err:
+            shutil.rmtree(self.temporary, ignore_errors=True)
+            if is_full(err):
+                self._full(err)
+            raise
         with signals_held():  # the swap is not cut short
             old, old_lock = self._set_aside()
             foreign = foreign_entry(old) if old is not None else None
@@ -311,6 +313,14 @@ class OutputFolder:
             shutil.rmtree(old, ignore_errors=True)
             release(old_lock)
         return False
+
+    def _full(self, err: OSError):
+        """One line for a full disk (the temporary folder is gone by now), exit status 1."""
+        written = str(err.filename).replace(str(self.temporary), str(self.path)) \
+            if err.filename is not None else None
+        print(f"armctl: {full_message(err, self.path, written)}; {self.path} is as it was "
+              "before this run", file=sys.stderr)
+        raise DiskFull() from None
 
     def _set_aside(self) -> tuple[Path | None, int | None]:
         """Rename the existing ``--out`` (locked, so no cleaner takes it) to an ``.old-``

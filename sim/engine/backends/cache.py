@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import errno
 import functools
 import hashlib
 import json
@@ -147,6 +148,8 @@ def _build(name: str, write_source, compiler: str, flags, libs, lib: Path, meta:
         done = subprocess.run([compiler, *flags, str(source), "-o", str(built), *libs],
                               capture_output=True, text=True)
         if done.returncode != 0:
+            if "No space left on device" in done.stderr:  # the cache's disk, not the code
+                raise OSError(errno.ENOSPC, "No space left on device", str(built))
             raise RuntimeError(f"{compiler} failed on the generated {name}.c:\n{done.stderr[-2000:]}")
         info = {"function": name, "key": key, "casadi": ca.__version__,
                 "compiler": compiler, "flags": list(flags), "sha256": _sha256(built)}
@@ -184,7 +187,17 @@ def load_or_build(name: str, key_parts, write_source, cache: Path | None = None,
     why = _usable(cache)
     if why is not None:
         lib, meta = entry(_fallback(cache, why))
-    _build(name, write_source, compiler, flags, libs, lib, meta, key)
+    try:
+        try:
+            _build(name, write_source, compiler, flags, libs, lib, meta, key)
+        except OSError as err:  # the write failed, not the probe (a full disk, say)
+            if why is not None:
+                raise
+            lib, meta = entry(_fallback(cache, err.strerror or str(err)))  # as if unusable
+            _build(name, write_source, compiler, flags, libs, lib, meta, key)
+    except OSError as err:  # the temporary cache too: the caller runs the VM instead
+        raise RuntimeError(f"cannot write the compiled {name} into {lib.parent} "
+                           f"({err.strerror or err})") from None
     loaded, why = _load_entry(lib, meta, symbol)
     if loaded is None:
         for path in (lib, meta):  # nothing unusable stays in the cache
