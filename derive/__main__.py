@@ -76,12 +76,14 @@ def _stage_bar(quiet: bool):
     stderr, silent off a terminal."""
     from tqdm import tqdm
 
+    from armctl.base.interrupts import raise_if_interrupted
     from derive.codegen.planar import STAGES
 
     bar = tqdm(total=len(STAGES), unit="stage", file=sys.stderr, leave=False,
                disable=quiet or not sys.stderr.isatty())
 
     def report(stage: str) -> None:  # a stage has begun: the ones before it are done
+        raise_if_interrupted()
         if stage in STAGES:
             bar.update(STAGES.index(stage) - bar.n)
         bar.set_description_str(stage)

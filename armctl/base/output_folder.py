@@ -19,17 +19,16 @@ clean.
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
 import signal
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 from armctl.base.disk import DiskFull, full_message, human_bytes, is_full
+from armctl.base.interrupts import Interrupted, signals_end_the_block, signals_held
 from armctl.base.leftovers import (
     leftover_name,
     lock_folder,
@@ -92,21 +91,6 @@ def check_output_file(parser, flag: str, path: Path) -> None:
     check_writable(parser, flag, path.absolute().parent)
 
 
-class Interrupted(SystemExit):
-    """A signal ended the command: exit status 128 + the signal's number."""
-
-    def __init__(self, signum: int):
-        super().__init__(128 + signum)
-        self.signum = signum
-
-
-def _interrupt(signum, frame):
-    raise Interrupted(signum)
-
-
-_CAUGHT = (signal.SIGTERM, signal.SIGINT)
-
-
 #: Longest file name and path the file system takes (POSIX's usual limits, and Linux's).
 _NAME_MAX, _PATH_MAX = 255, 4096
 #: Bytes a temporary sibling may add to a name: a folder's ``.<name>.tmp-<pid>-<8 hex>``,
@@ -129,37 +113,6 @@ def name_problem(path: Path) -> str | None:
         return (f"its name is {len(os.fsencode(path.name))} bytes; at most {limit} (the "
                 "temporary name it is first written under adds to it)")
     return None
-
-
-@contextlib.contextmanager
-def signals_end_the_block(noted=None):
-    """Within the block (in the main thread), SIGTERM and SIGINT raise :class:`Interrupted`,
-    so that ``finally`` clauses and ``__exit__`` methods run (the default SIGTERM ends the
-    process without them); ``noted(signum)``, if given, is told first."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        if noted is not None:
-            noted(signum)
-        _interrupt(signum, frame)
-    previous = {s: signal.signal(s, handler) for s in _CAUGHT}
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-
-
-@contextlib.contextmanager
-def signals_held():
-    """Within the block, SIGTERM and SIGINT wait (they are delivered when it ends)."""
-    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _CAUGHT)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 def _model_folder_above(path: Path) -> Path | None:

@@ -27,6 +27,7 @@ from pathlib import Path
 import casadi as ca
 import sympy as sp
 
+from armctl.base.interrupts import raise_if_interrupted
 from armctl.base.leftovers import leftover_name, lock_folder, make_temporary, release
 from armctl.base.npz import write_npz
 from armctl.base.output_folder import (
@@ -202,6 +203,7 @@ def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None 
             "files": files,
         }
         (tmp / MANIFEST_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        raise_if_interrupted()  # never swap in after a signal, even one a library swallowed
         _swap_in(tmp, out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

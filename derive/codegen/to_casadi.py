@@ -4,6 +4,8 @@ from __future__ import annotations
 import casadi as ca
 import sympy as sp
 
+from armctl.base.interrupts import raise_if_interrupted
+
 __all__ = ["SympyToCasadi"]
 
 _FUNCTIONS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp,
@@ -44,6 +46,7 @@ class SympyToCasadi:
         hit = self._cache.get(expr)
         if hit is not None:
             return hit
+        raise_if_interrupted()  # a signal that CasADi's wrappers swallowed still ends derive
         out = self._convert(expr)
         self._cache[expr] = out
         return out

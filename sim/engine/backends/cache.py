@@ -32,6 +32,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from armctl.base.interrupts import run_child
 from sim.core.user_cache import cache_dir
 
 __all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "engine_hash",
@@ -145,8 +146,10 @@ def _build(name: str, write_source, compiler: str, flags, libs, lib: Path, meta:
         source = Path(tmp) / f"{name}.c"
         write_source(source)
         built = Path(tmp) / lib.name
-        done = subprocess.run([compiler, *flags, str(source), "-o", str(built), *libs],
-                              capture_output=True, text=True)
+        # its own process group, which SIGTERM ends whole (cc1 and as too), with its own
+        # temporaries (cc*.s) in tmp, removed with it (armctl.base.interrupts)
+        done = run_child([compiler, *flags, str(source), "-o", str(built), *libs],
+                         env={**os.environ, "TMPDIR": tmp})
         if done.returncode != 0:
             if "No space left on device" in done.stderr:  # the cache's disk, not the code
                 raise OSError(errno.ENOSPC, "No space left on device", str(built))
