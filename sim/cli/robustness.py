@@ -9,6 +9,7 @@ import argparse
 import contextlib
 import math
 import os
+import sys
 from pathlib import Path
 
 from armctl.base.argtypes import MAX_THREADS, SEED_MAX, seed
@@ -28,6 +29,7 @@ from sim.cli.options import (
 )
 from sim.cli.profile_fit import refuse_idle_profile
 from sim.cli.progress import progress_bar
+from sim.cli.scheduler import CONNECT_TIMEOUT, connect_or_exit, scheduler_gone
 from sim.studies.common.perturbations import PerturbationSettings
 from sim.studies.robustness.result import projected_bytes
 
@@ -47,6 +49,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--scheduler", type=scheduler_address(), default=None, metavar="ADDR",
                         help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads); "
                              "see docs/guarantees.md")
+    parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="S",
+                        help="with --scheduler: seconds to reach it, and to wait for its first "
+                             f"worker before a notice (default {CONNECT_TIMEOUT:g})")
     add_options(parser, "case", "controller", "reading", "model", "duration", "dt")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
     parser.add_argument("--payload", type=float, default=d.payload, help="maximum tip payload in kg (default 1)")
@@ -82,6 +87,8 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
               "--sine-torque": (args.sine_torque, args.sine_torque >= 0, ">= 0"),
               "--noise-torque": (args.noise_torque, args.noise_torque >= 0, ">= 0"),
               "--noise-cutoff": (args.noise_cutoff, args.noise_cutoff > 0, "> 0"),
+              "--connect-timeout": (args.connect_timeout, 0 < args.connect_timeout <= 3600,
+                                    "seconds in (0, 3600]"),
               "--threads": (args.threads, 1 <= args.threads <= MAX_THREADS,
                             f"from 1 to {MAX_THREADS}")}
     for name, (value, ok, allowed) in checks.items():
@@ -108,7 +115,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     refuse_unstable(parser, model, spec.controllers, reading, settings, hardware, args.force)
     runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)
-    client = _connect(parser, args.scheduler)
+    client = connect_or_exit(parser, args.scheduler, args.connect_timeout)
     projected = projected_bytes(spec.samples, model.n, len(model.p), runs)
     folder = OutputFolder(parser, "--out", args.out, "sim.robustness", projected,
                           hint="fewer --samples")
@@ -116,7 +123,25 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     with one_line_warnings(), folder as out, contextlib.ExitStack() as stack:
         if client is not None:
             stack.enter_context(client)
-        return _run(args, spec, out, client)
+        try:
+            return _run(args, spec, out, client)
+        except Exception as err:
+            if client is None or not scheduler_gone(err):
+                raise
+            raise SchedulerGone(args.scheduler, err, args.out) from None
+
+
+class SchedulerGone(SystemExit):
+    """The Dask scheduler went away mid-run: one line, exit status 1 (``--out`` as it was)."""
+
+    def __init__(self, address: str, err: BaseException, out: Path):
+        import logging
+
+        logging.disable(logging.CRITICAL)  # the Dask client's farewells: the command ends here
+        first = (str(err).strip().splitlines() or ["no answer"])[0][:100]
+        print(f"armctl: the Dask scheduler at {address} went away during the run "
+              f"({type(err).__name__}: {first}); {out} is as it was", file=sys.stderr)
+        super().__init__(1)
 
 
 def _check_memory(parser, samples: int, n: int) -> None:
@@ -137,19 +162,6 @@ def _portable(model: str) -> str:
     """A model name as given, a model folder as an absolute path: the spec travels to
     threads and Dask workers, whose working folder may differ."""
     return str(Path(model).resolve()) if "/" in model or model.startswith(".") else model
-
-
-def _connect(parser, address: str | None):
-    """A Dask client of the scheduler at ``address`` (None for local threads); a scheduler
-    that cannot be reached exits 2 naming ``--scheduler``, before anything runs."""
-    if address is None:
-        return None
-    from sim.studies.robustness.run import SchedulerError, connect
-
-    try:
-        return connect(address)
-    except SchedulerError as err:
-        parser.error(f"argument --scheduler: {err}")
 
 
 def _run(args, spec, out, client) -> int:
