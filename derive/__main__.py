@@ -17,6 +17,10 @@ from pathlib import Path
 from derive.planar.arm import DEFAULT_PARAMETERS, Q1_ZEROS
 
 REPO = Path(__file__).resolve().parent.parent
+#: Chains longer than this get an estimate of the work before it starts.
+ESTIMATE_FROM = 12
+#: Longest chain derived without --force.
+MAX_JOINTS = 30
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 NAME_MAX = 128  # characters of a model name
 
@@ -59,7 +63,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--force", action="store_true",
                         help="with --urdf: accept masses, inertias, lengths and axes beyond the "
                              "ranges of real arms (10^4 kg, 10^4 kg m^2, 100 m, axis length "
-                             "10^-3 to 10^3)")
+                             f"10^-3 to 10^3), and a chain of more than {MAX_JOINTS} joints")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -178,6 +182,7 @@ def _urdf(parser, args, models: Path | None) -> int:
                 raise UrdfError(f"{args.urdf}: robot name {name!r} is not a folder name; "
                                 "give --name")
         out = args.out if args.out is not None else models / name
+        _check_size(args)
         manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name,
                                     strict=args.strict, force=args.force)
     except (UrdfError, OutputFolderError) as err:
@@ -186,6 +191,35 @@ def _urdf(parser, args, models: Path | None) -> int:
         return _full(parser, err, out)
     _report(manifest, out, time.perf_counter() - start)
     return 0
+
+
+def estimate(n: int) -> tuple[float, float, float]:
+    """``(seconds, output bytes, peak memory bytes)`` to derive a chain of ``n`` joints:
+    power laws through two measured chains (18 joints: 24 s, a 48 MB folder, 225 MB peak
+    RSS, measured for this estimate; 50 joints: 806 s, 370 MB, 1.64 GB, as issue #25
+    measured them); the folder and the memory grow as n^2, the time as n^3.5."""
+    ratio = n / 18
+    return 24.0 * ratio ** 3.5, 48e6 * ratio ** 2, 225e6 * ratio ** 2
+
+
+def _check_size(args) -> None:
+    """Before a long derivation: the chain's size and an estimate for one over
+    :data:`ESTIMATE_FROM` joints; one over :data:`MAX_JOINTS` is a ``UrdfError`` without
+    --force."""
+    from armctl.base.disk import human_bytes
+    from derive.chain.extract import extract_chain
+    from derive.chain.urdf import UrdfError, read_urdf
+
+    n = extract_chain(read_urdf(args.urdf, force=args.force), base=args.base, tip=args.tip).n
+    if n <= ESTIMATE_FROM:
+        return
+    seconds, size, memory = estimate(n)
+    about = (f"about {seconds / 60:.0f} min" if seconds >= 120 else f"about {seconds:.0f} s") \
+        + f", {human_bytes(size)} of output and {human_bytes(memory)} of memory"
+    if n > MAX_JOINTS and not args.force:
+        raise UrdfError(f"{args.urdf}: the chain has {n} joints; derive takes at most "
+                        f"{MAX_JOINTS} without --force (this one would need {about})")
+    print(f"armctl: a chain of {n} joints: {about} (estimated)", file=sys.stderr, flush=True)
 
 
 def _report(manifest: dict, out: Path, elapsed: float) -> None:
