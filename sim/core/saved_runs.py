@@ -32,7 +32,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from armctl.base.npz import NpzError, read_npz
+from armctl.base.npz import MAX_RATIO, NpzError, npz_headers, read_npz
 from armctl.base.tape import TAPE_KEYS, TapeError, function_from_tape, tape_of
 from sim.core.outputs import atomic_path
 from sim.core.trajectory import NamedSignals
@@ -119,22 +119,25 @@ def read_trajectory(path: Path) -> StoredRun:
     or run code.
     """
     path = Path(path)
-    try:
-        stored = read_npz(path)
-    except NpzError as err:
-        raise ValueError(f"{path}: not a trajectory file ({err})") from None
     needed = ["t", "q", "q_ref", "p", "parameter_names", "case", "controller", "variant",
               "model"]
-    missing = [k for k in needed if k not in stored]
-    if any(f"points.{k}" not in stored for k in TAPE_KEYS):
-        missing.append("points.* (the tape of its forward kinematics)")
-    if missing:
-        raise ValueError(f"{path}: not an armctl trajectory with its model, missing {missing} "
-                         "(an older armctl wrote it: run the study again)")
+    wanted = {*needed, *(f"points.{k}" for k in TAPE_KEYS)}
+    try:
+        headers = npz_headers(path, wanted)  # shapes first: nothing is loaded yet
+        missing = [k for k in needed if k not in headers]
+        if any(f"points.{k}" not in headers for k in TAPE_KEYS):
+            missing.append("points.* (the tape of its forward kinematics)")
+        if missing:
+            raise ValueError(f"{path}: not an armctl trajectory with its model, missing "
+                             f"{missing} (an older armctl wrote it: run the study again)")
+        t, q, q_ref = (headers[k][0] for k in ("t", "q", "q_ref"))
+        if len(t) != 1 or len(q) != 2 or q[0] != t[0] or q_ref != q:
+            raise ValueError(f"{path}: t {t}, q {q} and q_ref {q_ref} must be (N+1,), "
+                             "(N+1, n), (N+1, n)")
+        stored = read_npz(path, names=wanted, max_ratio=MAX_RATIO)  # dq, u are not needed
+    except NpzError as err:
+        raise ValueError(f"{path}: not a trajectory file ({err})") from None
     t, q, q_ref = stored["t"], stored["q"], stored["q_ref"]
-    if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size or q_ref.shape != q.shape:
-        raise ValueError(f"{path}: t {t.shape}, q {q.shape} and q_ref {q_ref.shape} must be "
-                         "(N+1,), (N+1, n), (N+1, n)")
     try:
         points = function_from_tape("points", {k: stored[f"points.{k}"] for k in TAPE_KEYS},
                                     ["q", "p"], ["P"], where=f"{path} (points)")
