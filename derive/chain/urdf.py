@@ -71,10 +71,12 @@ class Joint:
 class Link:
     """One ``<link>``; ``inertial`` in the link frame (zero mass when absent).
 
-    ``problem`` says why the inertia is not physical (a tensor that is not positive
-    definite), or is None. It is refused only for a link whose body moves with the chain
-    (:func:`derive.chain.extract.extract_chain`): a link that stays with the fixed base never enters
-    the dynamics, and real robots' files carry such links (e.g. Tiago's antennas)."""
+    ``problem`` says why the inertia is not physical (a negative principal moment, or the
+    triangle inequality broken: :func:`derive.chain.physical.inertia_problem`), or is None.
+    It is refused only for a link whose body moves with the chain
+    (:func:`derive.chain.extract.extract_chain`): a link that stays with the fixed base never
+    enters the dynamics, and real robots' files carry such links (e.g. Tiago's antennas).
+    ``has_inertial`` says whether the link has an ``<inertial>``; ``line`` is its line."""
 
     name: str
     inertial: Inertial
