@@ -18,7 +18,7 @@ from sim.cli.options import (
     readings_or_exit,
     typed_reading_flag,
 )
-from sim.cli.profile_fit import refuse_idle_profile
+from sim.cli.preflight import refuse_idle_profile
 
 __all__ = ["main"]
 

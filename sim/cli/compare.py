@@ -24,7 +24,7 @@ from sim.cli.options import (
     settings_and_model,
     typed_reading_flag,
 )
-from sim.cli.profile_fit import refuse_idle_profile
+from sim.cli.preflight import refuse_idle_profile
 from sim.cli.progress import frame_bar, progress_bar
 
 __all__ = ["main"]

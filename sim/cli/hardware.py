@@ -21,7 +21,7 @@ from sim.cli.options import (
     refuse_unstable,
     settings_and_model,
 )
-from sim.cli.profile_fit import refuse_idle_profile
+from sim.cli.preflight import refuse_idle_profile
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.core.checks import whole_multiple

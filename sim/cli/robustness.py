@@ -27,9 +27,13 @@ from sim.cli.options import (
     scheduler_address,
     typed_reading_flag,
 )
-from sim.cli.profile_fit import refuse_idle_profile
+from sim.cli.preflight import (
+    CONNECT_TIMEOUT,
+    connect_or_exit,
+    refuse_idle_profile,
+    scheduler_gone,
+)
 from sim.cli.progress import progress_bar
-from sim.cli.scheduler import CONNECT_TIMEOUT, connect_or_exit, scheduler_gone
 from sim.studies.common.perturbations import PerturbationSettings
 from sim.studies.robustness.result import projected_bytes
 

@@ -1,11 +1,14 @@
-"""``--scheduler``: reaching a Dask scheduler with a timeout, and saying when nothing happens.
+"""Checks a command makes before any work, beyond its options': the run and the cluster.
 
-Before any sample runs, :func:`connect_or_exit` first probes the address with a plain TCP
-connection (a Dask scheduler greets every connection at once, so a port that accepts and
-then stays silent is named after ``timeout`` seconds, where ``distributed.Client`` would wait
-forever), then connects, then waits up to ``timeout`` seconds for a worker, with a notice if
-none has joined (the study then waits for one). :func:`scheduler_gone` tells a run that ended
-because the scheduler went away, for one line instead of a traceback.
+:func:`refuse_idle_profile`: a hardware profile must leave the run something to do (a
+control period no longer than the run, a delay that lets a torque arrive before it ends).
+
+``--scheduler``: before any sample runs, :func:`connect_or_exit` first probes the address
+with a plain TCP connection (a Dask scheduler greets every connection at once, so a port that
+accepts and then stays silent is named after ``timeout`` seconds, where ``distributed.Client``
+would wait forever), then connects, then waits up to ``timeout`` seconds for a worker, with a
+notice if none has joined (the study then waits for one). :func:`scheduler_gone` tells a run
+that ended because the scheduler went away, for one line instead of a traceback.
 """
 from __future__ import annotations
 
@@ -13,7 +16,21 @@ import socket
 import sys
 import time
 
-__all__ = ["connect_or_exit", "probe", "scheduler_gone", "CONNECT_TIMEOUT"]
+__all__ = ["refuse_idle_profile", "connect_or_exit", "probe", "scheduler_gone",
+           "CONNECT_TIMEOUT"]
+
+
+def refuse_idle_profile(parser, flag: str, profile, settings) -> None:
+    """``parser.error`` (one line naming ``flag``) unless ``profile``'s control period fits in
+    the run of ``settings`` and its delay lets a torque arrive before the run ends
+    (:meth:`sim.engine.hardware.HardwareProfile.check_run`)."""
+    from sim.engine.hardware import HardwareProfileError
+
+    try:
+        profile.check_run(settings.duration, settings.dt)
+    except HardwareProfileError as err:
+        parser.error(f"argument {flag}: {err}")
+
 
 #: Seconds to reach the scheduler, and to wait for its first worker before the notice.
 CONNECT_TIMEOUT = 10.0
