@@ -17,6 +17,10 @@ from pathlib import Path
 from derive.planar.arm import DEFAULT_PARAMETERS, Q1_ZEROS
 
 REPO = Path(__file__).resolve().parent.parent
+#: Chains longer than this get an estimate of the work before it starts.
+ESTIMATE_FROM = 12
+#: Longest chain derived without --force.
+MAX_JOINTS = 30
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 NAME_MAX = 128  # characters of a model name
 
@@ -52,6 +56,14 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default in a source checkout: generated/<name>; "
                              "required for an installed armctl)")
+    parser.add_argument("--strict", action="store_true",
+                        help="with --urdf: refuse what is otherwise warned of (an element or "
+                             "attribute URDF does not define, a moving joint without <limit>, a "
+                             "moving link without <inertial>)")
+    parser.add_argument("--force", action="store_true",
+                        help="with --urdf: accept masses, inertias, lengths and axes beyond the "
+                             "ranges of real arms (10^4 kg, 10^4 kg m^2, 100 m, axis length "
+                             f"10^-3 to 10^3), and a chain of more than {MAX_JOINTS} joints")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -68,12 +80,14 @@ def _stage_bar(quiet: bool):
     stderr, silent off a terminal."""
     from tqdm import tqdm
 
+    from armctl.base.interrupts import raise_if_interrupted
     from derive.codegen.planar import STAGES
 
     bar = tqdm(total=len(STAGES), unit="stage", file=sys.stderr, leave=False,
                disable=quiet or not sys.stderr.isatty())
 
     def report(stage: str) -> None:  # a stage has begun: the ones before it are done
+        raise_if_interrupted()
         if stage in STAGES:
             bar.update(STAGES.index(stage) - bar.n)
         bar.set_description_str(stage)
@@ -86,6 +100,9 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.urdf is None:
         for flag in ("base", "tip", "name"):
             if getattr(args, flag) is not None:
+                parser.error(f"argument --{flag}: only with --urdf")
+        for flag in ("strict", "force"):
+            if getattr(args, flag):
                 parser.error(f"argument --{flag}: only with --urdf")
     else:
         for flag in ("links", "q1_zero"):
@@ -101,9 +118,10 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     if args.out is None and models is None:
         parser.error("argument --out: required outside a source checkout (the installed models "
                      "are read-only), e.g. --out models/arm2")
+    from armctl.base.command import one_line_warnings
     from armctl.base.output_folder import signals_end_the_block
 
-    with signals_end_the_block():  # SIGTERM, Ctrl-C: the temporary folder is removed
+    with signals_end_the_block(), one_line_warnings():  # SIGTERM, Ctrl-C: the temporary folder is removed
         if args.urdf is None:
             return _planar(parser, args.links if args.links is not None else 2,
                            args.q1_zero or "horizontal", args.out, models, args.quiet)
@@ -114,6 +132,17 @@ def _fail(parser: argparse.ArgumentParser, err: Exception) -> int:
     """Report ``err`` as one line (``prog: error: ...``); the exit status 2."""
     print(f"{parser.prog}: error: {err}", file=sys.stderr)
     return 2
+
+
+def _full(parser: argparse.ArgumentParser, err: OSError, out: Path) -> int:
+    """One line for a full disk under ``--out`` (its temporary folder is gone); status 1."""
+    from armctl.base.disk import full_message, is_full
+
+    if not is_full(err):
+        raise err
+    print(f"{parser.prog}: error: {full_message(err, out)}; {out} is as it was",
+          file=sys.stderr)
+    return 1
 
 
 def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | None,
@@ -130,6 +159,8 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
         manifest = write_model(links, out, q1_zero, progress=report)
     except OutputFolderError as err:
         return _fail(parser, err)
+    except OSError as err:
+        return _full(parser, err, out)
     finally:
         close()
     _report(manifest, out, time.perf_counter() - start)
@@ -137,24 +168,58 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
 
 
 def _urdf(parser, args, models: Path | None) -> int:
+    from derive.chain.urdf import UrdfError, read_urdf
     from derive.codegen.artifacts import OutputFolderError
     from derive.codegen.chain import write_urdf_model
-    from derive.chain.urdf import UrdfError, read_urdf
 
     start = time.perf_counter()
+    out = args.out
     try:
         name = args.name
         if name is None and args.out is None:
-            name = read_urdf(args.urdf).name
+            name = read_urdf(args.urdf, force=args.force).name
             if not NAME.fullmatch(name):
                 raise UrdfError(f"{args.urdf}: robot name {name!r} is not a folder name; "
                                 "give --name")
         out = args.out if args.out is not None else models / name
-        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name)
+        _check_size(args)
+        manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name,
+                                    strict=args.strict, force=args.force)
     except (UrdfError, OutputFolderError) as err:
         return _fail(parser, err)
+    except OSError as err:
+        return _full(parser, err, out)
     _report(manifest, out, time.perf_counter() - start)
     return 0
+
+
+def estimate(n: int) -> tuple[float, float, float]:
+    """``(seconds, output bytes, peak memory bytes)`` to derive a chain of ``n`` joints:
+    power laws through two measured chains (18 joints: 24 s, a 48 MB folder, 225 MB peak
+    RSS, measured for this estimate; 50 joints: 806 s, 370 MB, 1.64 GB, as issue #25
+    measured them); the folder and the memory grow as n^2, the time as n^3.5."""
+    ratio = n / 18
+    return 24.0 * ratio ** 3.5, 48e6 * ratio ** 2, 225e6 * ratio ** 2
+
+
+def _check_size(args) -> None:
+    """Before a long derivation: the chain's size and an estimate for one over
+    :data:`ESTIMATE_FROM` joints; one over :data:`MAX_JOINTS` is a ``UrdfError`` without
+    --force."""
+    from armctl.base.disk import human_bytes
+    from derive.chain.extract import extract_chain
+    from derive.chain.urdf import UrdfError, read_urdf
+
+    n = extract_chain(read_urdf(args.urdf, force=args.force), base=args.base, tip=args.tip).n
+    if n <= ESTIMATE_FROM:
+        return
+    seconds, size, memory = estimate(n)
+    about = (f"about {seconds / 60:.0f} min" if seconds >= 120 else f"about {seconds:.0f} s") \
+        + f", {human_bytes(size)} of output and {human_bytes(memory)} of memory"
+    if n > MAX_JOINTS and not args.force:
+        raise UrdfError(f"{args.urdf}: the chain has {n} joints; derive takes at most "
+                        f"{MAX_JOINTS} without --force (this one would need {about})")
+    print(f"armctl: a chain of {n} joints: {about} (estimated)", file=sys.stderr, flush=True)
 
 
 def _report(manifest: dict, out: Path, elapsed: float) -> None:

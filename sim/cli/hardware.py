@@ -23,6 +23,7 @@ from sim.cli.options import (
     refuse_unstable,
     settings_and_model,
 )
+from sim.cli.preflight import refuse_idle_profile
 from sim.cli.progress import progress_bar
 from sim.controllers import names
 from sim.core.checks import whole_multiple
@@ -154,6 +155,8 @@ def main(argv=None, prog: str = "python -m sim.hardware") -> int:
     _check_default_profiles(parser, argv, model.n, settings.dt)
     profiles = [hardware_profile(parser, p, model.n, settings.dt, flag="--profiles")
                 for p in dict.fromkeys(args.profiles)]
+    for profile in profiles:
+        refuse_idle_profile(parser, "--profiles", profile, settings)
     spec = HardwareStudySpec(
         cases=tuple(cases), controllers=controllers_of(args, model),
         profiles=tuple(profiles), boundary_layer=args.boundary_layer, phis=tuple(args.phi),

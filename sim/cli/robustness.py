@@ -9,6 +9,7 @@ import argparse
 import contextlib
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -27,6 +28,12 @@ from sim.cli.options import (
     refuse_unstable,
     scheduler_address,
     typed_reading_flag,
+)
+from sim.cli.preflight import (
+    CONNECT_TIMEOUT,
+    connect_or_exit,
+    refuse_idle_profile,
+    scheduler_gone,
 )
 from sim.cli.progress import progress_bar
 from sim.studies.common.perturbations import PerturbationSettings
@@ -49,6 +56,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                         help="Dask scheduler, e.g. tcp://HOST:PORT (default: local threads); "
                              "its workers need the same armctl and a C compiler (else the "
                              "slower VM) and reach the model at the same path")
+    parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="S",
+                        help="with --scheduler: seconds to reach it, and to wait for its first "
+                             f"worker before a notice (default {CONNECT_TIMEOUT:g})")
     add_options(parser, "case", "scenario", "controller", "reading", "model", "duration", "dt")
     parser.add_argument("--percent", type=float, default=d.percent, help="mass and length spread P in %% (default 20)")
     parser.add_argument("--payload", type=float, default=d.payload, help="maximum tip payload in kg (default 1)")
@@ -86,6 +96,8 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
               "--sine-torque": (args.sine_torque, args.sine_torque >= 0, ">= 0"),
               "--noise-torque": (args.noise_torque, args.noise_torque >= 0, ">= 0"),
               "--noise-cutoff": (args.noise_cutoff, args.noise_cutoff > 0, "> 0"),
+              "--connect-timeout": (args.connect_timeout, 0 < args.connect_timeout <= 3600,
+                                    "seconds in (0, 3600]"),
               "--threads": (args.threads, 1 <= args.threads <= MAX_THREADS,
                             f"from 1 to {MAX_THREADS}")}
     for name, (value, ok, allowed) in checks.items():
@@ -97,6 +109,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     settings, scenarios, cases = cases_or_exit(parser, args, argv, model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    refuse_idle_profile(parser, "--hardware", hardware, settings)
     from sim.studies.robustness.spec import DEFAULT_PHIS, RobustnessSpec
 
     perturbation = PerturbationSettings(
@@ -114,7 +127,7 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
                     spec.feedforward)
     runs = len(spec.cases) * len(spec.controllers)
     _check_memory(parser, spec.samples, model.n)
-    client = _connect(parser, args.scheduler)
+    client = connect_or_exit(parser, args.scheduler, args.connect_timeout)
     projected = projected_bytes(spec.samples, model.n, len(model.p), runs,
                                 plots=not args.no_plots, sweep=bool(spec.phis))
     folder = OutputFolder(parser, "--out", args.out, "sim.robustness", projected,
@@ -123,7 +136,25 @@ def main(argv=None, prog: str = "python -m sim.robustness") -> int:
     with one_line_warnings(), folder as out, contextlib.ExitStack() as stack:
         if client is not None:
             stack.enter_context(client)
-        return _run(args, spec, out, client, started)
+        try:
+            return _run(args, spec, out, client, started)
+        except Exception as err:
+            if client is None or not scheduler_gone(err):
+                raise
+            raise SchedulerGone(args.scheduler, err, args.out) from None
+
+
+class SchedulerGone(SystemExit):
+    """The Dask scheduler went away mid-run: one line, exit status 1 (``--out`` as it was)."""
+
+    def __init__(self, address: str, err: BaseException, out: Path):
+        import logging
+
+        logging.disable(logging.CRITICAL)  # the Dask client's farewells: the command ends here
+        first = (str(err).strip().splitlines() or ["no answer"])[0][:100]
+        print(f"armctl: the Dask scheduler at {address} went away during the run "
+              f"({type(err).__name__}: {first}); {out} is as it was", file=sys.stderr)
+        super().__init__(1)
 
 
 def _check_memory(parser, samples: int, n: int) -> None:
@@ -148,19 +179,6 @@ def _portable(model: str) -> str:
     here = not (GENERATED_DIR / model / "manifest.json").is_file() and \
         (Path(model) / "manifest.json").is_file()  # a model folder found in the current folder
     return str(Path(model).resolve()) if "/" in model or model.startswith(".") or here else model
-
-
-def _connect(parser, address: str | None):
-    """A Dask client of the scheduler at ``address`` (None for local threads); a scheduler
-    that cannot be reached exits 2 naming ``--scheduler``, before anything runs."""
-    if address is None:
-        return None
-    from sim.studies.robustness.run import SchedulerError, connect
-
-    try:
-        return connect(address)
-    except SchedulerError as err:
-        parser.error(f"argument --scheduler: {err}")
 
 
 def _run(args, spec, out, client, started: float) -> int:

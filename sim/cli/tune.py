@@ -19,6 +19,7 @@ from sim.cli.options import (
     settings_and_model,
     typed_reading_flag,
 )
+from sim.cli.preflight import refuse_idle_profile
 from sim.cli.progress import progress_bar
 
 __all__ = ["main"]
@@ -60,6 +61,7 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
     settings, _, _ = cases_or_exit(parser, args, argv, model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)
+    refuse_idle_profile(parser, "--hardware", hardware, settings)
     spec = TuningSpec(model=args.model, reading=reading.name, seed=args.seed,
                       maxiter=args.maxiter, popsize=args.popsize, dt=settings.dt,
                       duration=settings.duration, samples=args.samples, hardware=hardware,
