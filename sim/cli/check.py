@@ -19,7 +19,6 @@ from sim.cli.options import (
     readings_or_exit,
     typed_reading_flag,
 )
-from sim.cli.preflight import refuse_idle_profile
 
 __all__ = ["main"]
 
@@ -33,7 +32,6 @@ def main(argv=None, prog: str = "armctl check") -> int:
     model = load_model_or_exit(parser, args.model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     profile = hardware_profile(parser, args.hardware, model.n, settings.dt)
-    refuse_idle_profile(parser, "--hardware", profile, settings)
     from sim.studies.common.preflight import (
         check_laws,
         format_checks,

@@ -57,6 +57,7 @@ __all__ = ["LQRTSettings", "LQRT", "design_lqrt", "SPEC"]
 
 Weights = Literal["uniform", "bandwidth", "limits"]
 About = Literal["origin", "operating-point", "reference"]
+InputScale = Literal["none", "inertia"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,8 @@ class LQRTSettings:
     bandwidth: float = BANDWIDTH
     about: About = "origin"
     period: float = 0.0
+    input_scale: InputScale = "none"
+    effort_limit: bool = False
 
     def __post_init__(self):
         check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight,
@@ -88,6 +91,10 @@ class LQRTSettings:
         check_nonnegative("LQRTSettings", period=self.period)
         check_choice("LQRTSettings", "weights", self.weights, Weights)
         check_choice("LQRTSettings", "about", self.about, About)
+        check_choice("LQRTSettings", "input_scale", self.input_scale, InputScale)
+        if (self.input_scale == "inertia" or self.effort_limit) and self.about == "origin":
+            raise ValueError("LQRTSettings.input_scale = 'inertia' and effort_limit need about = "
+                             "'operating-point' or 'reference' (the law then uses the model)")
 
 
 class LQRT(GainsMixin):
@@ -95,11 +102,13 @@ class LQRT(GainsMixin):
 
     name = "lqrt"
 
-    def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None, about: About = "origin"):
+    def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None, about: About = "origin",
+                 input_scale: InputScale = "none", effort_limit=None):
         self.gains = {"K": np.asarray(gain, dtype=float)}
         self.n = n
         self.n_states = n
-        self.about = about
+        self.about, self.input_scale = about, input_scale
+        self._limit = None if effort_limit is None else ca.DM(np.asarray(effort_limit, float))
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
         self._nominal = None if model is None else NominalDynamics(model)
 
@@ -117,36 +126,54 @@ class LQRT(GainsMixin):
             return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
         feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[self.n:])
         about = ref.x if self.about == "reference" else self._x_op
-        return feedforward - ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
+        feedback = ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
+        if self.input_scale == "inertia":
+            feedback = ca.mtimes(self._nominal.inertia(x[: self.n]), feedback)
+        return feedforward - feedback
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
-        return ref.q - x[: self.n]
+        if self._limit is None:
+            return ref.q - x[: self.n]
+        # conditional integration: a joint whose command exceeds its drive's limit (which the
+        # drive clips) does not wind up
+        free = ca.fabs(u) < self._limit
+        return ca.if_else(free, ref.q - x[: self.n], 0)
 
 
 def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
     """Gain from ``control.lqr`` on the augmented model (eqs. 20-22)."""
     if settings.about != "origin":
         linear = dataclasses.replace(linear, A=gravity_compensated(model, linear))
+    inertia = model.M(linear.q_op) if settings.input_scale == "inertia" else None
+    if inertia is not None:  # the gain acts on accelerations: u = M(q*) v at the design pose
+        linear = dataclasses.replace(linear, B=linear.B @ inertia, D=linear.D @ inertia)
     A_aug, B_aug = augment_with_integrator(linear)
     if settings.weights == "bandwidth":
         Q, R = bandwidth_weights(model, linear.q_op, settings.bandwidth, integral=True)
+        if inertia is not None:
+            R = np.eye(linear.n)  # each joint a triple integrator in v: poles at -bandwidth
     elif settings.weights == "limits":
         Q, R = limit_weights(model, integral=True)
+        if inertia is not None:
+            R = inertia @ R @ inertia
     else:
         Q = settings.q_weight * np.eye(A_aug.shape[0])
         R = settings.r_weight * np.eye(linear.n)
-    gain = lqr_gain(A_aug, B_aug, Q, R, settings.period)
+    gain = lqr_gain(A_aug, B_aug, Q, (R + R.T) / 2, settings.period)
     if settings.about == "origin":
         return LQRT(gain, linear.n)
+    limit = np.asarray(model.limits.effort, dtype=float) if settings.effort_limit else None
     return LQRT(gain, linear.n, np.concatenate([linear.q_op, np.zeros(linear.n)]), model,
-                settings.about)
+                settings.about, settings.input_scale, limit)
 
 
 def arm_design(model, timing: LoopTiming) -> dict:
     """On an arm other than the paper's: bandwidth weights, designed about the design pose,
     acting on the state error (``about="reference"``), with the discrete Riccati equation at
     the control period of a sampled law (``timing.riccati_period``)."""
-    return {"weights": "bandwidth", "about": "reference", "period": timing.riccati_period}
+    return {"weights": "bandwidth", "about": "reference", "period": timing.riccati_period,
+            "input_scale": "inertia",
+            "effort_limit": bool(np.isfinite(np.asarray(model.limits.effort, float)).any())}
 
 
 def tunable(settings: LQRTSettings) -> dict:

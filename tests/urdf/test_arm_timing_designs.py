@@ -118,8 +118,12 @@ def test_the_discrete_riccati_gain_holds_the_sampled_loop_the_continuous_one_doe
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     assert controller_settings(law, PAPER, panda, timing).period == 1e-3
-    discrete = design_controller(law, panda, PAPER, timing)
-    continuous = design_controller(law, panda, PAPER, timing, period=0.0)
+    # LQRT's per-arm gain acts on accelerations (its poles sit at the bandwidth either way);
+    # on torques, with the diagonal bandwidth weights, the continuous gain puts poles near
+    # 1,300 1/s, which a 1 kHz loop with a period of delay cannot hold
+    torques = {"input_scale": "none"} if law == "lqrt" else {}
+    discrete = design_controller(law, panda, PAPER, timing, **torques)
+    continuous = design_controller(law, panda, PAPER, timing, period=0.0, **torques)
     assert check_stability(panda, discrete, SETTINGS, lab, q=q).numerically_stable
     assert not check_stability(panda, continuous, SETTINGS, lab, q=q).numerically_stable
 
@@ -177,3 +181,26 @@ def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_ter
     np.testing.assert_allclose(_evaluate(fed, x, xi, ref),
                                _evaluate(lqrt, x, xi, ref) + panda.M(q_r) @ ddq_r
                                + panda.V(q_r, dq_r), rtol=1e-11, atol=1e-11)
+
+
+def test_lqrt_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(panda):
+    """u = G + F - M(q) K [x - x_r; x_e]: at the design pose each joint is a triple
+    integrator in v, and the bandwidth weights with R = I put its three poles at -omega."""
+    from sim.engine.stability import check_stability
+
+    lqrt = design_controller("lqrt", panda)
+    assert lqrt.input_scale == "inertia" and lqrt._limit is not None
+    report = check_stability(panda, lqrt, SETTINGS, q=design_pose(panda))
+    poles = report.poles[np.abs(report.poles) > 1e-6]
+    np.testing.assert_allclose(np.abs(poles), 10.0, rtol=2e-2)
+
+
+def test_lqrt_stops_integrating_a_joint_whose_command_exceeds_its_effort_limit(panda):
+    lqrt = design_controller("lqrt", panda)
+    n = panda.n
+    x, xi = np.zeros(2 * n), np.zeros(n)
+    ref = ReferenceSample(ca.DM(np.full(n, 0.3)), ca.DM.zeros(n), ca.DM.zeros(n))
+    limit = np.asarray(panda.limits.effort)
+    u = np.where(np.arange(n) % 2 == 0, 2 * limit, 0.5 * limit)  # joints 1, 3, 5, 7 beyond
+    rate = np.asarray(ca.evalf(lqrt.integrand(ca.DM(x), ca.DM(xi), ref, ca.DM(u)))).ravel()
+    np.testing.assert_array_equal(rate, np.where(np.arange(n) % 2 == 0, 0.0, 0.3))
