@@ -3,7 +3,7 @@
 The geometry and the inertias of the URDF are numbers baked into the generated
 code; what may change at run time, without re-deriving, is the parameter vector
 
-    p = [s1..sn, mp, g, b1..bn, fc1..fcn]
+    p = [s1..sn, mp, g, b1..bn, fc1..fcn, ia1..ian]
 
 - ``s_i`` (1): mass scale of body ``i``; its mass and inertia are multiplied by
   ``s_i``, its centre of mass stays where it is (kind ``"mass_scale"``, default 1);
@@ -12,7 +12,9 @@ code; what may change at run time, without re-deriving, is the parameter vector
 - ``b_i`` (N m s/rad, or N s/m for a prismatic joint): viscous friction, default the
   URDF's ``<dynamics damping>`` (kind ``"viscous"``, may be 0);
 - ``fc_i`` (N m, or N): Coulomb friction, default ``<dynamics friction>``
-  (kind ``"coulomb"``, may be 0).
+  (kind ``"coulomb"``, may be 0);
+- ``ia_i`` (kg m^2, or kg): armature, the rotor inertia reflected through the gear, added
+  to ``M_ii`` (kind ``"armature"``, default 0; URDF has no element for it).
 """
 from __future__ import annotations
 
@@ -36,7 +38,7 @@ class SerialArm:
     ----------
     q, dq, ddq, tau : sympy.Matrix (n, 1)
         Joint positions (rad or m), rates, accelerations, efforts (N m or N).
-    scale, viscous, coulomb : tuple of sympy.Symbol (n,)
+    scale, viscous, coulomb, armature : tuple of sympy.Symbol (n,)
     mp, g : sympy.Symbol
     """
 
@@ -50,6 +52,7 @@ class SerialArm:
     g: sp.Symbol
     viscous: tuple
     coulomb: tuple
+    armature: tuple
 
     @property
     def n(self) -> int:
@@ -57,8 +60,9 @@ class SerialArm:
 
     @property
     def p(self) -> sp.Matrix:
-        """``[s1..sn, mp, g, b1..bn, fc1..fcn]`` (module docstring)."""
-        return sp.Matrix([*self.scale, self.mp, self.g, *self.viscous, *self.coulomb])
+        """``[s1..sn, mp, g, b1..bn, fc1..fcn, ia1..ian]`` (module docstring)."""
+        return sp.Matrix([*self.scale, self.mp, self.g, *self.viscous, *self.coulomb,
+                          *self.armature])
 
     @property
     def parameters(self) -> tuple[Parameter, ...]:
@@ -77,6 +81,10 @@ class SerialArm:
         out += [Parameter(f"fc{i}", float(j.friction), "N" if j.prismatic else "N m",
                           f"Coulomb friction of joint {j.name!r}", "coulomb", allow_zero=True)
                 for i, j in enumerate(joints, 1)]
+        out += [Parameter(f"ia{i}", 0.0, "kg" if j.prismatic else "kg m^2",
+                          f"armature (reflected rotor inertia) of joint {j.name!r}", "armature",
+                          allow_zero=True)
+                for i, j in enumerate(joints, 1)]
         return tuple(out)
 
 
@@ -92,4 +100,5 @@ def serial_arm(chain: SerialChain) -> SerialArm:
 
     return SerialArm(chain=chain, q=column("q"), dq=column("dq"), ddq=column("ddq"),
                      tau=column("tau"), scale=row("s"), mp=sp.Symbol("mp", nonnegative=True),
-                     g=sp.Symbol("g", nonnegative=True), viscous=row("b"), coulomb=row("fc"))
+                     g=sp.Symbol("g", nonnegative=True), viscous=row("b"), coulomb=row("fc"),
+                     armature=row("ia"))

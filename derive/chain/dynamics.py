@@ -6,7 +6,9 @@ centre of mass, COM Jacobian ``Jv_i``, angular Jacobian ``Jw_i``) and of the pay
 
     T = 1/2 dq^T M(q) dq,   M = sum_i s_i (m_i Jv_i^T Jv_i + Jw_i^T I_i Jw_i) + mp Jt^T Jt,
 
-so M is the Hessian of T in ``dq``, as Euler-Lagrange defines it. Differentiating
+so M is the Hessian of T in ``dq``, as Euler-Lagrange defines it; the armature ``ia`` of
+each joint adds ``diag(ia)`` to M and ``1/2 sum ia_i dq_i^2`` to T (a rotor spinning with
+its joint, its own gyroscopic terms neglected, as Pinocchio's ``armature`` does). Differentiating
 ``T`` along the motion gives a Coriolis matrix in closed form, without any symbolic
 derivative of M:
 
@@ -101,6 +103,7 @@ def _inertia_terms(kin: Kinematics, vel, n: int):
                     M[j][k] += term_m
     Mm = sp.zeros(n, n)
     for j in range(n):
+        M[j][j] += arm.armature[j]
         for k in range(j, n):
             Mm[j, k] = Mm[k, j] = tape.let(M[j][k])
     Cm = sp.Matrix([[tape.let(C[j][k]) for k in range(n)] for j in range(n)])
@@ -120,7 +123,8 @@ def derive_serial(arm: SerialArm) -> SerialEquations:
     h = inverse_dynamics(kin, list(arm.dq), zeros, arm.g)
     F = sp.Matrix([b * dq + fc * sp.sign(dq)
                    for b, fc, dq in zip(arm.viscous, arm.coulomb, arm.dq)])
-    ID = inverse_dynamics(kin, list(arm.dq), list(arm.ddq), arm.g) + F
+    ID = (inverse_dynamics(kin, list(arm.dq), list(arm.ddq), arm.g) + F
+          + sp.Matrix([ia * a for ia, a in zip(arm.armature, arm.ddq)]))
 
     T = sp.S.Zero
     P = sp.S.Zero
@@ -130,6 +134,7 @@ def derive_serial(arm: SerialArm) -> SerialEquations:
         P += arm.scale[i] * body.mass * (body.p[2] + body.r[2])
     last = len(kin.bodies) - 1
     v_tip = add(vel.v[last], cross(vel.w[last], sub(kin.tip, kin.bodies[last].p)))
+    T += sum((ia * dq ** 2 for ia, dq in zip(arm.armature, arm.dq)), sp.S.Zero)
     T = tape.let((T + arm.mp * dot(v_tip, v_tip)) / 2)
     P = tape.let(arm.g * (P + arm.mp * kin.tip[2]))
     points = sp.Matrix([[b.p[r] for b in kin.bodies] + [kin.tip[r]] for r in range(3)])

@@ -1,7 +1,8 @@
 """CasADi Functions, C source and manifest of a serial chain read from a URDF.
 
 Same folder layout and function names as the planar arms (:mod:`derive.codegen.planar`),
-with ``p = [s1..sn, mp, g, b1..bn, fc1..fcn]`` (:mod:`derive.chain.arm`):
+with ``p = [s1..sn, mp, g, b1..bn, fc1..fcn, ia1..ian]`` (:mod:`derive.chain.arm`), and
+the regressor ``Y`` and nominal standard parameters ``pi`` (:mod:`derive.codegen.regressor`):
 
 =========  ==========  =========================================================
 function   inputs      outputs
@@ -39,9 +40,11 @@ import numpy as np
 from derive.chain.arm import SerialArm, serial_arm
 from derive.chain.dynamics import SerialEquations, derive_serial
 from derive.chain.extract import SerialChain, extract_chain
+from derive.chain.regressor import derive_regression
 from derive.chain.urdf import UrdfError, read_urdf
 from derive.codegen.artifacts import check_output_folder, write_folder
 from derive.codegen.linear_solve import LDLT
+from derive.codegen.regressor import build_regressor_functions, regressor_fields
 from derive.codegen.to_casadi import SympyToCasadi
 
 __all__ = ["build_serial_functions", "write_urdf_model", "manifest_fields"]
@@ -153,8 +156,10 @@ def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
     chain = extract_chain(robot, base=base, tip=tip)
     arm = serial_arm(chain)
     functions = build_serial_functions(arm, derive_serial(arm))
+    functions.update(build_regressor_functions(arm, derive_regression(arm)))
     defaults = np.array([par.default for par in arm.parameters])
     _check_mass_matrix(chain, functions, defaults, robot.source)
     sha = hashlib.sha256(Path(urdf).read_bytes()).hexdigest()
-    return write_folder(out_dir, functions, manifest_fields(chain, arm, Path(urdf).name, sha),
-                        name=name)
+    fields = {**manifest_fields(chain, arm, Path(urdf).name, sha),
+              **regressor_fields(arm, functions, defaults)}
+    return write_folder(out_dir, functions, fields, name=name)

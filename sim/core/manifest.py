@@ -50,7 +50,8 @@ REQUIRED = {"model": str, "links": int, "files": dict, "functions": dict, "param
             "c_source": str, "tapes": str}
 #: Keys some manifests have (URDF models, older planar ones), and their types.
 OPTIONAL = {"description": str, "q1_zero": str, "source_sha256": str, "tools": dict,
-            "source": dict, "joint_names": list, "joints": list, "points": str}
+            "source": dict, "joint_names": list, "joints": list, "points": str,
+            "regressor": dict, "identification": dict}
 _PARAMETER = {"name": str, "default": _NUMBER, "unit": str, "kind": str, "allow_zero": bool}
 _FUNCTION = {"file": str, "inputs": list, "outputs": list}
 #: Functions :class:`sim.core.model.Model` evaluates (``points`` and ``friction`` are optional).
