@@ -137,9 +137,9 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
 
 
 def _urdf(parser, args, models: Path | None) -> int:
+    from derive.chain.urdf import UrdfError, read_urdf
     from derive.codegen.artifacts import OutputFolderError
     from derive.codegen.chain import write_urdf_model
-    from derive.chain.urdf import UrdfError, read_urdf
 
     start = time.perf_counter()
     try:

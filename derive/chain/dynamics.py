@@ -32,7 +32,12 @@ from dataclasses import dataclass
 import sympy as sp
 
 from derive.chain.arm import SerialArm
-from derive.chain.kinematics import Kinematics, forward_kinematics, point_jacobian, velocities
+from derive.chain.kinematics import (
+    Kinematics,
+    forward_kinematics,
+    point_jacobian,
+    velocities,
+)
 from derive.chain.newton_euler import inverse_dynamics
 from derive.chain.tape import ZERO3, Tape, add, cross, dot, matvec, sub
 

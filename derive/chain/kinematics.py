@@ -26,7 +26,18 @@ from dataclasses import dataclass
 import sympy as sp
 
 from derive.chain.arm import SerialArm
-from derive.chain.tape import ZERO3, Tape, add, const, cross, matmul, matvec, scale, sub, transpose
+from derive.chain.tape import (
+    ZERO3,
+    Tape,
+    add,
+    const,
+    cross,
+    matmul,
+    matvec,
+    scale,
+    sub,
+    transpose,
+)
 
 __all__ = ["Body", "Kinematics", "forward_kinematics", "Velocities", "velocities",
            "PointJacobian", "point_jacobian"]

@@ -33,7 +33,18 @@ import sympy as sp
 
 from derive.chain.arm import SerialArm
 from derive.chain.kinematics import Kinematics, forward_kinematics
-from derive.chain.tape import ZERO3, Tape, add, const, cross, dot, matmul, matvec, scale, sub
+from derive.chain.tape import (
+    ZERO3,
+    Tape,
+    add,
+    const,
+    cross,
+    dot,
+    matmul,
+    matvec,
+    scale,
+    sub,
+)
 
 __all__ = ["BODY_PARAMETERS", "Regression", "derive_regression", "standard_parameter_names",
            "standard_parameter_units"]

@@ -26,10 +26,14 @@ import casadi as ca
 import sympy as sp
 
 from armctl.base.npz import write_npz
+from armctl.base.output_folder import (
+    leftover_name,
+    name_problem,
+    remove_leftovers,
+    signals_held,
+    writable_parent,
+)
 from armctl.base.tape import TAPE_KEYS, tape_of
-
-from armctl.base.output_folder import (leftover_name, name_problem, remove_leftovers, signals_held,
-                                       writable_parent)
 
 __all__ = ["MANIFEST_NAME", "OutputFolderError", "check_output_folder", "source_sha256",
            "source_files", "SOURCE_PACKAGES", "write_folder", "c_identifier"]
@@ -127,11 +131,13 @@ def c_identifier(name: str) -> str:
     return ident if ident[0].isalpha() else f"m_{ident}"
 
 
-def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None = None) -> dict:
+def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None = None,
+                 extra_files: dict | None = None) -> dict:
     """Write ``functions`` into ``out_dir`` with a manifest holding ``fields`` plus the
     source hash, tool versions, signatures and per-file SHA-256; returns the manifest.
     The model is called ``name`` (default the folder's name); its C file is named after
-    :func:`c_identifier` of it."""
+    :func:`c_identifier` of it. ``extra_files`` (file name -> bytes) are written beside
+    them and listed (a URDF model's ``source.urdf``)."""
     out_dir = Path(out_dir)
     check_output_folder(out_dir)
     name = out_dir.name if name is None else name
@@ -157,6 +163,9 @@ def write_folder(out_dir: Path, functions: dict, fields: dict, name: str | None 
             gen.add(fun)
         gen.generate(str(tmp) + "/")
         files[source] = _sha256(tmp / source)
+        for file_name, data in (extra_files or {}).items():
+            (tmp / file_name).write_bytes(data)
+            files[file_name] = _sha256(tmp / file_name)
         manifest = {
             "model": name,
             **fields,

@@ -47,7 +47,11 @@ from derive.codegen.linear_solve import LDLT
 from derive.codegen.regressor import build_regressor_functions, regressor_fields
 from derive.codegen.to_casadi import SympyToCasadi
 
-__all__ = ["build_serial_functions", "write_urdf_model", "manifest_fields"]
+__all__ = ["build_serial_functions", "write_urdf_model", "manifest_fields", "SOURCE_URDF"]
+
+#: The URDF the model was derived from, copied into its folder as it was read, so that the
+#: folder alone can be derived again (``armctl identify`` writes an identified one).
+SOURCE_URDF = "source.urdf"
 
 
 def _translator(arm: SerialArm, eqs: SerialEquations, q, dq, a, p) -> SympyToCasadi:
@@ -122,7 +126,8 @@ def manifest_fields(chain: SerialChain, arm: SerialArm, urdf_name: str, urdf_sha
         "description": f"serial chain of {n} joints of URDF robot {chain.robot!r}, from link "
                        f"{chain.base!r} to {chain.tip!r}; q = URDF joint positions; gravity "
                        "along -z of the root link frame",
-        "source": {"urdf": urdf_name, "urdf_sha256": urdf_sha, "robot": chain.robot,
+        "source": {"urdf": urdf_name, "urdf_sha256": urdf_sha, "copy": SOURCE_URDF,
+                   "robot": chain.robot,
                    "base": chain.base, "tip": chain.tip, "locked_joints": list(chain.locked)},
         "joint_names": [j.name for j in chain.joints],
         "joints": [{"name": j.name, "type": j.type, "links": list(j.links),
@@ -162,4 +167,5 @@ def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
     sha = hashlib.sha256(Path(urdf).read_bytes()).hexdigest()
     fields = {**manifest_fields(chain, arm, Path(urdf).name, sha),
               **regressor_fields(arm, functions, defaults)}
-    return write_folder(out_dir, functions, fields, name=name)
+    return write_folder(out_dir, functions, fields, name=name,
+                        extra_files={SOURCE_URDF: Path(urdf).read_bytes()})

@@ -33,7 +33,11 @@ import casadi as ca
 from derive.codegen.artifacts import MANIFEST_NAME, source_sha256, write_folder
 from derive.codegen.to_casadi import SympyToCasadi
 from derive.planar.arm import PlanarArm, planar_arm
-from derive.planar.hand_linearisation import hand_state_space, hand_symbols, printed_terms
+from derive.planar.hand_linearisation import (
+    hand_state_space,
+    hand_symbols,
+    printed_terms,
+)
 from derive.planar.jacobians import jacobian_terms
 from derive.planar.kinematics import joint_points
 from derive.planar.lagrange import derive_equations

@@ -18,7 +18,11 @@ import casadi as ca
 import numpy as np
 
 from derive.chain.arm import SerialArm
-from derive.chain.regressor import Regression, standard_parameter_names, standard_parameter_units
+from derive.chain.regressor import (
+    Regression,
+    standard_parameter_names,
+    standard_parameter_units,
+)
 from derive.codegen.to_casadi import SympyToCasadi
 
 __all__ = ["build_regressor_functions", "regressor_fields"]

@@ -23,7 +23,7 @@ from sim.core.manifest import (
     read_manifest,
 )
 
-__all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
+__all__ = ["Model", "JointLimits", "load_model", "model_folder", "ModelNotGeneratedError", "StaleModelError",
            "ManifestError", "GENERATED_DIR"]
 
 
@@ -256,6 +256,11 @@ def _folder(name, root) -> Path:
     if _is_path(name, root):
         return Path(name)
     return Path(root if root is not None else GENERATED_DIR) / str(name)
+
+
+def model_folder(name, root: Path | None = None) -> Path:
+    """The folder :func:`load_model` reads for ``name`` (a model name or a folder path)."""
+    return _folder(name, root)
 
 
 def load_model(name="arm2", params=None, root: Path | None = None) -> Model:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["ConsistencySettings", "ConsistentFit", "consistent_fit", "pseudo_inertia",
-           "consistency", "closest_standard"]
+           "consistency", "closest_standard", "admits_consistent"]
 
 
 @dataclass(frozen=True)
@@ -115,3 +115,19 @@ def consistent_fit(Wb, y, weights, base, pi_urdf, n: int,
     value = np.asarray(pi.value, dtype=float)
     return ConsistentFit(pi=value, status=str(problem.status), min_eigenvalues=consistency(value, n),
                          regularisation=settings.regularisation, margin=settings.margin)
+
+
+def admits_consistent(base, beta, n: int, solver: str = "CLARABEL") -> bool:
+    """Whether any standard parameters with base parameters ``beta`` are physically
+    consistent (every pseudo-inertia PSD, friction and armature >= 0): a feasibility SDP,
+    how a plain least-squares estimate is judged."""
+    import cvxpy as cp
+
+    pi = cp.Variable(base.B.shape[1])
+    constraints = [base.B @ pi == beta, pi[10 * n:] >= 0]
+    for i in range(n):
+        P = _pseudo_expr(cp, pi[10 * i: 10 * i + 10])
+        constraints.append((P + P.T) / 2 >> 0)
+    problem = cp.Problem(cp.Minimize(0), constraints)
+    problem.solve(solver=solver)
+    return problem.status in ("optimal", "optimal_inaccurate")
