@@ -98,12 +98,15 @@ def format_validation(validation: list, joints: list) -> str:
     for v in validation:
         lines.append(f"{v['file']}: errors against the measured efforts (N m or N)")
         names = list(v["models"])
-        head = f"  {'joint':<18s}" + "".join(f"{m + ' RMS':>16s}{m + ' max':>14s}" for m in names)
-        lines.append(head + f"{'noise floor':>14s}")
-        for j, joint in enumerate(joints):
-            row = f"  {joint:<18s}" + "".join(f"{v[m]['rms'][j]:16.4g}{v[m]['max'][j]:14.4g}"
+        width = {m: max(12, len(m) + 5) for m in names}
+        head = f"  {'joint':<18s}" + "".join(f"{m + ' RMS':>{width[m]}s}{m + ' max':>{width[m]}s}"
                                               for m in names)
-            lines.append(row + f"{v['noise_floor'][j]:14.4g}")
+        lines.append(head + f"{'noise floor':>13s}")
+        for j, joint in enumerate(joints):
+            row = f"  {joint:<18s}" + "".join(
+                f"{v[m]['rms'][j]:{width[m]}.4g}{v[m]['max'][j]:{width[m]}.4g}" for m in names)
+            lines.append(row + f"{v['noise_floor'][j]:13.4g}")
+        lines.append("  (noise floor: RMS of the measured efforts above the cut-off)")
     return "\n".join(lines)
 
 

@@ -154,7 +154,7 @@ def predict(regressor, experiment, pis: dict, filter_settings: FilterSettings) -
         err = tau - measured
         out[name] = {"tau": tau, "rms": np.sqrt((err ** 2).mean(axis=0)),
                      "max": np.abs(err).max(axis=0)}
-    noise = measured - samples.low(measured)
+    noise = measured - samples.low(samples.tau)[k]
     out["noise_floor"] = np.sqrt((noise ** 2).mean(axis=0))
     return out
 
