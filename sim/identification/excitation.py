@@ -8,7 +8,10 @@ Ganseman, Tukel, de Schutter and Van Brussel, 1997),
     dq_j(t)  = s sum_k ( a_jk cos(k w_f t) + b_jk sin(k w_f t) ),
     ddq_j(t) = s sum_k k w_f ( -a_jk sin(k w_f t) + b_jk cos(k w_f t) ),
 
-periodic with period ``1 / f``, so it can be repeated and averaged. For any coefficients
+periodic with period ``1 / f``, so it can be repeated and averaged. The last harmonic's
+coefficients are set so that every period starts and ends at rest,
+``sum_k a_jk = 0`` (``dq = 0``) and ``sum_k k b_jk = 0`` (``ddq = 0``), so that a robot
+can be brought to ``q(0)`` and started there. For any coefficients
 ``a, b`` the scale ``s`` and the offsets ``c`` are the largest and the centred ones that
 keep every joint within ``(1 - margin)`` of its position range (about its middle), of its
 velocity limit and of its acceleration limit, checked on a grid of ``check_rate`` Hz over
@@ -119,6 +122,10 @@ class Excitation:
 def _scaled(coefficients, settings, limits, grid) -> FourierTrajectory:
     n = limits[0].size
     a, b = np.split(coefficients.reshape(n, 2 * settings.harmonics), 2, axis=1)
+    k = np.arange(1, settings.harmonics + 1)
+    a, b = a.copy(), b.copy()
+    a[:, -1] = -a[:, :-1].sum(axis=1)                      # dq(0) = 0
+    b[:, -1] = -(b[:, :-1] * k[:-1]).sum(axis=1) / k[-1]   # ddq(0) = 0
     unit = FourierTrajectory(settings.frequency, np.zeros(n), a, b)
     q, dq, ddq = unit(grid)
     lower, upper, velocity, acceleration = limits
