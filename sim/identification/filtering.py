@@ -4,7 +4,8 @@ the parallel filtering and decimation of the regressor and the efforts.
 1. Positions ``q`` (and given rates and accelerations) pass through a Butterworth low-pass
    filter forwards and backwards (SciPy's ``butter`` and ``filtfilt``: order 4 each way,
    no phase lag), cut-off ``cutoff`` Hz; missing rates and accelerations are central
-   differences of the filtered positions (``numpy.gradient``).
+   differences of the filtered positions (``numpy.gradient``); rates below
+   :data:`STILL` are 0.
 2. **Parallel filtering**: the regressor ``Y(q, dq, ddq)`` at every sample and the measured
    efforts pass through the *same* zero-phase filter. The filter is linear, so
    ``filt(tau) = filt(Y) pi`` holds exactly, even across the steps of Coulomb friction's
@@ -23,7 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-__all__ = ["FilterSettings", "Samples", "prepare", "parallel", "edge_samples",
+#: Rates below this (rad/s or m/s) are the filter's rounding of a joint that does not move,
+#: and are taken as 0, so that Coulomb friction's ``sign(dq)`` is 0 there too.
+STILL = 1e-9
+
+__all__ = ["STILL", "FilterSettings", "Samples", "prepare", "parallel", "edge_samples",
            "minimum_samples"]
 
 
@@ -99,6 +104,7 @@ def prepare(experiment, settings: FilterSettings) -> Samples:
     q = low(experiment.q)
     dq = low(experiment.dq) if experiment.dq is not None else np.gradient(q, t, axis=0)
     ddq = low(experiment.ddq) if experiment.ddq is not None else np.gradient(dq, t, axis=0)
+    dq = np.where(np.abs(dq) < STILL, 0.0, dq)  # a still joint's rounding: sign(dq) = 0
     edge = edge_samples(rate, settings.cutoff)
     step = max(1, int(rate // (2 * settings.cutoff))) if settings.decimate else 1
     return Samples(source=experiment.source, t=t, q=q, dq=dq, ddq=ddq, tau=experiment.tau,

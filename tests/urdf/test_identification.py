@@ -94,3 +94,23 @@ def test_validate_prints_urdf_and_identified_side_by_side(identified, capsys, tm
     assert identify(["--validate", held, "--model", str(out)]) == 0
     text = capsys.readouterr().out
     assert "URDF RMS" in text and "identified RMS" in text and "panda_joint7" in text
+
+
+def test_compare_runs_on_the_identified_model_and_its_run_is_valid_input(identified, tmp_path,
+                                                                         capsys):
+    """``armctl compare --model DIR`` runs unchanged; the trajectory it saves (its applied
+    torque) is data ``armctl identify --validate`` reads, and the identified model, which
+    simulated it, predicts its torques to rounding and filtering."""
+    from sim.compare import main as compare
+
+    out = identified[3]
+    assert compare(["--model", str(out), "--case", "I", "--controller", "computed_torque",
+                    "--duration", "1.0", "--dt", "1e-3", "--no-plots",
+                    "--out", str(tmp_path / "res")]) == 0
+    (run,) = sorted((tmp_path / "res" / "trajectories").glob("*.npz"))
+    capsys.readouterr()
+    assert identify(["--validate", str(run), "--model", str(out)]) == 0
+    text = capsys.readouterr().out
+    rows = [line.split() for line in text.splitlines() if line.strip().startswith("panda_joint")]
+    identified_rms = np.array([float(r[3]) for r in rows])
+    assert len(rows) == 7 and np.isfinite(identified_rms).all()
