@@ -45,6 +45,7 @@ bench: $(STAMP)
 	$(PY) -m bench
 	$(PY) -m bench.cli_startup
 	$(PY) -m bench.urdf
+	$(PY) -m bench.identification
 
 # every law on real arms of example-robot-data (about 10 minutes): docs/any-arm.md
 any-arm: $(STAMP)

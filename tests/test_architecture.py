@@ -7,6 +7,7 @@ inside ``sim``, each layer imports only those listed for it in :data:`ALLOWED`:
 
     core <- controllers <- engine <- studies.common <- studies.paper <- studies.<other>
     core, controllers    <- animation <- studies   (drawing a saved run needs no study)
+    core                 <- identification <- cli  (fitting a model needs no engine)
     everything           <- cli <- the ``python -m sim.<name>`` entry shims
 
 Every sub-package of ``sim/studies`` other than ``common`` is a study with the parts of
@@ -30,8 +31,9 @@ ALLOWED = {
     "studies.paper": {"core", "controllers", "engine", "animation", "studies.common"},
     "studies": {"core", "controllers", "engine", "animation", "studies.common", "studies.paper"},
     "animation": {"core", "controllers"},
+    "identification": {"core"},
     "cli": {"core", "controllers", "engine", "studies.common", "studies.paper", "studies",
-            "animation"},
+            "animation", "identification"},
     "entry": {"cli"},
 }
 #: module -> what every study sub-package holds: a spec (its settings, validated), ``run``,

@@ -53,6 +53,7 @@ def _parser(prog: str) -> Parser:
                         default=20, help="L-BFGS-B iterations from the best start (default 20)")
     parser.add_argument("--seed", type=seed(), default=21, help="seed of the random starts "
                                                                 "(default 21)")
+    parser.add_argument("--quiet", action="store_true", help="print only where the files went")
     return parser
 
 
@@ -135,6 +136,9 @@ def main(argv=None, prog: str = "armctl excite") -> int:
                                  "random_fourier": excitation.random_condition},
             "trajectory": excitation.trajectory.record(),
         })
+        if args.quiet:
+            print(f"scenario: {args.out / 'excitation.toml'}")
+            return 0
         print(f"exciting trajectory for {model.name}: {model.n} joints, {args.harmonics} "
               f"harmonics of {args.frequency:g} Hz, {duration:g} s")
         print(f"condition number of the stacked base regressor ({base.rank} base "

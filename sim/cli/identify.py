@@ -55,6 +55,8 @@ def _parser(prog: str) -> Parser:
     parser.add_argument("--name", default=None,
                         help="name of the identified model (default the --out folder's name)")
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    parser.add_argument("--quiet", action="store_true",
+                        help="print only where the model went (the tables are in its folder)")
     return parser
 
 
@@ -165,8 +167,9 @@ def _identify(parser, args, model, folder, regressor, fit, held, filters) -> int
                            args.name or args.out.absolute().name, extra)
     except ModelFolderError as err:
         return _fail(parser, err)
-    print(text)
-    print()
-    print(errors)
+    if not args.quiet:
+        print(text)
+        print()
+        print(errors)
     print(f"identified model: {args.out} (armctl compare --model {args.out})")
     return 0

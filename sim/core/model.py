@@ -4,7 +4,7 @@ NumPy-friendly functions.
 State ``x = [q1..qn, dq1..dqn]`` in rad and rad/s (m and m/s for prismatic joints),
 input ``u = [tau1..taun]`` in N m (N), parameters ``p`` as listed in the model's
 manifest (for ``arm2``: ``[m1, m2, l1, l2, mp, g]`` in kg, m, kg, m/s^2; for a URDF
-model ``[s1..sn, mp, g, b1..bn, fc1..fcn]``, see docs/derivation.md).
+model ``[s1..sn, mp, g, b1..bn, fc1..fcn, ia1..ian]``, see docs/derivation.md).
 """
 from __future__ import annotations
 

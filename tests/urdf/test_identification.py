@@ -8,12 +8,12 @@ import json
 import numpy as np
 import pytest
 
+from bench.identification_data import record, true_parameters, write_csv
 from sim.cli.identify import main as identify
 from sim.core.model import load_model
 from sim.identification.base import base_parameters, random_states
 from sim.identification.excitation import ExcitationSettings, design_excitation
 from sim.identification.regressor import regressor_of
-from tests.urdf.identification_data import record, true_parameters, write_csv
 
 NOISE = 0.2  # N m, white, on every joint
 

@@ -3,9 +3,9 @@ names the file (or flag) and the reason, before any fit."""
 import numpy as np
 import pytest
 
+from bench.identification_data import write_csv
 from sim.cli.excite import main as excite
 from sim.cli.identify import main as identify
-from tests.urdf.identification_data import write_csv
 
 RATE = 1000.0
 

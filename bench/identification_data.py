@@ -1,6 +1,7 @@
-"""A "true" arm that differs from its URDF, and the data a robot running it would record.
+"""A "true" arm that differs from its URDF, and the data a robot running it would record
+(tests and bench only).
 
-The true arm: every body's mass times ``1 +- 20 %`` (seeded), its centre of mass moved by
+The true arm: every body's mass times ``1 +- (10 to 20) %`` (seeded), its centre of mass moved by
 1 to 2 cm in a random direction, its inertia about the centre of mass scaled with its mass,
 a 1 kg payload at the tip, and per joint viscous friction 0.2-1 N m s/rad, Coulomb
 friction 0.5-2 N m and armature 0.01-0.1 kg m^2. The data: its torques ``Y pi_true``
@@ -48,7 +49,8 @@ def true_parameters(model, seed: int = 7) -> np.ndarray:
     friction = np.concatenate([rng.uniform(0.2, 1.0, n), rng.uniform(0.5, 2.0, n),
                                rng.uniform(0.01, 0.1, n)])
     pi = np.concatenate([pi, friction])
-    assert (consistency(pi, n) > 0).all()
+    if not (consistency(pi, n) > 0).all():
+        raise ValueError("the perturbed arm is not physically consistent")
     return pi
 
 
