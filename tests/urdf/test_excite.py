@@ -11,6 +11,8 @@ import pytest
 from sim.cli.excite import main as excite
 from sim.core.model import load_model
 
+pytestmark = pytest.mark.slow  # the design takes about 10 s
+
 
 @pytest.fixture(scope="module")
 def excited(urdf_models, tmp_path_factory):

@@ -15,6 +15,8 @@ from sim.identification.base import base_parameters, random_states
 from sim.identification.excitation import ExcitationSettings, design_excitation
 from sim.identification.regressor import regressor_of
 
+pytestmark = pytest.mark.slow  # about 15 s of fixture; the compare test about 40 s more
+
 NOISE = 0.2  # N m, white, on every joint
 
 
