@@ -8,7 +8,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from sim.cli.excite import main as excite
+from sim.cli.identification.excite import main as excite
 from sim.core.model import load_model
 
 pytestmark = pytest.mark.slow  # the design takes about 10 s

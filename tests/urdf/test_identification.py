@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bench.identification_data import record, true_parameters, write_csv
-from sim.cli.identify import main as identify
+from sim.cli.identification.identify import main as identify
 from sim.core.model import load_model
 from sim.identification.base import base_parameters, random_states
 from sim.identification.excitation import ExcitationSettings, design_excitation

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from bench.identification_data import write_csv
-from sim.cli.excite import main as excite
-from sim.cli.identify import main as identify
+from sim.cli.identification.excite import main as excite
+from sim.cli.identification.identify import main as identify
 
 RATE = 1000.0
 
