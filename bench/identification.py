@@ -4,7 +4,8 @@ identification of a 7-joint arm from 60 s of 1 kHz data.
 - ns per call of the generated ``Y(q, dq, ddq, p)`` (the model's C source with
   ``bench/c/Y_per_call.c``) against Pinocchio's ``computeJointTorqueRegressor``
   (``bench/c/pinocchio_regressor.cpp``, the model from ``saveToBinary``), UR5 and Panda,
-  both ``-O3 -march=native`` (Eigen from ``/usr/include/eigen3``, else CasADi's copy), alternating rounds on the same 1,000 seeded states, best round
+  both ``-O3 -march=native`` (Eigen from ``/usr/include/eigen3``, else CasADi's copy),
+  alternating rounds on the same 1,000 seeded states, best round
   of each (Pinocchio's has 10 n columns, ours 13 n: friction and armature too);
 - ``armctl identify`` on Panda (7 joints) from one 60 s experiment at 1 kHz (the true arm
   and noise of :mod:`bench.identification_data`, along a designed exciting trajectory), as a

@@ -8,8 +8,8 @@ centre of mass, COM Jacobian ``Jv_i``, angular Jacobian ``Jw_i``) and of the pay
 
 so M is the Hessian of T in ``dq``, as Euler-Lagrange defines it; the armature ``ia`` of
 each joint adds ``diag(ia)`` to M and ``1/2 sum ia_i dq_i^2`` to T (a rotor spinning with
-its joint, its own gyroscopic terms neglected, as Pinocchio's ``armature`` does). Differentiating
-``T`` along the motion gives a Coriolis matrix in closed form, without any symbolic
+its joint, its own gyroscopic terms neglected, as Pinocchio's ``armature`` does).
+Differentiating ``T`` along the motion gives a Coriolis matrix in closed form, without any symbolic
 derivative of M:
 
     C = sum_i s_i (m_i Jv_i^T dJv_i + Jw_i^T I_i dJw_i + Jw_i^T [w_i]x I_i Jw_i) + mp Jt^T dJt.

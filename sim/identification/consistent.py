@@ -20,6 +20,7 @@ small ``lambda``) towards the URDF's values.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,8 +113,12 @@ def consistent_fit(Wb, y, weights, base, pi_urdf, n: int,
     problem.solve(solver=settings.solver)
     if pi.value is None:
         raise RuntimeError(f"the consistent fit failed: {problem.status}")
+    if problem.status != "optimal":
+        warnings.warn(f"the consistent fit ended {problem.status} ({settings.solver}); its "
+                      "estimate may be less accurate than the solver's tolerance", stacklevel=2)
     value = np.asarray(pi.value, dtype=float)
-    return ConsistentFit(pi=value, status=str(problem.status), min_eigenvalues=consistency(value, n),
+    return ConsistentFit(pi=value, status=str(problem.status),
+                         min_eigenvalues=consistency(value, n),
                          regularisation=settings.regularisation, margin=settings.margin)
 
 

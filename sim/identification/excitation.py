@@ -16,7 +16,8 @@ can be brought to ``q(0)`` and started there. For any coefficients
 keep every joint within ``(1 - margin)`` of its position range (about its middle), of its
 velocity limit and of its acceleration limit, checked on a grid of ``check_rate`` Hz over
 a period (while the coefficients are searched, on 40 instants per period of the highest
-harmonic, which the margin covers; the result is scaled on the fine grid). The coefficients minimise ``log cond(W_b)``, ``W_b`` the base regressor stacked
+harmonic, which the margin covers; the result is scaled on the fine grid). The coefficients
+minimise ``log cond(W_b)``, ``W_b`` the base regressor stacked
 at ``samples`` instants of a period: the best of ``candidates`` seeded random coefficient
 sets, refined by L-BFGS-B (finite differences) for at most ``iterations`` iterations. The
 first random candidate, scaled to the same limits, is the reference it is compared to.

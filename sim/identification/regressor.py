@@ -45,10 +45,6 @@ class Regressor:
     def size(self) -> int:
         return len(self.names)
 
-    def at(self, q, dq, ddq) -> np.ndarray:
-        """``Y`` at one state, shape (n, P)."""
-        return np.asarray(self.model.functions["Y"](q, dq, ddq, self.model.p))
-
     def samples(self, q, dq, ddq) -> np.ndarray:
         """``Y`` at every sample, shape (N, n, P); ``q, dq, ddq`` are (N, n)."""
         q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.core.outputs import write_json
 from sim.identification.base import RANK_RULE
+from sim.identification.consistent import consistency
 
 __all__ = ["identification_record", "format_identification", "format_validation",
            "write_figures", "RESULT_NAME", "REPORT_NAME", "FIGURES"]
@@ -74,22 +74,12 @@ def identification_record(result, validation: list) -> dict:
             "consistent_min_pseudo_inertia_eigenvalue": _floats(result.consistent.min_eigenvalues),
             "least_squares_admits_consistent": bool(result.ls_feasible),
             "least_squares_nearest_urdf_min_eigenvalue": _floats(
-                _min_eigenvalues(result.ls_standard, reg.n)),
+                consistency(result.ls_standard, reg.n)),
         },
         "residual_rms_per_joint": {k: _floats(v) for k, v in result.fit_rms.items()},
         "wls_sigma_per_joint": _floats(result.wls.sigma),
         "validation": _validation_record(validation),
     }
-
-
-def _min_eigenvalues(pi, n):
-    from sim.identification.consistent import consistency
-
-    return consistency(pi, n)
-
-
-def write_record(path: Path, record: dict) -> None:
-    write_json(Path(path), record)
 
 
 def format_validation(validation: list, joints: list) -> str:
@@ -117,7 +107,8 @@ def format_identification(record: dict) -> str:
              f"{record['samples_fitted']} samples fitted (cut-off "
              f"{cfg['filter']['cutoff_hz']:g} Hz)",
              f"condition number of the stacked base regressor: OLS "
-             f"{record['condition_number']['OLS']:.4g}, WLS {record['condition_number']['WLS']:.4g}",
+             f"{record['condition_number']['OLS']:.4g}, "
+             f"WLS {record['condition_number']['WLS']:.4g}",
              f"{len(record['base_parameters'])} base parameters (rank rule: "
              f"{cfg['base_rank_rule']})", "",
              f"{'':8s}{'URDF':>12s}{'WLS':>12s}{'sd':>10s}{'sd %':>8s}{'consistent':>12s}  "

@@ -30,7 +30,7 @@ from sim.identification.filtering import (
 from sim.identification.least_squares import least_squares
 
 __all__ = ["IdentifySettings", "Identification", "identify", "predict", "check_experiment",
-           "RANK_TOLERANCE"]
+           "stacked", "RANK_TOLERANCE"]
 
 #: A direction of the base parameters whose singular value is below this fraction of the
 #: largest is one the data cannot see (a rank-deficient experiment).

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from bench.pinocchio_reference import accuracy
-from tests.urdf.conftest import REAL_ARMS, ROBOTS, pinocchio_model, relative_error
+from tests.urdf.conftest import (
+    REAL_ARMS,
+    ROBOTS,
+    frictionless,
+    pinocchio_model,
+    relative_error,
+)
 
 STATES = 1000
 
@@ -53,4 +59,25 @@ def test_friction_enters_f_as_a_torque(real_arm):
     for q, dq, u in zip(*(a[:50] for a in _states(n, seed=11))):
         np.testing.assert_allclose(model.friction(dq), b * dq + fc * np.sign(dq), rtol=1e-14)
         ddq = pin.aba(ref, data, q, dq, u - b * dq - fc * np.sign(dq))
+        assert relative_error(model.f(np.concatenate([q, dq]), u)[n:], ddq) <= 1e-9
+
+
+def test_armature_is_pinocchios_armature(real_arm):
+    """The parameters ia_i add to M's diagonal as Pinocchio's ``model.armature`` does: M
+    against crba and f against aba with the same armature."""
+    import pinocchio as pin
+
+    from bench.pinocchio_reference import configuration
+
+    n = real_arm.n
+    armature = {f"ia{i}": 0.05 * i for i in range(1, n + 1)}
+    model = frictionless(real_arm).with_parameters(armature)
+    ref = pinocchio_model(model)
+    ref.armature[:] = list(armature.values())
+    data = ref.createData()
+    for q, dq, u in zip(*(a[:50] for a in _states(n, seed=12))):
+        qp = configuration(ref, q)
+        M = pin.crba(ref, data, qp)
+        assert relative_error(model.M(q), np.triu(M) + np.triu(M, 1).T) <= 1e-12
+        ddq = pin.aba(ref, data, qp, dq, u)
         assert relative_error(model.f(np.concatenate([q, dq]), u)[n:], ddq) <= 1e-9

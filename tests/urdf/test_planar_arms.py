@@ -88,7 +88,8 @@ def test_newton_euler_equals_euler_lagrange_symbolically(n):
     eqs = derive_serial(arm)
     rename = {**{arm.q[i]: planar.q[i] for i in range(n)},
               **{arm.dq[i]: planar.dq[i] for i in range(n)},
-              **{s: 1 for s in arm.scale}, arm.mp: planar.mp, arm.g: planar.g}
+              **{s: 1 for s in arm.scale}, **{ia: 0 for ia in arm.armature},
+              arm.mp: planar.mp, arm.g: planar.g}
     for ours, theirs in ((eqs.M, eom.M), (eqs.V, eom.V), (eqs.G, eom.G), (eqs.C, eom.C)):
         difference = eqs.tape.expand(ours).xreplace(rename) - theirs
         assert all(_vanishes(e, planar.q) for e in difference)

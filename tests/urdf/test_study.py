@@ -72,7 +72,7 @@ def test_robustness_and_tune_run_on_ur5(urdf_models, tmp_path, capsys):
                             "lqrt", "--phi", "--no-plots", *SHORT,
                             "--out", str(tmp_path / "rob")]) == 0
     data = json.loads((tmp_path / "rob" / "robustness.json").read_text())
-    assert len(data["runs"]["lqrt"]["I"]) == 2 and len(data["samples"][0]["p"]) == 6 + 2 + 12
+    assert len(data["runs"]["lqrt"]["I"]) == 2 and len(data["samples"][0]["p"]) == 6 + 2 + 18
     assert tune.main(["--model", folder, "--maxiter", "1", "--popsize", "1", "--samples", "1",
                       *SHORT, "--no-plots", "--out", str(tmp_path / "tune")]) == 0
     assert json.loads((tmp_path / "tune" / "tune.json").read_text())["evaluations"] > 0
