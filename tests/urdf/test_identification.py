@@ -116,3 +116,15 @@ def test_compare_runs_on_the_identified_model_and_its_run_is_valid_input(identif
     rows = [line.split() for line in text.splitlines() if line.strip().startswith("panda_joint")]
     identified_rms = np.array([float(r[3]) for r in rows])
     assert len(rows) == 7 and np.isfinite(identified_rms).all()
+
+
+def test_the_same_command_twice_writes_the_same_files(identified, urdf_models, tmp_path):
+    _, _, _, out, record_, _ = identified
+    fit = record_["config"]["data"][0]["file"]
+    held = record_["validation"][0]["file"]
+    again = tmp_path / out.name  # the same folder name: the model's name is the same
+    assert identify([fit, "--validate", held, "--model", str(urdf_models / "panda"),
+                     "--out", str(again), "--quiet"]) == 0
+    for name in ("identification.json", "identification.txt", "torques.png", "residuals.png",
+                 "tapes.npz", "source.urdf", "manifest.json"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
