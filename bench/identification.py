@@ -183,7 +183,7 @@ def format_report(results: dict) -> str:
     t = results["identify"]
     lines += ["", f"armctl identify, {t['model']} ({t['n']} joints), {t['seconds']:g} s at "
               f"{t['rate_hz']:g} Hz ({t['samples']} samples): {t['identify_process_s']:.1f} s "
-              "as a process (load, read, base parameters, filter, OLS, WLS, SDP, feasibility, "
+              "as a process (load, read, base parameters, filter, OLS, WLS, SDP, "
               "derive of the identified model, files)",
               "  parts in one process: " + ", ".join(f"{k[:-2].replace('_', ' ')} {v:.2f} s"
                                                     for k, v in t["parts"].items())]

@@ -10,13 +10,18 @@ is positive semidefinite (Wensing, Kim and Slotine, 2017); ``P >= margin 1`` ask
 body with some volume, and then its mass is positive and its inertia about the centre of
 mass satisfies the triangle inequalities. The estimate solves
 
-    min  |S (W_b B pi - y)|^2 / |S y|^2  +  lambda |pi - pi_urdf|^2 / |pi_urdf|^2
+    min  |S (W_b B pi - y)|^2 / r  +  lambda |pi - pi_urdf|^2 / |pi_urdf|^2
     s.t. P(pi_i) >= margin 1 (every body),   b, fc, ia >= 0,
 
-``S`` the WLS weights, ``B`` the base-parameter map; the data term is written with the QR
-factor of ``S W_b`` (``r`` x ``r``), so the programme's size does not grow with the
-samples. The regulariser pulls the parameters the data cannot see (and only those, for a
-small ``lambda``) towards the URDF's values.
+``S`` the WLS weights (each joint's residual scaled to unit variance), ``B`` the
+base-parameter map, ``r`` the number of base parameters. Up to a constant the data term is
+the squared Mahalanobis distance of ``B pi`` from the WLS estimate over ``r`` (at most about
+1 at the true parameters, whatever the units and the noise, which keeps the programme well
+scaled for the solver). At the optimum it says how the WLS estimate is judged: 0 (below
+:data:`ADMITS`) when it is physically consistent itself, else how far, in its standard
+deviations, the nearest physical parameters lie. It is written with the QR factor of ``S W_b`` (``r`` x ``r``), so the programme's
+size does not grow with the samples. The regulariser pulls the parameters the data cannot
+see (and only those, for a small ``lambda``) towards the URDF's values.
 """
 from __future__ import annotations
 
@@ -26,7 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["ConsistencySettings", "ConsistentFit", "consistent_fit", "pseudo_inertia",
-           "consistency", "closest_standard", "admits_consistent"]
+           "consistency", "closest_standard", "ADMITS"]
+
+#: The least-squares estimate counts as physically consistent when the consistent fit lies
+#: within this squared Mahalanobis distance of it, per base parameter (solver tolerance).
+ADMITS = 1e-4
 
 
 @dataclass(frozen=True)
@@ -47,14 +56,22 @@ class ConsistencySettings:
 
 @dataclass(frozen=True)
 class ConsistentFit:
-    """The SDP's standard parameters ``pi`` (P,), its status, and each body's smallest
-    pseudo-inertia eigenvalue ``min_eigenvalues`` (n,)."""
+    """The SDP's standard parameters ``pi`` (P,), its status, each body's smallest
+    pseudo-inertia eigenvalue ``min_eigenvalues`` (n,), and ``distance``, the squared
+    Mahalanobis distance of ``B pi`` from the WLS estimate over ``r``: 0 when the WLS
+    estimate is itself physically consistent (up to :data:`ADMITS`), larger the further
+    from any physical arm it is, in its own standard deviations."""
 
     pi: np.ndarray
     status: str
     min_eigenvalues: np.ndarray
     regularisation: float
     margin: float
+    distance: float
+
+    @property
+    def least_squares_consistent(self) -> bool:
+        return self.distance <= ADMITS
 
 
 def pseudo_inertia(body) -> np.ndarray:
@@ -98,7 +115,7 @@ def consistent_fit(Wb, y, weights, base, pi_urdf, n: int,
     scale = np.repeat(np.asarray(weights, dtype=float), Wb.shape[0] // n)
     Q, R = np.linalg.qr(Wb * scale[:, None])
     c = Q.T @ (y * scale)
-    data_norm = float(np.sum((y * scale) ** 2)) or 1.0
+    data_norm = float(base.rank)
     prior_norm = float(pi_urdf @ pi_urdf) or 1.0
     pi = cp.Variable(pi_urdf.size)
     A = R @ base.B
@@ -110,29 +127,20 @@ def consistent_fit(Wb, y, weights, base, pi_urdf, n: int,
         P = _pseudo_expr(cp, pi[10 * i: 10 * i + 10])
         constraints.append((P + P.T) / 2 - margin >> 0)
     problem = cp.Problem(cp.Minimize(objective), constraints)
-    problem.solve(solver=settings.solver)
+    try:
+        problem.solve(solver=settings.solver)
+    except cp.error.SolverError as err:
+        raise RuntimeError(f"the consistent fit failed ({settings.solver}: {err})") from None
     if pi.value is None:
         raise RuntimeError(f"the consistent fit failed: {problem.status}")
     if problem.status != "optimal":
         warnings.warn(f"the consistent fit ended {problem.status} ({settings.solver}); its "
                       "estimate may be less accurate than the solver's tolerance", stacklevel=2)
     value = np.asarray(pi.value, dtype=float)
+    beta_ls = np.linalg.solve(R, c)
+    distance = float(np.sum((R @ (base.B @ value - beta_ls)) ** 2) / data_norm)
     return ConsistentFit(pi=value, status=str(problem.status),
                          min_eigenvalues=consistency(value, n),
-                         regularisation=settings.regularisation, margin=settings.margin)
+                         regularisation=settings.regularisation, margin=settings.margin,
+                         distance=distance)
 
-
-def admits_consistent(base, beta, n: int, solver: str = "CLARABEL") -> bool:
-    """Whether any standard parameters with base parameters ``beta`` are physically
-    consistent (every pseudo-inertia PSD, friction and armature >= 0): a feasibility SDP,
-    how a plain least-squares estimate is judged."""
-    import cvxpy as cp
-
-    pi = cp.Variable(base.B.shape[1])
-    constraints = [base.B @ pi == beta, pi[10 * n:] >= 0]
-    for i in range(n):
-        P = _pseudo_expr(cp, pi[10 * i: 10 * i + 10])
-        constraints.append((P + P.T) / 2 >> 0)
-    problem = cp.Problem(cp.Minimize(0), constraints)
-    problem.solve(solver=solver)
-    return problem.status in ("optimal", "optimal_inaccurate")

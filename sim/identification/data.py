@@ -6,8 +6,10 @@
   joint). Columns in any order; no other column.
 - **NPZ** with arrays ``t`` (N,), ``q`` and ``tau`` (N, n), optionally ``dq``, ``ddq``.
 - **An armctl trajectory** (``trajectories/*.npz`` of a study run): ``t``, ``q``, ``dq`` and
-  the applied torque ``u`` (held over each step; under a hardware profile, after its torque
-  limit and delay).
+  the applied torque ``u`` (under a hardware profile, after its torque limit and delay).
+  ``u[j]`` is held over ``[t_j, t_j+1)``, so the effort at sample ``j`` is taken as
+  ``(u[j-1] + u[j]) / 2``, what the rates' central difference there sees (the half-step
+  lag otherwise costs about ``pi f dt`` of a component of frequency ``f``).
 
 Every file is checked whole before any fit: times strictly increasing and uniformly
 spaced (within 1 % of the median step, which the zero-phase filter needs), every value
@@ -109,8 +111,11 @@ def _npz(path: Path, n: int) -> tuple[str, dict]:
             if key not in arrays:
                 raise DataError(f"{path}: an armctl trajectory without {key!r}")
         count = min(arrays["t"].shape[0], arrays["u"].shape[0])
-        out = {"t": arrays["t"][:count], "q": arrays["q"][:count], "dq": arrays["dq"][:count],
-               "tau": arrays["u"][:count]}
+        u = np.asarray(arrays["u"][:count], dtype=float)
+        # u[j] is held over [t_j, t_j+1): the effort about sample j is the mean of the two
+        # held values either side of it (a central difference of the rates sees both)
+        out = {"t": arrays["t"][1:count], "q": arrays["q"][1:count],
+               "dq": arrays["dq"][1:count], "tau": (u[:-1] + u[1:]) / 2}
     else:
         kind = "npz"
         allowed = {"t", "q", "tau", "dq", "ddq"}

@@ -72,7 +72,8 @@ def identification_record(result, validation: list) -> dict:
         "consistency": {
             "consistent_fit_status": result.consistent.status,
             "consistent_min_pseudo_inertia_eigenvalue": _floats(result.consistent.min_eigenvalues),
-            "least_squares_admits_consistent": bool(result.ls_feasible),
+            "least_squares_consistent": result.consistent.least_squares_consistent,
+            "wls_to_consistent_mahalanobis_squared_per_parameter": result.consistent.distance,
             "least_squares_nearest_urdf_min_eigenvalue": _floats(
                 consistency(result.ls_standard, reg.n)),
         },
@@ -126,9 +127,11 @@ def format_identification(record: dict) -> str:
               + ", ".join(f"{e:.3g}" for e in c["consistent_min_pseudo_inertia_eigenvalue"]),
               "  least squares, nearest the URDF: " + ", ".join(f"{e:.3g}" for e in eig)
               + (f"  -> inconsistent bodies {', '.join(bad)}" if bad else ""),
-              "  the least-squares base parameters "
-              + ("admit" if c["least_squares_admits_consistent"] else "admit NO")
-              + " physically consistent standard parameters", "",
+              "  the WLS base parameters are "
+              + ("" if c["least_squares_consistent"] else "NOT ")
+              + "those of a physical arm: the nearest physical ones lie "
+              + f"{c['wls_to_consistent_mahalanobis_squared_per_parameter']:.3g} squared "
+              "standard deviations per base parameter away", "",
               "residual RMS per joint on the fitted (filtered) data:"]
     for name, values in record["residual_rms_per_joint"].items():
         lines.append(f"  {name:<11s}" + " ".join(f"{v:9.4g}" for v in values))

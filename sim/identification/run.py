@@ -16,7 +16,6 @@ import numpy as np
 from sim.identification.base import base_parameters
 from sim.identification.consistent import (
     ConsistencySettings,
-    admits_consistent,
     closest_standard,
     consistent_fit,
 )
@@ -60,7 +59,6 @@ class Identification:
     wls: object
     consistent: object
     ls_standard: np.ndarray
-    ls_feasible: bool
     fit_rms: dict
     settings: IdentifySettings
 
@@ -134,10 +132,7 @@ def identify(model, regressor, experiments, settings: IdentifySettings = Identif
         rms[name] = np.sqrt(((y - W @ beta).reshape(n, -1) ** 2).mean(axis=1))
     return Identification(model=model, regressor=regressor, base=base, experiments=experiments,
                           samples=W.shape[0] // n, ols=ols, wls=wls, consistent=fit,
-                          ls_standard=ls_standard,
-                          ls_feasible=admits_consistent(base, wls.beta, n,
-                                                        settings.consistency.solver),
-                          fit_rms=rms, settings=settings)
+                          ls_standard=ls_standard, fit_rms=rms, settings=settings)
 
 
 def predict(regressor, experiment, pis: dict, filter_settings: FilterSettings) -> dict:

@@ -145,6 +145,9 @@ def _identify(parser, args, model, folder, regressor, fit, held, filters) -> int
         result = identify(model, regressor, fit, settings)
     except DataError as err:
         return _fail(parser, err)
+    except RuntimeError as err:  # the SDP solver gave up
+        print(f"{parser.prog}: {err}", file=sys.stderr)
+        return 1
     pis = {"URDF": regressor.nominal, "WLS": result.ls_standard,
            "consistent": result.consistent.pi}
     checked = held or fit
