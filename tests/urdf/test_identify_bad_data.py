@@ -103,3 +103,17 @@ def test_excite_bad_flags_exit_2(ur5, tmp_path, capsys, argv, flag):
     with pytest.raises(SystemExit) as stop:
         excite(["--model", str(ur5), "--out", str(tmp_path / "o"), *argv])
     assert stop.value.code == 2 and flag in capsys.readouterr().err
+
+
+def test_an_armctl_trajectory_takes_the_held_torque_at_the_half_step(tmp_path):
+    """u[j] is held over [t_j, t_j+1): the effort at sample j is (u[j-1] + u[j]) / 2."""
+    from sim.identification.data import read_experiment
+
+    t = np.arange(6) * 0.01
+    u = np.arange(12.0).reshape(6, 2) ** 2
+    np.savez(tmp_path / "run.npz", t=t, q=np.zeros((6, 2)), dq=np.zeros((6, 2)), u=u,
+             controller=np.str_("ismc"))
+    run = read_experiment(tmp_path / "run.npz", ["a", "b"])
+    assert run.kind == "trajectory"
+    np.testing.assert_array_equal(run.t, t[1:])
+    np.testing.assert_array_equal(run.tau, (u[:-1] + u[1:]) / 2)
