@@ -1,7 +1,8 @@
 """CasADi Functions, C source and manifest of a serial chain read from a URDF.
 
 Same folder layout and function names as the planar arms (:mod:`derive.codegen.planar`),
-with ``p = [s1..sn, mp, g, b1..bn, fc1..fcn]`` (:mod:`derive.chain.arm`):
+with ``p = [s1..sn, mp, g, b1..bn, fc1..fcn, ia1..ian]`` (:mod:`derive.chain.arm`), and
+the regressor ``Y`` and nominal standard parameters ``pi`` (:mod:`derive.codegen.regressor`):
 
 =========  ==========  =========================================================
 function   inputs      outputs
@@ -40,12 +41,18 @@ from armctl.base.bounded import MAX_URDF, read_bytes
 from derive.chain.arm import SerialArm, serial_arm
 from derive.chain.dynamics import SerialEquations, derive_serial
 from derive.chain.extract import SerialChain, extract_chain
+from derive.chain.regressor import derive_regression
 from derive.chain.urdf import UrdfError, read_urdf
 from derive.codegen.artifacts import check_output_folder, write_folder
 from derive.codegen.linear_solve import LDLT
+from derive.codegen.regressor import build_regressor_functions, regressor_fields
 from derive.codegen.to_casadi import SympyToCasadi
 
-__all__ = ["build_serial_functions", "write_urdf_model", "manifest_fields"]
+__all__ = ["build_serial_functions", "write_urdf_model", "manifest_fields", "SOURCE_URDF"]
+
+#: The URDF the model was derived from, copied into its folder as it was read, so that the
+#: folder alone can be derived again (``armctl identify`` writes an identified one).
+SOURCE_URDF = "source.urdf"
 
 
 def _translator(arm: SerialArm, eqs: SerialEquations, q, dq, a, p) -> SympyToCasadi:
@@ -142,7 +149,8 @@ def manifest_fields(chain: SerialChain, arm: SerialArm, urdf_name: str, urdf_sha
         "description": f"serial chain of {n} joints of URDF robot {chain.robot!r}, from link "
                        f"{chain.base!r} to {chain.tip!r}; q = URDF joint positions; gravity "
                        "along -z of the root link frame",
-        "source": {"urdf": urdf_name, "urdf_sha256": urdf_sha, "robot": chain.robot,
+        "source": {"urdf": urdf_name, "urdf_sha256": urdf_sha, "copy": SOURCE_URDF,
+                   "robot": chain.robot,
                    "base": chain.base, "tip": chain.tip, "locked_joints": list(chain.locked)},
         "joint_names": [j.name for j in chain.joints],
         "joints": [{"name": j.name, "type": j.type, "links": list(j.links),
@@ -183,8 +191,12 @@ def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
     _noted([*robot.notes, *chain.notes], robot.source, strict)
     arm = serial_arm(chain)
     functions = build_serial_functions(arm, derive_serial(arm))
+    functions.update(build_regressor_functions(arm, derive_regression(arm)))
     defaults = np.array([par.default for par in arm.parameters])
     _check_mass_matrix(chain, functions, defaults, robot.source)
-    sha = hashlib.sha256(read_bytes(Path(urdf), MAX_URDF)).hexdigest()
-    return write_folder(out_dir, functions, manifest_fields(chain, arm, Path(urdf).name, sha),
-                        name=name)
+    source = read_bytes(Path(urdf), MAX_URDF)
+    sha = hashlib.sha256(source).hexdigest()
+    fields = {**manifest_fields(chain, arm, Path(urdf).name, sha),
+              **regressor_fields(arm, functions, defaults)}
+    return write_folder(out_dir, functions, fields, name=name,
+                        extra_files={SOURCE_URDF: source})

@@ -4,7 +4,7 @@ NumPy-friendly functions.
 State ``x = [q1..qn, dq1..dqn]`` in rad and rad/s (m and m/s for prismatic joints),
 input ``u = [tau1..taun]`` in N m (N), parameters ``p`` as listed in the model's
 manifest (for ``arm2``: ``[m1, m2, l1, l2, mp, g]`` in kg, m, kg, m/s^2; for a URDF
-model ``[s1..sn, mp, g, b1..bn, fc1..fcn]``, see docs/derivation.md).
+model ``[s1..sn, mp, g, b1..bn, fc1..fcn, ia1..ian]``, see docs/derivation.md).
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from sim.core.manifest import (
     read_manifest,
 )
 
-__all__ = ["Model", "JointLimits", "load_model", "ModelNotGeneratedError", "StaleModelError",
+__all__ = ["Model", "JointLimits", "load_model", "model_folder", "ModelNotGeneratedError", "StaleModelError",
            "ManifestError", "GENERATED_DIR"]
 
 
@@ -270,6 +270,11 @@ def _folder(name, root) -> Path:
 DERIVE_HINT = ("derive one with `armctl derive --urdf FILE --out DIR` (or `armctl derive --links N "
                "--out DIR`) and give `--model DIR`; `make derive` rebuilds the committed models in "
                "a checkout")
+
+
+def model_folder(name, root: Path | None = None) -> Path:
+    """The folder :func:`load_model` reads for ``name`` (a model name or a folder path)."""
+    return _folder(name, root)
 
 
 def load_model(name="arm2", params=None, root: Path | None = None) -> Model:
