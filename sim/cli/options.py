@@ -45,9 +45,9 @@ def add_options(parser: argparse.ArgumentParser, *names: str, out: Path | None =
             parser.add_argument("--scenario", type=Path, default=None, metavar="FILE",
                                 help="a scenario file (TOML: a start and a reference per joint "
                                      "for each [[case]]: step, sine, hold, via points or a "
-                                     "recording; see docs/usage.md) whose cases replace the "
-                                     "default ones; its duration and dt apply unless "
-                                     "--duration or --dt is given")
+                                     "recording) whose cases replace the default ones; its "
+                                     "duration and dt apply unless --duration or --dt is "
+                                     "given")
         elif name == "controller":
             laws = controller_names()
             parser.add_argument("--controller", nargs="+", default=None, choices=laws,

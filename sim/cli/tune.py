@@ -11,6 +11,7 @@ from pathlib import Path
 from armctl.base.argtypes import SEED_MAX, number, positive_int, seed, whole_number
 from armctl.base.command import Parser, one_line_warnings
 from armctl.base.output_folder import OutputFolder
+from armctl.base.words import listing
 from sim.cli.options import (
     add_options,
     cases_or_exit,
@@ -35,7 +36,8 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
     from sim.controllers import names
 
     parser.add_argument("--controller", choices=names(), default=None, metavar="NAME",
-                        help=f"tune this law's design parameters (from {names()}) at its default "
+                        help=f"tune this law's design parameters (from {listing(names(), 'or')}) "
+                             "at its default "
                              "design's MSE (default: OISMC's weights at ISMC's MSE, the "
                              "paper's question)")
     parser.add_argument("--mse-tolerance", type=number("--mse-tolerance", 0.0, 10.0), default=0.05,

@@ -126,7 +126,7 @@ def read_trajectory(path: Path) -> StoredRun:
     path = Path(path)
     needed = ["t", "q", "q_ref", "p", "parameter_names", "case", "controller", "variant",
               "model"]
-    wanted = {*needed, *(f"points.{k}" for k in TAPE_KEYS)}
+    wanted = {*needed, "diverged_at", *(f"points.{k}" for k in TAPE_KEYS)}
     try:
         headers = npz_headers(path, wanted)  # shapes first: nothing is loaded yet
         missing = [k for k in needed if k not in headers]
