@@ -116,3 +116,21 @@ def test_robustness_streams_each_case_into_the_lanes_as_one_at_a_time(tmp_path):
         out[lanes] = json.loads((tmp_path / lanes / "robustness.json").read_text())
     assert out["exact"]["config"]["scenario_file"] == str(POINTS)
     assert out["exact"]["runs"] == out["off"]["runs"]
+
+
+def test_a_recording_shorter_than_the_run_is_refused_before_it_starts(tmp_path, capsys):
+    """A file without a duration is checked over the study's horizon (10 s by default), so a
+    2 s recording is refused up front; with --duration 1 it runs."""
+    from sim.compare import main
+
+    t = np.arange(0, 2.001, 0.01)
+    (tmp_path / "rec.csv").write_text("t,q_joint1\n" + "\n".join(
+        f"{v:.3f},{0.2 * np.sin(v):.9f}" for v in t) + "\n")
+    (tmp_path / "rec.toml").write_text('[[case]]\nname = "rec"\n[case.joints.joint1]\n'
+                                       'kind = "recorded"\nfile = "rec.csv"\n'
+                                       '[case.joints.joint2]\nkind = "hold"\n')
+    err = _refused(main, ["--scenario", str(tmp_path / "rec.toml"), "--out",
+                          str(tmp_path / "r")], capsys)
+    assert "--scenario" in err and "rec.csv" in err
+    assert main(["--scenario", str(tmp_path / "rec.toml"), "--duration", "1", "--no-plots",
+                 "--controller", "ismc", "--quiet", "--out", str(tmp_path / "r")]) == 0

@@ -116,6 +116,8 @@ def cases_or_exit(parser: argparse.ArgumentParser, args, argv, model):
         typed_duration = _typed(argv, "--duration")
         try:
             read = load_scenarios(scenario, model, duration=duration if typed_duration else None)
+            if read.duration is None and not typed_duration:  # checked over the run's horizon
+                read = load_scenarios(scenario, model, duration=duration)
         except ScenarioFileError as err:
             parser.error(f"argument --scenario: {err}")
         except OSError as err:
