@@ -26,12 +26,13 @@ through these, so that it fits the arm whatever its size:
   torque-disturbance bound;
 - the **loop timing** (:class:`LoopTiming`): how often the law is evaluated and how late its
   torque acts. A switching term ``delta sign(s)`` evaluated every ``T`` seconds moves ``s`` by
-  about ``delta T / m`` per period (``m`` the joint's smallest inertia) whatever its sign
-  requests; where that band is wide the per-arm designs make the switching linear inside a
-  boundary layer ``phi``, whose gain ``g = delta / (m phi)`` (1/s) the sampled loop holds:
-  with the torque acting ``lag`` after the measurement, ``s_(k+1) = s_k - g T s_(k-d)``
-  is stable for ``g (T + lag) < 1`` (``d = lag / T``), and :func:`boundary_layer` takes half
-  that, ``phi = 2 (T + lag) delta / m``.
+  about ``delta T a`` per period (``a`` the joint's acceleration per unit torque, at most
+  ``max_q sum_j |M(q)^-1_ij|``) whatever its sign requests; where that band is wide the
+  per-arm designs make the switching linear inside a boundary layer ``phi``, whose gain
+  ``g = delta a / phi`` (1/s) the sampled loop holds: with the torque acting ``lag`` after
+  the measurement, ``s_(k+1) = s_k - g T s_(k-d)`` (``d = lag / T``) is stable for about
+  ``g (T + lag) < 1``, and :func:`boundary_layer` takes half that,
+  ``phi = 2 (T + lag) delta a``.
 
 Where a joint has no position limit its range is taken as ``[-pi, pi]`` (rad) for sampling
 and its design pose as 0.
@@ -43,9 +44,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LoopTiming", "boundary_layer", "smallest_diagonal_inertia", "joint_ranges", "inertia_bounds", "inverse_inertia_bounds", "gravity_compensated",
-           "bandwidth_weights", "limit_weights", "INERTIA_SAMPLES", "INERTIA_SEED",
-           "FALLBACKS", "DISTURBANCE_BOUND", "BANDWIDTH"]
+__all__ = ["LoopTiming", "boundary_layer", "joint_ranges", "inertia_bounds",
+           "inverse_inertia_bounds", "gravity_compensated", "bandwidth_weights", "limit_weights",
+           "INERTIA_SAMPLES", "INERTIA_SEED", "FALLBACKS", "DISTURBANCE_BOUND", "BANDWIDTH"]
 
 #: The torque disturbance (N m per joint) switching gains are designed to dominate by
 #: default: the robustness study's step (2 N m) plus sine (1 N m) bounds.
@@ -99,22 +100,14 @@ class LoopTiming:
             raise ValueError(f"LoopTiming.lag = {self.lag!r} s must be finite and >= 0")
 
 
-def boundary_layer(timing: LoopTiming, gain: np.ndarray, inertia: np.ndarray) -> np.ndarray:
-    """``phi_i = 2 (T + lag) delta_i / m_i`` per joint (module docstring): the layer inside
-    which the switching's linear gain ``delta_i / (m_i phi_i)`` is half what a loop sampled
-    every ``T`` and acting ``lag`` late holds; ``gain`` is ``delta`` in N m and ``inertia``
-    ``m`` in kg m^2 (or, for a switching already in acceleration units, 1)."""
-    return 2.0 * (timing.period + timing.lag) * np.asarray(gain, float) / np.asarray(inertia, float)
-
-
-def smallest_diagonal_inertia(model, samples: int = INERTIA_SAMPLES,
-                              seed: int = INERTIA_SEED) -> np.ndarray:
-    """(n,) ``min_q M_ii(q)`` (kg m^2) over the sampled configurations: each joint's smallest
-    own inertia, the one that a torque accelerates most."""
-    Q = _sampled_configurations(model, samples, seed)
-    n = model.n
-    blocks = np.asarray(model.functions["M"].map(Q.shape[1])(Q, model.p)).reshape(n, Q.shape[1], n)
-    return np.einsum("iki->ki", blocks).min(axis=0)
+def boundary_layer(timing: LoopTiming, gain, acceleration) -> np.ndarray:
+    """``phi_i = 2 (T + lag) delta_i a_i`` per joint (module docstring): the layer inside
+    which the switching's linear gain ``delta_i a_i / phi_i`` is half what a loop sampled
+    every ``T`` and acting ``lag`` late holds; ``gain`` is ``delta`` (N m) and
+    ``acceleration`` ``a`` the joint's acceleration per unit torque (1/(kg m^2); 1 for a
+    switching already in acceleration units)."""
+    return 2.0 * (timing.period + timing.lag) * np.asarray(gain, float) * np.asarray(
+        acceleration, float)
 
 
 def joint_ranges(model) -> tuple[np.ndarray, np.ndarray, list[int]]:

@@ -27,7 +27,7 @@ from sim.controllers.arm_design import (
     DISTURBANCE_BOUND,
     LoopTiming,
     boundary_layer,
-    smallest_diagonal_inertia,
+    inverse_inertia_bounds,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import switching
@@ -166,9 +166,20 @@ def arm_design(model, timing: LoopTiming) -> dict:
     """On an arm other than the paper's: the surface from the bandwidth ``omega``
     (``alpha1 = 2 omega``, ``alpha2 = omega^2``: the nominal error's double pole at
     ``-omega``), a switching torque ``delta = 1.2 D`` per joint (N m) that dominates a torque
-    disturbance ``|d_i| <= D`` (:data:`~sim.controllers.arm_design.DISTURBANCE_BOUND`), and,
-    for the law's timing, the boundary layer
-    :func:`~sim.controllers.arm_design.boundary_layer` on each joint's smallest inertia.
+    disturbance ``|d_i| <= D`` (:data:`~sim.controllers.arm_design.DISTURBANCE_BOUND`), the
+    motion starting on the surface (``surface="zero-start"``, the integral sliding mode's own
+    idea), and, for the law's timing, the boundary layer
+    :func:`~sim.controllers.arm_design.boundary_layer` with each joint's largest
+    acceleration per unit torque, ``max_q sum_j |M(q)^-1_ij|``, in place of ``1/m``.
+
+    The row sums, not ``1 / M_ii``: a torque on one joint accelerates the others through
+    ``M^-1``, and on Kinova's light, coupled wrist (``M_44`` 9.7e-4 kg m^2, row sum 11,586
+    1/(kg m^2)) a layer sized by ``M_44`` alone let the 1 kHz lab loop diverge in 21 ms of
+    case III; the row sum bounds the sampled loop's gain by Gershgorin's theorem. Starting on
+    the surface: as printed, ``s(0) = alpha1 e(0)`` (15.7 rad/s after a 0.785 rad step) must
+    be driven to 0 by ``delta`` alone, about ``s(0) M_11 / delta`` = 19 s on UR5's first joint,
+    during which the switching torque biases the error (UR5's steps settled in 8-9 s under the
+    lab profile, against 0.6 s from the surface).
 
     With ``S = I`` and ``V = s^T M s / 2``, ``dV/dt = s^T (d - delta sign(s)) + s^T Mdot s / 2``
     (model terms cancelled by ``u_eq``): ``delta_i > D`` makes ``V`` decrease wherever the
@@ -178,8 +189,9 @@ def arm_design(model, timing: LoopTiming) -> dict:
     drive gives 87): that design chattered the drives into saturation under the lab profile.
     """
     delta = SWITCHING_MARGIN * DISTURBANCE_BOUND * np.ones(model.n)
-    phi = boundary_layer(timing, delta, smallest_diagonal_inertia(model))
+    phi = boundary_layer(timing, delta, inverse_inertia_bounds(model))
     return {"alpha1": 2 * BANDWIDTH, "alpha2": BANDWIDTH ** 2, "switching_scale": "identity",
+            "surface": "zero-start",
             "delta": tuple(float(d) for d in delta),
             "boundary_layer": tuple(float(f) for f in phi)}
 

@@ -16,7 +16,6 @@ from sim.controllers.arm_design import (
     LoopTiming,
     boundary_layer,
     inverse_inertia_bounds,
-    smallest_diagonal_inertia,
 )
 from sim.controllers.base import ReferenceSample
 from sim.controllers.design import lqr_gain, zero_order_hold
@@ -54,33 +53,28 @@ def test_loop_timing_of_the_ideal_loop_and_of_a_sampled_profile(lab):
             LoopTiming(**bad)
 
 
-def test_smallest_diagonal_inertia_bounds_the_sampled_diagonal(panda):
-    m = smallest_diagonal_inertia(panda)
-    assert m.shape == (panda.n,) and np.all(m > 0)
-    rng = np.random.default_rng(3)
-    lower, upper = np.array(panda.limits.lower), np.array(panda.limits.upper)
-    for q in rng.uniform(lower, upper, (50, panda.n)):
-        assert np.all(np.diag(panda.M(q)) >= m * (1 - 1e-2))
-    assert np.all(m <= np.diag(panda.M(design_pose(panda))) + 1e-15)
-
-
 def test_ismc_per_arm_switching_is_a_torque_with_the_layer_its_timing_holds(panda, lab):
     timing = loop_timing(SETTINGS, lab)
     st = controller_settings("ismc", PAPER, panda, timing)
     delta = 1.2 * DISTURBANCE_BOUND
     assert st.switching_scale == "identity" and st.delta == (delta,) * panda.n
-    expected = 2 * (timing.period + timing.lag) * delta / smallest_diagonal_inertia(panda)
+    assert st.surface == "zero-start"
+    expected = 2 * (timing.period + timing.lag) * delta * inverse_inertia_bounds(panda)
     np.testing.assert_allclose(st.boundary_layer, expected, rtol=1e-15)
     np.testing.assert_allclose(boundary_layer(timing, [delta], [2.0]),
-                               [2 * (timing.period + timing.lag) * delta / 2.0], rtol=1e-15)
+                               [2 * (timing.period + timing.lag) * delta * 2.0], rtol=1e-15)
     # the ideal loop's layer is the one its step dt holds: ten times thinner per period
     ideal = controller_settings("ismc", PAPER, panda, loop_timing(SETTINGS))
-    np.testing.assert_allclose(ideal.boundary_layer, 2 * 1e-4 * delta / smallest_diagonal_inertia(panda),
-                               rtol=1e-15)
+    np.testing.assert_allclose(ideal.boundary_layer,
+                               2 * 1e-4 * delta * inverse_inertia_bounds(panda), rtol=1e-15)
 
 
-@pytest.mark.parametrize("law", ["ismc", "oismc"])
-def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(panda, lab, law):
+@pytest.mark.parametrize("law, factor", [("ismc", 32), ("oismc", 8)])
+def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(panda, lab, law,
+                                                                             factor):
+    """Inside the layer the sampled loop (1 kHz, a period of delay, the 200 Hz rate filter)
+    is stable; a layer ``factor`` times thinner is not. (ISMC's row-sum rule is conservative
+    on Panda: stable up to 8 times thinner, unstable from 16, measured.)"""
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     designed = design_controller(law, panda, PAPER, timing)
@@ -88,7 +82,8 @@ def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(pand
     assert report.numerically_stable, report.step_radius
     assert "boundary layer" in " ".join(report.notes)
     layer = controller_settings(law, PAPER, panda, timing).boundary_layer
-    thinner = tuple(np.asarray(layer, float).ravel() / 8) if isinstance(layer, tuple) else layer / 8
+    thinner = (tuple(np.asarray(layer, float).ravel() / factor) if isinstance(layer, tuple)
+               else layer / factor)
     thin = design_controller(law, panda, PAPER, timing, boundary_layer=thinner)
     assert not check_stability(panda, thin, SETTINGS, lab, q=q, inside_layer=True).numerically_stable
     # a bounded switching term is not what the default check judges
