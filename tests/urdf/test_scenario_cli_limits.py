@@ -1,15 +1,6 @@
 """``--scenario`` on a URDF arm: a reference beyond a joint's limit is refused up front."""
-import pytest
-
 from sim.core.model import load_model
-
-
-def _refused(main, argv, capsys) -> str:
-    with pytest.raises(SystemExit) as exit_:
-        main(argv)
-    err = capsys.readouterr().err.strip()
-    assert exit_.value.code == 2 and len(err.splitlines()) == 1, err
-    return err
+from tests.test_scenario_cli import _refused
 
 
 def test_a_reference_beyond_a_joints_limit_is_refused_with_joint_time_and_limit(

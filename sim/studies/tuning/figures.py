@@ -22,26 +22,21 @@ def write_tune_figure(out: Path, tune: dict) -> str:
     fig, ax = plt.subplots(figsize=(7, 4))
     law = tune["config"].get("controller")
     nominal = tune.get("nominal")
-    if law is not None:
+    if law is not None:  # a law's design at its default design's MSE
         ax.plot(gens, best, "o-", color=color(law), label=f"best feasible {title(law)}")
         if nominal:
             ax.axhline(nominal[f"{law}_default"]["eci_total"], color="gray", ls=":",
                        label=f"{title(law)}, default design")
-        ax.set_yscale("log")
-        ax.set(xlabel="generation", ylabel="sum of total ECI over cases (N^2 m^2 s)",
-               title=f"Tuning {title(law)}: energy at its default design's MSE")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        return save_figure(fig, out / "fig_tune_convergence.png")
-    ax.plot(gens, best, "o-", color=color("oismc"), label="best feasible OISMC")
-    if nominal:
-        ax.axhline(nominal["ismc"]["eci_total"], color=color("ismc"), ls="--", label="ISMC")
-        ax.axhline(nominal["oismc_paper"]["eci_total"], color="gray", ls=":",
-                   label="OISMC, paper's weights (MSE above ISMC's)")
+        heading = f"Tuning {title(law)}: energy at its default design's MSE"
+    else:  # the paper's question: OISMC's weights at ISMC's MSE
+        ax.plot(gens, best, "o-", color=color("oismc"), label="best feasible OISMC")
+        if nominal:
+            ax.axhline(nominal["ismc"]["eci_total"], color=color("ismc"), ls="--", label="ISMC")
+            ax.axhline(nominal["oismc_paper"]["eci_total"], color="gray", ls=":",
+                       label="OISMC, paper's weights (MSE above ISMC's)")
+        heading = f"Tuning OISMC ({tune['config']['variant']}): energy at ISMC's MSE"
     ax.set_yscale("log")
-    ax.set(xlabel="generation", ylabel="sum of total ECI over cases (N^2 m^2 s)",
-           title=f"Tuning OISMC ({tune['config']['variant']}): energy at ISMC's MSE")
+    ax.set(xlabel="generation", ylabel="sum of total ECI over cases (N^2 m^2 s)", title=heading)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
