@@ -108,8 +108,9 @@ def _verdict(summary: dict | None, law: str) -> str:
 
 def _overview(rows: dict) -> list[str]:
     """Per arm and law: the ideal loop's verdict / the lab profile's."""
+    order = _law_order()
     laws = sorted({law for per in rows.values() for s in per if s for law in s},
-                  key=lambda name: list(_law_order()).index(name) if name in _law_order() else 99)
+                  key=lambda name: order.index(name) if name in order else len(order))
     lines = ["| arm | " + " | ".join(laws) + " |", "|---|" + "---|" * len(laws)]
     for arm, (ideal, lab) in rows.items():
         lines.append(f"| {arm} | " + " | ".join(f"{_verdict(ideal, law)} / {_verdict(lab, law)}"

@@ -128,7 +128,8 @@ def cases_or_exit(parser: argparse.ArgumentParser, args, argv, model):
             dt = read.dt
         scenarios = read.cases
     names = list(scenarios) if scenarios is not None else list(CASE_NAMES)
-    chosen = names if args.case is None else list(dict.fromkeys(args.case))
+    typed = getattr(args, "case", None)  # a command without --case runs every case
+    chosen = names if typed is None else list(dict.fromkeys(typed))
     bad = [c for c in chosen if c not in names]
     if bad:
         allowed = ", ".join(repr(c) for c in names)

@@ -59,7 +59,6 @@ def main(argv=None, prog: str = "python -m sim.tune") -> int:
     add_options(parser, "hardware", "quiet")
     args = parser.parse_args(argv)
     settings, model = settings_and_model(parser, args)
-    args.case = None
     settings, _, _ = cases_or_exit(parser, args, argv, model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     hardware = hardware_profile(parser, args.hardware, model.n, settings.dt)

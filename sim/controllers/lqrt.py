@@ -108,7 +108,8 @@ class LQRT(GainsMixin):
         self.n = n
         self.n_states = n
         self.about, self.input_scale = about, input_scale
-        self._limit = None if effort_limit is None else ca.DM(np.asarray(effort_limit, float))
+        #: (n,) N m, the drives' effort limits the integrator respects, or None
+        self.effort_limit = None if effort_limit is None else np.asarray(effort_limit, float)
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
         self._nominal = None if model is None else NominalDynamics(model)
 
@@ -132,11 +133,11 @@ class LQRT(GainsMixin):
         return feedforward - feedback
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
-        if self._limit is None:
+        if self.effort_limit is None:
             return ref.q - x[: self.n]
         # conditional integration: a joint whose command exceeds its drive's limit (which the
         # drive clips) does not wind up
-        free = ca.fabs(u) < self._limit
+        free = ca.fabs(u) < ca.DM(self.effort_limit)
         return ca.if_else(free, ref.q - x[: self.n], 0)
 
 

@@ -102,7 +102,7 @@ class WithFeedforward:
 
     def __init__(self, controller, kind: str, missing: frozenset, model):
         self.inner, self.kind, self.missing = controller, kind, frozenset(missing)
-        self._nominal = NominalDynamics(model)
+        self._model, self._nominal = model, NominalDynamics(model)
         self.model_terms = frozenset(getattr(controller, "model_terms", frozenset())) | self.missing
         if hasattr(controller, "linear_output"):  # only where the law has one
             self.linear_output = self._linear_output
@@ -113,7 +113,7 @@ class WithFeedforward:
         return getattr(self.inner, name)
 
     def _rewrap(self, inner):
-        return WithFeedforward(inner, self.kind, self.missing, _Model(self._nominal))
+        return WithFeedforward(inner, self.kind, self.missing, self._model)
 
     def with_symbolic_gains(self):
         twin, theta = self.inner.with_symbolic_gains()
@@ -154,13 +154,3 @@ class WithFeedforward:
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return self.inner.integrand(x, xi, ref, u)
-
-
-class _Model:
-    """What :class:`NominalDynamics` reads of a model, rebuilt from one (for copies)."""
-
-    def __init__(self, nominal: NominalDynamics):
-        self.n, self.p = nominal.n, nominal.p
-        self.functions = {"M": nominal._M, "V": nominal._V, "G": nominal._G}
-        if nominal._F is not None:
-            self.functions["friction"] = nominal._F

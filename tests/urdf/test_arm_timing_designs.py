@@ -184,7 +184,7 @@ def test_lqrt_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(pand
     from sim.engine.stability import check_stability
 
     lqrt = design_controller("lqrt", panda)
-    assert lqrt.input_scale == "inertia" and lqrt._limit is not None
+    assert lqrt.input_scale == "inertia" and lqrt.effort_limit is not None
     report = check_stability(panda, lqrt, SETTINGS, q=design_pose(panda))
     poles = report.poles[np.abs(report.poles) > 1e-6]
     np.testing.assert_allclose(np.abs(poles), 10.0, rtol=2e-2)

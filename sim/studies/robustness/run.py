@@ -128,15 +128,19 @@ def evaluate_chunk(spec: RobustnessSpec, cases, controllers, indices,
         keys = [(ctl, case) for ctl in controllers for case in cases]
         groups = [(sims[ctl], backends[ctl], [inputs(sims[ctl], case, s) for s in chosen])
                   for ctl, case in keys]
-        if streamed:  # each case's reference after the sample's noise, drawn once per chunk
-            noise = {}
+        if streamed:  # each sample's noise (drawn once per chunk), then its case's reference
+            drawn = {}
 
             def rows(g, start, count):
-                if noise.get("start") != start:
-                    noise.update(start=start, rows=[st(start, count) for st in streams])
-                sim, scenario = sims[keys[g][0]], scenarios[keys[g][1]]
-                return [sim.stream(scenario, lambda s, c, w=w: w)(start, count)
-                        for w in noise["rows"]]
+                if drawn.get("start") != start:
+                    drawn.update(start=start, noise=[st(start, count) for st in streams],
+                                 references={})
+                references = drawn["references"]
+                case = keys[g][1]
+                if case not in references:  # zero noise, the case's reference: once a chunk
+                    references[case] = sims[keys[g][0]].stream(scenarios[case])(start, count)
+                width = 3 * n
+                return [np.hstack([w, references[case][:, width:]]) for w in drawn["noise"]]
 
             metrics = lockstep(groups, rows, per_group=True)
         else:
