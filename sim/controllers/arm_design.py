@@ -13,10 +13,14 @@ through these, so that it fits the arm whatever its size:
       state [q, dq]:        Q = diag(omega^4 I, 2 omega^2 I)        (double pole at -omega)
       state [q, dq, x_e]:   Q = diag(3 omega^4 I, 3 omega^2 I, omega^6 I)   (triple pole)
 
-  Only the diagonal of M is weighted: with the full ``R = M(q*)^-2`` the gains lean on the
-  coupling of joints whose axes are nearly parallel at ``q*`` (Panda's 1 and 3), and
-  ``armctl compare --model <panda> --duration 3 --controller oismc lqrt`` overshot by 288 %
-  and 387 % on joint 1, against 1.2 % and 1.0 % with the diagonal;
+  Only the diagonal of M is weighted: with the full ``R = M(q*)^-2`` a constant gain leans on
+  the coupling of joints whose axes are nearly parallel at ``q*`` (Panda's 1 and 3); at commit
+  653e12b ``armctl compare --model <panda> --duration 3 --controller oismc lqrt`` overshot by
+  288 % and 387 % on joint 1, against 1.2 % and 1.0 % with the diagonal, and OISMC's case I
+  still left four joints unsettled after 10 s with it (this session). The price of the
+  diagonal is fast modes on coupled arms (near 1,100 1/s on Panda, which a 1 kHz loop cannot
+  hold, hence the discrete Riccati design there). The per-arm LQRT avoids both by acting on
+  accelerations through ``M(q)`` at every state (``input_scale="inertia"``, R = I in ``v``);
 
 - **limit weights** (Bryson's rule): ``Q`` the inverse squares of the largest acceptable
   excursion of each state, ``R`` of each joint's effort limit, from the URDF's position,
