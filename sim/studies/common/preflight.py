@@ -86,10 +86,14 @@ def _plain(value):
 
 
 def _short(value) -> str:
+    """A setting as the tables print numbers (:func:`~sim.studies.common.tables.num`); a
+    per-joint value by its first four."""
+    from sim.studies.common.tables import num
+
     if isinstance(value, list):
-        shown = ", ".join(f"{v:.4g}" for v in value[:4])
+        shown = ", ".join(num(v) for v in value[:4])
         return f"[{shown}{', ...' if len(value) > 4 else ''}]"
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
+    return num(value) if isinstance(value, float) else str(value)
 
 
 def format_designs(designs: dict[str, dict]) -> str:
