@@ -28,6 +28,8 @@ through these, so that it fits the arm whatever its size:
 - **inertia bounds** of ``M(q)`` over the joint ranges (sampled: the box's centre, corners and
   :data:`INERTIA_SAMPLES` seeded random points), which scale switching gains to the stated
   torque-disturbance bound;
+- the **friction band** of the laws' friction compensation (:func:`friction_bands`), on arms
+  whose URDF has joint friction;
 - the **loop timing** (:class:`LoopTiming`): how often the law is evaluated and how late its
   torque acts. A switching term ``delta sign(s)`` evaluated every ``T`` seconds moves ``s`` by
   about ``delta T a`` per period (``a`` the joint's acceleration per unit torque, at most
@@ -48,8 +50,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.controllers.model_terms import friction_coefficients
+
 __all__ = ["LoopTiming", "boundary_layer", "joint_ranges", "inertia_bounds",
            "inverse_inertia_bounds", "gravity_compensated", "bandwidth_weights", "limit_weights",
+           "friction_bands", "friction_design", "FRICTION_PHASE",
            "INERTIA_SAMPLES", "INERTIA_SEED", "FALLBACKS", "DISTURBANCE_BOUND", "BANDWIDTH"]
 
 #: The torque disturbance (N m per joint) switching gains are designed to dominate by
@@ -60,6 +65,11 @@ BANDWIDTH = 10.0
 #: Bryson's rule where a URDF gives no limit: half a range (rad), a velocity (rad/s), an
 #: effort (N m), and the time over which the integral of the error is weighed (s).
 FALLBACKS = {"half_range": math.pi, "velocity": 2.0, "effort": 10.0, "integral_time": 1.0}
+
+
+#: The phase (rad) the loop's lag may cost at the crossover of the Coulomb compensation's
+#: stiffness (:func:`friction_bands`).
+FRICTION_PHASE = 0.3
 
 
 #: Random joint configurations at which M(q) is evaluated (besides the box's centre, corners).
@@ -211,3 +221,36 @@ def limit_weights(model, integral: bool) -> tuple[np.ndarray, np.ndarray]:
     if integral:
         diagonal.append(1 / (half * FALLBACKS["integral_time"]) ** 2)
     return np.diag(np.concatenate(diagonal)), np.diag(1 / effort ** 2)
+
+
+def friction_bands(model, timing: LoopTiming) -> tuple[float, ...] | None:
+    """The band ``e_b`` (rad per joint) of the laws' Coulomb compensation
+    (:mod:`sim.controllers.model_terms`): within it the compensation is the stiffness
+    ``k = fc / e_b`` (N m/rad), the largest whose crossover on the joint alone,
+    ``|k / (M_i (j w)^2 + b_i j w)| = 1``, stays at or below ``w_c = FRICTION_PHASE / (T +
+    lag)``, where the loop's lag costs ``FRICTION_PHASE`` rad of phase:
+
+        k_max,i = w_c sqrt((M_i w_c)^2 + b_i^2),     e_b,i = fc_i / k_max,i,
+
+    with ``M_i = 1 / max_q sum_j |M(q)^-1_ij|`` (:func:`inverse_inertia_bounds`: with every
+    joint held so stiffly, the loop's fastest modes are those of ``M^-1 diag(k)``, whose
+    eigenvalues Gershgorin's theorem bounds by the row sums; ``1 / M_ii`` alone let xArm7's
+    ideal loop reach ``|lambda| dt = 1.02`` with a radius of 1.08) and ``b_i``, ``fc_i`` the
+    model's viscous and Coulomb coefficients; 0 for a joint without Coulomb friction. None for
+    a model without friction terms."""
+    coefficients = friction_coefficients(model)
+    if coefficients is None:
+        return None
+    b, fc = (np.asarray(c, dtype=float).ravel() for c in coefficients)
+    lightest = 1.0 / inverse_inertia_bounds(model)
+    w = FRICTION_PHASE / (timing.period + timing.lag)
+    k_max = w * np.sqrt((lightest * w) ** 2 + b ** 2)
+    return tuple(float(v) for v in np.where(fc > 0, fc / k_max, 0.0))
+
+
+def friction_design(model, timing: LoopTiming) -> dict:
+    """``{"friction_band": ...}`` (:func:`friction_bands`) for a model with friction terms,
+    else ``{}``: the part of every law's per-arm design that compensates the model's joint
+    friction at the reference velocity (:mod:`sim.controllers.model_terms`)."""
+    bands = friction_bands(model, timing)
+    return {} if bands is None else {"friction_band": bands}

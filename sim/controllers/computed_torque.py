@@ -30,9 +30,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from sim.controllers.arm_design import friction_design
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
-from sim.controllers.model_terms import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
@@ -58,12 +59,19 @@ class ComputedTorqueSettings:
         Natural frequency ``wn`` of each joint's error (rad/s), > 0.
     damping : float
         Damping ratio ``zeta``, > 0 (1: critically damped).
+    friction_band : tuple of float or None
+        rad per joint: the model's friction is compensated at the reference velocity, its
+        Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
+        default) at the measured rate. The per-arm designs set it
+        (:func:`sim.controllers.arm_design.friction_bands`).
     """
 
     bandwidth: float = 10.0
     damping: float = 1.0
+    friction_band: tuple | None = None
 
     def __post_init__(self):
+        check_friction_band("ComputedTorqueSettings", self.friction_band)
         check_positive("ComputedTorqueSettings", bandwidth=self.bandwidth, damping=self.damping)
 
 
@@ -82,7 +90,7 @@ class ComputedTorque(GainsMixin):
         wn, zeta = settings.bandwidth, settings.damping
         column = np.ones((model.n, 1))
         self.gains = {"kp": wn ** 2 * column, "kd": 2.0 * zeta * wn * column}
-        self._nominal = NominalDynamics(model)
+        self._nominal = NominalDynamics(model, settings.friction_band)
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(0)
@@ -91,7 +99,7 @@ class ComputedTorque(GainsMixin):
         q, dq = x[: self.n], x[self.n:]
         e, de = ref.q - q, ref.dq - dq
         acceleration = ref.ddq + self.gain("kd") * de + self.gain("kp") * e
-        return self._nominal.inverse_dynamics(q, dq, acceleration)
+        return self._nominal.inverse_dynamics(q, dq, acceleration, ref)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         return ca.DM.zeros(0)
@@ -111,4 +119,5 @@ def tunable(settings: ComputedTorqueSettings) -> dict:
 
 SPEC = ControllerSpec(name="computed_torque", title="Computed torque",
                       settings=ComputedTorqueSettings, design=design_computed_torque,
-                      tunable=tunable, color="tab:purple", order=3)
+                      tunable=tunable, arm_design=friction_design, color="tab:purple",
+                      order=3)

@@ -27,12 +27,13 @@ from sim.controllers.arm_design import (
     DISTURBANCE_BOUND,
     LoopTiming,
     boundary_layer,
+    friction_design,
     inverse_inertia_bounds,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import switching
 from sim.controllers.gains import GainsMixin
-from sim.controllers.model_terms import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -60,6 +61,11 @@ class ISMCSettings:
         ``"zero-start"`` subtracts ``s(0)`` so the motion starts on the surface.
     switching_scale : {"identity", "inertia"}
         Whether the switching torque is ``delta sign(s)`` or ``M(q) delta sign(s)``.
+    friction_band : tuple of float or None
+        rad per joint: the model's friction is compensated at the reference velocity, its
+        Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
+        default) at the measured rate. The per-arm designs set it
+        (:func:`sim.controllers.arm_design.friction_bands`).
     """
 
     alpha1: float = 13.0
@@ -68,8 +74,10 @@ class ISMCSettings:
     boundary_layer: float | tuple = 0.0
     surface: Surface = "paper"
     switching_scale: SwitchingScale = "identity"
+    friction_band: tuple | None = None
 
     def __post_init__(self):
+        check_friction_band("ISMCSettings", self.friction_band)
         deltas = self.delta if isinstance(self.delta, tuple) else (self.delta,)
         check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2,
                        **{f"delta[{i}]" if len(deltas) > 1 else "delta": d
@@ -103,7 +111,7 @@ class ISMC(GainsMixin):
         if (phi > 0).all():
             self.gains["phi"] = phi
         self.n_states = 2 * model.n
-        self._nominal = NominalDynamics(model)
+        self._nominal = NominalDynamics(model, settings.friction_band)
 
     def _errors(self, x, ref: ReferenceSample):
         q, dq = x[: self.n], x[self.n:]
@@ -125,7 +133,7 @@ class ISMC(GainsMixin):
         e, de = self._errors(x, ref)
         M = self._nominal.inertia(q)
         a1, a2 = self.gain("alpha1"), self.gain("alpha2")
-        u_eq = self._nominal.inverse_dynamics(q, dq, ref.ddq + a1 * de + a2 * e, M)
+        u_eq = self._nominal.inverse_dynamics(q, dq, ref.ddq + a1 * de + a2 * e, ref, M)
         if not switching_terms:
             return u_eq
         sw = self.gain("delta") * switching(self.surface(x, xi, ref), self.optional_gain("phi"))
@@ -193,7 +201,7 @@ def arm_design(model, timing: LoopTiming) -> dict:
     return {"alpha1": 2 * BANDWIDTH, "alpha2": BANDWIDTH ** 2, "switching_scale": "identity",
             "surface": "zero-start",
             "delta": tuple(float(d) for d in delta),
-            "boundary_layer": tuple(float(f) for f in phi)}
+            "boundary_layer": tuple(float(f) for f in phi), **friction_design(model, timing)}
 
 
 def tunable(settings: ISMCSettings) -> dict:

@@ -42,13 +42,14 @@ from sim.controllers.arm_design import (
     BANDWIDTH,
     LoopTiming,
     bandwidth_weights,
+    friction_design,
     gravity_compensated,
     limit_weights,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.gains import GainsMixin
-from sim.controllers.model_terms import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -74,6 +75,11 @@ class LQRTSettings:
         rad/s, > 0: the triple pole of each joint's loop with ``weights="bandwidth"``.
     about : {"origin", "operating-point"}
         ``u = -K [x; x_e]`` as printed, or ``u = G(q) + F(dq) - K [x - x*; x_e]``.
+    friction_band : tuple of float or None
+        rad per joint: the model's friction is compensated at the reference velocity, its
+        Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
+        default) at the measured rate. The per-arm designs set it
+        (:func:`sim.controllers.arm_design.friction_bands`).
     """
 
     q_weight: float = 1.0
@@ -84,8 +90,10 @@ class LQRTSettings:
     period: float = 0.0
     input_scale: InputScale = "none"
     effort_limit: bool = False
+    friction_band: tuple | None = None
 
     def __post_init__(self):
+        check_friction_band("LQRTSettings", self.friction_band)
         check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        bandwidth=self.bandwidth)
         check_nonnegative("LQRTSettings", period=self.period)
@@ -103,7 +111,7 @@ class LQRT(GainsMixin):
     name = "lqrt"
 
     def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None, about: About = "origin",
-                 input_scale: InputScale = "none", effort_limit=None):
+                 input_scale: InputScale = "none", effort_limit=None, friction_band=None):
         self.gains = {"K": np.asarray(gain, dtype=float)}
         self.n = n
         self.n_states = n
@@ -111,7 +119,7 @@ class LQRT(GainsMixin):
         #: (n,) N m, the drives' effort limits the integrator respects, or None
         self.effort_limit = None if effort_limit is None else np.asarray(effort_limit, float)
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
-        self._nominal = None if model is None else NominalDynamics(model)
+        self._nominal = None if model is None else NominalDynamics(model, friction_band)
 
     @property
     def model_terms(self) -> frozenset:
@@ -125,7 +133,8 @@ class LQRT(GainsMixin):
     def output(self, x, xi, ref: ReferenceSample):
         if self._x_op is None:
             return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
-        feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[self.n:])
+        feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[: self.n],
+                                                  x[self.n:], ref)
         about = ref.x if self.about == "reference" else self._x_op
         feedback = ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
         if self.input_scale == "inertia":
@@ -165,7 +174,7 @@ def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
         return LQRT(gain, linear.n)
     limit = np.asarray(model.limits.effort, dtype=float) if settings.effort_limit else None
     return LQRT(gain, linear.n, np.concatenate([linear.q_op, np.zeros(linear.n)]), model,
-                settings.about, settings.input_scale, limit)
+                settings.about, settings.input_scale, limit, settings.friction_band)
 
 
 def arm_design(model, timing: LoopTiming) -> dict:
@@ -174,7 +183,8 @@ def arm_design(model, timing: LoopTiming) -> dict:
     the control period of a sampled law (``timing.riccati_period``)."""
     return {"weights": "bandwidth", "about": "reference", "period": timing.riccati_period,
             "input_scale": "inertia",
-            "effort_limit": bool(np.isfinite(np.asarray(model.limits.effort, float)).any())}
+            "effort_limit": bool(np.isfinite(np.asarray(model.limits.effort, float)).any()),
+            **friction_design(model, timing)}
 
 
 def tunable(settings: LQRTSettings) -> dict:

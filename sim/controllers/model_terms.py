@@ -17,6 +17,30 @@ joint: xArm7's last joint has ``b / M_77 = 2 / 1.4e-4 = 1.4e4`` 1/s, and a law t
 it in the loop moves that joint with a time constant of about ``b / (M K_p)``, 140 s for
 computed torque at 10 rad/s, instead of 0.6 s.
 
+**Where the friction is evaluated.** At the measured rate ``F(dq)`` is a velocity feedback
+that undoes the joint's damping, and its Coulomb part a relay on the measured ``sign(dq)``:
+held over a step or a period, on a light joint with heavy friction both inject energy (on
+xArm7 computed torque let joint 7 drift 3 rad from its target in 10 s, super-twisting wound
+up and diverged at 0.3 s). The per-arm designs therefore give the laws a ``friction_band``
+and evaluate the friction at Slotine and Li's *reference velocity*
+
+    w = dq_r + Lambda (q_r - q),      Lambda = BANDWIDTH (10 1/s),
+
+    F_c(q, w) = b . w + fc . sat(w / (Lambda e_b)),     sat(x) = max(-1, min(1, x)),
+
+with ``e_b`` the band (rad per joint, :func:`sim.controllers.arm_design.friction_bands`).
+On a plant equal to the model the viscous part then leaves the joint's own damping in the
+loop and adds ``b (de + Lambda e)``: the error gains the pole ``-Lambda`` and the damping
+``b``, which no sampling can turn against it (``w`` holds no measured rate). The Coulomb part
+cancels the friction fully once ``|e| > e_b`` (at rest), and is a stiffness ``fc / e_b``
+within the band, which the band keeps within what the loop's lag holds. (J.-J. E. Slotine,
+W. Li, "On the adaptive control of robot manipulators", *Int. J. Robotics Research* 6(3),
+1987: the reference velocity ``dq_r`` in every velocity-dependent term; B. Armstrong-
+Helouvry, P. Dupont, C. Canudas de Wit, "A survey of models, analysis tools and
+compensation methods for the control of machines with friction", *Automatica* 30(7), 1994.)
+Without a band (``friction_band = None``, the laws' default) the friction is ``F(dq)`` at the
+measured rate, as before.
+
 **The same feedforward for every law**, for a comparison of the feedback laws alone. The laws
 differ in how much of the model they carry: ISMC, computed torque and super-twisting the whole
 inverse dynamics at the measured state; the per-arm LQRT ``G + F``; OISMC with its
@@ -38,21 +62,66 @@ term acts on top of it. With ``"as-designed"`` (the default) nothing is added.
 """
 from __future__ import annotations
 
+import math
+
 import casadi as ca
+import numpy as np
 
 from sim.controllers.base import ReferenceSample
 from sim.controllers.spec import FEEDFORWARDS
 
-__all__ = ["NominalDynamics", "FEEDFORWARDS", "WithFeedforward", "with_feedforward"]
+__all__ = ["NominalDynamics", "REFERENCE_SLOPE", "friction_coefficients",
+           "check_friction_band", "FEEDFORWARDS", "WithFeedforward", "with_feedforward"]
+
+#: ``Lambda`` (1/s) of the reference velocity ``w = dq_r + Lambda e`` (module docstring).
+REFERENCE_SLOPE = 10.0
+
+
+def friction_coefficients(model):
+    """``(b, fc)``, each (n, 1): the viscous (N m s/rad) and Coulomb (N m) coefficients of the
+    model's friction ``F(dq) = b . dq + fc . sign(dq)``, read from ``F`` itself
+    (``b = F(2) - F(1)``, ``fc = 2 F(1) - F(2)``, at every joint's rate at once); None for a
+    model without friction terms."""
+    friction = model.functions.get("friction")
+    if friction is None:
+        return None
+    one = ca.DM.ones(model.n)
+    at_one, at_two = friction(one, model.p), friction(2 * one, model.p)
+    return at_two - at_one, 2 * at_one - at_two
+
+
+def check_friction_band(owner: str, band) -> None:
+    """Raise ValueError unless ``band`` (a settings' ``friction_band``) is None or a tuple of
+    finite values >= 0 (rad)."""
+    if band is None:
+        return
+    if not isinstance(band, tuple) or not all(
+            isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in band):
+        raise ValueError(f"{owner}.friction_band = {band!r}: None or a tuple of finite values "
+                         f">= 0 (rad per joint)")
+
 
 class NominalDynamics:
-    """``M``, ``V``, ``G`` and (if the model has it) ``F`` of ``model`` at its parameters."""
+    """``M``, ``V``, ``G`` and (if the model has it) ``F`` of ``model`` at its parameters.
 
-    def __init__(self, model):
+    ``friction_band`` (n floats, rad, or None): with it the friction is evaluated at the
+    reference velocity, with the Coulomb part saturated within the band (module docstring);
+    without it at the measured rate.
+    """
+
+    def __init__(self, model, friction_band=None):
         self.n = model.n
         self.p = model.p
         self._M, self._V, self._G = (model.functions[k] for k in ("M", "V", "G"))
         self._F = model.functions.get("friction")
+        self._band = None
+        if self._F is not None and friction_band is not None:
+            band = np.asarray(friction_band, dtype=float).reshape(-1)
+            if band.shape != (model.n,) or not np.all(np.isfinite(band) & (band >= 0)):
+                raise ValueError(f"friction_band must be {model.n} finite values >= 0 (rad), "
+                                 f"got {friction_band!r}")
+            self._band = band
+            self._b, self._fc = friction_coefficients(model)
 
     def inertia(self, q):
         """``M(q)`` (n, n), kg m^2."""
@@ -70,17 +139,29 @@ class NominalDynamics:
         """``V(q, dq) = C(q, dq) dq`` (n, 1), N m."""
         return self._V(q, dq, self.p)
 
-    def with_friction(self, tau, dq):
-        """``tau + F(dq)``, or ``tau`` itself for a model without friction terms."""
-        friction = self.friction(dq)
+    def compensation(self, q, dq, ref: ReferenceSample):
+        """The law's friction torque (n, 1), N m: ``F(dq)`` at the measured rate, or with a
+        band ``F_c`` at the reference velocity ``w = dq_r + Lambda (q_r - q)`` (module
+        docstring); None for a model without friction terms."""
+        if self._band is None:
+            return self.friction(dq)
+        w = ref.dq + REFERENCE_SLOPE * (ref.q - q)
+        # a joint without Coulomb friction (fc = 0) has band 0: any width gives 0 there
+        width = ca.DM(np.where(self._band > 0, REFERENCE_SLOPE * self._band, 1.0))
+        return self._b * w + self._fc * ca.fmax(-1, ca.fmin(1, w / width))
+
+    def with_friction(self, tau, q, dq, ref: ReferenceSample):
+        """``tau`` plus the law's friction torque (:meth:`compensation`), or ``tau`` itself
+        for a model without friction terms."""
+        friction = self.compensation(q, dq, ref)
         return tau if friction is None else tau + friction
 
-    def inverse_dynamics(self, q, dq, acceleration, M=None):
-        """``tau_id = M(q) a + V(q, dq) + G(q) + F(dq)`` (n, 1), N m; ``M`` if the caller
-        has already evaluated ``M(q)``."""
+    def inverse_dynamics(self, q, dq, acceleration, ref: ReferenceSample, M=None):
+        """``tau_id = M(q) a + V(q, dq) + G(q) + F`` (n, 1), N m, with the friction ``F`` of
+        :meth:`compensation`; ``M`` if the caller has already evaluated ``M(q)``."""
         M = self.inertia(q) if M is None else M
         return self.with_friction(ca.mtimes(M, acceleration) + self.coriolis(q, dq)
-                                  + self.gravity(q), dq)
+                                  + self.gravity(q), q, dq, ref)
 
 
 _WANTED = {"as-designed": frozenset(), "gravity": frozenset({"G", "F"}),
@@ -140,7 +221,8 @@ class WithFeedforward:
         if "G" in self.missing:
             tau = tau + nominal.gravity(q)
         if "F" in self.missing:
-            tau = nominal.with_friction(tau, dq)
+            friction = nominal.friction(dq)
+            tau = tau if friction is None else tau + friction
         return tau
 
     def initial_state(self, x0, ref0: ReferenceSample):

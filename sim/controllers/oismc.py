@@ -38,13 +38,14 @@ from sim.controllers.arm_design import (
     LoopTiming,
     bandwidth_weights,
     boundary_layer,
+    friction_design,
     gravity_compensated,
     limit_weights,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import lqr_gain, switching
 from sim.controllers.gains import GainsMixin
-from sim.controllers.model_terms import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -82,6 +83,11 @@ class OISMCSettings:
         with the discrete one for the law sampled every ``T``
         (:func:`~sim.controllers.design.lqr_gain`), as the per-arm design does under a
         sampled hardware profile.
+    friction_band : tuple of float or None
+        rad per joint: the model's friction is compensated at the reference velocity, its
+        Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
+        default) at the measured rate. The per-arm designs set it
+        (:func:`sim.controllers.arm_design.friction_bands`).
     """
 
     q_weight: float = 1.0
@@ -94,8 +100,10 @@ class OISMCSettings:
     bandwidth: float = BANDWIDTH
     compensated_design: bool = False
     period: float = 0.0
+    friction_band: tuple | None = None
 
     def __post_init__(self):
+        check_friction_band("OISMCSettings", self.friction_band)
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        delta=self.delta, bandwidth=self.bandwidth)
         check_choice("OISMCSettings", "weights", self.weights, Weights)
@@ -120,7 +128,7 @@ class OISMC(GainsMixin):
             self.gains["phi"] = settings.boundary_layer * np.ones((model.n, 1))
         self.F = np.linalg.solve(linear.B.T @ linear.B, linear.B.T)
         self._A, self._B = linear.A, linear.B
-        self._nominal = NominalDynamics(model)
+        self._nominal = NominalDynamics(model, settings.friction_band)
 
     @property
     def model_terms(self) -> frozenset:
@@ -156,7 +164,7 @@ class OISMC(GainsMixin):
         if st.compensation == "gravity-coriolis":
             q, dq = x[: self.n], x[self.n:]
             u = self._nominal.with_friction(u + self._nominal.coriolis(q, dq)
-                                            + self._nominal.gravity(q), dq)
+                                            + self._nominal.gravity(q), q, dq, ref)
         return u
 
     def linear_output(self, x, xi, ref: ReferenceSample, inside_layer: bool = False):
@@ -202,7 +210,7 @@ def arm_design(model, timing: LoopTiming) -> dict:
     delta = SWITCHING_MARGIN * DISTURBANCE_BOUND
     return {"weights": "bandwidth", "compensation": "gravity-coriolis", "compensated_design": True,
             "delta": delta, "boundary_layer": float(boundary_layer(timing, delta, 1.0)),
-            "period": timing.riccati_period}
+            "period": timing.riccati_period, **friction_design(model, timing)}
 
 
 def tunable(settings: OISMCSettings) -> dict:

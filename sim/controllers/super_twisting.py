@@ -65,10 +65,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sim.controllers.arm_design import inertia_bounds, inverse_inertia_bounds
+from sim.controllers.arm_design import (
+    friction_design,
+    inertia_bounds,
+    inverse_inertia_bounds,
+)
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.gains import GainsMixin
-from sim.controllers.model_terms import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_positive
 from sim.core.linearisation import LinearModel
 
@@ -96,14 +100,21 @@ class SuperTwistingSettings:
         ``k1 = k1_factor sqrt(L)``, > 0 (Levant 2003: 1.5).
     k2_factor : float
         ``k2 = k2_factor L``, > 1 (Levant 2003: 1.1; ``k2 > L`` is necessary).
+    friction_band : tuple of float or None
+        rad per joint: the model's friction is compensated at the reference velocity, its
+        Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
+        default) at the measured rate. The per-arm designs set it
+        (:func:`sim.controllers.arm_design.friction_bands`).
     """
 
     bandwidth: float = 10.0
     disturbance_rate: float = 5.0
     k1_factor: float = 1.5
     k2_factor: float = 1.1
+    friction_band: tuple | None = None
 
     def __post_init__(self):
+        check_friction_band("SuperTwistingSettings", self.friction_band)
         check_positive("SuperTwistingSettings", bandwidth=self.bandwidth,
                        disturbance_rate=self.disturbance_rate, k1_factor=self.k1_factor,
                        k2_factor=self.k2_factor)
@@ -139,7 +150,7 @@ class SuperTwisting(GainsMixin):
         self.gains = {"lam": settings.bandwidth * np.ones((model.n, 1)),
                       "k1": settings.k1_factor * np.sqrt(L),
                       "k2": settings.k2_factor * L}
-        self._nominal = NominalDynamics(model)
+        self._nominal = NominalDynamics(model, settings.friction_band)
 
     def _errors(self, x, ref: ReferenceSample):
         q, dq = x[: self.n], x[self.n:]
@@ -159,7 +170,7 @@ class SuperTwisting(GainsMixin):
         s = self.surface(x, ref)
         twisting = self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s) + xi if switching else xi
         acceleration = ref.ddq + self.gain("lam") * de + twisting
-        return self._nominal.inverse_dynamics(q, dq, acceleration)
+        return self._nominal.inverse_dynamics(q, dq, acceleration, ref)
 
     def linear_output(self, x, xi, ref: ReferenceSample):
         """The law without ``k1 |s|^(1/2) sign(s)``, which has no derivative on the surface:
@@ -185,4 +196,5 @@ def tunable(settings: SuperTwistingSettings) -> dict:
 
 SPEC = ControllerSpec(name="super_twisting", title="Super-twisting",
                       settings=SuperTwistingSettings, design=design_super_twisting,
-                      tunable=tunable, color="tab:brown", order=4)
+                      tunable=tunable, arm_design=friction_design, color="tab:brown",
+                      order=4)

@@ -129,7 +129,8 @@ def test_the_model_based_laws_cancel_the_models_own_friction(panda):
     nominal = NominalDynamics(panda)
     rng = np.random.default_rng(5)
     q, dq, a = (rng.normal(size=panda.n) for _ in range(3))
-    tau = np.asarray(ca.evalf(nominal.inverse_dynamics(ca.DM(q), ca.DM(dq), ca.DM(a)))).ravel()
+    at = ReferenceSample(q=ca.DM(q), dq=ca.DM(dq), ddq=ca.DM(a))  # unused without a band
+    tau = np.asarray(ca.evalf(nominal.inverse_dynamics(ca.DM(q), ca.DM(dq), ca.DM(a), at))).ravel()
     expected = panda.M(q) @ a + panda.V(q, dq) + panda.G(q) + panda.friction(dq)
     np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12)
     assert np.abs(panda.friction(dq)).max() > 1e-4  # the term is there to be checked
@@ -180,10 +181,13 @@ def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_ter
 
 def test_lqrt_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(panda):
     """u = G + F - M(q) K [x - x_r; x_e]: at the design pose each joint is a triple
-    integrator in v, and the bandwidth weights with R = I put its three poles at -omega."""
+    integrator in v, and the bandwidth weights with R = I put its three poles at -omega
+    (with the model's friction cancelled at the measured rate, ``friction_band=None``; at the
+    reference velocity, the per-arm default, Panda's damping of 0.003 N m s/rad stays in the
+    loop and moves them to 8-12.4 1/s)."""
     from sim.engine.stability import check_stability
 
-    lqrt = design_controller("lqrt", panda)
+    lqrt = design_controller("lqrt", panda, friction_band=None)
     assert lqrt.input_scale == "inertia" and lqrt.effort_limit is not None
     report = check_stability(panda, lqrt, SETTINGS, q=design_pose(panda))
     poles = report.poles[np.abs(report.poles) > 1e-6]

@@ -1,0 +1,67 @@
+"""Issue 20's acceptance on the arms of example-robot-data: ``armctl compare --model M`` with its
+defaults runs every law of the registry to completion, each stepped joint settles within the
+scenario's horizon, and the default scenario stays inside the joint limits; the same under
+the lab profile scaled to the arm (``profiles/lab_any_arm.toml``: the drives' own effort
+limits, 1 kHz, one period of delay, a 14-bit encoder, a 200 Hz rate filter).
+
+The arms: UR5 (6 joints), Panda (7), Panda with a finger (8, the last prismatic), Kinova Gen2
+(6, a light coupled wrist), xArm7 (7, heavy URDF friction on light joints), Unitree Z1 (6,
+likewise) and SO-101 (5, a hobby arm of a few hundred grams). Each derives in seconds; the
+compiled loops take most of the time, hence ``slow`` (docs/any-arm.md has the numbers of
+``make any-arm``, which adds UR3 and UR10).
+"""
+import json
+
+import numpy as np
+import pytest
+
+from bench.any_arm import ARMS
+from bench.pinocchio_reference import ROBOTS
+from derive.codegen.chain import write_urdf_model
+from sim.controllers import names
+from sim.core.model import load_model
+
+ACCEPTANCE_ARMS = ["ur5", "panda", "panda_finger", "kinova", "xarm7", "z1", "so101"]
+LOOPS = {"ideal": [], "lab": ["--hardware", "lab_any_arm"]}
+
+
+@pytest.fixture(scope="module")
+def arms(tmp_path_factory):
+    root = tmp_path_factory.mktemp("acceptance_arms")
+
+    def derived(name):
+        folder = root / name
+        if not folder.is_dir():
+            urdf, tip = ARMS[name]
+            write_urdf_model(ROBOTS / urdf, folder, tip=tip)
+        return folder
+    return derived
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("loop", list(LOOPS))
+@pytest.mark.parametrize("arm", ACCEPTANCE_ARMS)
+def test_every_law_settles_on_the_arm_with_the_defaults(arms, tmp_path, arm, loop):
+    from sim.compare import main
+
+    folder = arms(arm)
+    out = tmp_path / "r"
+    assert main(["--model", str(folder), "--no-plots", "--quiet", "--out", str(out),
+                 *LOOPS[loop]]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["config"]["controllers"] == names()
+    horizon = results["config"]["duration"]
+    model = load_model(folder)
+    lower, upper = np.array(model.limits.lower), np.array(model.limits.upper)
+    unsettled = []
+    for run in results["runs"]:
+        where = f"{run['controller']} case {run['case']}"
+        assert run["error"] is None, where
+        steps = run["step"] or {}
+        assert steps, f"{where}: no joint steps"
+        unsettled += [f"{where} {joint}" for joint, step in steps.items()
+                      if step["settling_time"] is None or step["settling_time"] > horizon]
+        with np.load(out / run["trajectory"]) as data:
+            q_ref = data["q_ref"]
+        assert np.all((q_ref >= lower - 1e-12) & (q_ref <= upper + 1e-12)), where
+    assert not unsettled, unsettled
