@@ -249,8 +249,11 @@ def friction_bands(model, timing: LoopTiming) -> tuple[float, ...] | None:
 
 
 def friction_design(model, timing: LoopTiming) -> dict:
-    """``{"friction_band": ...}`` (:func:`friction_bands`) for a model with friction terms,
-    else ``{}``: the part of every law's per-arm design that compensates the model's joint
+    """``{"friction_band": ...}`` (:func:`friction_bands`) for a model with friction terms not
+    all zero, else ``{}``: the part of every law's per-arm design that compensates the model's joint
     friction at the reference velocity (:mod:`sim.controllers.model_terms`)."""
-    bands = friction_bands(model, timing)
-    return {} if bands is None else {"friction_band": bands}
+    coefficients = friction_coefficients(model)
+    if coefficients is None or not any(np.any(np.asarray(c, dtype=float) != 0)
+                                       for c in coefficients):
+        return {}  # no friction terms, or all zero (Kinova's URDF): nothing to compensate
+    return {"friction_band": friction_bands(model, timing)}

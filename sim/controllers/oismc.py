@@ -19,9 +19,11 @@ joint friction ``F(dq)`` where it has one, :mod:`sim.controllers.model_terms`).
 
 On another arm (:mod:`sim.controllers.arm_design`) ``weights="bandwidth"`` puts the poles of
 ``A - B K_o`` near ``-bandwidth`` whatever the inertia, ``weights="limits"`` takes Bryson's
-rule, and the per-arm design adds the nominal ``V + G`` and sizes ``delta_o`` to the stated
-torque disturbance: with ``F B = I``, ``ds/dt = -delta_o sign(s) + F B d``, so
-``delta_o > D`` dominates a disturbance ``|d_i| <= D`` (N m).
+rule, and the per-arm design (:func:`arm_design`) adds the nominal ``V + G``, acts on
+accelerations (``input_scale="inertia"``: ``u = M(q) u_o - delta_o sat(s / phi) + V + G``,
+the LQR on ``(A, B M(q*))``, the surface in rad/s) and sizes ``delta_o`` to the stated torque
+disturbance: ``ds/dt = M(q)^-1 (d - delta_o sat(s / phi))``, so ``delta_o > D`` dominates a
+disturbance ``|d_i| <= D`` (N m) outside the layer.
 """
 from __future__ import annotations
 
@@ -40,6 +42,7 @@ from sim.controllers.arm_design import (
     boundary_layer,
     friction_design,
     gravity_compensated,
+    inverse_inertia_bounds,
     limit_weights,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
@@ -54,6 +57,7 @@ __all__ = ["OISMCSettings", "OISMC", "design_oismc", "SPEC", "ErrorSign", "Compe
 ErrorSign = Literal["state-minus-reference", "reference-minus-state"]
 Compensation = Literal["none", "gravity-coriolis"]
 Weights = Literal["uniform", "bandwidth", "limits"]
+InputScale = Literal["none", "inertia"]
 
 
 @dataclass(frozen=True)
@@ -66,8 +70,9 @@ class OISMCSettings:
         ``Q_o = q_weight I_{2n}``, ``R_o = r_weight I_n``.
     delta : float
         Switching gain ``delta_o`` (N m), > 0.
-    boundary_layer : float
-        0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)``.
+    boundary_layer : float or tuple of float
+        0 for ``sign(s)``; ``phi > 0`` replaces it by ``sat(s / phi)`` (one for every joint,
+        or one per joint).
     error_sign : {"state-minus-reference", "reference-minus-state"}
     compensation : {"none", "gravity-coriolis"}
     weights : {"uniform", "bandwidth", "limits"}
@@ -83,6 +88,12 @@ class OISMCSettings:
         with the discrete one for the law sampled every ``T``
         (:func:`~sim.controllers.design.lqr_gain`), as the per-arm design does under a
         sampled hardware profile.
+    input_scale : {"none", "inertia"}
+        ``"inertia"``: the law acts on accelerations, ``u = M(q) u_o - delta_o sat(s / phi) +
+        ...`` with ``K_o`` designed on ``(A, B M(q*))`` (``R_o = I`` with the bandwidth
+        weights: each joint a double integrator, its poles at ``-bandwidth`` whatever the
+        inertia) and the surface of eq. (25) in rad/s (module docstring); ``"none"`` as
+        printed.
     friction_band : tuple of float or None
         rad per joint: the model's friction is compensated at the reference velocity, its
         Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
@@ -93,13 +104,14 @@ class OISMCSettings:
     q_weight: float = 1.0
     r_weight: float = 0.05
     delta: float = 5.0
-    boundary_layer: float = 0.0
+    boundary_layer: float | tuple = 0.0
     error_sign: ErrorSign = "state-minus-reference"
     compensation: Compensation = "none"
     weights: Weights = "uniform"
     bandwidth: float = BANDWIDTH
     compensated_design: bool = False
     period: float = 0.0
+    input_scale: InputScale = "none"
     friction_band: tuple | None = None
 
     def __post_init__(self):
@@ -107,7 +119,15 @@ class OISMCSettings:
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        delta=self.delta, bandwidth=self.bandwidth)
         check_choice("OISMCSettings", "weights", self.weights, Weights)
-        check_nonnegative("OISMCSettings", boundary_layer=self.boundary_layer, period=self.period)
+        layers = self.boundary_layer if isinstance(self.boundary_layer, tuple) else (
+            self.boundary_layer,)
+        check_nonnegative("OISMCSettings", period=self.period, **{
+            f"boundary_layer[{i}]" if len(layers) > 1 else "boundary_layer": b
+            for i, b in enumerate(layers)})
+        if len(set(layers)) > 1 and 0 in layers:
+            raise ValueError("OISMCSettings.boundary_layer: either every joint has a layer or "
+                             f"none has, got {layers}")
+        check_choice("OISMCSettings", "input_scale", self.input_scale, InputScale)
         check_choice("OISMCSettings", "error_sign", self.error_sign, ErrorSign)
         check_choice("OISMCSettings", "compensation", self.compensation, Compensation)
 
@@ -124,8 +144,9 @@ class OISMC(GainsMixin):
         self.n_states = 2 * model.n
         self.gains = {"K_o": np.asarray(gain, dtype=float),
                       "delta": settings.delta * np.ones((model.n, 1))}
-        if settings.boundary_layer > 0:
-            self.gains["phi"] = settings.boundary_layer * np.ones((model.n, 1))
+        phi = np.asarray(settings.boundary_layer, dtype=float).ravel() * np.ones(model.n)
+        if (phi > 0).all():
+            self.gains["phi"] = phi.reshape(model.n, 1)
         self.F = np.linalg.solve(linear.B.T @ linear.B, linear.B.T)
         self._A, self._B = linear.A, linear.B
         self._nominal = NominalDynamics(model, settings.friction_band)
@@ -158,6 +179,8 @@ class OISMC(GainsMixin):
     def output(self, x, xi, ref: ReferenceSample, switching_terms: bool = True):
         st = self.settings
         u = self.nominal(self.error(x, ref))
+        if st.input_scale == "inertia":
+            u = ca.mtimes(self._nominal.inertia(x[: self.n]), u)
         if switching_terms:
             u = u - self.gain("delta") * switching(self.surface(x, xi, ref),
                                                    self.optional_gain("phi"))
@@ -186,10 +209,17 @@ def design_oismc(settings: OISMCSettings, model, linear: LinearModel) -> OISMC:
     (:func:`~sim.controllers.arm_design.gravity_compensated`), in the law's surface too."""
     if settings.compensation == "gravity-coriolis" and settings.compensated_design:
         linear = dataclasses.replace(linear, A=gravity_compensated(model, linear))
+    inertia = model.M(linear.q_op) if settings.input_scale == "inertia" else None
+    if inertia is not None:  # u_o acts on accelerations: u = M(q*) v at the design pose
+        linear = dataclasses.replace(linear, B=linear.B @ inertia, D=linear.D @ inertia)
     if settings.weights == "bandwidth":
         Q, R = bandwidth_weights(model, linear.q_op, settings.bandwidth, integral=False)
+        if inertia is not None:
+            R = np.eye(linear.n)  # each joint a double integrator in v: poles at -bandwidth
     elif settings.weights == "limits":
         Q, R = limit_weights(model, integral=False)
+        if inertia is not None:
+            R = inertia @ R @ inertia
     else:
         Q = settings.q_weight * np.eye(linear.A.shape[0])
         R = settings.r_weight * np.eye(linear.n)
@@ -201,15 +231,25 @@ SWITCHING_MARGIN = 1.2
 
 
 def arm_design(model, timing: LoopTiming) -> dict:
-    """On an arm other than the paper's: bandwidth weights, the nominal ``V + G`` (and
-    ``F``), ``delta_o = 1.2 D`` for the stated disturbance bound ``D``, and the boundary layer
-    the law's timing holds, with the discrete Riccati equation at the control period of a
-    sampled law (:func:`~sim.controllers.arm_design.boundary_layer`; with
-    ``F B = I``, ``ds/dt = -delta_o sat(s / phi)`` has the gain ``delta_o / phi`` whatever the
-    inertia)."""
+    """On an arm other than the paper's: the law on accelerations (``input_scale="inertia"``,
+    ``u = M(q) u_o - delta_o sat(s / phi) + V + G + F``) with the bandwidth weights and
+    ``R_o = I`` (each joint's double pole at ``-bandwidth`` at the design pose), the nominal
+    ``V + G`` (and ``F``), ``delta_o = 1.2 D`` (N m) for the stated disturbance bound ``D``,
+    and, for the law's timing, the boundary layer
+    :func:`~sim.controllers.arm_design.boundary_layer` with each joint's largest acceleration
+    per unit torque ``max_q sum_j |M(q)^-1_ij|``, with the discrete Riccati equation at the
+    control period of a sampled law.
+
+    On accelerations ``F = (B_v^T B_v)^-1 B_v^T`` with ``B_v = B M(q*) = [0; I]``: the surface
+    is in rad/s and ``ds/dt = M(q)^-1 (d - delta_o sat(s / phi))``, ISMC's with ``S = I``,
+    hence ISMC's layer. On torques (``R_o = diag(M(q*))^-2``, the design until this commit)
+    the coupled arms' LQR modes reached about 1,000 1/s, and under the lab profile Kinova's
+    case I diverged at 5.3 s and SO-101's cases II and III diverged."""
     delta = SWITCHING_MARGIN * DISTURBANCE_BOUND
+    phi = boundary_layer(timing, delta * np.ones(model.n), inverse_inertia_bounds(model))
     return {"weights": "bandwidth", "compensation": "gravity-coriolis", "compensated_design": True,
-            "delta": delta, "boundary_layer": float(boundary_layer(timing, delta, 1.0)),
+            "input_scale": "inertia", "delta": delta,
+            "boundary_layer": tuple(float(f) for f in phi),
             "period": timing.riccati_period, **friction_design(model, timing)}
 
 

@@ -69,12 +69,13 @@ def test_ismc_per_arm_switching_is_a_torque_with_the_layer_its_timing_holds(pand
                                2 * 1e-4 * delta * inverse_inertia_bounds(panda), rtol=1e-15)
 
 
-@pytest.mark.parametrize("law, factor", [("ismc", 32), ("oismc", 8)])
+@pytest.mark.parametrize("law, factor", [("ismc", 16), ("oismc", 16)])
 def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(panda, lab, law,
                                                                              factor):
     """Inside the layer the sampled loop (1 kHz, a period of delay, the 200 Hz rate filter)
-    is stable; a layer ``factor`` times thinner is not. (ISMC's row-sum rule is conservative
-    on Panda: stable up to 8 times thinner, unstable from 16, measured.)"""
+    is stable; a layer ``factor`` times thinner is not. (The row-sum rule, ISMC's and the
+    per-arm OISMC's on accelerations, is conservative on Panda: both stable up to 8 times
+    thinner, unstable from 16, measured.)"""
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     designed = design_controller(law, panda, PAPER, timing)
@@ -113,10 +114,10 @@ def test_the_discrete_riccati_gain_holds_the_sampled_loop_the_continuous_one_doe
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     assert controller_settings(law, PAPER, panda, timing).period == 1e-3
-    # LQRT's per-arm gain acts on accelerations (its poles sit at the bandwidth either way);
+    # the per-arm gains act on accelerations (their poles sit at the bandwidth either way);
     # on torques, with the diagonal bandwidth weights, the continuous gain puts poles near
     # 1,300 1/s, which a 1 kHz loop with a period of delay cannot hold
-    torques = {"input_scale": "none"} if law == "lqrt" else {}
+    torques = {"input_scale": "none"}
     discrete = design_controller(law, panda, PAPER, timing, **torques)
     continuous = design_controller(law, panda, PAPER, timing, period=0.0, **torques)
     assert check_stability(panda, discrete, SETTINGS, lab, q=q).numerically_stable
@@ -192,6 +193,34 @@ def test_lqrt_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(pand
     report = check_stability(panda, lqrt, SETTINGS, q=design_pose(panda))
     poles = report.poles[np.abs(report.poles) > 1e-6]
     np.testing.assert_allclose(np.abs(poles), 10.0, rtol=2e-2)
+
+
+def test_oismc_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(panda):
+    """u = M(q) u_o - delta_o sat(s / phi) + V + G + F: at the design pose each joint is a
+    double integrator in v, R_o = I puts its two poles at -omega, and the surface of eq. (25)
+    is the rate error in rad/s (F = [0 I]); its layer is ISMC's (row sums of M^-1)."""
+    from sim.controllers.arm_design import LoopTiming, boundary_layer, inverse_inertia_bounds
+    from sim.engine.stability import check_stability
+
+    oismc = design_controller("oismc", panda, friction_band=None)
+    assert oismc.settings.input_scale == "inertia"
+    n = panda.n
+    np.testing.assert_allclose(oismc.F, np.hstack([np.zeros((n, n)), np.eye(n)]), atol=1e-9)
+    report = check_stability(panda, oismc, SETTINGS, q=design_pose(panda))
+    poles = report.poles[np.abs(report.poles) > 1e-6]
+    np.testing.assert_allclose(np.abs(poles), 10.0, rtol=2e-2)
+    expected = boundary_layer(LoopTiming(SETTINGS.dt), 3.6 * np.ones(n),
+                              inverse_inertia_bounds(panda))
+    np.testing.assert_allclose(oismc.gains["phi"].ravel(), expected, rtol=1e-12)
+
+
+def test_oismc_settings_refuse_a_partial_layer_and_an_unknown_scale():
+    from sim.controllers.oismc import OISMCSettings
+
+    with pytest.raises(ValueError, match="boundary_layer"):
+        OISMCSettings(boundary_layer=(0.1, 0.0))
+    with pytest.raises(ValueError, match="input_scale"):
+        OISMCSettings(input_scale="mass")
 
 
 def test_lqrt_stops_integrating_a_joint_whose_command_exceeds_its_effort_limit(panda):
