@@ -130,24 +130,62 @@ class LQRT(GainsMixin):
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 
-    def output(self, x, xi, ref: ReferenceSample):
-        if self._x_op is None:
-            return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
+    def _terms(self, x, xi, ref: ReferenceSample):
+        """``(G + F, M(q) K [x - x_r; x_e])`` (each (n, 1), N m; ``K [...]`` without the
+        inertia scale), the law being ``u = G + F - alpha M K [...]``."""
         feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[: self.n],
                                                   x[self.n:], ref)
         about = ref.x if self.about == "reference" else self._x_op
         feedback = ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
         if self.input_scale == "inertia":
             feedback = ca.mtimes(self._nominal.inertia(x[: self.n]), feedback)
+        return feedforward, feedback
+
+    def feedback_scale(self, feedforward, feedback):
+        """``alpha`` in [0, 1]: 1 while every joint's torque is within its drive's effort
+        limit ``L``, else the largest factor of the feedback that keeps all of them within it,
+
+            alpha = max(0, min(1, min_i (L_i + sign(f_i) g_i) / |f_i|)),
+
+        with ``g = G + F`` and ``f`` the feedback torque (so that ``|g_i - alpha f_i| <= L_i``
+        wherever ``|g_i| <= L_i``). Scaling the whole feedback keeps its direction: clipped
+        joint by joint, the drives turn a coupled arm's command (the acceleration ``K [...]``
+        it was designed for) into another, and on Panda with its finger the lab profile's
+        case I, every joint saturated after its 0.785 rad step, diverged at 1.16 s."""
+        limit = ca.DM(self.effort_limit)
+        room = (limit + ca.sign(feedback) * feedforward) / ca.fmax(ca.fabs(feedback), 1e-300)
+        return ca.fmax(0, ca.fmin(1, ca.mmin(room)))
+
+    def output(self, x, xi, ref: ReferenceSample):
+        if self._x_op is None:
+            return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
+        feedforward, feedback = self._terms(x, xi, ref)
+        if self.effort_limit is not None:
+            feedback = self.feedback_scale(feedforward, feedback) * feedback
+        return feedforward - feedback
+
+    #: what :mod:`sim.engine.stability` says of :meth:`linear_output`
+    linear_note = "linearised with its feedback unscaled (alpha = 1: within the drives' limits)"
+
+    def linear_output(self, x, xi, ref: ReferenceSample, **options):
+        """What :mod:`sim.engine.stability` linearises: the law with ``alpha = 1``
+        (:meth:`feedback_scale`, whose ``sign`` of the feedback has no derivative where the
+        feedback vanishes; at an operating point within the drives' limits ``alpha`` is 1
+        about it)."""
+        if self._x_op is None:
+            return self.output(x, xi, ref)
+        feedforward, feedback = self._terms(x, xi, ref)
         return feedforward - feedback
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         if self.effort_limit is None:
             return ref.q - x[: self.n]
-        # conditional integration: a joint whose command exceeds its drive's limit (which the
-        # drive clips) does not wind up
-        free = ca.fabs(u) < ca.DM(self.effort_limit)
-        return ca.if_else(free, ref.q - x[: self.n], 0)
+        # conditional integration: while the feedback is scaled down to the drives' limits
+        # (or a command exceeds a limit) no joint winds up
+        feedforward, feedback = self._terms(x, xi, ref)
+        free = ca.logic_and(self.feedback_scale(feedforward, feedback) >= 1,
+                            ca.mmax(ca.fabs(u) - ca.DM(self.effort_limit)) < 0)
+        return ca.if_else(free, ref.q - x[: self.n], ca.DM.zeros(self.n))
 
 
 def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:

@@ -159,7 +159,8 @@ def _linear_loop(model, controller, q_star, inside_layer: bool = False
     layered = inside_layer and "phi" in getattr(controller, "gains", {})
     if smooth is not None:
         notes.append("linearised inside its boundary layer (sat(s/phi) as s/phi)" if layered
-                     else "linearised without its switching terms (linear_output)")
+                     else getattr(controller, "linear_note",
+                                  "linearised without its switching terms (linear_output)"))
         law = smooth(x, xi, ref, inside_layer=True) if layered else smooth(x, xi, ref)
     else:
         law = controller.output(x, xi, ref)

@@ -63,7 +63,11 @@ def test_copies_with_other_gains_keep_the_feedforward(arm2):
     assert isinstance(doubled, WithFeedforward) and np.all(doubled.gains["delta"] == 10.0)
     # the stability check linearises what the law offers: OISMC's smooth part, plus the term
     assert hasattr(fed, "linear_output")
-    assert not hasattr(design_controller("lqrt", arm2, feedforward="gravity"), "linear_output")
+    lqrt = design_controller("lqrt", arm2, feedforward="gravity")  # as printed: the law itself
+    x, xi, ref = _point(2, lqrt.n_states)
+    np.testing.assert_array_equal(
+        np.asarray(ca.evalf(lqrt.linear_output(ca.DM(x), ca.DM(xi), ref))).ravel(),
+        _evaluate(lqrt, x, xi, ref))
 
 
 def test_compare_records_it_and_does_not_judge_the_claims(tmp_path, capsys):

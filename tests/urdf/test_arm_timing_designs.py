@@ -223,12 +223,26 @@ def test_oismc_settings_refuse_a_partial_layer_and_an_unknown_scale():
         OISMCSettings(input_scale="mass")
 
 
-def test_lqrt_stops_integrating_a_joint_whose_command_exceeds_its_effort_limit(panda):
+def test_lqrt_keeps_its_command_within_the_drives_and_its_direction(panda):
+    """Beyond the effort limits the feedback is scaled as a whole (direction kept) so that
+    every joint's torque is within its limit, and no joint integrates meanwhile; within
+    them the law is unscaled and integrates the error."""
     lqrt = design_controller("lqrt", panda)
     n = panda.n
-    x, xi = np.zeros(2 * n), np.zeros(n)
-    ref = ReferenceSample(ca.DM(np.full(n, 0.3)), ca.DM.zeros(n), ca.DM.zeros(n))
     limit = np.asarray(panda.limits.effort)
-    u = np.where(np.arange(n) % 2 == 0, 2 * limit, 0.5 * limit)  # joints 1, 3, 5, 7 beyond
-    rate = np.asarray(ca.evalf(lqrt.integrand(ca.DM(x), ca.DM(xi), ref, ca.DM(u)))).ravel()
-    np.testing.assert_array_equal(rate, np.where(np.arange(n) % 2 == 0, 0.0, 0.3))
+    q = design_pose(panda)
+    x, xi = ca.DM(np.r_[q, np.zeros(n)]), ca.DM.zeros(n)
+    for step, scaled in ((1.5, True), (1e-3, False)):
+        ref = ReferenceSample(ca.DM(q + step), ca.DM.zeros(n), ca.DM.zeros(n))
+        u = np.asarray(ca.evalf(lqrt.output(x, xi, ref))).ravel()
+        feedforward, feedback = (np.asarray(ca.evalf(t)).ravel() for t in lqrt._terms(x, xi, ref))
+        assert np.all(np.abs(u) <= limit * (1 + 1e-12))
+        alpha = float(ca.evalf(lqrt.feedback_scale(ca.DM(feedforward), ca.DM(feedback))))
+        np.testing.assert_allclose(feedforward - u, alpha * feedback, rtol=1e-12, atol=1e-12)
+        assert (alpha < 1) == scaled and (np.abs(feedforward - feedback) > limit).any() == scaled
+        rate = np.asarray(ca.evalf(lqrt.integrand(x, xi, ref, ca.DM(u)))).ravel()
+        np.testing.assert_allclose(rate, np.zeros(n) if scaled else np.full(n, step), rtol=1e-12)
+    # a command beyond a limit (a hardware profile's clip) stops the integration too
+    ref = ReferenceSample(ca.DM(q + 1e-3), ca.DM.zeros(n), ca.DM.zeros(n))
+    rate = np.asarray(ca.evalf(lqrt.integrand(x, xi, ref, ca.DM(2 * limit)))).ravel()
+    np.testing.assert_array_equal(rate, np.zeros(n))
