@@ -9,14 +9,17 @@ torque's total variation per second (chattering), and the slowest settling of a 
 joint. Takes about 15 minutes on 2 cores; ``--arms`` and ``--duration`` cut it down.
 
 The designs (each law's ``SPEC.arm_design``, :mod:`sim.controllers.arm_design`): every
-law cancels the model's own gravity and joint friction where it uses the model; ISMC and
-OISMC switch with ``delta = 1.2 x 3 N m`` inside a boundary layer sized to the loop's timing
-(the step, or the profile's period plus its delay and rate filter), ISMC starting on its
-surface; LQRT and OISMC take bandwidth weights (10 rad/s) about the design pose, with the
-discrete Riccati equation at the profile's period when the law is sampled; LQRT acts on the
-state error through ``M(q)`` (its poles at the bandwidth), without integrating while a
-command exceeds the drive's limit; super-twisting's gains are per joint from the rows of
-``M^-1``; computed torque places each joint's error at 10 rad/s, critically damped.
+law cancels the model's own gravity where it uses the model, and its joint friction at the
+reference velocity ``w = dq_r + 10 e`` (the Coulomb part saturated within a band the loop's
+lag holds: ``sim.controllers.model_terms``); ISMC and OISMC switch with ``delta = 1.2 x 3
+N m`` inside a boundary layer sized to the loop's timing (the step, or the profile's period
+plus its delay and rate filter) and the rows of ``M^-1``, ISMC starting on its surface; LQRT
+and OISMC act on accelerations through ``M(q)`` with bandwidth weights (10 rad/s) about the
+design pose (their poles at the bandwidth), with the discrete Riccati equation at the
+profile's period when the law is sampled; LQRT acts on the state error and, beyond the
+drives' effort limits, scales its whole feedback down (direction kept) without integrating;
+super-twisting's gains are per joint from the rows of ``M^-1``; computed torque places each
+joint's error at 10 rad/s, critically damped.
 """
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ through these, so that it fits the arm whatever its size:
   288 % and 387 % on joint 1, against 1.2 % and 1.0 % with the diagonal, and OISMC's case I
   still left four joints unsettled after 10 s with it (this session). The price of the
   diagonal is fast modes on coupled arms (near 1,100 1/s on Panda, which a 1 kHz loop cannot
-  hold, hence the discrete Riccati design there). The per-arm LQRT avoids both by acting on
+  hold, hence the discrete Riccati design there). The per-arm LQRT and OISMC avoid both by acting on
   accelerations through ``M(q)`` at every state (``input_scale="inertia"``, R = I in ``v``);
 
 - **limit weights** (Bryson's rule): ``Q`` the inverse squares of the largest acceptable
@@ -51,6 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.controllers.model_terms import friction_coefficients
+from sim.core.scenarios import BANDWIDTH  # the per-arm designs' bandwidth, 10 rad/s: the
+# default steps are sized to it, so it lives with them
 
 __all__ = ["LoopTiming", "boundary_layer", "joint_ranges", "inertia_bounds",
            "inverse_inertia_bounds", "gravity_compensated", "bandwidth_weights", "limit_weights",
@@ -60,8 +62,6 @@ __all__ = ["LoopTiming", "boundary_layer", "joint_ranges", "inertia_bounds",
 #: The torque disturbance (N m per joint) switching gains are designed to dominate by
 #: default: the robustness study's step (2 N m) plus sine (1 N m) bounds.
 DISTURBANCE_BOUND = 3.0
-#: The closed-loop bandwidth (rad/s) of the per-arm designs by default (computed torque's).
-BANDWIDTH = 10.0
 #: Bryson's rule where a URDF gives no limit: half a range (rad), a velocity (rad/s), an
 #: effort (N m), and the time over which the integral of the error is weighed (s).
 FALLBACKS = {"half_range": math.pi, "velocity": 2.0, "effort": 10.0, "integral_time": 1.0}

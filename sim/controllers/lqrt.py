@@ -28,6 +28,14 @@ It differs from the operating-point form only while the reference moves away fro
 ``q*``: a joint that follows a sine is then driven by its error rather than pulled back to
 ``q*`` and left to the integral (which, on UR5's case III, kept the stepped joint from
 settling within 10 s).
+
+The per-arm design acts on accelerations (``input_scale="inertia"``: ``M(q) K [...]``, with
+the nominal ``V(q, dq)`` added to the feedforward, so that the arm is the chain of
+integrators the gain was designed for; without ``V`` the centrifugal push of the arm's sines
+on Panda's finger, a 15 g prismatic joint, kept it from settling in case III) and,
+where the URDF gives effort limits, keeps the command within them by scaling the whole
+feedback, ``u = G + F - alpha M(q) K [...]`` with the largest ``alpha <= 1`` that does
+(:meth:`LQRT.feedback_scale`), integrating no joint meanwhile.
 """
 from __future__ import annotations
 
@@ -124,17 +132,24 @@ class LQRT(GainsMixin):
     @property
     def model_terms(self) -> frozenset:
         """The nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`):
-        ``G + F`` about the operating point or the reference, none as printed."""
-        return frozenset() if self._x_op is None else frozenset({"G", "F"})
+        ``G + F`` about the operating point or the reference (and ``V`` on accelerations),
+        none as printed."""
+        if self._x_op is None:
+            return frozenset()
+        return frozenset({"V", "G", "F"} if self.input_scale == "inertia" else {"G", "F"})
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 
     def _terms(self, x, xi, ref: ReferenceSample):
-        """``(G + F, M(q) K [x - x_r; x_e])`` (each (n, 1), N m; ``K [...]`` without the
-        inertia scale), the law being ``u = G + F - alpha M K [...]``."""
-        feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[: self.n],
-                                                  x[self.n:], ref)
+        """``(G + F, M(q) K [x - x_r; x_e])`` (each (n, 1), N m; ``G + F + V`` and ``M(q)``
+        with the inertia scale, else ``K [...]`` alone), the law being ``u = G + F (+ V) -
+        alpha M K [...]``."""
+        q, dq = x[: self.n], x[self.n:]
+        load = self._nominal.gravity(q)
+        if self.input_scale == "inertia":  # on accelerations: the arm's own V cancelled too
+            load = load + self._nominal.coriolis(q, dq)
+        feedforward = self._nominal.with_friction(load, q, dq, ref)
         about = ref.x if self.about == "reference" else self._x_op
         feedback = ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
         if self.input_scale == "inertia":

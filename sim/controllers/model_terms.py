@@ -43,7 +43,7 @@ measured rate, as before.
 
 **The same feedforward for every law**, for a comparison of the feedback laws alone. The laws
 differ in how much of the model they carry: ISMC, computed torque and super-twisting the whole
-inverse dynamics at the measured state; the per-arm LQRT ``G + F``; OISMC with its
+inverse dynamics at the measured state; the per-arm LQRT ``V + G + F``; OISMC with its
 compensation ``V + G + F``; the paper's LQRT and OISMC nothing. A law reports what it carries
 as ``model_terms``, a subset of ``{"M", "V", "G", "F"}``. :class:`WithFeedforward` adds what it
 lacks of a chosen set:

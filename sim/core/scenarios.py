@@ -18,10 +18,14 @@ paper's "starting position for the dynamic input"), the others at 0; all at rest
 On an arm other than the paper's (:func:`cases_for`) the same three cases are fitted to
 its limits (:func:`arm_cases`): every joint starts at rest at the design pose ``q*``, the
 centre of its range (0 where it has no limits), a gravity-loaded pose; a step is
-``min(0.7854, RANGE_FRACTION x range)`` up from ``q*``; a sine is ``q* + A sin(t)`` with
-``A = min(0.7854, RANGE_FRACTION x range, velocity limit / 2 / (1 rad/s))``, starting on
-its reference. Every reference then stays inside the joint's position limits and its rate
-below half the velocity limit (prismatic joints alike, in m and m/s).
+``h = min(0.7854, RANGE_FRACTION x range, e v_max / BANDWIDTH)`` up from ``q*``; a sine is
+``q* + A sin(t)`` with ``A = min(h, velocity limit / 2 / (1 rad/s))``, starting on its
+reference. Every reference then stays inside the joint's position limits and its rate
+below half the velocity limit (prismatic joints alike, in m and m/s), and a step is one the
+per-arm designs can follow within the velocity limit: critically damped at ``BANDWIDTH``
+(``w``, 10 rad/s), the response to a step ``h`` peaks at the rate ``h w / e`` (at ``t = 1 /
+w``), so ``h <= e v_max / w`` keeps it at or below ``v_max`` (Kinova Gen2's 0.63 rad/s joints
+step by 0.171 rad instead of 0.785, which their designs would have crossed at 2.9 rad/s).
 """
 from __future__ import annotations
 
@@ -33,12 +37,15 @@ import numpy as np
 from sim.core.references import JointReference
 
 __all__ = ["LinkReference", "Scenario", "paper_cases", "arm_cases", "cases_for", "design_pose",
-           "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE", "RANGE_FRACTION"]
+           "CASE_NAMES", "STEP_HEIGHT", "SINE_AMPLITUDE", "RANGE_FRACTION", "BANDWIDTH"]
 
 STEP_HEIGHT = 0.7854  # rad, paper Section 4
 #: The largest share of a joint's range a default step or sine amplitude takes
 RANGE_FRACTION = 0.25
 SINE_AMPLITUDE = 0.7854  # rad
+#: The closed-loop bandwidth (rad/s) of the per-arm designs (sim.controllers.arm_design), which
+#: sizes the default steps to the velocity limits
+BANDWIDTH = 10.0
 CASE_NAMES = ("I", "II", "III")
 
 
@@ -173,6 +180,8 @@ def arm_cases(model) -> dict[str, Scenario]:
     velocity = np.array(limits.velocity, dtype=float)
     q0 = design_pose(model)
     height = np.minimum(STEP_HEIGHT, np.where(np.isfinite(span), RANGE_FRACTION * span, STEP_HEIGHT))
+    height = np.minimum(height, np.where(np.isfinite(velocity) & (velocity > 0),
+                                         math.e * velocity / BANDWIDTH, STEP_HEIGHT))
     amplitude = np.minimum(height, np.where(np.isfinite(velocity), velocity / 2, SINE_AMPLITUDE))
     layouts = {
         "I": ([True] * n, "every joint steps up from the design pose"),

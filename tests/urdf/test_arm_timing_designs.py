@@ -169,9 +169,12 @@ def _evaluate(ctl, x, xi, ref):
 
 
 def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_terms(panda):
-    lqrt = design_controller("lqrt", panda)  # per arm: G(q) + F(dq) of its own
+    # per arm on accelerations: V + G + F of its own, so the feedforward adds M(q_r) ddq_r only
+    assert design_controller("lqrt", panda).model_terms == {"V", "G", "F"}
+    assert design_controller("lqrt", panda, feedforward="inverse-dynamics").missing == {"M"}
+    lqrt = design_controller("lqrt", panda, input_scale="none")  # on torques: G + F of its own
     assert lqrt.model_terms == {"G", "F"}
-    fed = design_controller("lqrt", panda, feedforward="inverse-dynamics")
+    fed = design_controller("lqrt", panda, feedforward="inverse-dynamics", input_scale="none")
     assert fed.missing == {"M", "V"}
     x, xi, ref = _point(panda.n, lqrt.n_states)
     q_r, dq_r, ddq_r = (np.asarray(v).ravel() for v in (ref.q, ref.dq, ref.ddq))
@@ -181,7 +184,7 @@ def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_ter
 
 
 def test_lqrt_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(panda):
-    """u = G + F - M(q) K [x - x_r; x_e]: at the design pose each joint is a triple
+    """u = V + G + F - M(q) K [x - x_r; x_e]: at the design pose each joint is a triple
     integrator in v, and the bandwidth weights with R = I put its three poles at -omega
     (with the model's friction cancelled at the measured rate, ``friction_band=None``; at the
     reference velocity, the per-arm default, Panda's damping of 0.003 N m s/rad stays in the

@@ -65,3 +65,26 @@ def test_every_law_settles_on_the_arm_with_the_defaults(arms, tmp_path, arm, loo
             q_ref = data["q_ref"]
         assert np.all((q_ref >= lower - 1e-12) & (q_ref <= upper + 1e-12)), where
     assert not unsettled, unsettled
+
+
+@pytest.mark.parametrize("arm", ACCEPTANCE_ARMS)
+def test_the_default_steps_are_ones_the_designs_follow_within_the_velocity_limits(arms, arm):
+    """A critically damped response at the designs' bandwidth w to a step h peaks at the rate
+    h w / e: the default steps keep that within each joint's velocity limit (Kinova's 0.63
+    rad/s joints step by 0.171 rad), inside the joint's range, and start at the design pose."""
+    import math
+
+    from sim.core.scenarios import BANDWIDTH, arm_cases, design_pose
+
+    model = load_model(arms(arm))
+    velocity = np.array(model.limits.velocity)
+    lower, upper = np.array(model.limits.lower), np.array(model.limits.upper)
+    q0 = design_pose(model)
+    t = np.linspace(0, 5, 50001)
+    for case in arm_cases(model).values():
+        for i in case.step_links:
+            h = case.references[i].offset - q0[i]
+            assert 0 < h <= math.e * velocity[i] / BANDWIDTH + 1e-12, (case.name, i)
+            rate = h * BANDWIDTH ** 2 * t * np.exp(-BANDWIDTH * t)  # d/dt of h (1 - (1 + wt) e^-wt)
+            assert rate.max() <= velocity[i] * (1 + 1e-9)
+            assert lower[i] <= q0[i] + h <= upper[i]
