@@ -51,8 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.controllers.model_terms import friction_coefficients
-from sim.core.scenarios import BANDWIDTH  # the per-arm designs' bandwidth, 10 rad/s: the
-# default steps are sized to it, so it lives with them
+from sim.core.scenarios import BANDWIDTH
 
 __all__ = ["LoopTiming", "boundary_layer", "joint_ranges", "inertia_bounds",
            "inverse_inertia_bounds", "gravity_compensated", "bandwidth_weights", "limit_weights",

@@ -69,12 +69,14 @@ import numpy as np
 
 from sim.controllers.base import ReferenceSample
 from sim.controllers.spec import FEEDFORWARDS
+from sim.core.scenarios import BANDWIDTH
 
 __all__ = ["NominalDynamics", "REFERENCE_SLOPE", "friction_coefficients",
            "check_friction_band", "FEEDFORWARDS", "WithFeedforward", "with_feedforward"]
 
-#: ``Lambda`` (1/s) of the reference velocity ``w = dq_r + Lambda e`` (module docstring).
-REFERENCE_SLOPE = 10.0
+#: ``Lambda`` (1/s) of the reference velocity ``w = dq_r + Lambda e`` (module docstring): the
+#: per-arm designs' bandwidth.
+REFERENCE_SLOPE = BANDWIDTH
 
 
 def friction_coefficients(model):

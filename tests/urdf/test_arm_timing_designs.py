@@ -202,7 +202,11 @@ def test_oismc_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(pan
     """u = M(q) u_o - delta_o sat(s / phi) + V + G + F: at the design pose each joint is a
     double integrator in v, R_o = I puts its two poles at -omega, and the surface of eq. (25)
     is the rate error in rad/s (F = [0 I]); its layer is ISMC's (row sums of M^-1)."""
-    from sim.controllers.arm_design import LoopTiming, boundary_layer, inverse_inertia_bounds
+    from sim.controllers.arm_design import (
+        LoopTiming,
+        boundary_layer,
+        inverse_inertia_bounds,
+    )
     from sim.engine.stability import check_stability
 
     oismc = design_controller("oismc", panda, friction_band=None)

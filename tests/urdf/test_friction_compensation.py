@@ -20,7 +20,11 @@ from sim.controllers.arm_design import (
 )
 from sim.controllers.base import ReferenceSample
 from sim.controllers.computed_torque import ComputedTorqueSettings
-from sim.controllers.model_terms import REFERENCE_SLOPE, NominalDynamics, friction_coefficients
+from sim.controllers.model_terms import (
+    REFERENCE_SLOPE,
+    NominalDynamics,
+    friction_coefficients,
+)
 from sim.core.model import load_model
 
 #: xArm7's URDF: <dynamics damping friction> per joint
