@@ -28,8 +28,9 @@ derive: $(STAMP)
 	$(PY) -m derive --links 2 --q1-zero hanging --out generated/arm2_hanging
 	$(PY) -m derive --links 2 --q1-zero upright --out generated/arm2_upright
 
+# the tests in parallel, one worker per core (pytest-xdist)
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 
 # The code in README.md and docs/*.md: the doc tests, then every shell block run as shown
 # in a copy of the tree (tests/doc_blocks.py says how a block is marked)

@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import time
 
 import pytest
 
@@ -193,6 +194,12 @@ def test_loading_a_model_that_is_being_swapped_gives_the_model(tmp_path):
     out = tmp_path / "arm2"
     shutil.copytree(GENERATED_DIR / "arm2", out)
     stop = threading.Event()
+    started = time.perf_counter()
+    load_model(out)
+    # derives one after another (each takes seconds in truth): a swap every few loads, so
+    # that swaps land inside loads whatever the machine's load (a fixed 10 ms gap let a
+    # machine busy with other work swap more often than one load took, 50 times in a row)
+    gap = max(0.01, 3 * (time.perf_counter() - started))
 
     def swapper():
         k = 0
@@ -201,7 +208,7 @@ def test_loading_a_model_that_is_being_swapped_gives_the_model(tmp_path):
             shutil.copytree(GENERATED_DIR / "arm2", fresh)
             _swap_in(fresh, out)
             k += 1
-            stop.wait(0.01)  # derives one after another (each takes seconds in truth)
+            stop.wait(gap)
 
     thread = threading.Thread(target=swapper)
     thread.start()

@@ -242,7 +242,7 @@ def arm_design(model, timing: LoopTiming) -> dict:
 
     On accelerations ``F = (B_v^T B_v)^-1 B_v^T`` with ``B_v = B M(q*) = [0; I]``: the surface
     is in rad/s and ``ds/dt = M(q)^-1 (d - delta_o sat(s / phi))``, ISMC's with ``S = I``,
-    hence ISMC's layer. On torques (``R_o = diag(M(q*))^-2``, the design until this commit)
+    hence ISMC's layer. On torques (``R_o = diag(M(q*))^-2``, the design at bdea34b)
     the coupled arms' LQR modes reached about 1,000 1/s, and under the lab profile Kinova's
     case I diverged at 5.3 s and SO-101's cases II and III diverged."""
     delta = SWITCHING_MARGIN * DISTURBANCE_BOUND
