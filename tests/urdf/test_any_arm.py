@@ -102,23 +102,6 @@ def test_check_prints_every_law(capsys, urdf_models):
     assert "REFUSED" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("arm", ["ur5", "panda_finger"])
-def test_every_law_completes_on_a_real_arm_with_its_defaults(urdf_models, tmp_path, arm):
-    """compare with its defaults (every law, the per-arm designs, the cases fitted to the
-    limits), cut to 2 s: no run diverges, and the paper's claims are not judged there.
-    (The 10 s runs of more arms, ideal and with a profile, are docs/any-arm.md's.)"""
-    import json
-
-    from sim.compare import main
-
-    assert main(["--model", str(urdf_models / arm), "--duration", "2", "--no-plots", "--quiet",
-                 "--out", str(tmp_path / "r")]) == 0
-    results = json.loads((tmp_path / "r" / "results.json").read_text())
-    assert results["config"]["controllers"] == names()
-    assert [r["error"] for r in results["runs"]] == [None] * 15
-    assert results["claims"] == [] and "claims_not_evaluated" in results
-
-
 def test_figures_of_a_six_joint_arm_are_a_grid(urdf_models, tmp_path):
     """Joints wrap onto rows of at most four panels (not one row of six), and every PNG of
     the study is drawn."""

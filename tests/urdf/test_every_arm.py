@@ -4,11 +4,12 @@ scenario's horizon, and the default scenario stays inside the joint limits; the 
 the lab profile scaled to the arm (``profiles/lab_any_arm.toml``: the drives' own effort
 limits, 1 kHz, one period of delay, a 14-bit encoder, a 200 Hz rate filter).
 
-The arms: UR5 (6 joints), Panda (7), Panda with a finger (8, the last prismatic), Kinova Gen2
-(6, a light coupled wrist), xArm7 (7, heavy URDF friction on light joints), Unitree Z1 (6,
-likewise) and SO-101 (5, a hobby arm of a few hundred grams). Each derives in seconds; the
-compiled loops take most of the time, hence ``slow`` (docs/any-arm.md has the numbers of
-``make any-arm``, which adds UR3 and UR10).
+The arms: UR5 (6 joints), Panda (7), Panda with a finger (8, the last prismatic), Kinova
+Gen2 (6, a light coupled wrist), xArm7 (7, heavy URDF friction on light joints), Unitree Z1
+(6, likewise) and SO-101 (5, a hobby arm of a few hundred grams), each in the ideal loop, and
+the lab profile on three of them (``LAB_ARMS``). Each derives in seconds; the compiled loops
+take most of the time, hence ``slow``; ``make any-arm`` runs both loops on all of them and
+UR3 and UR10 (docs/any-arm.md).
 """
 import json
 
@@ -23,6 +24,10 @@ from sim.core.model import load_model
 
 ACCEPTANCE_ARMS = ["ur5", "panda", "panda_finger", "kinova", "xarm7", "z1", "so101"]
 LOOPS = {"ideal": [], "lab": ["--hardware", "lab_any_arm"]}
+#: the lab profile on the arms that failed it before their designs were mended (Panda's
+#: finger, Kinova's coupled wrist, xArm7's friction); ``make any-arm`` runs it on all nine
+LAB_ARMS = ["panda_finger", "kinova", "xarm7"]
+RUNS = [(arm, "ideal") for arm in ACCEPTANCE_ARMS] + [(arm, "lab") for arm in LAB_ARMS]
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +44,7 @@ def arms(tmp_path_factory):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("loop", list(LOOPS))
-@pytest.mark.parametrize("arm", ACCEPTANCE_ARMS)
+@pytest.mark.parametrize("arm, loop", RUNS)
 def test_every_law_settles_on_the_arm_with_the_defaults(arms, tmp_path, arm, loop):
     from sim.compare import main
 
