@@ -56,6 +56,8 @@ COMMANDS = {
                         "friction parameters to recorded joint data"),
     "excite": Command("sim.cli.identification.excite", "design an exciting periodic trajectory "
                       "within the joint limits for identification"),
+    "export": Command("sim.cli.export", "export a designed law as standalone, verified C: "
+                                        "controller, reference, harness, Makefile"),
 }
 
 

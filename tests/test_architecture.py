@@ -32,8 +32,9 @@ ALLOWED = {
     "studies": {"core", "controllers", "engine", "animation", "studies.common", "studies.paper"},
     "animation": {"core", "controllers"},
     "identification": {"core"},
+    "export": {"core", "controllers", "engine", "studies.common"},
     "cli": {"core", "controllers", "engine", "studies.common", "studies.paper", "studies",
-            "animation", "identification"},
+            "animation", "identification", "export"},
     "entry": {"cli"},
 }
 #: module -> what every study sub-package holds: a spec (its settings, validated), ``run``,

@@ -50,7 +50,8 @@ from sim.engine.layout import (
 from sim.engine.online_metrics import initial_accumulators, update_sample, update_torque
 
 __all__ = ["reference_sample", "disturbance_torque", "joint_friction", "saturate",
-           "symbolic_gains", "run_layout", "build_step", "build_init", "build_chunk"]
+           "symbolic_gains", "run_layout", "build_step", "build_init", "build_chunk",
+           "plant_rates", "build_plant_step", "build_controller_step", "build_controller_init"]
 
 
 def reference_sample(r, t, n: int) -> ReferenceSample:
@@ -147,6 +148,21 @@ def _delayed(command, line, delay, slots: int, n: int):
     return out
 
 
+def plant_rates(model, xs, torque, p, hw: dict, options: LoopOptions):
+    """``dx/dt = f(x, tau - tau_f(dq), p)`` of the plant (eq. 3), with the joint friction
+    ``tau_f`` of ``hw`` subtracted for ``options.plant_effects`` and the rotors' inertia
+    added to ``M(q)`` for ``options.armature``; ``xs = [q, dq]`` (2n), ``torque`` (n, N m)."""
+    n = model.n
+    if options.plant_effects:
+        torque = torque - joint_friction(xs[n:], hw)
+    dx = model.functions["f"](xs, torque, p)
+    if options.armature:  # M ddq_f = tau - h, so (M + diag(J_a)) ddq = M ddq_f
+        inertia = model.functions["M"](xs[:n], p)
+        ddq = ca.solve(inertia + ca.diag(hw["armature"]), ca.mtimes(inertia, dx[n:]))
+        dx = ca.vertcat(dx[:n], ddq)
+    return dx
+
+
 def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions()) -> ca.Function:
     """``step(z, p, r, d, theta, hw, m[, w]) -> (z_next, u, u_cmd)`` (see the module docstring).
 
@@ -172,7 +188,6 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
     k, x, xi, u_last = z["k"], z["x"], z["xi"], z["u_last"]
     t = k * dt
     ref_k = _unpack_reference(z["ref"], n)  # = reference_sample(r, k dt), from the step before
-    f = model.functions["f"]
     n_x = 2 * n
 
     if options.sampled:
@@ -192,13 +207,7 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
         torque = held + torque_noise
         if options.disturbance:
             torque = held + disturbance_torque(d, t + tau, t, dt, n) + torque_noise
-        if options.plant_effects:
-            torque = torque - joint_friction(xs[n:], hw)
-        dx = f(xs, torque, p)
-        if options.armature:  # M ddq_f = tau - h, so (M + diag(J_a)) ddq = M ddq_f
-            inertia = model.functions["M"](xs[:n], p)
-            ddq = ca.solve(inertia + ca.diag(hw["armature"]), ca.mtimes(inertia, dx[n:]))
-            dx = ca.vertcat(dx[:n], ddq)
+        dx = plant_rates(model, xs, torque, p, hw, options)
         if options.sampled:
             return dx
         return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], reference_at(tau), u_cmd))
@@ -315,3 +324,65 @@ def build_chunk(step: ca.Function, steps: int, per_step: tuple[str, ...]) -> ca.
     outs = mapped(*symbols)
     return ca.Function("chunk", symbols, [ca.densify(o) for o in outs], names,
                        ["z_all", "u", "u_cmd"])
+
+
+def build_plant_step(model, dt: float, options: LoopOptions = LoopOptions()) -> ca.Function:
+    """``plant(x, u, p, hw) -> x_next``: one RK4 step of the plant alone (:func:`plant_rates`)
+    with the torque ``u`` (n, N m) held, exactly as :func:`build_step` advances ``x = [q, dq]``
+    (2n; rad, rad/s) under a sampled-data law (no disturbance, no noise)."""
+    n = model.n
+    x, u = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n)
+    p, hw_in = ca.SX.sym("p", model.p.size), ca.SX.sym("hw", hardware_layout(n).size)
+    hw = hardware_layout(n).split(hw_in)
+    x_next = rk4_step(lambda tau, xs, held: plant_rates(model, xs, held, p, hw, options), x, u, dt)
+    return ca.Function("plant", [x, u, p, hw_in], [ca.cse(x_next)], ["x", "u", "p", "hw"],
+                       ["x_next"])
+
+
+#: Inputs and outputs of :func:`build_controller_step`, in order.
+CONTROLLER_STEP_IN = ("q", "dq", "xi", "q_prev", "v_filt", "delay_line", "ref", "hw", "k")
+CONTROLLER_STEP_OUT = ("tau", "xi_next", "q_prev_next", "v_filt_next", "delay_line_next",
+                       "u_cmd")
+
+
+def build_controller_step(model, controller, dt: float, options: LoopOptions) -> ca.Function:
+    """One control instant of the sampled-data controller (:func:`build_step` at
+    ``phase = 0``), as a function of its own state: the same subgraph, so the same numbers.
+
+    ``(q, dq, xi, q_prev, v_filt, delay_line, ref, hw, k) -> (tau, xi_next, q_prev_next,
+    v_filt_next, delay_line_next, u_cmd)``: ``q``, ``dq`` (n each; rad, rad/s) the angles
+    before the encoder and the rates (read only without a rate filter, and by a torque-speed
+    curve), ``ref = [q_r, dq_r, ddq_r]`` (3n), ``k`` 0 at the first instant (the rate filter
+    starts from ``v_filt``) and 1 after; ``tau`` the torque to hold until the next instant.
+    ``options`` must be sampled (its ``delay_slots`` and ``plant_effects`` are used)."""
+    if not options.sampled:
+        raise ValueError("build_controller_step needs the options of a sampled controller")
+    n, slots = model.n, options.delay_slots
+    sym = {name: ca.SX.sym(name, rows) for name, rows in
+           zip(CONTROLLER_STEP_IN, (n, n, controller.n_states, n, n, slots * n, 3 * n,
+                                    hardware_layout(n).size, 1))}
+    hold = {"u_cmd": ca.DM.zeros(n), "phase": ca.DM(0), "q_prev": sym["q_prev"],
+            "v_filt": sym["v_filt"], "delay_line": sym["delay_line"]}
+    x = ca.vertcat(sym["q"], sym["dq"])
+    u, u_cmd, xi_next, hold_next = _sampled_law(
+        controller, x, sym["xi"], ca.DM.zeros(n), 0, hold, hardware_layout(n).split(sym["hw"]),
+        _unpack_reference(sym["ref"], n), sym["k"], dt, n, options)
+    outs = ca.cse([u, ca.SX(xi_next), hold_next["q_prev"], hold_next["v_filt"],
+                   hold_next["delay_line"], u_cmd])
+    return ca.Function("controller_step", [sym[name] for name in CONTROLLER_STEP_IN],
+                       [ca.densify(o) for o in outs], list(CONTROLLER_STEP_IN),
+                       list(CONTROLLER_STEP_OUT))
+
+
+def build_controller_init(model, controller, options: LoopOptions) -> ca.Function:
+    """The sampled-data controller's state at its start, as :func:`build_init` sets it:
+    ``(q0, dq0, ref0, hw) -> (xi0, q_prev0, v_filt0)`` with ``q_prev0`` the encoder's reading
+    of ``q0``, ``v_filt0 = dq0`` and ``xi0 = initial_state([q_prev0, dq0], ref0)``."""
+    n = model.n
+    q0, dq0 = ca.SX.sym("q0", n), ca.SX.sym("dq0", n)
+    ref0, hw_in = ca.SX.sym("ref0", 3 * n), ca.SX.sym("hw", hardware_layout(n).size)
+    q_meas = _measure_angles(q0, hardware_layout(n).split(hw_in))
+    xi0 = ca.SX(controller.initial_state(ca.vertcat(q_meas, dq0), _unpack_reference(ref0, n)))
+    outs = [ca.densify(o) for o in ca.cse([xi0, q_meas, dq0 + 0])]
+    return ca.Function("controller_init", [q0, dq0, ref0, hw_in], outs,
+                       ["q0", "dq0", "ref0", "hw"], ["xi0", "q_prev0", "v_filt0"])
