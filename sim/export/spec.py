@@ -56,6 +56,7 @@ def export_problem(profile, scenario) -> tuple[str, str] | None:
                 if type(r).__name__ != "LinkReference"]
     if streamed:
         kind = type(scenario.references[streamed[0]]).__name__
+        kind = {"ViaPoints": "via points", "Recorded": "a recording"}.get(kind, kind)
         return ("--scenario", f"case {scenario.name!r}: joint {streamed[0] + 1}'s reference "
                 f"is {kind}; the exported reference C writes sines, steps and holds only")
     return None
