@@ -109,15 +109,16 @@ int main(int argc, char **argv) {{
 MAKEFILE = """\
 # Build the exported controller {prefix} and its harness; `make run` writes harness.csv.
 # The flags are the engine's ({engine}), so the harness reproduces its numbers;
-# cross-compile with e.g. `make CC=aarch64-linux-gnu-gcc`.
+# cross-compile with e.g. `make CC=aarch64-linux-gnu-gcc LDFLAGS=-static`.
 CC = gcc
 CFLAGS = {warnings} {engine}
+LDFLAGS =
 LDLIBS = -lm
 
 all: harness
 
 harness: harness.o {prefix}.o
-\t$(CC) $(CFLAGS) -o $@ harness.o {prefix}.o $(LDLIBS)
+\t$(CC) $(CFLAGS) $(LDFLAGS) -o $@ harness.o {prefix}.o $(LDLIBS)
 
 harness.o: harness.c {prefix}.h
 \t$(CC) $(CFLAGS) -c -o $@ harness.c

@@ -8,8 +8,6 @@ returns ``(x, tau)``.
 """
 from __future__ import annotations
 
-import shutil
-
 import pytest
 
 from armctl.base.interrupts import run_child
@@ -29,7 +27,9 @@ def needs_tools(*tools: str) -> None:
     """Skip unless every tool is on the PATH; under CI (``CI=true``) fail instead."""
     import os
 
-    missing = [t for t in tools if shutil.which(t) is None]
+    from sim.export.targets import missing_tools
+
+    missing = missing_tools(*tools)
     if missing:
         message = f"{', '.join(missing)} not installed (.ci/run installs them)"
         if os.environ.get("CI") == "true":

@@ -37,3 +37,17 @@ def test_other_sampled_profiles_are_bit_for_bit(profile, lab_spec, tmp_path, har
     x, tau = harness_run(export)
     result = compare(x, tau, engine_run(export).x, engine_run(export).u)
     assert result.bitwise, result.summary()
+
+
+@pytest.mark.parametrize("case", ["II", "III"])
+@pytest.mark.parametrize("law", ["oismc", "super_twisting"])
+def test_sine_references_are_bit_for_bit(law, case, lab_spec, tmp_path, harness_run):
+    """The reference C at every control instant is the engine's, so sines change nothing."""
+    from sim.core.scenarios import cases_for
+
+    spec = lab_spec(law)
+    export = write_export(lab_spec(law, scenario=cases_for(spec.model)[case]), tmp_path)
+    x, tau = harness_run(export)
+    run = engine_run(export)
+    result = compare(x, tau, run.x, run.u)
+    assert result.bitwise, result.summary()
