@@ -13,6 +13,7 @@ struct and prefix. Only ``<math.h>`` is included.
 """
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,9 +98,7 @@ void {prefix}_init({prefix}_state *s, const {prefix}_real q0[], const {prefix}_r
 {pad_init}const {prefix}_real ddq_ref0[]);
 
 /* One control period: read the measurement, return the torque to apply until the next call.
- * q_meas: the joint angles (quantised here to the profile's encoder{encoder}).
- * dq_meas: the joint rates, or NULL. {rates}
- * q_ref, dq_ref, ddq_ref: the reference at this instant. tau: out, N m ({n} entries). */
+{step_doc} */
 void {prefix}_step({prefix}_state *s, const {prefix}_real q_meas[], const {prefix}_real dq_meas[],
 {pad_step}const {prefix}_real q_ref[], const {prefix}_real dq_ref[],
 {pad_step}const {prefix}_real ddq_ref[], {prefix}_real tau[]);
@@ -215,8 +214,10 @@ def c_source(functions, prefix: str, *, title: str, model: str, summary: str,
         "delay": int(round(profile[f.hw_index("delay")])), "real": real,
         "xi_rows": max(1, f.n_xi), "xi_note": "" if f.n_xi else " (none: one unused entry)",
         "line": f.delay_slots * f.n,
-        "encoder": (", step " + ", ".join(f"{h:.6g}" for h in encoder) + " rad"
-                    if encoder.any() else ": none, read as given"),
+        "encoder": (" (none: read as given)" if not encoder.any() else
+                    f" (step {encoder[0]:.6g} rad on every joint)" if (encoder == encoder[0]).all()
+                    else " (steps " + ", ".join(f"{h:.6g}" for h in encoder) + " rad; 0: read "
+                    "as given)"),
         "rates": ("Ignored by the law: its rates come from the encoder angles through the "
                   "rate filter; a torque-speed limit reads them (NULL: the joints as at rest)."
                   if alpha >= 0 else
@@ -226,6 +227,13 @@ def c_source(functions, prefix: str, *, title: str, model: str, summary: str,
         "pad_init": " " * (len(f"void {prefix}_init(")),
         "pad_step": " " * (len(f"void {prefix}_step(")),
     }
+    words["summary"] = "\n * ".join(textwrap.wrap(summary, 88))
+    step_doc = [f"q_meas: the joint angles, quantised here to the profile's encoder"
+                f"{words['encoder']}.", f"dq_meas: the joint rates, or NULL. {words['rates']}",
+                "q_ref, dq_ref, ddq_ref: the reference at this instant.",
+                f"tau: out, the torque to hold until the next call, N m ({f.n} entries)."]
+    words["step_doc"] = "\n".join(" * " + line for text in step_doc
+                                  for line in textwrap.wrap(text, 88))
     header = HEADER.format(**words)
     step_args = "\n".join(f"    arg[{i}] = {_STEP_ARGS[name]};"
                           for i, name in enumerate(CONTROLLER_STEP_IN))

@@ -91,7 +91,7 @@ def write_export(spec: ExportSpec, folder: Path) -> Export:
     law = design(spec)
     functions = export_functions(spec.model, law, spec.profile, spec.settings.dt, spec.scenario)
     summary = (f"Designed for a control period of {functions.period:g} s and a delay of "
-               f"{spec.profile.delay} period(s) (hardware profile {spec.profile.source}, "
+               f"{spec.profile.delay} period(s) (hardware profile {Path(spec.profile.source).name}, "
                f"reading {spec.reading!r}, feedforward {spec.feedforward!r}); "
                f"{spec.real} precision.")
     try:
