@@ -52,6 +52,8 @@ def _parser(prog: str) -> Parser:
                         help="the folder to write (new, empty or armctl's own)")
     parser.add_argument("--check", action="store_true",
                         help="build and run the harness and compare it with the engine's run")
+    parser.add_argument("--quiet", action="store_true",
+                        help="print only the check's line (nothing without --check)")
     return parser
 
 
@@ -96,10 +98,11 @@ def main(argv=None, prog: str = "armctl export") -> int:
             export = write_export(spec, out)
         except ExportError as err:
             parser.error(f"argument {err.flag}: {err}")
-        print(f"{spec.controller} on {model.name}, case {case}, period "
-              f"{export.functions.period:g} s, {spec.real}: "
-              f"{', '.join(p.name for p in export.files)} in {args.out}")
-        print(f"state: sizeof({prefix}_state) = {export.state_bytes} bytes")
+        if not args.quiet:
+            print(f"{spec.controller} on {model.name}, case {case}, period "
+                  f"{export.functions.period:g} s, {spec.real}: "
+                  f"{', '.join(p.name for p in export.files)} in {args.out}")
+            print(f"state: sizeof({prefix}_state) = {export.state_bytes} bytes")
         code = 0
         if args.check:
             try:
