@@ -4,9 +4,10 @@ The header states the contract (:data:`HEADER`): ``<PREFIX>_N`` joints, the cont
 ``<PREFIX>_PERIOD``, the state struct ``<prefix>_state`` (the law's own states ``xi``, the
 last encoder reading, the filtered rates, the delay line, the last command, whether a
 period has run), ``<prefix>_init``, ``<prefix>_step`` and ``<prefix>_reference``. The source
-holds the profile's constants (``hw``, the reference record ``r``) as ``static const``
-arrays and the three computations as ``static`` functions written by
-:func:`sim.export.c_body.function_body` from the engine's own sub-graphs, wrapped in
+holds the profile's constants (``hw``, the reference record ``r``, or a streamed scenario's
+table of samples at the control instants) as ``static const`` arrays and the computations
+as ``static`` functions written by :func:`sim.export.c_body.function_body` from the engine's
+own sub-graphs, wrapped in
 hand-written C that copies the state in and out. Nothing is allocated and nothing but the
 caller's state struct changes: several controllers run in one program, each with its own
 struct and prefix. Only ``<math.h>`` is included.
@@ -103,7 +104,7 @@ void {prefix}_step({prefix}_state *s, const {prefix}_real q_meas[], const {prefi
 {pad_step}const {prefix}_real q_ref[], const {prefix}_real dq_ref[],
 {pad_step}const {prefix}_real ddq_ref[], {prefix}_real tau[]);
 
-/* The reference of the scenario exported with it{scenario}: q, dq, ddq at t (s). */
+/* The reference of the scenario exported with it{scenario}: q, dq, ddq at t (s).{table_note} */
 void {prefix}_reference(double t, double q[], double dq[], double ddq[]);
 
 #endif
@@ -121,12 +122,9 @@ SOURCE = """\
 /* The profile's runtime vector (torque limit, friction, period in steps, delay, encoder
  * step, rate-filter pole, speed limit, armature), as the engine's hw input. */
 static const {prefix}_real {prefix}_hw[{PREFIX}_HW_SIZE] = {hw};
-/* The reference: offset, amplitude, omega, phase per joint (q_r = c + a sin(w t + phi)). */
-static const double {prefix}_r[{r_size}] = {r};
-
+{reference_data}
 {step_body}
 {init_body}
-{reference_body}
 void {prefix}_init({prefix}_state *s, const {prefix}_real q0[], const {prefix}_real dq0[],
 {pad_init}const {prefix}_real q_ref0[], const {prefix}_real dq_ref0[],
 {pad_init}const {prefix}_real ddq_ref0[]) {{
@@ -181,12 +179,37 @@ void {prefix}_step({prefix}_state *s, const {prefix}_real q_meas[], const {prefi
     s->started = 1;
 }}
 
+{reference_definition}"""
+
+#: ``<prefix>_reference`` of sines and steps: the engine's expression of ``t`` and ``r``.
+SINES = """\
+{reference_body}
 void {prefix}_reference(double t, double q[], double dq[], double ddq[]) {{
     const double *arg[2];
     double *res[3];
     arg[0] = &t; arg[1] = {prefix}_r;
     res[0] = q; res[1] = dq; res[2] = ddq;
     {prefix}_eval_reference(arg, res);
+}}
+"""
+
+#: ``<prefix>_reference`` of a streamed scenario: its samples at the control instants.
+TABLE = """\
+#define {PREFIX}_REF_ROWS {rows}
+/* q_r, dq_r, ddq_r at t_j = j {PREFIX}_PERIOD, j = 0 .. {PREFIX}_REF_ROWS - 1 */
+static const double {prefix}_ref_table[{PREFIX}_REF_ROWS * 3 * {PREFIX}_N] = {table};
+
+void {prefix}_reference(double t, double q[], double dq[], double ddq[]) {{
+    double j = floor(t / {PREFIX}_PERIOD + 0.5);
+    long row = 0;
+    int i;
+    if (j >= {PREFIX}_REF_ROWS - 1) row = {PREFIX}_REF_ROWS - 1;
+    else if (j > 0) row = (long)j;
+    for (i = 0; i < {PREFIX}_N; ++i) {{
+        q[i] = {prefix}_ref_table[3 * {PREFIX}_N * row + i];
+        dq[i] = {prefix}_ref_table[3 * {PREFIX}_N * row + {PREFIX}_N + i];
+        ddq[i] = {prefix}_ref_table[3 * {PREFIX}_N * row + 2 * {PREFIX}_N + i];
+    }}
 }}
 """
 
@@ -224,6 +247,10 @@ def c_source(functions, prefix: str, *, title: str, model: str, summary: str,
                   "The law uses them as given (NULL: the plain difference of the encoder "
                   "angles over the period instead)."),
         "scenario": f" ({scenario})" if scenario else "",
+        "table_note": ("" if f.table is None else
+                       f"\n * Tabulated at the {f.table.shape[0]} control instants of the "
+                       f"exported horizon (the\n * engine's samples), held between them "
+                       "and after the last."),
         "pad_init": " " * (len(f"void {prefix}_init(")),
         "pad_step": " " * (len(f"void {prefix}_step(")),
     }
@@ -239,12 +266,22 @@ def c_source(functions, prefix: str, *, title: str, model: str, summary: str,
                           for i, name in enumerate(CONTROLLER_STEP_IN))
     step_res = "\n".join(f"    res[{i}] = {_STEP_RESULTS[name]};"
                          for i, name in enumerate(CONTROLLER_STEP_OUT))
+    if f.table is None:
+        reference = SINES.format(
+            prefix=prefix, reference_body=function_body(f.reference, f"{prefix}_eval_reference",
+                                                        "double", False))
+        data = ("/* The reference: offset, amplitude, omega, phase per joint "
+                "(q_r = c + a sin(w t + phi)). */\n"
+                f"static const double {prefix}_r[{f.r.size}] = {c_array(f.r)};\n")
+    else:
+        reference = TABLE.format(prefix=prefix, PREFIX=prefix.upper(), rows=f.table.shape[0],
+                                 table=c_array(f.table, per_line=3 * f.n))
+        data = ""
     source = SOURCE.format(
         **words, hw_size=f.hw.size, alpha_index=f.hw_index("rate_alpha"),
-        hw=c_array(f.hw, single), r_size=f.r.size, r=c_array(f.r),
+        hw=c_array(f.hw, single), reference_data=data, reference_definition=reference,
         step_body=function_body(f.step, f"{prefix}_eval_step", f"{prefix}_real", single),
         init_body=function_body(f.init, f"{prefix}_eval_init", f"{prefix}_real", single),
-        reference_body=function_body(f.reference, f"{prefix}_eval_reference", "double", False),
         arg_lines=step_args, res_lines=step_res, n_in=len(CONTROLLER_STEP_IN),
         n_out=len(CONTROLLER_STEP_OUT))
     return CSource(prefix=prefix, header=header, source=source)

@@ -112,7 +112,8 @@ def engine_run(export):
     """The engine's run of an :class:`~sim.export.write.Export`'s law, model, profile and
     scenario (the compiled loop; the VM without a compiler)."""
     spec = export.spec
-    sim = Simulator(spec.model, export.controller, spec.settings, hardware=spec.profile)
+    sim = Simulator(spec.model, export.controller, spec.settings, hardware=spec.profile,
+                    reference_stream=spec.scenario.streamed)
     return sim.simulate(spec.scenario.x0, spec.scenario)
 
 

@@ -8,7 +8,10 @@ hardware profile and step ``dt``:
   advanced once per period, delay line, torque limit), and ``init``, its state at the start
   (:func:`sim.engine.graph.build_controller_init`);
 - ``reference``: ``t -> (q_r, dq_r, ddq_r)`` of the scenario
-  (:func:`sim.engine.graph.reference_sample`, the engine's sines and steps);
+  (:func:`sim.engine.graph.reference_sample`, the engine's sines and steps), or, for a
+  scenario the engine streams (via points, recordings), ``table``: the scenario's own samples
+  at the control instants ``t_j = j P`` of the horizon, which are exactly what the engine's
+  sampled law reads (:meth:`sim.engine.simulator.Simulator.stream` samples it at ``k dt``);
 - ``plant``: one RK4 step of the plant at ``dt`` with the torque held
   (:func:`sim.engine.graph.build_plant_step`), for the harness only;
 
@@ -32,7 +35,7 @@ from sim.engine.graph import (
 )
 from sim.engine.layout import REFERENCE, hardware_layout, reference_input
 
-__all__ = ["ExportFunctions", "export_functions"]
+__all__ = ["ExportFunctions", "export_functions", "reference_table"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,9 @@ class ExportFunctions:
         The plant's parameters (manifest order).
     x0 : ndarray (2n,)
         The scenario's start ``[q0, dq0]`` (rad, rad/s).
+    table : ndarray (J + 1, 3n) or None
+        For a streamed scenario, ``[q_r, dq_r, ddq_r]`` at ``t_j = (j period_steps) dt``,
+        ``j = 0 .. J`` (rad, rad/s, rad/s^2); None for sines and steps (``r``).
     """
 
     step: ca.Function
@@ -70,6 +76,7 @@ class ExportFunctions:
     r: np.ndarray
     p: np.ndarray
     x0: np.ndarray
+    table: np.ndarray | None = None
 
     def hw_index(self, name: str) -> int:
         """Index of the first entry of block ``name`` of ``hw``."""
@@ -83,11 +90,20 @@ def _reference_function(n: int) -> ca.Function:
     return ca.Function("reference", [t, r], outs, ["t", "r"], ["q", "dq", "ddq"])
 
 
-def export_functions(model, controller, profile, dt: float, scenario) -> ExportFunctions:
+def reference_table(scenario, period_steps: int, dt: float, steps: int) -> np.ndarray:
+    """``[q_r, dq_r, ddq_r]`` (3n per row) of ``scenario`` at the control instants
+    ``t_j = (j period_steps) dt`` of a run of ``steps`` steps, the times computed as the
+    engine computes them (an integer times ``dt``)."""
+    k = np.arange(0, steps + 1, period_steps)
+    return np.hstack(scenario.sample(k * dt))
+
+
+def export_functions(model, controller, profile, dt: float, scenario,
+                     steps: int = 0) -> ExportFunctions:
     """The :class:`ExportFunctions` of ``controller`` on ``model`` under the sampled
     ``profile`` (a :class:`sim.engine.hardware.HardwareProfile`, checked for ``model.n``
-    and ``dt``) for ``scenario`` (sines and steps: a :class:`sim.core.scenarios.Scenario`
-    whose references are not streamed)."""
+    and ``dt``) for ``scenario`` (a :class:`sim.core.scenarios.Scenario`; one the engine
+    streams is tabulated over a run of ``steps`` steps, :func:`reference_table`)."""
     n = model.n
     # the delay line holds exactly the delay (one slot at least); the engine's is longer
     # (MIN_DELAY_SLOTS), which changes no number: the slot read is the delay's
@@ -95,12 +111,21 @@ def export_functions(model, controller, profile, dt: float, scenario) -> ExportF
     effort = model.limits.effort if profile.uses_model_limits else None
     units = model.limits.units["position"] if profile.encoder_counts is not None else None
     hw = profile.inputs(n, dt, effort, units)
-    steps = profile.period_steps(dt)
+    period_steps = profile.period_steps(dt)
     return ExportFunctions(
         step=build_controller_step(model, controller, dt, options),
         init=build_controller_init(model, controller, options),
         reference=_reference_function(n),
         plant=build_plant_step(model, dt, options),
-        n=n, n_xi=controller.n_states, delay_slots=options.delay_slots, period_steps=steps,
-        dt=dt, period=steps * dt, hw=hw, r=reference_input(scenario),
-        p=np.asarray(model.p, dtype=float), x0=np.asarray(scenario.x0, dtype=float))
+        n=n, n_xi=controller.n_states, delay_slots=options.delay_slots,
+        period_steps=period_steps,
+        dt=dt, period=period_steps * dt, hw=hw, r=_record(scenario, n),
+        p=np.asarray(model.p, dtype=float), x0=np.asarray(scenario.x0, dtype=float),
+        table=(reference_table(scenario, period_steps, dt, steps) if scenario.streamed
+               else None))
+
+
+def _record(scenario, n: int) -> np.ndarray:
+    """The engine's reference record ``r`` of a scenario of sines and steps (zeros for a
+    streamed one, whose reference is the table)."""
+    return np.zeros(REFERENCE.size(n)) if scenario.streamed else reference_input(scenario)

@@ -42,23 +42,29 @@ def prefix_problem(prefix: str) -> str | None:
     return None
 
 
-def export_problem(profile, scenario) -> tuple[str, str] | None:
-    """``(flag, reason)`` if the law under ``profile`` for ``scenario`` cannot be exported,
-    else None: the export is the engine's sampled-data controller (a profile with a
-    ``[controller]`` or ``[sensor]`` key; without ``period`` it acts every step), and its
-    reference C writes sines and steps."""
+#: Most numbers a streamed scenario's reference table may hold (8 MiB of doubles).
+MAX_TABLE = 1 << 20
+
+
+def export_problem(profile, scenario, settings) -> tuple[str, str] | None:
+    """``(flag, reason)`` if the law under ``profile`` for ``scenario`` over ``settings``
+    cannot be exported, else None: the export is the engine's sampled-data controller (a
+    profile with a ``[controller]`` or ``[sensor]`` key; without ``period`` it acts every
+    step), and a reference the engine streams (via points, a recording) is tabulated at the
+    control instants of the horizon, at most :data:`MAX_TABLE` numbers."""
     if profile is None or not profile.sampled:
         return ("--hardware", "the exported controller is the engine's sampled-data controller, "
                 "which a profile with a [controller] period (or a [sensor] key) makes; "
                 f"{'no profile was given' if profile is None else profile.source + ' has none'}"
                 " (e.g. --hardware lab_any_arm)")
-    streamed = [i for i, r in enumerate(scenario.references)
-                if type(r).__name__ != "LinkReference"]
-    if streamed:
-        kind = type(scenario.references[streamed[0]]).__name__
-        kind = {"ViaPoints": "via points", "Recorded": "a recording"}.get(kind, kind)
-        return ("--scenario", f"case {scenario.name!r}: joint {streamed[0] + 1}'s reference "
-                f"is {kind}; the exported reference C writes sines, steps and holds only")
+    if scenario.streamed:
+        rows = settings.steps // profile.period_steps(settings.dt) + 1
+        size = rows * 3 * scenario.n
+        if size > MAX_TABLE:
+            return ("--duration", f"case {scenario.name!r} has via points or a recording, "
+                    f"which the C tabulates at every control instant: {rows} instants x "
+                    f"{3 * scenario.n} numbers = {size} > {MAX_TABLE}; export a shorter "
+                    "horizon")
     return None
 
 
@@ -79,7 +85,8 @@ class ExportSpec:
     settings : sim.engine.settings.SimulationSettings
         The step ``dt`` of the plant (and of the period's grid) and the harness's horizon.
     scenario : sim.core.scenarios.Scenario
-        The case: its start and its sine or step references.
+        The case: its start and its references (sines and steps as the engine's expression;
+        via points and recordings as the engine's samples at the control instants).
     prefix : str
         The C names' prefix (:func:`prefix_problem`).
     reading : str
@@ -104,7 +111,7 @@ class ExportSpec:
         problem = prefix_problem(self.prefix)
         if problem:
             raise ExportError(problem, "--prefix")
-        refused = export_problem(self.profile, self.scenario)
+        refused = export_problem(self.profile, self.scenario, self.settings)
         if refused:
             raise ExportError(refused[1], refused[0])
         self.profile.check(self.model.n, self.settings.dt)

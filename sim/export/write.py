@@ -89,7 +89,8 @@ def write_export(spec: ExportSpec, folder: Path) -> Export:
         not know); the message names the law and the operation.
     """
     law = design(spec)
-    functions = export_functions(spec.model, law, spec.profile, spec.settings.dt, spec.scenario)
+    functions = export_functions(spec.model, law, spec.profile, spec.settings.dt, spec.scenario,
+                                 spec.settings.steps)
     summary = (f"Designed for a control period of {functions.period:g} s and a delay of "
                f"{spec.profile.delay} period(s) (hardware profile {Path(spec.profile.source).name}, "
                f"reading {spec.reading!r}, feedforward {spec.feedforward!r}); "

@@ -51,3 +51,29 @@ def test_sine_references_are_bit_for_bit(law, case, lab_spec, tmp_path, harness_
     run = engine_run(export)
     result = compare(x, tau, run.x, run.u)
     assert result.bitwise, result.summary()
+
+
+@pytest.mark.parametrize("law, file, case", [
+    ("computed_torque", "arm2_points.toml", "pick"),     # minimum-jerk via points
+    ("ismc", "arm2_points.toml", "sweep"),               # a quintic spline and a hold
+    ("lqrt", "arm2_recorded.toml", None),                # a recording (cubic spline)
+])
+def test_via_points_and_recordings_are_bit_for_bit(law, file, case, lab_spec, tmp_path,
+                                                   harness_run):
+    """A streamed reference is tabulated at the control instants: the engine's own samples."""
+    from pathlib import Path
+
+    from sim.core.scenario_file import load_scenarios
+
+    spec = lab_spec(law)
+    root = Path(__file__).resolve().parents[2]
+    cases = load_scenarios(root / "scenarios" / file, spec.model,
+                           duration=spec.settings.duration).cases
+    scenario = cases[case] if case else next(iter(cases.values()))
+    assert scenario.streamed
+    export = write_export(lab_spec(law, scenario=scenario), tmp_path)
+    assert export.functions.table.shape == (spec.settings.steps // 10 + 1, 6)
+    x, tau = harness_run(export)
+    run = engine_run(export)
+    result = compare(x, tau, run.x, run.u)
+    assert result.bitwise, result.summary()

@@ -50,14 +50,15 @@ def _profile(tmp_path, text: str) -> str:
     (["--hardware", "ideal"], "--hardware", "sampled-data controller"),
     (["--hardware", None], "--hardware", "no profile was given"),
     (["--hardware", "PERIOD"], "--hardware", "must be a whole multiple of the step dt"),
-    (["--scenario", str(ROOT / "scenarios" / "arm2_points.toml")], "--scenario",
-     "reference is via points"),
+    (["--scenario", str(ROOT / "scenarios" / "arm2_points.toml"), "--duration", "200"],
+     "--duration", "which the C tabulates at every control instant"),
     (["--case", "I", "II"], "--case", "the export runs one case"),
     (["--controller", "pid"], "--controller", "invalid choice"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, flag, reason, tmp_path, capsys):
     base = {"--controller": "ismc", "--hardware": "lab_2dof", "--out": str(tmp_path / "o")}
-    given = dict(zip(argv[::2], argv[1::2])) if len(argv) == 2 else {argv[0]: argv[1:]}
+    given = (dict(zip(argv[::2], argv[1::2])) if argv[0] != "--case"
+             else {argv[0]: argv[1:]})
     if given.get("--hardware") == "PERIOD":
         given["--hardware"] = _profile(tmp_path, "[controller]\nperiod = 0.00015\n")
     merged = {**base, **given}
