@@ -91,7 +91,7 @@ def main(argv=None, prog: str = "armctl export") -> int:
         problem = tools_problem()
         if problem:
             parser.error(f"argument --check: {problem}")
-    from sim.export.write import write_export
+    from sim.export.write import write_atomic, write_export
 
     with one_line_warnings(), OutputFolder(parser, "--out", args.out, "armctl export") as out:
         try:
@@ -109,10 +109,12 @@ def main(argv=None, prog: str = "armctl export") -> int:
                 result = check_export(export, out)
             except RuntimeError as err:
                 parser.error(f"argument --check: {err}")
-            (out / "check.json").write_text(json.dumps(
+            write_atomic(out / "check.json", json.dumps(
                 {"controller": spec.controller, "model": model.name, "case": case,
                  "real": spec.real, **result.as_dict()}, indent=2) + "\n")
-            print(result.summary())
+            note = (" (float32 against the double engine: its agreement is in docs/export.md)"
+                    if spec.single else "")
+            print(result.summary() + note)
             if not spec.single and not result.within_tolerance:
                 code = 1
     return code

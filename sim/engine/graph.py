@@ -51,7 +51,8 @@ from sim.engine.online_metrics import initial_accumulators, update_sample, updat
 
 __all__ = ["reference_sample", "disturbance_torque", "joint_friction", "saturate",
            "symbolic_gains", "run_layout", "build_step", "build_init", "build_chunk",
-           "plant_rates", "build_plant_step", "build_controller_step", "build_controller_init"]
+           "plant_rates", "build_plant_step", "build_controller_step", "build_controller_init",
+           "CONTROLLER_STEP_IN", "CONTROLLER_STEP_OUT"]
 
 
 def reference_sample(r, t, n: int) -> ReferenceSample:

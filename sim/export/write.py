@@ -22,7 +22,7 @@ from sim.export.spec import ExportError, ExportSpec
 from sim.studies.common.readings import resolve_reading
 from sim.studies.common.runs import design_controller, loop_timing
 
-__all__ = ["Export", "write_export", "design", "state_bytes"]
+__all__ = ["Export", "write_export", "write_atomic", "design", "state_bytes"]
 
 #: Bytes of C's ``int`` (the state's ``started`` flag) on every target the export is built for.
 _INT_BYTES = 4
@@ -72,7 +72,7 @@ def design(spec: ExportSpec):
                              spec.feedforward)
 
 
-def _write(path: Path, text: str) -> None:
+def write_atomic(path: Path, text: str) -> None:
     """``text`` into ``path`` atomically (a temporary name beside it, then a rename)."""
     temporary = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     temporary.write_text(text)
@@ -107,6 +107,6 @@ def write_export(spec: ExportSpec, folder: Path) -> Export:
     texts = {f"{spec.prefix}.h": source.header, f"{spec.prefix}.c": source.source,
              "harness.c": harness, "Makefile": makefile(spec.prefix)}
     for name, text in texts.items():
-        _write(folder / name, text)
+        write_atomic(folder / name, text)
     return Export(spec=spec, controller=law, functions=functions, source=source,
                   files=tuple(folder / name for name in texts))

@@ -79,3 +79,30 @@ def test_an_out_folder_holding_other_files_is_refused(tmp_path, capsys):
     err = _refused(["--controller", "ismc", "--hardware", "lab_2dof", "--out", str(out)], capsys)
     assert "--out" in err and "notes.txt" in err
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+def test_a_law_with_an_operation_c_cannot_write_is_refused_naming_it(tmp_path, capsys,
+                                                                       monkeypatch):
+    """A law whose expression holds an operation the engine's C writer has no C for (here
+    erfinv, wrapped around a designed ISMC) exits 2 naming the law and the operation."""
+    import casadi as ca
+
+    import sim.export.write as write
+
+    class Erfinv:
+        def __init__(self, law):
+            self.law, self.name, self.n_states = law, law.name, law.n_states
+
+        def output(self, x, xi, ref):
+            return self.law.output(x, xi, ref) + 1e-300 * ca.erfinv(ca.tanh(x[0]))
+
+        def __getattr__(self, name):
+            return getattr(self.law, name)
+
+    designed = write.design
+    monkeypatch.setattr(write, "design", lambda spec: Erfinv(designed(spec)))
+    err = _refused(["--controller", "ismc", "--hardware", "lab_2dof", "--out",
+                    str(tmp_path / "o")], capsys)
+    assert "--controller" in err and "ismc on arm2 cannot be exported" in err
+    assert "ERFINV" in err
+    assert not (tmp_path / "o").exists()
