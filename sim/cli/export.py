@@ -36,7 +36,11 @@ DESCRIPTION = ("Export a designed law as standalone C99 (no dynamic memory, no g
 def _parser(prog: str) -> Parser:
     laws = names()
     parser = Parser(prog=prog, description=DESCRIPTION)
-    add_options(parser, "model", "reading", "feedforward", "hardware", "scenario", "case", "dt")
+    add_options(parser, "model", "reading", "feedforward", "hardware", "scenario", "dt")
+    parser.add_argument("--case", nargs=1, default=None, metavar="CASE",
+                        help="the case whose start and reference the harness runs and the "
+                             "reference C holds: I, II, III or a --scenario file's (default "
+                             "the first)")
     parser.add_argument("--controller", required=True, choices=laws, metavar="NAME",
                         help=f"the law to export, from {', '.join(laws)}")
     parser.add_argument("--duration", type=positive_float("--duration"), default=1.0,
@@ -67,9 +71,6 @@ def main(argv=None, prog: str = "armctl export") -> int:
     problem = prefix_problem(prefix)
     if problem:
         parser.error(f"argument --prefix: {problem}")
-    if args.case is not None and len(args.case) > 1:
-        parser.error(f"argument --case: the export runs one case; got {len(args.case)} "
-                     f"({' '.join(args.case)})")
     model = load_model_or_exit(parser, args.model)
     (reading,) = readings_or_exit(parser, [args.reading], model, typed_reading_flag(argv))
     settings, scenarios, chosen = cases_or_exit(parser, args, argv, model)

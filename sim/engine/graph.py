@@ -28,6 +28,9 @@ The controller's gains are either baked into the graph (the default: the compile
 specific to them) or, with ``runtime_gains``, an input ``theta`` (one compiled code for any
 gains, for sweeps and tuning). ``step`` and ``init`` are the building blocks; the compiled
 horizon is :mod:`sim.engine.backends.driver`, the virtual-machine one :func:`build_chunk`.
+:func:`build_controller_step` and :func:`build_controller_init` are the sampled-data
+controller alone, and :func:`build_plant_step` the plant's RK4 step alone: the same
+sub-graphs, which :mod:`sim.export` writes as standalone C.
 """
 from __future__ import annotations
 

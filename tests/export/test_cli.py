@@ -52,7 +52,8 @@ def _profile(tmp_path, text: str) -> str:
     (["--hardware", "PERIOD"], "--hardware", "must be a whole multiple of the step dt"),
     (["--scenario", str(ROOT / "scenarios" / "arm2_points.toml"), "--duration", "200"],
      "--duration", "which the C tabulates at every control instant"),
-    (["--case", "I", "II"], "--case", "the export runs one case"),
+    (["--case", "I", "II"], "unrecognized arguments", "II"),
+    (["--case", "IV"], "--case", "invalid choice: 'IV'"),
     (["--controller", "pid"], "--controller", "invalid choice"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, flag, reason, tmp_path, capsys):

@@ -1,5 +1,5 @@
-"""A law exported from a URDF arm (UR5, derived from example-robot-data) is the engine's,
-bit for bit, under the lab profile for any arm (the drives' own effort limits)."""
+"""A law exported from a URDF arm (UR5 and Panda, derived from example-robot-data) is the
+engine's, bit for bit, under the lab profile for any arm (the drives' own effort limits)."""
 from __future__ import annotations
 
 import pytest
@@ -15,12 +15,13 @@ from sim.export.write import write_export
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("law", ["ismc", "computed_torque"])
-def test_ur5_export_is_bit_for_bit(law, urdf_models, tmp_path):
-    model = load_model(urdf_models / "ur5")
+@pytest.mark.parametrize("arm, law", [("ur5", "ismc"), ("ur5", "computed_torque"),
+                                       ("panda", "lqrt")])
+def test_urdf_arm_export_is_bit_for_bit(arm, law, urdf_models, tmp_path):
+    model = load_model(urdf_models / arm)
     spec = ExportSpec(model=model, controller=law, profile=load_profile("lab_any_arm"),
                       settings=SimulationSettings(dt=1e-4, duration=0.05),
-                      scenario=cases_for(model)["II"], prefix=f"ur5_{law}")
+                      scenario=cases_for(model)["II"], prefix=f"{arm}_{law}")
     export = write_export(spec, tmp_path)
     build_harness(tmp_path)
     done = run_child([str(tmp_path / "harness"), str(tmp_path / "harness.csv")])
