@@ -29,13 +29,15 @@ class ExportError(ValueError):
 
 def prefix_problem(prefix: str) -> str | None:
     """Why ``prefix`` cannot name the exported C (None if it can): a C identifier that starts
-    with a letter (names starting with ``_`` are the implementation's), is no C keyword and
-    has at most :data:`MAX_PREFIX` characters."""
+    with a letter (names starting with ``_`` are the implementation's), is no C keyword, is
+    not ``harness`` (the harness's file) and has at most :data:`MAX_PREFIX` characters."""
     if not _IDENTIFIER.match(prefix):
         return (f"{prefix!r} is not a C identifier (a letter, then letters, digits or "
                 "underscores)")
     if prefix in C_KEYWORDS:
         return f"{prefix!r} is a C keyword"
+    if prefix == "harness":
+        return "'harness' is the harness's own name (harness.c); choose another prefix"
     if len(prefix) > MAX_PREFIX:
         return (f"{prefix!r} has {len(prefix)} characters; at most {MAX_PREFIX}, so that "
                 f"{prefix}_reference stays within C99's 31 significant characters")

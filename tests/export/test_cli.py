@@ -47,6 +47,8 @@ def _profile(tmp_path, text: str) -> str:
     (["--prefix", "2fast"], "--prefix", "is not a C identifier"),
     (["--prefix", "static"], "--prefix", "is a C keyword"),
     (["--prefix", "my-law"], "--prefix", "is not a C identifier"),
+    (["--prefix", "harness"], "--prefix", "the harness's own name"),
+    (["--prefix", "a_prefix_much_too_long_for_c99"], "--prefix", "at most 21"),
     (["--hardware", "ideal"], "--hardware", "sampled-data controller"),
     (["--hardware", None], "--hardware", "no profile was given"),
     (["--hardware", "PERIOD"], "--hardware", "must be a whole multiple of the step dt"),
