@@ -10,6 +10,7 @@ signal group (q, dq, tau).
 """
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,12 +41,15 @@ class CheckResult:
         N m) and the relative one (see the module docstring).
     bitwise : bool
         Every number equal.
+    diverged_at : float or None
+        Where the engine's run diverged and stopped (s), if it did.
     """
 
     steps: int
     max_abs: dict
     max_rel: dict
     bitwise: bool
+    diverged_at: float | None = None
 
     @property
     def within_tolerance(self) -> bool:
@@ -55,6 +59,9 @@ class CheckResult:
     def summary(self) -> str:
         """One line: bit for bit, or the largest differences."""
         head = f"harness vs engine over {self.steps} steps: "
+        if self.diverged_at is not None:
+            head = (f"harness vs engine over the {self.steps} steps before the engine's run "
+                    f"diverged (t = {self.diverged_at:.4g} s): ")
         if self.bitwise:
             return head + "bit for bit (every q, dq and tau equal)"
         parts = ", ".join(f"{k} {self.max_abs[k]:.3g} ({self.max_rel[k]:.3g} rel)"
@@ -63,7 +70,7 @@ class CheckResult:
 
     def as_dict(self) -> dict:
         return {"steps": self.steps, "bitwise": self.bitwise, "max_abs": self.max_abs,
-                "max_rel": self.max_rel}
+                "max_rel": self.max_rel, "engine_diverged_at": self.diverged_at}
 
 
 def tools_problem() -> str | None:
@@ -128,4 +135,7 @@ def check_export(export, folder: Path, compiler: str | None = None) -> CheckResu
                            f"{done.stderr.strip()[:300]}")
     x, tau = read_harness_csv(folder / "harness.csv", export.functions.n)
     run = engine_run(export)
-    return compare(x, tau, run.x, run.u)
+    result = compare(x, tau, run.x, run.u)
+    if not run.status.completed:
+        result = dataclasses.replace(result, diverged_at=run.status.diverged_at)
+    return result
