@@ -6,7 +6,8 @@ line, torque limit; see ``docs/export.md``), ``harness.c`` and a ``Makefile``; w
 ``--check`` it builds and runs the harness and compares it with the engine's run of the same
 law, model, profile and scenario (exit 1 unless bit for bit or within 1e-12 relative; a
 ``--float32`` export's differences are reported only). Every option is checked before any
-work; bad input exits 2 with one line.
+work; bad input exits 2 with one line. (A package of its own, so that ``sim/cli`` keeps room
+for a study's command under the architecture test's limit of modules per folder.)
 """
 from __future__ import annotations
 
