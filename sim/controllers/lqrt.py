@@ -28,6 +28,14 @@ It differs from the operating-point form only while the reference moves away fro
 ``q*``: a joint that follows a sine is then driven by its error rather than pulled back to
 ``q*`` and left to the integral (which, on UR5's case III, kept the stepped joint from
 settling within 10 s).
+
+The per-arm design acts on accelerations (``input_scale="inertia"``: ``M(q) K [...]``, with
+the nominal ``V(q, dq)`` added to the feedforward, so that the arm is the chain of
+integrators the gain was designed for; without ``V`` the centrifugal push of the arm's sines
+on Panda's finger, a 15 g prismatic joint, kept it from settling in case III) and,
+where the URDF gives effort limits, keeps the command within them by scaling the whole
+feedback, ``u = G + F - alpha M(q) K [...]`` with the largest ``alpha <= 1`` that does
+(:meth:`LQRT.feedback_scale`), integrating no joint meanwhile.
 """
 from __future__ import annotations
 
@@ -42,13 +50,14 @@ from sim.controllers.arm_design import (
     BANDWIDTH,
     LoopTiming,
     bandwidth_weights,
+    friction_design,
     gravity_compensated,
     limit_weights,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
 from sim.controllers.design import augment_with_integrator, lqr_gain
 from sim.controllers.gains import GainsMixin
-from sim.controllers.model_terms import NominalDynamics
+from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_choice, check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
@@ -74,6 +83,11 @@ class LQRTSettings:
         rad/s, > 0: the triple pole of each joint's loop with ``weights="bandwidth"``.
     about : {"origin", "operating-point"}
         ``u = -K [x; x_e]`` as printed, or ``u = G(q) + F(dq) - K [x - x*; x_e]``.
+    friction_band : tuple of float or None
+        rad per joint: the model's friction is compensated at the reference velocity, its
+        Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
+        default) at the measured rate. The per-arm designs set it
+        (:func:`sim.controllers.arm_design.friction_bands`).
     """
 
     q_weight: float = 1.0
@@ -84,8 +98,10 @@ class LQRTSettings:
     period: float = 0.0
     input_scale: InputScale = "none"
     effort_limit: bool = False
+    friction_band: tuple | None = None
 
     def __post_init__(self):
+        check_friction_band("LQRTSettings", self.friction_band)
         check_positive("LQRTSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        bandwidth=self.bandwidth)
         check_nonnegative("LQRTSettings", period=self.period)
@@ -103,7 +119,7 @@ class LQRT(GainsMixin):
     name = "lqrt"
 
     def __init__(self, gain: np.ndarray, n: int, x_op=None, model=None, about: About = "origin",
-                 input_scale: InputScale = "none", effort_limit=None):
+                 input_scale: InputScale = "none", effort_limit=None, friction_band=None):
         self.gains = {"K": np.asarray(gain, dtype=float)}
         self.n = n
         self.n_states = n
@@ -111,34 +127,80 @@ class LQRT(GainsMixin):
         #: (n,) N m, the drives' effort limits the integrator respects, or None
         self.effort_limit = None if effort_limit is None else np.asarray(effort_limit, float)
         self._x_op = None if x_op is None else ca.DM(np.asarray(x_op, dtype=float))
-        self._nominal = None if model is None else NominalDynamics(model)
+        self._nominal = None if model is None else NominalDynamics(model, friction_band)
 
     @property
     def model_terms(self) -> frozenset:
         """The nominal model terms the law's torque carries (:mod:`sim.controllers.model_terms`):
-        ``G + F`` about the operating point or the reference, none as printed."""
-        return frozenset() if self._x_op is None else frozenset({"G", "F"})
+        ``G + F`` about the operating point or the reference (and ``V`` on accelerations),
+        none as printed."""
+        if self._x_op is None:
+            return frozenset()
+        return frozenset({"V", "G", "F"} if self.input_scale == "inertia" else {"G", "F"})
 
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 
-    def output(self, x, xi, ref: ReferenceSample):
-        if self._x_op is None:
-            return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
-        feedforward = self._nominal.with_friction(self._nominal.gravity(x[: self.n]), x[self.n:])
+    def _terms(self, x, xi, ref: ReferenceSample):
+        """``(G + F, M(q) K [x - x_r; x_e])`` (each (n, 1), N m; ``G + F + V`` and ``M(q)``
+        with the inertia scale, else ``K [...]`` alone), the law being ``u = G + F (+ V) -
+        alpha M K [...]``."""
+        q, dq = x[: self.n], x[self.n:]
+        load = self._nominal.gravity(q)
+        if self.input_scale == "inertia":  # on accelerations: the arm's own V cancelled too
+            load = load + self._nominal.coriolis(q, dq)
+        feedforward = self._nominal.with_friction(load, q, dq, ref)
         about = ref.x if self.about == "reference" else self._x_op
         feedback = ca.mtimes(self.gain("K"), ca.vertcat(x - about, xi))
         if self.input_scale == "inertia":
             feedback = ca.mtimes(self._nominal.inertia(x[: self.n]), feedback)
+        return feedforward, feedback
+
+    def feedback_scale(self, feedforward, feedback):
+        """``alpha`` in [0, 1]: 1 while every joint's torque is within its drive's effort
+        limit ``L``, else the largest factor of the feedback that keeps all of them within it,
+
+            alpha = max(0, min(1, min_i (L_i + sign(f_i) g_i) / |f_i|)),
+
+        with ``g = G + F`` and ``f`` the feedback torque (so that ``|g_i - alpha f_i| <= L_i``
+        wherever ``|g_i| <= L_i``). Scaling the whole feedback keeps its direction: clipped
+        joint by joint, the drives turn a coupled arm's command (the acceleration ``K [...]``
+        it was designed for) into another, and on Panda with its finger the lab profile's
+        case I, every joint saturated after its 0.785 rad step, diverged at 1.16 s."""
+        limit = ca.DM(self.effort_limit)
+        room = (limit + ca.sign(feedback) * feedforward) / ca.fmax(ca.fabs(feedback), 1e-300)
+        return ca.fmax(0, ca.fmin(1, ca.mmin(room)))
+
+    def output(self, x, xi, ref: ReferenceSample):
+        if self._x_op is None:
+            return -ca.mtimes(self.gain("K"), ca.vertcat(x, xi))
+        feedforward, feedback = self._terms(x, xi, ref)
+        if self.effort_limit is not None:
+            feedback = self.feedback_scale(feedforward, feedback) * feedback
+        return feedforward - feedback
+
+    #: what :mod:`sim.engine.stability` says of :meth:`linear_output`
+    linear_note = "linearised with its feedback unscaled (alpha = 1: within the drives' limits)"
+
+    def linear_output(self, x, xi, ref: ReferenceSample, **options):
+        """What :mod:`sim.engine.stability` linearises: the law with ``alpha = 1``
+        (:meth:`feedback_scale`, whose ``sign`` of the feedback has no derivative where the
+        feedback vanishes; at an operating point within the drives' limits ``alpha`` is 1
+        about it)."""
+        if self._x_op is None:
+            return self.output(x, xi, ref)
+        feedforward, feedback = self._terms(x, xi, ref)
         return feedforward - feedback
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
         if self.effort_limit is None:
             return ref.q - x[: self.n]
-        # conditional integration: a joint whose command exceeds its drive's limit (which the
-        # drive clips) does not wind up
-        free = ca.fabs(u) < ca.DM(self.effort_limit)
-        return ca.if_else(free, ref.q - x[: self.n], 0)
+        # conditional integration: while the feedback is scaled down to the drives' limits
+        # (or a command exceeds a limit) no joint winds up
+        feedforward, feedback = self._terms(x, xi, ref)
+        free = ca.logic_and(self.feedback_scale(feedforward, feedback) >= 1,
+                            ca.mmax(ca.fabs(u) - ca.DM(self.effort_limit)) < 0)
+        return ca.if_else(free, ref.q - x[: self.n], ca.DM.zeros(self.n))
 
 
 def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
@@ -165,7 +227,7 @@ def design_lqrt(settings: LQRTSettings, model, linear: LinearModel) -> LQRT:
         return LQRT(gain, linear.n)
     limit = np.asarray(model.limits.effort, dtype=float) if settings.effort_limit else None
     return LQRT(gain, linear.n, np.concatenate([linear.q_op, np.zeros(linear.n)]), model,
-                settings.about, settings.input_scale, limit)
+                settings.about, settings.input_scale, limit, settings.friction_band)
 
 
 def arm_design(model, timing: LoopTiming) -> dict:
@@ -174,7 +236,8 @@ def arm_design(model, timing: LoopTiming) -> dict:
     the control period of a sampled law (``timing.riccati_period``)."""
     return {"weights": "bandwidth", "about": "reference", "period": timing.riccati_period,
             "input_scale": "inertia",
-            "effort_limit": bool(np.isfinite(np.asarray(model.limits.effort, float)).any())}
+            "effort_limit": bool(np.isfinite(np.asarray(model.limits.effort, float)).any()),
+            **friction_design(model, timing)}
 
 
 def tunable(settings: LQRTSettings) -> dict:

@@ -69,12 +69,13 @@ def test_ismc_per_arm_switching_is_a_torque_with_the_layer_its_timing_holds(pand
                                2 * 1e-4 * delta * inverse_inertia_bounds(panda), rtol=1e-15)
 
 
-@pytest.mark.parametrize("law, factor", [("ismc", 32), ("oismc", 8)])
+@pytest.mark.parametrize("law, factor", [("ismc", 16), ("oismc", 16)])
 def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(panda, lab, law,
                                                                              factor):
     """Inside the layer the sampled loop (1 kHz, a period of delay, the 200 Hz rate filter)
-    is stable; a layer ``factor`` times thinner is not. (ISMC's row-sum rule is conservative
-    on Panda: stable up to 8 times thinner, unstable from 16, measured.)"""
+    is stable; a layer ``factor`` times thinner is not. (The row-sum rule, ISMC's and the
+    per-arm OISMC's on accelerations, is conservative on Panda: both stable up to 8 times
+    thinner, unstable from 16, measured.)"""
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     designed = design_controller(law, panda, PAPER, timing)
@@ -113,10 +114,10 @@ def test_the_discrete_riccati_gain_holds_the_sampled_loop_the_continuous_one_doe
     timing = loop_timing(SETTINGS, lab)
     q = design_pose(panda)
     assert controller_settings(law, PAPER, panda, timing).period == 1e-3
-    # LQRT's per-arm gain acts on accelerations (its poles sit at the bandwidth either way);
+    # the per-arm gains act on accelerations (their poles sit at the bandwidth either way);
     # on torques, with the diagonal bandwidth weights, the continuous gain puts poles near
     # 1,300 1/s, which a 1 kHz loop with a period of delay cannot hold
-    torques = {"input_scale": "none"} if law == "lqrt" else {}
+    torques = {"input_scale": "none"}
     discrete = design_controller(law, panda, PAPER, timing, **torques)
     continuous = design_controller(law, panda, PAPER, timing, period=0.0, **torques)
     assert check_stability(panda, discrete, SETTINGS, lab, q=q).numerically_stable
@@ -129,7 +130,8 @@ def test_the_model_based_laws_cancel_the_models_own_friction(panda):
     nominal = NominalDynamics(panda)
     rng = np.random.default_rng(5)
     q, dq, a = (rng.normal(size=panda.n) for _ in range(3))
-    tau = np.asarray(ca.evalf(nominal.inverse_dynamics(ca.DM(q), ca.DM(dq), ca.DM(a)))).ravel()
+    at = ReferenceSample(q=ca.DM(q), dq=ca.DM(dq), ddq=ca.DM(a))  # unused without a band
+    tau = np.asarray(ca.evalf(nominal.inverse_dynamics(ca.DM(q), ca.DM(dq), ca.DM(a), at))).ravel()
     expected = panda.M(q) @ a + panda.V(q, dq) + panda.G(q) + panda.friction(dq)
     np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12)
     assert np.abs(panda.friction(dq)).max() > 1e-4  # the term is there to be checked
@@ -167,9 +169,12 @@ def _evaluate(ctl, x, xi, ref):
 
 
 def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_terms(panda):
-    lqrt = design_controller("lqrt", panda)  # per arm: G(q) + F(dq) of its own
+    # per arm on accelerations: V + G + F of its own, so the feedforward adds M(q_r) ddq_r only
+    assert design_controller("lqrt", panda).model_terms == {"V", "G", "F"}
+    assert design_controller("lqrt", panda, feedforward="inverse-dynamics").missing == {"M"}
+    lqrt = design_controller("lqrt", panda, input_scale="none")  # on torques: G + F of its own
     assert lqrt.model_terms == {"G", "F"}
-    fed = design_controller("lqrt", panda, feedforward="inverse-dynamics")
+    fed = design_controller("lqrt", panda, feedforward="inverse-dynamics", input_scale="none")
     assert fed.missing == {"M", "V"}
     x, xi, ref = _point(panda.n, lqrt.n_states)
     q_r, dq_r, ddq_r = (np.asarray(v).ravel() for v in (ref.q, ref.dq, ref.ddq))
@@ -179,23 +184,72 @@ def test_feedforward_gives_a_law_with_gravity_only_the_inertial_and_coriolis_ter
 
 
 def test_lqrt_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(panda):
-    """u = G + F - M(q) K [x - x_r; x_e]: at the design pose each joint is a triple
-    integrator in v, and the bandwidth weights with R = I put its three poles at -omega."""
+    """u = V + G + F - M(q) K [x - x_r; x_e]: at the design pose each joint is a triple
+    integrator in v, and the bandwidth weights with R = I put its three poles at -omega
+    (with the model's friction cancelled at the measured rate, ``friction_band=None``; at the
+    reference velocity, the per-arm default, Panda's damping of 0.003 N m s/rad stays in the
+    loop and moves them to 8-12.4 1/s)."""
     from sim.engine.stability import check_stability
 
-    lqrt = design_controller("lqrt", panda)
+    lqrt = design_controller("lqrt", panda, friction_band=None)
     assert lqrt.input_scale == "inertia" and lqrt.effort_limit is not None
     report = check_stability(panda, lqrt, SETTINGS, q=design_pose(panda))
     poles = report.poles[np.abs(report.poles) > 1e-6]
     np.testing.assert_allclose(np.abs(poles), 10.0, rtol=2e-2)
 
 
-def test_lqrt_stops_integrating_a_joint_whose_command_exceeds_its_effort_limit(panda):
+def test_oismc_per_arm_acts_on_accelerations_with_its_poles_at_the_bandwidth(panda):
+    """u = M(q) u_o - delta_o sat(s / phi) + V + G + F: at the design pose each joint is a
+    double integrator in v, R_o = I puts its two poles at -omega, and the surface of eq. (25)
+    is the rate error in rad/s (F = [0 I]); its layer is ISMC's (row sums of M^-1)."""
+    from sim.controllers.arm_design import (
+        LoopTiming,
+        boundary_layer,
+        inverse_inertia_bounds,
+    )
+    from sim.engine.stability import check_stability
+
+    oismc = design_controller("oismc", panda, friction_band=None)
+    assert oismc.settings.input_scale == "inertia"
+    n = panda.n
+    np.testing.assert_allclose(oismc.F, np.hstack([np.zeros((n, n)), np.eye(n)]), atol=1e-9)
+    report = check_stability(panda, oismc, SETTINGS, q=design_pose(panda))
+    poles = report.poles[np.abs(report.poles) > 1e-6]
+    np.testing.assert_allclose(np.abs(poles), 10.0, rtol=2e-2)
+    expected = boundary_layer(LoopTiming(SETTINGS.dt), 3.6 * np.ones(n),
+                              inverse_inertia_bounds(panda))
+    np.testing.assert_allclose(oismc.gains["phi"].ravel(), expected, rtol=1e-12)
+
+
+def test_oismc_settings_refuse_a_partial_layer_and_an_unknown_scale():
+    from sim.controllers.oismc import OISMCSettings
+
+    with pytest.raises(ValueError, match="boundary_layer"):
+        OISMCSettings(boundary_layer=(0.1, 0.0))
+    with pytest.raises(ValueError, match="input_scale"):
+        OISMCSettings(input_scale="mass")
+
+
+def test_lqrt_keeps_its_command_within_the_drives_and_its_direction(panda):
+    """Beyond the effort limits the feedback is scaled as a whole (direction kept) so that
+    every joint's torque is within its limit, and no joint integrates meanwhile; within
+    them the law is unscaled and integrates the error."""
     lqrt = design_controller("lqrt", panda)
     n = panda.n
-    x, xi = np.zeros(2 * n), np.zeros(n)
-    ref = ReferenceSample(ca.DM(np.full(n, 0.3)), ca.DM.zeros(n), ca.DM.zeros(n))
     limit = np.asarray(panda.limits.effort)
-    u = np.where(np.arange(n) % 2 == 0, 2 * limit, 0.5 * limit)  # joints 1, 3, 5, 7 beyond
-    rate = np.asarray(ca.evalf(lqrt.integrand(ca.DM(x), ca.DM(xi), ref, ca.DM(u)))).ravel()
-    np.testing.assert_array_equal(rate, np.where(np.arange(n) % 2 == 0, 0.0, 0.3))
+    q = design_pose(panda)
+    x, xi = ca.DM(np.r_[q, np.zeros(n)]), ca.DM.zeros(n)
+    for step, scaled in ((1.5, True), (1e-3, False)):
+        ref = ReferenceSample(ca.DM(q + step), ca.DM.zeros(n), ca.DM.zeros(n))
+        u = np.asarray(ca.evalf(lqrt.output(x, xi, ref))).ravel()
+        feedforward, feedback = (np.asarray(ca.evalf(t)).ravel() for t in lqrt._terms(x, xi, ref))
+        assert np.all(np.abs(u) <= limit * (1 + 1e-12))
+        alpha = float(ca.evalf(lqrt.feedback_scale(ca.DM(feedforward), ca.DM(feedback))))
+        np.testing.assert_allclose(feedforward - u, alpha * feedback, rtol=1e-12, atol=1e-12)
+        assert (alpha < 1) == scaled and (np.abs(feedforward - feedback) > limit).any() == scaled
+        rate = np.asarray(ca.evalf(lqrt.integrand(x, xi, ref, ca.DM(u)))).ravel()
+        np.testing.assert_allclose(rate, np.zeros(n) if scaled else np.full(n, step), rtol=1e-12)
+    # a command beyond a limit (a hardware profile's clip) stops the integration too
+    ref = ReferenceSample(ca.DM(q + 1e-3), ca.DM.zeros(n), ca.DM.zeros(n))
+    rate = np.asarray(ca.evalf(lqrt.integrand(x, xi, ref, ca.DM(2 * limit)))).ravel()
+    np.testing.assert_array_equal(rate, np.zeros(n))
