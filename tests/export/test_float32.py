@@ -4,9 +4,9 @@ resolution.
 Measured (``docs/export.md``): over 1 s of cases I-III on arm2 under ``lab_2dof`` the joint
 angles of the float32 harness stay within 13 counts of the 14-bit encoder (4.8e-3 rad) of
 the double one for every law; float rounding moves a reading across a count now and then,
-and a switching law's sign with it, so single torques differ by up to half the limit while
-the motion stays the same. Here, over 0.3 s of case I, within 8 counts (the largest
-measured over this horizon is 4.7, ISMC's).
+and a switching law's sign with it, so single torques differ by up to 70 % of the limit
+while the angles stay within those counts. Here, over 0.3 s of case I, within 8 counts
+(over the whole first second of Case I the largest is 4.7 counts, ISMC's).
 """
 from __future__ import annotations
 
