@@ -7,7 +7,7 @@ inside ``sim``, each layer imports only those listed for it in :data:`ALLOWED`:
 
     core <- controllers <- engine <- studies.common <- studies.paper <- studies.<other>
     core, controllers    <- animation <- studies   (drawing a saved run needs no study)
-    core                 <- identification <- cli  (fitting a model needs no engine)
+    core, engine         <- identification <- cli  (the engine's compiler cache for Y)
     everything           <- cli <- the ``python -m sim.<name>`` entry shims
 
 Every sub-package of ``sim/studies`` other than ``common`` is a study with the parts of
@@ -31,7 +31,7 @@ ALLOWED = {
     "studies.paper": {"core", "controllers", "engine", "animation", "studies.common"},
     "studies": {"core", "controllers", "engine", "animation", "studies.common", "studies.paper"},
     "animation": {"core", "controllers"},
-    "identification": {"core"},
+    "identification": {"core", "engine"},
     "cli": {"core", "controllers", "engine", "studies.common", "studies.paper", "studies",
             "animation", "identification"},
     "entry": {"cli"},

@@ -6,7 +6,8 @@ is linear in the standard parameters ``pi``; identification stacks it over recor
 =============  ======================================================================
 module         what it holds
 =============  ======================================================================
-regressor      the model folder's ``Y`` and ``pi``, stacked over samples in chunks
+regressor      the model folder's ``Y`` and ``pi``, stacked over samples
+compiled       ``Y`` over samples as one compiled C loop (the engine's compiler cache)
 data           experiments in: CSV, NPZ and armctl trajectory files, checked whole
 filtering      zero-phase Butterworth, rates and accelerations from positions
 base           base parameters: QR with pivoting, readable combinations, the map

@@ -1,5 +1,8 @@
 """A model folder's regressor ``Y(q, dq, ddq)`` stacked over many samples.
 
+``Y`` at the samples runs as one compiled C loop (:mod:`sim.identification.compiled`,
+built once per model and cached), else in CasADi's virtual machine in chunks.
+
 For ``N`` samples the stacked regressor ``W`` (``N n`` x ``P``) holds the rows of joint 1
 at every sample, then joint 2, ... (joint-major), so that ``tau = W pi`` with ``tau`` the
 measured efforts stacked the same way and per-joint weights are one scale per block.
@@ -9,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from sim.identification.compiled import compiled_regressor
 
 __all__ = ["Regressor", "RegressorError", "regressor_of"]
 
@@ -47,6 +52,16 @@ class Regressor:
 
     def samples(self, q, dq, ddq) -> np.ndarray:
         """``Y`` at every sample, shape (N, n, P); ``q, dq, ddq`` are (N, n)."""
+        q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
+        if "compiled" not in self._mapped:
+            self._mapped["compiled"] = compiled_regressor(self.model.functions["Y"],
+                                                          self.model.name)
+        if self._mapped["compiled"] is not None:
+            return self._mapped["compiled"](q, dq, ddq, self.model.p)
+        return self.interpreted(q, dq, ddq)
+
+    def interpreted(self, q, dq, ddq) -> np.ndarray:
+        """:meth:`samples` in CasADi's virtual machine (the same values to the last bit)."""
         q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
         count = q.shape[0]
         out = np.empty((count, self.n, self.size))

@@ -75,3 +75,23 @@ def test_nominal_parameters_follow_scales_payload_and_armature(real_arm):
         tau = model.M(q) @ ddq + model.V(q, dq) + model.G(q) + model.friction(dq)
         Y = np.asarray(model.functions["Y"](q, dq, ddq, model.p))
         assert relative_error(Y @ pi, tau) <= 1e-12
+
+
+def test_compiled_regressor_equals_the_virtual_machine(real_arm, tmp_path, monkeypatch):
+    """The compiled loop over samples computes CasADi's values bit for bit (a still joint's
+    sign(0) = 0 included), and without a compiler the VM runs after one warning."""
+    from sim.identification.regressor import regressor_of
+
+    monkeypatch.setenv("ARMCTL_CACHE", str(tmp_path / "cache"))
+    q, dq, ddq = (a[:300] for a in _states(real_arm.n, seed=8))
+    dq[:50, 0] = 0.0
+    regressor = regressor_of(real_arm)
+    compiled = regressor.samples(q, dq, ddq)
+    assert regressor._mapped["compiled"] is not None
+    assert list((tmp_path / "cache").glob("regressor-*.so"))
+    np.testing.assert_array_equal(compiled, regressor.interpreted(q, dq, ddq))
+    monkeypatch.setenv("CC", "")
+    plain = regressor_of(real_arm)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        np.testing.assert_array_equal(plain.samples(q, dq, ddq), compiled)
+    assert plain._mapped["compiled"] is None
