@@ -20,17 +20,25 @@ points     q, p                P (3, n+1), world coordinates (m) of the
                                polyline an animation draws
 hand_AB    p                   A, B of Appendix II as printed (2 links only,
                                with l = l1: the paper's model has l1 = l2)
+Y          q, dq, ddq, p       Y (n, 13 n), the regressor: tau = Y pi
+pi         p                   pi (13 n, 1), the standard parameters at p
 =========  ==================  ==========================================
 
-with ``x = [q; dq]`` (rad, rad/s) and ``u = tau`` (N m).
+with ``x = [q; dq]`` (rad, rad/s) and ``u = tau`` (N m). ``Y`` and ``pi`` are those of
+:mod:`derive.codegen.regressor` (:mod:`derive.planar.regressor` derives them), in the
+frames of the arm's URDF (:mod:`derive.planar.urdf`); the manifest's ``regressor`` lists
+``pi``.
 """
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import casadi as ca
 
 from derive.codegen.artifacts import MANIFEST_NAME, source_sha256, write_folder
+from derive.codegen.chain import SOURCE_URDF
+from derive.codegen.regressor import build_planar_regressor_functions, regressor_fields
 from derive.codegen.to_casadi import SympyToCasadi
 from derive.planar.arm import PlanarArm, planar_arm
 from derive.planar.hand_linearisation import (
@@ -41,6 +49,8 @@ from derive.planar.hand_linearisation import (
 from derive.planar.jacobians import jacobian_terms
 from derive.planar.kinematics import joint_points
 from derive.planar.lagrange import derive_equations
+from derive.planar.regressor import derive_planar_regression
+from derive.planar.urdf import planar_urdf
 
 __all__ = ["build_functions", "write_model", "source_sha256", "MANIFEST_NAME", "STAGES"]
 
@@ -100,6 +110,7 @@ def build_functions(arm: PlanarArm, progress=_silent) -> dict[str, ca.Function]:
     }
     if n == 2:
         functions["hand_AB"] = _hand_linearisation(arm, p)
+    functions.update(build_planar_regressor_functions(arm, derive_planar_regression(arm)))
     return functions
 
 
@@ -129,7 +140,18 @@ def write_model(n: int, out_dir: Path, q1_zero: str = "horizontal", progress=_si
     arm = planar_arm(n, q1_zero)
     functions = build_functions(arm, progress)
     progress(STAGES[3])
+    defaults = [p.default for p in arm.parameters]
+    urdf = planar_urdf(n, {p.name: p.default for p in arm.parameters}, name=f"planar{n}",
+                       q1_zero=q1_zero).encode()
     return write_folder(Path(out_dir), functions, {
+        **regressor_fields(arm, functions, defaults),
+        # the arm as a URDF chain (the same frames as the regressor's parameters), that an
+        # identified model is written into (sim.identification.model_folder)
+        "source": {"urdf": SOURCE_URDF, "urdf_sha256": hashlib.sha256(urdf).hexdigest(),
+                   "copy": SOURCE_URDF, "robot": f"planar{n}", "base": "base", "tip": "tip",
+                   "locked_joints": [],
+                   "joints": [{"name": f"joint{i}", "links": [f"link{i}"]}
+                              for i in range(1, n + 1)]},
         "links": n,
         "description": f"planar {n}-link arm of uniform rods, relative angles, "
                        f"link 1 from the {_Q1_ZERO_TEXT[q1_zero]}, gravity along -y",
@@ -141,4 +163,4 @@ def write_model(n: int, out_dir: Path, q1_zero: str = "horizontal", progress=_si
         "parameters": [{"name": p.name, "default": p.default, "unit": p.unit,
                         "description": p.description, "kind": p.kind,
                         "allow_zero": p.allow_zero} for p in arm.parameters],
-    })
+    }, extra_files={SOURCE_URDF: urdf})

@@ -31,6 +31,8 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -41,6 +43,7 @@ extern "C" {
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s10 CASADI_PREFIX(s10)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -48,6 +51,8 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s9 CASADI_PREFIX(s9)
+#define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -66,6 +71,8 @@ extern "C" {
 #endif
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void arm2_casadi_version(int* major, int* minor, int* patch) {
@@ -88,6 +95,8 @@ static const casadi_int casadi_s5[3] = {4, 2, 1};
 static const casadi_int casadi_s6[3] = {1, 1, 1};
 static const casadi_int casadi_s7[3] = {3, 3, 1};
 static const casadi_int casadi_s8[3] = {4, 4, 1};
+static const casadi_int casadi_s9[3] = {2, 26, 1};
+static const casadi_int casadi_s10[3] = {26, 1, 1};
 
 /* M:(q[2],p[6])->(M[2x2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1610,6 +1619,340 @@ CASADI_SYMBOL_EXPORT int hand_AB_work(casadi_int *sz_arg, casadi_int* sz_res, ca
 CASADI_SYMBOL_EXPORT int hand_AB_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* Y:(q[2],dq[2],ddq[2],p[6])->(Y[2x26]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a00;
+  a01=arg[3]? arg[3][5] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=(a01*a03);
+  if (res[0]!=0) res[0][2]=a04;
+  if (res[0]!=0) res[0][3]=a00;
+  if (res[0]!=0) res[0][4]=a00;
+  if (res[0]!=0) res[0][5]=a00;
+  a04=sin(a02);
+  a04=(a01*a04);
+  a04=(-a04);
+  if (res[0]!=0) res[0][6]=a04;
+  if (res[0]!=0) res[0][7]=a00;
+  if (res[0]!=0) res[0][8]=a00;
+  if (res[0]!=0) res[0][9]=a00;
+  if (res[0]!=0) res[0][10]=a00;
+  if (res[0]!=0) res[0][11]=a00;
+  a04=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][12]=a04;
+  if (res[0]!=0) res[0][13]=a00;
+  if (res[0]!=0) res[0][14]=a00;
+  if (res[0]!=0) res[0][15]=a00;
+  if (res[0]!=0) res[0][16]=a00;
+  if (res[0]!=0) res[0][17]=a00;
+  if (res[0]!=0) res[0][18]=a00;
+  if (res[0]!=0) res[0][19]=a00;
+  a05=arg[3]? arg[3][2] : 0;
+  a06=casadi_sq(a05);
+  a06=(a04*a06);
+  a07=(a01*a05);
+  a07=(a07*a03);
+  a06=(a06+a07);
+  if (res[0]!=0) res[0][20]=a06;
+  if (res[0]!=0) res[0][21]=a00;
+  a06=arg[0]? arg[0][1] : 0;
+  a02=(a02+a06);
+  a07=cos(a02);
+  a07=(a01*a07);
+  a03=(2.*a04);
+  a03=(a03*a05);
+  a08=cos(a06);
+  a03=(a03*a08);
+  a03=(a07+a03);
+  a09=arg[2]? arg[2][1] : 0;
+  a10=(a09*a05);
+  a11=(a10*a08);
+  a03=(a03+a11);
+  a11=arg[1]? arg[1][1] : 0;
+  a12=casadi_sq(a11);
+  a12=(a12*a05);
+  a06=sin(a06);
+  a13=(a12*a06);
+  a03=(a03-a13);
+  a13=-2.;
+  a14=arg[1]? arg[1][0] : 0;
+  a15=(a13*a14);
+  a15=(a15*a11);
+  a15=(a15*a05);
+  a16=(a15*a06);
+  a03=(a03+a16);
+  if (res[0]!=0) res[0][22]=a03;
+  a03=(a04*a05);
+  a16=(a03*a08);
+  a07=(a07+a16);
+  a16=casadi_sq(a14);
+  a16=(a16*a05);
+  a17=(a16*a06);
+  a07=(a07+a17);
+  if (res[0]!=0) res[0][23]=a07;
+  if (res[0]!=0) res[0][24]=a00;
+  if (res[0]!=0) res[0][25]=a00;
+  a13=(a13*a04);
+  a13=(a13*a05);
+  a13=(a13*a06);
+  a02=sin(a02);
+  a01=(a01*a02);
+  a13=(a13-a01);
+  a10=(a10*a06);
+  a13=(a13-a10);
+  a12=(a12*a08);
+  a13=(a13-a12);
+  a15=(a15*a08);
+  a13=(a13+a15);
+  if (res[0]!=0) res[0][26]=a13;
+  a16=(a16*a08);
+  a03=(a03*a06);
+  a01=(a01+a03);
+  a16=(a16-a01);
+  if (res[0]!=0) res[0][27]=a16;
+  if (res[0]!=0) res[0][28]=a00;
+  if (res[0]!=0) res[0][29]=a00;
+  if (res[0]!=0) res[0][30]=a00;
+  if (res[0]!=0) res[0][31]=a00;
+  a16=(a04+a09);
+  if (res[0]!=0) res[0][32]=a16;
+  if (res[0]!=0) res[0][33]=a16;
+  if (res[0]!=0) res[0][34]=a00;
+  if (res[0]!=0) res[0][35]=a00;
+  if (res[0]!=0) res[0][36]=a00;
+  if (res[0]!=0) res[0][37]=a00;
+  if (res[0]!=0) res[0][38]=a00;
+  if (res[0]!=0) res[0][39]=a00;
+  if (res[0]!=0) res[0][40]=a14;
+  if (res[0]!=0) res[0][41]=a00;
+  if (res[0]!=0) res[0][42]=a00;
+  if (res[0]!=0) res[0][43]=a11;
+  a14=casadi_sign(a14);
+  if (res[0]!=0) res[0][44]=a14;
+  if (res[0]!=0) res[0][45]=a00;
+  if (res[0]!=0) res[0][46]=a00;
+  a11=casadi_sign(a11);
+  if (res[0]!=0) res[0][47]=a11;
+  if (res[0]!=0) res[0][48]=a04;
+  if (res[0]!=0) res[0][49]=a00;
+  if (res[0]!=0) res[0][50]=a00;
+  if (res[0]!=0) res[0][51]=a09;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int Y(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int Y_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void Y_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void Y_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void Y_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int Y_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int Y_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real Y_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* Y_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    case 3: return "p";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* Y_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Y";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* Y_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* Y_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s9;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int Y_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int Y_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pi:(p[6])->(pi[26]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
+  a0=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][2] : 0;
+  a3=(a1*a2);
+  a3=(a3*a0);
+  if (res[0]!=0) res[0][1]=a3;
+  a3=0.;
+  if (res[0]!=0) res[0][2]=a3;
+  if (res[0]!=0) res[0][3]=a3;
+  a4=5.0000000000000002e-05;
+  a2=casadi_sq(a2);
+  a5=(a4*a2);
+  a5=(a5*a0);
+  if (res[0]!=0) res[0][4]=a5;
+  if (res[0]!=0) res[0][5]=a3;
+  a5=3.3333333333333331e-01;
+  a2=(a5*a2);
+  a2=(a2*a0);
+  if (res[0]!=0) res[0][6]=a2;
+  if (res[0]!=0) res[0][7]=a3;
+  if (res[0]!=0) res[0][8]=a3;
+  if (res[0]!=0) res[0][9]=a2;
+  a2=arg[0]? arg[0][1] : 0;
+  a0=arg[0]? arg[0][4] : 0;
+  a6=(a2+a0);
+  if (res[0]!=0) res[0][10]=a6;
+  a6=arg[0]? arg[0][3] : 0;
+  a1=(a1*a6);
+  a1=(a1*a2);
+  a7=(a6*a0);
+  a1=(a1+a7);
+  if (res[0]!=0) res[0][11]=a1;
+  if (res[0]!=0) res[0][12]=a3;
+  if (res[0]!=0) res[0][13]=a3;
+  a6=casadi_sq(a6);
+  a4=(a4*a6);
+  a4=(a4*a2);
+  if (res[0]!=0) res[0][14]=a4;
+  if (res[0]!=0) res[0][15]=a3;
+  a5=(a5*a6);
+  a5=(a5*a2);
+  a6=(a6*a0);
+  a5=(a5+a6);
+  if (res[0]!=0) res[0][16]=a5;
+  if (res[0]!=0) res[0][17]=a3;
+  if (res[0]!=0) res[0][18]=a3;
+  if (res[0]!=0) res[0][19]=a5;
+  if (res[0]!=0) res[0][20]=a3;
+  if (res[0]!=0) res[0][21]=a3;
+  if (res[0]!=0) res[0][22]=a3;
+  if (res[0]!=0) res[0][23]=a3;
+  if (res[0]!=0) res[0][24]=a3;
+  if (res[0]!=0) res[0][25]=a3;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int pi(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int pi_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void pi_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void pi_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void pi_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int pi_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int pi_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real pi_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* pi_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "p";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* pi_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "pi";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* pi_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* pi_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int pi_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int pi_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

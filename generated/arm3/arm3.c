@@ -31,6 +31,7 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -38,6 +39,7 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -46,6 +48,9 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s9 CASADI_PREFIX(s9)
+#define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -64,6 +69,8 @@ extern "C" {
 #endif
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void arm3_casadi_version(int* major, int* minor, int* patch) {
@@ -87,6 +94,8 @@ static const casadi_int casadi_s4[39] =
 static const casadi_int casadi_s5[3] = {6, 3, 1};
 static const casadi_int casadi_s6[3] = {1, 1, 1};
 static const casadi_int casadi_s7[3] = {3, 4, 1};
+static const casadi_int casadi_s8[3] = {3, 39, 1};
+static const casadi_int casadi_s9[3] = {39, 1, 1};
 
 /* M:(q[3],p[8])->(M[3x3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -3188,6 +3197,597 @@ CASADI_SYMBOL_EXPORT int points_work(casadi_int *sz_arg, casadi_int* sz_res, cas
 
 CASADI_SYMBOL_EXPORT int points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* Y:(q[3],dq[3],ddq[3],p[8])->(Y[3x39]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a00;
+  if (res[0]!=0) res[0][2]=a00;
+  a01=arg[3]? arg[3][7] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=(a01*a03);
+  if (res[0]!=0) res[0][3]=a04;
+  if (res[0]!=0) res[0][4]=a00;
+  if (res[0]!=0) res[0][5]=a00;
+  if (res[0]!=0) res[0][6]=a00;
+  if (res[0]!=0) res[0][7]=a00;
+  if (res[0]!=0) res[0][8]=a00;
+  a04=sin(a02);
+  a04=(a01*a04);
+  a04=(-a04);
+  if (res[0]!=0) res[0][9]=a04;
+  if (res[0]!=0) res[0][10]=a00;
+  if (res[0]!=0) res[0][11]=a00;
+  if (res[0]!=0) res[0][12]=a00;
+  if (res[0]!=0) res[0][13]=a00;
+  if (res[0]!=0) res[0][14]=a00;
+  if (res[0]!=0) res[0][15]=a00;
+  if (res[0]!=0) res[0][16]=a00;
+  if (res[0]!=0) res[0][17]=a00;
+  a04=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][18]=a04;
+  if (res[0]!=0) res[0][19]=a00;
+  if (res[0]!=0) res[0][20]=a00;
+  if (res[0]!=0) res[0][21]=a00;
+  if (res[0]!=0) res[0][22]=a00;
+  if (res[0]!=0) res[0][23]=a00;
+  if (res[0]!=0) res[0][24]=a00;
+  if (res[0]!=0) res[0][25]=a00;
+  if (res[0]!=0) res[0][26]=a00;
+  if (res[0]!=0) res[0][27]=a00;
+  if (res[0]!=0) res[0][28]=a00;
+  if (res[0]!=0) res[0][29]=a00;
+  a05=arg[3]? arg[3][3] : 0;
+  a06=casadi_sq(a05);
+  a06=(a04*a06);
+  a07=(a01*a05);
+  a07=(a07*a03);
+  a03=(a06+a07);
+  if (res[0]!=0) res[0][30]=a03;
+  if (res[0]!=0) res[0][31]=a00;
+  if (res[0]!=0) res[0][32]=a00;
+  a03=arg[0]? arg[0][1] : 0;
+  a02=(a02+a03);
+  a08=cos(a02);
+  a09=(a01*a08);
+  a10=(2.*a04);
+  a11=(a10*a05);
+  a12=cos(a03);
+  a13=(a11*a12);
+  a13=(a09+a13);
+  a14=arg[2]? arg[2][1] : 0;
+  a15=(a14*a05);
+  a16=(a15*a12);
+  a13=(a13+a16);
+  a16=arg[1]? arg[1][1] : 0;
+  a17=casadi_sq(a16);
+  a18=(a17*a05);
+  a19=sin(a03);
+  a20=(a18*a19);
+  a13=(a13-a20);
+  a20=-2.;
+  a21=arg[1]? arg[1][0] : 0;
+  a22=(a20*a21);
+  a23=(a22*a16);
+  a23=(a23*a05);
+  a24=(a23*a19);
+  a13=(a13+a24);
+  if (res[0]!=0) res[0][33]=a13;
+  a13=(a04*a05);
+  a24=(a13*a12);
+  a09=(a09+a24);
+  a24=casadi_sq(a21);
+  a25=(a24*a05);
+  a26=(a25*a19);
+  a09=(a09+a26);
+  if (res[0]!=0) res[0][34]=a09;
+  if (res[0]!=0) res[0][35]=a00;
+  if (res[0]!=0) res[0][36]=a00;
+  if (res[0]!=0) res[0][37]=a00;
+  if (res[0]!=0) res[0][38]=a00;
+  a09=(a20*a04);
+  a26=(a09*a05);
+  a27=(a26*a19);
+  a28=sin(a02);
+  a28=(a01*a28);
+  a27=(a27-a28);
+  a29=(a15*a19);
+  a27=(a27-a29);
+  a29=(a18*a12);
+  a27=(a27-a29);
+  a29=(a23*a12);
+  a27=(a27+a29);
+  if (res[0]!=0) res[0][39]=a27;
+  a27=(a25*a12);
+  a29=(a13*a19);
+  a28=(a28+a29);
+  a27=(a27-a28);
+  if (res[0]!=0) res[0][40]=a27;
+  if (res[0]!=0) res[0][41]=a00;
+  if (res[0]!=0) res[0][42]=a00;
+  if (res[0]!=0) res[0][43]=a00;
+  if (res[0]!=0) res[0][44]=a00;
+  if (res[0]!=0) res[0][45]=a00;
+  if (res[0]!=0) res[0][46]=a00;
+  if (res[0]!=0) res[0][47]=a00;
+  a27=(a04+a14);
+  if (res[0]!=0) res[0][48]=a27;
+  if (res[0]!=0) res[0][49]=a27;
+  if (res[0]!=0) res[0][50]=a00;
+  if (res[0]!=0) res[0][51]=a00;
+  if (res[0]!=0) res[0][52]=a00;
+  if (res[0]!=0) res[0][53]=a00;
+  if (res[0]!=0) res[0][54]=a00;
+  if (res[0]!=0) res[0][55]=a00;
+  if (res[0]!=0) res[0][56]=a00;
+  if (res[0]!=0) res[0][57]=a00;
+  if (res[0]!=0) res[0][58]=a00;
+  if (res[0]!=0) res[0][59]=a00;
+  a28=arg[3]? arg[3][4] : 0;
+  a29=casadi_sq(a28);
+  a30=(a04*a29);
+  a06=(a06+a30);
+  a29=(a14*a29);
+  a06=(a06+a29);
+  a06=(a06+a07);
+  a07=(a01*a28);
+  a07=(a07*a08);
+  a06=(a06+a07);
+  a08=(a11*a28);
+  a08=(a08*a12);
+  a06=(a06+a08);
+  a08=(a15*a28);
+  a08=(a08*a12);
+  a06=(a06+a08);
+  a08=(a18*a28);
+  a08=(a08*a19);
+  a06=(a06-a08);
+  a08=(a23*a28);
+  a08=(a08*a19);
+  a06=(a06+a08);
+  if (res[0]!=0) res[0][60]=a06;
+  a30=(a30+a29);
+  a30=(a30+a07);
+  a07=(a13*a28);
+  a07=(a07*a12);
+  a30=(a30+a07);
+  a07=(a25*a28);
+  a07=(a07*a19);
+  a30=(a30+a07);
+  if (res[0]!=0) res[0][61]=a30;
+  if (res[0]!=0) res[0][62]=a00;
+  a30=arg[0]? arg[0][2] : 0;
+  a02=(a02+a30);
+  a07=cos(a02);
+  a07=(a01*a07);
+  a03=(a03+a30);
+  a19=cos(a03);
+  a11=(a11*a19);
+  a11=(a07+a11);
+  a10=(a10*a28);
+  a12=cos(a30);
+  a10=(a10*a12);
+  a11=(a11+a10);
+  a29=(a15*a19);
+  a11=(a11+a29);
+  a29=(2.*a14);
+  a29=(a29*a28);
+  a29=(a29*a12);
+  a11=(a11+a29);
+  a06=arg[2]? arg[2][2] : 0;
+  a08=(a06*a05);
+  a31=(a08*a19);
+  a11=(a11+a31);
+  a31=(a06*a28);
+  a32=(a31*a12);
+  a11=(a11+a32);
+  a03=sin(a03);
+  a33=(a18*a03);
+  a11=(a11-a33);
+  a33=arg[1]? arg[1][2] : 0;
+  a34=casadi_sq(a33);
+  a35=(a34*a05);
+  a36=(a35*a03);
+  a11=(a11-a36);
+  a34=(a34*a28);
+  a30=sin(a30);
+  a36=(a34*a30);
+  a11=(a11-a36);
+  a37=(a23*a03);
+  a11=(a11+a37);
+  a22=(a22*a33);
+  a37=(a22*a05);
+  a38=(a37*a03);
+  a11=(a11+a38);
+  a22=(a22*a28);
+  a38=(a22*a30);
+  a11=(a11+a38);
+  a39=(a20*a16);
+  a39=(a39*a33);
+  a05=(a39*a05);
+  a40=(a05*a03);
+  a11=(a11+a40);
+  a39=(a39*a28);
+  a40=(a39*a30);
+  a11=(a11+a40);
+  if (res[0]!=0) res[0][63]=a11;
+  a11=(a13*a19);
+  a07=(a07+a11);
+  a10=(a07+a10);
+  a10=(a10+a29);
+  a10=(a10+a32);
+  a32=(a25*a03);
+  a10=(a10+a32);
+  a10=(a10-a36);
+  a10=(a10+a38);
+  a10=(a10+a40);
+  if (res[0]!=0) res[0][64]=a10;
+  a10=(a04*a28);
+  a40=(a10*a12);
+  a07=(a07+a40);
+  a40=(a14*a28);
+  a38=(a40*a12);
+  a07=(a07+a38);
+  a07=(a07+a32);
+  a24=(a24*a28);
+  a32=(a24*a30);
+  a07=(a07+a32);
+  a17=(a17*a28);
+  a32=(a17*a30);
+  a07=(a07+a32);
+  a32=(2.*a21);
+  a32=(a32*a16);
+  a32=(a32*a28);
+  a38=(a32*a30);
+  a07=(a07+a38);
+  if (res[0]!=0) res[0][65]=a07;
+  if (res[0]!=0) res[0][66]=a00;
+  if (res[0]!=0) res[0][67]=a00;
+  if (res[0]!=0) res[0][68]=a00;
+  a26=(a26*a03);
+  a02=sin(a02);
+  a01=(a01*a02);
+  a26=(a26-a01);
+  a09=(a09*a28);
+  a09=(a09*a30);
+  a26=(a26+a09);
+  a15=(a15*a03);
+  a26=(a26-a15);
+  a20=(a20*a14);
+  a20=(a20*a28);
+  a20=(a20*a30);
+  a26=(a26+a20);
+  a08=(a08*a03);
+  a26=(a26-a08);
+  a31=(a31*a30);
+  a26=(a26-a31);
+  a18=(a18*a19);
+  a26=(a26-a18);
+  a35=(a35*a19);
+  a26=(a26-a35);
+  a34=(a34*a12);
+  a26=(a26-a34);
+  a23=(a23*a19);
+  a26=(a26+a23);
+  a37=(a37*a19);
+  a26=(a26+a37);
+  a22=(a22*a12);
+  a26=(a26+a22);
+  a05=(a05*a19);
+  a26=(a26+a05);
+  a39=(a39*a12);
+  a26=(a26+a39);
+  if (res[0]!=0) res[0][69]=a26;
+  a13=(a13*a03);
+  a01=(a01+a13);
+  a09=(a09-a01);
+  a09=(a09+a20);
+  a09=(a09-a31);
+  a25=(a25*a19);
+  a09=(a09+a25);
+  a09=(a09-a34);
+  a09=(a09+a22);
+  a09=(a09+a39);
+  if (res[0]!=0) res[0][70]=a09;
+  a10=(a10*a30);
+  a01=(a01+a10);
+  a40=(a40*a30);
+  a01=(a01+a40);
+  a25=(a25-a01);
+  a24=(a24*a12);
+  a25=(a25+a24);
+  a17=(a17*a12);
+  a25=(a25+a17);
+  a32=(a32*a12);
+  a25=(a25+a32);
+  if (res[0]!=0) res[0][71]=a25;
+  if (res[0]!=0) res[0][72]=a00;
+  if (res[0]!=0) res[0][73]=a00;
+  if (res[0]!=0) res[0][74]=a00;
+  if (res[0]!=0) res[0][75]=a00;
+  if (res[0]!=0) res[0][76]=a00;
+  if (res[0]!=0) res[0][77]=a00;
+  a27=(a27+a06);
+  if (res[0]!=0) res[0][78]=a27;
+  if (res[0]!=0) res[0][79]=a27;
+  if (res[0]!=0) res[0][80]=a27;
+  if (res[0]!=0) res[0][81]=a00;
+  if (res[0]!=0) res[0][82]=a00;
+  if (res[0]!=0) res[0][83]=a00;
+  if (res[0]!=0) res[0][84]=a00;
+  if (res[0]!=0) res[0][85]=a00;
+  if (res[0]!=0) res[0][86]=a00;
+  if (res[0]!=0) res[0][87]=a00;
+  if (res[0]!=0) res[0][88]=a00;
+  if (res[0]!=0) res[0][89]=a00;
+  if (res[0]!=0) res[0][90]=a21;
+  if (res[0]!=0) res[0][91]=a00;
+  if (res[0]!=0) res[0][92]=a00;
+  if (res[0]!=0) res[0][93]=a00;
+  if (res[0]!=0) res[0][94]=a16;
+  if (res[0]!=0) res[0][95]=a00;
+  if (res[0]!=0) res[0][96]=a00;
+  if (res[0]!=0) res[0][97]=a00;
+  if (res[0]!=0) res[0][98]=a33;
+  a21=casadi_sign(a21);
+  if (res[0]!=0) res[0][99]=a21;
+  if (res[0]!=0) res[0][100]=a00;
+  if (res[0]!=0) res[0][101]=a00;
+  if (res[0]!=0) res[0][102]=a00;
+  a16=casadi_sign(a16);
+  if (res[0]!=0) res[0][103]=a16;
+  if (res[0]!=0) res[0][104]=a00;
+  if (res[0]!=0) res[0][105]=a00;
+  if (res[0]!=0) res[0][106]=a00;
+  a33=casadi_sign(a33);
+  if (res[0]!=0) res[0][107]=a33;
+  if (res[0]!=0) res[0][108]=a04;
+  if (res[0]!=0) res[0][109]=a00;
+  if (res[0]!=0) res[0][110]=a00;
+  if (res[0]!=0) res[0][111]=a00;
+  if (res[0]!=0) res[0][112]=a14;
+  if (res[0]!=0) res[0][113]=a00;
+  if (res[0]!=0) res[0][114]=a00;
+  if (res[0]!=0) res[0][115]=a00;
+  if (res[0]!=0) res[0][116]=a06;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int Y(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int Y_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void Y_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void Y_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void Y_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int Y_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int Y_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real Y_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* Y_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "dq";
+    case 2: return "ddq";
+    case 3: return "p";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* Y_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Y";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* Y_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* Y_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s8;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int Y_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int Y_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pi:(p[8])->(pi[39]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
+  a0=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][3] : 0;
+  a3=(a1*a2);
+  a3=(a3*a0);
+  if (res[0]!=0) res[0][1]=a3;
+  a3=0.;
+  if (res[0]!=0) res[0][2]=a3;
+  if (res[0]!=0) res[0][3]=a3;
+  a4=5.0000000000000002e-05;
+  a2=casadi_sq(a2);
+  a5=(a4*a2);
+  a5=(a5*a0);
+  if (res[0]!=0) res[0][4]=a5;
+  if (res[0]!=0) res[0][5]=a3;
+  a5=3.3333333333333331e-01;
+  a2=(a5*a2);
+  a2=(a2*a0);
+  if (res[0]!=0) res[0][6]=a2;
+  if (res[0]!=0) res[0][7]=a3;
+  if (res[0]!=0) res[0][8]=a3;
+  if (res[0]!=0) res[0][9]=a2;
+  a2=arg[0]? arg[0][1] : 0;
+  if (res[0]!=0) res[0][10]=a2;
+  a0=arg[0]? arg[0][4] : 0;
+  a6=(a1*a0);
+  a6=(a6*a2);
+  if (res[0]!=0) res[0][11]=a6;
+  if (res[0]!=0) res[0][12]=a3;
+  if (res[0]!=0) res[0][13]=a3;
+  a0=casadi_sq(a0);
+  a6=(a4*a0);
+  a6=(a6*a2);
+  if (res[0]!=0) res[0][14]=a6;
+  if (res[0]!=0) res[0][15]=a3;
+  a0=(a5*a0);
+  a0=(a0*a2);
+  if (res[0]!=0) res[0][16]=a0;
+  if (res[0]!=0) res[0][17]=a3;
+  if (res[0]!=0) res[0][18]=a3;
+  if (res[0]!=0) res[0][19]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  a2=arg[0]? arg[0][6] : 0;
+  a6=(a0+a2);
+  if (res[0]!=0) res[0][20]=a6;
+  a6=arg[0]? arg[0][5] : 0;
+  a1=(a1*a6);
+  a1=(a1*a0);
+  a7=(a6*a2);
+  a1=(a1+a7);
+  if (res[0]!=0) res[0][21]=a1;
+  if (res[0]!=0) res[0][22]=a3;
+  if (res[0]!=0) res[0][23]=a3;
+  a6=casadi_sq(a6);
+  a4=(a4*a6);
+  a4=(a4*a0);
+  if (res[0]!=0) res[0][24]=a4;
+  if (res[0]!=0) res[0][25]=a3;
+  a5=(a5*a6);
+  a5=(a5*a0);
+  a6=(a6*a2);
+  a5=(a5+a6);
+  if (res[0]!=0) res[0][26]=a5;
+  if (res[0]!=0) res[0][27]=a3;
+  if (res[0]!=0) res[0][28]=a3;
+  if (res[0]!=0) res[0][29]=a5;
+  if (res[0]!=0) res[0][30]=a3;
+  if (res[0]!=0) res[0][31]=a3;
+  if (res[0]!=0) res[0][32]=a3;
+  if (res[0]!=0) res[0][33]=a3;
+  if (res[0]!=0) res[0][34]=a3;
+  if (res[0]!=0) res[0][35]=a3;
+  if (res[0]!=0) res[0][36]=a3;
+  if (res[0]!=0) res[0][37]=a3;
+  if (res[0]!=0) res[0][38]=a3;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int pi(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int pi_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void pi_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void pi_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void pi_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int pi_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int pi_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real pi_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* pi_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "p";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* pi_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "pi";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* pi_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* pi_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s9;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int pi_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int pi_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

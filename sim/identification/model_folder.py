@@ -73,7 +73,8 @@ def identified_urdf(text: str, manifest: dict, pi) -> bytes:
     links = {el.get("name"): el for el in root.findall("link")}
     joints = {el.get("name"): el for el in root.findall("joint")}
     n = manifest["links"]
-    for i, joint in enumerate(manifest["joints"]):
+    # a URDF chain's joints, or the joints of a planar arm's URDF (its manifest's source)
+    for i, joint in enumerate(manifest.get("joints") or manifest["source"]["joints"]):
         m, c, Ic = _body(pi[10 * i: 10 * i + 10])
         child, *merged = joint["links"]
         for name in joint["links"]:
