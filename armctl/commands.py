@@ -52,7 +52,7 @@ COMMANDS = {
                                           "GIF, MP4 or HTML file", "sim.animate"),
     "report": Command("sim.cli.report", "rebuild DIR/report.html from DIR/results.json and the "
                                         "files beside it", "sim.report"),
-    "identify": Command("sim.cli.identification.identify", "fit a URDF model's inertial and "
+    "identify": Command("sim.cli.identification.identify", "fit a model's inertial and "
                         "friction parameters to recorded joint data"),
     "excite": Command("sim.cli.identification.excite", "design an exciting periodic trajectory "
                       "within the joint limits for identification"),

@@ -71,13 +71,19 @@ def test_identified_folder_is_a_physical_model_of_the_same_joints(identified):
     assert np.linalg.eigvalsh(M.reshape(2, 10_000, 2).transpose(1, 0, 2)).min() > 0
 
 
-def test_compare_runs_on_the_identified_planar_arm(identified, tmp_path):
+def test_studies_run_on_the_identified_planar_arm(identified, tmp_path, capsys):
+    """``armctl compare`` and ``armctl check`` take the identified folder as any model."""
+    from sim.cli.check import main as check
     from sim.compare import main as compare
 
     out = identified[3]
     assert compare(["--model", str(out), "--case", "I", "--controller", "computed_torque",
                     "--duration", "0.5", "--no-plots", "--quiet",
                     "--out", str(tmp_path / "res")]) == 0
+    assert (tmp_path / "res" / "results.json").is_file()
+    capsys.readouterr()
+    assert check(["--model", str(out)]) == 0
+    assert "computed_torque" in capsys.readouterr().out
 
 
 def test_excite_on_a_planar_arm_keeps_its_limits(tmp_path):

@@ -21,7 +21,7 @@ _CHUNK = 4096  # samples per call of the mapped regressor
 
 
 class RegressorError(ValueError):
-    """The model folder has no regressor (a planar arm, or a folder from an older derive)."""
+    """The model folder has no regressor (a folder from an older derive)."""
 
 
 @dataclass(frozen=True)
@@ -92,8 +92,9 @@ def regressor_of(model) -> Regressor:
     """The regressor of ``model`` and its parameter table, or a :class:`RegressorError`."""
     table = model.manifest.get("regressor")
     if not table or "Y" not in model.functions or "pi" not in model.functions:
-        raise RegressorError(f"model {model.name} has no regressor Y (identification needs a "
-                             "URDF model derived by this armctl: armctl derive --urdf FILE)")
+        raise RegressorError(f"model {model.name} has no regressor Y (its folder is from an "
+                             "older armctl: derive it again, armctl derive --urdf FILE or "
+                             "--links N)")
     names = [entry["name"] for entry in table["parameters"]]
     units = [entry["unit"] for entry in table["parameters"]]
     nominal = np.asarray(model.functions["pi"](model.p), dtype=float).ravel()

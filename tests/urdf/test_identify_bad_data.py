@@ -83,9 +83,31 @@ def test_rank_deficient_experiment_names_what_it_cannot_see(ur5, tmp_path, capsy
     assert "b_6" in err and "fc_6" in err
 
 
-def test_a_planar_model_has_no_regressor(tmp_path, capsys):
-    code, err = _run(capsys, "x.csv", "--model", "arm2", "--out", str(tmp_path / "o"))
-    assert code == 2 and "--model" in err and "no regressor" in err
+def test_too_few_samples_for_the_base_parameters_exits_2(ur5, tmp_path, capsys):
+    """1 s at 1 kHz passes the filter's minimum (601 samples) but leaves 12 decimated
+    samples per joint, fewer than UR5's base parameters."""
+    t, q, tau = _data(6, seconds=1.0)
+    write_csv(tmp_path / "short.csv", JOINTS, t, q, tau)
+    code, err = _run(capsys, str(tmp_path / "short.csv"), "--model", str(ur5), "--out",
+                     str(tmp_path / "out"))
+    assert code == 2 and "short.csv" in err and "are needed: record longer" in err, err
+    assert len(err.splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_a_model_without_a_regressor_exits_2(tmp_path, capsys):
+    """A folder from before the regressor (here arm2's manifest without it) is refused."""
+    import json
+    import shutil
+
+    from sim.core.model import model_folder
+
+    old = tmp_path / "old_arm2"
+    shutil.copytree(model_folder("arm2"), old)
+    manifest = json.loads((old / "manifest.json").read_text())
+    del manifest["regressor"]
+    (old / "manifest.json").write_text(json.dumps(manifest))
+    code, err = _run(capsys, "x.csv", "--model", str(old), "--out", str(tmp_path / "o"))
+    assert code == 2 and "--model" in err and "no regressor" in err, err
 
 
 def test_out_holding_other_files_is_refused_before_reading(ur5, tmp_path, capsys):

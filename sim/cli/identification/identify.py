@@ -32,7 +32,7 @@ def _parser(prog: str) -> Parser:
                              "dq_, ddq_), .npz (t, q, tau, optional dq, ddq) or armctl "
                              "trajectory .npz files")
     parser.add_argument("--model", required=True,
-                        help="the model to identify (a URDF model folder or name), or with "
+                        help="the model to identify (a model folder or name), or with "
                              "--validate alone an identified model folder")
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="folder of the identified model (required with DATA)")
