@@ -9,14 +9,18 @@ identification of a 7-joint arm from 60 s of 1 kHz data.
   of each (Pinocchio's has 10 n columns, ours 13 n: friction and armature too);
 - ``armctl identify`` on Panda (7 joints) from one 60 s experiment at 1 kHz (the true arm
   and noise of :mod:`bench.identification_data`, along a designed exciting trajectory), as a
-  whole process, and the time of its parts in this process: reading the CSV, filtering and
-  the stacked regressor, the least squares, the consistent SDP.
+  whole process, twice: with an empty compiler cache (``Y`` compiled to C first) and with the
+  cache warm; and the time of its parts in this process: reading the CSV, the base
+  parameters, filtering and the stacked regressor, the least squares, the consistent SDP;
+  and ``Y`` at the 60,000 samples compiled against CasADi's virtual machine (a ratio in the
+  same run).
 """
 from __future__ import annotations
 
 import argparse
 import hashlib
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -117,12 +121,15 @@ def identification_timing(folder: Path, work: Path, seconds: float = 60.0) -> di
     t, q, tau, _ = record(regressor, excitation.trajectory, seconds, true_parameters(model))
     data = work / "experiment.csv"
     write_csv(data, model.joint_names, t, q, tau)
-    out = work / "identified"
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "armctl", "identify", str(data), "--model",
-                    str(folder), "--out", str(out), "--no-plots"], check=True,
-                   capture_output=True, text=True, cwd=REPO)
-    whole = time.perf_counter() - start
+    whole = {}
+    for label in ("cold", "warm"):  # the first one compiles Y into the empty cache
+        out = work / f"identified_{label}"
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "armctl", "identify", str(data), "--model",
+                        str(folder), "--out", str(out), "--no-plots"], check=True,
+                       capture_output=True, text=True, cwd=REPO,
+                       env={**os.environ, "ARMCTL_CACHE": str(work / "cache")})
+        whole[label] = time.perf_counter() - start
     parts = {}
     start = time.perf_counter()
     experiment = read_experiment(data, model.joint_names)
@@ -139,8 +146,16 @@ def identification_timing(folder: Path, work: Path, seconds: float = 60.0) -> di
     start = time.perf_counter()
     consistent_fit(W, y, wls.weights, base, regressor.nominal, model.n)
     parts["consistent_sdp_s"] = time.perf_counter() - start
+    q, dq, ddq = experiment.q, np.gradient(experiment.q, t, axis=0), np.zeros_like(experiment.q)
+    evaluation = {}
+    for label, call in (("compiled", regressor.samples), ("vm", regressor.interpreted)):
+        start = time.perf_counter()
+        call(q, dq, ddq)
+        evaluation[label] = time.perf_counter() - start
     return {"model": model.name, "n": model.n, "seconds": seconds, "rate_hz": 1000.0,
-            "samples": int(t.size), "identify_process_s": whole, "parts": parts}
+            "samples": int(t.size), "identify_process_s": whole["warm"],
+            "identify_process_cold_cache_s": whole["cold"], "parts": parts,
+            "Y_samples_s": evaluation, "target_s": 30.0}
 
 
 def run(quick: bool = False) -> dict:
@@ -181,12 +196,21 @@ def format_report(results: dict) -> str:
                  f"{results['calls_per_round'] // 3} calls over {results['states']} seeded "
                  f"states; {' '.join(results['flags'])}; pin {results['pin']}; shared machine")
     t = results["identify"]
+    y = t["Y_samples_s"]
     lines += ["", f"armctl identify, {t['model']} ({t['n']} joints), {t['seconds']:g} s at "
               f"{t['rate_hz']:g} Hz ({t['samples']} samples): {t['identify_process_s']:.1f} s "
-              "as a process (load, read, base parameters, filter, OLS, WLS, SDP, "
-              "derive of the identified model, files)",
+              f"as a process (target {t['target_s']:g} s; load, read, base parameters, filter, "
+              "OLS, WLS, SDP, derive of the identified model, files), "
+              f"{t['identify_process_cold_cache_s']:.1f} s with an empty cache (Y compiled "
+              "first)",
               "  parts in one process: " + ", ".join(f"{k[:-2].replace('_', ' ')} {v:.2f} s"
-                                                    for k, v in t["parts"].items())]
+                                                    for k, v in t["parts"].items()),
+              f"  Y at the {t['samples']} samples: compiled C {y['compiled']:.2f} s, CasADi's VM "
+              f"{y['vm']:.2f} s (ratio {y['compiled'] / y['vm']:.3f})"]
+    if "load_average_1min" in results:
+        before, after = results["load_average_1min"]
+        lines.append(f"load average (1 min) {before:.1f} before, {after:.1f} after the run "
+                     f"({os.cpu_count()} cores)")
     return "\n".join(lines)
 
 
@@ -198,8 +222,10 @@ def main(argv=None) -> int:
                         help=f"results (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
     start = time.perf_counter()
+    load = os.getloadavg()[0]
     results = run(quick=args.quick)
     results["wall_s"] = time.perf_counter() - start
+    results["load_average_1min"] = [load, os.getloadavg()[0]]  # before, after (2 cores shared)
     report = format_report(results)
     print(report)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
