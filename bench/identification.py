@@ -21,6 +21,7 @@ import argparse
 import hashlib
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -121,15 +122,18 @@ def identification_timing(folder: Path, work: Path, seconds: float = 60.0) -> di
     t, q, tau, _ = record(regressor, excitation.trajectory, seconds, true_parameters(model))
     data = work / "experiment.csv"
     write_csv(data, model.joint_names, t, q, tau)
-    whole = {}
+    whole, cpu = {}, {}
     for label in ("cold", "warm"):  # the first one compiles Y into the empty cache
         out = work / f"identified_{label}"
+        used = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run([sys.executable, "-m", "armctl", "identify", str(data), "--model",
                         str(folder), "--out", str(out), "--no-plots"], check=True,
                        capture_output=True, text=True, cwd=REPO,
                        env={**os.environ, "ARMCTL_CACHE": str(work / "cache")})
         whole[label] = time.perf_counter() - start
+        now = resource.getrusage(resource.RUSAGE_CHILDREN)  # its children too (derive, gcc)
+        cpu[label] = (now.ru_utime - used.ru_utime) + (now.ru_stime - used.ru_stime)
     parts = {}
     start = time.perf_counter()
     experiment = read_experiment(data, model.joint_names)
@@ -154,7 +158,8 @@ def identification_timing(folder: Path, work: Path, seconds: float = 60.0) -> di
         evaluation[label] = time.perf_counter() - start
     return {"model": model.name, "n": model.n, "seconds": seconds, "rate_hz": 1000.0,
             "samples": int(t.size), "identify_process_s": whole["warm"],
-            "identify_process_cold_cache_s": whole["cold"], "parts": parts,
+            "identify_process_cold_cache_s": whole["cold"], "identify_process_cpu_s": cpu,
+            "parts": parts,
             "Y_samples_s": evaluation, "target_s": 30.0}
 
 
@@ -202,7 +207,9 @@ def format_report(results: dict) -> str:
               f"as a process (target {t['target_s']:g} s; load, read, base parameters, filter, "
               "OLS, WLS, SDP, derive of the identified model, files), "
               f"{t['identify_process_cold_cache_s']:.1f} s with an empty cache (Y compiled "
-              "first)",
+              "first); CPU time (user + system, with its children) "
+              f"{t['identify_process_cpu_s']['warm']:.1f} s and "
+              f"{t['identify_process_cpu_s']['cold']:.1f} s",
               "  parts in one process: " + ", ".join(f"{k[:-2].replace('_', ' ')} {v:.2f} s"
                                                     for k, v in t["parts"].items()),
               f"  Y at the {t['samples']} samples: compiled C {y['compiled']:.2f} s, CasADi's VM "
