@@ -83,7 +83,8 @@ def test_casadi_file_round_trip(model, tmp_path):
         fun.save(str(path))
         back = ca.Function.load(str(path))
         assert back.name_in() == fun.name_in() and back.name_out() == fun.name_out()
-        args = {"q": q, "dq": dq, "x": x, "u": u, "p": model.p}
+        args = {"q": q, "dq": dq, "x": x, "u": u, "p": model.p,
+                "ddq": rng.uniform(-20, 20, model.n)}  # the regressor Y's
         inputs = [args[name] for name in fun.name_in()]
         for a, b in zip(fun(*inputs) if fun.n_out() > 1 else [fun(*inputs)],
                         back(*inputs) if back.n_out() > 1 else [back(*inputs)]):
@@ -100,7 +101,8 @@ def test_compiled_c_matches_casadi(model, tmp_path):
     for _ in range(5):
         q, dq, u = random_state(rng, model.n)
         x = np.concatenate([q, dq])
-        args = {"q": q, "dq": dq, "x": x, "u": u, "p": model.p}
+        args = {"q": q, "dq": dq, "x": x, "u": u, "p": model.p,
+                "ddq": rng.uniform(-20, 20, model.n)}  # the regressor Y's
         for key, fun in model.functions.items():
             compiled = ca.external(key, str(lib))
             inputs = [args[name] for name in fun.name_in()]
