@@ -19,9 +19,18 @@ the squared Mahalanobis distance of ``B pi`` from the WLS estimate over ``r`` (a
 1 at the true parameters, whatever the units and the noise, which keeps the programme well
 scaled for the solver). At the optimum it says how the WLS estimate is judged: 0 (below
 :data:`ADMITS`) when it is physically consistent itself, else how far, in its standard
-deviations, the nearest physical parameters lie. It is written with the QR factor of ``S W_b`` (``r`` x ``r``), so the programme's
-size does not grow with the samples. The regulariser pulls the parameters the data cannot
-see (and only those, for a small ``lambda``) towards the URDF's values.
+deviations, the nearest physical parameters lie. It is written with the QR factor ``R`` of
+``S W_b`` (``r`` x ``r``), so the programme's size does not grow with the samples, and in
+whitened coordinates: with ``beta_ls`` the WLS estimate, ``pi_0`` the standard parameters
+nearest the URDF's with ``B pi_0 = beta_ls`` and ``N`` a basis of the null space of ``B``,
+
+    pi = pi_0 + B^+ R^-1 v + N z,     |S (W_b B pi - y)|^2 = |v|^2 + const,
+
+so the data term is ``|v|^2 / r`` whatever the number of samples (written as
+``|R B pi - c|^2`` its curvature grows with the samples while the regulariser's does not,
+and Clarabel stopped short, ``optimal_inaccurate``, on Panda's 60 s at 1 kHz). The
+regulariser pulls the parameters the data cannot see (and only those, for a small
+``lambda``) towards the URDF's values.
 """
 from __future__ import annotations
 
@@ -117,9 +126,12 @@ def consistent_fit(Wb, y, weights, base, pi_urdf, n: int,
     c = Q.T @ (y * scale)
     data_norm = float(base.rank)
     prior_norm = float(pi_urdf @ pi_urdf) or 1.0
-    pi = cp.Variable(pi_urdf.size)
-    A = R @ base.B
-    objective = (cp.sum_squares(A @ pi - c) / data_norm
+    beta_ls = np.linalg.solve(R, c)
+    pi_0 = closest_standard(base, beta_ls, pi_urdf)
+    null = np.linalg.svd(base.B)[2][base.rank:].T
+    v, z = cp.Variable(base.rank), cp.Variable(null.shape[1])
+    pi = pi_0 + np.linalg.pinv(base.B) @ np.linalg.solve(R, np.eye(base.rank)) @ v + null @ z
+    objective = (cp.sum_squares(v) / data_norm
                  + settings.regularisation * cp.sum_squares(pi - pi_urdf) / prior_norm)
     constraints = [pi[10 * n:] >= 0]
     margin = settings.margin * np.eye(4)
@@ -131,13 +143,12 @@ def consistent_fit(Wb, y, weights, base, pi_urdf, n: int,
         problem.solve(solver=settings.solver)
     except cp.error.SolverError as err:
         raise RuntimeError(f"the consistent fit failed ({settings.solver}: {err})") from None
-    if pi.value is None:
+    if v.value is None or z.value is None:
         raise RuntimeError(f"the consistent fit failed: {problem.status}")
     if problem.status != "optimal":
         warnings.warn(f"the consistent fit ended {problem.status} ({settings.solver}); its "
                       "estimate may be less accurate than the solver's tolerance", stacklevel=2)
     value = np.asarray(pi.value, dtype=float)
-    beta_ls = np.linalg.solve(R, c)
     distance = float(np.sum((R @ (base.B @ value - beta_ls)) ** 2) / data_norm)
     return ConsistentFit(pi=value, status=str(problem.status),
                          min_eigenvalues=consistency(value, n),
