@@ -13,6 +13,9 @@ lagrange            kinetic and potential energy; M, C, V, G by Euler-Lagrange
 jacobians           the exact partials that A and B are assembled from
 hand_linearisation  Appendix II exactly as printed, and its consistent correction
 paper_model         Appendix I exactly as printed (for the equality test)
-urdf                the planar arm written as a URDF (``models/paper_arm2.urdf``)
+urdf                the planar arm written as a URDF (``models/paper_arm2.urdf``; each
+                    planar model folder's ``source.urdf``)
+regressor           ``tau = Y pi`` in the URDF chain's standard parameters, from the
+                    Lagrangian (identification)
 ==================  ==================================================================
 """
