@@ -1,5 +1,8 @@
 """A model folder's regressor ``Y(q, dq, ddq)`` stacked over many samples.
 
+``Y`` at the samples runs as one compiled C loop (:mod:`sim.identification.compiled`,
+built once per model and cached), else in CasADi's virtual machine in chunks.
+
 For ``N`` samples the stacked regressor ``W`` (``N n`` x ``P``) holds the rows of joint 1
 at every sample, then joint 2, ... (joint-major), so that ``tau = W pi`` with ``tau`` the
 measured efforts stacked the same way and per-joint weights are one scale per block.
@@ -10,13 +13,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.identification.compiled import compiled_regressor
+
 __all__ = ["Regressor", "RegressorError", "regressor_of"]
 
 _CHUNK = 4096  # samples per call of the mapped regressor
 
 
 class RegressorError(ValueError):
-    """The model folder has no regressor (a planar arm, or a folder from an older derive)."""
+    """The model folder has no regressor (a folder from an older derive)."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +53,16 @@ class Regressor:
     def samples(self, q, dq, ddq) -> np.ndarray:
         """``Y`` at every sample, shape (N, n, P); ``q, dq, ddq`` are (N, n)."""
         q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
+        if "compiled" not in self._mapped:
+            self._mapped["compiled"] = compiled_regressor(self.model.functions["Y"],
+                                                          self.model.name)
+        if self._mapped["compiled"] is not None:
+            return self._mapped["compiled"](q, dq, ddq, self.model.p)
+        return self.interpreted(q, dq, ddq)
+
+    def interpreted(self, q, dq, ddq) -> np.ndarray:
+        """:meth:`samples` in CasADi's virtual machine (the same values to the last bit)."""
+        q, dq, ddq = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, dq, ddq))
         count = q.shape[0]
         out = np.empty((count, self.n, self.size))
         for start in range(0, count, _CHUNK):
@@ -77,8 +92,9 @@ def regressor_of(model) -> Regressor:
     """The regressor of ``model`` and its parameter table, or a :class:`RegressorError`."""
     table = model.manifest.get("regressor")
     if not table or "Y" not in model.functions or "pi" not in model.functions:
-        raise RegressorError(f"model {model.name} has no regressor Y (identification needs a "
-                             "URDF model derived by this armctl: armctl derive --urdf FILE)")
+        raise RegressorError(f"model {model.name} has no regressor Y (its folder is from an "
+                             "older armctl: derive it again, armctl derive --urdf FILE or "
+                             "--links N)")
     names = [entry["name"] for entry in table["parameters"]]
     units = [entry["unit"] for entry in table["parameters"]]
     nominal = np.asarray(model.functions["pi"](model.p), dtype=float).ravel()
