@@ -149,6 +149,38 @@ def test_spatial_arm_is_drawn_in_3d(tmp_path):
     assert image.n_frames == 11 and np.any(np.asarray(image.convert("RGB")) != first)
 
 
+def _frames_both_ways(scene_runs, times):
+    """Every frame drawn with the legends' pixels reused and drawn in full; the number of
+    legends the first way drew."""
+    fast, full = ArmScene(scene_runs, times), ArmScene(scene_runs, times)
+    drawn = []
+    draw = fast.fig.draw_artist
+    fast.fig.draw_artist = lambda a: (drawn.append(a) if a in fast._legends else None, draw(a))
+    try:
+        return ([fast.frame(k) for k in range(times.size)],
+                [full.frame(k, blit_legends=False) for k in range(times.size)], len(drawn))
+    finally:
+        fast.close()
+        full.close()
+
+
+def test_frames_reusing_the_legends_equal_frames_drawn_in_full(runs):
+    """Case I side by side, slowed down (trails sweep under the legends): bit for bit the
+    frames of drawing everything, with most legends not drawn again."""
+    scene_runs = [read_trajectory(runs / f"I_{c}.npz") for c in ("ismc", "oismc", "lqrt")]
+    times = frame_times(0.5, fps=20, speed=0.25)
+    fast, full, drawn = _frames_both_ways(scene_runs, times)
+    assert len(fast) == 41 and all(np.array_equal(a, b) for a, b in zip(fast, full))
+    assert drawn < 3 * len(fast) / 2
+
+
+def test_3d_frames_reusing_the_legends_equal_frames_drawn_in_full(tmp_path):
+    _spatial_run(tmp_path / "spatial.npz")
+    fast, full, _ = _frames_both_ways([read_trajectory(tmp_path / "spatial.npz")],
+                                      frame_times(1.0, 10, 1))
+    assert all(np.array_equal(a, b) for a, b in zip(fast, full))
+
+
 def test_frame_budget_is_checked_before_drawing(runs):
     run = read_trajectory(runs / "I_ismc.npz")
     with pytest.raises(ValueError, match="raise --speed, lower --fps or write an .mp4"):

@@ -93,6 +93,31 @@ def test_report_rebuilds_page_figures_and_animation(tables_only, tmp_path, capsy
     assert (tmp_path / "fig5_case1_step_response_ismc-inertia.png").is_file()
 
 
+def _copy(source, target):
+    for path in source.rglob("*"):
+        if path.is_file():
+            (target / path.relative_to(source)).parent.mkdir(parents=True, exist_ok=True)
+            (target / path.relative_to(source)).write_bytes(path.read_bytes())
+
+
+def test_figures_with_their_legends_placed_once_are_the_same_files(tables_only, tmp_path,
+                                                                    monkeypatch):
+    """The layout without the legends and each "best" legend fixed where its search puts it
+    (:func:`sim.studies.common.figures.settle_layout`) give the PNG files, byte for byte,
+    that matplotlib's own ``tight_layout`` and a search on every draw give."""
+    from sim.studies.paper import figures
+
+    results = _results(tables_only)
+    fast, plain = tmp_path / "fast", tmp_path / "plain"
+    _copy(tables_only, fast)
+    _copy(tables_only, plain)
+    names = figures.write_figures(fast, results, "ismc-inertia")
+    monkeypatch.setattr(figures, "settle_layout", lambda fig: fig.tight_layout())
+    assert figures.write_figures(plain, results, "ismc-inertia") == names and len(names) == 5
+    for name in names:
+        assert (fast / name).read_bytes() == (plain / name).read_bytes(), name
+
+
 @pytest.mark.parametrize("setup, needle", [
     (lambda d: None, "argument DIR: cannot read"),
     (lambda d: (d / "results.json").write_text("[1, 2]"), "is not the results.json of compare"),

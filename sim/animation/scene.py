@@ -33,6 +33,11 @@ PANEL_PX = 320  # square panel, pixels: a multiple of 16, as video encoders pref
 TITLE_PX = 32  # band above the panels for the time readout (352 = 22 x 16 in all)
 DPI = 80
 _PLANAR_TOL = 1e-12  # m: a chain whose every z is below this is drawn in the x-y plane
+#: Pixels added on every side of a legend's box for what its frame's edge and antialiasing
+#: draw beyond it (checked when the scene is first drawn)
+_FOOTPRINT_PAD_PX = 4
+#: Most patches of pixels kept per legend (what it drew over which pixels), about 12 kB each
+_LEGEND_CACHE = 16
 
 
 def seconds(t: float) -> str:
@@ -109,6 +114,8 @@ class ArmScene:
         limits = self._limits(every)
         self.panels = [self._panel(i, run, limits) for i, run in enumerate(runs)]
         self._still = None
+        self._legends = [p.legend for p in self.panels]
+        self._legend_boxes: list = []
 
     def _limits(self, every: np.ndarray) -> np.ndarray:
         """(3, 2): a cube centred on everything drawn, 10 % wider than its largest span."""
@@ -166,15 +173,8 @@ class ArmScene:
         return [self.readout] + [a for p in self.panels
                                  for a in (p.ghost, p.trail, p.arm, p.ended, p.legend)]
 
-    def frame(self, k: int) -> np.ndarray:
-        """Frame ``k`` as RGB pixels (height, width, 3): every arm, ghost and tip trail posed
-        at ``t_k``, the readout updated. Only what moves is redrawn over the still parts."""
-        canvas = self.fig.canvas
-        if self._still is None:  # the axes, grids, labels and base, drawn once
-            for artist in self._moving():
-                artist.set_animated(True)
-            canvas.draw()
-            self._still = canvas.copy_from_bbox(self.fig.bbox)
+    def _pose(self, k: int) -> None:
+        """Set every moving artist to frame ``k``."""
         t = self.times[k]
         rate = "real time" if self.speed == 1 else f"{self.speed:g} x real time"
         self.readout.set_text(f"t = {t:6.2f} s   ({rate})")
@@ -184,10 +184,76 @@ class ArmScene:
             self._set(panel.trail, arm[: k + 1, :, -1].T)
             done = t > run.t[-1] + 1e-9
             panel.ended.set_text(end_note(run) if done else "")
+
+    def _footprints(self, still: np.ndarray, drawn: np.ndarray) -> list | None:
+        """Each legend's pixels as (rows, columns) slices of the frame: its box widened by
+        :data:`_FOOTPRINT_PAD_PX` on every side; None unless every pixel drawing the legends
+        changed (``still`` to ``drawn``) lies inside them."""
+        height, width = still.shape[:2]
+        renderer = self.fig.canvas.get_renderer()
+        inside = np.zeros((height, width), dtype=bool)
+        out = []
+        for legend in self._legends:
+            box = legend.get_window_extent(renderer)
+            pad = _FOOTPRINT_PAD_PX
+            rows = slice(max(0, height - int(np.ceil(box.y1)) - pad),
+                         min(height, height - int(np.floor(box.y0)) + pad))
+            cols = slice(max(0, int(np.floor(box.x0)) - pad), min(width, int(np.ceil(box.x1)) + pad))
+            inside[rows, cols] = True
+            out.append((rows, cols))
+        changed = np.any(still != drawn, axis=2)
+        return out if not np.any(changed & ~inside) else None
+
+    def frame(self, k: int, blit_legends: bool = True) -> np.ndarray:
+        """Frame ``k`` as RGB pixels (height, width, 3): every arm, ghost and tip trail posed
+        at ``t_k``, the readout updated. Only what moves is redrawn over the still parts.
+
+        The legends are drawn over the moving lines, and drawing one changes only the pixels
+        of its box (and a margin: checked when the scene is first drawn), each as a function
+        of what was under it. So when the pixels under a legend are the same as in an earlier
+        frame (no moving artist touched them, or the same trail did), the legend is not drawn
+        again: the pixels it gave then are copied. The frame is the same, bit for bit, as
+        drawing everything (``blit_legends=False``, for tests).
+        """
+        canvas = self.fig.canvas
+        if self._still is None:  # the axes, grids, labels and base, drawn once
+            for artist in self._moving():
+                artist.set_animated(True)
+            canvas.draw()
+            self._still = canvas.copy_from_bbox(self.fig.bbox)
+            still = np.asarray(canvas.buffer_rgba()).copy()
+            for legend in self._legends:
+                self.fig.draw_artist(legend)
+            drawn = np.asarray(canvas.buffer_rgba()).copy()
+            self._legend_boxes = self._footprints(still, drawn)
+            self._drawn = [{} if self._legend_boxes is None else
+                           {still[r, c].tobytes(): drawn[r, c].copy()}
+                           for r, c in self._legend_boxes or [None] * len(self._legends)]
+        self._pose(k)
         canvas.restore_region(self._still)
+        copied = []  # (rows, cols, the pixels under the legend, the pixels it gives)
         for artist in self._moving():
+            if blit_legends and self._legend_boxes is not None and artist in self._legends:
+                i = self._legends.index(artist)
+                rows, cols = self._legend_boxes[i]
+                under = np.asarray(canvas.buffer_rgba())[rows, cols].copy()
+                known = self._drawn[i].get(under.tobytes())
+                if known is not None:
+                    copied.append((rows, cols, under, known))
+                    continue
+                self.fig.draw_artist(artist)
+                if len(self._drawn[i]) >= _LEGEND_CACHE:
+                    self._drawn[i].pop(next(iter(self._drawn[i])))
+                self._drawn[i][under.tobytes()] = np.asarray(canvas.buffer_rgba())[rows, cols].copy()
+                continue
             self.fig.draw_artist(artist)
-        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        pixels = np.asarray(canvas.buffer_rgba())
+        if any(not np.array_equal(pixels[r, c], under) for r, c, under, _ in copied):
+            return self.frame(k, blit_legends=False)  # drawn over after its turn: draw it all
+        frame = pixels[..., :3].copy()
+        for rows, cols, _, known in copied:
+            frame[rows, cols] = known[..., :3]
+        return frame
 
     def close(self) -> None:
         plt.close(self.fig)

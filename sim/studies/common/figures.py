@@ -1,4 +1,4 @@
-"""Figures more than one study draws: saving a figure, the boundary-layer sweep."""
+"""Figures more than one study draws: saving a figure, its layout, the boundary-layer sweep."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,16 +12,53 @@ from sim.controllers import color  # noqa: E402
 from sim.controllers import title as controller_title  # noqa: E402
 from sim.core.outputs import atomic_write  # noqa: E402
 
-__all__ = ["save_figure", "write_phi_figure"]
+__all__ = ["save_figure", "settle_layout", "write_phi_figure", "DPI"]
+
+#: Resolution of every saved figure (dots per inch)
+DPI = 110
+#: Matplotlib's legend location codes other than "best" (0), in the order its search tries
+_CORNERS = range(1, 11)
 
 
 def save_figure(fig, path: Path) -> str:
     """Write ``fig`` as PNG to ``path`` atomically and close it; returns the file name."""
     try:
-        atomic_write(path, lambda h: fig.savefig(h, format="png", dpi=110))
+        atomic_write(path, lambda h: fig.savefig(h, format="png", dpi=DPI))
     finally:
         plt.close(fig)
     return path.name
+
+
+def settle_layout(fig) -> None:
+    """``fig.tight_layout()``, and every legend of ``fig`` fixed where it will be drawn.
+
+    Every legend of ``fig`` must be placed ``loc="best"`` inside its axes (so it is inside
+    the axes' box and takes no part in the layout). Matplotlib's search for the best place
+    counts, for each of its candidate places, the data points of every line under it (10^5
+    a line over a 10 s run), and it repeats that on every layout pass and draw. Here it runs
+    once, at :data:`DPI` after the layout, and the legend is then fixed at the candidate it
+    chose (the one whose box it found): the figure is drawn as before, once.
+    """
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    for legend in legends:
+        legend.set_in_layout(False)
+    fig.tight_layout()
+    dpi = fig.dpi
+    fig.set_dpi(DPI)
+    try:
+        renderer = fig.canvas.get_renderer()
+        for legend in legends:
+            chosen = legend.get_window_extent(renderer).bounds
+            for corner in _CORNERS:
+                legend.set_loc(corner)
+                if legend.get_window_extent(renderer).bounds == chosen:
+                    break
+            else:  # no candidate gives that box: leave the search to the draw
+                legend.set_loc("best")
+    finally:
+        fig.set_dpi(dpi)
+        for legend in legends:
+            legend.set_in_layout(True)
 
 
 def write_phi_figure(out: Path, sweep: dict, file: str = "fig_boundary_layer_sweep.png") -> str:

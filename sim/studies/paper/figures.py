@@ -13,7 +13,7 @@ from armctl.base.npz import read_npz  # noqa: E402
 from sim.controllers import color  # noqa: E402
 from sim.controllers import title as controller_title  # noqa: E402
 from sim.core.saved_runs import trajectory_path  # noqa: E402
-from sim.studies.common.figures import save_figure  # noqa: E402
+from sim.studies.common.figures import save_figure, settle_layout  # noqa: E402
 
 __all__ = ["write_figures", "FIGURES", "figure_caption"]
 
@@ -146,7 +146,7 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
         fig, at = _grid(1, n, 4)
         for link in range(n):
             _response(at(0, link), runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
-        fig.tight_layout()
+        settle_layout(fig)
         written.append(save_figure(fig, out / _file("fig5_case1_step_response", reading)))
 
     tracking = [c for c in cases if c != "I"]
@@ -155,7 +155,7 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
         for row, case in enumerate(tracking):
             for link in range(n):
                 _response(at(row, link), runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
-        fig.tight_layout()
+        settle_layout(fig)
         written.append(save_figure(fig, out / _file("fig6_tracking", reading)))
 
     ok = [r for r in results["runs"] if r["variant"] == reading and not r["error"]]
@@ -163,7 +163,7 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
     mse = {(f"{r['case']} / L{i + 1}", r["controller"]): v for r in ok for i, v in enumerate(r["mse"])}
     fig, ax = plt.subplots(figsize=(9, 4))
     _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
-    fig.tight_layout()
+    settle_layout(fig)
     written.append(save_figure(fig, out / _file("fig7_mse", reading)))
 
     fig, at = _grid(len(cases), n, 3.2)
@@ -182,14 +182,14 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
                    ylabel=f"tau{link + 1} (N m)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
-    fig.tight_layout()
+    settle_layout(fig)
     written.append(save_figure(fig, out / _file("fig8_control_inputs", reading)))
 
     eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
     fig, ax = plt.subplots(figsize=(7, 4))
     _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
     ax.set_xlabel("case")
-    fig.tight_layout()
+    settle_layout(fig)
     written.append(save_figure(fig, out / _file("fig9_eci", reading)))
     return written
 
