@@ -105,6 +105,7 @@ def test_figures_with_their_legends_placed_once_are_the_same_files(tables_only, 
     """The layout without the legends and each "best" legend fixed where its search puts it
     (:func:`sim.studies.common.figures.settle_layout`) give the PNG files, byte for byte,
     that matplotlib's own ``tight_layout`` and a search on every draw give."""
+    from sim.studies.common import figures as common
     from sim.studies.paper import figures
 
     results = _results(tables_only)
@@ -112,10 +113,86 @@ def test_figures_with_their_legends_placed_once_are_the_same_files(tables_only, 
     _copy(tables_only, fast)
     _copy(tables_only, plain)
     names = figures.write_figures(fast, results, "ismc-inertia")
-    monkeypatch.setattr(figures, "settle_layout", lambda fig: fig.tight_layout())
+    monkeypatch.setattr(common, "settle_layout", lambda fig: fig.tight_layout())
     assert figures.write_figures(plain, results, "ismc-inertia") == names and len(names) == 5
     for name in names:
         assert (fast / name).read_bytes() == (plain / name).read_bytes(), name
+
+
+@pytest.fixture(scope="module")
+def drawn(tables_only, tmp_path_factory):
+    """``tables_only`` with its figures and animation drawn by ``report``: the files' bytes."""
+    out = tmp_path_factory.mktemp("drawn")
+    _copy(tables_only, out)
+    assert report([str(out), "--quiet"]) == 0
+    return out, {p.name: p.read_bytes() for p in out.iterdir() if p.suffix in (".png", ".gif")}
+
+
+def _report_lines(out, capsys) -> list[str]:
+    capsys.readouterr()
+    assert report([str(out), "--quiet"]) == 0
+    return capsys.readouterr().out.splitlines()
+
+
+def test_report_keeps_current_drawings_and_redraws_what_changed(drawn, tmp_path, capsys):
+    source, files = drawn
+    assert len(files) == 11  # 5 figures x 2 readings, and the animation
+    out = tmp_path / "res"
+    _copy(source, out)
+    lines = _report_lines(out, capsys)
+    assert lines[0].startswith("figures (paper, current: kept): fig5_case1_step_response.png")
+    assert lines[1].startswith("figures (ismc-inertia, current: kept): ")
+    assert lines[2] == "animation: arm_case1.gif (current: kept)"
+    # a run of one reading changed: its figures are drawn again, the rest kept
+    results = _results(out)
+    run = next(r for r in results["runs"] if r["variant"] == "ismc-inertia")
+    run["mse"] = [2 * v for v in run["mse"]]
+    (out / "results.json").write_text(json.dumps(results))
+    lines = _report_lines(out, capsys)
+    assert lines[0].startswith("figures (paper, current: kept): ")
+    assert lines[1].startswith("figures (ismc-inertia): ")
+    assert lines[2] == "animation: arm_case1.gif (current: kept)"
+    assert (out / "fig7_mse_ismc-inertia.png").read_bytes() != files["fig7_mse_ismc-inertia.png"]
+    assert (out / "fig6_tracking_ismc-inertia.png").read_bytes() == \
+        files["fig6_tracking_ismc-inertia.png"]  # drawn again from the same data
+
+
+@pytest.mark.parametrize("change", ["a figure's bytes", "a trajectory", "the record"])
+def test_a_drawing_is_never_trusted_because_it_exists(drawn, tmp_path, capsys, change):
+    """A file changed since it was drawn or gone, a trajectory it was drawn from, a record
+    that is not one: the drawing is drawn again, to the same bytes."""
+    source, files = drawn
+    out = tmp_path / "res"
+    _copy(source, out)
+    if change == "a figure's bytes":  # and another figure gone
+        (out / "fig9_eci.png").write_bytes(files["fig5_case1_step_response.png"])
+        (out / "fig7_mse.png").unlink()
+    elif change == "a trajectory":
+        path = out / "trajectories" / "I_ismc.npz"
+        path.write_bytes(path.read_bytes() + b"\0")
+    elif change == "the record":
+        (out / ".armctl-drawn.json").write_text('{"format": "armctl-drawn/1", "drawings": 7}')
+    lines = _report_lines(out, capsys)
+    assert lines[0].startswith("figures (paper): ")
+    assert lines[2] == "animation: arm_case1.gif" + (
+        " (current: kept)" if change == "a figure's bytes" else "")
+    for name in ("fig9_eci.png", "fig7_mse.png"):
+        assert (out / name).read_bytes() == files[name]
+
+
+def test_compare_into_its_own_folder_copies_its_current_drawings(tmp_path, capsys):
+    out = tmp_path / "res"
+    args = [*SHORT, "--quiet", "--out", str(out)]
+    assert compare(args) == 0
+    first = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    capsys.readouterr()
+    assert compare(args) == 0
+    printed = capsys.readouterr().out
+    assert "figures (paper, current: kept): " in printed
+    assert "animation: arm_case1.gif (current: kept)" in printed
+    again = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert again.keys() == first.keys()
+    assert all(again[k] == first[k] for k in first if k != ".armctl-output")
 
 
 @pytest.mark.parametrize("setup, needle", [

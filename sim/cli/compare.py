@@ -90,6 +90,8 @@ def _run(args, out, model, spec, stop_point) -> int:
     result.write(out)
     data = result.as_json()  # the page shows what the file holds
     print(format_study(result.data, list(spec.readings), result.seconds))
-    lines = write_report(out, data, plots=not args.no_plots, frame_bar=frame_bar(args.quiet))
+    previous = args.out if args.out.is_dir() else None  # checked to be armctl's: its current
+    lines = write_report(out, data, plots=not args.no_plots, frame_bar=frame_bar(args.quiet),
+                         previous=previous)  # drawings are copied in, checked byte for byte
     print("\n" + "\n".join(line.replace(str(out), str(args.out)) for line in lines))
     return 0

@@ -1,7 +1,9 @@
 """``python -m sim.report DIR``: rebuild ``DIR/report.html`` from ``DIR/results.json``.
 
-Also (re)draws the figures and the Case I animation from the trajectory files in ``DIR``
-(reading them, never simulating) unless ``--no-plots``. ``python -m sim.compare`` ends
+Also draws the figures and the Case I animation from the trajectory files in ``DIR``
+(reading them, never simulating) unless ``--no-plots``; those ``DIR`` holds already and
+that are current (drawn from the same inputs by the same code, their bytes unchanged:
+:mod:`sim.studies.paper.drawn`) are kept. ``python -m sim.compare`` ends
 with the same :func:`sim.studies.paper.report_page.write_report`.
 """
 from __future__ import annotations
@@ -43,7 +45,7 @@ def main(argv=None, prog: str = "python -m sim.report") -> int:
         from sim.studies.paper.report_page import write_report
 
         lines = write_report(args.dir, results, plots=not args.no_plots,
-                             frame_bar=frame_bar(args.quiet))
+                             frame_bar=frame_bar(args.quiet), previous=args.dir)
     except KeyError as err:  # a results.json of another version, or edited
         print(f"error: {source} has no {err} where the report needs one", file=sys.stderr)
         return 2

@@ -1,6 +1,7 @@
 """Figures more than one study draws: saving a figure, its layout, the boundary-layer sweep."""
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -48,7 +49,9 @@ def settle_layout(fig) -> None:
     try:
         renderer = fig.canvas.get_renderer()
         for legend in legends:
-            chosen = legend.get_window_extent(renderer).bounds
+            with warnings.catch_warnings():  # that the search is slow: it runs once here
+                warnings.filterwarnings("ignore", "Creating legend with loc=", UserWarning)
+                chosen = legend.get_window_extent(renderer).bounds
             for corner in _CORNERS:
                 legend.set_loc(corner)
                 if legend.get_window_extent(renderer).bounds == chosen:

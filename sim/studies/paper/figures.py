@@ -1,21 +1,20 @@
-"""Figures matching the paper's Figs. 5-9, drawn from a results directory (never simulating)."""
+"""Figures matching the paper's Figs. 5-9, drawn from a results directory (never simulating).
+
+Matplotlib is imported when a figure is drawn, not with this module: the page and the
+record of what is current (:mod:`sim.studies.paper.drawn`) need only the names.
+"""
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from armctl.base.npz import read_npz
+from sim.controllers import color
+from sim.controllers import title as controller_title
+from sim.core.saved_runs import trajectory_path
 
-from armctl.base.npz import read_npz  # noqa: E402
-from sim.controllers import color  # noqa: E402
-from sim.controllers import title as controller_title  # noqa: E402
-from sim.core.saved_runs import trajectory_path  # noqa: E402
-from sim.studies.common.figures import save_figure, settle_layout  # noqa: E402
-
-__all__ = ["write_figures", "FIGURES", "figure_caption"]
+__all__ = ["write_figures", "figure_names", "FIGURES", "figure_caption"]
 
 #: File stem -> caption of each figure :func:`write_figures` draws (the paper's Figs. 5-9)
 FIGURES = {
@@ -29,6 +28,16 @@ FIGURES = {
 
 def _file(stem: str, reading: str) -> str:
     return f"{stem}.png" if reading == "paper" else f"{stem}_{reading}.png"
+
+
+def figure_names(results: dict, reading: str) -> list[str]:
+    """The files :func:`write_figures` writes for ``reading``, in its order: Fig. 5 when
+    Case I was run, Fig. 6 when another case was, Figs. 7-9 always."""
+    cases = list(results["config"]["cases"])
+    stems = (["fig5_case1_step_response"] if "I" in cases else []) + \
+        (["fig6_tracking"] if any(c != "I" for c in cases) else []) + \
+        ["fig7_mse", "fig8_control_inputs", "fig9_eci"]
+    return [_file(stem, reading) for stem in stems]
 
 
 def figure_caption(name: str) -> str:
@@ -110,6 +119,8 @@ def _grid(groups: int, n: int, height: float):
     """``(fig, at)``: a figure of ``groups`` x ``n`` panels, ``at(group, link)`` giving the
     panel; up to :data:`PANEL_COLUMNS` joints a group is one row (the paper's layout), more
     wrap onto ``ceil(n / PANEL_COLUMNS)`` rows, and the panels left over are hidden."""
+    import matplotlib.pyplot as plt
+
     cols = n if n <= PANEL_COLUMNS else PANEL_COLUMNS
     per_group = -(-n // cols)
     fig, axes = plt.subplots(groups * per_group, cols, figsize=(5.5 * cols, height * groups * per_group),
@@ -133,7 +144,14 @@ def _clip_to_completed(ax, runs: list[dict], link: int, key: str) -> None:
 
 def write_figures(out: Path, results: dict, reading: str) -> list[str]:
     """Write fig5..fig9 PNGs into ``out`` for one reading (``fig5_..._<reading>.png`` for a
-    reading other than ``paper``); returns their file names."""
+    reading other than ``paper``); returns their file names (:func:`figure_names`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sim.studies.common.figures import save_figure, settle_layout
+
     out = Path(out)
     controllers = list(results["config"]["controllers"])
     cases = list(results["config"]["cases"])

@@ -362,14 +362,19 @@ def _animation_name(reading: str) -> str:
     return "arm_case1.gif" if reading == "paper" else f"arm_case1_{reading}.gif"
 
 
+def _animated_runs(results: dict, reading: str) -> list[dict]:
+    """The runs of :data:`ANIMATED_CASE` under ``reading`` that have a trajectory file."""
+    return [r for r in results["runs"]
+            if r["case"] == ANIMATED_CASE and r["variant"] == reading and r.get("trajectory")]
+
+
 def _animate_case(out: Path, results: dict, reading: str, frame_bar=None) -> str | None:
     """Every run of :data:`ANIMATED_CASE` under ``reading`` that has a trajectory file, side
     by side, into a GIF; its name (None if there is none)."""
     from sim.animation.writers import plan_animation, write_animation
     from sim.core.saved_runs import read_trajectory, trajectory_path
 
-    files = [r["trajectory"] for r in results["runs"]
-             if r["case"] == ANIMATED_CASE and r["variant"] == reading and r.get("trajectory")]
+    files = [r["trajectory"] for r in _animated_runs(results, reading)]
     if not files:
         return None
     runs = [read_trajectory(trajectory_path(out, f)) for f in files]
@@ -386,25 +391,78 @@ def _animate_case(out: Path, results: dict, reading: str, frame_bar=None) -> str
     return name
 
 
-def write_report(out: Path, results: dict, plots: bool = True, frame_bar=None) -> list[str]:
+def _draw(out: Path, results: dict, readings: list[str], previous: Path | None,
+          frame_bar) -> tuple[list[str], str | None, list[str]]:
+    """The figures of every reading and the animation of the first: those current in
+    ``previous`` reused (:mod:`sim.studies.paper.drawn`), the others drawn, the figures in a
+    second process while this one draws the animation; ``(figures, animation, lines)``."""
+    from sim.studies.common.two_processes import side_by_side
+    from sim.studies.paper.drawn import Drawings, unit_name
+
+    drawings = Drawings(out, results, previous)
+    figures: dict[str, list[str]] = {}
+    inputs, reused = {}, set()
+    for v in readings:
+        unit = unit_name("figures", v)
+        inputs[unit] = drawings.inputs("figures", v, [r for r in results["runs"] if r["variant"] == v])
+        names = drawings.reuse(unit, inputs[unit])
+        if names is not None:
+            figures[v] = names
+            reused.add(unit)
+    unit_a = unit_name("animation", readings[0])
+    inputs[unit_a] = drawings.inputs("animation", readings[0], _animated_runs(results, readings[0]),
+                                     {"case": ANIMATED_CASE, "fps": ANIMATION_FPS})
+    animation = drawings.reuse(unit_a, inputs[unit_a])
+    if animation is not None:
+        reused.add(unit_a)
+    pending = [v for v in readings if v not in figures]
+
+    def draw_figures():
+        from sim.studies.paper.figures import write_figures
+
+        for v in pending:
+            figures[v] = write_figures(out, results, v)
+
+    drawn: list = [animation[0] if animation else None]
+
+    def draw_animation():
+        drawn[0] = _animate_case(out, results, readings[0], frame_bar)
+
+    if pending and animation is None:
+        side_by_side(draw_animation, draw_figures)
+        from sim.studies.paper.figures import figure_names
+
+        figures.update({v: figure_names(results, v) for v in pending})
+    elif pending:
+        draw_figures()
+    elif animation is None:
+        draw_animation()
+    for v in pending:
+        drawings.drawn(unit_name("figures", v), inputs[unit_name("figures", v)], figures[v])
+    if animation is None:
+        drawings.drawn(unit_a, inputs[unit_a], [drawn[0]] if drawn[0] else [])
+    drawings.write()
+    lines = [f"figures ({v}{', current: kept' if unit_name('figures', v) in reused else ''}): "
+             + ", ".join(figures[v]) for v in readings]
+    if drawn[0]:
+        lines.append(f"animation: {drawn[0]}" + (" (current: kept)" if unit_a in reused else ""))
+    return [name for v in readings for name in figures[v]], drawn[0], lines
+
+
+def write_report(out: Path, results: dict, plots: bool = True, frame_bar=None,
+                 previous: Path | None = None) -> list[str]:
     """Draw the figures of every reading and the Case I animation of the first (when
     ``plots``), then write ``out/report.html``; returns lines that tell what was written.
 
-    ``frame_bar(frames)``, if given, makes a progress bar (``update(k)``, ``close()``) for
-    the animation's frames.
+    A drawing that ``previous`` (a results folder: ``out`` itself, or the folder an earlier
+    run wrote) holds and that is current, drawn from the same inputs by the same code
+    (:mod:`sim.studies.paper.drawn`), is reused instead of drawn again. ``frame_bar(frames)``,
+    if given, makes a progress bar (``update(k)``, ``close()``) for the animation's frames.
     """
     out = Path(out)
     readings = reading_order(results)
     lines, figures, animation = [], [], None
     if plots:
-        from sim.studies.paper.figures import write_figures
-
-        for v in readings:
-            names = write_figures(out, results, v)
-            figures.extend(names)
-            lines.append(f"figures ({v}): " + ", ".join(names))
-        animation = _animate_case(out, results, readings[0], frame_bar)
-        if animation:
-            lines.append(f"animation: {animation}")
+        figures, animation, lines = _draw(out, results, readings, previous, frame_bar)
     lines.append(f"report: {write_report_page(out, results, figures, animation)}")
     return lines
