@@ -12,8 +12,9 @@ import json
 from pathlib import Path
 
 from bench.baselines.c_loop import MEASURE_GROUPS
-from bench.report import fmt, lookup
+from bench.report import fmt, lookup, robustness_per_core
 from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
+from bench.targets.with_figures import COLD, REPORT, WARM_NEW, WARM_OWN
 
 __all__ = ["START", "END", "PAGE", "performance_section", "update_page", "main"]
 
@@ -47,11 +48,52 @@ def _limit(t: dict) -> str:
 
 
 def _targets_table(results: dict) -> list[str]:
-    lines = ["| target (issue 14) | measured | target | verdict |", "|---|---|---|---|"]
+    lines = ["| target (issue 14; 23.x: issue 23) | measured | target | verdict |",
+             "|---|---|---|---|"]
     for t in results["targets"]:
         text = t["description"].replace("|", "\\|")
         lines.append(f"| {t['target']}. {text} | {_measured(t)} | {_limit(t)} | {t['verdict']} |")
     return lines
+
+
+def _cell(r: dict | None, key: str) -> str:
+    return fmt((r or {}).get(key), ".2f") + " s" if (r or {}).get(key) is not None else "-"
+
+
+def _processes_table(results: dict) -> list[str]:
+    """Every whole process of the run, wall time (per machine) beside CPU time (user + system
+    of all its threads and children: per core), and the ratios against the single-thread C."""
+    wj, wf = results.get("whole_job", {}), results.get("with_figures", {})
+    rob = lookup(results, "robustness", "runs", "threads 2")
+    tune = lookup(results, "tune", "run")
+    lines = ["| whole process | wall (per machine) | CPU (per core) | CPU / wall |",
+             "|---|---|---|---|"]
+
+    def row(label, r):
+        if r and r.get("wall") and r.get("cpu") is not None:
+            lines.append(f"| {label} | {_cell(r, 'wall')} | {_cell(r, 'cpu')} | "
+                         f"{r['cpu'] / r['wall']:.2f} |")
+
+    for d in results["options"]["compare_durations"]:
+        key = f"{d:g} s"
+        row(f"`sim.compare --no-plots`, {key}", {"wall": lookup(wj, "best_wall_s", key),
+                                                 "cpu": lookup(wj, "best_cpu_s", key)})
+    for name in (COLD, WARM_NEW, WARM_OWN):
+        row(f"`armctl compare` with figures, {name}", wf.get(name))
+    row("`armctl report DIR`, every drawing current", wf.get(REPORT))
+    row("`sim.robustness` (defaults, `--threads 2`)", rob)
+    row("`sim.tune` (defaults)", tune)
+    lines.append("")
+    ratios = ["| against the single-thread C | per machine (wall) | per core (CPU) |", "|---|---|---|"]
+    if "marginal_cpu_vs_c" in wj:
+        ratios.append(f"| the whole job, 40 s minus 10 s, per step (trajectory kept) | "
+                      f"{fmt(wj.get('marginal_wall_vs_c'), '.2f')}× | "
+                      f"{fmt(wj.get('marginal_cpu_vs_c'), '.2f')}× |")
+    per = robustness_per_core(results)
+    if per:
+        ratios.append(f"| `sim.robustness`, run-steps per second (C's / the process's time) | "
+                      f"{per['vs_c_per_machine']:.2f}× | {per['vs_c_per_core']:.2f}× |")
+    return lines + (ratios if len(ratios) > 2 else [])
 
 
 def _kernel_table(k: dict) -> list[str]:
@@ -201,6 +243,64 @@ def _misses(results: dict) -> list[str]:
         out.append(f"- **`sim.tune` (4b)** takes {r['wall']:.0f} s ({r['cpu']:.0f} s of CPU) for "
                    f"{r.get('evaluations')} candidates; the machine's load average was "
                    f"{fmt(r.get('load_average_after'), '.1f')} on 2 cores when it ended.")
+    out += _misses_23(results, missed)
+    return out
+
+
+def _misses_23(results: dict, missed) -> list[str]:
+    """The misses of issue 23's targets, quoting the run's numbers."""
+    wj, wf = results.get("whole_job", {}), results.get("with_figures", {})
+    short = f"{results['options']['compare_durations'][0]:g} s"
+    out = []
+    for key, name in (("23.1a", WARM_NEW), ("23.1b", WARM_OWN), ("23.1c", COLD)):
+        if missed(key):
+            r = wf[name]
+            out.append(
+                f"- **`armctl compare` with figures, {name} ({key})** takes {r['wall']:.2f} s, "
+                f"{r['cpu']:.2f} s of CPU; the same study without plots takes "
+                f"{fmt(lookup(wj, 'best_wall_s', short), '.2f')} s (1d), so the drawing (and, cold, "
+                "compiling) is the rest: the figures are drawn in a second process while the "
+                "animation is drawn, which halves the wall time only when both cores are free "
+                f"(load average {fmt(r.get('load_average_after'), '.1f')} on 2 cores when it ended).")
+    if missed("23.1d"):
+        r = wf[REPORT]
+        out.append(f"- **`armctl report` (23.1d)** takes {r['wall']:.2f} s ({r['cpu']:.2f} s of "
+                   "CPU), every drawing current: it reads results.json, hashes every trajectory "
+                   "file its drawings were drawn from, and rewrites the page (load average "
+                   f"{fmt(r.get('load_average_after'), '.1f')} when it ended).")
+    if missed("23.2a"):
+        out.append(
+            f"- **The whole job per core (23.2a)** costs {wj['marginal_cpu_ns_per_step']:.0f} ns "
+            f"of CPU per extra step against the C's {wj['c_ns_per_step']:.0f} (trajectory kept); "
+            f"in this process, in the same rounds, the engine's loop takes "
+            f"{wj['engine_in_process_ns_per_step']:.0f} ns without the trajectory and "
+            f"{fmt(wj.get('engine_in_process_kept_ns_per_step'), '.0f')} with it: the rest of the "
+            "process's cost per step is outside the loop (the trajectory files written and "
+            "compressed, the second thread's overhead, the results).")
+    per = robustness_per_core(results)
+    if missed("23.2b") and per:
+        out.append(
+            f"- **`sim.robustness` per core (23.2b)** spends {per['cpu_ns']:.0f} ns of CPU per "
+            f"run-step over {per['runs']:,} runs, against the C's {per['c_ns']:.0f}: the lanes' "
+            f"kernel does {fmt(per['lanes_ns'], '.0f')} (3a), so "
+            f"{fmt(per['outside_kernel_ns'], '.0f')} ns per run-step go outside it (drawing the "
+            "noise and plants of each chunk, preparing the lanes' inputs, gathering the "
+            "measures, the boundary-layer sweep, start-up).")
+    rob = lookup(results, "robustness", "runs", "threads 2") or {}
+    if missed("23.2c") and rob.get("wall"):
+        out.append(
+            f"- **`sim.robustness` (23.2c)** takes {rob['wall']:.0f} s on the machine "
+            f"({rob['cpu']:.0f} s of CPU: {rob['cpu'] / rob['wall']:.2f} cores busy; load average "
+            f"{fmt(rob.get('load_average_after'), '.1f')} on 2 cores when it ended)"
+            + (f": at its {per['cpu_ns']:.0f} ns per run-step, {per['run_steps']:.3g} run-steps "
+               f"need {per['cpu_ns'] * per['run_steps'] / 2e9:.0f} s on two free cores."
+               if per else "."))
+    tune = lookup(results, "tune", "run") or {}
+    if missed("23.2d") and tune.get("wall"):
+        out.append(f"- **`sim.tune` (23.2d)** takes {tune['wall']:.0f} s ({tune['cpu']:.0f} s of "
+                   f"CPU: {tune['cpu'] / tune['wall']:.2f} cores busy) for "
+                   f"{tune.get('evaluations')} candidates; load average "
+                   f"{fmt(tune.get('load_average_after'), '.1f')} on 2 cores when it ended.")
     return out
 
 
@@ -220,12 +320,19 @@ def performance_section(results: dict) -> str:
         "the methods being compared alternate, either in rounds (each keeps its best round) or "
         "in back-to-back pairs (the median of the pairs, with quartiles, where a target is "
         "decided by a ratio or a small difference); in-process work is timed in thread CPU "
-        "time, whole processes in wall time. The runs are the paper's (dt = 0.1 ms, 10 s) unless "
-        "a row says otherwise.", ""]
+        "time (per core), whole processes in wall time (per machine) with their CPU time, user "
+        "+ system of every thread and child process (per core), beside. A ratio against the "
+        "hand-written C, which runs on one thread, is per core when it divides CPU time, per "
+        "machine when it divides wall time; each row says which. The runs are the paper's "
+        "(dt = 0.1 ms, 10 s) unless a row says otherwise.", ""]
     lines += _targets_table(results) + [""]
     misses = _misses(results)
     if misses:
         lines += ["Why the misses, from the same run:", ""] + misses + [""]
+    processes = _processes_table(results)
+    if len(processes) > 3:
+        lines += ["**Whole processes, per machine and per core** (best rounds):", ""] \
+            + processes + [""]
     if "passes" in k:
         a = k["agreement"]
         lines += [f"**The kernel against the best scalar C** ({k['controller'].upper()}, the three "

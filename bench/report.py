@@ -1,4 +1,12 @@
-"""Turn the benchmark's results into issue 14's targets, the printed report and results.json."""
+"""Turn the benchmark's results into the targets of issues 14 and 23, the printed report and
+results.json.
+
+A whole process is stated both ways: its wall time (per machine: ``sim.compare`` and
+``sim.robustness`` run two threads, and ``armctl compare`` draws in two processes) and its
+CPU time (user + system of every thread and child process: per core). A ratio against the
+hand-written C is per core when the C runs on one thread and the process's CPU time is
+divided by it; each target's text says which it is.
+"""
 from __future__ import annotations
 
 import math
@@ -6,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bench.targets.whole_job import BARE, HELP, NUMPY_IMPORT
+from bench.targets.with_figures import COLD, REPORT, WARM_NEW, WARM_OWN
 
 __all__ = ["TARGETS", "evaluate_targets", "format_report", "write_json", "write_text", "fmt",
            "lookup"]
@@ -13,7 +22,8 @@ __all__ = ["TARGETS", "evaluate_targets", "format_report", "write_json", "write_
 
 @dataclass(frozen=True)
 class Target:
-    """One target of issue 14: ``value(results) -> (value, note)`` against ``limit``."""
+    """One target (of issue 14, or of issue 23 when its key starts with ``23.``):
+    ``value(results) -> (value, note)`` against ``limit``."""
 
     key: str
     text: str
@@ -30,28 +40,46 @@ def fmt(value, spec: str = ".3g", none: str = "-") -> str:
 
 
 TARGETS = (
-    Target("1a", "sim.compare --no-plots, 40 s minus 10 s per step, vs the hand-written C per step",
-           2.0, "x"),
+    Target("1a", "sim.compare --no-plots, 40 s minus 10 s per step, wall (per machine) vs the "
+           "hand-written C per step", 2.0, "x"),
     Target("1b", "the study's measures in the compiled loop, per sample", 10.0, "ns"),
     Target("1c", "the gravity floor, per sample", 10.0, "ns"),
-    Target("1d", "warm 10 s study (sim.compare --no-plots) as a whole process", 1.2, "s",
-           quick_valid=False),
+    Target("1d", "warm 10 s study (sim.compare --no-plots) as a whole process, wall (per "
+           "machine)", 1.2, "s", quick_valid=False),
     Target("1e", "python -m sim.compare --help as a whole process", 0.3, "s"),
-    Target("2", "the kernel (ISMC, measures in the loop) vs the best scalar C", 1.3, "x"),
+    Target("2", "the kernel (ISMC, measures in the loop) vs the best scalar C, per core", 1.3, "x"),
     Target("3a", "batch: lanes math=fast, RK4 steps/s per core vs the scalar C "
            "(robustness workload)", 2.0, "x", higher_is_better=True),
     Target("3b", "batch: lanes math=exact, RK4 steps/s per core vs the scalar C", 2.0, "x",
            higher_is_better=True),
     Target("3c", "exact lanes equal the scalar C (and engine) bit for bit on that workload", 1.0,
            "share of runs", higher_is_better=True),
-    Target("4a", "python -m sim.robustness (defaults) as a whole process", 60.0, "s",
+    Target("4a", "python -m sim.robustness (defaults) as a whole process, wall (per machine)",
+           60.0, "s", quick_valid=False),
+    Target("4b", "python -m sim.tune (defaults) as a whole process, wall (per machine)", 90.0, "s",
            quick_valid=False),
-    Target("4b", "python -m sim.tune (defaults) as a whole process", 90.0, "s", quick_valid=False),
     Target("4c", "sim.robustness results equal with --threads 1, --threads 2, --scheduler", 1.0,
            "all equal", higher_is_better=True),
     Target("4d", "the tuner's batches (run_batch) equal with 1 and 2 threads", 1.0, "all equal",
            higher_is_better=True),
     Target("5", "large arms: scalar and batch ns/step of the 6- and 7-joint URDF arms", None, ""),
+    Target("23.1a", "armctl compare with figures, animation and report, warm, into a new "
+           "folder, wall (per machine)", 3.0, "s", quick_valid=False),
+    Target("23.1b", "the same into its own folder (its drawings current, copied in), wall (per "
+           "machine)", 3.0, "s", quick_valid=False),
+    Target("23.1c", "armctl compare with figures, animation and report, cold cache, wall (per "
+           "machine)", 12.0, "s", quick_valid=False),
+    Target("23.1d", "armctl report DIR, every drawing current, wall (per machine)", 1.0, "s",
+           quick_valid=False),
+    Target("23.2a", "the whole job per core: sim.compare --no-plots, 40 s minus 10 s, CPU per "
+           "step vs the single-thread hand-written C (same nine runs, measures, trajectory kept)",
+           1.3, "x"),
+    Target("23.2b", "sim.robustness (defaults) per core: the C's ns per run-step over the "
+           "process's CPU ns per run-step", 3.0, "x", higher_is_better=True, quick_valid=False),
+    Target("23.2c", "python -m sim.robustness (defaults), wall (per machine)", 30.0, "s",
+           quick_valid=False),
+    Target("23.2d", "python -m sim.tune (defaults), wall (per machine)", 45.0, "s",
+           quick_valid=False),
 )
 
 
@@ -130,6 +158,67 @@ def _values(results: dict) -> dict:
                  f"{bt.get('runs')} runs; sim.tune has no --threads/--scheduler")
     arms = results.get("large_arms", {})
     out["5"] = (None, arms.get("status", ""))
+    out.update(_issue_23_values(results))
+    return out
+
+
+def _process(r: dict | None) -> str:
+    """``wall W s, CPU C s`` of one timed process (C/W is how many cores it kept busy)."""
+    if not r or r.get("wall") is None:
+        return "not run" if not r else f"failed: {str(r.get('error', ''))[-120:]}"
+    return f"wall {r['wall']:.2f} s, CPU {r['cpu']:.2f} s (per core)"
+
+
+def robustness_per_core(results: dict) -> dict:
+    """The robustness study per core: the hand-written C's ns per run-step on the robustness
+    workload (the lanes section, one thread) against the whole process's CPU (and wall) ns
+    per run-step; the lanes' kernel beside."""
+    r = lookup(results, "robustness", "runs", "threads 2") or {}
+    c_ns = lookup(results, "lanes", "ns_per_run_step", "C")
+    lanes_ns = lookup(results, "lanes", "ns_per_run_step", "engine lanes=fast")
+    steps = r.get("run_steps")
+    if not steps or r.get("cpu") is None or c_ns is None:
+        return {}
+    cpu_ns, wall_ns = r["cpu"] / steps * 1e9, r["wall"] / steps * 1e9
+    return {"c_ns": c_ns, "lanes_ns": lanes_ns, "cpu_ns": cpu_ns, "wall_ns": wall_ns,
+            "vs_c_per_core": c_ns / cpu_ns, "vs_c_per_machine": c_ns / wall_ns,
+            "runs": r.get("runs"), "run_steps": steps,
+            "outside_kernel_ns": None if lanes_ns is None else cpu_ns - lanes_ns}
+
+
+def _issue_23_values(results: dict) -> dict:
+    out = {}
+    wf = results.get("with_figures", {})
+    wj = results.get("whole_job", {})
+    short = f"{results['options']['compare_durations'][0]:g} s"
+    no_plots = lookup(wj, "best_wall_s", short)
+    for key, name in (("23.1a", WARM_NEW), ("23.1b", WARM_OWN), ("23.1c", COLD), ("23.1d", REPORT)):
+        r = wf.get(name) or {}
+        extra = (f"; the study without plots {fmt(no_plots, '.2f')} s (1d)"
+                 if key in ("23.1a", "23.1b") else "")
+        rounds = f"best of {wf.get('rounds')}, " if name not in (COLD,) else ""
+        out[key] = (r.get("wall") if r.get("returncode") == 0 else None,
+                    f"{rounds}{_process(r)}{extra}")
+    q = wj.get("marginal_cpu_vs_c_quartiles") or (None, None)
+    out["23.2a"] = (wj.get("marginal_cpu_vs_c"),
+                    f"median of {wj.get('rounds')} rounds [quartiles {fmt(q[0], '.2f')}, "
+                    f"{fmt(q[1], '.2f')}]; {fmt(wj.get('marginal_cpu_ns_per_step'), '.0f')} ns of CPU "
+                    f"per step (best rounds) against the C's {fmt(wj.get('c_ns_per_step'), '.0f')}; "
+                    f"per machine (wall) {fmt(wj.get('marginal_wall_vs_c'), '.2f')}x",
+                    tuple(q))
+    rob = robustness_per_core(results)
+    out["23.2b"] = (rob.get("vs_c_per_core"),
+                    f"C {fmt(rob.get('c_ns'), '.0f')} ns per run-step, the process "
+                    f"{fmt(rob.get('cpu_ns'), '.0f')} ns of CPU ({fmt(rob.get('wall_ns'), '.0f')} "
+                    f"wall: {fmt(rob.get('vs_c_per_machine'), '.2f')}x per machine) over "
+                    f"{fmt(rob.get('runs'), ',')} runs; the lanes' kernel "
+                    f"{fmt(rob.get('lanes_ns'), '.0f')} ns (3a)")
+    r = lookup(results, "robustness", "runs", "threads 2") or {}
+    out["23.2c"] = (r.get("wall") if r.get("returncode") == 0 else None,
+                    f"--threads 2 (default), warm cache; {_process(r)}")
+    t = lookup(results, "tune", "run") or {}
+    out["23.2d"] = (t.get("wall") if t.get("returncode") == 0 else None,
+                    f"{t.get('evaluations')} candidates, warm cache; {_process(t)}")
     return out
 
 
@@ -227,7 +316,9 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
         lines.append(f"  C over the nine runs {wj['c_ns_per_step']:.0f} ns/step with the trajectory kept "
                      f"({wj['c_measures_only_ns_per_step']:.0f} without); the engine in process "
                      f"{wj['engine_in_process_ns_per_step']:.0f} ns/step "
-                     f"({wj['engine_in_process_ns_per_step'] / wj['c_ns_per_step']:.2f}x)")
+                     f"({wj['engine_in_process_ns_per_step'] / wj['c_ns_per_step']:.2f}x), "
+                     f"{fmt(wj.get('engine_in_process_kept_ns_per_step'), '.0f')} with the "
+                     "trajectory kept (thread CPU, per core)")
         if wj["failed"]:
             lines.append(f"  FAILED runs: {wj['failed']}")
     elif wj:
@@ -244,6 +335,21 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
     return lines
 
 
+def _figures_lines(wf: dict) -> list[str]:
+    if not wf or "error" in wf:
+        return [f"armctl compare with figures: {wf.get('error', 'not run')}"]
+    lines = [f"armctl compare with figures, animation and report (whole processes; best of "
+             f"{wf['rounds']} rounds where warm)" + (f", {' '.join(wf['arguments'])}"
+                                                    if wf["arguments"] else "")]
+    for name in (COLD, WARM_NEW, WARM_OWN, REPORT):
+        r = wf.get(name, {})
+        walls = ", ".join(fmt(w, ".2f") for w in r.get("walls", []))
+        lines.append(f"  {name:<22} {_process(r)}" + (f"; rounds {walls} s" if walls else ""))
+    if wf.get("failed"):
+        lines.append(f"  FAILED: {wf['failed']}")
+    return lines
+
+
 def _long_lines(results: dict) -> list[str]:
     lines = []
     rob = results.get("robustness", {})
@@ -255,6 +361,13 @@ def _long_lines(results: dict) -> list[str]:
                          f" load average after {fmt(r.get('load_average_after'), '.1f')}"
                          + (f"  ERROR {r['error'][-300:]}" if r.get("error") else ""))
         lines.append(f"  results equal to --threads 2: {rob['bitwise_equal_to_threads_2']}")
+        per = robustness_per_core(results)
+        if per:
+            lines.append(f"  per core: {per['cpu_ns']:.0f} ns of CPU per run-step over "
+                         f"{per['runs']:,} runs ({per['run_steps']:.3g} run-steps) = "
+                         f"{per['vs_c_per_core']:.2f}x the C's {per['c_ns']:.0f}; the lanes' kernel "
+                         f"{fmt(per['lanes_ns'], '.0f')} ns, so "
+                         f"{fmt(per['outside_kernel_ns'], '.0f')} ns per run-step go outside it")
     elif rob:
         lines.append(f"sim.robustness: {rob.get('error') or rob.get('skipped')}")
     tune = results.get("tune", {})
@@ -303,8 +416,9 @@ def format_report(results: dict) -> str:
              f"machine: {mach.get('cpu')}, {mach.get('cpu_count')} cores, load average "
              f"{mach.get('load_average')}; gcc {mach.get('gcc')}; casadi {mach.get('casadi')}",
              "Timing: interleaved rounds (best round) or back-to-back pairs (median, quartiles); "
-             "in-process work in thread CPU time, whole processes in wall time.", "",
-             "Targets (issue 14)"]
+             "in-process work in thread CPU time (per core), whole processes in wall time (per "
+             "machine) with their CPU time, all threads and children (per core), beside.", "",
+             "Targets (issues 14 and 23)"]
     for t in results.get("targets", []):
         lines.append(f"  {t['verdict']:<13} {t['target']:<3} {t['description']}: "
                      f"{fmt(t['value'], '.3g')} {t['unit'] if t['limit'] is not None else ''} "
@@ -312,6 +426,7 @@ def format_report(results: dict) -> str:
     lines += [""] + _kernel_lines(results.get("kernel", {}))
     lines += [""] + _whole_job_lines(results.get("whole_job", {}), results.get("help", {}),
                                      results.get("gravity_floor", {}))
+    lines += [""] + _figures_lines(results.get("with_figures", {}))
     lines += [""] + _lanes_lines(results.get("lanes", {}))
     lines += [""] + _arms_lines(results.get("large_arms", {}))
     lines += [""] + _context_lines(results.get("context", {}), lookup(results, "whole_job", "c_ns_per_step"))

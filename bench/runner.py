@@ -2,6 +2,7 @@
 
 Order: the kernel against the best scalar C (which also picks the C's flags for the rest),
 the whole job (``sim.compare`` processes at two horizons with the C in the same rounds),
+``armctl compare`` with its figures (cold and warm) and ``armctl report``,
 ``--help``, the gravity floor, batches in SIMD lanes against the C, the large arms, the
 tools users compare with, and last the long runs of ``sim.robustness`` and ``sim.tune``.
 Every section runs with one engine cache of its own (``ARMCTL_CACHE`` for this process and
@@ -31,6 +32,8 @@ class Options:
     kernel_pairs: int = 12
     compare_durations: tuple = (10.0, 40.0)
     compare_rounds: int = 4
+    figures_rounds: int = 3
+    figures_args: tuple = ()
     help_rounds: int = 10
     floor_duration: float = 10.0
     floor_rounds: int = 5
@@ -54,6 +57,7 @@ def options_for(quick: bool, long: bool = True, arms=()) -> Options:
     if quick:
         opts = replace(opts, quick=True, kernel_duration=0.5, kernel_rounds=2, kernel_pairs=4,
                        compare_durations=(0.5, 2.0), compare_rounds=2, help_rounds=3,
+                       figures_rounds=1, figures_args=("--duration", "0.5"),
                        floor_duration=1.0, floor_rounds=2, lanes_duration=0.5, lanes_rounds=1,
                        arms_duration=0.1, arms_rounds=1,
                        context_horizons=(("engine, CasADi VM (no compiler)", 0.05),
@@ -89,6 +93,7 @@ def run_benchmark(opts: Options) -> dict:
         lanes,
         large_arms,
         whole_job,
+        with_figures,
     )
     from sim.engine.settings import SimulationSettings
 
@@ -115,6 +120,10 @@ def run_benchmark(opts: Options) -> dict:
                  f"{opts.compare_rounds} rounds",
                  lambda: whole_job.whole_job_benchmark(study, opts.compare_durations,
                                                        opts.compare_rounds, cache, flags, dt, tmp))
+        _section(res, "with_figures", "armctl compare with figures, cold and warm, and "
+                 f"armctl report, {opts.figures_rounds} rounds",
+                 lambda: with_figures.figures_benchmark(opts.figures_rounds, tmp,
+                                                        opts.figures_args))
         _section(res, "help", "python -m sim.compare --help",
                  lambda: whole_job.help_benchmark(opts.help_rounds))
         _section(res, "gravity_floor", "gravity floor",

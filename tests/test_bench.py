@@ -74,6 +74,7 @@ def test_a_tiny_run_fills_every_target_and_the_performance_page(tmp_path, monkey
     monkeypatch.setattr(large_arms, "urdf_unavailable", lambda: "skipped in this test")
     opts = replace(Options(), quick=True, kernel_duration=0.01, kernel_rounds=1, kernel_pairs=2,
                    compare_durations=(0.01, 0.02), compare_rounds=1, help_rounds=1,
+                   figures_rounds=1, figures_args=("--duration", "0.05", "--dt", "1e-3"),
                    floor_duration=0.01, floor_rounds=1, lanes_duration=0.01, lanes_rounds=1,
                    arms_duration=0.01, arms_rounds=1,
                    context_horizons=(("engine, CasADi VM (no compiler)", 0.001),
@@ -91,15 +92,20 @@ def test_a_tiny_run_fills_every_target_and_the_performance_page(tmp_path, monkey
     measured = {t["target"] for t in results["targets"] if t["value"] is not None}
     assert measured >= {"1a", "1b", "1c", "1e", "2", "3a", "3b", "3c"}
     assert results["kernel"]["agreement"]["bitwise"] == 9
-    assert "Targets (issue 14)" in format_report(results)
+    assert "Targets (issues 14 and 23)" in format_report(results)
+    assert {t["target"] for t in results["targets"]} >= {"23.1a", "23.1d", "23.2a", "23.2b"}
+    assert measured >= {"23.2a"}
+    wf = results["with_figures"]
+    assert not wf["failed"] and all(wf[k]["cpu"] > 0 for k in ("cold", "report"))
 
     page = tmp_path / "performance.md"
-    page.write_text(f"# title\n\nbefore\n{START}\nold\n{END}\nafter\n")
+    page.write_text(f"# title\n\nbefore\n{START}\nthe stale section\n{END}\nafter\n")
     update_page(results, page)
     text = page.read_text()
     assert text.startswith("# title\n\nbefore\n") and text.endswith(f"{END}\nafter\n")
-    assert "old" not in text and performance_section(results) in text
-    assert "| target (issue 14) | measured | target | verdict |" in text
+    assert "the stale section" not in text and performance_section(results) in text
+    assert "| target (issue 14; 23.x: issue 23) | measured | target | verdict |" in text
+    assert "| whole process | wall (per machine) | CPU (per core) | CPU / wall |" in text
 
 
 def test_the_performance_page_holds_the_generated_section():

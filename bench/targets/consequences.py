@@ -29,7 +29,7 @@ from bench.timing import time_process
 from sim.engine.layout import reference_input
 
 __all__ = ["robustness_benchmark", "tune_benchmark", "run_batch_threads", "dask_pair",
-           "SAME_KEYS"]
+           "SAME_KEYS", "run_steps"]
 
 #: The parts of robustness.json that must not depend on threads or a scheduler.
 SAME_KEYS = ("samples", "runs", "table", "phi_sweep")
@@ -99,7 +99,21 @@ def _robustness(out: Path, extra: list[str], env: dict) -> dict:
         data = json.loads(path.read_text())
         result["same"] = {key: data.get(key) for key in SAME_KEYS}
         result["reported_s"] = data.get("seconds")
+        result.update(run_steps(data))
     return result
+
+
+def run_steps(data: dict) -> dict:
+    """``{"runs", "run_steps"}`` a robustness.json simulated: every Monte Carlo run and every
+    run of the boundary-layer sweep (one per case for each phi of each law), each counted at
+    the full horizon (a diverged run stops earlier: an upper bound on the work)."""
+    config = data.get("config", {})
+    steps = int(round(config.get("duration", 0) / config.get("dt", 1)))
+    monte_carlo = sum(len(per_case) for per_law in data.get("runs", {}).values()
+                      for per_case in per_law.values())
+    sweep = sum(len(rows) for rows in data.get("phi_sweep", {}).values()) * len(config.get("cases", []))
+    return {"runs": monte_carlo + sweep, "monte_carlo_runs": monte_carlo, "sweep_runs": sweep,
+            "run_steps": (monte_carlo + sweep) * steps}
 
 
 def robustness_benchmark(cache: Path, extra: list[str] | None = None, *,

@@ -11,8 +11,11 @@
 
 Processes get a warm engine cache of their own (``ARMCTL_CACHE``), filled by one short
 study first, and a fresh ``--out`` folder each. Wall times are the issue's measure; the
-processes' CPU times (user + system, all threads) are reported beside them, since
-``sim.compare`` runs the cases of a controller on two threads.
+processes' CPU times (user + system, all threads, ``RUSAGE_CHILDREN``) are reported beside
+them: ``sim.compare`` runs the cases of a controller on two threads, so its wall time is per
+machine and its CPU time per core, which is what the single-thread C is held against (issue
+23). The engine in this process, with and without the trajectory kept, splits the process's
+cost per step into the loop and the rest.
 """
 from __future__ import annotations
 
@@ -73,6 +76,8 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
                 for law, sim, i in jobs],
             "engine in process, nine runs": lambda: [sim.run(i, record=False)
                                                      for _, sim, i in jobs],
+            "engine in process, nine runs, trajectory kept": lambda: [
+                sim.run(i, record=True) for _, sim, i in jobs],
         }
         timed = interleaved(tasks, rounds, keep=True)
     finally:
@@ -87,6 +92,8 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
            "processes": {f"{short:g} s": short_runs, f"{long_:g} s": long_runs},
            "c_command": loop.command, "c_ns_per_step": c_ns, "engine_in_process_ns_per_step": eng_ns,
            "c_measures_only_ns_per_step": per_step("C, nine runs"),
+           "engine_in_process_kept_ns_per_step": per_step(
+               "engine in process, nine runs, trajectory kept"),
            "c_times": timed["C, nine runs, trajectory kept"]["cpu"].as_dict(),
            "engine_times": timed["engine in process, nine runs"]["cpu"].as_dict(),
            "failed": [r.get("error", "") for r in short_runs + long_runs if r.get("returncode") != 0]}
