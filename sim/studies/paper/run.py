@@ -48,7 +48,8 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
         :meth:`~sim.engine.simulator.Simulator.simulate`) that receives the run's samples
         chunk by chunk, or None to keep them in memory; a run with a sink keeps none.
     threads : int
-        The cases of one controller run on this many threads.
+        The cases of one controller run on this many threads, and the controllers' loops
+        are built (and compiled, when not cached) on as many.
     progress : callable, optional
         ``progress(k)`` after each controller's ``k = len(cases)`` runs.
     feedforward : str
@@ -63,9 +64,17 @@ def run_study(model, cases: list[str], controllers: list[str], reading: Reading,
     chosen = [scenarios[c] for c in cases]
     stream = needs_stream(chosen)
     results = []
-    for name in controllers:
-        sim = Simulator(model, design_controller(name, model, reading, timing, feedforward), settings,
-                        mode=mode, hardware=hardware, reference_stream=stream)
+
+    def simulator(name):
+        return Simulator(model, design_controller(name, model, reading, timing, feedforward),
+                         settings, mode=mode, hardware=hardware, reference_stream=stream)
+
+    if threads > 1 and len(controllers) > 1:  # a loop's C compiles while the next is built
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            simulators = list(pool.map(simulator, controllers))
+    else:
+        simulators = [simulator(name) for name in controllers]
+    for name, sim in zip(controllers, simulators):
 
         def one(scenario):
             sink = None if sinks is None else sinks(scenario, name)
