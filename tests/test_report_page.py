@@ -115,6 +115,7 @@ def test_figures_with_their_legends_placed_once_are_the_same_files(tables_only, 
     names = figures.write_figures(fast, results, "ismc-inertia")
     monkeypatch.setattr(common, "settle_layout", lambda fig: fig.tight_layout())
     assert figures.write_figures(plain, results, "ismc-inertia") == names and len(names) == 5
+    assert figures.figure_names(results, "ismc-inertia") == names  # what a second process draws
     for name in names:
         assert (fast / name).read_bytes() == (plain / name).read_bytes(), name
 
