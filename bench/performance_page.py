@@ -252,16 +252,25 @@ def _misses_23(results: dict, missed) -> list[str]:
     wj, wf = results.get("whole_job", {}), results.get("with_figures", {})
     short = f"{results['options']['compare_durations'][0]:g} s"
     out = []
+    no_plots_wall, no_plots_cpu = (lookup(wj, f"best_{k}_s", short) for k in ("wall", "cpu"))
+    study = (f"the study without plots takes {fmt(no_plots_wall, '.2f')} s, "
+             f"{fmt(no_plots_cpu, '.2f')} s of CPU (1d)")
+    why = {
+        "23.1a": "every figure and the animation are drawn, the figures in a second process "
+                 "while this one draws the animation, so on two free cores the wall time would "
+                 "be at least half the CPU time",
+        "23.1b": "nothing is drawn (the current drawings are copied in), so the rest is the "
+                 "study's own start-up, runs and files",
+        "23.1c": "the rest is compiling the three laws' loops (two at a time) and drawing",
+    }
     for key, name in (("23.1a", WARM_NEW), ("23.1b", WARM_OWN), ("23.1c", COLD)):
         if missed(key):
             r = wf[name]
             out.append(
                 f"- **`armctl compare` with figures, {name} ({key})** takes {r['wall']:.2f} s, "
-                f"{r['cpu']:.2f} s of CPU; the same study without plots takes "
-                f"{fmt(lookup(wj, 'best_wall_s', short), '.2f')} s (1d), so the drawing (and, cold, "
-                "compiling) is the rest: the figures are drawn in a second process while the "
-                "animation is drawn, which halves the wall time only when both cores are free "
-                f"(load average {fmt(r.get('load_average_after'), '.1f')} on 2 cores when it ended).")
+                f"{r['cpu']:.2f} s of CPU ({r['cpu'] / r['wall']:.2f} cores busy: load average "
+                f"{fmt(r.get('load_average_after'), '.1f')} on 2 cores when it ended); {study}; "
+                f"{why[key]}.")
     if missed("23.1d"):
         r = wf[REPORT]
         out.append(f"- **`armctl report` (23.1d)** takes {r['wall']:.2f} s ({r['cpu']:.2f} s of "
