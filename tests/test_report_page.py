@@ -233,3 +233,24 @@ def test_the_compensated_oismc_s_verdicts_are_beside_the_claims(tables_only):
     assert "<th>OISMC compensated (<code>oismc-compensated</code>)</th>" in first
     assert first.count('<span class="verdict not-evaluable">not evaluable</span>') >= 10
     assert "armctl compare --reading paper oismc-compensated</code>" not in page
+
+
+def test_a_folder_the_report_rebuilt_stays_armctls_for_the_next_compare(tmp_path, capsys):
+    """The report's new files join the folder's marker (when armctl could prove the folder
+    its own before), so compare --out DIR replaces the folder afterwards instead of refusing
+    it; a folder armctl did not write keeps its (missing) marker."""
+    from armctl.base.ownership import foreign_entry
+    from sim.compare import main as compare
+    from sim.report import main as report
+
+    out = tmp_path / "r"
+    options = ["--duration", "0.05", "--case", "I", "--no-plots", "--quiet", "--out", str(out)]
+    assert compare(options) == 0
+    (out / "report.html").unlink()  # so that the report writes a file the marker lacks
+    assert report([str(out), "--no-plots", "--quiet"]) == 0
+    assert foreign_entry(out) is None
+    assert compare(options) == 0
+    capsys.readouterr()
+    (out / "notes.txt").write_text("mine")
+    assert report([str(out), "--no-plots", "--quiet"]) == 0
+    assert foreign_entry(out) == "notes.txt, which armctl did not write"

@@ -13,9 +13,10 @@ against mistakes, not against someone who forges a marker on purpose (there is n
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
-__all__ = ["MARKER", "FORMAT", "write_marker", "foreign_entry"]
+__all__ = ["MARKER", "FORMAT", "write_marker", "foreign_entry", "marker_tool"]
 
 #: File that marks a folder as armctl's output.
 MARKER = ".armctl-output"
@@ -51,7 +52,20 @@ def write_marker(folder: Path, tool: str) -> None:
     lines = [_line(folder, entry) for entry in _entries(folder)]
     body = "".join(f"{line}\n" for line in lines)
     digest = hashlib.sha256(body.encode()).hexdigest()
-    (folder / MARKER).write_text(f"{FORMAT} {tool}\nsha256 {digest}\n{body}")
+    temporary = folder / f"{MARKER}.tmp"  # a marker cut short never replaces a whole one
+    temporary.write_text(f"{FORMAT} {tool}\nsha256 {digest}\n{body}")
+    os.replace(temporary, folder / MARKER)
+
+
+def marker_tool(folder: Path) -> str | None:
+    """The tool named on the first line of ``folder``'s marker, or None without one."""
+    marker = Path(folder) / MARKER
+    if not marker.is_file() or marker.is_symlink():
+        return None
+    head = marker.read_text(errors="replace").partition("\n")[0]
+    if not head.startswith(f"{FORMAT} "):
+        return None
+    return head[len(FORMAT) + 1:].strip() or None
 
 
 def _listing(folder: Path) -> dict | None:

@@ -14,6 +14,7 @@ from pathlib import Path
 from armctl.base.bounded import BoundedReadError, read_json
 from armctl.base.command import Parser
 from armctl.base.output_folder import check_writable
+from armctl.base.ownership import foreign_entry, marker_tool, write_marker
 from sim.cli.progress import frame_bar
 
 __all__ = ["main"]
@@ -41,11 +42,17 @@ def main(argv=None, prog: str = "python -m sim.report") -> int:
         parser.error(f"argument DIR: {source} is not the results.json of compare "
                      "(no runs, or no config.variants)")
     check_writable(parser, "DIR", args.dir)
+    # a folder armctl can prove it wrote stays provably armctl's once the report is rebuilt
+    # (its marker then vouches for the new report and drawings too), so that a later
+    # ``compare --out DIR`` still replaces it; any other folder's marker is left as it is
+    ours = foreign_entry(args.dir) is None and marker_tool(args.dir) is not None
     try:
         from sim.studies.paper.report_page import write_report
 
         lines = write_report(args.dir, results, plots=not args.no_plots,
                              frame_bar=frame_bar(args.quiet), previous=args.dir)
+        if ours:
+            write_marker(args.dir, marker_tool(args.dir))
     except KeyError as err:  # a results.json of another version, or edited
         print(f"error: {source} has no {err} where the report needs one", file=sys.stderr)
         return 2
