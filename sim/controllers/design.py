@@ -6,10 +6,12 @@ from importlib.metadata import version
 import casadi as ca
 import numpy as np
 
+from sim.core.checks import check_nonnegative
 from sim.core.linearisation import LinearModel
 from sim.core.user_cache import remembered
 
-__all__ = ["augment_with_integrator", "lqr_gain", "zero_order_hold", "switching"]
+__all__ = ["augment_with_integrator", "lqr_gain", "zero_order_hold", "switching",
+           "check_boundary_layer"]
 
 
 def augment_with_integrator(linear: LinearModel) -> tuple[np.ndarray, np.ndarray]:
@@ -71,3 +73,15 @@ def switching(s, phi=None):
     if phi is None:
         return ca.sign(s)
     return ca.fmin(ca.fmax(s / phi, -1.0), 1.0)
+
+
+def check_boundary_layer(owner: str, layer) -> None:
+    """Raise ValueError unless ``layer`` (a settings' ``boundary_layer``: one value for every
+    joint or a tuple of one per joint) is finite and >= 0, and either every joint has a layer
+    (> 0) or none has."""
+    layers = layer if isinstance(layer, tuple) else (layer,)
+    check_nonnegative(owner, **{f"boundary_layer[{i}]" if len(layers) > 1 else "boundary_layer": b
+                                for i, b in enumerate(layers)})
+    if len(set(layers)) > 1 and 0 in layers:
+        raise ValueError(f"{owner}.boundary_layer: either every joint has a layer or none has, "
+                         f"got {layers}")

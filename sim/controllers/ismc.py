@@ -31,10 +31,10 @@ from sim.controllers.arm_design import (
     inverse_inertia_bounds,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
-from sim.controllers.design import switching
+from sim.controllers.design import check_boundary_layer, switching
 from sim.controllers.gains import GainsMixin
 from sim.controllers.model_terms import NominalDynamics, check_friction_band
-from sim.core.checks import check_choice, check_nonnegative, check_positive
+from sim.core.checks import check_choice, check_positive
 from sim.core.linearisation import LinearModel
 
 __all__ = ["ISMCSettings", "ISMC", "design_ismc", "SPEC", "Surface", "SwitchingScale"]
@@ -82,14 +82,7 @@ class ISMCSettings:
         check_positive("ISMCSettings", alpha1=self.alpha1, alpha2=self.alpha2,
                        **{f"delta[{i}]" if len(deltas) > 1 else "delta": d
                           for i, d in enumerate(deltas)})
-        layers = self.boundary_layer if isinstance(self.boundary_layer, tuple) else (
-            self.boundary_layer,)
-        check_nonnegative("ISMCSettings", **{
-            f"boundary_layer[{i}]" if len(layers) > 1 else "boundary_layer": b
-            for i, b in enumerate(layers)})
-        if len(set(layers)) > 1 and 0 in layers:
-            raise ValueError("ISMCSettings.boundary_layer: either every joint has a layer or "
-                             f"none has, got {layers}")
+        check_boundary_layer("ISMCSettings", self.boundary_layer)
         check_choice("ISMCSettings", "surface", self.surface, Surface)
         check_choice("ISMCSettings", "switching_scale", self.switching_scale, SwitchingScale)
 

@@ -46,7 +46,7 @@ from sim.controllers.arm_design import (
     limit_weights,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
-from sim.controllers.design import lqr_gain, switching
+from sim.controllers.design import check_boundary_layer, lqr_gain, switching
 from sim.controllers.gains import GainsMixin
 from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_choice, check_nonnegative, check_positive
@@ -119,14 +119,8 @@ class OISMCSettings:
         check_positive("OISMCSettings", q_weight=self.q_weight, r_weight=self.r_weight,
                        delta=self.delta, bandwidth=self.bandwidth)
         check_choice("OISMCSettings", "weights", self.weights, Weights)
-        layers = self.boundary_layer if isinstance(self.boundary_layer, tuple) else (
-            self.boundary_layer,)
-        check_nonnegative("OISMCSettings", period=self.period, **{
-            f"boundary_layer[{i}]" if len(layers) > 1 else "boundary_layer": b
-            for i, b in enumerate(layers)})
-        if len(set(layers)) > 1 and 0 in layers:
-            raise ValueError("OISMCSettings.boundary_layer: either every joint has a layer or "
-                             f"none has, got {layers}")
+        check_nonnegative("OISMCSettings", period=self.period)
+        check_boundary_layer("OISMCSettings", self.boundary_layer)
         check_choice("OISMCSettings", "input_scale", self.input_scale, InputScale)
         check_choice("OISMCSettings", "error_sign", self.error_sign, ErrorSign)
         check_choice("OISMCSettings", "compensation", self.compensation, Compensation)
