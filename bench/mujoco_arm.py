@@ -6,10 +6,10 @@ geometry (visuals and collision shapes dropped, so nothing can touch), no joint 
 ``<dynamics>`` damping and friction dropped, as the frictionless armctl model), the joints
 the armctl model locks made fixed, joint limits and contacts off (``mjDSBL_CONSTRAINT``,
 ``mjDSBL_CONTACT``; springs and dampers too), classical RK4 (``mjINT_RK4``) at the run's
-``dt``. Each joint gets
-one actuator of zero gain whose activation ``act`` the C loop (``bench/c/mujoco_loop.c``)
-uses as the integral state of ISMC (its ``act_dot`` comes from a callback): the integral is
-then stepped by MuJoCo's own RK4, stage by stage, as the engine steps its ``xi``.
+``dt``. Each joint gets one actuator of zero gain whose activation ``act`` the C loop
+(``bench/c/mujoco_loop.c``) uses as the integral state of ISMC (its ``act_dot`` comes from a
+callback): the integral is then stepped by MuJoCo's own RK4, stage by stage, as the engine
+steps its ``xi``.
 
 :func:`replay` drives that model with given torques (``qfrc_applied``, held over each step)
 from a given state and returns the joint angles at every step: the same torques as an
@@ -109,7 +109,8 @@ def joint_order(model, joints) -> np.ndarray:
         raise ValueError(f"MuJoCo's model lacks joints {[j for j, i in zip(joints, ids) if i < 0]}")
     adr = model.jnt_qposadr[ids]
     if model.nq != len(joints) or model.nv != len(joints) or sorted(adr) != list(range(model.nq)):
-        raise ValueError(f"MuJoCo's model has nq {model.nq}, nv {model.nv} for {len(joints)} joints")
+        raise ValueError(f"MuJoCo's model has nq {model.nq}, nv {model.nv} for {len(joints)} "
+                         "joints")
     return adr
 
 

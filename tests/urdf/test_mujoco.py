@@ -23,8 +23,8 @@ def ur5_run(urdf_models, tmp_path_factory):
     from sim.core.model import load_model
 
     model = frictionless(load_model(urdf_models / "ur5"))
-    sim = Simulator(model, design_controller("ismc", model), SimulationSettings(dt=DT, duration=0.2),
-                    cache=tmp_path_factory.mktemp("cache"))
+    sim = Simulator(model, design_controller("ismc", model),
+                    SimulationSettings(dt=DT, duration=0.2), cache=tmp_path_factory.mktemp("cache"))
     case = paper_cases(model.n)["I"]
     return model, case.x0, sim.simulate(case.x0, reference_input(case))
 
