@@ -46,6 +46,8 @@ bench: $(STAMP)
 	$(PY) -m bench.cli_startup
 	$(PY) -m bench.urdf
 	$(PY) -m bench.identification
+	$(PY) -m bench.lean_c
+	$(PY) -m bench.arm_loops
 
 # every law on real arms of example-robot-data (about 10 minutes): docs/any-arm.md
 any-arm: $(STAMP)

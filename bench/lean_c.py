@@ -24,8 +24,9 @@ average is recorded beside them.
 Agreement: the lean C is held against the engine on every run (trajectory kept): the largest
 difference of q over the run and the relative difference of MSE and ECI, against
 :data:`TOLERANCE`. It is not bit for bit (other operation order, fused multiply-adds with
-``-march=native``); the switching laws (ISMC, OISMC) can flip ``sign(s)`` where ``s`` is
-within rounding of 0, so their tolerance is that of a flipped switch, not of rounding.
+``-march=native``), so the tolerance is of rounding, well above it (1e-9 against about
+1e-15): a switching law (ISMC, OISMC) whose ``sign(s)`` flipped at a step where ``s`` is
+within rounding of 0 would exceed it, and the report would say so.
 """
 from __future__ import annotations
 
@@ -52,8 +53,10 @@ DEFAULT_OUT = HERE / "lean_c_results.json"
 FLAGS = {"-O2": ("-O2",), "-O3 -march=native": ("-O3", "-march=native")}
 LAWS = ("ismc", "lqrt", "oismc")
 #: Agreement of the lean C with the engine (trajectory kept, every case, 10 s): the largest
-#: |q_C - q_engine| (rad) and relative difference of MSE and ECI per link.
-TOLERANCE = {"q_rad": 1e-6, "mse_relative": 1e-6, "eci_relative": 1e-6}
+#: |q_C - q_engine| (rad) and relative difference of MSE and ECI per link. Rounding alone
+#: gives about 1e-15 over 10 s; one flipped ``sign(s)`` (a switch within rounding of 0)
+#: moves q by about delta/M dt^2, 1e-8 rad or more, and fails the check rather than hiding.
+TOLERANCE = {"q_rad": 1e-9, "mse_relative": 1e-9, "eci_relative": 1e-9}
 _dptr = ctypes.POINTER(ctypes.c_double)
 
 
