@@ -92,18 +92,20 @@ def _child(args) -> int:
 
             sim = Simulator(study.model, ctl, settings, cache=cache)
         inputs = sim.prepare(run_.x0, run_.r)
-        if args.kind.startswith("engine"):
+        if args.kind in ("engine", "engine, no measures"):
             sim.run(inputs, record=False)
         elif args.kind == "lean C":
             from bench.lean_c import LeanLoop, lean_run_like
 
             with LeanLoop(("-O3", "-march=native")) as loop:
                 lean_run_like(loop, law, sim, inputs)
-        else:
+        elif args.kind == "engine-order C":
             from bench.baselines.c_loop import STUDY, CLoop
 
             with CLoop(("-O3", "-march=native"), STUDY) as loop:
                 loop.run_like(law, sim, inputs)
+        else:
+            raise ValueError(f"--kind {args.kind!r}")
         return 0
     from bench.pinocchio_reference import frictionless
     from sim.core.model import load_model
