@@ -32,7 +32,6 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.chain.regressor import standard_parameter_names
 from derive.planar.arm import PlanarArm
 from derive.planar.kinematics import absolute_angles
 
@@ -109,7 +108,9 @@ def _nominal(arm: PlanarArm) -> sp.Matrix:
 def derive_planar_regression(arm: PlanarArm) -> PlanarRegression:
     """``Y`` and ``pi(p)`` of ``arm`` (module docstring)."""
     n = arm.n
-    Y = sp.zeros(n, len(standard_parameter_names(n)))
+    # 10 per body, then b, fc and ia per joint: the columns of the chains' regressor
+    # (derive.chain.regressor.standard_parameter_names; planar/ does not import chain/)
+    Y = sp.zeros(n, 13 * n)
     for i in range(n):
         for k, L in _body_lagrangians(arm, i).items():
             Y[:, 10 * i + k] = sp.Matrix(_euler_lagrange(arm, L))

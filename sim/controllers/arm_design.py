@@ -50,12 +50,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.controllers.model_terms import friction_coefficients
 from sim.core.scenarios import BANDWIDTH
 
 __all__ = ["LoopTiming", "boundary_layer", "joint_ranges", "inertia_bounds",
            "inverse_inertia_bounds", "gravity_compensated", "bandwidth_weights", "limit_weights",
-           "friction_bands", "friction_design", "FRICTION_PHASE",
+           "friction_bands", "friction_design", "FRICTION_PHASE", "FRICTION_DAMPING",
            "INERTIA_SAMPLES", "INERTIA_SEED", "FALLBACKS", "DISTURBANCE_BOUND", "BANDWIDTH"]
 
 #: The torque disturbance (N m per joint) switching gains are designed to dominate by
@@ -69,6 +68,11 @@ FALLBACKS = {"half_range": math.pi, "velocity": 2.0, "effort": 10.0, "integral_t
 #: The phase (rad) the loop's lag may cost at the crossover of the Coulomb compensation's
 #: stiffness (:func:`friction_bands`).
 FRICTION_PHASE = 0.3
+
+
+#: The damping ratio the Coulomb compensation's stiffness leaves a joint at least
+#: (:func:`friction_bands`).
+FRICTION_DAMPING = 0.5
 
 
 #: Random joint configurations at which M(q) is evaluated (besides the box's centre, corners).
@@ -227,9 +231,12 @@ def friction_bands(model, timing: LoopTiming) -> tuple[float, ...] | None:
     (:mod:`sim.controllers.model_terms`): within it the compensation is the stiffness
     ``k = fc / e_b`` (N m/rad), the largest whose crossover on the joint alone,
     ``|k / (M_i (j w)^2 + b_i j w)| = 1``, stays at or below ``w_c = FRICTION_PHASE / (T +
-    lag)``, where the loop's lag costs ``FRICTION_PHASE`` rad of phase:
+    lag)``, where the loop's lag costs ``FRICTION_PHASE`` rad of phase, and that leaves the
+    joint's mode damped, ``zeta = c_i / (2 sqrt(k M_i)) >= FRICTION_DAMPING`` with ``c_i = b_i
+    + 2 BANDWIDTH M_i`` (its own damping and the design's):
 
-        k_max,i = w_c sqrt((M_i w_c)^2 + b_i^2),     e_b,i = fc_i / k_max,i,
+        k_max,i = min(w_c sqrt((M_i w_c)^2 + b_i^2), c_i^2 / (4 zeta^2 M_i)),
+        e_b,i = fc_i / k_max,i,
 
     with ``M_i = 1 / max_q sum_j |M(q)^-1_ij|`` (:func:`inverse_inertia_bounds`: with every
     joint held so stiffly, the loop's fastest modes are those of ``M^-1 diag(k)``, whose
@@ -237,6 +244,8 @@ def friction_bands(model, timing: LoopTiming) -> tuple[float, ...] | None:
     ideal loop reach ``|lambda| dt = 1.02`` with a radius of 1.08) and ``b_i``, ``fc_i`` the
     model's viscous and Coulomb coefficients; 0 for a joint without Coulomb friction. None for
     a model without friction terms."""
+    from sim.controllers.model_terms import friction_coefficients  # (CasADi: lazily)
+
     coefficients = friction_coefficients(model)
     if coefficients is None:
         return None
@@ -244,6 +253,11 @@ def friction_bands(model, timing: LoopTiming) -> tuple[float, ...] | None:
     lightest = 1.0 / inverse_inertia_bounds(model)
     w = FRICTION_PHASE / (timing.period + timing.lag)
     k_max = w * np.sqrt((lightest * w) ** 2 + b ** 2)
+    # and no stiffer than leaves the joint's mode damped: with its own damping b and the
+    # design's, about 2 BANDWIDTH M (every per-arm design puts its poles near the bandwidth),
+    # zeta = c / (2 sqrt(k M)) >= FRICTION_DAMPING
+    damping = b + 2 * BANDWIDTH * lightest
+    k_max = np.minimum(k_max, damping ** 2 / (4 * FRICTION_DAMPING ** 2 * lightest))
     return tuple(float(v) for v in np.where(fc > 0, fc / k_max, 0.0))
 
 
@@ -251,6 +265,8 @@ def friction_design(model, timing: LoopTiming) -> dict:
     """``{"friction_band": ...}`` (:func:`friction_bands`) for a model with friction terms not
     all zero, else ``{}``: the part of every law's per-arm design that compensates the model's joint
     friction at the reference velocity (:mod:`sim.controllers.model_terms`)."""
+    from sim.controllers.model_terms import friction_coefficients  # (CasADi: lazily)
+
     coefficients = friction_coefficients(model)
     if coefficients is None or not any(np.any(np.asarray(c, dtype=float) != 0)
                                        for c in coefficients):

@@ -13,6 +13,8 @@ import pytest
 from bench.pinocchio_reference import ROBOTS
 from derive.codegen.chain import write_urdf_model
 from sim.controllers.arm_design import (
+    BANDWIDTH,
+    FRICTION_DAMPING,
     FRICTION_PHASE,
     LoopTiming,
     friction_bands,
@@ -87,12 +89,21 @@ def test_without_a_band_the_friction_is_the_measured_rates(xarm7):
 
 @pytest.mark.parametrize("timing", [LoopTiming(1e-4), LoopTiming(1e-3, 1.8e-3, True)])
 def test_the_band_puts_the_crossover_where_the_lag_costs_the_stated_phase(xarm7, timing):
+    """Each joint's Coulomb stiffness k = fc / e_b is the larger bound's equality: either its
+    crossover on the joint alone is where the lag costs FRICTION_PHASE, or the joint's mode is
+    left at the damping ratio FRICTION_DAMPING; and it exceeds neither."""
     band = np.array(friction_bands(xarm7, timing))
     mass = 1 / inverse_inertia_bounds(xarm7)
+    b = np.array(XARM7_B, dtype=float)
     k = np.array(XARM7_FC) / band
     w = FRICTION_PHASE / (timing.period + timing.lag)
-    loop_gain = k / np.abs(mass * (1j * w) ** 2 + np.array(XARM7_B) * 1j * w)
-    np.testing.assert_allclose(loop_gain, 1.0, rtol=1e-12)
+    loop_gain = k / np.abs(mass * (1j * w) ** 2 + b * 1j * w)
+    zeta = (b + 2 * BANDWIDTH * mass) / (2 * np.sqrt(k * mass))
+    assert np.all(loop_gain <= 1 + 1e-12) and np.all(zeta >= FRICTION_DAMPING - 1e-12)
+    binding = np.isclose(loop_gain, 1, rtol=1e-12) | np.isclose(zeta, FRICTION_DAMPING, rtol=1e-12)
+    assert binding.all()
+    if timing.sampled:  # a 1 kHz loop one period late: the lag binds on the light wrist
+        assert np.isclose(loop_gain[-1], 1, rtol=1e-12)
 
 
 def test_settings_and_the_nominal_model_refuse_a_bad_band(xarm7):
