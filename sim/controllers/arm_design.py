@@ -263,8 +263,8 @@ def friction_bands(model, timing: LoopTiming) -> tuple[float, ...] | None:
 
 def friction_design(model, timing: LoopTiming) -> dict:
     """``{"friction_band": ...}`` (:func:`friction_bands`) for a model with friction terms not
-    all zero, else ``{}``: the part of every law's per-arm design that compensates the model's joint
-    friction at the reference velocity (:mod:`sim.controllers.model_terms`)."""
+    all zero, else ``{}``: the part of every law's per-arm design that compensates the model's
+    joint friction at the reference velocity (:mod:`sim.controllers.model_terms`)."""
     from sim.controllers.model_terms import friction_coefficients  # (CasADi: lazily)
 
     coefficients = friction_coefficients(model)
