@@ -101,3 +101,25 @@ def test_excite_on_a_planar_arm_keeps_its_limits(tmp_path):
     assert cond["designed"] < cond["random_fourier"]
     assert report["config"]["base_parameters"] == 11
     assert (out / "excitation.toml").is_file()
+
+
+@pytest.mark.parametrize("command, options", [
+    ("robustness", ["--samples", "2", "--phi", "0.01", "--controller", "ismc"]),
+    ("hardware", ["--profiles", "lab_2dof", "--torque-factors", "2", "--periods", "0.001",
+                  "--delays", "1", "--encoder-bits", "14", "--friction-factors", "1",
+                  "--controller", "computed_torque"]),
+    ("tune", ["--controller", "computed_torque", "--maxiter", "1", "--popsize", "2",
+              "--samples", "1"]),
+])
+def test_every_study_runs_on_the_identified_planar_arm(identified, tmp_path, command, options):
+    """The identified folder is a model like any other: the studies besides compare take it
+    unchanged (a short run each, its results written)."""
+    import importlib
+
+    from armctl.commands import COMMANDS
+
+    out = identified[3]
+    main = importlib.import_module(COMMANDS[command].module).main
+    assert main(["--model", str(out), "--duration", "0.2", "--no-plots", "--quiet",
+                 "--out", str(tmp_path / command), *options]) == 0
+    assert any((tmp_path / command).glob("*.json"))
