@@ -28,7 +28,9 @@ def test_a_failure_in_the_child_is_raised_here_as_the_same_error(tmp_path):
 
 def test_when_this_side_fails_the_child_is_ended(tmp_path):
     def slow():
-        (tmp_path / "pid").write_text(str(os.getpid()))
+        # whole or not at all: the other side may end this one as soon as the file exists
+        (tmp_path / "pid.tmp").write_text(str(os.getpid()))
+        os.replace(tmp_path / "pid.tmp", tmp_path / "pid")
         time.sleep(60)
 
     def fail():
