@@ -196,10 +196,11 @@ class LQRT(GainsMixin):
         if self.effort_limit is None:
             return ref.q - x[: self.n]
         # conditional integration: while the feedback is scaled down to the drives' limits
-        # (or a command exceeds a limit) no joint winds up
-        feedforward, feedback = self._terms(x, xi, ref)
-        free = ca.logic_and(self.feedback_scale(feedforward, feedback) >= 1,
-                            ca.mmax(ca.fabs(u) - ca.DM(self.effort_limit)) < 0)
+        # (some joint's command then sits at its limit) or a command exceeds a limit, no joint
+        # winds up; read from u itself, so that the model terms are not evaluated twice a step
+        # (the margin keeps a command rounded to just inside its limit from counting as free)
+        limit = ca.DM(self.effort_limit * (1 - 1e-9))
+        free = ca.mmax(ca.fabs(u) - limit) < 0
         return ca.if_else(free, ref.q - x[: self.n], ca.DM.zeros(self.n))
 
 
