@@ -18,7 +18,8 @@ and OISMC act on accelerations through ``M(q)`` with bandwidth weights (10 rad/s
 design pose (their poles at the bandwidth), with the discrete Riccati equation at the
 profile's period when the law is sampled; LQRT acts on the state error and, beyond the
 drives' effort limits, scales its whole feedback down (direction kept) without integrating;
-super-twisting's gains are per joint from the rows of ``M^-1``; computed torque places each
+super-twisting's gains are per joint from the rows of ``M^-1``, its twisting linear inside
+the layer the loop's timing holds; computed torque places each
 joint's error at 10 rad/s, critically damped.
 """
 from __future__ import annotations

@@ -47,6 +47,29 @@ random points) and :data:`INERTIA_SAMPLES` points drawn uniformly with the fixed
 :data:`INERTIA_SEED`, so the design is reproducible; a sample can miss the true minimum
 between points, by little for the smooth ``M`` of an arm.
 
+**Sampled, and the boundary layer.** Evaluated every ``T`` seconds and acting ``lag`` late
+(``tau = T + lag``), the law's ``k1 |s|^(1/2) sign(s)`` cannot keep ``s`` at 0: its gain
+``k1 / (2 |s|^(1/2))`` grows without bound as ``s`` shrinks, and where it passes about
+``1 / (2 tau)``, at ``|s| ~ k1^2 tau^2``, the sampled loop chatters (Levant's sampled accuracy,
+``|s| = O(L tau^2)``). With ``loop_delay = tau > 0`` the twisting is linear inside the layer
+
+    phi_i = (2 k1_i tau)^2   (rad/s),
+
+where that gain is ``1 / (2 tau)``, the rule the per-arm ISMC and OISMC layers follow
+(:func:`sim.controllers.arm_design.boundary_layer`):
+
+    k1 |s|^(1/2) sign(s)  ->  k1 max(|s|, phi)^(1/2) sat(s / phi),
+    k2 sign(s)            ->  k2 sat(s / phi),
+
+both continuous at ``|s| = phi`` and equal to the law above outside it. Inside, ``s`` obeys
+the linear ``ds/dt = -s / (2 tau) + z``, ``dz/dt = -k2 s / phi`` (a PI on ``s``; with
+``k2 = 1.1 L`` and ``k1 = 1.5 sqrt(L)``, ``k2 / phi = 0.12 / tau^2`` whatever ``L``: damping
+ratio 0.71 at ``0.35 / tau``), which a constant ``rho`` leaves at ``s = 0`` but which trades
+the finite-time convergence for an exponential one inside the layer. On Kinova under
+``profiles/lab_any_arm.toml`` (``tau`` = 2.8 ms, the wrist's ``L = 58,000 rad/s^3``) the law
+without the layer left joints 4 and 6 chattering within +-11 mrad after 5 s of case I; the
+per-arm design (:func:`arm_design`) sets ``loop_delay`` from the law's loop timing.
+
 The law knows nothing of an actuator's torque limit: while the torque saturates, ``s``
 stays away from 0 and ``w`` integrates on (windup), which a tight limit (a hardware
 profile's ``[actuator]``) turns into large overshoots.
@@ -66,17 +89,20 @@ import casadi as ca
 import numpy as np
 
 from sim.controllers.arm_design import (
+    LoopTiming,
     friction_design,
     inertia_bounds,
     inverse_inertia_bounds,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
+from sim.controllers.design import switching
 from sim.controllers.gains import GainsMixin
 from sim.controllers.model_terms import NominalDynamics, check_friction_band
-from sim.core.checks import check_positive
+from sim.core.checks import check_nonnegative, check_positive
 from sim.core.linearisation import LinearModel
 
-__all__ = ["SuperTwistingSettings", "SuperTwisting", "design_super_twisting", "SPEC"]
+__all__ = ["SuperTwistingSettings", "SuperTwisting", "design_super_twisting", "arm_design",
+           "SPEC"]
 
 @dataclass(frozen=True)
 class SuperTwistingSettings:
@@ -105,6 +131,10 @@ class SuperTwistingSettings:
         Coulomb part saturated within the band (:mod:`sim.controllers.model_terms`); None (the
         default) at the measured rate. The per-arm designs set it
         (:func:`sim.controllers.arm_design.friction_bands`).
+    loop_delay : float
+        ``tau`` (s), >= 0: the delay of the loop the law runs in (its period plus its lag),
+        for which the twisting is linear inside the layer ``phi_i = (2 k1_i tau)^2`` (module
+        docstring); 0 (the default) is Levant's law as written. The per-arm design sets it.
     """
 
     bandwidth: float = 10.0
@@ -112,12 +142,14 @@ class SuperTwistingSettings:
     k1_factor: float = 1.5
     k2_factor: float = 1.1
     friction_band: tuple | None = None
+    loop_delay: float = 0.0
 
     def __post_init__(self):
         check_friction_band("SuperTwistingSettings", self.friction_band)
         check_positive("SuperTwistingSettings", bandwidth=self.bandwidth,
                        disturbance_rate=self.disturbance_rate, k1_factor=self.k1_factor,
                        k2_factor=self.k2_factor)
+        check_nonnegative("SuperTwistingSettings", loop_delay=self.loop_delay)
         if self.k2_factor <= 1:
             raise ValueError(f"SuperTwistingSettings.k2_factor = {self.k2_factor!r} must be > 1 "
                              "(k2 > L is necessary)")
@@ -133,6 +165,8 @@ class SuperTwisting(GainsMixin):
         ``(lambda_min, lambda_max)`` of M(q) over the joint ranges (kg m^2).
     rate_bound : ndarray
         ``L_i`` (rad/s^3, shape (n,)) the gains of each joint are designed for.
+
+    With ``loop_delay > 0`` the gains hold ``phi`` (rad/s, (n, 1)) too, the boundary layer.
     """
 
     name = "super_twisting"
@@ -150,6 +184,8 @@ class SuperTwisting(GainsMixin):
         self.gains = {"lam": settings.bandwidth * np.ones((model.n, 1)),
                       "k1": settings.k1_factor * np.sqrt(L),
                       "k2": settings.k2_factor * L}
+        if settings.loop_delay > 0:
+            self.gains["phi"] = (2 * settings.loop_delay * self.gains["k1"]) ** 2
         self._nominal = NominalDynamics(model, settings.friction_band)
 
     def _errors(self, x, ref: ReferenceSample):
@@ -164,21 +200,35 @@ class SuperTwisting(GainsMixin):
     def initial_state(self, x0, ref0: ReferenceSample):
         return ca.DM.zeros(self.n)
 
+    def _twisting(self, s):
+        """``k1 |s|^(1/2) sign(s)``, or with the layer ``k1 max(|s|, phi)^(1/2) sat(s/phi)``."""
+        phi = self.optional_gain("phi")
+        if phi is None:
+            return self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s)
+        return self.gain("k1") * ca.sqrt(ca.fmax(ca.fabs(s), phi)) * switching(s, phi)
+
     def output(self, x, xi, ref: ReferenceSample, switching: bool = True):
         q, dq = x[: self.n], x[self.n:]
         _, de = self._errors(x, ref)
-        s = self.surface(x, ref)
-        twisting = self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s) + xi if switching else xi
+        twisting = self._twisting(self.surface(x, ref)) + xi if switching else xi
         acceleration = ref.ddq + self.gain("lam") * de + twisting
         return self._nominal.inverse_dynamics(q, dq, acceleration, ref)
 
-    def linear_output(self, x, xi, ref: ReferenceSample):
-        """The law without ``k1 |s|^(1/2) sign(s)``, which has no derivative on the surface:
-        what :mod:`sim.engine.stability` linearises."""
-        return self.output(x, xi, ref, switching=False)
+    @property
+    def linear_note(self) -> str:
+        """What :mod:`sim.engine.stability` says of :meth:`linear_output`."""
+        if "phi" in self.gains:
+            return "linearised inside its boundary layer (the twisting as k1 s / phi^(1/2))"
+        return "linearised without its switching terms (linear_output)"
+
+    def linear_output(self, x, xi, ref: ReferenceSample, **options):
+        """What :mod:`sim.engine.stability` linearises: the law without
+        ``k1 |s|^(1/2) sign(s)``, which has no derivative on the surface, or with a boundary
+        layer the whole law (linear inside it)."""
+        return self.output(x, xi, ref, switching="phi" in self.gains)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
-        return self.gain("k2") * ca.sign(self.surface(x, ref))
+        return self.gain("k2") * switching(self.surface(x, ref), self.optional_gain("phi"))
 
 
 def design_super_twisting(settings: SuperTwistingSettings, model,
@@ -186,6 +236,14 @@ def design_super_twisting(settings: SuperTwistingSettings, model,
     """Gains from ``D`` and the sampled row sums of ``M^-1`` (module docstring); ``linear``
     is accepted for the common signature."""
     return SuperTwisting(settings, model, inertia_bounds(model), inverse_inertia_bounds(model))
+
+
+def arm_design(model, timing: LoopTiming) -> dict:
+    """On an arm other than the paper's: the boundary layer for the law's loop timing,
+    ``loop_delay = T + lag`` (module docstring), and the friction compensation
+    (:func:`~sim.controllers.arm_design.friction_design`); the gains stay Levant's from the
+    row sums."""
+    return {"loop_delay": timing.period + timing.lag, **friction_design(model, timing)}
 
 
 def tunable(settings: SuperTwistingSettings) -> dict:
@@ -196,5 +254,5 @@ def tunable(settings: SuperTwistingSettings) -> dict:
 
 SPEC = ControllerSpec(name="super_twisting", title="Super-twisting",
                       settings=SuperTwistingSettings, design=design_super_twisting,
-                      tunable=tunable, arm_design=friction_design, color="tab:brown",
+                      tunable=tunable, arm_design=arm_design, color="tab:brown",
                       order=4)

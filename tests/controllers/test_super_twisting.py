@@ -3,6 +3,7 @@ accuracy, its limit without twisting, the engine."""
 import dataclasses
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -117,6 +118,30 @@ def test_law_at_a_hand_computed_state(arm2):
     np.testing.assert_array_equal(xi0, [0.0, 0.0])
 
 
+def test_the_boundary_layer_is_linear_inside_and_levants_law_outside(arm2):
+    """With ``loop_delay = tau``: ``phi = (2 k1 tau)^2``; one joint inside the layer (the
+    twisting ``k1 s / phi^(1/2)``, ``dw/dt = k2 s / phi``), one outside (the law as written);
+    the twisting's gain inside is ``1 / (2 tau)``."""
+    tau = 2.8e-3
+    ctl = _design(arm2, bandwidth=6.0, disturbance_rate=3.0, loop_delay=tau)
+    lam, k1, k2, phi = (ctl.gains[k].ravel() for k in ("lam", "k1", "k2", "phi"))
+    np.testing.assert_allclose(phi, (2 * k1 * tau) ** 2, rtol=1e-15)
+    np.testing.assert_allclose(k1 / np.sqrt(phi), 1 / (2 * tau), rtol=1e-14)
+    assert "phi" not in _design(arm2).gains  # none by default
+    q, dq_r = X[:2], np.array([X[2], X[3]])
+    s = np.array([0.4 * phi[0], 3.0 * phi[1]])  # joint 1 inside, joint 2 outside
+    q_r = q + (s - (dq_r - X[2:])) / lam  # s = de + lam e with de = 0
+    w = np.array([0.4, -1.5])
+    u, dxi, _ = evaluate_law(ctl, X, w, q_r, dq_r, DDQ_R)
+    M, V, G = appendix_i_numpy(q, X[2:], arm2.p)
+    twisting = np.array([k1[0] * s[0] / np.sqrt(phi[0]), k1[1] * np.sqrt(s[1])])
+    np.testing.assert_allclose(u, M @ (DDQ_R + twisting + w) + V + G, rtol=1e-12)
+    np.testing.assert_allclose(dxi, [k2[0] * 0.4, k2[1]], rtol=1e-12)
+    # continuous at the layer's edge
+    edge = ctl._twisting(ca.DM(phi * (1 - 1e-12))), ctl._twisting(ca.DM(phi * (1 + 1e-12)))
+    np.testing.assert_allclose(*(np.asarray(v).ravel() for v in edge), rtol=1e-10)
+
+
 def _sliding(arm2, ctl, dt, duration=1.5, d=SINE):
     """Case I under the sine disturbance: times and s = de + Lambda e (rad/s)."""
     case = paper_cases()["I"]
@@ -223,7 +248,8 @@ def test_compiled_equals_virtual_machine(arm2, tmp_path):
 
 @pytest.mark.parametrize("field, value", [("bandwidth", 0.0), ("disturbance_rate", -1.0),
                                           ("k1_factor", float("nan")), ("k2_factor", 1.0),
-                                          ("k2_factor", 0.5)])
+                                          ("k2_factor", 0.5), ("loop_delay", -1e-3),
+                                          ("loop_delay", float("inf"))])
 def test_settings_reject_bad_values(field, value):
     with pytest.raises(ValueError, match=f"{field} = "):
         SuperTwistingSettings(**{field: value})

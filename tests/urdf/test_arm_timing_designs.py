@@ -91,6 +91,29 @@ def test_the_layer_keeps_the_sampled_loop_stable_and_a_thinner_one_does_not(pand
     assert check_stability(panda, thin, SETTINGS, lab, q=q).numerically_stable
 
 
+def test_super_twisting_per_arm_layer_holds_the_sampled_loop_and_a_thinner_one_does_not(panda,
+                                                                                       lab):
+    """The per-arm super-twisting is linear inside ``phi = (2 k1 (T + lag))^2``: the sampled
+    loop is stable there (linearised through the layer), and with a layer 16 times thinner
+    (``loop_delay`` 4 times shorter) it is not, as ISMC's and OISMC's layers. In the ideal
+    loop ``tau`` is the step."""
+    timing = loop_timing(SETTINGS, lab)
+    q = design_pose(panda)
+    st = controller_settings("super_twisting", PAPER, panda, timing)
+    assert st.loop_delay == timing.period + timing.lag
+    assert controller_settings("super_twisting", PAPER, panda,
+                               loop_timing(SETTINGS)).loop_delay == SETTINGS.dt
+    designed = design_controller("super_twisting", panda, PAPER, timing)
+    np.testing.assert_allclose(designed.gains["phi"], (2 * st.loop_delay * designed.gains["k1"])
+                               ** 2, rtol=1e-15)
+    report = check_stability(panda, designed, SETTINGS, lab, q=q)
+    assert report.numerically_stable, report.step_radius
+    assert "boundary layer" in " ".join(report.notes)
+    thin = design_controller("super_twisting", panda, PAPER, timing,
+                             loop_delay=st.loop_delay / 4)
+    assert not check_stability(panda, thin, SETTINGS, lab, q=q).numerically_stable
+
+
 def test_zero_order_hold_and_the_discrete_gain_tend_to_the_continuous_ones():
     A = np.array([[0.0, 1.0], [-4.0, -0.5]])
     B = np.array([[0.0], [2.0]])

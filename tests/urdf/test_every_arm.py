@@ -29,12 +29,11 @@ LOOPS = {"ideal": [], "lab": ["--hardware", "lab_any_arm"]}
 LAB_ARMS = ["panda_finger", "kinova", "xarm7"]
 RUNS = [(arm, "ideal") for arm in ACCEPTANCE_ARMS] + [(arm, "lab") for arm in LAB_ARMS]
 #: (arm, loop) -> the laws known not to settle there, and why (measured; the test fails when
-#: one of them starts to settle, so that this list only shrinks): super-twisting's sampled
-#: chattering grows as L T^2, and on Kinova's light wrist (row sum of M^-1 11,586, so L =
-#: 58,000 rad/s^3) the 1 kHz loop leaves joints 4 and 6 within +-11 mrad, wider than the 2 %
-#: band (4.6 mrad) of the 0.23 rad steps the velocity limits allow (disturbance_rate = 1
-#: instead of 5 settles them)
-KNOWN_UNSETTLED = {("kinova", "lab"): {"super_twisting"}}
+#: one of them starts to settle, so that this list only shrinks). Empty since super-twisting's
+#: twisting is linear inside the layer its loop's timing holds: before, its sampled chattering
+#: (growing as L T^2) left Kinova's light wrist within +-11 mrad under the lab profile, wider
+#: than the 2 % band (4.6 mrad) of the 0.23 rad steps the velocity limits allow
+KNOWN_UNSETTLED: dict = {}
 
 
 @pytest.fixture(scope="module")
