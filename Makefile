@@ -22,11 +22,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# the four committed models in one command, one process per core (the same files as
+# `python -m derive --links 2`, `--links 3`, `--links 2 --q1-zero hanging`, `... upright`)
 derive: $(STAMP)
-	$(PY) -m derive --links 2
-	$(PY) -m derive --links 3
-	$(PY) -m derive --links 2 --q1-zero hanging --out generated/arm2_hanging
-	$(PY) -m derive --links 2 --q1-zero upright --out generated/arm2_upright
+	$(PY) -m derive --committed
 
 # the tests in parallel, one worker per core (pytest-xdist)
 test: $(STAMP)

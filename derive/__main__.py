@@ -2,9 +2,12 @@
 
 ``--links N`` derives the planar arm of N uniform rods (``generated/arm<N>``);
 ``--urdf FILE`` derives the serial chain of a URDF (``generated/<NAME>``, NAME
-defaulting to the URDF's robot name). In a source checkout the default folder is its
-``generated/``; an installed armctl needs ``--out`` (its models are read-only package
-data). Bad input exits with status 2 and one line.
+defaulting to the URDF's robot name); ``--committed`` derives every planar model committed
+under ``generated/`` in one command (what ``make derive`` runs: one start-up, the shared
+SymPy work done once, one worker process per core; :mod:`derive.codegen.batch`). In a
+source checkout the default folder is its ``generated/``; an installed armctl needs
+``--out`` (its models are read-only package data). Bad input exits with status 2 and one
+line.
 """
 from __future__ import annotations
 
@@ -46,6 +49,11 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                              "unless horizontal")
     parser.add_argument("--urdf", type=Path, default=None, metavar="FILE",
                         help="derive the serial chain of this URDF instead")
+    parser.add_argument("--committed", action="store_true",
+                        help="derive every planar model committed under generated/ (arm2, "
+                             "arm3, arm2_hanging, arm2_upright: what `make derive` runs) in "
+                             "one command, one worker process per core; --out is then the "
+                             "folder that receives their folders (default generated/)")
     parser.add_argument("--base", default=None, metavar="LINK",
                         help="with --urdf: first link of the chain (default the root link)")
     parser.add_argument("--tip", default=None, metavar="LINK",
@@ -97,7 +105,14 @@ def _stage_bar(quiet: bool):
 def main(argv=None, prog: str = "python -m derive") -> int:
     parser = _parser(prog)
     args = parser.parse_args(argv)
-    if args.urdf is None:
+    if args.committed:
+        for flag in ("links", "q1_zero", "urdf", "base", "tip", "name"):
+            if getattr(args, flag) is not None:
+                parser.error(f"argument --{flag.replace('_', '-')}: not with --committed")
+        for flag in ("strict", "force"):
+            if getattr(args, flag):
+                parser.error(f"argument --{flag}: not with --committed")
+    elif args.urdf is None:
         for flag in ("base", "tip", "name"):
             if getattr(args, flag) is not None:
                 parser.error(f"argument --{flag}: only with --urdf")
@@ -122,6 +137,9 @@ def main(argv=None, prog: str = "python -m derive") -> int:
     from armctl.base.output_folder import signals_end_the_block
 
     with signals_end_the_block(), one_line_warnings():  # SIGTERM, Ctrl-C: the temporary folder is removed
+        if args.committed:
+            return _committed(parser, args.out if args.out is not None else models,
+                              args.quiet)
         if args.urdf is None:
             return _planar(parser, args.links if args.links is not None else 2,
                            args.q1_zero or "horizontal", args.out, models, args.quiet)
@@ -165,6 +183,47 @@ def _planar(parser, links: int, q1_zero: str, out: Path | None, models: Path | N
         close()
     _report(manifest, out, time.perf_counter() - start)
     return 0
+
+
+def _committed(parser, root: Path, quiet: bool) -> int:
+    """``--committed``: the models of :data:`derive.codegen.batch.COMMITTED` into ``root``;
+    one line per model, in that order; the status of the first that failed, else 0."""
+    from derive.codegen.artifacts import OutputFolderError, check_output_folder
+    from derive.codegen.batch import COMMITTED, WorkerError, derive_models
+
+    try:
+        for name, _, _ in COMMITTED:
+            check_output_folder(root / name)  # all of them before any derivation
+    except OutputFolderError as err:
+        return _fail(parser, err)
+    bar = None
+
+    def report(outcome) -> None:
+        nonlocal bar
+        if bar is None:  # after the workers are forked: no tqdm thread is copied into them
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(COMMITTED), unit="model", file=sys.stderr, leave=False,
+                       disable=quiet or not sys.stderr.isatty())
+        bar.update(1)
+        bar.set_description_str(outcome.name)
+    try:
+        outcomes = derive_models(COMMITTED, root, report=report)
+    except WorkerError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 1
+    finally:
+        if bar is not None:
+            bar.close()
+    status = 0
+    for outcome in outcomes:
+        if outcome.status:
+            print(f"{parser.prog}: error: {outcome.message}", file=sys.stderr)
+            status = status or outcome.status
+        else:
+            print(f"derived {outcome.name}: {outcome.links} joints, {outcome.functions} "
+                  f"functions into {outcome.out} in {outcome.seconds:.2f} s")
+    return status
 
 
 def _urdf(parser, args, models: Path | None) -> int:

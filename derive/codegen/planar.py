@@ -32,6 +32,7 @@ frames of the arm's URDF (:mod:`derive.planar.urdf`); the manifest's ``regressor
 from __future__ import annotations
 
 import hashlib
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -114,10 +115,18 @@ def build_functions(arm: PlanarArm, progress=_silent) -> dict[str, ca.Function]:
     return functions
 
 
-def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
-    """Appendix II's printed A and B as a function of ``p`` (l := l1)."""
+@lru_cache(maxsize=None)
+def _printed_state_space() -> tuple:
+    """``(symbols, A, B)`` of Appendix II as printed, simplified once per process (every
+    2-link arm has the same)."""
     s = hand_symbols()
     A, B = hand_state_space(s, printed_terms(s))
+    return s, A.as_immutable(), B.as_immutable()
+
+
+def _hand_linearisation(arm: PlanarArm, p: ca.SX) -> ca.Function:
+    """Appendix II's printed A and B as a function of ``p`` (l := l1)."""
+    s, A, B = _printed_state_space()
     index = {name: i for i, name in enumerate(str(v) for v in arm.p)}
     to_sx = SympyToCasadi({s.m1: p[index["m1"]], s.m2: p[index["m2"]], s.l: p[index["l1"]],
                            s.g: p[index["g"]]})

@@ -6,7 +6,7 @@ import sympy as sp
 
 from armctl.base.interrupts import raise_if_interrupted
 
-__all__ = ["SympyToCasadi"]
+__all__ = ["SympyToCasadi", "sort_key"]
 
 _FUNCTIONS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp,
               sp.log: ca.log, sp.sqrt: ca.sqrt, sp.sign: ca.sign}
@@ -22,13 +22,20 @@ class SympyToCasadi:
 
     Notes
     -----
-    Arguments of sums and products are visited in SymPy's canonical sort order,
-    so the SX graph, and hence the generated code, does not depend on Python's
-    hash seed.
+    Arguments of sums and products are visited in SymPy's canonical sort order
+    (``sympy.default_sort_key``, computed by :func:`sort_key`), so the SX graph, and hence
+    the generated code, does not depend on Python's hash seed.
     """
 
     def __init__(self, symbols: dict[sp.Symbol, ca.SX]):
         self._cache: dict[sp.Basic, ca.SX] = dict(symbols)
+        self._keys: dict[sp.Basic, tuple] = {}
+
+    def _key(self, expr: sp.Basic) -> tuple:
+        key = self._keys.get(expr)
+        if key is None:
+            key = self._keys[expr] = sort_key(expr, self._key)
+        return key
 
     def bind(self, symbol: sp.Symbol, value: ca.SX) -> None:
         """Let ``symbol`` stand for ``value`` from now on (a named intermediate)."""
@@ -56,13 +63,14 @@ class SympyToCasadi:
             return ca.SX(float(expr))
         if expr.is_Symbol:
             raise KeyError(f"no CasADi symbol given for SymPy symbol {expr}")
-        args = sorted(expr.args, key=sp.default_sort_key)
         if expr.is_Add:
+            args = sorted(expr.args, key=self._key)
             out = self(args[0])
             for a in args[1:]:
                 out = out + self(a)
             return out
         if expr.is_Mul:
+            args = sorted(expr.args, key=self._key)
             out = self(args[0])
             for a in args[1:]:
                 out = out * self(a)
@@ -79,3 +87,34 @@ class SympyToCasadi:
         if func is not None:
             return func(self(expr.args[0]))
         raise NotImplementedError(f"cannot translate {expr.func.__name__} ({expr}) to CasADi")
+
+
+_ONE_KEY = sp.S.One.sort_key()
+
+
+def sort_key(expr: sp.Basic, key_of=None) -> tuple:
+    """``sympy.default_sort_key(expr)``, the same tuple, computed faster for the nodes most
+    of a derivation is made of; ``key_of(arg)`` gives the key of a factor (default this
+    function; a memo of it saves recomputing shared factors).
+
+    SymPy's key of a symbol ``x`` is ``(class_key, (1, ("x",)), key(1), 1)``; of a product
+    ``c f1 ... fk`` (``c`` the numeric coefficient, 1 if none, ``k >= 2`` commutative
+    factors) it is ``(Mul.class_key, (k, sorted keys of the f), key(1), c)``, the factors
+    being sorted by their keys (``Expr.sort_key``, ``Mul.as_ordered_factors``). SymPy
+    computes the latter through ``as_coeff_Mul`` and ``args_cnc``, building a new product
+    each time, and its cache holds only the last 1000 keys, so a large model's keys were
+    most of its translation time. Every other node (sums, powers, functions, numbers,
+    dummies, a product of fewer than two factors or with non-commutative ones) is given to
+    ``sympy.default_sort_key``. ``tests/test_derive_speed.py`` checks the two agree.
+    """
+    cls = type(expr)
+    if cls is sp.Symbol:
+        return cls.class_key(), (1, (expr.name,)), _ONE_KEY, sp.S.One
+    if cls is sp.Mul:
+        args = expr.args
+        coeff, factors = (args[0], args[1:]) if args[0].is_Number else (sp.S.One, args)
+        if len(factors) >= 2 and all(f.is_commutative and not f.is_Number for f in factors):
+            key_of = key_of or sort_key
+            keys = tuple(sorted(key_of(f) for f in factors))
+            return cls.class_key(), (len(keys), keys), _ONE_KEY, coeff
+    return sp.default_sort_key(expr)

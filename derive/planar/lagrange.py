@@ -20,7 +20,8 @@ import sympy as sp
 from derive.planar.arm import PlanarArm
 from derive.planar.kinematics import absolute_angles
 
-__all__ = ["EquationsOfMotion", "kinetic_energy", "potential_energy", "derive_equations"]
+__all__ = ["EquationsOfMotion", "kinetic_energy", "kinetic_terms", "potential_energy",
+           "derive_equations"]
 
 
 def _point_speed_squared(arm: PlanarArm, radii: list[sp.Expr]) -> sp.Expr:
@@ -110,10 +111,18 @@ class EquationsOfMotion:
         return sp.expand(lhs - (self.M * arm.ddq + self.V + self.G))
 
 
-def derive_equations(arm: PlanarArm) -> EquationsOfMotion:
-    """Derive M, C, V, G of ``arm`` from its energies (see module docstring)."""
+#: (T, M, C, V) per :func:`_kinetic_key`, derived once per process (:func:`kinetic_terms`).
+_KINETIC: dict[tuple, tuple] = {}
+
+
+def _kinetic_key(arm: PlanarArm) -> tuple:
+    """What the kinetic energy of ``arm`` depends on: its symbols, not where ``q1 = 0``
+    points (:func:`kinetic_energy` uses only differences of the link angles)."""
+    return arm.n, tuple(arm.q), tuple(arm.dq), arm.m, arm.l, arm.mp
+
+
+def _derive_kinetic_terms(arm: PlanarArm) -> tuple:
     T = kinetic_energy(arm)
-    P = potential_energy(arm)
     n = arm.n
     M = sp.hessian(T, list(arm.dq)).applyfunc(sp.factor_terms)
     dM = [M.diff(qk) for qk in arm.q]
@@ -124,5 +133,24 @@ def derive_equations(arm: PlanarArm) -> EquationsOfMotion:
                 (dM[k][i, j] + dM[j][i, k] - dM[i][j, k]) / 2 * arm.dq[k] for k in range(n)
             )))
     V = (C * arm.dq).applyfunc(lambda e: sp.factor_terms(sp.expand(e)))
+    return T, M.as_immutable(), C.as_immutable(), V.as_immutable()
+
+
+def kinetic_terms(arm: PlanarArm) -> tuple:
+    """``(T, M, C, V)`` of ``arm`` (module docstring): the kinetic energy and what comes
+    from it alone. Derived once per process for all arms with the same symbols, so the arms
+    that differ only in where ``q1 = 0`` points (``q1_zero``) share the work; the matrices
+    returned are fresh mutable copies."""
+    key = _kinetic_key(arm)
+    if key not in _KINETIC:
+        _KINETIC[key] = _derive_kinetic_terms(arm)
+    T, M, C, V = _KINETIC[key]
+    return T, M.as_mutable(), C.as_mutable(), V.as_mutable()
+
+
+def derive_equations(arm: PlanarArm) -> EquationsOfMotion:
+    """Derive M, C, V, G of ``arm`` from its energies (see module docstring)."""
+    T, M, C, V = kinetic_terms(arm)
+    P = potential_energy(arm)
     G = sp.Matrix([sp.factor_terms(sp.diff(P, qi)) for qi in arm.q])
     return EquationsOfMotion(arm=arm, M=M, C=C, V=V, G=G, T=T, P=P)
