@@ -58,7 +58,9 @@ def _edge_cases() -> list:
     return [x, -x, 2 * x, -2 * x * y, sp.Rational(1, 3) * x * y * z, 2.5 * x * y,
             x * y ** 2, (x + y) * z, (x + 1) * (y - 1) * x, sp.sin(x) * sp.cos(y),
             x ** -1 * y, sp.exp(x) * y, sp.pi * x * y, a * b * x, d * x, sp.Float(0.5) * d * y,
-            x * y, y * x, sp.sign(x) * y, sp.Mul(x, y, evaluate=False), sp.S.Half * x * y]
+            x * y, y * x, sp.sign(x) * y, sp.Mul(x, y, evaluate=False), sp.S.Half * x * y,
+            (x * y) ** 2, (x * y) ** 2 * z, x * y + (x * y) ** 2, (x + y) * (x - y) * z,
+            (x + y) * (x + z), 3 * (x + y) * (x + z) * sp.cos(x + y)]
 
 
 def test_sort_key_is_sympys_on_every_node_of_a_derivation():
@@ -84,10 +86,10 @@ def test_sort_key_is_sympys_on_every_node_of_a_derivation():
         if expr not in memo:
             memo[expr] = to_casadi.sort_key(expr, key_of)
         return memo[expr]
-    wrong = [e for e in nodes if key_of(e) != sp.default_sort_key(e)]
+    wrong = [e for e in nodes if key_of(e).value() != sp.default_sort_key(e)]
     assert not wrong, wrong[:5]
-    products = [e for e in nodes if type(e) is sp.Mul]
-    assert sorted(products, key=key_of) == sorted(products, key=sp.default_sort_key)
+    every = list(nodes)  # sums, products, powers of products, symbols, numbers mixed
+    assert sorted(every, key=key_of) == sorted(every, key=sp.default_sort_key)
 
 
 def test_translation_is_the_one_of_sympys_keys(monkeypatch):

@@ -6,7 +6,7 @@ import sympy as sp
 
 from armctl.base.interrupts import raise_if_interrupted
 
-__all__ = ["SympyToCasadi", "sort_key"]
+__all__ = ["SympyToCasadi", "SortKey", "sort_key"]
 
 _FUNCTIONS = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp,
               sp.log: ca.log, sp.sqrt: ca.sqrt, sp.sign: ca.sign}
@@ -92,29 +92,107 @@ class SympyToCasadi:
 _ONE_KEY = sp.S.One.sort_key()
 
 
-def sort_key(expr: sp.Basic, key_of=None) -> tuple:
-    """``sympy.default_sort_key(expr)``, the same tuple, computed faster for the nodes most
-    of a derivation is made of; ``key_of(arg)`` gives the key of a factor (default this
-    function; a memo of it saves recomputing shared factors).
+class SortKey:
+    """``sympy.default_sort_key`` of one expression, ordered as that tuple, but computed
+    only as far as a comparison needs (:func:`sort_key`).
+
+    The key is ``(head, *rest)``. Two keys whose heads differ compare as their heads, which
+    are cheap (the class key of a sum, a product, a symbol); only keys with equal heads
+    compute their rests, and a product's rest holds the keys of its factors as
+    :class:`SortKey` again, so a sum among them is keyed (SymPy's costliest key,
+    ``as_ordered_terms``) only when it meets another sum there. Against a plain tuple (a
+    key SymPy computed, such as the one of a power of a product) it compares as
+    :meth:`value`.
+    """
+
+    __slots__ = ("head", "_rest", "_expr", "_key_of")
+
+    def __init__(self, head: tuple, rest: tuple | None = None, expr=None, key_of=None):
+        self.head, self._rest, self._expr, self._key_of = head, rest, expr, key_of
+
+    def rest(self) -> tuple:
+        """The key after its head (computed on first use)."""
+        if self._rest is None:
+            self._rest = _rest(self._expr, self._key_of)
+            self._expr = self._key_of = None
+        return self._rest
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, SortKey):
+            return self is other or (self.head == other.head and self.rest() == other.rest())
+        return self.value() == other  # SymPy's own key, met inside one of its keys
+
+    def __lt__(self, other) -> bool:
+        if not isinstance(other, SortKey):
+            return self.value() < other
+        if self.head != other.head:
+            return self.head < other.head
+        return self.rest() < other.rest()
+
+    def __gt__(self, other) -> bool:
+        if not isinstance(other, SortKey):
+            return self.value() > other
+        return other < self
+
+    __hash__ = None
+
+    def value(self) -> tuple:
+        """The whole key as SymPy's tuple."""
+        return (self.head, *_value(self.rest()))
+
+
+def _value(part):
+    if isinstance(part, SortKey):
+        return part.value()
+    if isinstance(part, tuple):
+        return tuple(_value(p) for p in part)
+    return part
+
+
+def _product(expr):
+    """``(coefficient, factors)`` of a product SymPy keys by its factors (module function
+    :func:`sort_key`), or None."""
+    if type(expr) is not sp.Mul or expr.is_commutative is not True:  # all factors commute
+        return None
+    args = expr.args
+    coeff, factors = (args[0], args[1:]) if args[0].is_Number else (sp.S.One, args)
+    if len(factors) >= 2 and not any(f.is_Number for f in factors):
+        return coeff, factors
+    return None
+
+
+def _rest(expr, key_of) -> tuple:
+    product = _product(expr)
+    if product is not None:
+        coeff, factors = product
+        keys = tuple(sorted(key_of(f) for f in factors))
+        return (len(keys), keys), _ONE_KEY, coeff
+    return sp.default_sort_key(expr)[1:]
+
+
+def sort_key(expr: sp.Basic, key_of=None) -> SortKey:
+    """``sympy.default_sort_key(expr)`` as a :class:`SortKey`: the same order, computed
+    faster for the nodes most of a derivation is made of; ``key_of(arg)`` gives the key of a
+    factor (default this function; a memo of it saves recomputing shared factors).
 
     SymPy's key of a symbol ``x`` is ``(class_key, (1, ("x",)), key(1), 1)``; of a product
     ``c f1 ... fk`` (``c`` the numeric coefficient, 1 if none, ``k >= 2`` commutative
     factors) it is ``(Mul.class_key, (k, sorted keys of the f), key(1), c)``, the factors
-    being sorted by their keys (``Expr.sort_key``, ``Mul.as_ordered_factors``). SymPy
-    computes the latter through ``as_coeff_Mul`` and ``args_cnc``, building a new product
-    each time, and its cache holds only the last 1000 keys, so a large model's keys were
-    most of its translation time. Every other node (sums, powers, functions, numbers,
-    dummies, a product of fewer than two factors or with non-commutative ones) is given to
+    being sorted by their keys (``Expr.sort_key``, ``Mul.as_ordered_factors``); of a sum its
+    head is ``Add.class_key`` (a sum has no numeric coefficient as a product). SymPy
+    computes a product's key through ``as_coeff_Mul`` and ``args_cnc``, building a new
+    product each time, a sum's through ``as_ordered_terms``, and its cache holds only the
+    last 1000 keys, so a large model's keys were most of its translation time. Every other
+    node (powers, functions, numbers, dummies, a product of fewer than two factors or with
+    non-commutative ones), and the rest of a sum's key, is SymPy's own
     ``sympy.default_sort_key``. ``tests/test_derive_speed.py`` checks the two agree.
     """
     cls = type(expr)
     if cls is sp.Symbol:
-        return cls.class_key(), (1, (expr.name,)), _ONE_KEY, sp.S.One
-    if cls is sp.Mul:
-        args = expr.args
-        coeff, factors = (args[0], args[1:]) if args[0].is_Number else (sp.S.One, args)
-        if len(factors) >= 2 and all(f.is_commutative and not f.is_Number for f in factors):
-            key_of = key_of or sort_key
-            keys = tuple(sorted(key_of(f) for f in factors))
-            return cls.class_key(), (len(keys), keys), _ONE_KEY, coeff
-    return sp.default_sort_key(expr)
+        return SortKey(cls.class_key(), ((1, (expr.name,)), _ONE_KEY, sp.S.One))
+    if _product(expr) is not None:
+        return SortKey(sp.Mul.class_key(), expr=expr, key_of=key_of or sort_key)
+    if cls is sp.Add:
+        return SortKey(sp.Add.class_key(), expr=expr, key_of=key_of or sort_key)
+    key = sp.default_sort_key(expr)
+    return SortKey(key[0], key[1:])
