@@ -230,6 +230,7 @@ def _urdf(parser, args, models: Path | None) -> int:
     from derive.chain.urdf import UrdfError, read_urdf
     from derive.codegen.artifacts import OutputFolderError
     from derive.codegen.chain import write_urdf_model
+    from derive.codegen.forked import WorkerError, cores
 
     start = time.perf_counter()
     out = args.out
@@ -243,9 +244,12 @@ def _urdf(parser, args, models: Path | None) -> int:
         out = args.out if args.out is not None else models / name
         _check_size(args)
         manifest = write_urdf_model(args.urdf, out, base=args.base, tip=args.tip, name=name,
-                                    strict=args.strict, force=args.force)
+                                    strict=args.strict, force=args.force, jobs=cores())
     except (UrdfError, OutputFolderError) as err:
         return _fail(parser, err)
+    except WorkerError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 1
     except OSError as err:
         return _full(parser, err, out)
     _report(manifest, out, time.perf_counter() - start)

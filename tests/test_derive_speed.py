@@ -20,6 +20,8 @@ import pytest
 import sympy as sp
 
 import derive.codegen.batch as batch
+import derive.codegen.chain as codegen_chain
+import derive.codegen.forked as forked
 import derive.codegen.to_casadi as to_casadi
 import derive.planar.lagrange as lagrange
 from bench.pinocchio_reference import REAL_ARMS, ROBOTS
@@ -30,6 +32,7 @@ from derive.chain.extract import extract_chain
 from derive.chain.regressor import derive_regression
 from derive.chain.urdf import read_urdf
 from derive.codegen.batch import COMMITTED, Outcome, WorkerError, derive_models, plan
+from derive.codegen.chain import write_urdf_model
 from derive.codegen.planar import _printed_state_space, build_functions
 from derive.planar.arm import planar_arm
 from derive.planar.hand_linearisation import (
@@ -213,3 +216,48 @@ def test_the_translation_of_a_product_keeps_its_numbers():
     fun = ca.Function("e", [sx, sy], [to_casadi.SympyToCasadi({x: sx, y: sy})(
         -2.5 * x * y ** 2 + (x + 1) * y)])
     assert float(fun(3.0, 2.0)) == pytest.approx(-2.5 * 3 * 4 + 4 * 2)
+
+
+def test_a_regressor_built_in_a_forked_process_writes_the_same_bytes(tmp_path):
+    """``--urdf``'s regressor built in a forked child (two jobs) and sent back as tapes: the
+    folder is the one of a single process, byte for byte (UR5: floats, every function)."""
+    urdf, tip = ROBOTS / REAL_ARMS["ur5"][0], REAL_ARMS["ur5"][1]
+    write_urdf_model(urdf, tmp_path / "one" / "ur5", tip=tip, jobs=1)
+    write_urdf_model(urdf, tmp_path / "two" / "ur5", tip=tip, jobs=2)
+    files = sorted(p.name for p in (tmp_path / "one" / "ur5").iterdir())
+    assert files == sorted(p.name for p in (tmp_path / "two" / "ur5").iterdir())
+    for file in files:
+        assert (tmp_path / "one" / "ur5" / file).read_bytes() == \
+            (tmp_path / "two" / "ur5" / file).read_bytes(), file
+
+
+def test_a_forked_regressor_that_dies_is_named_and_nothing_is_written(tmp_path, monkeypatch):
+    monkeypatch.setattr(codegen_chain, "_regressor_functions", lambda arm: os._exit(5))
+    with pytest.raises(WorkerError, match=r"building the regressor ended with status 5"):
+        write_urdf_model(ROOT / "models" / "paper_arm2.urdf", tmp_path / "arm", jobs=2)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_forked_tape_is_checked_like_any_tape():
+    """What comes back from the child is rebuilt by ``function_from_tape``, which refuses an
+    instruction outside the arithmetic ones."""
+    import multiprocessing
+
+    from armctl.base.tape import TapeError
+
+    x = ca.SX.sym("x")
+    receive, send = multiprocessing.Pipe(duplex=False)
+    forked._send(send, {"f": ca.Function("f", [x], [ca.sin(x) * 2])})
+    assert float(forked._receive(receive)["f"](0.5)) == pytest.approx(2 * 0.479425538604203)
+    bad = ca.Function("f", [x], [ca.sin(x)])
+    header = {"f": {"name": "f", "in": ["i0"], "out": ["o0"], "arrays": {}}}
+    tape = forked.tape_of(bad)
+    tape["ops"] = tape["ops"].copy()
+    tape["ops"][1, 0] = 9999  # no such operation
+    for part in forked.TAPE_KEYS:
+        header["f"]["arrays"][part] = [str(tape[part].dtype), list(tape[part].shape)]
+    send.send_bytes(json.dumps(header).encode())
+    for part in forked.TAPE_KEYS:
+        send.send_bytes(tape[part].tobytes())
+    with pytest.raises(TapeError):
+        forked._receive(receive)

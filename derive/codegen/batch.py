@@ -23,12 +23,12 @@ temporary folder as a single ``write_model`` does (:mod:`armctl.base.interrupts`
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from derive.codegen.artifacts import OutputFolderError
+from derive.codegen.forked import WorkerError, cores
 from derive.codegen.planar import write_model
 
 __all__ = ["COMMITTED", "Outcome", "WorkerError", "derive_models", "derive_in_turn",
@@ -56,18 +56,6 @@ class Outcome:
     links: int = 0
     functions: int = 0
     seconds: float = 0.0
-
-
-class WorkerError(RuntimeError):
-    """A worker process ended before it reported every model it was given."""
-
-
-def cores() -> int:
-    """The cores this process may run on (at least 1)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def plan(specs, jobs: int) -> list[list[tuple]]:

@@ -44,6 +44,7 @@ from derive.chain.extract import SerialChain, extract_chain
 from derive.chain.regressor import derive_regression
 from derive.chain.urdf import UrdfError, read_urdf
 from derive.codegen.artifacts import check_output_folder, write_folder
+from derive.codegen.forked import Forked
 from derive.codegen.linear_solve import LDLT
 from derive.codegen.regressor import build_regressor_functions, regressor_fields
 from derive.codegen.to_casadi import SympyToCasadi
@@ -171,16 +172,22 @@ def manifest_fields(chain: SerialChain, arm: SerialArm, urdf_name: str, urdf_sha
     }
 
 
+def _regressor_functions(arm: SerialArm) -> dict[str, ca.Function]:
+    return build_regressor_functions(arm, derive_regression(arm))
+
+
 def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
                      tip: str | None = None, name: str | None = None, strict: bool = False,
-                     force: bool = False) -> dict:
+                     force: bool = False, jobs: int = 1) -> dict:
     """Derive the chain ``base -> tip`` of ``urdf`` and write it into ``out_dir`` atomically,
     as the model ``name`` (default the folder's name).
 
     What the URDF reading notes (unknown elements or attributes, a moving joint without
     ``<limit>``, a moving link without ``<inertial>``, each with its line) is warned of, one
     ``warnings.warn`` each; ``strict`` refuses it instead. ``force`` accepts masses,
-    inertias, lengths and axes beyond :data:`derive.chain.physical.RANGES`.
+    inertias, lengths and axes beyond :data:`derive.chain.physical.RANGES`. With ``jobs``
+    of 2 or more the regressor ``Y, pi`` is built in a forked process at the same time as
+    the other functions (:mod:`derive.codegen.forked`; the same files).
 
     Raises :class:`~derive.chain.urdf.UrdfError` or
     :class:`~derive.codegen.artifacts.OutputFolderError` before writing anything.
@@ -190,8 +197,13 @@ def write_urdf_model(urdf: Path, out_dir: Path, base: str | None = None,
     chain = extract_chain(robot, base=base, tip=tip)
     _noted([*robot.notes, *chain.notes], robot.source, strict)
     arm = serial_arm(chain)
-    functions = build_serial_functions(arm, derive_serial(arm))
-    functions.update(build_regressor_functions(arm, derive_regression(arm)))
+    if jobs >= 2:
+        with Forked(_regressor_functions, arm, what="regressor") as regressor:
+            functions = build_serial_functions(arm, derive_serial(arm))
+            functions.update(regressor.result())
+    else:
+        functions = build_serial_functions(arm, derive_serial(arm))
+        functions.update(_regressor_functions(arm))
     defaults = np.array([par.default for par in arm.parameters])
     _check_mass_matrix(chain, functions, defaults, robot.source)
     source = read_bytes(Path(urdf), MAX_URDF)
