@@ -45,6 +45,7 @@ bench: $(STAMP)
 	$(PY) -m bench
 	$(PY) -m bench.cli_startup
 	$(PY) -m bench.urdf
+	$(PY) -m bench.derivation
 	$(PY) -m bench.identification
 	$(PY) -m bench.export_timing
 	$(PY) -m bench.lean_c

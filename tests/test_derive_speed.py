@@ -63,7 +63,10 @@ def _edge_cases() -> list:
             x ** -1 * y, sp.exp(x) * y, sp.pi * x * y, a * b * x, d * x, sp.Float(0.5) * d * y,
             x * y, y * x, sp.sign(x) * y, sp.Mul(x, y, evaluate=False), sp.S.Half * x * y,
             (x * y) ** 2, (x * y) ** 2 * z, x * y + (x * y) ** 2, (x + y) * (x - y) * z,
-            (x + y) * (x + z), 3 * (x + y) * (x + z) * sp.cos(x + y)]
+            (x + y) * (x + z), 3 * (x + y) * (x + z) * sp.cos(x + y), x ** 2, x ** -1,
+            x ** sp.Rational(1, 2), x ** 2.5, x ** y, d ** 2, sp.exp(x) ** 2, 2 * x ** 2 * y ** 3,
+            sp.Rational(1, 2) ** x, 2.5 * x ** 2, -x ** 3, x + y, x + y + z, x - y, 2 * x + 3,
+            (x + y) * (2 * x + 3), (x + y) ** 2 * (x + y + z), 1 + 2 * x]
 
 
 def test_sort_key_is_sympys_on_every_node_of_a_derivation():
@@ -261,3 +264,22 @@ def test_a_forked_tape_is_checked_like_any_tape():
         send.send_bytes(tape[part].tobytes())
     with pytest.raises(TapeError):
         forked._receive(receive)
+
+
+def test_the_bench_prints_each_target_its_value_its_verdict_and_explains_a_miss():
+    from bench.derivation import format_report
+
+    def entry(wall, cpu):
+        return {"wall": {"best": wall, "repeats": [wall, wall + 1]},
+                "cpu": {"best": cpu, "repeats": [cpu]}}
+    res = {"committed": entry(2.5, 3.4), "separate": entry(10.0, 9.5), "panda": entry(3.6, 3.9),
+           "startup": entry(0.9, 0.8), "identical": True, "load_before": 0.5,
+           "load_after": 1.5, "cores": 2, "stages": {"imports": 0.7, "Newton-Euler": 0.6}}
+    lines = format_report(res).splitlines()
+    assert any(line.startswith("make derive") and "2.50 s" in line and "<= 5 s" in line
+               and line.endswith("PASS") for line in lines)
+    assert any(line.startswith("python -m derive --urdf, 7 joints") and "3.60 s" in line
+               and "<= 3 s" in line and line.endswith("FAIL") for line in lines)
+    miss = [line for line in lines if "miss" in line]
+    assert len(miss) == 1 and "urdf_7_joints" in miss[0] and "3.90 s CPU" in miss[0]
+    assert any("4.00x faster in wall" in line and "the same files: yes" in line for line in lines)

@@ -141,8 +141,43 @@ class SortKey:
         return (self.head, *_value(self.rest()))
 
 
+class _Terms:
+    """The ``(k, keys of the k terms)`` of a sum's key, SymPy's tuple, compared by ``k``
+    first: the terms' order (``as_ordered_terms``) is computed only for sums of as many
+    terms."""
+
+    __slots__ = ("count", "_expr", "_value")
+
+    def __init__(self, expr):
+        self.count, self._expr, self._value = len(expr.args), expr, None
+
+    def value(self) -> tuple:
+        if self._value is None:
+            terms = self._expr.as_ordered_terms()
+            self._value = (len(terms), tuple(sp.default_sort_key(t) for t in terms))
+            self._expr = None
+        return self._value
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, _Terms):
+            return self is other or (self.count == other.count and self.value() == other.value())
+        return self.value() == other
+
+    def __lt__(self, other) -> bool:
+        if isinstance(other, _Terms) and self.count != other.count:
+            return self.count < other.count
+        return self.value() < (other.value() if isinstance(other, _Terms) else other)
+
+    def __gt__(self, other) -> bool:
+        if isinstance(other, _Terms):
+            return other < self
+        return self.value() > other
+
+    __hash__ = None
+
+
 def _value(part):
-    if isinstance(part, SortKey):
+    if isinstance(part, (SortKey, _Terms)):
         return part.value()
     if isinstance(part, tuple):
         return tuple(_value(p) for p in part)
@@ -167,6 +202,8 @@ def _rest(expr, key_of) -> tuple:
         coeff, factors = product
         keys = tuple(sorted(key_of(f) for f in factors))
         return (len(keys), keys), _ONE_KEY, coeff
+    if type(expr) is sp.Add:  # a sum is its own coefficient-free term: (1, sum)
+        return _Terms(expr), _ONE_KEY, sp.S.One
     return sp.default_sort_key(expr)[1:]
 
 
@@ -175,7 +212,9 @@ def sort_key(expr: sp.Basic, key_of=None) -> SortKey:
     faster for the nodes most of a derivation is made of; ``key_of(arg)`` gives the key of a
     factor (default this function; a memo of it saves recomputing shared factors).
 
-    SymPy's key of a symbol ``x`` is ``(class_key, (1, ("x",)), key(1), 1)``; of a product
+    SymPy's key of a symbol ``x`` is ``(class_key, (1, ("x",)), key(1), 1)``, of a power
+    ``x**e`` with a number ``e`` the same with ``key(e)`` for ``key(1)``, and of either
+    times a number ``c`` the same with ``c`` for the last 1; of a product
     ``c f1 ... fk`` (``c`` the numeric coefficient, 1 if none, ``k >= 2`` commutative
     factors) it is ``(Mul.class_key, (k, sorted keys of the f), key(1), c)``, the factors
     being sorted by their keys (``Expr.sort_key``, ``Mul.as_ordered_factors``); of a sum its
@@ -183,13 +222,19 @@ def sort_key(expr: sp.Basic, key_of=None) -> SortKey:
     computes a product's key through ``as_coeff_Mul`` and ``args_cnc``, building a new
     product each time, a sum's through ``as_ordered_terms``, and its cache holds only the
     last 1000 keys, so a large model's keys were most of its translation time. Every other
-    node (powers, functions, numbers, dummies, a product of fewer than two factors or with
-    non-commutative ones), and the rest of a sum's key, is SymPy's own
+    node (other powers, functions, numbers, dummies, a product of fewer than two factors or
+    with non-commutative ones), and the rest of a sum's key, is SymPy's own
     ``sympy.default_sort_key``. ``tests/test_derive_speed.py`` checks the two agree.
     """
     cls = type(expr)
-    if cls is sp.Symbol:
-        return SortKey(cls.class_key(), ((1, (expr.name,)), _ONE_KEY, sp.S.One))
+    coeff, factor = sp.S.One, expr
+    if cls is sp.Mul and len(expr.args) == 2 and expr.args[0].is_Number:
+        coeff, factor = expr.args  # a number times one factor: keyed as the factor, with c
+    if type(factor) is sp.Symbol:
+        return SortKey(sp.Symbol.class_key(), ((1, (factor.name,)), _ONE_KEY, coeff))
+    if type(factor) is sp.Pow and type(factor.base) is sp.Symbol and factor.exp.is_Number:
+        return SortKey(sp.Symbol.class_key(), ((1, (factor.base.name,)), factor.exp.sort_key(),
+                                               coeff))
     if _product(expr) is not None:
         return SortKey(sp.Mul.class_key(), expr=expr, key_of=key_of or sort_key)
     if cls is sp.Add:
