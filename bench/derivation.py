@@ -211,16 +211,16 @@ def format_report(res: dict) -> str:
         "of the process and its children, summed over cores)",
         f"load average {res['load_before']:.2f} before, {res['load_after']:.2f} after; "
         f"{res['cores']} cores",
-        "what                                               wall (s)  CPU (s)",
-        "-------------------------------------------------  --------  -------",
-        f"make derive: python -m derive --committed          {c['wall']['best']:8.2f}  "
-        f"{c['cpu']['best']:7.2f}",
-        f"  anchor: the four single commands, summed          {s['wall']['best']:8.2f}  "
-        f"{s['cpu']['best']:7.2f}",
-        f"python -m derive --urdf panda.urdf (7 joints)      {p['wall']['best']:8.2f}  "
-        f"{p['cpu']['best']:7.2f}",
-        f"start-up: python -c 'import derive ...'            {u['wall']['best']:8.2f}  "
-        f"{u['cpu']['best']:7.2f}",
+        "what                                               wall (s)  median  CPU (s)",
+        "-------------------------------------------------  --------  ------  -------",
+    ]
+    for label, entry in (("make derive: python -m derive --committed", c),
+                         ("  anchor: the four single commands, summed", s),
+                         ("python -m derive --urdf panda.urdf (7 joints)", p),
+                         ("start-up: python -c 'import derive ...'", u)):
+        lines.append(f"{label:49s}  {entry['wall']['best']:8.2f}  {entry['wall']['median']:6.2f}"
+                     f"  {entry['cpu']['best']:7.2f}")
+    lines += [
         f"--committed against the four commands: {s['wall']['best'] / c['wall']['best']:.2f}x "
         f"faster in wall, {s['cpu']['best'] / c['cpu']['best']:.2f}x less CPU; the same files: "
         f"{'yes' if res['identical'] else 'NO'}",
@@ -240,8 +240,9 @@ def format_report(res: dict) -> str:
                          f"{res['load_after']:.2f}); start-up alone {u['wall']['best']:.2f} s "
                          f"wall, {u['cpu']['best']:.2f} s CPU")
     lines.append("the Panda's stages in one process (CPU s of its thread): " + ", ".join(
-        f"{name} {sec:.2f}" for name, sec in res["stages"].items())
-        + f"; total {sum(res['stages'].values()):.2f}")
+        f"{name} {sec:.2f}" for name, sec in res["stages"])
+        + f"; total {sum(sec for _, sec in res['stages']):.2f} (in --urdf the regressor's two "
+        "run in a forked process beside the others)")
     if "sympy" in res:
         lines += ["", "links  derive in process (s)  SymPy LagrangesMethod + Linearizer (s)  ratio"]
         for row in res["sympy"]:
@@ -282,7 +283,8 @@ def main(argv=None, prog=None) -> int:
                               env={**os.environ, "PYTHONPATH": str(REPO)})
     finally:
         shutil.rmtree(root, ignore_errors=True)
-    res.update(stages=json.loads(done.stdout), load_before=load_before,
+    res.update(stages=[[name, sec] for name, sec in json.loads(done.stdout).items()],
+               load_before=load_before,
                load_after=os.getloadavg()[0], cores=os.cpu_count(), machine=machine_info(),
                targets={k: {"target_s": v, "measured_s": res[e]["wall"]["best"],
                             "verdict": _verdict(res[e]["wall"]["best"], v)}

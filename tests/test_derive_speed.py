@@ -270,11 +270,11 @@ def test_the_bench_prints_each_target_its_value_its_verdict_and_explains_a_miss(
     from bench.derivation import format_report
 
     def entry(wall, cpu):
-        return {"wall": {"best": wall, "repeats": [wall, wall + 1]},
+        return {"wall": {"best": wall, "median": wall + 0.5, "repeats": [wall, wall + 1]},
                 "cpu": {"best": cpu, "repeats": [cpu]}}
     res = {"committed": entry(2.5, 3.4), "separate": entry(10.0, 9.5), "panda": entry(3.6, 3.9),
            "startup": entry(0.9, 0.8), "identical": True, "load_before": 0.5,
-           "load_after": 1.5, "cores": 2, "stages": {"imports": 0.7, "Newton-Euler": 0.6}}
+           "load_after": 1.5, "cores": 2, "stages": [["imports", 0.7], ["Newton-Euler", 0.6]]}
     lines = format_report(res).splitlines()
     assert any(line.startswith("make derive") and "2.50 s" in line and "<= 5 s" in line
                and line.endswith("PASS") for line in lines)
@@ -283,3 +283,5 @@ def test_the_bench_prints_each_target_its_value_its_verdict_and_explains_a_miss(
     miss = [line for line in lines if "miss" in line]
     assert len(miss) == 1 and "urdf_7_joints" in miss[0] and "3.90 s CPU" in miss[0]
     assert any("4.00x faster in wall" in line and "the same files: yes" in line for line in lines)
+    assert any(line.startswith("make derive: python -m derive --committed")
+               and line.split()[-3:] == ["2.50", "3.00", "3.40"] for line in lines)
