@@ -13,5 +13,9 @@ artifacts     the generated folder: ``tapes.npz``, ``.casadi`` files, C source,
               atomic swap
 planar        CasADi Functions and manifest of the planar arms (``--links``)
 chain         CasADi Functions and manifest of a URDF chain (``--urdf``)
+batch         several planar models in one command (``--committed``, ``make derive``):
+              shared SymPy work, one worker process per core
+forked        CasADi Functions built in a forked process and sent back as tapes
+              (``--urdf``'s regressor)
 ============  ======================================================================
 """
