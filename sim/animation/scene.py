@@ -20,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from PIL import Image  # noqa: E402
 
 from sim.controllers import color  # noqa: E402
 from sim.controllers import title as controller_title  # noqa: E402
@@ -205,8 +206,12 @@ class ArmScene:
         return out if not np.any(changed & ~inside) else None
 
     def frame(self, k: int, blit_legends: bool = True) -> np.ndarray:
-        """Frame ``k`` as RGB pixels (height, width, 3): every arm, ghost and tip trail posed
-        at ``t_k``, the readout updated. Only what moves is redrawn over the still parts.
+        """Frame ``k`` as RGB pixels (height, width, 3): :meth:`image` as an array."""
+        return np.asarray(self.image(k, blit_legends))
+
+    def image(self, k: int, blit_legends: bool = True):
+        """Frame ``k`` as an RGB ``PIL.Image``: every arm, ghost and tip trail posed at
+        ``t_k``, the readout updated. Only what moves is redrawn over the still parts.
 
         The legends are drawn over the moving lines, and drawing one changes only the pixels
         of its box (and a margin: checked when the scene is first drawn), each as a function
@@ -249,11 +254,11 @@ class ArmScene:
             self.fig.draw_artist(artist)
         pixels = np.asarray(canvas.buffer_rgba())
         if any(not np.array_equal(pixels[r, c], under) for r, c, under, _ in copied):
-            return self.frame(k, blit_legends=False)  # drawn over after its turn: draw it all
-        frame = pixels[..., :3].copy()
-        for rows, cols, _, known in copied:
-            frame[rows, cols] = known[..., :3]
-        return frame
+            return self.image(k, blit_legends=False)  # drawn over after its turn: draw it all
+        for rows, cols, _, known in copied:  # into the canvas: the next frame restores it
+            pixels[rows, cols] = known
+        height, width = pixels.shape[:2]
+        return Image.frombuffer("RGBA", (width, height), pixels, "raw", "RGBA", 0, 1).convert("RGB")
 
     def close(self) -> None:
         plt.close(self.fig)

@@ -118,10 +118,9 @@ def plan_animation(runs: list[StoredRun], path: Path, fps: float = 20.0, speed: 
     return AnimationPlan(path, frame_times(horizon, played, speed), played, speed, size)
 
 
-def _paletted(rgb: np.ndarray, first: Image.Image | None) -> Image.Image:
-    """``rgb`` as a palette image: 255 colours by median cut for the first frame, that
-    frame's palette for every later one (stable colours, small files)."""
-    image = Image.fromarray(rgb)
+def _paletted(image: Image.Image, first: Image.Image | None) -> Image.Image:
+    """The RGB ``image`` as a palette image: 255 colours by median cut for the first frame,
+    that frame's palette for every later one (stable colours, small files)."""
     if first is None:
         return image.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
     return image.quantize(palette=first, dither=Image.Dither.NONE)
@@ -134,8 +133,8 @@ class _Gif:
     def __init__(self, path: Path, plan: AnimationPlan, title: str, caption: str):
         self.path, self.delay, self.frames = path, round(1000 / plan.fps), []
 
-    def add(self, rgb: np.ndarray) -> None:
-        self.frames.append(_paletted(rgb, self.frames[0] if self.frames else None))
+    def add(self, image: Image.Image) -> None:
+        self.frames.append(_paletted(image, self.frames[0] if self.frames else None))
 
     def close(self) -> None:
         first, *rest = self.frames
@@ -153,8 +152,8 @@ class _Mp4:
                                                 macro_block_size=16, output_params=["-f", "mp4"])
         self.pipe.send(None)
 
-    def add(self, rgb: np.ndarray) -> None:
-        self.pipe.send(np.ascontiguousarray(rgb))
+    def add(self, image: Image.Image) -> None:
+        self.pipe.send(np.asarray(image))
 
     def close(self) -> None:
         self.pipe.close()
@@ -168,8 +167,8 @@ class _Html:
         self.path, self.plan, self.title, self.caption, self.frames = path, plan, title, caption, []
         self.first = None
 
-    def add(self, rgb: np.ndarray) -> None:
-        image = _paletted(rgb, self.first)
+    def add(self, image: Image.Image) -> None:
+        image = _paletted(image, self.first)
         self.first = self.first or image
         buffer = io.BytesIO()
         image.save(buffer, format="PNG")
@@ -202,7 +201,7 @@ def write_animation(runs: list[StoredRun], plan: AnimationPlan, progress=None) -
         with atomic_path(plan.path) as tmp:
             writer = _WRITERS[plan.path.suffix.lower()](tmp, plan, _title(runs), caption)
             for k in range(plan.frames):
-                writer.add(scene.frame(k))
+                writer.add(scene.image(k))
                 if progress is not None:
                     progress(1)
             writer.close()

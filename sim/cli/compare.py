@@ -8,6 +8,7 @@ paper; writes ``results.json``, trajectories, figures and ``report.html``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 
 from armctl.base.argtypes import positive_int
@@ -79,19 +80,21 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
 
 def _run(args, out, model, spec, stop_point) -> int:
     from sim.studies.paper.report import format_study
-    from sim.studies.paper.report_page import write_report
+    from sim.studies.paper.report_page import drawing_pool, write_report
     from sim.studies.paper.run import run
 
-    bar = progress_bar(spec.runs, "run", quiet=args.quiet)
-    try:
-        result = run(spec, out, model=model, progress=bar.update, stop_point=stop_point)
-    finally:
-        bar.close()
-    result.write(out)
-    data = result.as_json()  # the page shows what the file holds
-    print(format_study(result.data, list(spec.readings), result.seconds))
-    previous = args.out if args.out.is_dir() else None  # checked to be armctl's: its current
-    lines = write_report(out, data, plots=not args.no_plots, frame_bar=frame_bar(args.quiet),
-                         previous=previous)  # drawings are copied in, checked byte for byte
+    # the drawing processes start now, and import matplotlib while the laws are simulated
+    with contextlib.nullcontext() if args.no_plots else drawing_pool() as pool:
+        bar = progress_bar(spec.runs, "run", quiet=args.quiet)
+        try:
+            result = run(spec, out, model=model, progress=bar.update, stop_point=stop_point)
+        finally:
+            bar.close()
+        result.write(out)
+        data = result.as_json()  # the page shows what the file holds
+        print(format_study(result.data, list(spec.readings), result.seconds))
+        previous = args.out if args.out.is_dir() else None  # checked to be armctl's: its current
+        lines = write_report(out, data, plots=not args.no_plots, frame_bar=frame_bar(args.quiet),
+                             previous=previous, pool=pool)  # drawings are copied in, checked
     print("\n" + "\n".join(line.replace(str(out), str(args.out)) for line in lines))
     return 0

@@ -14,7 +14,8 @@ from sim.controllers import color
 from sim.controllers import title as controller_title
 from sim.core.saved_runs import trajectory_path
 
-__all__ = ["write_figures", "figure_names", "FIGURES", "figure_caption"]
+__all__ = ["write_figures", "write_figure", "figure_names", "figure_stems", "FIGURES",
+           "figure_caption"]
 
 #: File stem -> caption of each figure :func:`write_figures` draws (the paper's Figs. 5-9)
 FIGURES = {
@@ -33,11 +34,7 @@ def _file(stem: str, reading: str) -> str:
 def figure_names(results: dict, reading: str) -> list[str]:
     """The files :func:`write_figures` writes for ``reading``, in its order: Fig. 5 when
     Case I was run, Fig. 6 when another case was, Figs. 7-9 always."""
-    cases = list(results["config"]["cases"])
-    stems = (["fig5_case1_step_response"] if "I" in cases else []) + \
-        (["fig6_tracking"] if any(c != "I" for c in cases) else []) + \
-        ["fig7_mse", "fig8_control_inputs", "fig9_eci"]
-    return [_file(stem, reading) for stem in stems]
+    return [_file(stem, reading) for stem in figure_stems(results)]
 
 
 def figure_caption(name: str) -> str:
@@ -51,12 +48,13 @@ def figure_caption(name: str) -> str:
     return stem
 
 
-def _load(out: Path, results: dict, reading: str) -> dict:
-    """The stored arrays of every run with a trajectory file (a run that diverged has one up
-    to its divergence), with ``"error"`` holding its divergence message or None."""
+def _load(out: Path, results: dict, reading: str, cases: list[str]) -> dict:
+    """The stored arrays of every run of ``cases`` with a trajectory file (a run that
+    diverged has one up to its divergence), with ``"error"`` holding its divergence message
+    or None."""
     runs = {}
     for r in results["runs"]:
-        if r["variant"] == reading and r["trajectory"]:
+        if r["variant"] == reading and r["trajectory"] and r["case"] in cases:
             runs[(r["case"], r["controller"])] = read_npz(trajectory_path(out, r["trajectory"]),
                                                           names=("t", "q", "q_ref", "u"))
             runs[(r["case"], r["controller"])]["error"] = r.get("error")
@@ -142,48 +140,67 @@ def _clip_to_completed(ax, runs: list[dict], link: int, key: str) -> None:
     ax.set_ylim(lo - pad, hi + pad)
 
 
-def write_figures(out: Path, results: dict, reading: str) -> list[str]:
-    """Write fig5..fig9 PNGs into ``out`` for one reading (``fig5_..._<reading>.png`` for a
-    reading other than ``paper``); returns their file names (:func:`figure_names`)."""
-    import matplotlib
+#: The cases each figure draws trajectories of (None: every case; empty: none, it draws
+#: results.json's numbers only)
+_CASES_DRAWN = {"fig5_case1_step_response": ("I",), "fig6_tracking": "tracking",
+                "fig7_mse": (), "fig8_control_inputs": None, "fig9_eci": ()}
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    from sim.studies.common.figures import save_figure, settle_layout
-
-    out = Path(out)
+def _setup(out: Path, results: dict, reading: str, stem: str):
+    """``(controllers, cases, runs, n, tag)`` for drawing ``stem``: ``runs`` holds the stored
+    arrays of the cases that figure draws (:data:`_CASES_DRAWN`), ``n`` the joints."""
     controllers = list(results["config"]["controllers"])
     cases = list(results["config"]["cases"])
-    runs = _load(out, results, reading)
-    n = results["config"].get("joints") or (next(iter(runs.values()))["q"].shape[1] if runs else 1)
-    written = []
+    wanted = _CASES_DRAWN[stem]
+    wanted = [c for c in cases if c != "I"] if wanted == "tracking" else \
+        cases if wanted is None else list(wanted)
+    runs = _load(out, results, reading, wanted)
+    n = results["config"].get("joints") or _joints_stored(out, results, reading)
     tag = "" if reading == "paper" else f" [{reading}]"  # one set of files per reading
+    return controllers, cases, runs, n, tag
 
-    if "I" in cases:
-        fig, at = _grid(1, n, 4)
-        for link in range(n):
-            _response(at(0, link), runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
-        settle_layout(fig)
-        written.append(save_figure(fig, out / _file("fig5_case1_step_response", reading)))
 
+def _joints_stored(out: Path, results: dict, reading: str) -> int:
+    """The joints of a results.json without ``config.joints`` (an older one): the columns
+    of the first trajectory file of ``reading``'s runs (1 when there is none)."""
+    for r in results["runs"]:
+        if r["variant"] == reading and r["trajectory"]:
+            return read_npz(trajectory_path(out, r["trajectory"]), names=("q",))["q"].shape[1]
+    return 1
+
+
+def _fig5(out: Path, results: dict, reading: str):
+    controllers, _, runs, n, tag = _setup(out, results, reading, "fig5_case1_step_response")
+    fig, at = _grid(1, n, 4)
+    for link in range(n):
+        _response(at(0, link), runs, "I", link, controllers, f"Case I: link {link + 1} step{tag}")
+    return fig
+
+
+def _fig6(out: Path, results: dict, reading: str):
+    controllers, cases, runs, n, tag = _setup(out, results, reading, "fig6_tracking")
     tracking = [c for c in cases if c != "I"]
-    if tracking:
-        fig, at = _grid(len(tracking), n, 3.6)
-        for row, case in enumerate(tracking):
-            for link in range(n):
-                _response(at(row, link), runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
-        settle_layout(fig)
-        written.append(save_figure(fig, out / _file("fig6_tracking", reading)))
+    fig, at = _grid(len(tracking), n, 3.6)
+    for row, case in enumerate(tracking):
+        for link in range(n):
+            _response(at(row, link), runs, case, link, controllers, f"Case {case}: link {link + 1}{tag}")
+    return fig
 
+
+def _fig7(out: Path, results: dict, reading: str):
+    import matplotlib.pyplot as plt
+
+    controllers, cases, _, n, tag = _setup(out, results, reading, "fig7_mse")
     ok = [r for r in results["runs"] if r["variant"] == reading and not r["error"]]
     groups = [f"{c} / L{i + 1}" for c in cases for i in range(n)]
     mse = {(f"{r['case']} / L{i + 1}", r["controller"]): v for r in ok for i, v in enumerate(r["mse"])}
     fig, ax = plt.subplots(figsize=(9, 4))
     _bars(ax, mse, groups, controllers, "MSE (rad^2)", f"MSE of the tracking error, eq. (33){tag}")
-    settle_layout(fig)
-    written.append(save_figure(fig, out / _file("fig7_mse", reading)))
+    return fig
 
+
+def _fig8(out: Path, results: dict, reading: str):
+    controllers, cases, runs, n, tag = _setup(out, results, reading, "fig8_control_inputs")
     fig, at = _grid(len(cases), n, 3.2)
     for row, case in enumerate(cases):
         for link in range(n):
@@ -200,15 +217,53 @@ def write_figures(out: Path, results: dict, reading: str) -> list[str]:
                    ylabel=f"tau{link + 1} (N m)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
-    settle_layout(fig)
-    written.append(save_figure(fig, out / _file("fig8_control_inputs", reading)))
+    return fig
 
+
+def _fig9(out: Path, results: dict, reading: str):
+    import matplotlib.pyplot as plt
+
+    controllers, cases, _, _, tag = _setup(out, results, reading, "fig9_eci")
+    ok = [r for r in results["runs"] if r["variant"] == reading and not r["error"]]
     eci = {(r["case"], r["controller"]): r["eci_total"] for r in ok}
     fig, ax = plt.subplots(figsize=(7, 4))
     _bars(ax, eci, cases, controllers, "ECI (N^2 m^2 s)", f"Energy of control input, eq. (34){tag}")
     ax.set_xlabel("case")
+    return fig
+
+
+_DRAW = {"fig5_case1_step_response": _fig5, "fig6_tracking": _fig6, "fig7_mse": _fig7,
+         "fig8_control_inputs": _fig8, "fig9_eci": _fig9}
+
+
+def figure_stems(results: dict) -> list[str]:
+    """The figures (:data:`FIGURES` keys) drawn for ``results``, in :func:`figure_names`' order."""
+    cases = list(results["config"]["cases"])
+    return (["fig5_case1_step_response"] if "I" in cases else []) + \
+        (["fig6_tracking"] if any(c != "I" for c in cases) else []) + \
+        ["fig7_mse", "fig8_control_inputs", "fig9_eci"]
+
+
+def write_figure(out: Path, results: dict, reading: str, stem: str) -> str:
+    """Draw the figure ``stem`` (a :data:`FIGURES` key) of ``reading`` from ``out``'s
+    trajectory files and ``results`` into ``out``; returns its file name. Each figure is
+    drawn from its own data alone, so the figures may be drawn in any order, or at once in
+    several processes (:mod:`sim.studies.common.drawing_pool`), with the same files."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sim.studies.common.figures import save_figure, settle_layout
+
+    if stem not in _DRAW:
+        raise ValueError(f"no figure {stem!r}; the figures are {', '.join(_DRAW)}")
+    out = Path(out)
+    fig = _DRAW[stem](out, results, reading)
     settle_layout(fig)
-    written.append(save_figure(fig, out / _file("fig9_eci", reading)))
-    return written
+    return save_figure(fig, out / _file(stem, reading))
 
 
+def write_figures(out: Path, results: dict, reading: str) -> list[str]:
+    """Write fig5..fig9 PNGs into ``out`` for one reading (``fig5_..._<reading>.png`` for a
+    reading other than ``paper``), one after the other (:func:`write_figure`); returns
+    their file names (:func:`figure_names`)."""
+    return [write_figure(out, results, reading, stem) for stem in figure_stems(results)]

@@ -24,8 +24,8 @@ from sim.core.outputs import atomic_write
 from sim.studies.common.tables import Cell, Section, Table, num
 from sim.studies.paper.report import appendix_iii, appendix_iv, gravity_floor, table2
 
-__all__ = ["report_page", "write_report_page", "write_report", "reading_order", "PAGE_NAME",
-           "ANIMATED_CASE", "ANIMATION_FPS"]
+__all__ = ["report_page", "write_report_page", "write_report", "reading_order", "drawing_pool",
+           "PAGE_NAME", "ANIMATED_CASE", "ANIMATION_FPS"]
 
 PAGE_NAME = "report.html"
 #: The case the report animates, and its frames per second of playback
@@ -368,75 +368,138 @@ def _animated_runs(results: dict, reading: str) -> list[dict]:
             if r["case"] == ANIMATED_CASE and r["variant"] == reading and r.get("trajectory")]
 
 
-def _animate_case(out: Path, results: dict, reading: str, frame_bar=None) -> str | None:
+def _animate_case(out: Path, results: dict, reading: str, progress=None) -> str | None:
     """Every run of :data:`ANIMATED_CASE` under ``reading`` that has a trajectory file, side
-    by side, into a GIF; its name (None if there is none)."""
+    by side, into a GIF; its name (None if there is none). ``progress`` is told
+    ``{"frames": K}`` before the first frame, then ``1`` after each."""
     from sim.animation.writers import plan_animation, write_animation
     from sim.core.saved_runs import read_trajectory, trajectory_path
 
     files = [r["trajectory"] for r in _animated_runs(results, reading)]
     if not files:
         return None
+    out = Path(out)
     runs = [read_trajectory(trajectory_path(out, f)) for f in files]
     name = _animation_name(reading)
     with warnings.catch_warnings():  # the study names its diverged runs already
         warnings.simplefilter("ignore")
         plan = plan_animation(runs, out / name, ANIMATION_FPS)
-    bar = None if frame_bar is None else frame_bar(plan.frames)
-    try:
-        write_animation(runs, plan, progress=None if bar is None else bar.update)
-    finally:
-        if bar is not None:
-            bar.close()
+    if progress is not None:
+        progress({"frames": plan.frames})
+    write_animation(runs, plan, progress=progress)
     return name
 
 
+def _figure_task(out: str, results: dict, reading: str, stem: str, progress=None) -> str:
+    from sim.studies.paper.figures import write_figure
+
+    return write_figure(Path(out), results, reading, stem)
+
+
+def _animation_task(out: str, results: dict, reading: str, progress=None) -> str | None:
+    return _animate_case(Path(out), results, reading, progress)
+
+
+def _warm() -> None:
+    """What every drawing needs first, done in a worker before its first job: matplotlib
+    and Pillow imported, a font loaded and a text measured."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import sim.animation.writers  # noqa: F401
+    import sim.studies.paper.figures  # noqa: F401
+
+    fig = plt.figure(figsize=(1, 1))
+    fig.text(0.5, 0.5, "t = 0.00 s")
+    fig.canvas.draw()
+    plt.close(fig)
+
+
+#: The tasks a drawing pool's worker runs for the report (:mod:`sim.studies.common.drawing_pool`)
+_TASKS = {"figure": _figure_task, "animation": _animation_task}
+#: The figures from the longest to draw to the shortest (the pool takes them in this order)
+_BY_COST = ("fig8_control_inputs", "fig6_tracking", "fig5_case1_step_response", "fig9_eci",
+            "fig7_mse")
+
+
+def drawing_pool():
+    """A :class:`~sim.studies.common.drawing_pool.DrawingPool` for :func:`write_report`, its
+    workers forked now (start it before the work whose results it will draw: its workers
+    import matplotlib meanwhile)."""
+    from sim.studies.common.drawing_pool import DrawingPool
+
+    return DrawingPool(_TASKS, warm=_warm)
+
+
 def _draw(out: Path, results: dict, readings: list[str], previous: Path | None,
-          frame_bar) -> tuple[list[str], str | None, list[str]]:
+          frame_bar, pool) -> tuple[list[str], str | None, list[str]]:
     """The figures of every reading and the animation of the first: those current in
-    ``previous`` reused (:mod:`sim.studies.paper.drawn`), the others drawn, the figures in a
-    second process while this one draws the animation; ``(figures, animation, lines)``."""
-    from sim.studies.common.two_processes import side_by_side
+    ``previous`` reused (:mod:`sim.studies.paper.drawn`), the others drawn by ``pool`` (one
+    made here if None), every figure and the animation a job, the longest first;
+    ``(figures, animation, lines)``."""
     from sim.studies.paper.drawn import Drawings, unit_name
+    from sim.studies.paper.figures import figure_stems
 
     drawings = Drawings(out, results, previous)
-    figures: dict[str, list[str]] = {}
-    inputs, reused = {}, set()
-    for v in readings:
-        unit = unit_name("figures", v)
-        inputs[unit] = drawings.inputs("figures", v, [r for r in results["runs"] if r["variant"] == v])
-        names = drawings.reuse(unit, inputs[unit])
-        if names is not None:
-            figures[v] = names
-            reused.add(unit)
     unit_a = unit_name("animation", readings[0])
-    inputs[unit_a] = drawings.inputs("animation", readings[0], _animated_runs(results, readings[0]),
-                                     {"case": ANIMATED_CASE, "fps": ANIMATION_FPS})
-    animation = drawings.reuse(unit_a, inputs[unit_a])
-    if animation is not None:
-        reused.add(unit_a)
+    inputs: dict[str, str] = {}
+
+    def digests():  # of what each drawing is drawn from (its trajectory files hashed)
+        for v in readings:
+            inputs[unit_name("figures", v)] = drawings.inputs(
+                "figures", v, [r for r in results["runs"] if r["variant"] == v])
+        inputs[unit_a] = drawings.inputs("animation", readings[0],
+                                         _animated_runs(results, readings[0]),
+                                         {"case": ANIMATED_CASE, "fps": ANIMATION_FPS})
+
+    figures: dict[str, list[str]] = {}
+    reused, animation = set(), None
+    if previous is not None:  # else nothing can be reused: hashed while the workers draw
+        digests()
+        for v in readings:
+            names = drawings.reuse(unit_name("figures", v), inputs[unit_name("figures", v)])
+            if names is not None:
+                figures[v] = names
+                reused.add(unit_name("figures", v))
+        animation = drawings.reuse(unit_a, inputs[unit_a])
+        if animation is not None:
+            reused.add(unit_a)
     pending = [v for v in readings if v not in figures]
-
-    def draw_figures():
-        from sim.studies.paper.figures import write_figures
-
-        for v in pending:
-            figures[v] = write_figures(out, results, v)
-
+    jobs = [] if animation is not None else \
+        [("animation", {"out": str(out), "results": results, "reading": readings[0]})]
+    stems = figure_stems(results)
+    jobs += [("figure", {"out": str(out), "results": results, "reading": v, "stem": stem})
+             for stem in sorted(stems, key=_BY_COST.index) for v in pending]
     drawn: list = [animation[0] if animation else None]
+    if jobs:
+        bar: list = []
 
-    def draw_animation():
-        drawn[0] = _animate_case(out, results, readings[0], frame_bar)
+        def progress(value):
+            if isinstance(value, dict):  # the animation's frames, before the first
+                if frame_bar is not None:
+                    bar.append(frame_bar(value["frames"]))
+            elif bar:
+                bar[0].update(value)
 
-    if pending and animation is None:
-        side_by_side(draw_animation, draw_figures)
-        from sim.studies.paper.figures import figure_names
-
-        figures.update({v: figure_names(results, v) for v in pending})
-    elif pending:
-        draw_figures()
-    elif animation is None:
-        draw_animation()
+        meanwhile = None if inputs else digests
+        try:
+            if pool is None:
+                with drawing_pool() as own:
+                    done = own.run(jobs, progress, meanwhile)
+            else:
+                done = pool.run(jobs, progress, meanwhile)
+        finally:
+            for b in bar:
+                b.close()
+        written = {(args["reading"], args.get("stem")): name
+                   for (_, args), name in zip(jobs, done)}
+        if animation is None:
+            drawn[0] = written[(readings[0], None)]
+        figures.update({v: [written[(v, stem)] for stem in stems] for v in pending})
+    if not inputs:
+        digests()
     for v in pending:
         drawings.drawn(unit_name("figures", v), inputs[unit_name("figures", v)], figures[v])
     if animation is None:
@@ -450,7 +513,7 @@ def _draw(out: Path, results: dict, readings: list[str], previous: Path | None,
 
 
 def write_report(out: Path, results: dict, plots: bool = True, frame_bar=None,
-                 previous: Path | None = None) -> list[str]:
+                 previous: Path | None = None, pool=None) -> list[str]:
     """Draw the figures of every reading and the Case I animation of the first (when
     ``plots``), then write ``out/report.html``; returns lines that tell what was written.
 
@@ -458,11 +521,13 @@ def write_report(out: Path, results: dict, plots: bool = True, frame_bar=None,
     run wrote) holds and that is current, drawn from the same inputs by the same code
     (:mod:`sim.studies.paper.drawn`), is reused instead of drawn again. ``frame_bar(frames)``,
     if given, makes a progress bar (``update(k)``, ``close()``) for the animation's frames.
+    The drawings are made by ``pool`` (:func:`drawing_pool`, started early by the caller),
+    or by one made here when there is something to draw.
     """
     out = Path(out)
     readings = reading_order(results)
     lines, figures, animation = [], [], None
     if plots:
-        figures, animation, lines = _draw(out, results, readings, previous, frame_bar)
+        figures, animation, lines = _draw(out, results, readings, previous, frame_bar, pool)
     lines.append(f"report: {write_report_page(out, results, figures, animation)}")
     return lines
