@@ -120,6 +120,30 @@ def test_figures_with_their_legends_placed_once_are_the_same_files(tables_only, 
         assert (fast / name).read_bytes() == (plain / name).read_bytes(), name
 
 
+def test_drawings_of_the_pool_are_those_drawn_here(drawn, tmp_path):
+    """``drawn`` was drawn by two worker processes (a job per figure and the animation,
+    both readings' jobs interleaved): each file equals, byte for byte, the one drawn in
+    this process, figure by figure (each from its own data) and the animation."""
+    from sim.studies.paper import figures
+    from sim.studies.paper.report_page import _animate_case, drawing_pool
+
+    source, files = drawn
+    with drawing_pool(6) as pool:
+        assert pool.processes == 2
+    here = tmp_path / "here"
+    _copy(source, here)
+    for path in here.iterdir():
+        if path.suffix in (".png", ".gif"):
+            path.unlink()
+    results = _results(here)
+    names = [figures.write_figure(here, results, reading, stem)
+             for reading in ("paper", "ismc-inertia") for stem in figures.figure_stems(results)]
+    names.append(_animate_case(here, results, "paper"))
+    assert sorted(names) == sorted(files)
+    for name in names:
+        assert (here / name).read_bytes() == files[name], name
+
+
 @pytest.fixture(scope="module")
 def drawn(tables_only, tmp_path_factory):
     """``tables_only`` with its figures and animation drawn by ``report``: the files' bytes."""

@@ -79,12 +79,16 @@ def main(argv=None, prog: str = "python -m sim.compare") -> int:
 
 
 def _run(args, out, model, spec, stop_point) -> int:
+    from sim.studies.paper.drawn import RECORD
     from sim.studies.paper.report import format_study
     from sim.studies.paper.report_page import drawing_pool, write_report
     from sim.studies.paper.run import run
 
-    # the drawing processes start now, and import matplotlib while the laws are simulated
-    with contextlib.nullcontext() if args.no_plots else drawing_pool() as pool:
+    # the drawing processes start now and import matplotlib while the laws are simulated,
+    # unless there is nothing to draw or --out holds drawings that may be current (then
+    # write_report starts them if some are not)
+    early = not (args.no_plots or (args.out / RECORD).is_file())
+    with drawing_pool() if early else contextlib.nullcontext() as pool:
         bar = progress_bar(spec.runs, "run", quiet=args.quiet)
         try:
             result = run(spec, out, model=model, progress=bar.update, stop_point=stop_point)

@@ -424,13 +424,17 @@ _BY_COST = ("fig8_control_inputs", "fig6_tracking", "fig5_case1_step_response", 
             "fig7_mse")
 
 
-def drawing_pool():
+def drawing_pool(jobs: int | None = None):
     """A :class:`~sim.studies.common.drawing_pool.DrawingPool` for :func:`write_report`, its
     workers forked now (start it before the work whose results it will draw: its workers
-    import matplotlib meanwhile)."""
+    import matplotlib meanwhile); no more workers than ``jobs``, when known (one job is
+    drawn in this process)."""
+    import os
+
     from sim.studies.common.drawing_pool import DrawingPool
 
-    return DrawingPool(_TASKS, warm=_warm)
+    workers = min(2, os.cpu_count() or 1, jobs or 2)
+    return DrawingPool(_TASKS, workers=workers, warm=_warm)
 
 
 def _draw(out: Path, results: dict, readings: list[str], previous: Path | None,
@@ -486,7 +490,7 @@ def _draw(out: Path, results: dict, readings: list[str], previous: Path | None,
         meanwhile = None if inputs else digests
         try:
             if pool is None:
-                with drawing_pool() as own:
+                with drawing_pool(len(jobs)) as own:
                     done = own.run(jobs, progress, meanwhile)
             else:
                 done = pool.run(jobs, progress, meanwhile)
