@@ -256,12 +256,17 @@ def _misses_23(results: dict, missed) -> list[str]:
     study = (f"the study without plots takes {fmt(no_plots_wall, '.2f')} s, "
              f"{fmt(no_plots_cpu, '.2f')} s of CPU (1d)")
     why = {
-        "23.1a": "every figure and the animation are drawn, the figures in a second process "
-                 "while this one draws the animation, so on two free cores the wall time would "
-                 "be at least half the CPU time",
+        "23.1a": "every figure and the animation are drawn, a job each for two worker "
+                 "processes forked before the study (they import matplotlib while it runs), so "
+                 "on two free cores the wall time would be about half the CPU time; the "
+                 "drawing itself is most of it: the animation's 201 frames and Fig. 8's 18 "
+                 "lines of 10^5 samples are the longest jobs",
         "23.1b": "nothing is drawn (the current drawings are copied in), so the rest is the "
                  "study's own start-up, runs and files",
-        "23.1c": "the rest is compiling the three laws' loops (two at a time) and drawing",
+        "23.1c": "the rest is designing the LQR gains the first time (importing "
+                 "python-control, which imports SciPy's signal and stats and matplotlib: "
+                 "seconds), compiling the loops' C (the three laws two at a time, then the "
+                 "gravity floor's) and drawing",
     }
     for key, name in (("23.1a", WARM_NEW), ("23.1b", WARM_OWN), ("23.1c", COLD)):
         if missed(key):

@@ -272,6 +272,45 @@ def test_a_terminated_run_leaves_the_earlier_results_and_nothing_else(earlier, s
     assert sorted(p.name for p in out.parent.iterdir()) == ["res"]
 
 
+def _forks_of(pid: int) -> list[int]:
+    """The child processes of ``pid`` running its own command line (forks, not a compiler)."""
+    command = Path(f"/proc/{pid}/cmdline").read_bytes()
+    forks = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            parent = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            if parent == pid and (stat.parent / "cmdline").read_bytes() == command:
+                forks.append(int(stat.parent.name))
+        except (OSError, IndexError, ValueError):
+            continue
+    return forks
+
+
+def test_a_terminated_run_with_figures_ends_its_drawing_processes(earlier):
+    """With figures, the drawing processes are forked before the study: a signal during the
+    study ends them with the command, and nothing is left behind."""
+    out, env, _ = earlier
+    process = subprocess.Popen([sys.executable, "-m", "sim.compare",
+                                *[a for a in LONG if a != "--no-plots"], "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        _wait_for_run(out, process)
+        workers = _forks_of(process.pid)
+        assert len(workers) == min(2, os.cpu_count() or 1)
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 128 + signal.SIGTERM and "Traceback" not in err, err
+    _is_the_earlier_run(out)
+    assert sorted(p.name for p in out.parent.iterdir()) == ["res"]
+    for pid in workers:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+
+
 def test_a_terminated_study_stops_the_runs_of_its_threads(earlier):
     """Three cases run on two threads, 2e8 steps each (a minute): SIGTERM reaches the main
     thread only, and the runs in the workers stop at their next chunk."""
