@@ -29,6 +29,16 @@ def _missing(progress):
     return {}["joints"]
 
 
+def _not_npz(path, progress):
+    from armctl.base.npz import read_npz
+
+    return read_npz(path)
+
+
+def _gone(path, progress):
+    return open(path).read()
+
+
 def _sleep(pid_file, progress):
     # whole or not at all: the other side may end this one as soon as the file exists
     with open(pid_file + ".tmp", "w") as handle:
@@ -37,7 +47,8 @@ def _sleep(pid_file, progress):
     time.sleep(60)
 
 
-TASKS = {"pid": _pid, "write": _write, "full": _full, "missing": _missing, "sleep": _sleep}
+TASKS = {"pid": _pid, "write": _write, "full": _full, "missing": _missing, "sleep": _sleep,
+         "not_npz": _not_npz, "gone": _gone}
 
 
 def test_jobs_run_in_the_workers_and_come_back_in_order(tmp_path):
@@ -76,6 +87,12 @@ def test_a_failure_in_a_worker_is_raised_here_as_the_same_error(tmp_path):
     assert err.value.errno == errno.ENOSPC and err.value.filename == str(tmp_path / "fig.png")
     with DrawingPool(TASKS, workers=2) as pool, pytest.raises(KeyError, match="joints"):
         pool.run([("missing", {})])
+    (tmp_path / "run.npz").write_text("not a zip")
+    with DrawingPool(TASKS, workers=2) as pool, pytest.raises(ValueError, match="run.npz"):
+        pool.run([("not_npz", {"path": str(tmp_path / "run.npz")})])  # a ValueError's subclass
+    with DrawingPool(TASKS, workers=2) as pool, pytest.raises(FileNotFoundError) as gone:
+        pool.run([("gone", {"path": str(tmp_path / "gone.npz")})])
+    assert gone.value.filename == str(tmp_path / "gone.npz")
 
 
 def test_when_the_command_fails_the_workers_are_ended(tmp_path):

@@ -10,9 +10,9 @@ job's JSON result in that order. Nothing that comes through a pipe runs code or 
 unpickled: a job names a function the worker already holds, and what a task reports on
 its way (``progress``) and its result come back as JSON.
 
-A failure in a worker comes back as plain JSON (its type among :data:`_ERRORS`, message, and
-an ``OSError``'s number and file) and is raised here as the same type, after every worker
-is ended. Leaving the pool (its ``with`` block, or :meth:`close`) stops the workers; when
+A failure in a worker comes back as plain JSON (the nearest of its types among
+:data:`_ERRORS`, message, and an ``OSError``'s number and file) and is raised here as that
+type, after every worker is ended. Leaving the pool (its ``with`` block, or :meth:`close`) stops the workers; when
 the block fails or a signal ends the command they are ended (SIGTERM, which a worker
 answers by unwinding, so that its temporary files are removed; SIGKILL after
 :data:`_GRACE_S`). Without ``fork`` (not Linux) or with a single core the jobs run here,
@@ -43,7 +43,11 @@ def _ended(signum, frame):
 
 
 def _failure(err: BaseException) -> dict:
-    kind = next((name for name, e in _ERRORS.items() if type(err) is e), "RuntimeError")
+    """``err`` as JSON: the nearest of its classes among :data:`_ERRORS` (a ``ValueError``
+    subclass as ``ValueError``, a ``FileNotFoundError`` as ``OSError`` with its number), its
+    message, and an ``OSError``'s number and file."""
+    kind = next((c.__name__ for c in type(err).__mro__ if _ERRORS.get(c.__name__) is c),
+                "RuntimeError")
     message = err.args[0] if kind == "KeyError" and err.args else str(err)
     filename = getattr(err, "filename", None)
     return {"type": kind, "message": str(message), "errno": getattr(err, "errno", None),
@@ -160,7 +164,7 @@ class DrawingPool:
         busy: dict = {}  # connection -> index of its job
         try:
             while pending or busy:
-                for process, connection in self._workers:
+                for _, connection in self._workers:
                     if pending and connection not in busy:
                         index, (task, args) = pending.pop(0)
                         _send(connection, {"task": task, "args": args})
