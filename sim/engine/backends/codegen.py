@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["function_source", "vector_preamble", "LIBMVEC", "UNARY_LIBM"]
+__all__ = ["function_source", "hoisted_source", "passthrough_entries", "vector_preamble",
+           "LIBMVEC", "UNARY_LIBM"]
 
 _OP = {getattr(ca, name): name[3:] for name in dir(ca) if name.startswith("OP_")}
 
@@ -127,18 +128,42 @@ def _literal(value: float) -> str:
     return repr(float(value))
 
 
-def function_source(fun: ca.Function, name: str, width: int = 1) -> str:
-    """``static inline void name(const double* const* arg, double* const* res)``: the
-    algorithm of the SX function ``fun`` (dense inputs and outputs), on ``width`` lanes.
+def _statement(fun: ca.Function, k: int, op: str, read, vector: bool) -> str:
+    """Instruction ``k`` (not INPUT or OUTPUT) as one C statement; ``read(i)`` is the C of the
+    value instruction ``k`` reads from work variable ``i``."""
+    outs = fun.instruction_output(k)
+    if op == "CONST":
+        c = _literal(fun.instruction_constant(k))
+        return f"  w{outs[0]} = {'V_SPLAT(' + c + ')' if vector else c};"
+    if op == "PARAMETER" or op == "CALL":
+        raise NotImplementedError(f"OP_{op} in {fun.name()}: expand the function first")
+    ins = fun.instruction_input(k)
+    a = read(ins[0])
+    b = read(ins[1]) if len(ins) > 1 else ""
+    return f"  w{outs[0]} = {_expression(op, a, b, vector)};"
 
-    ``arg[i]`` points at input ``i`` and ``res[j]`` at output ``j`` (entry ``k`` of lane ``l``
-    at index ``k * width + l``). With ``width > 1`` the C needs :func:`vector_preamble`.
-    """
+
+def _input(ins, vector: bool) -> str:
+    index = f"{ins[1]} * V_W" if vector else f"{ins[1]}"
+    return f"V_LOAD(arg[{ins[0]}] + {index})" if vector else f"arg[{ins[0]}][{index}]"
+
+
+def _check(fun: ca.Function) -> None:
     if not fun.is_a("SXFunction"):
         raise TypeError(f"{fun.name()} is not an SX function")
     for i in range(fun.n_in()):
         if not fun.sparsity_in(i).is_dense():
             raise ValueError(f"input {fun.name_in(i)} of {fun.name()} is not dense")
+
+
+def function_source(fun: ca.Function, name: str, width: int = 1) -> str:
+    """``static inline void name(const double* const* restrict arg, double* const* restrict
+    res)``: the algorithm of the SX function ``fun`` (dense inputs and outputs), on ``width`` lanes.
+
+    ``arg[i]`` points at input ``i`` and ``res[j]`` at output ``j`` (entry ``k`` of lane ``l``
+    at index ``k * width + l``). With ``width > 1`` the C needs :func:`vector_preamble`.
+    """
+    _check(fun)
     vector = width > 1
     kind = "vd" if vector else "double"
     lines = [f"static inline void {name}(const double* const* restrict arg, "
@@ -150,22 +175,113 @@ def function_source(fun: ca.Function, name: str, width: int = 1) -> str:
         op = _OP[fun.instruction_id(k)]
         ins, outs = fun.instruction_input(k), fun.instruction_output(k)
         if op == "INPUT":
-            index = f"{ins[1]} * V_W" if vector else f"{ins[1]}"
-            value = f"V_LOAD(arg[{ins[0]}] + {index})" if vector else f"arg[{ins[0]}][{index}]"
-            lines.append(f"  w{outs[0]} = {value};")
+            lines.append(f"  w{outs[0]} = {_input(ins, vector)};")
         elif op == "OUTPUT":
             if vector:
                 lines.append(f"  V_STORE(res[{outs[0]}] + {outs[1]} * V_W, w{ins[0]});")
             else:
                 lines.append(f"  res[{outs[0]}][{outs[1]}] = w{ins[0]};")
-        elif op == "CONST":
-            c = _literal(fun.instruction_constant(k))
-            lines.append(f"  w{outs[0]} = {'V_SPLAT(' + c + ')' if vector else c};")
-        elif op == "PARAMETER" or op == "CALL":
-            raise NotImplementedError(f"OP_{op} in {fun.name()}: expand the function first")
         else:
-            a = f"w{ins[0]}"
-            b = f"w{ins[1]}" if len(ins) > 1 else ""
-            lines.append(f"  w{outs[0]} = {_expression(op, a, b, vector)};")
+            lines.append(_statement(fun, k, op, lambda i: f"w{i}", vector))
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def passthrough_entries(fun: ca.Function, state_in: int, state_out: int) -> frozenset[int]:
+    """Entries ``i`` of input ``state_in`` that ``fun`` writes unchanged to entry ``i`` of
+    output ``state_out``: the entries of a carried state that every step leaves as they are."""
+    current, same = {}, set()
+    for k in range(fun.n_instructions()):
+        op = _OP[fun.instruction_id(k)]
+        ins, outs = fun.instruction_input(k), fun.instruction_output(k)
+        if op == "OUTPUT":
+            if outs[0] == state_out and current.get(ins[0]) == (state_in, outs[1]):
+                same.add(outs[1])
+        elif outs:
+            current[outs[0]] = (ins[0], ins[1]) if op == "INPUT" else None
+    return frozenset(same)
+
+
+def hoisted_source(fun: ca.Function, name: str, invariant_inputs, invariant_entries=(),
+                   width: int = 1) -> tuple[str, int]:
+    """:func:`function_source` split in two: what does not change from call to call, and the rest.
+
+    Of the inputs, those in ``invariant_inputs`` (indices) and the entries
+    ``invariant_entries`` (pairs ``(input, entry)``) are the same at every call of a loop: a
+    run's constant inputs, and the entries of its carried state that every step passes
+    through unchanged (:func:`passthrough_entries`). Every instruction whose operands all
+    derive from those (and from constants) is *invariant*. The source defines
+
+        static inline void name_invariant(const double* const* restrict arg, double* restrict c)
+        static inline void name(const double* const* restrict arg, const double* restrict c,
+                                double* const* restrict res)
+
+    ``name_invariant`` runs the invariant instructions, once per loop, and keeps in ``c`` the
+    values the others read; ``name`` runs every other instruction and reads those values from
+    ``c``. The statements are those of :func:`function_source`, each run once, in the same
+    order and with the same operands, so the results are the same bits; the invariant part is
+    only no longer repeated at every call. Returns ``(source, size of c)`` (``c`` holds
+    ``vd`` for ``width > 1``).
+    """
+    _check(fun)
+    vector = width > 1
+    kind = "vd" if vector else "double"
+    invariant_inputs, invariant_entries = set(invariant_inputs), set(invariant_entries)
+    n = fun.n_instructions()
+    ops = [_OP[fun.instruction_id(k)] for k in range(n)]
+    fixed = [False] * n         # instruction k is invariant
+    reads = [()] * n            # the instruction that last wrote each work variable k reads
+    last = {}                   # work variable -> instruction that last wrote it
+    for k in range(n):
+        op, ins, outs = ops[k], fun.instruction_input(k), fun.instruction_output(k)
+        if op == "INPUT":
+            fixed[k] = ins[0] in invariant_inputs or (ins[0], ins[1]) in invariant_entries
+        elif op == "CONST":
+            fixed[k] = True
+        else:
+            reads[k] = tuple(last[i] for i in ins if i >= 0)
+            fixed[k] = op != "OUTPUT" and all(fixed[j] for j in reads[k])
+        if op != "OUTPUT":
+            last[outs[0]] = k
+    # invariant values (constants excepted: they stay literals) that the rest reads
+    kept = {}
+    for k in range(n):
+        if not fixed[k]:
+            for j in reads[k]:
+                if fixed[j] and ops[j] != "CONST" and j not in kept:
+                    kept[j] = len(kept)
+    pre = [f"static inline void {name}_invariant(const double* const* restrict arg, "
+           f"{kind}* restrict c) {{"]
+    body = [f"static inline void {name}(const double* const* restrict arg, "
+            f"const {kind}* restrict c, double* const* restrict res) {{"]
+    work = fun.sz_w()
+    if work:
+        declare = f"  {kind} " + ", ".join(f"w{i}" for i in range(work)) + ";"
+        pre.append(declare)
+        body.append(declare)
+    for k in range(n):
+        op, ins, outs = ops[k], fun.instruction_input(k), fun.instruction_output(k)
+        if op == "OUTPUT":
+            j = reads[k][0]
+            value = f"c[{kept[j]}]" if j in kept else f"w{ins[0]}"
+            body.append(f"  V_STORE(res[{outs[0]}] + {outs[1]} * V_W, {value});" if vector
+                        else f"  res[{outs[0]}][{outs[1]}] = {value};")
+            continue
+        if op == "INPUT":
+            statement = f"  w{outs[0]} = {_input(ins, vector)};"
+        else:
+            sources = dict(zip([i for i in ins if i >= 0], reads[k]))
+            statement = _statement(fun, k, op, lambda i: (f"c[{kept[sources[i]]}]"
+                                                          if sources[i] in kept else f"w{i}"),
+                                   vector)
+        if fixed[k]:
+            pre.append(statement)
+            if k in kept:
+                pre.append(f"  c[{kept[k]}] = w{outs[0]};")
+            if op == "CONST":
+                body.append(statement)
+        else:
+            body.append(statement)
+    pre.append("}")
+    body.append("}")
+    return "\n".join(pre) + "\n" + "\n".join(body) + "\n", len(kept)

@@ -35,7 +35,11 @@ from pathlib import Path
 
 import casadi as ca
 
-from sim.engine.backends.codegen import function_source, vector_preamble
+from sim.engine.backends.codegen import (
+    hoisted_source,
+    passthrough_entries,
+    vector_preamble,
+)
 from sim.engine.layout import RECORDED, RunLayout, accumulator_layout
 
 __all__ = ["write_driver_source", "write_lanes_source", "recorded_size", "DRIVE_SUFFIX",
@@ -56,14 +60,18 @@ long long {name}_drive(const double* z0, double* z_end, const double* const* con
   const double* arg[{n_in}];
   double* res[3];
   long long k, g, i, saved_z = 0, saved_u = 0;
+  double c[{nc}];
   for (i = 0; i < {nz}; ++i) za[i] = z0[i];
 {wiring}
+{no_step_input}
+  arg[{z_arg}] = za;
+  {name}_step_invariant(arg, c);
   res[1] = u; res[2] = u_cmd;
   for (k = 0; k < steps; ++k) {{
     g = (long long) zk[0];
     arg[{z_arg}] = zk; res[0] = zn;
 {per_step}
-    {name}_step(arg, res);
+    {name}_step(arg, c, res);
     if (g % save_every == 0) {{
       if (rec_u) for (i = 0; i < {nu}; ++i) rec_u[saved_u * {nu} + i] = u[i];
       if (rec_u_cmd) for (i = 0; i < {nu}; ++i) rec_u_cmd[saved_u * {nu} + i] = u_cmd[i];
@@ -90,17 +98,21 @@ long long {name}_drive_lanes(const double* z0, double* z_end, const double* cons
   double za[{nz} * V_W] __attribute__((aligned(64))), zb[{nz} * V_W] __attribute__((aligned(64)));
   double u[{nu} * V_W] __attribute__((aligned(64))), u_cmd[{nu} * V_W] __attribute__((aligned(64)));
   double wk[{nw_or_1} * V_W] __attribute__((aligned(64)));
+  vd c[{nc}];
   double *zk = za, *zn = zb, *swap;
   const double* arg[{n_in}];
   double* res[3];
   long long k, i, l, live;
   for (i = 0; i < {nz} * W; ++i) za[i] = z0[i];
 {wiring}
+{no_step_input}
+  arg[{z_arg}] = za;
+  {name}_step_invariant(arg, c);
   res[1] = u; res[2] = u_cmd;
   for (k = 0; k < steps; ++k) {{
     arg[{z_arg}] = zk; res[0] = zn;
 {per_step}
-    {name}_step(arg, res);
+    {name}_step(arg, c, res);
     swap = zk; zk = zn; zn = swap;
     for (live = 0, l = 0; l < W; ++l) live += zk[{bad} * W + l] == 0;
     if (!live) {{ ++k; break; }}
@@ -126,6 +138,21 @@ def _wiring(step: ca.Function, layout: RunLayout) -> str:
                      if port != "z" and not layout.port(port).per_step)
 
 
+def _hoisted(step: ca.Function, layout: RunLayout, name: str, width: int = 1):
+    """The step's source with what is the same at every step of a call hoisted out of it
+    (:func:`~sim.engine.backends.codegen.hoisted_source`): the run's constant inputs and the
+    entries of ``z`` every step passes through; and the C that leaves the per-step inputs
+    unset while that part runs (it never reads them)."""
+    z = step.index_in("z")
+    constant = [i for i, port in enumerate(step.name_in())
+                if port != "z" and not layout.port(port).per_step]
+    entries = [(z, e) for e in passthrough_entries(step, z, step.index_out("z_next"))]
+    source, size = hoisted_source(step, name, constant, entries, width)
+    unset = "\n".join(f"  arg[{i}] = 0;" for i, port in enumerate(step.name_in())
+                      if port != "z" and layout.port(port).per_step)
+    return source, max(size, 1), unset
+
+
 def _write(path: Path, text: str) -> None:
     Path(path).write_text(text)
 
@@ -143,11 +170,12 @@ def write_driver_source(path: Path, name: str, step: ca.Function, layout: RunLay
             record.append(f"        for (i = 0; i < {s.stop - s.start}; ++i) "
                           f"rec_z[saved_z * {width} + {offset} + i] = zn[{s.start} + i];")
         offset += s.stop - s.start
+    source, size, unset = _hoisted(step, layout, f"{name}_step")
     driver = _SCALAR.format(
         name=name, nz=layout.sample.size, nu=layout.n, n_in=step.n_in(),
         z_arg=step.index_in("z"), wiring=_wiring(step, layout), per_step="\n".join(per_step),
-        record="\n".join(record), bad=_bad_index(layout))
-    _write(path, _HEADER + function_source(step, f"{name}_step") + driver)
+        record="\n".join(record), bad=_bad_index(layout), nc=size, no_step_input=unset)
+    _write(path, _HEADER + source + driver)
 
 
 def write_lanes_source(path: Path, name: str, step: ca.Function, layout: RunLayout, width: int,
@@ -160,9 +188,9 @@ def write_lanes_source(path: Path, name: str, step: ca.Function, layout: RunLayo
             per_step.append(f"    for (l = 0; l < W; ++l) for (i = 0; i < {nw}; ++i) "
                             f"wk[i * W + l] = w && w[l] ? w[l][k * {nw} + i] : 0;")
             per_step.append(f"    arg[{i}] = wk;")
+    source, size, unset = _hoisted(step, layout, f"{name}_step", width)
     driver = _LANES.format(
         name=name, nz=layout.sample.size, nu=layout.n, n_in=step.n_in(), nw_or_1=max(1, nw),
         z_arg=step.index_in("z"), wiring=_wiring(step, layout), per_step="\n".join(per_step),
-        bad=_bad_index(layout))
-    _write(path, _HEADER + vector_preamble(width, math)
-           + function_source(step, f"{name}_step", width) + driver)
+        bad=_bad_index(layout), nc=size, no_step_input=unset)
+    _write(path, _HEADER + vector_preamble(width, math) + source + driver)
