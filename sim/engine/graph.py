@@ -37,6 +37,7 @@ from __future__ import annotations
 import casadi as ca
 
 from sim.controllers.base import ReferenceSample
+from sim.engine.collect import collected
 from sim.engine.integrators import rk4_step
 from sim.engine.layout import (
     DISTURBANCE,
@@ -155,11 +156,13 @@ def _delayed(command, line, delay, slots: int, n: int):
 def plant_rates(model, xs, torque, p, hw: dict, options: LoopOptions):
     """``dx/dt = f(x, tau - tau_f(dq), p)`` of the plant (eq. 3), with the joint friction
     ``tau_f`` of ``hw`` subtracted for ``options.plant_effects`` and the rotors' inertia
-    added to ``M(q)`` for ``options.armature``; ``xs = [q, dq]`` (2n), ``torque`` (n, N m)."""
+    added to ``M(q)`` for ``options.armature``; ``xs = [q, dq]`` (2n), ``torque`` (n, N m).
+    With ``options.regroup``, ``f`` regrouped by :func:`sim.engine.collect.collected`."""
     n = model.n
     if options.plant_effects:
         torque = torque - joint_friction(xs[n:], hw)
-    dx = model.functions["f"](xs, torque, p)
+    f = collected(model.functions["f"], ("p",)) if options.regroup else model.functions["f"]
+    dx = f(xs, torque, p)
     if options.armature:  # M ddq_f = tau - h, so (M + diag(J_a)) ddq = M ddq_f
         inertia = model.functions["M"](xs[:n], p)
         ddq = ca.solve(inertia + ca.diag(hw["armature"]), ca.mtimes(inertia, dx[n:]))
@@ -216,21 +219,26 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
             return dx
         return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], reference_at(tau), u_cmd))
 
+    # sample k+1's, and the next step's law's
+    ref_next = (_unpack_reference(w["ref_next"], n) if options.reference_stream
+                else reference_sample(r, (k + 1) * dt, n))
+
     def reference_at(tau):
-        """The reference at ``t_k + tau`` (``tau`` = 0, dt/2 or dt, RK4's stages)."""
+        """The reference at ``t_k + tau`` (``tau`` = 0, dt/2 or dt, RK4's stages); the last
+        stage's is sample k+1's (at ``(k + 1) dt``) when streamed or regrouped, else the sines
+        evaluated again at ``k dt + dt``."""
         if tau == 0:
             return ref_k
+        if tau == dt and (options.reference_stream or options.regroup):
+            return ref_next
         if options.reference_stream:
-            return _unpack_reference(w["ref_half"] if tau < dt else w["ref_next"], n)
+            return _unpack_reference(w["ref_half"], n)
         return reference_sample(r, t + tau, n)
 
     stepped = rk4_step(rhs, state, u, dt)
     x_next = stepped[:n_x]
     if not options.sampled:
         xi_next = stepped[n_x:]
-    # sample k+1's, and the next step's law's
-    ref_next = (_unpack_reference(w["ref_next"], n) if options.reference_stream
-                else reference_sample(r, (k + 1) * dt, n))
     acc = accumulator_layout(n).split(z["acc"])
     acc = update_torque(acc, k, u, u_last)
     acc = update_sample(acc, k + 1, x_next, ref_next.q, r, m, dt, n)

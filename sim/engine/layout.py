@@ -152,6 +152,12 @@ class LoopOptions:
         The rotors' reflected inertia ``hw["armature"]`` is added to the diagonal of the
         plant's M(q) (without it the plant is the model's, and the simulator refuses ``hw``
         that sets one).
+    regroup : bool
+        The plant's arithmetic regrouped for speed (:mod:`sim.engine.collect`: coefficients
+        in the parameters alone, computed once per run; one division per output of the
+        solve) and the last RK4 stage's reference shared with sample k+1's. The results equal
+        those of the loop without it to rounding, not bit for bit (the default keeps them
+        bit for bit those of the releases before).
     """
 
     runtime_gains: bool = False
@@ -162,6 +168,7 @@ class LoopOptions:
     plant_effects: bool = False
     reference_stream: bool = False
     armature: bool = False
+    regroup: bool = False
 
     def __post_init__(self):
         if self.delay_slots < 0 or (self.delay_slots and not self.sampled):

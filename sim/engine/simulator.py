@@ -78,6 +78,9 @@ class Simulator:
         Take the references as samples per step (:meth:`stream`), so that a scenario of any
         reference kind runs (``Scenario.streamed``: via points, recordings); default: the
         sines and steps of ``r``, evaluated inside the loop.
+    regroup : bool
+        Regroup the plant's arithmetic for speed (:attr:`sim.engine.layout.LoopOptions.regroup`):
+        results equal to rounding, not bit for bit, to those of the default loop.
 
     Attributes
     ----------
@@ -108,7 +111,8 @@ class Simulator:
     def __init__(self, model, controller, settings: SimulationSettings, *,
                  mode: EngineMode = "auto", cache: Path | None = None, runtime_gains: bool = False,
                  exogenous: bool = False, disturbance: bool = False,
-                 hardware: HardwareProfile | None = None, reference_stream: bool = False):
+                 hardware: HardwareProfile | None = None, reference_stream: bool = False,
+                 regroup: bool = False):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {listing(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
@@ -116,7 +120,7 @@ class Simulator:
         self.hardware.check(model.n, settings.dt)
         self.options = dataclasses.replace(self.hardware.options(runtime_gains, exogenous,
                                                                  disturbance),
-                                           reference_stream=reference_stream)
+                                           reference_stream=reference_stream, regroup=regroup)
         self.runtime_gains, self.exogenous = runtime_gains, exogenous
         self.layout: RunLayout = run_layout(model, controller, self.options)
         self.step = build_step(model, controller, settings.dt, self.options)
