@@ -14,8 +14,11 @@ over the step):
 
 Each is built with ``-O2`` and with ``-O3 -march=native`` and the faster kept (per law).
 The engine is the study's :class:`~sim.engine.simulator.Simulator` (``run(..., record=False)``:
-its measures accumulate in the loop), and the same loop with the measures left out
-(:func:`bench.targets.kernel.engine_without_measures`). Every method runs the three cases of
+its measures accumulate in the loop), the same loop with the measures left out
+(:func:`bench.targets.kernel.engine_without_measures`), and the same loop built with
+``regroup=True`` (:mod:`sim.engine.collect`, opt-in: the plant's arithmetic regrouped, equal
+to the default loop to rounding, not bit for bit; its every measure is held against the
+default loop's, :data:`REGROUPED_TOLERANCE`). Every method runs the three cases of
 a law once per round; rounds are interleaved (the order rotates), times are this thread's CPU
 time (``time.thread_time``: ``clock_gettime(CLOCK_THREAD_CPUTIME_ID)``), best of the rounds,
 per RK4 step. The machine is shared: only ratios within this run mean anything, and the load
@@ -43,8 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["LEAN_SOURCE", "FLAGS", "TOLERANCE", "LeanLoop", "lean_run_like", "agreement",
-           "run", "format_report", "main"]
+__all__ = ["LEAN_SOURCE", "FLAGS", "TOLERANCE", "REGROUPED_TOLERANCE", "LeanLoop",
+           "lean_run_like", "agreement", "measures_agreement", "run", "format_report", "main"]
 
 HERE = Path(__file__).resolve().parent
 LEAN_SOURCE = HERE / "c" / "lean_arm2.c"
@@ -57,6 +60,10 @@ LAWS = ("ismc", "lqrt", "oismc")
 #: gives about 1e-15 over 10 s; one flipped ``sign(s)`` (a switch within rounding of 0)
 #: moves q by about delta/M dt^2, 1e-8 rad or more, and fails the check rather than hiding.
 TOLERANCE = {"q_rad": 1e-9, "mse_relative": 1e-9, "eci_relative": 1e-9}
+#: The regrouped loop against the default one (every case, 10 s): every measure of the run
+#: within 1e-12 relative, and the steady-state errors (angles of about 1e-6 rad, each the
+#: difference of two angles of about 0.8 rad) within 1e-15 rad, their rounding.
+REGROUPED_TOLERANCE = {"measure_relative": 1e-12, "steady_state_error_rad": 1e-15}
 _dptr = ctypes.POINTER(ctypes.c_double)
 
 
@@ -153,6 +160,54 @@ def agreement(engine_traj, lean: LeanRun, dt: float) -> dict:
     return out
 
 
+def _measures(metrics) -> dict:
+    """Every number of a run's measures, by dotted name (``step.link1.overshoot``, ...)."""
+    import dataclasses
+
+    out = {}
+
+    def walk(value, name):
+        if dataclasses.is_dataclass(value):
+            value = dataclasses.asdict(value)
+        if isinstance(value, dict):
+            for key, item in value.items():
+                walk(item, f"{name}.{key}" if name else str(key))
+        elif isinstance(value, (int, float, np.ndarray, list, tuple)) and not isinstance(value, bool):
+            array = np.asarray(value)
+            if array.dtype.kind in "fi":
+                out[name] = array.astype(float)
+    walk(metrics, "")
+    return out
+
+
+def measures_agreement(default, regrouped) -> dict:
+    """Every measure of ``regrouped``'s run against ``default``'s (two
+    :class:`~sim.core.metrics.RunMetrics`): the largest relative difference (where the
+    default's value is not 0), the largest absolute one of the steady-state errors (rad), the
+    measure it was on, and the verdict against :data:`REGROUPED_TOLERANCE`."""
+    a, b = _measures(default), _measures(regrouped)
+    worst, where, ess = 0.0, None, 0.0
+    for name, x in a.items():
+        y = b[name]
+        if not np.array_equal(np.isfinite(x), np.isfinite(y)):
+            return {"measure_relative": float("inf"), "measure": name,
+                    "steady_state_error_rad": float("inf"), "within_tolerance": False}
+        keep = np.isfinite(x)
+        if "steady_state_error" in name:
+            ess = max(ess, float(np.max(np.abs(x[keep] - y[keep]), initial=0.0)))
+            continue
+        nonzero = keep & (x != 0)
+        rel = float(np.max(np.abs(x[nonzero] - y[nonzero]) / np.abs(x[nonzero]), initial=0.0))
+        if not np.array_equal(x[keep & (x == 0)], y[keep & (x == 0)]):
+            rel = float("inf")
+        if rel > worst:
+            worst, where = rel, name
+    tol = REGROUPED_TOLERANCE
+    return {"measure_relative": worst, "measure": where, "steady_state_error_rad": ess,
+            "within_tolerance": bool(worst <= tol["measure_relative"]
+                                     and ess <= tol["steady_state_error_rad"])}
+
+
 def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -> dict:
     """Everything in the module docstring; returns the results (JSON-ready)."""
     from bench.baselines.c_loop import STUDY, CLoop, gain_vector
@@ -170,11 +225,12 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
     order = {label: CLoop(flags, STUDY)
              for label, flags in FLAGS.items()}
     try:
-        sims, bare, inputs, tasks, checks = {}, {}, {}, {}, {}
+        sims, bare, inputs, tasks, checks, regrouped = {}, {}, {}, {}, {}, {}
         for name in LAWS:
             ctl, law = study.controllers[name], study.laws[name]
             sims[name] = sim = Simulator(study.model, ctl, settings, cache=cache)
             bare[name] = engine_without_measures(study.model, ctl, settings, cache=cache)
+            fast = Simulator(study.model, ctl, settings, cache=cache, regroup=True)
             runs = [r for r in study.runs if r.controller == name]
             inputs[name] = ins = [sim.prepare(r.x0, r.r) for r in runs]
             gains = gain_vector(law)
@@ -182,10 +238,15 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
                 traj = sim.run(i)
                 checks[r.label] = {label: agreement(traj, lean_run_like(loop, law, sim, i, True),
                                                     dt) for label, loop in lean.items()}
+                other = fast.run(i)
+                regrouped[r.label] = {"max_abs_dq_rad": float(np.max(np.abs(traj.x - other.x))),
+                                      **measures_agreement(traj.metrics, other.metrics)}
             tasks[f"{name}: engine"] = (lambda s, ii: lambda: [s.run(i, record=False)
                                                                for i in ii])(sim, ins)
             tasks[f"{name}: engine, no measures"] = (lambda s, ii: lambda: [
                 s.run(i, record=False) for i in ii])(bare[name], ins)
+            tasks[f"{name}: engine, regrouped"] = (lambda s, ii: lambda: [
+                s.run(i, record=False) for i in ii])(fast, ins)
             for label, loop in lean.items():
                 tasks[f"{name}: lean C {label}"] = (lambda lp, lw, s, ii: lambda: [
                     lean_run_like(lp, lw, s, i) for i in ii])(loop, law, sim, ins)
@@ -206,9 +267,19 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
                           "engine_vs_lean": row["engine"] / lean_ns,
                           "engine_no_measures_vs_lean": row["engine, no measures"] / lean_ns,
                           "engine_vs_engine_order": row["engine"] / order_ns,
+                          "engine_regrouped_vs_lean": row["engine, regrouped"] / lean_ns,
+                          "engine_regrouped_vs_engine_order": row["engine, regrouped"] / order_ns,
+                          "regrouped_step_instructions": None,
                           "engine_order_vs_lean": order_ns / lean_ns,
                           "step_instructions": sims[name].step.n_instructions()}
+        for name in LAWS:
+            fast = Simulator(study.model, study.controllers[name], settings, cache=cache,
+                             regroup=True)
+            laws[name]["regrouped_step_instructions"] = fast.step.n_instructions()
         return {"laws": laws, "agreement": checks, "tolerance": TOLERANCE,
+                "regrouped_agreement": regrouped, "regrouped_tolerance": REGROUPED_TOLERANCE,
+                "regrouped_within_tolerance": all(c["within_tolerance"]
+                                                  for c in regrouped.values()),
                 "all_within_tolerance": all(c["within_tolerance"] for per in checks.values()
                                             for c in per.values()),
                 "times_s": {name: t["cpu"].as_dict() for name, t in timed.items()},
@@ -230,18 +301,21 @@ def format_report(res: dict) -> str:
              f"{res['rounds']} interleaved rounds; load average "
              f"{res['load_average']['before'][0]:.2f} before, "
              f"{res['load_average']['after'][0]:.2f} after, {res['cpu_count']} cores",
-             "law    engine  no meas.  lean C (flags)           engine-order C (flags)   "
-             "engine/lean  (no meas.)  engine/order",
-             "-----  ------  --------  -----------------------  -----------------------  "
-             "-----------  ----------  ------------"]
+             "law    engine  no meas.  regrouped  lean C (flags)           engine-order C (flags)"
+             "   engine/lean  (no meas.)  (regrouped)  engine/order  (regrouped)",
+             "-----  ------  --------  ---------  -----------------------  -----------------------"
+             "  -----------  ----------  -----------  ------------  -----------"]
     for name, r in res["laws"].items():
         ns = r["ns_per_step"]
         lean = f"{ns['lean C ' + r['lean_flags']]:.0f} ({r['lean_flags']})"
         order = f"{ns['engine-order C ' + r['engine_order_flags']]:.0f} ({r['engine_order_flags']})"
         lines.append(f"{name:<5}  {ns['engine']:>6.0f}  {ns['engine, no measures']:>8.0f}  "
+                     f"{ns['engine, regrouped']:>9.0f}  "
                      f"{lean:<23}  {order:<23}  {r['engine_vs_lean']:>10.2f}x  "
                      f"{r['engine_no_measures_vs_lean']:>9.2f}x  "
-                     f"{r['engine_vs_engine_order']:>11.2f}x")
+                     f"{r['engine_regrouped_vs_lean']:>10.2f}x  "
+                     f"{r['engine_vs_engine_order']:>11.2f}x  "
+                     f"{r['engine_regrouped_vs_engine_order']:>10.2f}x")
     lines.append("ns per step; both flag sets of each C: " + "; ".join(
         f"{name} " + ", ".join(f"{k} {v:.0f}" for k, v in r["ns_per_step"].items() if "C" in k)
         for name, r in res["laws"].items()))
@@ -253,8 +327,16 @@ def format_report(res: dict) -> str:
                  f"{worst['mse_relative']:.1e}, ECI {worst['eci_relative']:.1e} relative "
                  f"(tolerance {tol['mse_relative']:g}): "
                  + ("within" if res["all_within_tolerance"] else "NOT within"))
-    lines.append("the lean C keeps MSE's and ECI's sums only; the engine and the engine-order C "
-                 "every measure of the study")
+    rg, rtol = res["regrouped_agreement"], res["regrouped_tolerance"]
+    lines.append(f"regrouped engine (regroup=True, opt-in) against the engine over {len(rg)} runs: "
+                 f"max |dq| {max(c['max_abs_dq_rad'] for c in rg.values()):.1e} rad, every "
+                 f"measure {max(c['measure_relative'] for c in rg.values()):.1e} relative "
+                 f"(tolerance {rtol['measure_relative']:g}), steady-state errors "
+                 f"{max(c['steady_state_error_rad'] for c in rg.values()):.1e} rad (tolerance "
+                 f"{rtol['steady_state_error_rad']:g}): "
+                 + ("within" if res["regrouped_within_tolerance"] else "NOT within"))
+    lines.append("the lean C keeps MSE's and ECI's sums only; the engine (each form) and the "
+                 "engine-order C every measure of the study")
     return "\n".join(lines)
 
 

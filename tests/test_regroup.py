@@ -1,0 +1,140 @@
+"""The compiled loop's hoisted invariant part and the opt-in regrouped loop (issue 26, item 2).
+
+The default loop computes what it computed before, bit for bit: the driver only runs the part
+of the step that is the same at every step once per call. ``regroup=True`` changes the
+plant's arithmetic (:mod:`sim.engine.collect`), so it agrees with the default loop to
+rounding (the tolerance ``bench.lean_c`` states), while its compiled code, its virtual-machine
+run and its exact SIMD lanes still equal each other bit for bit.
+"""
+import casadi as ca
+import numpy as np
+import pytest
+
+from bench.lean_c import REGROUPED_TOLERANCE, measures_agreement
+from sim.core.scenarios import paper_cases
+from sim.engine.backends.codegen import (
+    function_source,
+    hoisted_source,
+    passthrough_entries,
+)
+from sim.engine.collect import collected
+from sim.engine.layout import reference_input
+from sim.engine.settings import SimulationSettings
+from sim.engine.simulator import Simulator
+from sim.studies.common.runs import design_controller
+from tests.conftest import SEEDS, random_state
+
+LAWS = ("ismc", "lqrt", "oismc")
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("regroup-cache")
+
+
+@pytest.fixture(scope="module")
+def controllers(arm2):
+    return {name: design_controller(name, arm2) for name in LAWS}
+
+
+def test_the_invariant_part_leaves_the_step(arm2, controllers):
+    """The parameters' products, and what the step characteristics keep from sample 0, are
+    computed in ``_invariant``; the step reads none of the parameters and runs fewer
+    statements than the whole step."""
+    sim = Simulator(arm2, controllers["ismc"], SimulationSettings(dt=1e-4, duration=0.01),
+                    mode="vm")
+    step = sim.step
+    z, p = step.index_in("z"), step.index_in("p")
+    entries = sorted(passthrough_entries(step, z, step.index_out("z_next")))
+    case = paper_cases()["I"]
+    inputs = sim.prepare(case.x0, reference_input(case))
+    z0 = sim.initial_state(inputs)
+    z0[1:5] += np.random.default_rng(0).uniform(-0.1, 0.1, 4)
+    args = {name: z0 if name == "z" else inputs[name] for name in step.name_in()}
+    z1 = np.asarray(step.call(args)["z_next"]).ravel()
+    moved = np.flatnonzero(z1 != z0)
+    assert entries and not set(entries) & set(moved)   # what it names stays as it was
+    constant = [i for i, name in enumerate(step.name_in()) if name != "z"]
+    source, size = hoisted_source(step, "s", constant, [(z, e) for e in entries])
+    invariant, body = source.split("static inline void s(", 1)
+    assert size > 20 and f"arg[{p}]" in invariant and f"arg[{p}]" not in body
+    statements = [line for line in body.splitlines() if line.startswith("  w")]
+    whole = [line for line in function_source(step, "s").splitlines() if line.startswith("  w")]
+    assert len(statements) < len(whole) - size
+
+
+def test_the_default_compiled_loop_equals_the_virtual_machine_bit_for_bit(arm2, controllers,
+                                                                          cache):
+    settings = SimulationSettings(dt=1e-4, duration=0.2)
+    case = paper_cases()["III"]
+    for name in ("ismc", "oismc"):
+        runs = [Simulator(arm2, controllers[name], settings, cache=cache, mode=mode)
+                .simulate(case.x0, reference_input(case)) for mode in ("auto", "vm")]
+        assert runs[0].x.shape == (settings.steps + 1, 4)
+        np.testing.assert_array_equal(runs[0].x, runs[1].x)
+        np.testing.assert_array_equal(runs[0].u, runs[1].u)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_the_collected_model_equals_the_model_to_rounding(model, seed):
+    """``f`` regrouped against ``f``, at seeded random states, torques and parameters."""
+    rng = np.random.default_rng(seed)
+    f = model.functions["f"]
+    g = collected(f, ("p",))
+    for _ in range(20):
+        q, dq, u = random_state(rng, model.n)
+        p = model.p * rng.uniform(0.5, 1.5, model.p.size)
+        x = np.concatenate([q, dq])
+        want = np.asarray(f(x, u, p)).ravel()
+        np.testing.assert_allclose(np.asarray(g(x, u, p)).ravel(), want, rtol=1e-12,
+                                   atol=1e-12 * np.max(np.abs(want)))
+
+
+def test_the_collected_solve_divides_once_per_acceleration(arm2):
+    """The expanded solve divides by the determinant once per entry of M^-1 (three for two
+    links); regrouped, each of the two accelerations is one quotient."""
+    def divisions(fun):
+        return sum(fun.instruction_id(k) in (ca.OP_DIV, ca.OP_INV)
+                   for k in range(fun.n_instructions()))
+
+    f = arm2.functions["f"]
+    assert divisions(f) == 3
+    assert divisions(collected(f, ("p",))) == 2
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_the_regrouped_loop_agrees_with_the_default_one(arm2, controllers, cache, name):
+    """Every case of the paper, 0.5 s: the trajectory to 1e-13 rad and every measure within
+    the stated tolerance (1e-12 relative; steady-state errors 1e-15 rad)."""
+    settings = SimulationSettings(dt=1e-4, duration=0.5)
+    default = Simulator(arm2, controllers[name], settings, cache=cache)
+    regrouped = Simulator(arm2, controllers[name], settings, cache=cache, regroup=True)
+    assert regrouped.options.regroup and not default.options.regroup
+    for case in paper_cases().values():
+        a = default.simulate(case.x0, reference_input(case))
+        b = regrouped.simulate(case.x0, reference_input(case))
+        assert np.ptp(a.x[:, 0]) + np.ptp(a.x[:, 1]) > 1e-2   # the arm moved
+        np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-13)
+        got = measures_agreement(a.metrics, b.metrics)
+        assert got["within_tolerance"], (name, case.name, got, REGROUPED_TOLERANCE)
+
+
+def test_the_regrouped_loop_is_bit_for_bit_across_backends(arm2, controllers, cache):
+    """Regrouped, the compiled loop, the virtual machine and the exact SIMD lanes compute the
+    same bits (the contract holds for whatever the engine computes)."""
+    settings = SimulationSettings(dt=1e-4, duration=0.1)
+    case = paper_cases()["II"]
+    sim = Simulator(arm2, controllers["ismc"], settings, cache=cache, regroup=True)
+    vm = Simulator(arm2, controllers["ismc"], settings, mode="vm", regroup=True)
+    a = sim.simulate(case.x0, reference_input(case))
+    b = vm.simulate(case.x0, reference_input(case))
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.u, b.u)
+    lanes = sim.lanes("exact")
+    if lanes is None:
+        pytest.skip("no SIMD lanes on this machine")
+    inputs = sim.prepare(case.x0, reference_input(case))
+    state = lanes.start([sim.initial_state(inputs)], [inputs])
+    lanes.advance(state, settings.steps, None)
+    z = lanes.lane(state, 0)
+    np.testing.assert_array_equal(z[sim.layout.sample.slice("x")], a.x[-1])
