@@ -22,7 +22,7 @@ from armctl.base.words import listing
 from sim.core.metrics import STEP_TAIL_S, RunMetrics
 from sim.core.trajectory import Trajectory
 from sim.engine.backends import saved_counts
-from sim.engine.backends.cache import find_compiler, load_or_build
+from sim.engine.backends.cache import NATIVE_COMPILE_FLAGS, find_compiler, load_or_build
 from sim.engine.backends.compiled import CompiledBackend
 from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver_source
 from sim.engine.backends.vm import VMBackend
@@ -142,8 +142,15 @@ class Simulator:
                 write_driver_source(path, name, self.step, self.layout)
 
             try:
-                library, origin = load_or_build(name, key, write_source, cache,
-                                                symbol=name + DRIVE_SUFFIX)
+                try:  # this CPU's instruction set, the same bits; else portable code
+                    library, origin = load_or_build(name, key, write_source, cache,
+                                                    symbol=name + DRIVE_SUFFIX,
+                                                    flags=NATIVE_COMPILE_FLAGS)
+                except RuntimeError:
+                    if find_compiler() is None:
+                        raise
+                    library, origin = load_or_build(name, key, write_source, cache,
+                                                    symbol=name + DRIVE_SUFFIX)
             except RuntimeError as err:  # the compiler failed, or its library does not load
                 warnings.warn(f"{str(err).splitlines()[0]}; running {name} in the CasADi "
                               "virtual machine instead (slower)", RuntimeWarning, stacklevel=2)

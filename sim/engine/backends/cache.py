@@ -36,11 +36,17 @@ from armctl.base.interrupts import run_child
 from sim.core.user_cache import cache_dir
 
 __all__ = ["cache_dir", "find_compiler", "cache_key", "load_or_build", "engine_hash",
-           "COMPILE_FLAGS"]
+           "COMPILE_FLAGS", "NATIVE_COMPILE_FLAGS"]
 
 # -Bsymbolic binds a library's calls to its own functions, so two cached libraries that
 # export the same names (run_ismc for two gain sets, say) can never call into each other
 COMPILE_FLAGS = ("-O3", "-ffp-contract=off", "-shared", "-fPIC", "-Wl,-Bsymbolic")
+#: The same for this CPU's instruction set (the scalar loop's first choice): with
+#: ``-ffp-contract=off`` no multiply-add is fused, so every operation rounds as in the
+#: portable build and the results are the same bits; the code is only shorter (three-operand
+#: forms), and the cache key holds the CPU.
+NATIVE_COMPILE_FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-shared", "-fPIC",
+                        "-Wl,-Bsymbolic")
 
 
 def find_compiler() -> str | None:
