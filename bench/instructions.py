@@ -8,7 +8,8 @@ fixed), so start-up, loading and building cancel (what is left of the interprete
 variation is a few instructions per step):
 
 - 2-link arm, each of ISMC, LQRT, OISMC on Case I: the engine (``Simulator.run``,
-  ``record=False``), the engine with its measures left out, the lean C
+  ``record=False``), the engine with its measures left out, the engine built with
+  ``regroup=True`` (opt-in, :mod:`sim.engine.collect`), the lean C
   (``bench/c/lean_arm2.c``) and the engine-order C (``bench/c/closed_loop.c`` with every
   measure), both C at ``-O3 -march=native`` (the faster build in ``bench.lean_c``);
 - UR5 and Panda, ISMC and computed torque on Case I: the engine, and the C/C++ loops of
@@ -90,9 +91,10 @@ def _child(args) -> int:
         else:
             from sim.engine.simulator import Simulator
 
-            sim = Simulator(study.model, ctl, settings, cache=cache)
+            sim = Simulator(study.model, ctl, settings, cache=cache,
+                            regroup=args.kind == "engine, regrouped")
         inputs = sim.prepare(run_.x0, run_.r)
-        if args.kind in ("engine", "engine, no measures"):
+        if args.kind in ("engine", "engine, no measures", "engine, regrouped"):
             sim.run(inputs, record=False)
         elif args.kind == "lean C":
             from bench.lean_c import LeanLoop, lean_run_like
@@ -144,7 +146,8 @@ def run(n1: int = 1000, n2: int = 51000, c_steps: int = 5000) -> dict:
         res = {"arm2": {}, "arms": {}, "steps": [n1, n2], "c_steps": c_steps}
         for law in ARM2_LAWS:
             row = {}
-            for kind in ("engine", "engine, no measures", "lean C", "engine-order C"):
+            for kind in ("engine", "engine, no measures", "engine, regrouped", "lean C",
+                         "engine-order C"):
                 def cmd(n, kind=kind, law=law):
                     return [*py, "--arm", "arm2", "--law", law, "--kind", kind, "--steps",
                             str(n), "--cache", str(cache)]
@@ -199,14 +202,16 @@ def format_report(res: dict) -> str:
     lines = [f"Instructions per RK4 step (valgrind callgrind Ir; Python processes: {n2} steps "
              f"against {n1}; the arms' C/C++ loops: one run of {res['c_steps']} steps against "
              f"none; C/C++ at {NATIVE})",
-             "2-link arm, Case I   engine  no measures  lean C  engine-order C  engine/lean  "
-             "order/lean",
-             "-------------------  ------  -----------  ------  --------------  -----------  "
-             "----------"]
+             "2-link arm, Case I   engine  no measures  regrouped  lean C  engine-order C  "
+             "engine/lean  (regrouped)  order/lean",
+             "-------------------  ------  -----------  ---------  ------  --------------  "
+             "-----------  -----------  ----------"]
     for law, r in res["arm2"].items():
         lines.append(f"{law:<19}  {r['engine']:>6.0f}  {r['engine, no measures']:>11.0f}  "
+                     f"{r['engine, regrouped']:>9.0f}  "
                      f"{r['lean C']:>6.0f}  {r['engine-order C']:>14.0f}  "
                      f"{r['engine'] / r['lean C']:>10.2f}x  "
+                     f"{r['engine, regrouped'] / r['lean C']:>10.2f}x  "
                      f"{r['engine-order C'] / r['lean C']:>9.2f}x")
     lines += ["arm    law              armctl  Pin. aba  Pin. crba  MuJoCo",
               "-----  ---------------  ------  --------  ---------  ------"]
