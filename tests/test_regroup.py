@@ -138,3 +138,37 @@ def test_the_regrouped_loop_is_bit_for_bit_across_backends(arm2, controllers, ca
     lanes.advance(state, settings.steps, None)
     z = lanes.lane(state, 0)
     np.testing.assert_array_equal(z[sim.layout.sample.slice("x")], a.x[-1])
+
+
+def test_the_native_build_computes_the_portable_builds_bits(arm2, controllers, tmp_path,
+                                                            monkeypatch):
+    """The scalar loop is built for this CPU (``-march=native``, no fused multiply-add) and
+    computes the same bits as the portable build, which it falls back to, without a warning,
+    when the native build fails."""
+    import warnings
+
+    import sim.engine.simulator as simulator
+    from sim.engine.backends.cache import COMPILE_FLAGS, NATIVE_COMPILE_FLAGS
+
+    settings = SimulationSettings(dt=1e-4, duration=0.2)
+    case = paper_cases()["II"]
+    native = Simulator(arm2, controllers["oismc"], settings, cache=tmp_path / "native")
+    built = []
+    real = simulator.load_or_build
+
+    def portable_only(*args, flags=COMPILE_FLAGS, **kwargs):
+        built.append(tuple(flags))
+        if flags == NATIVE_COMPILE_FLAGS:
+            raise RuntimeError("cc: error: unrecognized command-line option '-march=native'")
+        return real(*args, flags=flags, **kwargs)
+
+    monkeypatch.setattr(simulator, "load_or_build", portable_only)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        portable = Simulator(arm2, controllers["oismc"], settings, cache=tmp_path / "portable")
+    assert built == [NATIVE_COMPILE_FLAGS, COMPILE_FLAGS] and portable.backend == "compiled"
+    a = native.simulate(case.x0, reference_input(case))
+    b = portable.simulate(case.x0, reference_input(case))
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.u, b.u)
+    np.testing.assert_array_equal(a.metrics.mse, b.metrics.mse)
