@@ -157,7 +157,8 @@ class LoopOptions:
         in the parameters alone, computed once per run; one division per output of the
         solve) and the last RK4 stage's reference shared with sample k+1's. The results equal
         those of the loop without it to rounding, not bit for bit (the default keeps them
-        bit for bit those of the releases before).
+        bit for bit those of the releases before). Faster on the planar arms' expanded
+        models, slower on URDF chains (their LDL^T solve is written out term by term).
     """
 
     runtime_gains: bool = False
