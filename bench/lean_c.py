@@ -172,7 +172,8 @@ def _measures(metrics) -> dict:
         if isinstance(value, dict):
             for key, item in value.items():
                 walk(item, f"{name}.{key}" if name else str(key))
-        elif isinstance(value, (int, float, np.ndarray, list, tuple)) and not isinstance(value, bool):
+        elif (isinstance(value, (int, float, np.ndarray, list, tuple))
+              and not isinstance(value, bool)):
             array = np.asarray(value)
             if array.dtype.kind in "fi":
                 out[name] = array.astype(float)

@@ -185,7 +185,8 @@ def collected(fun: ca.Function, invariant: tuple[str, ...]) -> ca.Function:
             value = _Poly({(): ca.SX(fun.instruction_constant(k))})
         else:
             args = [work[i] for i in ins if i >= 0]
-            value = _apply(col, op, fun.instruction_id(k), args, [defined[i] for i in ins if i >= 0])
+            sources = [defined[i] for i in ins if i >= 0]
+            value = _apply(col, op, fun.instruction_id(k), args, sources)
         work[outs[0]] = value
         defined[outs[0]] = k
     results = []

@@ -55,8 +55,8 @@ from sim.engine.online_metrics import initial_accumulators, update_sample, updat
 
 __all__ = ["reference_sample", "disturbance_torque", "joint_friction", "saturate",
            "symbolic_gains", "run_layout", "build_step", "build_init", "build_chunk",
-           "plant_rates", "build_plant_step", "build_controller_step", "build_controller_init",
-           "CONTROLLER_STEP_IN", "CONTROLLER_STEP_OUT"]
+           "plant_function", "plant_rates", "build_plant_step", "build_controller_step",
+           "build_controller_init", "CONTROLLER_STEP_IN", "CONTROLLER_STEP_OUT"]
 
 
 def reference_sample(r, t, n: int) -> ReferenceSample:
@@ -153,16 +153,21 @@ def _delayed(command, line, delay, slots: int, n: int):
     return out
 
 
-def plant_rates(model, xs, torque, p, hw: dict, options: LoopOptions):
+def plant_function(model, options: LoopOptions) -> ca.Function:
+    """The model's ``f(x, u, p)``, regrouped by :func:`sim.engine.collect.collected` for
+    ``options.regroup``."""
+    return collected(model.functions["f"], ("p",)) if options.regroup else model.functions["f"]
+
+
+def plant_rates(model, xs, torque, p, hw: dict, options: LoopOptions, f=None):
     """``dx/dt = f(x, tau - tau_f(dq), p)`` of the plant (eq. 3), with the joint friction
     ``tau_f`` of ``hw`` subtracted for ``options.plant_effects`` and the rotors' inertia
     added to ``M(q)`` for ``options.armature``; ``xs = [q, dq]`` (2n), ``torque`` (n, N m).
-    With ``options.regroup``, ``f`` regrouped by :func:`sim.engine.collect.collected`."""
+    ``f`` is :func:`plant_function`'s (built here if None)."""
     n = model.n
     if options.plant_effects:
         torque = torque - joint_friction(xs[n:], hw)
-    f = collected(model.functions["f"], ("p",)) if options.regroup else model.functions["f"]
-    dx = f(xs, torque, p)
+    dx = (plant_function(model, options) if f is None else f)(xs, torque, p)
     if options.armature:  # M ddq_f = tau - h, so (M + diag(J_a)) ddq = M ddq_f
         inertia = model.functions["M"](xs[:n], p)
         ddq = ca.solve(inertia + ca.diag(hw["armature"]), ca.mtimes(inertia, dx[n:]))
@@ -208,13 +213,15 @@ def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions(
         u = drive_limit(u_cmd, x[n:], hw) if options.plant_effects else u_cmd
         state = ca.vertcat(x, xi)
 
+    plant = plant_function(model, options)
+
     # terms the loop's structure leaves out are exactly zero, not computed as zero
     def rhs(tau, wz, held):
         xs = wz[:n_x]
         torque = held + torque_noise
         if options.disturbance:
             torque = held + disturbance_torque(d, t + tau, t, dt, n) + torque_noise
-        dx = plant_rates(model, xs, torque, p, hw, options)
+        dx = plant_rates(model, xs, torque, p, hw, options, plant)
         if options.sampled:
             return dx
         return ca.vertcat(dx, law.integrand(xs + noise, wz[n_x:], reference_at(tau), u_cmd))
@@ -346,7 +353,9 @@ def build_plant_step(model, dt: float, options: LoopOptions = LoopOptions()) -> 
     x, u = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n)
     p, hw_in = ca.SX.sym("p", model.p.size), ca.SX.sym("hw", hardware_layout(n).size)
     hw = hardware_layout(n).split(hw_in)
-    x_next = rk4_step(lambda tau, xs, held: plant_rates(model, xs, held, p, hw, options), x, u, dt)
+    plant = plant_function(model, options)
+    x_next = rk4_step(lambda tau, xs, held: plant_rates(model, xs, held, p, hw, options, plant),
+                      x, u, dt)
     return ca.Function("plant", [x, u, p, hw_in], [ca.cse(x_next)], ["x", "u", "p", "hw"],
                        ["x_next"])
 
