@@ -22,7 +22,7 @@ from armctl.base.words import listing
 from sim.core.metrics import STEP_TAIL_S, RunMetrics
 from sim.core.trajectory import Trajectory
 from sim.engine.backends import saved_counts
-from sim.engine.backends.cache import find_compiler, load_or_build
+from sim.engine.backends.cache import NATIVE_COMPILE_FLAGS, find_compiler, load_or_build
 from sim.engine.backends.compiled import CompiledBackend
 from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver_source
 from sim.engine.backends.vm import VMBackend
@@ -78,6 +78,9 @@ class Simulator:
         Take the references as samples per step (:meth:`stream`), so that a scenario of any
         reference kind runs (``Scenario.streamed``: via points, recordings); default: the
         sines and steps of ``r``, evaluated inside the loop.
+    regroup : bool
+        Regroup the plant's arithmetic for speed (:attr:`sim.engine.layout.LoopOptions.regroup`):
+        results equal to rounding, not bit for bit, to those of the default loop.
 
     Attributes
     ----------
@@ -108,7 +111,8 @@ class Simulator:
     def __init__(self, model, controller, settings: SimulationSettings, *,
                  mode: EngineMode = "auto", cache: Path | None = None, runtime_gains: bool = False,
                  exogenous: bool = False, disturbance: bool = False,
-                 hardware: HardwareProfile | None = None, reference_stream: bool = False):
+                 hardware: HardwareProfile | None = None, reference_stream: bool = False,
+                 regroup: bool = False):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {listing(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
@@ -116,7 +120,7 @@ class Simulator:
         self.hardware.check(model.n, settings.dt)
         self.options = dataclasses.replace(self.hardware.options(runtime_gains, exogenous,
                                                                  disturbance),
-                                           reference_stream=reference_stream)
+                                           reference_stream=reference_stream, regroup=regroup)
         self.runtime_gains, self.exogenous = runtime_gains, exogenous
         self.layout: RunLayout = run_layout(model, controller, self.options)
         self.step = build_step(model, controller, settings.dt, self.options)
@@ -138,8 +142,15 @@ class Simulator:
                 write_driver_source(path, name, self.step, self.layout)
 
             try:
-                library, origin = load_or_build(name, key, write_source, cache,
-                                                symbol=name + DRIVE_SUFFIX)
+                try:  # this CPU's instruction set, the same bits; else portable code
+                    library, origin = load_or_build(name, key, write_source, cache,
+                                                    symbol=name + DRIVE_SUFFIX,
+                                                    flags=NATIVE_COMPILE_FLAGS)
+                except RuntimeError:
+                    if find_compiler() is None:
+                        raise
+                    library, origin = load_or_build(name, key, write_source, cache,
+                                                    symbol=name + DRIVE_SUFFIX)
             except RuntimeError as err:  # the compiler failed, or its library does not load
                 warnings.warn(f"{str(err).splitlines()[0]}; running {name} in the CasADi "
                               "virtual machine instead (slower)", RuntimeWarning, stacklevel=2)
