@@ -363,17 +363,12 @@ def main(argv=None, prog=None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
-    from sim.core.outputs import atomic_write, write_json
+    from bench.published import publish
 
     start = time.perf_counter()
     res = run(**({"rounds": 2, "duration": 0.1} if args.quick else {}))
     res["wall_s"] = time.perf_counter() - start
-    report = format_report(res)
-    print(report)
-    write_json(args.out, res)
-    atomic_write(args.out.with_suffix(".txt"), lambda fh: fh.write((report + "\n").encode()))
-    print(f"\n{res['wall_s']:.0f} s; results written to {args.out}")
-    return 0
+    return publish(args.out, res, format_report(res))
 
 
 if __name__ == "__main__":

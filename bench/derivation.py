@@ -269,8 +269,8 @@ def main(argv=None, prog=None) -> int:
         return 0
     import subprocess
 
+    from bench.published import publish
     from bench.timing import machine_info
-    from sim.core.outputs import atomic_write, write_json
 
     root = Path(tempfile.mkdtemp(prefix="armctl-bench-derive-"))
     try:
@@ -294,12 +294,7 @@ def main(argv=None, prog=None) -> int:
                          "sympy": min(sympy_lagranges_method(n) for _ in range(args.rounds))}
                         for n in (2, 3)]
     res["wall_s"] = time.perf_counter() - start
-    report = format_report(res)
-    print(report)
-    write_json(args.out, res)
-    atomic_write(args.out.with_suffix(".txt"), lambda fh: fh.write((report + "\n").encode()))
-    print(f"\n{res['wall_s']:.0f} s; results written to {args.out}")
-    return 0
+    return publish(args.out, res, format_report(res))
 
 
 if __name__ == "__main__":

@@ -238,17 +238,12 @@ def main(argv=None, prog=None) -> int:
     args = parser.parse_args(argv)
     if args.child:
         return _child(args)
-    from sim.core.outputs import atomic_write, write_json
+    from bench.published import publish
 
     start = time.perf_counter()
     res = run()
     res["wall_s"] = time.perf_counter() - start
-    report = format_report(res)
-    print(report)
-    write_json(args.out, res)
-    atomic_write(args.out.with_suffix(".txt"), lambda fh: fh.write((report + "\n").encode()))
-    print(f"\n{res['wall_s']:.0f} s; results written to {args.out}")
-    return 0
+    return publish(args.out, res, format_report(res))
 
 
 if __name__ == "__main__":

@@ -348,7 +348,7 @@ def main(argv=None, prog=None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
-    from sim.core.outputs import atomic_write, write_json
+    from bench.published import publish
 
     cache = Path(tempfile.mkdtemp(prefix="armctl-bench-lean-cache-"))
     try:
@@ -357,12 +357,7 @@ def main(argv=None, prog=None) -> int:
         res["wall_s"] = time.perf_counter() - start
     finally:
         shutil.rmtree(cache, ignore_errors=True)
-    report = format_report(res)
-    print(report)
-    write_json(args.out, res)
-    atomic_write(args.out.with_suffix(".txt"), lambda fh: fh.write((report + "\n").encode()))
-    print(f"\n{res['wall_s']:.0f} s; results written to {args.out}")
-    return 0
+    return publish(args.out, res, format_report(res))
 
 
 if __name__ == "__main__":
