@@ -46,8 +46,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["LEAN_SOURCE", "FLAGS", "TOLERANCE", "REGROUPED_TOLERANCE", "LeanLoop",
-           "lean_run_like", "agreement", "measures_agreement", "run", "format_report", "main"]
+__all__ = ["LEAN_SOURCE", "FLAGS", "TOLERANCE", "REGROUPED_TOLERANCE", "MEASURED_TOLERANCE",
+           "LeanLoop", "lean_run_like", "lean_measured_like", "agreement", "measures_agreement",
+           "run", "format_report", "main"]
 
 HERE = Path(__file__).resolve().parent
 LEAN_SOURCE = HERE / "c" / "lean_arm2.c"
@@ -64,7 +65,13 @@ TOLERANCE = {"q_rad": 1e-9, "mse_relative": 1e-9, "eci_relative": 1e-9}
 #: within 1e-12 relative, and the steady-state errors (angles of about 1e-6 rad, each the
 #: difference of two angles of about 0.8 rad) within 1e-15 rad, their rounding.
 REGROUPED_TOLERANCE = {"measure_relative": 1e-12, "steady_state_error_rad": 1e-15}
+#: The lean C with every measure against the engine (every case, 10 s): every measure within
+#: 1e-9 relative (rounding gives about 1e-13; one count of a chattering measure more or less
+#: is 1e-5 of about 1e5, and fails it), the steady-state errors within 1e-12 rad.
+MEASURED_TOLERANCE = {"measure_relative": 1e-9, "steady_state_error_rad": 1e-12}
 _dptr = ctypes.POINTER(ctypes.c_double)
+#: The engine's accumulators per run (:mod:`sim.engine.online_metrics`)
+N_ACC = 33
 
 
 def _log(message: str) -> None:
@@ -104,6 +111,9 @@ class LeanLoop:
         self._lib.lean_run.argtypes = [ctypes.c_int, d, d, d, d, d, ctypes.c_long,
                                        ctypes.c_double, d, d, d]
         self._lib.lean_run.restype = ctypes.c_long
+        self._lib.lean_run_measured.argtypes = [ctypes.c_int, d, d, d, d, d, d, ctypes.c_long,
+                                                ctypes.c_double, d]
+        self._lib.lean_run_measured.restype = ctypes.c_long
 
     def close(self) -> None:
         shutil.rmtree(self._tmp, ignore_errors=True)
@@ -131,6 +141,19 @@ class LeanLoop:
             raise ValueError("the lean C rejected its arguments")
         return LeanRun(out[0:2], out[2:4], out[4:8], out[8:10], x, u)
 
+    def run_measured(self, law: int, x0, p, pn, r, gains, m, steps: int,
+                     dt: float) -> tuple[int, np.ndarray]:
+        """The same loop with every measure the engine keeps: ``(steps taken, acc)``, the
+        engine's 33 accumulators (``m`` its metric settings: tail start, max-error start,
+        bound)."""
+        arrays = [np.ascontiguousarray(a, dtype=float) for a in (x0, p, pn, r, gains, m)]
+        acc = np.empty(N_ACC)
+        ptr = lambda a: a.ctypes.data_as(_dptr)  # noqa: E731
+        taken = self._lib.lean_run_measured(law, *(ptr(a) for a in arrays), steps, dt, ptr(acc))
+        if taken < 0:
+            raise ValueError("the lean C rejected its arguments")
+        return int(taken), acc
+
 
 def lean_run_like(loop: LeanLoop, law, simulator, inputs: dict, record: bool = False) -> LeanRun:
     """The run ``simulator.run(inputs)`` makes, in the lean C (law a
@@ -140,6 +163,18 @@ def lean_run_like(loop: LeanLoop, law, simulator, inputs: dict, record: bool = F
     st = simulator.settings
     return loop.run(LAWS.index(law.name), inputs["x0"], inputs["p"], law.pn, inputs["r"],
                     gain_vector(law), st.steps, st.dt, record=record)
+
+
+def lean_measured_like(loop: LeanLoop, law, simulator, inputs: dict):
+    """The run ``simulator.run(inputs)`` makes, in the lean C with every measure: its
+    :class:`~sim.core.metrics.RunMetrics`, from the engine's own ``finalize``."""
+    from bench.baselines.c_loop import gain_vector
+    from sim.engine.online_metrics import finalize
+
+    st = simulator.settings
+    taken, acc = loop.run_measured(LAWS.index(law.name), inputs["x0"], inputs["p"], law.pn,
+                                   inputs["r"], gain_vector(law), inputs["m"], st.steps, st.dt)
+    return finalize(acc, simulator.model.n, taken, st.dt, inputs["r"], st.divergence_bound)
 
 
 def _relative(a, b) -> float:
@@ -181,11 +216,12 @@ def _measures(metrics) -> dict:
     return out
 
 
-def measures_agreement(default, regrouped) -> dict:
+def measures_agreement(default, regrouped, tol: dict = REGROUPED_TOLERANCE) -> dict:
     """Every measure of ``regrouped``'s run against ``default``'s (two
     :class:`~sim.core.metrics.RunMetrics`): the largest relative difference (where the
     default's value is not 0), the largest absolute one of the steady-state errors (rad), the
-    measure it was on, and the verdict against :data:`REGROUPED_TOLERANCE`."""
+    measure it was on, and the verdict against ``tol`` (:data:`REGROUPED_TOLERANCE`, or
+    :data:`MEASURED_TOLERANCE` for the lean C)."""
     a, b = _measures(default), _measures(regrouped)
     worst, where, ess = 0.0, None, 0.0
     for name, x in a.items():
@@ -203,7 +239,6 @@ def measures_agreement(default, regrouped) -> dict:
             rel = float("inf")
         if rel > worst:
             worst, where = rel, name
-    tol = REGROUPED_TOLERANCE
     return {"measure_relative": worst, "measure": where, "steady_state_error_rad": ess,
             "within_tolerance": bool(worst <= tol["measure_relative"]
                                      and ess <= tol["steady_state_error_rad"])}
@@ -226,7 +261,7 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
     order = {label: CLoop(flags, STUDY)
              for label, flags in FLAGS.items()}
     try:
-        sims, bare, inputs, tasks, checks, regrouped = {}, {}, {}, {}, {}, {}
+        sims, bare, inputs, tasks, checks, regrouped, measured = {}, {}, {}, {}, {}, {}, {}
         for name in LAWS:
             ctl, law = study.controllers[name], study.laws[name]
             sims[name] = sim = Simulator(study.model, ctl, settings, cache=cache)
@@ -239,6 +274,9 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
                 traj = sim.run(i)
                 checks[r.label] = {label: agreement(traj, lean_run_like(loop, law, sim, i, True),
                                                     dt) for label, loop in lean.items()}
+                measured[r.label] = {label: measures_agreement(
+                    traj.metrics, lean_measured_like(loop, law, sim, i), MEASURED_TOLERANCE)
+                    for label, loop in lean.items()}
                 other = fast.run(i)
                 regrouped[r.label] = {"max_abs_dq_rad": float(np.max(np.abs(traj.x - other.x))),
                                       **measures_agreement(traj.metrics, other.metrics)}
@@ -251,6 +289,8 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
             for label, loop in lean.items():
                 tasks[f"{name}: lean C {label}"] = (lambda lp, lw, s, ii: lambda: [
                     lean_run_like(lp, lw, s, i) for i in ii])(loop, law, sim, ins)
+                tasks[f"{name}: lean C, every measure {label}"] = (lambda lp, lw, s, ii: lambda: [
+                    lean_measured_like(lp, lw, s, i) for i in ii])(loop, law, sim, ins)
             for label, loop in order.items():
                 tasks[f"{name}: engine-order C {label}"] = (lambda lp, lw, s, ii, g: lambda: [
                     lp.run_like(lw, s, i, gains=g) for i in ii])(loop, law, sim, ins, gains)
@@ -262,9 +302,15 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
             row = {k.split(": ", 1)[1]: v for k, v in ns.items() if k.startswith(name + ":")}
             best_lean = min(FLAGS, key=lambda f: row[f"lean C {f}"])
             best_order = min(FLAGS, key=lambda f: row[f"engine-order C {f}"])
+            best_measured = min(FLAGS, key=lambda f: row[f"lean C, every measure {f}"])
             lean_ns, order_ns = row[f"lean C {best_lean}"], row[f"engine-order C {best_order}"]
+            measured_ns = row[f"lean C, every measure {best_measured}"]
             laws[name] = {"ns_per_step": row, "lean_flags": best_lean,
                           "engine_order_flags": best_order,
+                          "lean_measured_flags": best_measured,
+                          "engine_vs_lean_measured": row["engine"] / measured_ns,
+                          "engine_regrouped_vs_lean_measured": row["engine, regrouped"]
+                          / measured_ns,
                           "engine_vs_lean": row["engine"] / lean_ns,
                           "engine_no_measures_vs_lean": row["engine, no measures"] / lean_ns,
                           "engine_vs_engine_order": row["engine"] / order_ns,
@@ -279,6 +325,9 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
             laws[name]["regrouped_step_instructions"] = fast.step.n_instructions()
         return {"laws": laws, "agreement": checks, "tolerance": TOLERANCE,
                 "regrouped_agreement": regrouped, "regrouped_tolerance": REGROUPED_TOLERANCE,
+                "measured_agreement": measured, "measured_tolerance": MEASURED_TOLERANCE,
+                "measured_within_tolerance": all(c["within_tolerance"] for per in measured.values()
+                                                 for c in per.values()),
                 "regrouped_within_tolerance": all(c["within_tolerance"]
                                                   for c in regrouped.values()),
                 "all_within_tolerance": all(c["within_tolerance"] for per in checks.values()
@@ -338,6 +387,23 @@ def format_report(res: dict) -> str:
                  + ("within" if res["regrouped_within_tolerance"] else "NOT within"))
     lines.append("the lean C keeps MSE's and ECI's sums only; the engine (each form) and the "
                  "engine-order C every measure of the study")
+    lines += ["", "The same measures on both sides: the lean C with every measure the engine keeps",
+              "law    lean C, every measure (flags)  engine/it  regrouped/it",
+              "-----  -----------------------------  ---------  ------------"]
+    for name, r in res["laws"].items():
+        flags = r["lean_measured_flags"]
+        it = f"{r['ns_per_step']['lean C, every measure ' + flags]:.0f} ({flags})"
+        lines.append(f"{name:<5}  {it:<29}  {r['engine_vs_lean_measured']:>8.2f}x  "
+                     f"{r['engine_regrouped_vs_lean_measured']:>11.2f}x")
+    mg, mtol = res["measured_agreement"], res["measured_tolerance"]
+    worst = {k: max(c[k] for per in mg.values() for c in per.values())
+             for k in ("measure_relative", "steady_state_error_rad")}
+    lines.append(f"lean C, every measure, against the engine over {len(mg)} runs: every measure "
+                 f"{worst['measure_relative']:.1e} relative (tolerance "
+                 f"{mtol['measure_relative']:g}), steady-state errors "
+                 f"{worst['steady_state_error_rad']:.1e} rad (tolerance "
+                 f"{mtol['steady_state_error_rad']:g}): "
+                 + ("within" if res["measured_within_tolerance"] else "NOT within"))
     return "\n".join(lines)
 
 

@@ -247,6 +247,10 @@ def _misses(results: dict) -> list[str]:
     return out
 
 
+def _mega(count):
+    return None if count is None else count / 1e6
+
+
 def _misses_23(results: dict, missed) -> list[str]:
     """The misses of issue 23's targets, quoting the run's numbers."""
     wj, wf = results.get("whole_job", {}), results.get("with_figures", {})
@@ -289,8 +293,14 @@ def _misses_23(results: dict, missed) -> list[str]:
             f"in this process, in the same rounds, the engine's loop takes "
             f"{wj['engine_in_process_ns_per_step']:.0f} ns without the trajectory and "
             f"{fmt(wj.get('engine_in_process_kept_ns_per_step'), '.0f')} with it: the rest of the "
-            "process's cost per step is outside the loop (the trajectory files written and "
-            "compressed, the second thread's overhead, the results).")
+            "process's cost per step is outside the loop. The same pair with `--save-every "
+            f"{wj.get('thin_save_every', '?')}` (trajectory files a hundredth the size, the "
+            "measures still over every step) costs "
+            f"{fmt(wj.get('thin_marginal_cpu_ns_per_step'), '.0f')} ns of CPU per extra step, so "
+            "most of the rest is the trajectory files (t, q, dq, q_ref and u of every step, "
+            f"uncompressed: {fmt(_mega(wj.get('long_trajectory_bytes')), '.0f')} MB for the "
+            "nine runs of 40 s), copied into the kernel's page cache as they are written, "
+            "which the C, keeping its trajectory in memory, does not do.")
     per = robustness_per_core(results)
     if missed("23.2b") and per:
         out.append(

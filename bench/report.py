@@ -319,6 +319,12 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
                      f"({wj['engine_in_process_ns_per_step'] / wj['c_ns_per_step']:.2f}x), "
                      f"{fmt(wj.get('engine_in_process_kept_ns_per_step'), '.0f')} with the "
                      "trajectory kept (thread CPU, per core)")
+        if wj.get("thin_marginal_cpu_ns_per_step") is not None:
+            lines.append(f"  with --save-every {wj['thin_save_every']}: cpu "
+                         + ", ".join(f"{d} {fmt(v, '.2f')} s"
+                                     for d, v in wj["thin_best_cpu_s"].items())
+                         + f"; marginal {wj['thin_marginal_cpu_ns_per_step']:.0f} ns/step "
+                         "(best rounds): the rest of the marginal is the trajectory files")
         if wj["failed"]:
             lines.append(f"  FAILED runs: {wj['failed']}")
     elif wj:

@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from bench.baselines.laws import law_from_controller
-from bench.lean_c import TOLERANCE, LeanLoop, agreement, lean_run_like
+from bench.lean_c import (
+    MEASURED_TOLERANCE,
+    TOLERANCE,
+    LeanLoop,
+    agreement,
+    lean_measured_like,
+    lean_run_like,
+    measures_agreement,
+)
 from sim.core.scenarios import paper_cases
 from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
@@ -45,3 +53,45 @@ def test_lean_c_rejects_bad_arguments(lean):
         lean.run(0, np.zeros(3), np.ones(6), np.ones(6), np.zeros(8), np.zeros(6), 10, 1e-4)
     with pytest.raises(ValueError, match="rejected"):
         lean.run(5, np.zeros(4), np.ones(6), np.ones(6), np.zeros(8), np.zeros(6), 10, 1e-4)
+
+
+@pytest.mark.parametrize("name", ["ismc", "lqrt", "oismc"])
+def test_lean_c_with_every_measure_matches_the_engine(arm2, tmp_path, lean, name):
+    """``lean_run_measured`` keeps every measure the engine keeps: each within
+    MEASURED_TOLERANCE of the engine's (the counts equal), and its MSE and ECI those of the
+    two-sum loop ``lean_run``."""
+    settings = SimulationSettings(dt=1e-4, duration=0.2)
+    ctl = design_controller(name, arm2)
+    sim = Simulator(arm2, ctl, settings, cache=tmp_path)
+    law = law_from_controller(ctl, arm2)
+    heavier = np.array(arm2.p, dtype=float)
+    heavier[4] = 0.25
+    for case in paper_cases().values():
+        for p in (None, heavier):
+            inputs = sim.prepare(case.x0, reference_input(case), p=p)
+            engine = sim.run(inputs, record=False).metrics
+            measured = lean_measured_like(lean, law, sim, inputs)
+            got = measures_agreement(engine, measured, MEASURED_TOLERANCE)
+            assert got["within_tolerance"], (name, case.name, got)
+            for rate in ("sign_change_rate", "reversal_rate"):  # counts: equal, not close
+                np.testing.assert_array_equal(measured.chattering[rate], engine.chattering[rate])
+            sums = lean_run_like(lean, law, sim, inputs)
+            np.testing.assert_allclose(measured.mse, sums.e2 / (settings.steps + 1),
+                                       rtol=1e-13)
+            np.testing.assert_allclose(measured.eci, sums.u2 * settings.dt, rtol=1e-13)
+            assert engine.completed and measured.completed
+
+
+def test_lean_c_with_every_measure_stops_where_the_engine_diverges(arm2, tmp_path, lean):
+    """With a divergence bound the step crosses (0.5 in rad and rad/s), both loops stop at
+    the same step and report the same time."""
+    settings = SimulationSettings(dt=1e-4, duration=0.5, divergence_bound=0.5)
+    ctl = design_controller("lqrt", arm2)
+    sim = Simulator(arm2, ctl, settings, cache=tmp_path)
+    case = paper_cases()["I"]
+    inputs = sim.prepare(case.x0, reference_input(case))
+    engine = sim.run(inputs, record=False).metrics
+    measured = lean_measured_like(lean, law_from_controller(ctl, arm2), sim, inputs)
+    assert not engine.completed
+    assert measured.status.diverged_at == engine.status.diverged_at
+    assert 0 < engine.status.diverged_at < settings.duration

@@ -34,19 +34,30 @@
  *     OISMC  e_o = x - x_r, u = -K e_o - delta sign(F e_o - F e_o(0) - xi),
  *            dxi/dt = P e_o with P = F (A - B K) (2x4)         (K, F 2x4, A 4x4, B 4x2)
  *
- * Exported (returns the steps taken, N; -1 for a bad argument):
+ * lean_run_measured is the same loop with every measure the engine keeps instead of the two
+ * sums (sim/engine/online_metrics.py: MSE and ECI, step characteristics, chattering, the
+ * largest error after max_error_from, the divergence test, which stops a run at the step it
+ * diverges), written as plainly: per sample a few compares and sums per link.
+ *
+ * Exported (returns the steps taken, N unless the run diverged; -1 for a bad argument):
  *   long lean_run(int law, const double *x0, const double *p, const double *pn,
  *                 const double *r, const double *gains, long N, double dt,
  *                 double *out, double *x_out, double *u_out)
+ *   long lean_run_measured(int law, const double *x0, const double *p, const double *pn,
+ *                          const double *r, const double *gains, const double *m, long N,
+ *                          double dt, double *acc_out)
  * law 0 ISMC (gains [a1 (2), a2 (2), delta (2)]), 1 LQRT (K 2x6), 2 OISMC ([K (2x4), F (2x4),
  * A (4x4), B (4x2), delta (2)]), row-major; p, pn the plant's and the law's parameters
  * [m1, m2, l1, l2, mp, g]; r = [offset, amplitude, omega, phase] per link (q_r = c + a
  * sin(w t + phi)); out = [e2 (2), u2 (2), x_N (4), xi_N (2)]; x_out ((N+1) x 4) and
- * u_out (N x 2) may be NULL.
+ * u_out (N x 2) may be NULL; m = [tail_start, max_error_from, bound] (s, s, state units);
+ * acc_out receives the engine's 33 accumulators in its order (acc_t below), which the
+ * engine's finalize() turns into the run's measures.
  */
 #define _GNU_SOURCE
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 #define INLINE static inline __attribute__((always_inline))
 
@@ -123,6 +134,59 @@ INLINE void inverse_dynamics(const arm_t *A, const trig_t *t, double dq1, double
     *u2 = M12 * v1 + A->b * v2 + hs * dq1 * dq1 + G2;
 }
 
+/* the engine's accumulators (sim/engine/online_metrics.py), in its order */
+typedef struct {
+    double e2[2], u2[2], tv[2], sign_changes[2], sign_last[2], reversals[2], dsign_last[2],
+        max_error[2], before_lo[2], before_hi[2], after_out[2], rel_max[2], rel_min[2],
+        tail_sum[2], y0[2], tail_count, bad, valid;
+} acc_t;
+#define N_ACC 33
+_Static_assert(sizeof(acc_t) == N_ACC * sizeof(double), "acc_t is the engine's acc block");
+
+INLINE double sign_of(double s) { return s < 0 ? -1.0 : (s > 0 ? 1.0 : s); }
+
+/* sample ks (time ks dt): state z, references q_r; m = [tail_start, max_error_from, bound] */
+INLINE void measure_sample(acc_t *a, double ks, const double *z, const double *q_r,
+                           const refp_t *R, const double *m, double dt) {
+    const double t = ks * dt, in_tail = t >= m[0], from = t >= m[1];
+    for (int i = 0; i < 2; ++i) {
+        const double q = z[i], e = q_r[i] - q, offset = R->c[i];
+        a->e2[i] += e * e;
+        a->max_error[i] = fmax(a->max_error[i], from * fabs(e));
+        const double rel = (q - a->y0[i]) / (offset - a->y0[i]);
+        const double rel_max = fmax(a->rel_max[i], rel);
+        a->before_lo[i] += rel_max < 0.1;
+        a->before_hi[i] += rel_max < 0.9;
+        a->after_out[i] = fmax(a->after_out[i], (fabs(rel - 1) >= 0.02) * (ks + 1));
+        a->rel_max[i] = rel_max;
+        a->rel_min[i] = fmin(a->rel_min[i], rel);
+        a->tail_sum[i] += in_tail * (offset - q);
+    }
+    a->tail_count += in_tail;
+    double peak = fabs(z[0]), total = z[0];
+    for (int i = 1; i < 4; ++i) { peak = fmax(peak, fabs(z[i])); total += z[i]; }
+    a->bad = fmax(a->bad, (!(peak <= m[2]) || !(fabs(total) < INFINITY)) ? 1.0 : 0.0);
+    a->valid += 1 - a->bad;
+}
+
+/* one more change when the sign s is non-zero and opposite to the last non-zero one */
+INLINE void count_change(double *count, double *last, double s) {
+    *count += s * *last < 0;
+    *last = s + (s == 0) * *last;
+}
+
+/* the torque u_k of step k, u_last = u_{k-1} */
+INLINE void measure_torque(acc_t *a, double k, const double *u, const double *u_last) {
+    const double later = k >= 1;
+    for (int i = 0; i < 2; ++i) {
+        const double du = u[i] - u_last[i];
+        count_change(&a->sign_changes[i], &a->sign_last[i], sign_of(u[i]));
+        count_change(&a->reversals[i], &a->dsign_last[i], later * sign_of(du));
+        a->tv[i] += later * fabs(du);
+        a->u2[i] += u[i] * u[i];
+    }
+}
+
 typedef struct {
     arm_t P, L;                      /* plant, law */
     refp_t R;
@@ -187,23 +251,43 @@ INLINE void stage_reference(const int lw, const loop_t *L, double t, ref_t *ref)
     else reference_q(&L->R, t, ref->q);
 }
 
-INLINE long run(const int lw, const loop_t *L, const double *x0, long N, double dt,
-                double *out, double *x_out, double *u_out) {
+/* measured = 0: the sums e2, u2 into out; 1: every measure into acc (m its settings) */
+INLINE long run(const int lw, const int measured, const loop_t *L, const double *x0, long N,
+                double dt, const double *m, double *out, double *acc_out, double *x_out,
+                double *u_out) {
     const double h = 0.5 * dt, h6 = dt / 6;
     double z[6] = {x0[0], x0[1], x0[2], x0[3], 0, 0}, zs[6], k1[6], k2[6], k3[6], k4[6], u[2];
-    double e2[2], u2[2] = {0, 0};
+    double e2[2], u2[2] = {0, 0}, u_last[2] = {0, 0};
     ref_t r0, rh, r1;
+    acc_t acc;
+    long k = 0;
     reference(&L->R, 0.0, &r0);
-    e2[0] = (r0.q[0] - z[0]) * (r0.q[0] - z[0]);
-    e2[1] = (r0.q[1] - z[1]) * (r0.q[1] - z[1]);
+    if (measured) {
+        memset(&acc, 0, sizeof acc);
+        for (int i = 0; i < 2; ++i) {
+            acc.rel_max[i] = -INFINITY;
+            acc.rel_min[i] = INFINITY;
+            acc.y0[i] = x0[i];
+        }
+        measure_sample(&acc, 0.0, z, r0.q, &L->R, m, dt);
+    } else {
+        e2[0] = (r0.q[0] - z[0]) * (r0.q[0] - z[0]);
+        e2[1] = (r0.q[1] - z[1]) * (r0.q[1] - z[1]);
+    }
     if (x_out) for (int i = 0; i < 4; ++i) x_out[i] = z[i];
-    for (long k = 0; k < N; ++k) {
+    for (; k < N; ++k) {
         const double t = k * dt;
         const trig_t t0 = trig(z[0], z[1]);
         law(lw, L, z, &t0, &r0, u);
         if (u_out) { u_out[2 * k] = u[0]; u_out[2 * k + 1] = u[1]; }
-        u2[0] += u[0] * u[0];
-        u2[1] += u[1] * u[1];
+        if (measured) {
+            measure_torque(&acc, (double)k, u, u_last);
+            u_last[0] = u[0];
+            u_last[1] = u[1];
+        } else {
+            u2[0] += u[0] * u[0];
+            u2[1] += u[1] * u[1];
+        }
         stage_reference(lw, L, t + h, &rh);
         reference(&L->R, t + dt, &r1);      /* the last stage's, the measure's, the next law's */
         deriv(lw, L, z, &t0, u, &r0, k1);
@@ -218,19 +302,28 @@ INLINE long run(const int lw, const loop_t *L, const double *x0, long N, double 
         deriv(lw, L, zs, &ts, u, &r1, k4);
         for (int i = 0; i < 6; ++i) z[i] += h6 * (k1[i] + 2 * (k2[i] + k3[i]) + k4[i]);
         if (x_out) for (int i = 0; i < 4; ++i) x_out[4 * (k + 1) + i] = z[i];
-        const double d1 = r1.q[0] - z[0], d2 = r1.q[1] - z[1];
-        e2[0] += d1 * d1;
-        e2[1] += d2 * d2;
         r0 = r1;
+        if (measured) {
+            measure_sample(&acc, (double)(k + 1), z, r1.q, &L->R, m, dt);
+            if (acc.bad != 0) { ++k; break; }
+        } else {
+            const double d1 = r1.q[0] - z[0], d2 = r1.q[1] - z[1];
+            e2[0] += d1 * d1;
+            e2[1] += d2 * d2;
+        }
     }
-    out[0] = e2[0]; out[1] = e2[1]; out[2] = u2[0]; out[3] = u2[1];
-    for (int i = 0; i < 6; ++i) out[4 + i] = z[i];
-    return N;
+    if (measured) {
+        memcpy(acc_out, &acc, sizeof acc);
+    } else {
+        out[0] = e2[0]; out[1] = e2[1]; out[2] = u2[0]; out[3] = u2[1];
+        for (int i = 0; i < 6; ++i) out[4 + i] = z[i];
+    }
+    return k;
 }
 
-long lean_run(int law, const double *x0, const double *p, const double *pn, const double *r,
-              const double *gains, long N, double dt, double *out, double *x_out,
-              double *u_out) {
+/* the loop's constants from the arguments of lean_run; 0, or -1 for a bad argument */
+static int setup(loop_t *Lp, int law, const double *x0, const double *p, const double *pn,
+                 const double *r, const double *gains, long N, double dt) {
     loop_t L = {0};
     if (N < 0 || !(dt > 0) || law < 0 || law > 2) return -1;
     L.P = arm_of(p);
@@ -264,10 +357,31 @@ long lean_run(int law, const double *x0, const double *p, const double *pn, cons
             L.s0[i] = F[4 * i] * e[0] + F[4 * i + 1] * e[1] + F[4 * i + 2] * e[2]
                       + F[4 * i + 3] * e[3];
     }
-    /* one loop per law: each is compiled with its law's branches folded */
+    *Lp = L;
+    return 0;
+}
+
+/* one loop per law and flavour: each is compiled with its branches folded */
+long lean_run(int law, const double *x0, const double *p, const double *pn, const double *r,
+              const double *gains, long N, double dt, double *out, double *x_out,
+              double *u_out) {
+    loop_t L;
+    if (setup(&L, law, x0, p, pn, r, gains, N, dt) < 0) return -1;
     switch (law) {
-    case 0: return run(0, &L, x0, N, dt, out, x_out, u_out);
-    case 1: return run(1, &L, x0, N, dt, out, x_out, u_out);
-    default: return run(2, &L, x0, N, dt, out, x_out, u_out);
+    case 0: return run(0, 0, &L, x0, N, dt, NULL, out, NULL, x_out, u_out);
+    case 1: return run(1, 0, &L, x0, N, dt, NULL, out, NULL, x_out, u_out);
+    default: return run(2, 0, &L, x0, N, dt, NULL, out, NULL, x_out, u_out);
+    }
+}
+
+long lean_run_measured(int law, const double *x0, const double *p, const double *pn,
+                       const double *r, const double *gains, const double *m, long N,
+                       double dt, double *acc_out) {
+    loop_t L;
+    if (setup(&L, law, x0, p, pn, r, gains, N, dt) < 0) return -1;
+    switch (law) {
+    case 0: return run(0, 1, &L, x0, N, dt, m, NULL, acc_out, NULL, NULL);
+    case 1: return run(1, 1, &L, x0, N, dt, m, NULL, acc_out, NULL, NULL);
+    default: return run(2, 1, &L, x0, N, dt, m, NULL, acc_out, NULL, NULL);
     }
 }

@@ -4,7 +4,9 @@
   difference per simulated step (nine runs of 300,000 more steps each) against the
   hand-written C per step over the same nine runs, in the same rounds (keeping the
   trajectory, as the study does and as the issue's C loop did; without it, beside): each
-  round's marginal cost against that round's C, median over the rounds;
+  round's marginal cost against that round's C, median over the rounds; and the same pair
+  with ``--save-every 100`` (trajectory files a hundredth the size, the measures still over
+  every step), which splits the marginal cost into the files and the rest;
 - the warm 10 s study as a whole process, and ``python -m sim.compare --help`` beside a bare
   ``python -c pass``;
 - the gravity floor (:func:`sim.studies.common.gravity_floor.gravity_reference_eci`) per sample.
@@ -34,14 +36,30 @@ BARE, NUMPY_IMPORT, HELP = ("python -c pass", "python -c 'import numpy'",
                             "python -m sim.compare --help")
 
 
-def compare_command(out: Path, duration: float | None = None) -> list[str]:
+#: ``--save-every`` of the thin pair: the files keep one sample in this many.
+THIN = 100
+
+
+def compare_command(out: Path, duration: float | None = None, save_every: int = 1) -> list[str]:
     cmd = [sys.executable, "-m", "sim.compare", "--no-plots", "--quiet", "--out", str(out)]
+    if save_every != 1:
+        cmd += ["--save-every", str(save_every)]
     return cmd + ([] if duration is None else ["--duration", repr(float(duration))])
 
 
 def _best(results: list[dict], key: str) -> float | None:
     values = [r[key] for r in results if r.get("returncode") == 0 and r.get(key) is not None]
     return min(values) if values else None
+
+
+def _out(work: Path, k: int, written: list) -> Path:
+    written.append(work / f"run{k}")
+    return written[-1]
+
+
+def _trajectory_bytes(folder: Path) -> int | None:
+    files = list((folder / "trajectories").glob("*.npz"))
+    return sum(f.stat().st_size for f in files) if files else None
 
 
 def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: int, cache: Path,
@@ -61,14 +79,18 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
     jobs = [(study.laws[r.controller], sims[r.controller],
              sims[r.controller].prepare(r.x0, r.r)) for r in study.runs]
     gains = {name: gain_vector(law) for name, law in study.laws.items()}
-    counter = iter(range(10 ** 6))
+    counter, written = iter(range(10 ** 6)), []
     loop = CLoop(flags, STUDY)
     try:
         tasks = {
             f"compare {short:g} s": lambda: time_process(
                 compare_command(work / f"run{next(counter)}", short), env),
             f"compare {long_:g} s": lambda: time_process(
-                compare_command(work / f"run{next(counter)}", long_), env),
+                compare_command(_out(work, next(counter), written), long_), env),
+            f"compare {short:g} s, thin": lambda: time_process(
+                compare_command(work / f"run{next(counter)}", short, THIN), env),
+            f"compare {long_:g} s, thin": lambda: time_process(
+                compare_command(work / f"run{next(counter)}", long_, THIN), env),
             "C, nine runs": lambda: [loop.run_like(law, sim, i, gains=gains[law.name])
                                      for law, sim, i in jobs],
             "C, nine runs, trajectory kept": lambda: [
@@ -96,6 +118,8 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
                "engine in process, nine runs, trajectory kept"),
            "c_times": timed["C, nine runs, trajectory kept"]["cpu"].as_dict(),
            "engine_times": timed["engine in process, nine runs"]["cpu"].as_dict(),
+           "thin_save_every": THIN,
+           "long_trajectory_bytes": _trajectory_bytes(written[-1]) if written else None,
            "failed": [r.get("error", "") for r in short_runs + long_runs if r.get("returncode") != 0]}
     c_rounds = timed["C, nine runs, trajectory kept"]["cpu"].seconds
     for key in ("wall", "cpu"):
@@ -113,6 +137,11 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
             out[f"marginal_{key}_vs_c"] = quartiles(per_round)["median"]
             out[f"marginal_{key}_vs_c_quartiles"] = [quartiles(per_round)["q1"],
                                                     quartiles(per_round)["q3"]]
+    thin = [timed[f"compare {d:g} s, thin"]["results"] for d in (short, long_)]
+    a, b = _best(thin[0], "cpu"), _best(thin[1], "cpu")
+    out["thin_best_cpu_s"] = {f"{short:g} s": a, f"{long_:g} s": b}
+    if a is not None and b is not None:
+        out["thin_marginal_cpu_ns_per_step"] = (b - a) / steps * 1e9
     return out
 
 
