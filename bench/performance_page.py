@@ -247,8 +247,21 @@ def _misses(results: dict) -> list[str]:
     return out
 
 
-def _mega(count):
-    return None if count is None else count / 1e6
+def _thin_files(wj: dict) -> str:
+    """What the whole job's thin pair (``--save-every``) says the trajectory files cost."""
+    thin, every = wj.get("thin_marginal_cpu_ns_per_step"), wj.get("thin_save_every")
+    if thin is None:
+        return ""
+    files = wj["marginal_cpu_ns_per_step"] - thin
+    size = wj.get("long_trajectory_bytes")
+    return (f" The same pair with `--save-every {every}` (trajectory files 1/{every} the "
+            f"size, the measures still over every step) costs {thin:.0f} ns of CPU per extra "
+            f"step, so the files cost {files:.0f} ns per step: t, q, dq, q_ref and u of every "
+            "step, uncompressed"
+            + ("" if size is None else f", {size / 1e6:.0f} MB for the nine runs of "
+                                        f"{wj['durations_s'][1]:g} s")
+            + ", written through the kernel's page cache and hashed for the output folder's "
+            "marker; the C keeps its trajectory in memory.")
 
 
 def _misses_23(results: dict, missed) -> list[str]:
@@ -293,14 +306,7 @@ def _misses_23(results: dict, missed) -> list[str]:
             f"in this process, in the same rounds, the engine's loop takes "
             f"{wj['engine_in_process_ns_per_step']:.0f} ns without the trajectory and "
             f"{fmt(wj.get('engine_in_process_kept_ns_per_step'), '.0f')} with it: the rest of the "
-            "process's cost per step is outside the loop. The same pair with `--save-every "
-            f"{wj.get('thin_save_every', '?')}` (trajectory files a hundredth the size, the "
-            "measures still over every step) costs "
-            f"{fmt(wj.get('thin_marginal_cpu_ns_per_step'), '.0f')} ns of CPU per extra step, so "
-            "most of the rest is the trajectory files (t, q, dq, q_ref and u of every step, "
-            f"uncompressed: {fmt(_mega(wj.get('long_trajectory_bytes')), '.0f')} MB for the "
-            "nine runs of 40 s), copied into the kernel's page cache as they are written, "
-            "which the C, keeping its trajectory in memory, does not do.")
+            "process's cost per step is outside the loop." + _thin_files(wj))
     per = robustness_per_core(results)
     if missed("23.2b") and per:
         out.append(

@@ -142,6 +142,7 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
     out["thin_best_cpu_s"] = {f"{short:g} s": a, f"{long_:g} s": b}
     if a is not None and b is not None:
         out["thin_marginal_cpu_ns_per_step"] = (b - a) / steps * 1e9
+    out["failed"] += [r.get("error", "") for r in thin[0] + thin[1] if r.get("returncode") != 0]
     return out
 
 
