@@ -23,6 +23,9 @@ Timing: thread CPU time (``clock_gettime(CLOCK_THREAD_CPUTIME_ID)`` inside the C
 one untimed run, ``time.thread_time`` around the engine), best of the interleaved rounds (each
 round runs every method once, the order rotating). The machine is shared by other sessions:
 only ratios within one run mean anything, and the load average is recorded beside them.
+The benchmark pins itself, and so the reference processes it starts, to the one CPU it runs on
+(:func:`_one_cpu`), so that both sides of a ratio run on the same CPU: on this 2-vCPU machine
+the same loop once took 15 % longer on one vCPU than on the other.
 
 Agreement, on every arm and law: each loop's trajectory against the engine's (max |dq| over
 the run, and the relative difference of MSE and ECI); and MuJoCo driven by the engine's own
@@ -154,6 +157,17 @@ def _parse(stdout: str, n: int) -> dict:
     return {"ns": times, "e2": np.array(e2), "u2": np.array(u2)}
 
 
+def _one_cpu() -> int | None:
+    """Pin this process (and the processes it starts, which inherit it) to the CPU it runs
+    on now; that CPU, or None where affinity cannot be set."""
+    try:
+        cpu = os.sched_getcpu() if hasattr(os, "sched_getcpu") else min(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpu})
+    except (AttributeError, OSError):
+        return None
+    return cpu
+
+
 def _loop(cmd: list[str], n: int, steps: int, out: Path | None = None) -> dict:
     done = subprocess.run(cmd + ([str(out)] if out else []), check=True, capture_output=True,
                           text=True)
@@ -280,16 +294,21 @@ def run(arms=("ur5", "panda"), rounds: int = 5, duration: float = 1.0, dt: float
 
     load_before = os.getloadavg()
     work = Path(tempfile.mkdtemp(prefix="armctl-bench-arm-loops-"))
+    affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     try:
         builds = Builds(REPO / ".cache" / "bench")
         folders = derive_urdf_arms(work)
+        cpu = _one_cpu()  # after the builds and derivations, which use every core
         rows = [measure_arm(name, folders[name], builds, work, rounds, duration, dt,
                             work / "cache") for name in arms]
     finally:
+        if affinity is not None:
+            os.sched_setaffinity(0, affinity)
         shutil.rmtree(work, ignore_errors=True)
     return {"arms": rows, "rounds": rounds, "duration_s": duration, "dt": dt,
             "case": "I (every joint steps to 0.785 rad from rest)",
-            "clock": "thread CPU time, best round", "commands": builds.commands,
+            "clock": "thread CPU time, best round", "pinned_cpu": cpu,
+            "commands": builds.commands,
             "pin": version("pin"), "mujoco": version("mujoco"),
             "perf_instructions": _perf_note(),
             "load_average": {"before": list(load_before), "after": list(os.getloadavg())},
@@ -314,7 +333,9 @@ def format_report(res: dict) -> str:
              f"Case {res['case']}, {res['duration_s']:g} s at dt = {res['dt']:g} s, "
              f"{res['rounds']} interleaved rounds, load average "
              f"{res['load_average']['before'][0]:.2f} before, "
-             f"{res['load_average']['after'][0]:.2f} after, {res['cpu_count']} cores",
+             f"{res['load_average']['after'][0]:.2f} after, {res['cpu_count']} cores"
+             + ("" if res.get("pinned_cpu") is None
+                else f"; every method on CPU {res['pinned_cpu']} (pinned)"),
              "arm    law              armctl  lanes/run (W)  Pin. aba  Pin. crba   MuJoCo  "
              "scalar/fastest  lanes x  instr.",
              "-----  ---------------  ------  -------------  --------  ---------  -------  "
