@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import json
 import os
 import shutil
 import subprocess
@@ -268,15 +267,12 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer rounds and calls")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"results (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
+    from bench.published import publish
+
     start = time.perf_counter()
     results = run(quick=args.quick)
     results["wall_s"] = time.perf_counter() - start
-    report = format_report(results)
-    print(report)
-    args.out.write_text(json.dumps(results, indent=2) + "\n")
-    args.out.with_suffix(".txt").write_text(report + "\n")
-    print(f"\n{results['wall_s']:.0f} s; results written to {args.out}")
-    return 0
+    return publish(args.out, results, format_report(results))
 
 
 if __name__ == "__main__":
