@@ -8,7 +8,9 @@ joint steps to 0.785 rad from rest), 1 s at dt = 1e-4 s, classical RK4, the torq
 each step, MSE's and ECI's sums accumulated:
 
 - **armctl**, scalar: :meth:`~sim.engine.simulator.Simulator.run` (``record=False``; every
-  measure the study keeps); **armctl, lanes**: the SIMD lanes (``math="fast"``) running
+  measure the study keeps), its compiled library copied and loaded afresh in every round
+  (:class:`_FreshLibrary`), as each reference is a new process in every round, and beside it
+  the one library it first loaded; **armctl, lanes**: the SIMD lanes (``math="fast"``) running
   ``width`` copies of the run in lockstep, per run-step;
 - **Pinocchio in C++** (``bench/c/pinocchio_loop.cpp``): the law's inverse dynamics by
   ``rnea``, the plant by ``aba``, or by ``crba`` + ``nonLinearEffects`` + Pinocchio's sparse
@@ -157,6 +159,46 @@ def _parse(stdout: str, n: int) -> dict:
     return {"ns": times, "e2": np.array(e2), "u2": np.array(u2)}
 
 
+class _FreshLibrary:
+    """armctl's scalar loop in a fresh copy of its compiled library at every call, as each
+    reference is a fresh process in every round: where a library's code lands in memory
+    moves its time by up to 20 % on this machine (docs/baselines.md), and a best round should
+    be over as many placements on both sides. Swaps the simulator's compiled backend (a
+    benchmark's liberty; the copy computes the same bits)."""
+
+    def __init__(self, sim, work: Path):
+        import ctypes
+
+        from sim.engine.backends.compiled import CompiledBackend
+
+        self._sim, self._work, self._count = sim, Path(work), 0
+        self._original = sim._backend
+        self._library = Path(sim._backend._library._name)
+        self._load = lambda path: CompiledBackend(ctypes.CDLL(str(path)),
+                                                  f"run_{sim.controller.name}", sim.layout)
+
+    def timed_run(self, inputs: dict, steps: int) -> float:
+        """ns per step of one run (thread CPU), from a library copy loaded for it and run
+        once untimed first."""
+        self._count += 1
+        copy = self._work / f"fresh-{self._count}-{self._library.name}"
+        shutil.copy(self._library, copy)
+        self._sim._backend = self._load(copy)
+        self._sim.run(inputs, record=False)  # untimed, as the references' first run
+        start = time.thread_time()
+        self._sim.run(inputs, record=False)
+        return (time.thread_time() - start) / steps * 1e9
+
+    def original_run(self, inputs: dict) -> None:
+        """One run in the library the simulator loaded (one placement for every round)."""
+        self._sim._backend = self._original
+        self._sim.run(inputs, record=False)
+
+
+#: The armctl scalar loop in the one library it first loaded, every round
+ONE_PLACEMENT = "armctl scalar, one placement"
+
+
 def _one_cpu() -> int | None:
     """Pin this process (and the processes it starts, which inherit it) to the CPU it runs
     on now; that CPU, or None where affinity cannot be set."""
@@ -252,15 +294,18 @@ def measure_arm(name: str, folder: Path, builds: Builds, work: Path, rounds: int
         check["MuJoCo replaying the engine's torques"]["within"] = bool(
             check["MuJoCo replaying the engine's torques"]["max_abs_dq_rad"] <= REPLAY_TOLERANCE)
         lanes = sim.lanes("fast")
-        tasks = {"armctl scalar": lambda s=sim, i=inputs: s.run(i, record=False)}
+        fresh = _FreshLibrary(sim, work)
+        tasks = {"armctl scalar": lambda i=inputs, f=fresh: f.timed_run(i, N)}
         if lanes is not None:
             tasks["armctl lanes"] = lambda s=sim, ln=lanes, i=inputs: lockstep(
                 [(s, ln, [i] * ln.width)])
+        tasks[ONE_PLACEMENT] = lambda i=inputs, f=fresh: f.original_run(i)
         for label, cmd in commands.items():
             tasks[label] = lambda c=cmd: _loop(c, n, N)["ns"][0]
         _log(f"{name} {law}: {len(tasks)} methods x {rounds} rounds")
         timed = interleaved(tasks, rounds, keep=True)
-        ns = {"armctl scalar": timed["armctl scalar"]["cpu"].best / N * 1e9}
+        ns = {"armctl scalar": min(timed["armctl scalar"]["results"]),
+              ONE_PLACEMENT: timed[ONE_PLACEMENT]["cpu"].best / N * 1e9}
         if lanes is not None:
             ns["armctl lanes, per run-step"] = (timed["armctl lanes"]["cpu"].best
                                                 / (N * lanes.width) * 1e9)
@@ -362,6 +407,11 @@ def format_report(res: dict) -> str:
     lines.append("scalar/fastest: armctl's scalar loop over the fastest reference; lanes x: "
                  "armctl's scalar over its lanes per run-step (one core); instr.: CasADi "
                  f"instructions of the generated step; hardware counts: {res['perf_instructions']}")
+    lines.append("armctl: its library loaded afresh in every round, as each reference is a new "
+                 "process in every round; in the one library it first loaded, every round: "
+                 + "; ".join(f"{a['arm']} {law} {r['ns_per_step'][ONE_PLACEMENT]:.0f}"
+                             for a in res["arms"] for law, r in a["laws"].items()
+                             if ONE_PLACEMENT in r["ns_per_step"]))
     for a in res["arms"]:
         for law, r in a["laws"].items():
             ag = r["agreement"]
