@@ -261,7 +261,19 @@ def _thin_files(wj: dict) -> str:
             + ("" if size is None else f", {size / 1e6:.0f} MB for the nine runs of "
                                         f"{wj['durations_s'][1]:g} s")
             + ", written through the kernel's page cache and hashed for the output folder's "
-            "marker; the C keeps its trajectory in memory.")
+            "marker; the C keeps its trajectory in memory." + _same_work(wj))
+
+
+def _same_work(wj: dict) -> str:
+    """The whole job against the C doing the same work: its loop and the same files."""
+    fw, with_files = wj.get("file_work"), wj.get("c_with_files_ns_per_step")
+    if fw is None or with_files is None:
+        return ""
+    return (f" Timed on the {fw['bytes'] / 1e6:.0f} MB of the long run's files in this "
+            f"process (CPU, best of 3), writing them takes {fw['write_s']:.3f} s, their "
+            f"CRC-32 {fw['crc32_s']:.3f} s and their SHA-256 {fw['sha256_s']:.3f} s, the "
+            "system call and libraries a C program would use: the C with that work added "
+            f"costs {with_files:.0f} ns per extra step (23.2a+).")
 
 
 def _misses_23(results: dict, missed) -> list[str]:

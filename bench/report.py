@@ -74,6 +74,9 @@ TARGETS = (
     Target("23.2a", "the whole job per core: sim.compare --no-plots, 40 s minus 10 s, CPU per "
            "step vs the single-thread hand-written C (same nine runs, measures, trajectory kept)",
            1.3, "x"),
+    Target("23.2a+", "the same against the single-thread C doing the same work: its loop and "
+           "the same trajectory files written, CRC-32'd and SHA-256'd (timed on the long run's "
+           "files in this run)", 1.3, "x"),
     Target("23.2b", "sim.robustness (defaults) per core: the C's ns per run-step over the "
            "process's CPU ns per run-step", 3.0, "x", higher_is_better=True, quick_valid=False),
     Target("23.2c", "python -m sim.robustness (defaults), wall (per machine)", 30.0, "s",
@@ -206,6 +209,16 @@ def _issue_23_values(results: dict) -> dict:
                     f"per step (best rounds) against the C's {fmt(wj.get('c_ns_per_step'), '.0f')}; "
                     f"per machine (wall) {fmt(wj.get('marginal_wall_vs_c'), '.2f')}x",
                     tuple(q))
+    q = wj.get("marginal_cpu_vs_c_with_files_quartiles") or (None, None)
+    fw = wj.get("file_work") or {}
+    out["23.2a+"] = (wj.get("marginal_cpu_vs_c_with_files"),
+                     f"median of {wj.get('rounds')} rounds [quartiles {fmt(q[0], '.2f')}, "
+                     f"{fmt(q[1], '.2f')}]; the C with the files "
+                     f"{fmt(wj.get('c_with_files_ns_per_step'), '.0f')} ns per extra step "
+                     f"(its loop {fmt(wj.get('c_ns_per_step'), '.0f')}; "
+                     f"{fmt(fw.get('bytes', 0) / 1e6, '.0f')} MB: write "
+                     f"{fmt(fw.get('write_s'), '.3f')} s, CRC-32 {fmt(fw.get('crc32_s'), '.3f')} s, "
+                     f"SHA-256 {fmt(fw.get('sha256_s'), '.3f')} s)", tuple(q))
     rob = robustness_per_core(results)
     out["23.2b"] = (rob.get("vs_c_per_core"),
                     f"C {fmt(rob.get('c_ns'), '.0f')} ns per run-step, the process "
@@ -325,6 +338,12 @@ def _whole_job_lines(wj: dict, hp: dict, gf: dict) -> list[str]:
                                      for d, v in wj["thin_best_cpu_s"].items())
                          + f"; marginal {wj['thin_marginal_cpu_ns_per_step']:.0f} ns/step "
                          "(best rounds): the rest of the marginal is the trajectory files")
+        fw = wj.get("file_work")
+        if fw is not None and wj.get("c_with_files_ns_per_step") is not None:
+            lines.append(f"  the long run's files ({fw['bytes'] / 1e6:.0f} MB), in this thread: "
+                         f"write {fw['write_s']:.3f} s, CRC-32 {fw['crc32_s']:.3f} s, SHA-256 "
+                         f"{fw['sha256_s']:.3f} s; the C with that work "
+                         f"{wj['c_with_files_ns_per_step']:.0f} ns per extra step (23.2a+)")
         if wj["failed"]:
             lines.append(f"  FAILED runs: {wj['failed']}")
     elif wj:

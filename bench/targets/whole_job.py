@@ -29,8 +29,8 @@ from bench.baselines.c_loop import STUDY, CLoop, gain_vector
 from bench.study import Study
 from bench.timing import Repeats, interleaved, quartiles, time_process
 
-__all__ = ["compare_command", "whole_job_benchmark", "help_benchmark", "gravity_floor_benchmark",
-           "BARE", "NUMPY_IMPORT", "HELP"]
+__all__ = ["compare_command", "whole_job_benchmark", "file_work", "help_benchmark",
+           "gravity_floor_benchmark", "BARE", "NUMPY_IMPORT", "HELP"]
 
 BARE, NUMPY_IMPORT, HELP = ("python -c pass", "python -c 'import numpy'",
                             "python -m sim.compare --help")
@@ -60,6 +60,33 @@ def _out(work: Path, k: int, written: list) -> Path:
 def _trajectory_bytes(folder: Path) -> int | None:
     files = list((folder / "trajectories").glob("*.npz"))
     return sum(f.stat().st_size for f in files) if files else None
+
+
+def file_work(folder: Path, rounds: int = 3) -> dict | None:
+    """What the files of a study cost any program that writes them, timed on the bytes of
+    ``folder``'s trajectory files in this thread (CPU, best of ``rounds``): writing them to
+    new files (the kernel's copy into its page cache, ``write(2)`` as from C), their zip
+    members' CRC-32 (zlib) and the output marker's SHA-256 of every file (OpenSSL), in
+    seconds; the libraries and system calls a hand-written C would use for the same files."""
+    import hashlib
+    import zlib
+
+    files = sorted((folder / "trajectories").glob("*.npz"))
+    if not files:
+        return None
+    data = [f.read_bytes() for f in files]
+    target = Path(tempfile.mkdtemp(prefix="armctl-bench-files-", dir=folder))
+
+    def write():
+        for k, blob in enumerate(data):
+            with open(target / f"{k}.npz", "wb") as handle:
+                handle.write(blob)
+
+    jobs = {"write": write, "crc32": lambda: [zlib.crc32(blob) for blob in data],
+            "sha256": lambda: [hashlib.sha256(blob).digest() for blob in data]}
+    timed = interleaved(jobs, rounds)
+    return {"bytes": sum(len(b) for b in data),
+            **{f"{name}_s": t["cpu"].best for name, t in timed.items()}}
 
 
 def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: int, cache: Path,
@@ -137,6 +164,24 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
             out[f"marginal_{key}_vs_c"] = quartiles(per_round)["median"]
             out[f"marginal_{key}_vs_c_quartiles"] = [quartiles(per_round)["q1"],
                                                     quartiles(per_round)["q3"]]
+    work_s = file_work(written[-1]) if written else None
+    if work_s is not None:
+        out["file_work"] = work_s
+        # the C doing the same work: its loop, plus the same files' bytes written, checksummed
+        # and hashed, per extra step (the files of the long run less those of the short one)
+        extra = work_s["write_s"] + work_s["crc32_s"] + work_s["sha256_s"]
+        files_ns = extra * (1 - short / long_) / steps * 1e9
+        out["c_with_files_ns_per_step"] = c_ns + files_ns
+        # each round's marginal CPU against that round's C with the same file work added
+        per_round = [((lr["cpu"] - sr["cpu"]) / steps * 1e9)
+                     / (c / (len(study.runs) * settings.steps) * 1e9 + files_ns)
+                     for sr, lr, c in zip(short_runs, long_runs, c_rounds)
+                     if sr.get("returncode") == 0 and lr.get("returncode") == 0]
+        if per_round:
+            q = quartiles(per_round)
+            out["marginal_cpu_vs_c_with_files_rounds"] = per_round
+            out["marginal_cpu_vs_c_with_files"] = q["median"]
+            out["marginal_cpu_vs_c_with_files_quartiles"] = [q["q1"], q["q3"]]
     thin = [timed[f"compare {d:g} s, thin"]["results"] for d in (short, long_)]
     a, b = _best(thin[0], "cpu"), _best(thin[1], "cpu")
     out["thin_best_cpu_s"] = {f"{short:g} s": a, f"{long_:g} s": b}
