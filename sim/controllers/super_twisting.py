@@ -95,7 +95,7 @@ from sim.controllers.arm_design import (
     inverse_inertia_bounds,
 )
 from sim.controllers.base import ControllerSpec, ReferenceSample
-from sim.controllers.design import switching
+from sim.controllers.design import switching as sign_or_sat
 from sim.controllers.gains import GainsMixin
 from sim.controllers.model_terms import NominalDynamics, check_friction_band
 from sim.core.checks import check_nonnegative, check_positive
@@ -205,7 +205,7 @@ class SuperTwisting(GainsMixin):
         phi = self.optional_gain("phi")
         if phi is None:
             return self.gain("k1") * ca.sqrt(ca.fabs(s)) * ca.sign(s)
-        return self.gain("k1") * ca.sqrt(ca.fmax(ca.fabs(s), phi)) * switching(s, phi)
+        return self.gain("k1") * ca.sqrt(ca.fmax(ca.fabs(s), phi)) * sign_or_sat(s, phi)
 
     def output(self, x, xi, ref: ReferenceSample, switching: bool = True):
         q, dq = x[: self.n], x[self.n:]
@@ -228,7 +228,7 @@ class SuperTwisting(GainsMixin):
         return self.output(x, xi, ref, switching="phi" in self.gains)
 
     def integrand(self, x, xi, ref: ReferenceSample, u):
-        return self.gain("k2") * switching(self.surface(x, ref), self.optional_gain("phi"))
+        return self.gain("k2") * sign_or_sat(self.surface(x, ref), self.optional_gain("phi"))
 
 
 def design_super_twisting(settings: SuperTwistingSettings, model,

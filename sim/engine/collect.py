@@ -1,5 +1,5 @@
 """A model function's arithmetic regrouped so that what depends on its parameters alone
-separates from what changes at every step (the loop option ``LoopOptions.collect``).
+separates from what changes at every step (the loop option ``LoopOptions.regroup``).
 
 The generated model is written as SymPy expanded it: sums of products of parameters and
 state terms, ``M_11 = l1^2 m1/3 + l1^2 m2 + ... + l1 l2 m2 cos q2 + 2 l1 l2 mp cos q2``, and
@@ -149,8 +149,6 @@ class _Collector:
         if b.invariant:
             return self.scale(a, 1 / b.coefficient())
         a, b = self.whole(a), self.whole(b)
-        if a.den is not None:
-            a = self.whole(a)
         if key not in self._divisor_of:
             self.divisors.append(self.materialise(b))
             self._divisor_of[key] = len(self.divisors) - 1
@@ -215,7 +213,8 @@ def _apply(col: _Collector, op: str, code: int, args: list, sources: list) -> _P
     if op == "MUL":
         return col.mul(args[0], args[1])
     if op == "SQ":
-        return col.mul(col.whole(args[0]), col.whole(args[0]))
+        whole = col.whole(args[0])
+        return col.mul(whole, whole)
     if op == "DIV":
         return col.divide(args[0], args[1], sources[1])
     if op == "INV":
