@@ -50,6 +50,7 @@ bench: $(STAMP)
 	$(PY) -m bench.export_timing
 	$(PY) -m bench.lean_c
 	$(PY) -m bench.arm_loops
+	$(PY) -m bench.placement
 
 # every law on real arms of example-robot-data (about 10 minutes): docs/any-arm.md
 any-arm: $(STAMP)

@@ -9,7 +9,7 @@ each step, MSE's and ECI's sums accumulated:
 
 - **armctl**, scalar: :meth:`~sim.engine.simulator.Simulator.run` (``record=False``; every
   measure the study keeps), its compiled library copied and loaded afresh in every round
-  (:class:`_FreshLibrary`), as each reference is a new process in every round, and beside it
+  (:class:`FreshLibrary`), as each reference is a new process in every round, and beside it
   the one library it first loaded; **armctl, lanes**: the SIMD lanes (``math="fast"``) running
   ``width`` copies of the run in lockstep, per run-step;
 - **Pinocchio in C++** (``bench/c/pinocchio_loop.cpp``): the law's inverse dynamics by
@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["LAWS", "FLAGS", "REPLAY_TOLERANCE", "SCALAR_GOAL", "LANES_GOAL", "law_numbers",
-           "spec_vector", "Builds", "measure_arm", "run", "format_report", "main"]
+           "spec_vector", "Builds", "FreshLibrary", "measure_arm", "run", "format_report", "main"]
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -159,12 +159,12 @@ def _parse(stdout: str, n: int) -> dict:
     return {"ns": times, "e2": np.array(e2), "u2": np.array(u2)}
 
 
-class _FreshLibrary:
+class FreshLibrary:
     """armctl's scalar loop in a fresh copy of its compiled library at every call, as each
-    reference is a fresh process in every round: where a library's code lands in memory
-    moves its time by up to 20 % on this machine (docs/baselines.md), and a best round should
-    be over as many placements on both sides. Swaps the simulator's compiled backend (a
-    benchmark's liberty; the copy computes the same bits)."""
+    reference is a fresh process in every round, so that a best round is over as many fresh
+    loads on both sides (with one library armctl's rows moved by up to 20 % between runs
+    here: docs/baselines.md). Swaps the simulator's compiled backend (a benchmark's liberty;
+    the copy computes the same bits)."""
 
     def __init__(self, sim, work: Path):
         import ctypes
@@ -294,7 +294,7 @@ def measure_arm(name: str, folder: Path, builds: Builds, work: Path, rounds: int
         check["MuJoCo replaying the engine's torques"]["within"] = bool(
             check["MuJoCo replaying the engine's torques"]["max_abs_dq_rad"] <= REPLAY_TOLERANCE)
         lanes = sim.lanes("fast")
-        fresh = _FreshLibrary(sim, work)
+        fresh = FreshLibrary(sim, work)
         tasks = {"armctl scalar": lambda i=inputs, f=fresh: f.timed_run(i, N)}
         if lanes is not None:
             tasks["armctl lanes"] = lambda s=sim, ln=lanes, i=inputs: lockstep(
