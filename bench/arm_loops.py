@@ -120,9 +120,10 @@ def _cached_build(cache: Path, name: str, sources: list[Path], cmd_tail: list[st
 
 
 class Builds:
-    """The Pinocchio and MuJoCo loops, one binary per flag set of :data:`FLAGS`."""
+    """The Pinocchio and MuJoCo loops, one binary per flag set of ``flags`` (label: flags;
+    default :data:`FLAGS`)."""
 
-    def __init__(self, cache: Path):
+    def __init__(self, cache: Path, flags: dict | None = None):
         pin = Path(distribution("pin").locate_file("cmeel.prefix"))
         if not Path("/usr/include/eigen3/Eigen").is_dir():
             raise RuntimeError("Eigen headers missing: apt-get install libeigen3-dev")
@@ -133,7 +134,7 @@ class Builds:
         if not mj_lib:
             raise RuntimeError(f"no libmujoco.so.* in {mj}")
         self.pinocchio, self.mujoco, self.commands = {}, {}, {}
-        for label, flags in FLAGS.items():
+        for label, flags in (FLAGS if flags is None else flags).items():
             tail = [*flags, *PINOCCHIO_DEFINES, f"-I{pin / 'include'}", "-I/usr/include/eigen3",
                     f"-L{pin / 'lib'}", "-lpinocchio_default", "-lboost_serialization",
                     f"-Wl,-rpath,{pin / 'lib'}"]

@@ -8,8 +8,9 @@ fixed), so start-up, loading and building cancel (what is left of the interprete
 variation is a few instructions per step):
 
 - 2-link arm, each of ISMC, LQRT, OISMC on Case I: the engine (``Simulator.run``,
-  ``record=False``), the engine with its measures left out, the engine built with
-  ``regroup=True`` (opt-in, :mod:`sim.engine.collect`), the lean C
+  ``record=False``; on this arm it regroups the plant, :mod:`sim.engine.collect`), the engine
+  with its measures left out, the engine running the model as derived (``regroup=False``,
+  the loop the engine-order C reproduces), the lean C
   (``bench/c/lean_arm2.c``) and the engine-order C (``bench/c/closed_loop.c`` with every
   measure), both C at ``-O3 -march=native`` (the faster build in ``bench.lean_c``);
 - UR5 and Panda, ISMC and computed torque on Case I: the engine, and the C/C++ loops of
@@ -42,7 +43,22 @@ REPO = HERE.parent
 DEFAULT_OUT = HERE / "instructions_results.json"
 ARM2_LAWS = ("ismc", "lqrt", "oismc")
 ARM_LAWS = ("ismc", "computed_torque")
-NATIVE = "-O3 -march=native"
+
+
+def _no_avx512() -> tuple[str, ...]:
+    """valgrind (3.19) decodes no AVX-512 instruction: on a CPU that has them, every native
+    build counted here leaves them out (``-mno-avx512f``; AVX2 and FMA stay)."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return ()
+    return ("-mno-avx512f",) if re.search(r"\bavx512f\b", flags) else ()
+
+
+#: The native build of every loop counted: ``-O3 -march=native`` without AVX-512 where the
+#: CPU has it (:func:`_no_avx512`).
+NATIVE_FLAGS = ("-O3", "-march=native", *_no_avx512())
+NATIVE = " ".join(NATIVE_FLAGS)
 
 
 def _log(message: str) -> None:
@@ -72,7 +88,11 @@ def per_step(make_cmd, n1: int, n2: int, work: Path) -> float:
 
 def _child(args) -> int:
     """One workload of ``steps`` steps (run under valgrind by :func:`run`)."""
+    import sim.engine.simulator as simulator
     from sim.engine.settings import SimulationSettings
+
+    # the engine's native build too, as NATIVE_FLAGS (the same bits: no contraction either way)
+    simulator.NATIVE_COMPILE_FLAGS = (*simulator.NATIVE_COMPILE_FLAGS, *_no_avx512())
 
     steps, dt = args.steps, 1e-4
     settings = SimulationSettings(dt=dt, duration=steps * dt)
@@ -92,19 +112,20 @@ def _child(args) -> int:
             from sim.engine.simulator import Simulator
 
             sim = Simulator(study.model, ctl, settings, cache=cache,
-                            regroup=args.kind == "engine, regrouped")
+                            regroup=False if args.kind in ("engine, as derived",
+                                                           "engine-order C") else None)
         inputs = sim.prepare(run_.x0, run_.r)
-        if args.kind in ("engine", "engine, no measures", "engine, regrouped"):
+        if args.kind in ("engine", "engine, no measures", "engine, as derived"):
             sim.run(inputs, record=False)
         elif args.kind == "lean C":
             from bench.lean_c import LeanLoop, lean_run_like
 
-            with LeanLoop(("-O3", "-march=native")) as loop:
+            with LeanLoop(NATIVE_FLAGS) as loop:
                 lean_run_like(loop, law, sim, inputs)
         elif args.kind == "engine-order C":
             from bench.baselines.c_loop import STUDY, CLoop
 
-            with CLoop(("-O3", "-march=native"), STUDY) as loop:
+            with CLoop(NATIVE_FLAGS, STUDY) as loop:
                 loop.run_like(law, sim, inputs)
         else:
             raise ValueError(f"--kind {args.kind!r}")
@@ -146,7 +167,7 @@ def run(n1: int = 1000, n2: int = 51000, c_steps: int = 5000) -> dict:
         res = {"arm2": {}, "arms": {}, "steps": [n1, n2], "c_steps": c_steps}
         for law in ARM2_LAWS:
             row = {}
-            for kind in ("engine", "engine, no measures", "engine, regrouped", "lean C",
+            for kind in ("engine", "engine, no measures", "engine, as derived", "lean C",
                          "engine-order C"):
                 def cmd(n, kind=kind, law=law):
                     return [*py, "--arm", "arm2", "--law", law, "--kind", kind, "--steps",
@@ -155,7 +176,7 @@ def run(n1: int = 1000, n2: int = 51000, c_steps: int = 5000) -> dict:
                 row[kind] = per_step(cmd, n1, n2, work)
             _log(f"arm2 {law}: " + ", ".join(f"{k} {v:.0f}" for k, v in row.items()))
             res["arm2"][law] = row
-        builds = Builds(REPO / ".cache" / "bench")
+        builds = Builds(REPO / ".cache" / "bench", {NATIVE: NATIVE_FLAGS})
         folders = derive_urdf_arms(work)
         for name, folder in folders.items():
             model = frictionless(load_model(folder.name, root=folder.parent))
@@ -202,16 +223,16 @@ def format_report(res: dict) -> str:
     lines = [f"Instructions per RK4 step (valgrind callgrind Ir; Python processes: {n2} steps "
              f"against {n1}; the arms' C/C++ loops: one run of {res['c_steps']} steps against "
              f"none; C/C++ at {NATIVE})",
-             "2-link arm, Case I   engine  no measures  regrouped  lean C  engine-order C  "
-             "engine/lean  (regrouped)  order/lean",
-             "-------------------  ------  -----------  ---------  ------  --------------  "
-             "-----------  -----------  ----------"]
+             "2-link arm, Case I   engine  no measures  as derived  lean C  engine-order C  "
+             "engine/lean  (as derived)  order/lean",
+             "-------------------  ------  -----------  ----------  ------  --------------  "
+             "-----------  ------------  ----------"]
     for law, r in res["arm2"].items():
         lines.append(f"{law:<19}  {r['engine']:>6.0f}  {r['engine, no measures']:>11.0f}  "
-                     f"{r['engine, regrouped']:>9.0f}  "
+                     f"{r['engine, as derived']:>10.0f}  "
                      f"{r['lean C']:>6.0f}  {r['engine-order C']:>14.0f}  "
                      f"{r['engine'] / r['lean C']:>10.2f}x  "
-                     f"{r['engine, regrouped'] / r['lean C']:>10.2f}x  "
+                     f"{r['engine, as derived'] / r['lean C']:>11.2f}x  "
                      f"{r['engine-order C'] / r['lean C']:>9.2f}x")
     lines += ["arm    law              armctl  Pin. aba  Pin. crba  MuJoCo",
               "-----  ---------------  ------  --------  ---------  ------"]

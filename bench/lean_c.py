@@ -8,17 +8,21 @@ over the step):
   constants, closed-form M^-1, one ``sincos`` per joint angle per stage shared by the plant
   and the law, hoisted constants, OISMC's integrand folded into one matrix; it accumulates
   MSE's and ECI's sums only;
+  and ``lean_run_measured``, the same loop with every measure the engine keeps (the
+  acceptance's baseline: measures on both sides);
 - **engine order** (``bench/c/closed_loop.c``, :class:`bench.baselines.c_loop.CLoop`): the
-  loop in the engine's operation order, equal to it bit for bit, with every measure the
-  study keeps (the anchor ``python -m bench`` uses).
+  loop as derived, in the engine's operation order, equal to the engine built with
+  ``regroup=False`` bit for bit, with every measure the study keeps (the anchor
+  ``python -m bench`` uses).
 
 Each is built with ``-O2`` and with ``-O3 -march=native`` and the faster kept (per law).
 The engine is the study's :class:`~sim.engine.simulator.Simulator` (``run(..., record=False)``:
-its measures accumulate in the loop), the same loop with the measures left out
-(:func:`bench.targets.kernel.engine_without_measures`), and the same loop built with
-``regroup=True`` (:mod:`sim.engine.collect`, opt-in: the plant's arithmetic regrouped, equal
-to the default loop to rounding, not bit for bit; its every measure is held against the
-default loop's, :data:`REGROUPED_TOLERANCE`). Every method runs the three cases of
+its measures accumulate in the loop) as the study builds it, which on this arm regroups the
+plant's arithmetic (:func:`sim.engine.graph.default_regroup`, :mod:`sim.engine.collect`), the
+same loop with the measures left out (:func:`bench.targets.kernel.engine_without_measures`),
+and the loop as derived (``regroup=False``: the model's expressions as CasADi generated them,
+what the engine computed before it regrouped; the default's every measure is held against
+its, :data:`REGROUPED_TOLERANCE`). Every method runs the three cases of
 a law once per round; rounds are interleaved (the order rotates), times are this thread's CPU
 time (``time.thread_time``: ``clock_gettime(CLOCK_THREAD_CPUTIME_ID)``), best of the rounds,
 per RK4 step. The machine is shared: only ratios within this run mean anything, and the load
@@ -46,9 +50,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["LEAN_SOURCE", "FLAGS", "TOLERANCE", "REGROUPED_TOLERANCE", "MEASURED_TOLERANCE",
-           "LeanLoop", "lean_run_like", "lean_measured_like", "agreement", "measures_agreement",
-           "run", "format_report", "main"]
+__all__ = ["LEAN_SOURCE", "FLAGS", "LIMIT", "TOLERANCE", "REGROUPED_TOLERANCE",
+           "MEASURED_TOLERANCE", "LeanLoop", "lean_run_like", "lean_measured_like", "agreement",
+           "measures_agreement", "run", "format_report", "main"]
 
 HERE = Path(__file__).resolve().parent
 LEAN_SOURCE = HERE / "c" / "lean_arm2.c"
@@ -61,7 +65,7 @@ LAWS = ("ismc", "lqrt", "oismc")
 #: gives about 1e-15 over 10 s; one flipped ``sign(s)`` (a switch within rounding of 0)
 #: moves q by about delta/M dt^2, 1e-8 rad or more, and fails the check rather than hiding.
 TOLERANCE = {"q_rad": 1e-9, "mse_relative": 1e-9, "eci_relative": 1e-9}
-#: The regrouped loop against the default one (every case, 10 s): every measure of the run
+#: The regrouped loop against the loop as derived (every case, 10 s): every measure of the run
 #: within 1e-12 relative, and the steady-state errors (angles of about 1e-6 rad, each the
 #: difference of two angles of about 0.8 rad) within 1e-15 rad, their rounding.
 REGROUPED_TOLERANCE = {"measure_relative": 1e-12, "steady_state_error_rad": 1e-15}
@@ -69,6 +73,9 @@ REGROUPED_TOLERANCE = {"measure_relative": 1e-12, "steady_state_error_rad": 1e-1
 #: 1e-9 relative (rounding gives about 1e-13; one count of a chattering measure more or less
 #: is 1e-5 of about 1e5, and fails it), the steady-state errors within 1e-12 rad.
 MEASURED_TOLERANCE = {"measure_relative": 1e-9, "steady_state_error_rad": 1e-12}
+#: Issue 26's acceptance: the ISMC kernel at most this many times the lean C per step, the
+#: same measures on both sides (LQRT and OISMC are reported the same way).
+LIMIT = 1.3
 _dptr = ctypes.POINTER(ctypes.c_double)
 #: The engine's accumulators per run (:mod:`sim.engine.online_metrics`)
 N_ACC = 33
@@ -216,13 +223,14 @@ def _measures(metrics) -> dict:
     return out
 
 
-def measures_agreement(default, regrouped, tol: dict = REGROUPED_TOLERANCE) -> dict:
-    """Every measure of ``regrouped``'s run against ``default``'s (two
+def measures_agreement(reference, other, tol: dict = REGROUPED_TOLERANCE) -> dict:
+    """Every measure of ``other``'s run against ``reference``'s (two
     :class:`~sim.core.metrics.RunMetrics`): the largest relative difference (where the
-    default's value is not 0), the largest absolute one of the steady-state errors (rad), the
-    measure it was on, and the verdict against ``tol`` (:data:`REGROUPED_TOLERANCE`, or
-    :data:`MEASURED_TOLERANCE` for the lean C)."""
-    a, b = _measures(default), _measures(regrouped)
+    reference's value is not 0), the largest absolute one of the steady-state errors (rad),
+    the measure it was on, and the verdict against ``tol`` (:data:`REGROUPED_TOLERANCE` for
+    the regrouped loop against the loop as derived, :data:`MEASURED_TOLERANCE` for the lean
+    C against the engine)."""
+    a, b = _measures(reference), _measures(other)
     worst, where, ess = 0.0, None, 0.0
     for name, x in a.items():
         y = b[name]
@@ -261,12 +269,13 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
     order = {label: CLoop(flags, STUDY)
              for label, flags in FLAGS.items()}
     try:
-        sims, bare, inputs, tasks, checks, regrouped, measured = {}, {}, {}, {}, {}, {}, {}
+        sims, bare, derived, inputs, tasks, checks, regrouped, measured = ({} for _ in range(8))
         for name in LAWS:
             ctl, law = study.controllers[name], study.laws[name]
             sims[name] = sim = Simulator(study.model, ctl, settings, cache=cache)
             bare[name] = engine_without_measures(study.model, ctl, settings, cache=cache)
-            fast = Simulator(study.model, ctl, settings, cache=cache, regroup=True)
+            derived[name] = as_derived = Simulator(study.model, ctl, settings, cache=cache,
+                                                   regroup=False)
             runs = [r for r in study.runs if r.controller == name]
             inputs[name] = ins = [sim.prepare(r.x0, r.r) for r in runs]
             gains = gain_vector(law)
@@ -277,15 +286,15 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
                 measured[r.label] = {label: measures_agreement(
                     traj.metrics, lean_measured_like(loop, law, sim, i), MEASURED_TOLERANCE)
                     for label, loop in lean.items()}
-                other = fast.run(i)
-                regrouped[r.label] = {"max_abs_dq_rad": float(np.max(np.abs(traj.x - other.x))),
-                                      **measures_agreement(traj.metrics, other.metrics)}
+                plain = as_derived.run(i)
+                regrouped[r.label] = {"max_abs_dq_rad": float(np.max(np.abs(traj.x - plain.x))),
+                                      **measures_agreement(plain.metrics, traj.metrics)}
             tasks[f"{name}: engine"] = (lambda s, ii: lambda: [s.run(i, record=False)
                                                                for i in ii])(sim, ins)
             tasks[f"{name}: engine, no measures"] = (lambda s, ii: lambda: [
                 s.run(i, record=False) for i in ii])(bare[name], ins)
-            tasks[f"{name}: engine, regrouped"] = (lambda s, ii: lambda: [
-                s.run(i, record=False) for i in ii])(fast, ins)
+            tasks[f"{name}: engine, as derived"] = (lambda s, ii: lambda: [
+                s.run(i, record=False) for i in ii])(as_derived, ins)
             for label, loop in lean.items():
                 tasks[f"{name}: lean C {label}"] = (lambda lp, lw, s, ii: lambda: [
                     lean_run_like(lp, lw, s, i) for i in ii])(loop, law, sim, ins)
@@ -293,7 +302,8 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
                     lean_measured_like(lp, lw, s, i) for i in ii])(loop, law, sim, ins)
             for label, loop in order.items():
                 tasks[f"{name}: engine-order C {label}"] = (lambda lp, lw, s, ii, g: lambda: [
-                    lp.run_like(lw, s, i, gains=g) for i in ii])(loop, law, sim, ins, gains)
+                    lp.run_like(lw, s, i, gains=g) for i in ii])(loop, law, as_derived, ins,
+                                                                 gains)
         _log(f"{len(tasks)} methods x {rounds} rounds of 3 cases x {duration:g} s")
         timed = interleaved(tasks, rounds)
         ns = {name: t["cpu"].best / (3 * N) * 1e9 for name, t in timed.items()}
@@ -308,22 +318,22 @@ def run(duration: float = 10.0, rounds: int = 5, dt: float = 1e-4, cache=None) -
             laws[name] = {"ns_per_step": row, "lean_flags": best_lean,
                           "engine_order_flags": best_order,
                           "lean_measured_flags": best_measured,
+                          "engine_regroups": sims[name].options.regroup,
                           "engine_vs_lean_measured": row["engine"] / measured_ns,
-                          "engine_regrouped_vs_lean_measured": row["engine, regrouped"]
+                          "engine_derived_vs_lean_measured": row["engine, as derived"]
                           / measured_ns,
                           "engine_vs_lean": row["engine"] / lean_ns,
                           "engine_no_measures_vs_lean": row["engine, no measures"] / lean_ns,
                           "engine_vs_engine_order": row["engine"] / order_ns,
-                          "engine_regrouped_vs_lean": row["engine, regrouped"] / lean_ns,
-                          "engine_regrouped_vs_engine_order": row["engine, regrouped"] / order_ns,
-                          "regrouped_step_instructions": None,
+                          "engine_derived_vs_lean": row["engine, as derived"] / lean_ns,
+                          "engine_derived_vs_engine_order": row["engine, as derived"] / order_ns,
                           "engine_order_vs_lean": order_ns / lean_ns,
-                          "step_instructions": sims[name].step.n_instructions()}
-        for name in LAWS:
-            fast = Simulator(study.model, study.controllers[name], settings, cache=cache,
-                             regroup=True)
-            laws[name]["regrouped_step_instructions"] = fast.step.n_instructions()
+                          "step_instructions": sims[name].step.n_instructions(),
+                          "derived_step_instructions": derived[name].step.n_instructions()}
+        ratio = laws["ismc"]["engine_vs_lean_measured"]
         return {"laws": laws, "agreement": checks, "tolerance": TOLERANCE,
+                "acceptance": {"ismc_vs_lean_measured": ratio, "limit": LIMIT,
+                               "verdict": "PASS" if ratio <= LIMIT else "FAIL"},
                 "regrouped_agreement": regrouped, "regrouped_tolerance": REGROUPED_TOLERANCE,
                 "measured_agreement": measured, "measured_tolerance": MEASURED_TOLERANCE,
                 "measured_within_tolerance": all(c["within_tolerance"] for per in measured.values()
@@ -351,21 +361,24 @@ def format_report(res: dict) -> str:
              f"{res['rounds']} interleaved rounds; load average "
              f"{res['load_average']['before'][0]:.2f} before, "
              f"{res['load_average']['after'][0]:.2f} after, {res['cpu_count']} cores",
-             "law    engine  no meas.  regrouped  lean C (flags)           engine-order C (flags)"
-             "   engine/lean  (no meas.)  (regrouped)  engine/order  (regrouped)",
-             "-----  ------  --------  ---------  -----------------------  -----------------------"
-             "  -----------  ----------  -----------  ------------  -----------"]
+             "engine: the study's loop (" + ", ".join(
+                 f"{name} {'regrouped' if r['engine_regroups'] else 'as derived'}"
+                 for name, r in res["laws"].items()) + "); as derived: regroup=False, the loop "
+             "the engine-order C reproduces bit for bit",
+             "law    engine  no meas.  as derived  lean C (flags)           engine-order C (flags)"
+             "   engine/lean  (no meas.)  (as derived)  derived/order",
+             "-----  ------  --------  ----------  -----------------------  -----------------------"
+             "  -----------  ----------  ------------  -------------"]
     for name, r in res["laws"].items():
         ns = r["ns_per_step"]
         lean = f"{ns['lean C ' + r['lean_flags']]:.0f} ({r['lean_flags']})"
         order = f"{ns['engine-order C ' + r['engine_order_flags']]:.0f} ({r['engine_order_flags']})"
         lines.append(f"{name:<5}  {ns['engine']:>6.0f}  {ns['engine, no measures']:>8.0f}  "
-                     f"{ns['engine, regrouped']:>9.0f}  "
+                     f"{ns['engine, as derived']:>10.0f}  "
                      f"{lean:<23}  {order:<23}  {r['engine_vs_lean']:>10.2f}x  "
                      f"{r['engine_no_measures_vs_lean']:>9.2f}x  "
-                     f"{r['engine_regrouped_vs_lean']:>10.2f}x  "
-                     f"{r['engine_vs_engine_order']:>11.2f}x  "
-                     f"{r['engine_regrouped_vs_engine_order']:>10.2f}x")
+                     f"{r['engine_derived_vs_lean']:>11.2f}x  "
+                     f"{r['engine_derived_vs_engine_order']:>12.2f}x")
     lines.append("ns per step; both flag sets of each C: " + "; ".join(
         f"{name} " + ", ".join(f"{k} {v:.0f}" for k, v in r["ns_per_step"].items() if "C" in k)
         for name, r in res["laws"].items()))
@@ -378,7 +391,7 @@ def format_report(res: dict) -> str:
                  f"(tolerance {tol['mse_relative']:g}): "
                  + ("within" if res["all_within_tolerance"] else "NOT within"))
     rg, rtol = res["regrouped_agreement"], res["regrouped_tolerance"]
-    lines.append(f"regrouped engine (regroup=True, opt-in) against the engine over {len(rg)} runs: "
+    lines.append(f"the engine (regrouped) against the loop as derived over {len(rg)} runs: "
                  f"max |dq| {max(c['max_abs_dq_rad'] for c in rg.values()):.1e} rad, every "
                  f"measure {max(c['measure_relative'] for c in rg.values()):.1e} relative "
                  f"(tolerance {rtol['measure_relative']:g}), steady-state errors "
@@ -387,14 +400,18 @@ def format_report(res: dict) -> str:
                  + ("within" if res["regrouped_within_tolerance"] else "NOT within"))
     lines.append("the lean C keeps MSE's and ECI's sums only; the engine (each form) and the "
                  "engine-order C every measure of the study")
-    lines += ["", "The same measures on both sides: the lean C with every measure the engine keeps",
-              "law    lean C, every measure (flags)  engine/it  regrouped/it",
-              "-----  -----------------------------  ---------  ------------"]
+    lines += ["", "The same measures on both sides (issue 26's acceptance: engine/it <= 1.3x): "
+              "the lean C with every measure the engine keeps",
+              "law    lean C, every measure (flags)  engine/it  as derived/it",
+              "-----  -----------------------------  ---------  -------------"]
     for name, r in res["laws"].items():
         flags = r["lean_measured_flags"]
         it = f"{r['ns_per_step']['lean C, every measure ' + flags]:.0f} ({flags})"
         lines.append(f"{name:<5}  {it:<29}  {r['engine_vs_lean_measured']:>8.2f}x  "
-                     f"{r['engine_regrouped_vs_lean_measured']:>11.2f}x")
+                     f"{r['engine_derived_vs_lean_measured']:>12.2f}x")
+    acc = res["acceptance"]
+    lines.append(f"ISMC kernel {acc['ismc_vs_lean_measured']:.2f}x the lean C with every measure "
+                 f"(limit {acc['limit']:g}x): {acc['verdict']}")
     mg, mtol = res["measured_agreement"], res["measured_tolerance"]
     worst = {k: max(c[k] for per in mg.values() for c in per.values())
              for k in ("measure_relative", "steady_state_error_rad")}

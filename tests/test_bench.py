@@ -44,7 +44,8 @@ def test_hand_written_c_reproduces_the_engine_bit_for_bit(arm2, tmp_path, featur
     with CLoop(("-O2",), features) as loop:
         for name in ("ismc", "lqrt", "oismc"):
             ctl = design_controller(name, arm2)
-            sim = Simulator(arm2, ctl, settings, cache=tmp_path, exogenous=noisy, disturbance=noisy)
+            sim = Simulator(arm2, ctl, settings, cache=tmp_path, exogenous=noisy, disturbance=noisy,
+                            regroup=False)
             for case in paper_cases().values():
                 extra = {"p": sample.p, "d": sample.d} if noisy else {}
                 inputs = sim.prepare(case.x0, reference_input(case), **extra)

@@ -95,3 +95,39 @@ def test_lean_c_with_every_measure_stops_where_the_engine_diverges(arm2, tmp_pat
     assert not engine.completed
     assert measured.status.diverged_at == engine.status.diverged_at
     assert 0 < engine.status.diverged_at < settings.duration
+
+
+@pytest.mark.slow
+def test_a_tiny_run_reports_the_study_loop_against_both_c(tmp_path):
+    """``bench.lean_c.run`` on 10 ms runs: every method timed, the study's loop (regrouped on
+    this arm) and the loop as derived both held to their tolerances, and the acceptance's
+    ratio and verdict computed from the same numbers as the table."""
+    from bench.lean_c import LIMIT, format_report, run
+
+    res = run(duration=0.01, rounds=1, cache=tmp_path)
+    ismc = res["laws"]["ismc"]
+    assert all(r["engine_regroups"] for r in res["laws"].values())
+    ns = ismc["ns_per_step"]
+    measured = ns["lean C, every measure " + ismc["lean_measured_flags"]]
+    assert ismc["engine_vs_lean_measured"] == ns["engine"] / measured > 0
+    assert res["acceptance"] == {"ismc_vs_lean_measured": ismc["engine_vs_lean_measured"],
+                                 "limit": LIMIT,
+                                 "verdict": "PASS" if ismc["engine_vs_lean_measured"] <= LIMIT
+                                 else "FAIL"}
+    assert res["regrouped_within_tolerance"] and res["measured_within_tolerance"]
+    assert ismc["derived_step_instructions"] != ismc["step_instructions"]
+    report = format_report(res)
+    assert f"(limit {LIMIT:g}x): {res['acceptance']['verdict']}" in report
+
+
+def test_the_engine_order_c_refuses_a_regrouped_loop(arm2, tmp_path):
+    """The engine-order C reproduces the loop as derived: handed the default (regrouped)
+    simulator of this arm it says so instead of comparing two different loops."""
+    from bench.baselines.c_loop import STUDY, CLoop
+
+    ctl = design_controller("ismc", arm2)
+    sim = Simulator(arm2, ctl, SimulationSettings(dt=1e-3, duration=0.01), mode="vm")
+    case = paper_cases()["I"]
+    with CLoop(("-O2",), STUDY) as loop, pytest.raises(ValueError, match="regroup=False"):
+        loop.run_like(law_from_controller(ctl, arm2), sim, sim.prepare(case.x0,
+                                                                      reference_input(case)))

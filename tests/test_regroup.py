@@ -1,10 +1,12 @@
-"""The compiled loop's hoisted invariant part and the opt-in regrouped loop (issue 26, item 2).
+"""The compiled loop's hoisted invariant part and the regrouped loop (issue 26, item 2).
 
-The default loop computes what it computed before, bit for bit: the driver only runs the part
-of the step that is the same at every step once per call. ``regroup=True`` changes the
-plant's arithmetic (:mod:`sim.engine.collect`), so it agrees with the default loop to
-rounding (the tolerance ``bench.lean_c`` states), while its compiled code, its virtual-machine
-run and its exact SIMD lanes still equal each other bit for bit.
+The loop as derived (``regroup=False``) computes what it computed before, bit for bit: the
+driver only runs the part of the step that is the same at every step once per call.
+Regrouping changes the plant's arithmetic (:mod:`sim.engine.collect`), so it agrees with the
+loop as derived to rounding (the tolerance ``bench.lean_c`` states), while its compiled code,
+its virtual-machine run and its exact SIMD lanes still equal each other bit for bit. The
+simulator regroups by default where it pays (the planar arms here; URDF chains in
+``tests/urdf/test_regroup_default.py``).
 """
 import casadi as ca
 import numpy as np
@@ -16,8 +18,10 @@ from sim.engine.backends.codegen import (
     function_source,
     hoisted_source,
     passthrough_entries,
+    varying_operations,
 )
-from sim.engine.collect import collected
+from sim.engine.collect import REGROUP_GROWTH, collected, regroup_pays
+from sim.engine.graph import default_regroup
 from sim.engine.layout import reference_input
 from sim.engine.settings import SimulationSettings
 from sim.engine.simulator import Simulator
@@ -63,12 +67,13 @@ def test_the_invariant_part_leaves_the_step(arm2, controllers):
     assert len(statements) < len(whole) - size
 
 
-def test_the_default_compiled_loop_equals_the_virtual_machine_bit_for_bit(arm2, controllers,
+def test_the_derived_compiled_loop_equals_the_virtual_machine_bit_for_bit(arm2, controllers,
                                                                           cache):
     settings = SimulationSettings(dt=1e-4, duration=0.2)
     case = paper_cases()["III"]
     for name in ("ismc", "oismc"):
-        runs = [Simulator(arm2, controllers[name], settings, cache=cache, mode=mode)
+        runs = [Simulator(arm2, controllers[name], settings, cache=cache, mode=mode,
+                          regroup=False)
                 .simulate(case.x0, reference_input(case)) for mode in ("auto", "vm")]
         assert runs[0].x.shape == (settings.steps + 1, 4)
         np.testing.assert_array_equal(runs[0].x, runs[1].x)
@@ -102,16 +107,37 @@ def test_the_collected_solve_divides_once_per_acceleration(arm2):
     assert divisions(collected(f, ("p",))) == 2
 
 
+def test_the_planar_models_regroup_by_default(model):
+    """Every committed (planar) model: regrouped, a step evaluates no more than
+    :data:`REGROUP_GROWTH` times the operations (at most 1.1 times, in fact), so the
+    simulator and the export regroup it unless told not to."""
+    f = model.functions["f"]
+    derived, regrouped = (varying_operations(g, [f.index_in("p")])
+                          for g in (f, collected(f, ("p",))))
+    assert 0 < regrouped <= 1.1 * derived <= REGROUP_GROWTH * derived
+    assert regroup_pays(f, ("p",)) and default_regroup(model)
+
+
+def test_only_an_sx_function_is_regrouped():
+    """A function the collector cannot read (an MX graph) is left as it is."""
+    x = ca.MX.sym("x", 2)
+    p = ca.MX.sym("p", 1)
+    mx = ca.Function("f", [x, p], [p * ca.sin(x)], ["x", "p"], ["y"])
+    assert not regroup_pays(mx, ("p",))
+    with pytest.raises(TypeError, match="not an SX function"):
+        collected(mx, ("p",))
+
+
 @pytest.mark.parametrize("name", LAWS)
-def test_the_regrouped_loop_agrees_with_the_default_one(arm2, controllers, cache, name):
+def test_the_regrouped_loop_agrees_with_the_loop_as_derived(arm2, controllers, cache, name):
     """Every case of the paper, 0.5 s: the trajectory to 1e-13 rad and every measure within
     the stated tolerance (1e-12 relative; steady-state errors 1e-15 rad)."""
     settings = SimulationSettings(dt=1e-4, duration=0.5)
-    default = Simulator(arm2, controllers[name], settings, cache=cache)
-    regrouped = Simulator(arm2, controllers[name], settings, cache=cache, regroup=True)
-    assert regrouped.options.regroup and not default.options.regroup
+    derived = Simulator(arm2, controllers[name], settings, cache=cache, regroup=False)
+    regrouped = Simulator(arm2, controllers[name], settings, cache=cache)
+    assert regrouped.options.regroup and not derived.options.regroup
     for case in paper_cases().values():
-        a = default.simulate(case.x0, reference_input(case))
+        a = derived.simulate(case.x0, reference_input(case))
         b = regrouped.simulate(case.x0, reference_input(case))
         assert np.ptp(a.x[:, 0]) + np.ptp(a.x[:, 1]) > 1e-2   # the arm moved
         np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-13)
@@ -124,8 +150,9 @@ def test_the_regrouped_loop_is_bit_for_bit_across_backends(arm2, controllers, ca
     same bits (the contract holds for whatever the engine computes)."""
     settings = SimulationSettings(dt=1e-4, duration=0.1)
     case = paper_cases()["II"]
-    sim = Simulator(arm2, controllers["ismc"], settings, cache=cache, regroup=True)
-    vm = Simulator(arm2, controllers["ismc"], settings, mode="vm", regroup=True)
+    sim = Simulator(arm2, controllers["ismc"], settings, cache=cache)
+    vm = Simulator(arm2, controllers["ismc"], settings, mode="vm")
+    assert sim.options.regroup and vm.options.regroup
     a = sim.simulate(case.x0, reference_input(case))
     b = vm.simulate(case.x0, reference_input(case))
     np.testing.assert_array_equal(a.x, b.x)

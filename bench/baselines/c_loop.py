@@ -6,6 +6,13 @@ plant, the law and RK4). The library is built into a temporary folder that
 :meth:`CLoop.close` removes; only the C source is part of the repository. The C writes the
 final carried state in the engine's layout, so :func:`sim.engine.online_metrics.finalize`
 turns it into the same :class:`~sim.core.metrics.RunMetrics` as an engine run.
+
+The C is the loop *as derived*: the model's expressions in the order CasADi generated them,
+so it equals the engine bit for bit when the engine runs them as derived
+(``Simulator(..., regroup=False)``; on the planar arms the engine's default regroups them,
+:func:`sim.engine.graph.default_regroup`). :meth:`CLoop.run_like` refuses a regrouped
+simulator, and :func:`loops_as_derived` makes the studies' own simulators run as derived
+for a comparison that goes through a study (the robustness lanes).
 """
 from __future__ import annotations
 
@@ -14,6 +21,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +30,7 @@ import numpy as np
 from bench.baselines.laws import Law
 
 __all__ = ["C_SOURCE", "FLAG_SETS", "MEASURE_GROUPS", "Features", "STUDY", "ROBUSTNESS", "CLoop",
-           "CRun", "law_index", "gain_vector"]
+           "CRun", "law_index", "gain_vector", "loops_as_derived"]
 
 C_SOURCE = Path(__file__).resolve().parent.parent / "c" / "closed_loop.c"
 #: The flag study: every scalar build is tried with each, and the fastest kept. No fused
@@ -189,6 +197,9 @@ class CLoop:
         without all the measures)."""
         from sim.engine.layout import hardware_layout
 
+        if simulator.options.regroup:
+            raise ValueError("the C loop is the loop as derived: build the simulator with "
+                             "regroup=False")
         hw = hardware_layout(simulator.model.n).split(inputs["hw"])
         if simulator.options.sampled or np.isfinite(hw["torque_limit"]).any() \
                 or hw["viscous"].any() or hw["coulomb"].any():
@@ -199,3 +210,18 @@ class CLoop:
         if self.features.all_measures:
             out.metrics = simulator.metrics_of(out.z_end, inputs, out.steps)
         return out
+
+
+@contextmanager
+def loops_as_derived():
+    """Within the block, every :class:`~sim.engine.simulator.Simulator` built without an
+    explicit ``regroup`` runs the model as derived, as the C does (the studies' own ones
+    included)."""
+    import sim.engine.simulator as simulator
+
+    saved = simulator.default_regroup
+    simulator.default_regroup = lambda model: False
+    try:
+        yield
+    finally:
+        simulator.default_regroup = saved

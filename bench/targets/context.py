@@ -5,7 +5,8 @@ virtual machine), beside the engine and the hand-written C.
 
 They are far slower, so each runs a short horizon and is reported per step; every one must
 reproduce the engine's trajectory (the NumPy loop bit for bit, the adaptive solvers to their
-tolerances). No measures: these loops keep trajectories only.
+tolerances), the engine running the model as derived (``regroup=False``), as the NumPy loop
+does. No measures: these loops keep trajectories only.
 """
 from __future__ import annotations
 
@@ -38,10 +39,12 @@ def context_benchmark(study: Study, horizons: dict[str, float], dt: float = 1e-4
         duration = horizons[name]
         settings = SimulationSettings(dt=dt, duration=duration)
         seconds, worst, bitwise = 0.0, 0.0, 0
-        vms = {c: Simulator(study.model, ctl, settings, mode="vm")
+        # the loop as derived, which the NumPy loop reproduces bit for bit
+        vms = {c: Simulator(study.model, ctl, settings, mode="vm", regroup=False)
                for c, ctl in study.controllers.items()} if simulate is vm else {}
         for run in study.runs:
-            sim = Simulator(study.model, study.controllers[run.controller], settings, cache=cache)
+            sim = Simulator(study.model, study.controllers[run.controller], settings, cache=cache,
+                            regroup=False)
             engine = sim.simulate(run.x0, run.r)
             extra = {"run": run} if simulate is vm else {}
             with Stopwatch() as sw:

@@ -1,6 +1,10 @@
 """The engine's compiled loop against the best hand-written scalar C (issue 14, target 2),
 and what the study's measures cost inside it (target 1).
 
+The engine here runs the model as derived (``regroup=False``), the loop the C is written to
+reproduce bit for bit; the default loop, regrouped on this arm, is held against the lean C
+in :mod:`bench.lean_c` (issue 26).
+
 The workload is the issue's: ISMC on the paper's three cases, ``record=False`` (the measures
 accumulate in the loop, no trajectory is kept), dt = 0.1 ms. The C is ``bench/c/closed_loop.c``
 built with each flag set of :data:`~bench.baselines.c_loop.FLAG_SETS` and with and without
@@ -52,10 +56,12 @@ def _measures_left_out():
         graph.update_sample, graph.update_torque = saved
 
 
-def engine_without_measures(model, controller, settings, cache=None):
+def engine_without_measures(model, controller, settings, cache=None,
+                            regroup: bool | None = None):
     """The study's compiled loop with the measures (and the divergence test) left out:
     the difference to the real one is what the measures cost per sample. Its runs report
-    a completed status and no measures."""
+    a completed status and no measures. ``regroup`` as for the
+    :class:`~sim.engine.simulator.Simulator`."""
     from sim.core.metrics import RunMetrics
     from sim.core.trajectory import RunStatus
     from sim.engine.simulator import Simulator
@@ -65,7 +71,7 @@ def engine_without_measures(model, controller, settings, cache=None):
             return RunMetrics(RunStatus())
 
     with _measures_left_out():
-        return Unmeasured(model, controller, settings, cache=cache)
+        return Unmeasured(model, controller, settings, cache=cache, regroup=regroup)
 
 
 def _per_step(seconds: float, runs: int, steps: int) -> float:
@@ -80,8 +86,9 @@ def kernel_benchmark(study: Study, settings, rounds: int, cache=None,
     model, ctl = study.model, study.controllers[controller]
     law = study.laws[controller]
     runs = [r for r in study.runs if r.controller == controller]
-    sim = Simulator(model, ctl, settings, cache=cache)
-    bare = engine_without_measures(model, ctl, settings, cache=cache)
+    # the loop as derived, which the C reproduces (bench.lean_c times the default one)
+    sim = Simulator(model, ctl, settings, cache=cache, regroup=False)
+    bare = engine_without_measures(model, ctl, settings, cache=cache, regroup=False)
     inputs = [sim.prepare(r.x0, r.r) for r in runs]
     gains = gain_vector(law)
     builds = {}
@@ -171,7 +178,7 @@ def nine_run_agreement(study: Study, settings, loop: CLoop, cache=None) -> dict:
 
     out = {}
     for name, ctl in study.controllers.items():
-        sim = Simulator(study.model, ctl, settings, cache=cache)
+        sim = Simulator(study.model, ctl, settings, cache=cache, regroup=False)
         for run in (r for r in study.runs if r.controller == name):
             inputs = sim.prepare(run.x0, run.r)
             out[run.label] = compare_runs(sim.run(inputs),

@@ -15,7 +15,7 @@ of one core (thread CPU time); best of interleaved rounds.
 from __future__ import annotations
 
 from bench.agreement import compare_measures, measures_of
-from bench.baselines.c_loop import ROBUSTNESS, CLoop, gain_vector
+from bench.baselines.c_loop import ROBUSTNESS, CLoop, gain_vector, loops_as_derived
 from bench.baselines.laws import law_from_controller
 from bench.study import CONTROLLERS
 from bench.timing import interleaved
@@ -35,8 +35,21 @@ def lanes_benchmark(duration: float, samples: int | None, rounds: int, flags=("-
     """Throughput of the engine's batch modes and of the scalar C on the robustness workload.
 
     ``samples`` defaults to one lane group (W samples); ``flags`` are the scalar C's (the
-    kernel benchmark's fastest).
+    kernel benchmark's fastest). The study's loops run the model as derived, as the C does
+    (:func:`~bench.baselines.c_loop.loops_as_derived`), so that the exact lanes can equal it
+    bit for bit; the study keeps its simulators, so they are built afresh on both sides.
     """
+    from sim.studies.robustness import run as robustness
+
+    robustness._simulator.cache_clear()
+    try:
+        with loops_as_derived():
+            return _lanes_benchmark(duration, samples, rounds, flags, dt, seed, modes)
+    finally:
+        robustness._simulator.cache_clear()
+
+
+def _lanes_benchmark(duration, samples, rounds, flags, dt, seed, modes) -> dict:
     from dataclasses import replace
 
     from sim.core.model import load_model

@@ -17,7 +17,9 @@ processes' CPU times (user + system, all threads, ``RUSAGE_CHILDREN``) are repor
 them: ``sim.compare`` runs the cases of a controller on two threads, so its wall time is per
 machine and its CPU time per core, which is what the single-thread C is held against (issue
 23). The engine in this process, with and without the trajectory kept, splits the process's
-cost per step into the loop and the rest.
+cost per step into the loop and the rest. It is the study's loop (regrouped on this arm,
+:func:`sim.engine.graph.default_regroup`); the C is the loop as derived
+(:mod:`bench.baselines.c_loop`).
 """
 from __future__ import annotations
 
@@ -101,8 +103,10 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
     work = Path(tempfile.mkdtemp(prefix="armctl-bench-compare-", dir=work))
     warm = time_process(compare_command(work / "warm-up", 0.01), env)
     settings = SimulationSettings(dt=dt, duration=short)
-    sims = {name: Simulator(study.model, ctl, settings, cache=cache)
-            for name, ctl in study.controllers.items()}
+    sims = {name: Simulator(study.model, ctl, settings, cache=cache, regroup=False)
+            for name, ctl in study.controllers.items()}     # the C's loop, as derived
+    engines = {name: Simulator(study.model, ctl, settings, cache=cache)
+               for name, ctl in study.controllers.items()}  # sim.compare's, the default
     jobs = [(study.laws[r.controller], sims[r.controller],
              sims[r.controller].prepare(r.x0, r.r)) for r in study.runs]
     gains = {name: gain_vector(law) for name, law in study.laws.items()}
@@ -123,10 +127,10 @@ def whole_job_benchmark(study: Study, durations: tuple[float, float], rounds: in
             "C, nine runs, trajectory kept": lambda: [
                 loop.run_like(law, sim, i, gains=gains[law.name], record=True)
                 for law, sim, i in jobs],
-            "engine in process, nine runs": lambda: [sim.run(i, record=False)
-                                                     for _, sim, i in jobs],
+            "engine in process, nine runs": lambda: [engines[law.name].run(i, record=False)
+                                                     for law, _, i in jobs],
             "engine in process, nine runs, trajectory kept": lambda: [
-                sim.run(i, record=True) for _, sim, i in jobs],
+                engines[law.name].run(i, record=True) for law, _, i in jobs],
         }
         timed = interleaved(tasks, rounds, keep=True)
     finally:

@@ -21,12 +21,27 @@ monomial) and the other a short sum, so no sum grows beyond the terms the expres
 has and none is evaluated once per coefficient; any other product, and any non-polynomial
 operation, is formed from its operands as they are (a new atom). Sums are written with the
 atoms most of their terms share factored out (a multivariate Horner form).
+
+Whether that pays depends on how the model was written, so the engine regroups by default
+only where :func:`regroup_pays`: on the planar arms' expanded models a step evaluates no more
+operations regrouped (59 of 59 for ``arm2``, 338 of 308 for ``arm3``) and a third of the
+divisions, and runs 12-19 % faster (``docs/performance.md``); a URDF chain's LDL^T solve,
+distributed over its atoms, would evaluate 6-10 times the operations (UR5, Panda).
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 
-__all__ = ["collected"]
+from sim.engine.backends.codegen import varying_operations
+
+__all__ = ["collected", "regroup_pays", "REGROUP_GROWTH"]
+
+#: :func:`regroup_pays`'s bound: the regrouped function may evaluate this many times the
+#: operations per call of the function as derived. Far from both kinds of model (1.0-1.1 on
+#: the planar arms, 6-10 on URDF chains), so no model sits near it.
+REGROUP_GROWTH = 1.5
 
 _OP = {getattr(ca, name): name[3:] for name in dir(ca) if name.startswith("OP_")}
 #: A sum of more terms than this, scaled by a coefficient, is formed once and then scaled
@@ -155,12 +170,36 @@ class _Collector:
         return _Poly(a.terms, self._divisor_of[key])
 
 
+def regroup_pays(fun: ca.Function, invariant: tuple[str, ...]) -> bool:
+    """Whether :func:`collected` is the engine's default for ``fun``: ``fun`` is an SX
+    function and its regrouped form evaluates at most :data:`REGROUP_GROWTH` times the
+    operations per call (:func:`~sim.engine.backends.codegen.varying_operations`, the parts
+    that depend on ``invariant`` alone hoisted out of the loop in both)."""
+    if not fun.is_a("SXFunction"):
+        return False
+    return _regrouped(fun.serialize(), invariant)[1]
+
+
 def collected(fun: ca.Function, invariant: tuple[str, ...]) -> ca.Function:
     """``fun`` (an SX function) with its arithmetic regrouped as the module docstring says;
     the inputs named in ``invariant`` are the parameters (the coefficients' inputs). Same
-    inputs, outputs and names; dense outputs."""
+    inputs, outputs and names; dense outputs. Built once per process and function."""
     if not fun.is_a("SXFunction"):
         raise TypeError(f"{fun.name()} is not an SX function")
+    return _regrouped(fun.serialize(), invariant)[0]
+
+
+@lru_cache(maxsize=32)
+def _regrouped(serialized: str, invariant: tuple[str, ...]) -> tuple[ca.Function, bool]:
+    """``(collected function, whether it pays)`` of the function ``serialized``."""
+    fun = ca.Function.deserialize(serialized)
+    out = _collect(fun, invariant)
+    fixed = [fun.index_in(name) for name in invariant]
+    pays = varying_operations(out, fixed) <= REGROUP_GROWTH * varying_operations(fun, fixed)
+    return out, pays
+
+
+def _collect(fun: ca.Function, invariant: tuple[str, ...]) -> ca.Function:
     symbols = [ca.SX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
     fixed = {fun.index_in(name) for name in invariant}
     col = _Collector()

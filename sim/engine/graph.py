@@ -37,7 +37,7 @@ from __future__ import annotations
 import casadi as ca
 
 from sim.controllers.base import ReferenceSample
-from sim.engine.collect import collected
+from sim.engine.collect import collected, regroup_pays
 from sim.engine.integrators import rk4_step
 from sim.engine.layout import (
     DISTURBANCE,
@@ -55,8 +55,9 @@ from sim.engine.online_metrics import initial_accumulators, update_sample, updat
 
 __all__ = ["reference_sample", "disturbance_torque", "joint_friction", "saturate",
            "symbolic_gains", "run_layout", "build_step", "build_init", "build_chunk",
-           "plant_function", "plant_rates", "build_plant_step", "build_controller_step",
-           "build_controller_init", "CONTROLLER_STEP_IN", "CONTROLLER_STEP_OUT"]
+           "default_regroup", "plant_function", "plant_rates", "build_plant_step",
+           "build_controller_step", "build_controller_init", "CONTROLLER_STEP_IN",
+           "CONTROLLER_STEP_OUT"]
 
 
 def reference_sample(r, t, n: int) -> ReferenceSample:
@@ -151,6 +152,12 @@ def _delayed(command, line, delay, slots: int, n: int):
     for i in range(1, slots + 1):
         out = ca.if_else(delay == i, line[(i - 1) * n: i * n], out)
     return out
+
+
+def default_regroup(model) -> bool:
+    """The loops' default ``LoopOptions.regroup`` for ``model``: whether regrouping its
+    ``f(x, u, p)`` pays (:func:`sim.engine.collect.regroup_pays`)."""
+    return regroup_pays(model.functions["f"], ("p",))
 
 
 def plant_function(model, options: LoopOptions) -> ca.Function:

@@ -156,9 +156,11 @@ class LoopOptions:
         The plant's arithmetic regrouped for speed (:mod:`sim.engine.collect`: coefficients
         in the parameters alone, computed once per run; one division per output of the
         solve) and the last RK4 stage's reference shared with sample k+1's. The results equal
-        those of the loop without it to rounding, not bit for bit (the default keeps them
-        bit for bit those of the releases before). Faster on the planar arms' expanded
-        models, slower on URDF chains (their LDL^T solve is written out term by term).
+        those of the loop without it to rounding, not bit for bit. Faster on the planar arms'
+        expanded models, slower on URDF chains (their LDL^T solve is written out term by
+        term), so the simulator and the export choose it per model
+        (:func:`sim.engine.graph.default_regroup`); False here is the loop as the model
+        was derived.
     """
 
     runtime_gains: bool = False

@@ -26,7 +26,7 @@ from sim.engine.backends.cache import NATIVE_COMPILE_FLAGS, find_compiler, load_
 from sim.engine.backends.compiled import CompiledBackend
 from sim.engine.backends.driver import DRIVE_SUFFIX, recorded_size, write_driver_source
 from sim.engine.backends.vm import VMBackend
-from sim.engine.graph import build_init, build_step, run_layout
+from sim.engine.graph import build_init, build_step, default_regroup, run_layout
 from sim.engine.hardware import HardwareProfile
 from sim.engine.layout import (
     RECORDED,
@@ -78,9 +78,11 @@ class Simulator:
         Take the references as samples per step (:meth:`stream`), so that a scenario of any
         reference kind runs (``Scenario.streamed``: via points, recordings); default: the
         sines and steps of ``r``, evaluated inside the loop.
-    regroup : bool
-        Regroup the plant's arithmetic for speed (:attr:`sim.engine.layout.LoopOptions.regroup`):
-        results equal to rounding, not bit for bit, to those of the default loop.
+    regroup : bool, optional
+        Regroup the plant's arithmetic for speed (:attr:`sim.engine.layout.LoopOptions.regroup`;
+        results equal to rounding, not bit for bit, to those of the loop without it). Default
+        (None): where it pays for the model (:func:`sim.engine.collect.regroup_pays`: the
+        planar arms, not URDF chains); the choice is :attr:`options`' ``regroup``.
 
     Attributes
     ----------
@@ -112,7 +114,7 @@ class Simulator:
                  mode: EngineMode = "auto", cache: Path | None = None, runtime_gains: bool = False,
                  exogenous: bool = False, disturbance: bool = False,
                  hardware: HardwareProfile | None = None, reference_stream: bool = False,
-                 regroup: bool = False):
+                 regroup: bool | None = None):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {listing(ENGINE_MODES)}")
         self.model, self.controller, self.settings = model, controller, settings
@@ -120,7 +122,9 @@ class Simulator:
         self.hardware.check(model.n, settings.dt)
         self.options = dataclasses.replace(self.hardware.options(runtime_gains, exogenous,
                                                                  disturbance),
-                                           reference_stream=reference_stream, regroup=regroup)
+                                           reference_stream=reference_stream,
+                                           regroup=default_regroup(model) if regroup is None
+                                           else regroup)
         self.runtime_gains, self.exogenous = runtime_gains, exogenous
         self.layout: RunLayout = run_layout(model, controller, self.options)
         self.step = build_step(model, controller, settings.dt, self.options)

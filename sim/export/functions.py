@@ -31,6 +31,7 @@ from sim.engine.graph import (
     build_controller_init,
     build_controller_step,
     build_plant_step,
+    default_regroup,
     reference_sample,
 )
 from sim.engine.layout import REFERENCE, hardware_layout, reference_input
@@ -107,7 +108,9 @@ def export_functions(model, controller, profile, dt: float, scenario,
     n = model.n
     # the delay line holds exactly the delay (one slot at least); the engine's is longer
     # (MIN_DELAY_SLOTS), which changes no number: the slot read is the delay's
-    options = dataclasses.replace(profile.options(), delay_slots=max(1, profile.delay))
+    # the engine's plant, so that the harness's run is the engine's bit for bit
+    options = dataclasses.replace(profile.options(), delay_slots=max(1, profile.delay),
+                                  regroup=default_regroup(model))
     effort = model.limits.effort if profile.uses_model_limits else None
     units = model.limits.units["position"] if profile.encoder_counts is not None else None
     hw = profile.inputs(n, dt, effort, units)

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["function_source", "hoisted_source", "passthrough_entries", "vector_preamble",
+__all__ = ["function_source", "hoisted_source", "invariant_instructions", "passthrough_entries",
+           "varying_operations", "vector_preamble",
            "LIBMVEC", "UNARY_LIBM"]
 
 _OP = {getattr(ca, name): name[3:] for name in dir(ca) if name.startswith("OP_")}
@@ -202,6 +203,43 @@ def passthrough_entries(fun: ca.Function, state_in: int, state_out: int) -> froz
     return frozenset(same)
 
 
+def invariant_instructions(fun: ca.Function, invariant_inputs, invariant_entries=()):
+    """Which instructions of the SX function ``fun`` are invariant over a loop: those whose
+    operands all derive from the inputs ``invariant_inputs`` (indices), the entries
+    ``invariant_entries`` (pairs ``(input, entry)``) and constants (:func:`hoisted_source`).
+
+    Returns ``(ops, fixed, reads)``, one entry per instruction ``k``: its operation's name
+    (``"MUL"``, ``"INPUT"``, ...), whether it is invariant, and the instructions whose results
+    it reads (in operand order)."""
+    invariant_inputs, invariant_entries = set(invariant_inputs), set(invariant_entries)
+    n = fun.n_instructions()
+    ops = [_OP[fun.instruction_id(k)] for k in range(n)]
+    fixed = [False] * n         # instruction k is invariant
+    reads = [()] * n            # the instruction that last wrote each work variable k reads
+    last = {}                   # work variable -> instruction that last wrote it
+    for k in range(n):
+        op, ins, outs = ops[k], fun.instruction_input(k), fun.instruction_output(k)
+        if op == "INPUT":
+            fixed[k] = ins[0] in invariant_inputs or (ins[0], ins[1]) in invariant_entries
+        elif op == "CONST":
+            fixed[k] = True
+        else:
+            reads[k] = tuple(last[i] for i in ins if i >= 0)
+            fixed[k] = op != "OUTPUT" and all(fixed[j] for j in reads[k])
+        if op != "OUTPUT":
+            last[outs[0]] = k
+    return ops, fixed, reads
+
+
+def varying_operations(fun: ca.Function, invariant_inputs) -> int:
+    """The operations of ``fun`` a call evaluates once the invariant part
+    (:func:`invariant_instructions` of the inputs ``invariant_inputs``) is hoisted out of
+    the loop: every instruction but the inputs, outputs, constants and invariant ones."""
+    ops, fixed, _ = invariant_instructions(fun, invariant_inputs)
+    return sum(1 for op, f in zip(ops, fixed)
+               if not f and op not in ("INPUT", "OUTPUT", "CONST"))
+
+
 def hoisted_source(fun: ca.Function, name: str, invariant_inputs, invariant_entries=(),
                    width: int = 1) -> tuple[str, int]:
     """:func:`function_source` split in two: what does not change from call to call, and the rest.
@@ -226,23 +264,8 @@ def hoisted_source(fun: ca.Function, name: str, invariant_inputs, invariant_entr
     _check(fun)
     vector = width > 1
     kind = "vd" if vector else "double"
-    invariant_inputs, invariant_entries = set(invariant_inputs), set(invariant_entries)
     n = fun.n_instructions()
-    ops = [_OP[fun.instruction_id(k)] for k in range(n)]
-    fixed = [False] * n         # instruction k is invariant
-    reads = [()] * n            # the instruction that last wrote each work variable k reads
-    last = {}                   # work variable -> instruction that last wrote it
-    for k in range(n):
-        op, ins, outs = ops[k], fun.instruction_input(k), fun.instruction_output(k)
-        if op == "INPUT":
-            fixed[k] = ins[0] in invariant_inputs or (ins[0], ins[1]) in invariant_entries
-        elif op == "CONST":
-            fixed[k] = True
-        else:
-            reads[k] = tuple(last[i] for i in ins if i >= 0)
-            fixed[k] = op != "OUTPUT" and all(fixed[j] for j in reads[k])
-        if op != "OUTPUT":
-            last[outs[0]] = k
+    ops, fixed, reads = invariant_instructions(fun, invariant_inputs, invariant_entries)
     # invariant values (constants excepted: they stay literals) that the rest reads
     kept = {}
     for k in range(n):
