@@ -49,6 +49,7 @@ bench: $(STAMP)
 	$(PY) -m bench.identification
 	$(PY) -m bench.export_timing
 	$(PY) -m bench.lean_c
+	$(PY) -m bench.regroup
 	$(PY) -m bench.arm_loops
 	$(PY) -m bench.placement
 

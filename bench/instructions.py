@@ -70,7 +70,9 @@ def callgrind(cmd: list[str], work: Path) -> int:
     out = work / "callgrind.out"
     done = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *cmd],
                           capture_output=True, text=True, cwd=REPO,
-                          env={**os.environ, "PYTHONPATH": str(REPO), "PYTHONHASHSEED": "0"})
+                          env={**os.environ, "PYTHONPATH": str(REPO), "PYTHONHASHSEED": "0",
+                               # no idle BLAS threads spinning into the count
+                               "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} under valgrind: {done.stderr.strip()[-1000:]}")
     found = re.search(r"Collected : (\d+)", done.stderr)
@@ -78,6 +80,15 @@ def callgrind(cmd: list[str], work: Path) -> int:
         raise RuntimeError(f"no instruction count from callgrind for {' '.join(cmd)}")
     out.unlink(missing_ok=True)
     return int(found.group(1))
+
+
+def warm(make_cmd, counts) -> None:
+    """Run ``make_cmd(n)`` for each count once outside valgrind, so that whatever it builds
+    and caches for a run of that length (code generated in Python, which callgrind would
+    count in one process of the pair and not in the other) is built before the counts."""
+    for n in counts:
+        subprocess.run(make_cmd(n), check=True, capture_output=True, cwd=REPO,
+                       env={**os.environ, "PYTHONPATH": str(REPO)})
 
 
 def per_step(make_cmd, n1: int, n2: int, work: Path) -> float:
@@ -172,7 +183,7 @@ def run(n1: int = 1000, n2: int = 51000, c_steps: int = 5000) -> dict:
                 def cmd(n, kind=kind, law=law):
                     return [*py, "--arm", "arm2", "--law", law, "--kind", kind, "--steps",
                             str(n), "--cache", str(cache)]
-                subprocess.run(cmd(10), check=True, capture_output=True, cwd=REPO)  # warm
+                warm(cmd, (n1, n2))
                 row[kind] = per_step(cmd, n1, n2, work)
             _log(f"arm2 {law}: " + ", ".join(f"{k} {v:.0f}" for k, v in row.items()))
             res["arm2"][law] = row
@@ -195,7 +206,7 @@ def run(n1: int = 1000, n2: int = 51000, c_steps: int = 5000) -> dict:
                 def engine(n, law=law):
                     return [*py, "--arm", str(folder), "--law", law, "--kind", "engine",
                             "--steps", str(n), "--cache", str(cache)]
-                subprocess.run(engine(10), check=True, capture_output=True, cwd=REPO)
+                warm(engine, (n1, n2))
                 row["armctl scalar"] = per_step(engine, n1, n2, work)
                 spec, mj_spec = work / "loop.spec", work / "loop.mjspec"
                 spec_vector(numbers, case.x0, reference_input(case), c_steps, 1e-4).tofile(spec)

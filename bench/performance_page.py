@@ -379,9 +379,11 @@ def performance_section(results: dict) -> str:
         a = k["agreement"]
         lines += [f"**The kernel against the best scalar C** ({k['controller'].upper()}, the three "
                   "cases, the measures accumulated in the loop; thread CPU time per RK4 step). "
-                  "The hand-written C (`bench/c/closed_loop.c`) computes what the engine computes, in "
+                  "The engine here runs the model as derived (`regroup=False`; the study "
+                  "regroups it on this arm, `bench.lean_c` times that loop). The hand-written C "
+                  "(`bench/c/closed_loop.c`) computes what it computes, in "
                   "the same operation order, and is free to share work and keep state in registers; "
-                  f"it reproduces the engine bit for bit in {a['bitwise']} of the study's "
+                  f"it reproduces it bit for bit in {a['bitwise']} of the study's "
                   f"{a['total']} runs (trajectory, torques and every measure). The flags are "
                   "`-ffp-contract=off -shared -fPIC` plus those shown; the fastest, "
                   f"`{k['best_flags']}`, is the baseline everywhere.", ""]

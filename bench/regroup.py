@@ -41,7 +41,8 @@ def _log(message: str) -> None:
 
 
 def _load(name: str, work: Path):
-    """The model ``name`` of :data:`MODELS` (URDF ones derived into ``work``), friction 0."""
+    """The model ``name`` of :data:`MODELS`: a committed one as it is, a URDF one derived
+    into ``work`` with its friction set to 0 (as :mod:`bench.arm_loops` runs it)."""
     from bench.pinocchio_reference import frictionless
     from sim.core.model import load_model
 

@@ -47,12 +47,14 @@ TARGETS = (
     Target("1d", "warm 10 s study (sim.compare --no-plots) as a whole process, wall (per "
            "machine)", 1.2, "s", quick_valid=False),
     Target("1e", "python -m sim.compare --help as a whole process", 0.3, "s"),
-    Target("2", "the kernel (ISMC, measures in the loop) vs the best scalar C, per core", 1.3, "x"),
+    Target("2", "the kernel (ISMC, measures in the loop, the model as derived) vs the best "
+           "scalar C, per core", 1.3, "x"),
     Target("3a", "batch: lanes math=fast, RK4 steps/s per core vs the scalar C "
            "(robustness workload)", 2.0, "x", higher_is_better=True),
     Target("3b", "batch: lanes math=exact, RK4 steps/s per core vs the scalar C", 2.0, "x",
            higher_is_better=True),
-    Target("3c", "exact lanes equal the scalar C (and engine) bit for bit on that workload", 1.0,
+    Target("3c", "exact lanes equal the scalar C (and the engine, the model as derived) bit for "
+           "bit on that workload", 1.0,
            "share of runs", higher_is_better=True),
     Target("4a", "python -m sim.robustness (defaults) as a whole process, wall (per machine)",
            60.0, "s", quick_valid=False),

@@ -125,3 +125,52 @@ def test_the_performance_page_holds_the_generated_section():
         sorted(performance_section(results).strip().splitlines())
     readme = (REPO / "README.md").read_text()
     assert START not in readme and END not in readme, "the README links to the page instead"
+
+
+def test_the_regroup_benchmark_counts_and_times_both_forms():
+    """``bench.regroup`` on the 2-link arm (10 ms runs): the rule's counts and verdict,
+    both forms timed, and the default's time against the faster form's."""
+    from bench.regroup import format_report, run
+
+    res = run(("arm2",), duration=0.01, rounds=1)
+    row = res["models"]["arm2"]
+    assert row["regroup_pays"] and row["operations_as_derived"] == row["operations_regrouped"]
+    ns = row["ns_per_step"]
+    assert set(ns) == {"as derived", "regrouped"} and min(ns.values()) > 0
+    assert row["default_vs_faster"] == ns["regrouped"] / min(ns.values())
+    assert row["time_ratio"] == ns["regrouped"] / ns["as derived"]
+    assert 0 < row["max_abs_x_difference"] < 1e-12
+    assert "arm2" in format_report(res)
+
+
+@pytest.mark.parametrize("argv, flag", [(["--duration", "0"], "--duration"),
+                                        (["--rounds", "0"], "--rounds"),
+                                        (["--arms", "kuka"], "--arms")])
+def test_the_regroup_benchmark_refuses_bad_arguments(argv, flag, capsys):
+    from bench.regroup import main
+
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    assert done.value.code == 2 and flag in capsys.readouterr().err
+
+
+def test_loops_as_derived_makes_the_default_simulators_run_as_derived(arm2):
+    """Within the block a simulator built without ``regroup`` (a study's own, here the
+    robustness study's) runs the model as derived, as the engine-order C does; an explicit
+    choice still holds, and the default comes back after it."""
+    from bench.baselines.c_loop import loops_as_derived
+    from sim.studies.robustness import run as robustness
+    from sim.studies.robustness.spec import RobustnessSpec
+
+    ctl = design_controller("ismc", arm2)
+    settings = SimulationSettings(dt=1e-3, duration=0.01)
+    spec = RobustnessSpec(dt=1e-3, duration=0.01, samples=1, lanes="off")
+    robustness._simulator.cache_clear()
+    try:
+        with loops_as_derived():
+            assert not Simulator(arm2, ctl, settings, mode="vm").options.regroup
+            assert Simulator(arm2, ctl, settings, mode="vm", regroup=True).options.regroup
+            assert not robustness._simulator(spec, "ismc").options.regroup
+    finally:
+        robustness._simulator.cache_clear()
+    assert Simulator(arm2, ctl, settings, mode="vm").options.regroup

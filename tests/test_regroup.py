@@ -98,24 +98,79 @@ def test_the_collected_model_equals_the_model_to_rounding(model, seed):
 def test_the_collected_solve_divides_once_per_acceleration(arm2):
     """The expanded solve divides by the determinant once per entry of M^-1 (three for two
     links); regrouped, each of the two accelerations is one quotient."""
-    def divisions(fun):
-        return sum(fun.instruction_id(k) in (ca.OP_DIV, ca.OP_INV)
-                   for k in range(fun.n_instructions()))
-
     f = arm2.functions["f"]
-    assert divisions(f) == 3
-    assert divisions(collected(f, ("p",))) == 2
+    assert _divisions(f) == 3
+    assert _divisions(collected(f, ("p",))) == 2
 
 
 def test_the_planar_models_regroup_by_default(model):
     """Every committed (planar) model: regrouped, a step evaluates no more than
-    :data:`REGROUP_GROWTH` times the operations (at most 1.1 times, in fact), so the
-    simulator and the export regroup it unless told not to."""
+    :data:`REGROUP_GROWTH` times the operations (1.0-1.1 times, in fact), and fewer
+    divisions, so the simulator and the export regroup it unless told not to."""
     f = model.functions["f"]
-    derived, regrouped = (varying_operations(g, [f.index_in("p")])
-                          for g in (f, collected(f, ("p",))))
-    assert 0 < regrouped <= 1.1 * derived <= REGROUP_GROWTH * derived
+    g = collected(f, ("p",))
+    derived, regrouped = (varying_operations(h, [f.index_in("p")]) for h in (f, g))
+    assert derived <= regrouped <= REGROUP_GROWTH * derived
+    assert _divisions(g) < _divisions(f)
     assert regroup_pays(f, ("p",)) and default_regroup(model)
+    assert regroup_pays(f, ["p"])              # any sequence of names
+
+
+def test_a_function_that_would_grow_is_not_regrouped(monkeypatch):
+    """One sum of five terms, ``s = x0 + x1 + x2 + x3 + p x4``, scales six outputs
+    ``s x5 .. s x10``: as written, 5 operations for ``s`` and 6 products (11); distributed
+    over its atoms, every output repeats the sum (4 additions each, 24 in all, past 1.5 x 11).
+    The verdict is no, reached before the last output is collected; asked for, the function
+    is still regrouped, and equal to it to rounding."""
+    import sim.engine.collect as collect
+
+    x, p = ca.SX.sym("x", 11), ca.SX.sym("p", 1)
+    total = x[0] + x[1] + x[2] + x[3] + p * x[4]
+    f = ca.Function("f", [x, p], [ca.vertcat(*[total * x[i] for i in range(5, 11)])],
+                    ["x", "p"], ["y"])
+    assert varying_operations(f, [1]) == 11
+    stopped = []
+    real = collect._collect
+
+    def spy(*args, **kwargs):
+        try:
+            return real(*args, **kwargs)
+        except collect._OverBudget:
+            stopped.append(kwargs.get("budget"))
+            raise
+
+    monkeypatch.setattr(collect, "_collect", spy)
+    assert not regroup_pays(f, ("p",))
+    assert stopped == [REGROUP_GROWTH * 11]
+    g = collected(f, ("p",))
+    assert varying_operations(g, [1]) > REGROUP_GROWTH * 11
+    v, k = np.random.default_rng(3).normal(size=11), np.array([0.7])
+    np.testing.assert_allclose(np.asarray(g(v, k)).ravel(), np.asarray(f(v, k)).ravel(),
+                               rtol=1e-13)
+
+
+def test_regrouping_needs_the_named_inputs(monkeypatch):
+    """A function without an input of the parameters' name, or one the collector fails on,
+    stays as derived (the latter with a warning): an optimisation does not stop a run."""
+    import sim.engine.collect as collect
+
+    x, q = ca.SX.sym("x", 2), ca.SX.sym("q", 1)
+    f = ca.Function("f", [x, q], [q * ca.sin(x)], ["x", "q"], ["y"])
+    assert not regroup_pays(f, ("p",))
+
+    def broken(*args, **kwargs):
+        raise KeyError("an operation the collector does not know")
+
+    monkeypatch.setattr(collect, "_collect", broken)
+    collect._verdict.cache_clear()
+    with pytest.warns(RuntimeWarning, match="runs it as derived"):
+        assert not regroup_pays(f, ("q",))
+    collect._verdict.cache_clear()
+
+
+def _divisions(fun) -> int:
+    return sum(fun.instruction_id(k) in (ca.OP_DIV, ca.OP_INV)
+               for k in range(fun.n_instructions()))
 
 
 def test_only_an_sx_function_is_regrouped():

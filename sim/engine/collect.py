@@ -23,13 +23,15 @@ operation, is formed from its operands as they are (a new atom). Sums are writte
 atoms most of their terms share factored out (a multivariate Horner form).
 
 Whether that pays depends on how the model was written, so the engine regroups by default
-only where :func:`regroup_pays`: on the planar arms' expanded models a step evaluates no more
-operations regrouped (59 of 59 for ``arm2``, 338 of 308 for ``arm3``) and a third of the
-divisions, and runs 12-19 % faster (``docs/performance.md``); a URDF chain's LDL^T solve,
-distributed over its atoms, would evaluate 6-10 times the operations (UR5, Panda).
+only where :func:`regroup_pays`: on the planar arms' expanded models a step evaluates about
+as many operations regrouped (59 against 59 for ``arm2``, 338 against 308 for ``arm3``) with
+fewer divisions (2 of 3, 3 of 9); a URDF chain's LDL^T solve, distributed over its atoms,
+would evaluate 3-10 times the operations (the paper's arm from its URDF, UR5, Panda).
+``python -m bench.regroup`` times both forms on such models.
 """
 from __future__ import annotations
 
+import warnings
 from functools import lru_cache
 
 import casadi as ca
@@ -40,7 +42,7 @@ __all__ = ["collected", "regroup_pays", "REGROUP_GROWTH"]
 
 #: :func:`regroup_pays`'s bound: the regrouped function may evaluate this many times the
 #: operations per call of the function as derived. Far from both kinds of model (1.0-1.1 on
-#: the planar arms, 6-10 on URDF chains), so no model sits near it.
+#: the planar arms, 3.3-10.5 on URDF chains), so no model tried sits near it.
 REGROUP_GROWTH = 1.5
 
 _OP = {getattr(ca, name): name[3:] for name in dir(ca) if name.startswith("OP_")}
@@ -80,11 +82,22 @@ def _monomial_product(a: tuple, b: tuple) -> tuple:
     return tuple(sorted(powers.items()))
 
 
+class _OverBudget(Exception):
+    """The regrouped function would evaluate more additions per call than its budget."""
+
+
 class _Collector:
-    def __init__(self):
+    """The atoms and divisors of one function being regrouped. ``additions`` counts the
+    additions per call of every sum written so far (a sum of T terms needs T - 1, however it
+    is factored, and each has a term that changes from call to call): a lower bound of the
+    regrouped function's operations per call (about a third of them on the arms tried); past
+    ``budget`` the collection stops."""
+
+    def __init__(self, budget: float | None = None):
         self.atoms: list[ca.SX] = []
         self.divisors: list[ca.SX] = []
         self._divisor_of: dict[int, int] = {}
+        self.additions, self.budget = 0, budget
 
     def atom(self, value: ca.SX) -> _Poly:
         self.atoms.append(value)
@@ -92,6 +105,9 @@ class _Collector:
 
     def materialise(self, value: _Poly) -> ca.SX:
         """The SX of ``value`` (:meth:`_sum`) over its divisor."""
+        self.additions += max(len(value.terms) - 1, 0)
+        if self.budget is not None and self.additions > self.budget:
+            raise _OverBudget
         out = self._sum(value.terms)
         return out if value.den is None else out / self.divisors[value.den]
 
@@ -170,39 +186,58 @@ class _Collector:
         return _Poly(a.terms, self._divisor_of[key])
 
 
-def regroup_pays(fun: ca.Function, invariant: tuple[str, ...]) -> bool:
+def regroup_pays(fun: ca.Function, invariant) -> bool:
     """Whether :func:`collected` is the engine's default for ``fun``: ``fun`` is an SX
-    function and its regrouped form evaluates at most :data:`REGROUP_GROWTH` times the
-    operations per call (:func:`~sim.engine.backends.codegen.varying_operations`, the parts
-    that depend on ``invariant`` alone hoisted out of the loop in both)."""
-    if not fun.is_a("SXFunction"):
+    function with inputs named ``invariant`` and its regrouped form evaluates at most
+    :data:`REGROUP_GROWTH` times the operations per call
+    (:func:`~sim.engine.backends.codegen.varying_operations`, the parts that depend on
+    ``invariant`` alone hoisted out of the loop in both). Decided once per process and
+    function; the collection stops as soon as its additions alone pass that bound (a URDF
+    chain's part way, so that deciding costs it less), and a collector that fails leaves the
+    function as derived, with a warning."""
+    invariant = tuple(invariant)
+    if not fun.is_a("SXFunction") or not set(invariant) <= set(fun.name_in()):
         return False
-    return _regrouped(fun.serialize(), invariant)[1]
+    try:
+        return _verdict(fun.serialize(), invariant)[1]
+    except Exception as exc:  # noqa: BLE001 - an optimisation must not stop the run
+        warnings.warn(f"regrouping {fun.name()} failed ({type(exc).__name__}: {exc}); "
+                      "the loop runs it as derived", RuntimeWarning, stacklevel=2)
+        return False
 
 
-def collected(fun: ca.Function, invariant: tuple[str, ...]) -> ca.Function:
+def collected(fun: ca.Function, invariant) -> ca.Function:
     """``fun`` (an SX function) with its arithmetic regrouped as the module docstring says;
     the inputs named in ``invariant`` are the parameters (the coefficients' inputs). Same
-    inputs, outputs and names; dense outputs. Built once per process and function."""
+    inputs, outputs and names; dense outputs. Where it pays, built once per process and
+    function (:func:`regroup_pays`)."""
     if not fun.is_a("SXFunction"):
         raise TypeError(f"{fun.name()} is not an SX function")
-    return _regrouped(fun.serialize(), invariant)[0]
+    invariant = tuple(invariant)
+    out = _verdict(fun.serialize(), invariant)[0]
+    return _collect(fun, invariant) if out is None else out
 
 
 @lru_cache(maxsize=32)
-def _regrouped(serialized: str, invariant: tuple[str, ...]) -> tuple[ca.Function, bool]:
-    """``(collected function, whether it pays)`` of the function ``serialized``."""
+def _verdict(serialized: str, invariant: tuple[str, ...]) -> tuple[ca.Function | None, bool]:
+    """``(collected function or None, whether it pays)`` of the function ``serialized``;
+    the function is kept only where it pays (the engine then uses it)."""
     fun = ca.Function.deserialize(serialized)
-    out = _collect(fun, invariant)
     fixed = [fun.index_in(name) for name in invariant]
-    pays = varying_operations(out, fixed) <= REGROUP_GROWTH * varying_operations(fun, fixed)
-    return out, pays
+    bound = REGROUP_GROWTH * varying_operations(fun, fixed)
+    try:
+        out = _collect(fun, invariant, budget=bound)
+    except _OverBudget:
+        return None, False
+    pays = varying_operations(out, fixed) <= bound
+    return (out if pays else None), pays
 
 
-def _collect(fun: ca.Function, invariant: tuple[str, ...]) -> ca.Function:
+def _collect(fun: ca.Function, invariant: tuple[str, ...],
+             budget: float | None = None) -> ca.Function:
     symbols = [ca.SX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
     fixed = {fun.index_in(name) for name in invariant}
-    col = _Collector()
+    col = _Collector(budget)
     inputs = []
     for i, s in enumerate(symbols):
         nz = s.nonzeros()

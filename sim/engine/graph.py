@@ -184,6 +184,8 @@ def plant_rates(model, xs, torque, p, hw: dict, options: LoopOptions, f=None):
 
 def build_step(model, controller, dt: float, options: LoopOptions = LoopOptions()) -> ca.Function:
     """``step(z, p, r, d, theta, hw, m[, w]) -> (z_next, u, u_cmd)`` (see the module docstring).
+    The default ``options`` run the model as derived; the simulator's choose per model
+    (:func:`default_regroup`).
 
     ``u`` is the torque applied over the step (N m, after saturation, held), ``u_cmd`` the
     law's latest command. With ``exogenous``, ``w = [noise_q, noise_dq, torque]`` (3n) is this
@@ -355,7 +357,8 @@ def build_chunk(step: ca.Function, steps: int, per_step: tuple[str, ...]) -> ca.
 def build_plant_step(model, dt: float, options: LoopOptions = LoopOptions()) -> ca.Function:
     """``plant(x, u, p, hw) -> x_next``: one RK4 step of the plant alone (:func:`plant_rates`)
     with the torque ``u`` (n, N m) held, exactly as :func:`build_step` advances ``x = [q, dq]``
-    (2n; rad, rad/s) under a sampled-data law (no disturbance, no noise)."""
+    (2n; rad, rad/s) under a sampled-data law (no disturbance, no noise). As for
+    :func:`build_step`, the default ``options`` run the model as derived."""
     n = model.n
     x, u = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n)
     p, hw_in = ca.SX.sym("p", model.p.size), ca.SX.sym("hw", hardware_layout(n).size)

@@ -117,6 +117,8 @@ class Simulator:
                  regroup: bool | None = None):
         if mode not in ENGINE_MODES:
             raise ValueError(f"mode {mode!r}; choose from {listing(ENGINE_MODES)}")
+        if not (regroup is None or isinstance(regroup, bool)):
+            raise ValueError(f"regroup {regroup!r}; choose from None, True and False")
         self.model, self.controller, self.settings = model, controller, settings
         self.hardware = HardwareProfile() if hardware is None else hardware
         self.hardware.check(model.n, settings.dt)

@@ -18,8 +18,8 @@ def test_a_chain_is_not_regrouped_by_default(urdf_models, name):
     f = model.functions["f"]
     derived, regrouped = (varying_operations(g, [f.index_in("p")])
                           for g in (f, collected(f, ("p",))))
-    assert regrouped > 3 * derived > REGROUP_GROWTH * derived
-    assert not default_regroup(model)
+    assert regrouped > 3 * derived      # the bound, REGROUP_GROWTH times, is far below
+    assert REGROUP_GROWTH < 3 and not default_regroup(model)
     sim = Simulator(model, design_controller("computed_torque", model),
                     SimulationSettings(dt=1e-3, duration=0.01), mode="vm")
     assert not sim.options.regroup
