@@ -17,6 +17,12 @@ variation is a few instructions per step):
   :mod:`bench.arm_loops` (Pinocchio ``aba``, ``crba`` + Cholesky, MuJoCo) at ``-O3
   -march=native``.
 
+Every native build, the engine's included, leaves AVX-512 out where the CPU has it (valgrind
+decodes none of it, :data:`NATIVE_FLAGS`); every counted process has one BLAS thread (an idle
+one spins, and its spinning would be counted) and each workload runs once at both step
+counts outside valgrind first, so that nothing is generated or compiled inside a counted
+process: two counts of the same workload then agree to the instruction.
+
 The engine's counts include its Python driver's few calls per chunk of steps (one call per
 chunk, amortised over thousands of steps). This is where the engine's extra time goes against
 the lean C, part by part: the measures (engine against engine without measures), the
