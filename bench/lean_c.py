@@ -6,10 +6,9 @@ over the step):
 
 - **lean** (``bench/c/lean_arm2.c``): written for speed - the arm folded into five
   constants, closed-form M^-1, one ``sincos`` per joint angle per stage shared by the plant
-  and the law, hoisted constants, OISMC's integrand folded into one matrix; it accumulates
-  MSE's and ECI's sums only;
-  and ``lean_run_measured``, the same loop with every measure the engine keeps (the
-  acceptance's baseline: measures on both sides);
+  and the law, hoisted constants, OISMC's integrand folded into one matrix; ``lean_run``
+  accumulates MSE's and ECI's sums only, ``lean_run_measured`` (the same loop) every measure
+  the engine keeps (the acceptance's baseline: measures on both sides);
 - **engine order** (``bench/c/closed_loop.c``, :class:`bench.baselines.c_loop.CLoop`): the
   loop as derived, in the engine's operation order, equal to the engine built with
   ``regroup=False`` bit for bit, with every measure the study keeps (the anchor
@@ -21,8 +20,8 @@ its measures accumulate in the loop) as the study builds it, which on this arm r
 plant's arithmetic (:func:`sim.engine.graph.default_regroup`, :mod:`sim.engine.collect`), the
 same loop with the measures left out (:func:`bench.targets.kernel.engine_without_measures`),
 and the loop as derived (``regroup=False``: the model's expressions as CasADi generated them,
-what the engine computed before it regrouped; the default's every measure is held against
-its, :data:`REGROUPED_TOLERANCE`). Every method runs the three cases of
+what the engine computed before it regrouped; every measure of the study's loop is held
+against that loop's, :data:`REGROUPED_TOLERANCE`). Every method runs the three cases of
 a law once per round; rounds are interleaved (the order rotates), times are this thread's CPU
 time (``time.thread_time``: ``clock_gettime(CLOCK_THREAD_CPUTIME_ID)``), best of the rounds,
 per RK4 step. The machine is shared: only ratios within this run mean anything, and the load
