@@ -13,8 +13,8 @@ difference of the state ``x = [q, dq]`` between the two forms (rounding).
 
 The models: the committed planar arms ``arm2`` and ``arm3``, and URDF chains derived by
 ``python -m derive --urdf`` into a temporary folder: the paper's arm from
-``models/paper_arm2.urdf`` (a planar arm, but a chain's model) and UR5 from example-robot-data
-(``--arms`` adds Panda; its regrouped loop takes minutes to compile).
+``models/paper_arm2.urdf`` (a planar arm, but a chain's model), and UR5 and the Panda arm
+from example-robot-data (``--arms`` picks some).
 """
 from __future__ import annotations
 
@@ -31,9 +31,8 @@ __all__ = ["run", "format_report", "main", "MODELS"]
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "regroup_results.json"
-#: Every model this can measure; the default is all but Panda.
+#: Every model this measures (the default) or can be asked for.
 MODELS = ("arm2", "arm3", "paper_arm2_urdf", "ur5", "panda")
-DEFAULT_MODELS = ("arm2", "arm3", "paper_arm2_urdf", "ur5")
 
 
 def _log(message: str) -> None:
@@ -62,7 +61,7 @@ def _load(name: str, work: Path):
     return frictionless(load_model(target.name, root=target.parent))
 
 
-def run(models=DEFAULT_MODELS, duration: float = 1.0, rounds: int = 5,
+def run(models=MODELS, duration: float = 1.0, rounds: int = 5,
         dt: float = 1e-4) -> dict:
     """Everything in the module docstring; returns the results (JSON-ready)."""
     import numpy as np
@@ -150,9 +149,9 @@ def format_report(res: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.regroup",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--arms", nargs="+", choices=MODELS, default=list(DEFAULT_MODELS),
+    parser.add_argument("--arms", nargs="+", choices=MODELS, default=list(MODELS),
                         metavar="MODEL", help="models to measure, from "
-                        + ", ".join(repr(m) for m in MODELS) + " (default all but 'panda')")
+                        + ", ".join(MODELS) + " (default all)")
     parser.add_argument("--duration", type=float, default=1.0,
                         help="seconds per run (default 1)")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")

@@ -72,6 +72,8 @@ def connect_or_exit(parser, address: str | None, timeout: float = CONNECT_TIMEOU
     runs; no worker within ``timeout`` s gives a notice."""
     if address is None:
         return None
+    import logging
+
     from sim.studies.robustness.run import SchedulerError, connect
 
     why = probe(address, timeout)
@@ -81,6 +83,10 @@ def connect_or_exit(parser, address: str | None, timeout: float = CONNECT_TIMEOU
         client = connect(address, timeout)
     except SchedulerError as err:
         parser.error(f"argument --scheduler: {err}")
+    # the client's own INFO records (a closed connection's traceback among them, logged as it
+    # happens, before the run can end in one line) are not the command's output; its
+    # warnings and errors still are
+    logging.getLogger("distributed").setLevel(logging.WARNING)
     deadline = time.monotonic() + timeout
     while not _workers(client) and time.monotonic() < deadline:
         time.sleep(0.1)
