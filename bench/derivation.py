@@ -33,6 +33,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.published import results_path
+
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = Path(__file__).resolve().parent / "derivation_results.json"
 #: (URDF below example-robot-data's robots/, tip): the 7-joint arm of the target.
@@ -257,7 +259,7 @@ def main(argv=None, prog=None) -> int:
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
     parser.add_argument("--sympy", action="store_true",
                         help="also time SymPy's LagrangesMethod + Linearizer (2 and 3 links)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+    parser.add_argument("--out", type=results_path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     parser.add_argument("--stages", type=Path, default=None, metavar="FOLDER",
                         help=argparse.SUPPRESS)  # the stage profile's own process

@@ -42,6 +42,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.published import results_path
+
 __all__ = ["callgrind", "per_step", "run", "format_report", "main"]
 
 HERE = Path(__file__).resolve().parent
@@ -265,7 +267,7 @@ def format_report(res: dict) -> str:
 def main(argv=None, prog=None) -> int:
     parser = argparse.ArgumentParser(prog=prog or "python -m bench.instructions",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+    parser.add_argument("--out", type=results_path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--arm", help=argparse.SUPPRESS)

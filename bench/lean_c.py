@@ -49,6 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.published import results_path
+
 __all__ = ["LEAN_SOURCE", "FLAGS", "LIMIT", "TOLERANCE", "REGROUPED_TOLERANCE",
            "MEASURED_TOLERANCE", "LeanLoop", "lean_run_like", "lean_measured_like", "agreement",
            "measures_agreement", "run", "format_report", "main"]
@@ -427,7 +429,7 @@ def main(argv=None, prog=None) -> int:
     parser = argparse.ArgumentParser(prog=prog or "python -m bench.lean_c",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="1 s runs, 2 rounds (smoke run)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+    parser.add_argument("--out", type=results_path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
     from bench.published import publish

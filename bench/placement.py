@@ -17,6 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.published import results_path
+
 __all__ = ["run", "format_report", "main"]
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "placement_results.json"
@@ -83,7 +85,7 @@ def main(argv=None) -> int:
                         help="the URDF arm (default panda)")
     parser.add_argument("--copies", type=int, default=12, help="library copies (default 12)")
     parser.add_argument("--rounds", type=int, default=5, help="timed runs per copy (default 5)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+    parser.add_argument("--out", type=results_path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
     for flag, value in (("--copies", args.copies), ("--rounds", args.rounds)):

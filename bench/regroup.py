@@ -27,6 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.published import results_path
+
 __all__ = ["run", "format_report", "main", "MODELS"]
 
 HERE = Path(__file__).resolve().parent
@@ -155,7 +157,7 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=1.0,
                         help="seconds per run (default 1)")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+    parser.add_argument("--out", type=results_path, default=DEFAULT_OUT,
                         help=f"results JSON, and .txt beside it (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
     if not (0 < args.duration <= 60):

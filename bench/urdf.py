@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.pinocchio_reference import REAL_ARMS, ROBOTS, accuracy, reduced_model
+from bench.published import results_path
 from sim.engine.layout import reference_input
 
 __all__ = ["main", "run", "format_report"]
@@ -265,7 +266,8 @@ def format_report(results: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.urdf", description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer rounds and calls")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"results (default {DEFAULT_OUT})")
+    parser.add_argument("--out", type=results_path, default=DEFAULT_OUT,
+                        help=f"results (default {DEFAULT_OUT})")
     args = parser.parse_args(argv)
     from bench.published import publish
 

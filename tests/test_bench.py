@@ -145,7 +145,11 @@ def test_the_regroup_benchmark_counts_and_times_both_forms():
 
 @pytest.mark.parametrize("argv, flag", [(["--duration", "0"], "--duration"),
                                         (["--rounds", "0"], "--rounds"),
-                                        (["--arms", "kuka"], "--arms")])
+                                        (["--arms", "kuka"], "--arms"),
+                                        (["--out", str(REPO)], "--out"),
+                                        (["--out", ""], "--out"),
+                                        (["--out", str(REPO / "README.md" / "x.json")],
+                                         "--out")])
 def test_the_regroup_benchmark_refuses_bad_arguments(argv, flag, capsys):
     from bench.regroup import main
 
@@ -174,3 +178,15 @@ def test_loops_as_derived_makes_the_default_simulators_run_as_derived(arm2):
     finally:
         robustness._simulator.cache_clear()
     assert Simulator(arm2, ctl, settings, mode="vm").options.regroup
+
+
+@pytest.mark.parametrize("module", ["bench.lean_c", "bench.arm_loops", "bench.placement",
+                                    "bench.derivation", "bench.instructions", "bench.urdf"])
+def test_every_published_benchmark_checks_its_out_before_running(module, tmp_path, capsys):
+    """``--out`` naming a folder exits 2 with one line naming the flag, before any work."""
+    import importlib
+
+    with pytest.raises(SystemExit) as done:
+        importlib.import_module(module).main(["--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert done.value.code == 2 and "argument --out:" in err[-1] and "is a folder" in err[-1]
