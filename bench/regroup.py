@@ -9,7 +9,8 @@ time it is meant to predict: for each model, both counts, the rule's verdict, an
 closed loop on every case of :func:`sim.core.scenarios.cases_for` built both ways
 (``regroup=False`` and ``True``), timed in interleaved rounds (thread CPU time, best round,
 per RK4 step, dt = 1e-4 s): the default's time against the faster form's, and the largest
-difference of the state ``x = [q, dq]`` between the two forms (rounding).
+difference of the state ``x = [q, dq]`` between the two forms (rounding); and how long the
+verdict took, the first time the process asked for it.
 
 The models: the committed planar arms ``arm2`` and ``arm3``, and URDF chains derived by
 ``python -m derive --urdf`` into a temporary folder: the paper's arm from
@@ -87,6 +88,9 @@ def run(models=MODELS, duration: float = 1.0, rounds: int = 5,
             _log(f"{name}: loading, counting and building both loops")
             model = _load(name, work)
             f = model.functions["f"]
+            start = time.perf_counter()   # the verdict, first asked in this process
+            pays = bool(default_regroup(model))
+            decide_s = time.perf_counter() - start
             fixed = [f.index_in("p")]
             derived, regrouped = (varying_operations(g, fixed)
                                   for g in (f, collected(f, ("p",))))
@@ -100,7 +104,7 @@ def run(models=MODELS, duration: float = 1.0, rounds: int = 5,
                                          - sims["regrouped"].run(i).x))) for i in inputs)
             rows[name] = {"joints": model.n, "operations_as_derived": derived,
                           "operations_regrouped": regrouped, "growth": regrouped / derived,
-                          "regroup_pays": bool(default_regroup(model)),
+                          "regroup_pays": pays, "decision_s": decide_s,
                           "cases": [c.name for c in cases], "max_abs_x_difference": dq}
             runs[name] = len(cases)
             for form, sim in sims.items():
@@ -132,9 +136,9 @@ def format_report(res: dict) -> str:
              f"average {res['load_average']['before'][0]:.2f} before, "
              f"{res['load_average']['after'][0]:.2f} after",
              "model              joints  operations  regrouped  growth  default     as derived  "
-             "regrouped  regrouped/derived  default/faster  max |dx|",
+             "regrouped  regrouped/derived  default/faster  max |dx|  decided in",
              "-----------------  ------  ----------  ---------  ------  ----------  ----------  "
-             "---------  -----------------  --------------  --------"]
+             "---------  -----------------  --------------  --------  ----------"]
     for name, r in res["models"].items():
         ns = r["ns_per_step"]
         lines.append(f"{name:<17}  {r['joints']:>6}  {r['operations_as_derived']:>10}  "
@@ -142,9 +146,10 @@ def format_report(res: dict) -> str:
                      f"{'regrouped' if r['regroup_pays'] else 'as derived':<10}  "
                      f"{ns['as derived']:>10.0f}  {ns['regrouped']:>9.0f}  "
                      f"{r['time_ratio']:>16.2f}x  {r['default_vs_faster']:>13.2f}x  "
-                     f"{r['max_abs_x_difference']:>8.1e}")
+                     f"{r['max_abs_x_difference']:>8.1e}  {r['decision_s']:>8.3f} s")
     lines.append("operations: per step of f once its parameter-only part is hoisted; max |dx|: "
-                 "the largest difference of [q, dq] (rad, rad/s) between the two forms")
+                 "the largest difference of [q, dq] (rad, rad/s) between the two forms; decided "
+                 "in: the default's verdict, wall, the first time this process asks for it")
     return "\n".join(lines)
 
 

@@ -140,6 +140,7 @@ def test_the_regroup_benchmark_counts_and_times_both_forms():
     assert row["default_vs_faster"] == ns["regrouped"] / min(ns.values())
     assert row["time_ratio"] == ns["regrouped"] / ns["as derived"]
     assert 0 < row["max_abs_x_difference"] < 1e-12
+    assert 0 < row["decision_s"] < 60
     assert "arm2" in format_report(res)
 
 
